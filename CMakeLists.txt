@@ -1,0 +1,96 @@
+cmake_minimum_required(VERSION 3.25)
+project(uampc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(UAMPC_BUILD_TESTS "Build the test suite (needs Catch2 and orocos-kdl)" ON)
+option(UAMPC_BUILD_BENCH "Build the benchmarks (needs Google Benchmark and orocos-kdl)" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(urdfdom REQUIRED)
+
+# The version and git revision go into every manifest.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE UAMPC_GIT_REV
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT UAMPC_GIT_REV)
+  set(UAMPC_GIT_REV "unknown")
+endif()
+configure_file(src/version.hpp.in ${CMAKE_BINARY_DIR}/generated/uampc/version.hpp @ONLY)
+
+set(UAMPC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+
+file(GLOB UAMPC_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+add_library(uampc_core STATIC ${UAMPC_SOURCES})
+target_include_directories(uampc_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+# Eigen as a system header: its own headers warn under GCC 12.
+get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(uampc_core SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(uampc_core PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES})
+find_package(Threads REQUIRED)
+target_link_libraries(uampc_core PUBLIC Threads::Threads)
+target_compile_options(uampc_core PRIVATE ${UAMPC_WARNINGS})
+# Default robot description and data shipped with the source tree.
+target_compile_definitions(uampc_core PUBLIC UAMPC_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
+
+file(GLOB UAMPC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.cpp)
+add_executable(uampc ${UAMPC_APP_SOURCES})
+target_link_libraries(uampc PRIVATE uampc_core CLI11::CLI11)
+target_compile_options(uampc PRIVATE ${UAMPC_WARNINGS})
+
+if(UAMPC_BUILD_TESTS OR UAMPC_BUILD_BENCH)
+  find_package(orocos_kdl REQUIRED)
+  # A small test-only helper that builds a KDL chain from the urdfdom model.
+  add_library(uampc_kdl STATIC tests/support/kdl_chain.cpp)
+  target_link_libraries(uampc_kdl PUBLIC uampc_core ${orocos_kdl_LIBRARIES})
+  target_include_directories(uampc_kdl SYSTEM PUBLIC ${orocos_kdl_INCLUDE_DIRS})
+  target_include_directories(uampc_kdl PUBLIC ${CMAKE_SOURCE_DIR}/tests/support)
+endif()
+
+if(UAMPC_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2 REQUIRED)
+  include(Catch)
+  add_library(uampc_catch_main OBJECT tests/main.cpp)
+  target_link_libraries(uampc_catch_main PUBLIC Catch2::Catch2)
+  # One executable per tests/test_*.cpp, so the suite builds and runs in parallel.
+  file(GLOB UAMPC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
+  foreach(src ${UAMPC_TEST_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src} $<TARGET_OBJECTS:uampc_catch_main>)
+    target_link_libraries(${name} PRIVATE uampc_kdl Catch2::Catch2)
+    target_compile_options(${name} PRIVATE ${UAMPC_WARNINGS})
+    target_compile_definitions(${name} PRIVATE
+      UAMPC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+      UAMPC_BINARY="$<TARGET_FILE:uampc>")
+    add_dependencies(${name} uampc)
+    catch_discover_tests(${name} TEST_PREFIX "${name}:")
+  endforeach()
+  # End-to-end shell tests: tests/e2e/*.sh, each run with the uampc binary and the source dir.
+  file(GLOB UAMPC_E2E CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/e2e/*.sh)
+  foreach(script ${UAMPC_E2E})
+    get_filename_component(name ${script} NAME_WE)
+    add_test(NAME e2e.${name} COMMAND bash ${script} $<TARGET_FILE:uampc> ${CMAKE_SOURCE_DIR})
+  endforeach()
+endif()
+
+if(UAMPC_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB UAMPC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/bench_*.cpp)
+  foreach(src ${UAMPC_BENCH_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE uampc_kdl benchmark::benchmark)
+    target_compile_definitions(${name} PRIVATE UAMPC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  endforeach()
+endif()

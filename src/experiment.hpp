@@ -1,0 +1,82 @@
+// Typed, validated settings of one experiment: what `uampc validate` prints and what
+// the runner consumes. Produced only by config.cpp; nothing here knows about YAML.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "human.hpp"
+#include "robot.hpp"
+#include "ua_dare.hpp"
+
+namespace uampc {
+
+struct SimulationSettings {
+  int steps = 400;   // T: control steps of one run; a trajectory holds r(0..T)
+  double tau = 0.1;  // seconds per step
+};
+
+struct ControllerSettings {
+  int horizon = 5;  // H
+  Weights weights;  // Q (6x6), R (9x9)
+};
+
+struct HumanSettings {
+  HumanProcess process = HumanProcess::random_walk;
+  Vec3 mu = Vec3::Zero();             // mean of one step, metres
+  Mat3 covariance = Mat3::Zero();     // covariance of one step before scaling, m^2
+  double scale = 1.0;                 // q: the process and BHU use scale * covariance
+  std::optional<std::filesystem::path> replay;  // recorded h(0..T) replacing the generator
+  Mat3 sigma() const { return scale * covariance; }
+};
+
+// One fully resolved run configuration: one grid point of the sweep.
+struct RunSettings {
+  RobotSpec robot;
+  RobotState initial;                    // theta(0) and base(0)
+  SimulationSettings simulation;
+  ControllerSettings controller;
+  HumanSettings human;
+  std::string trajectory;                // name, a key of `trajectories`
+  std::filesystem::path trajectory_file; // resolved path of that trajectory
+};
+
+struct OutputSettings {
+  std::filesystem::path directory;  // resolved
+  bool per_step = false;            // OUT/steps/<point>_<controller>.csv
+  bool trials = false;              // OUT/trials.csv, one row per trial
+  std::optional<std::filesystem::path> reference;  // published table to compare with
+};
+
+// One value of one sweep axis, kept as the text the user wrote (for the table).
+struct GridCoordinate {
+  std::string key;    // e.g. "controller.Q"
+  std::string value;  // e.g. "10000"
+};
+
+struct GridPoint {
+  int index = 0;
+  std::vector<GridCoordinate> coordinates;  // one per axis, in axis order
+  RunSettings settings;
+};
+
+struct SweepAxis {
+  std::string key;
+  std::vector<std::string> values;
+};
+
+struct Experiment {
+  std::filesystem::path config_file;
+  std::uint64_t seed = 1;
+  int trials = 1;
+  std::vector<SweepAxis> axes;   // the grid is their product, first axis outermost
+  std::vector<GridPoint> grid;
+  OutputSettings output;
+  std::string resolved;          // the resolved config as YAML, defaults marked
+};
+
+}  // namespace uampc

@@ -1,0 +1,45 @@
+// The human partner: the process that moves the held end of the board, its replay
+// from a recording, and the estimation of mu and Sigma (paper eq. 2-4).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "trajectory.hpp"
+#include "types.hpp"
+
+namespace uampc {
+
+enum class HumanProcess {
+  random_walk,  // h(t+1) = h(t) + w, w ~ N(mu, Sigma)  (default; model.md decision 1)
+  offset,       // h(t) = w(t), i.i.d.
+};
+const char* to_string(HumanProcess p);
+HumanProcess parse_human_process(const std::string& name);  // throws a usage Error
+
+// One realisation of the human offset h(0..T).
+struct HumanPath {
+  std::vector<Vec3> h;
+};
+
+// Draws h(0..T) from the process with w ~ N(mu, sigma); h(0) = 0 for the random walk,
+// h(0) = w(0) for the offset process. sigma must be symmetric PSD (any rank).
+HumanPath sample_human(HumanProcess process, const Vec3& mu, const Mat3& sigma, int T,
+                       std::uint64_t seed);
+
+// Replay file: header t,hx,hy,hz, t = 0..T, offsets in metres. Throws a usage Error.
+HumanPath read_human_path(const std::filesystem::path& file);
+std::string format_human_path(const HumanPath& path);
+
+struct Estimate {
+  Vec3 mu = Vec3::Zero();
+  Mat3 sigma = Mat3::Zero();
+  int samples = 0;
+};
+// Eq. 3-4 with Bessel's correction: on the offsets D(r~(t) - r(t)) for the offset
+// process, on their increments for the random walk. Throws when the lengths differ or
+// there are fewer than 2 samples.
+Estimate estimate_human(const Trajectory& nominal, const Trajectory& held, HumanProcess process);
+
+}  // namespace uampc

@@ -1,0 +1,93 @@
+// The robot description: a serial arm chain read from a URDF, mounted on a planar
+// mobile base. Everything robot-specific is data here; another mobile manipulator
+// with a 7-joint arm needs only another RobotSpec, not code.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "types.hpp"
+
+namespace uampc {
+
+// How the two base inputs u(0), u(1) move the base (model.md decision 3).
+enum class BaseModel {
+  differential_drive,  // u = [v_a, v_b, ...]: v = (v_a + v_b)/2, dpsi = (v_b - v_a)/W
+  unicycle,            // u = [v, dpsi, ...]
+  heading_only,        // wheel inputs as differential_drive, but the base never translates
+};
+const char* to_string(BaseModel m);
+// Parses "differential_drive" | "unicycle" | "heading_only"; throws a usage Error otherwise.
+BaseModel parse_base_model(const std::string& name);
+
+struct LockedJoint {
+  std::string name;
+  double value = 0.0;
+};
+
+// What a user configures about the robot (config key robot.*).
+struct RobotSpec {
+  std::filesystem::path urdf;
+  std::string root = "base_link";
+  std::string tip = "gripper_link";
+  std::vector<LockedJoint> locked = {{"torso_lift_joint", 0.0}};
+  BaseModel base_model = BaseModel::differential_drive;
+  double track_width = 0.37476;  // W, metres between the wheels
+};
+
+struct JointInfo {
+  std::string name;
+  bool continuous = false;
+  double lower = 0.0, upper = 0.0;  // position limits (rad); +-inf when continuous
+  double max_velocity = 0.0;        // rad/s, from the URDF <limit velocity=...>
+};
+
+// theta = [psi, q1..q7] and the base position in the world plane.
+struct RobotState {
+  Vec8 theta = Vec8::Zero();
+  Vec2 base = Vec2::Zero();  // (x_b, y_b), metres
+};
+
+class Robot {
+ public:
+  // Reads and checks the URDF; throws a usage Error naming the file and the problem
+  // (missing file, malformed URDF, unknown root/tip, locked joint not on the chain,
+  // a chain without exactly kArm actuated joints, ...).
+  static Robot load(const RobotSpec& spec);
+
+  const RobotSpec& spec() const { return spec_; }
+  const std::array<JointInfo, kArm>& joints() const { return joints_; }
+  // Index 0..6 of an arm joint by name, or -1.
+  int joint_index(const std::string& name) const;
+
+  // Tip pose s = [x, y, z, roll, pitch, yaw] in the world frame (URDF RPY).
+  Vec6 pose(const RobotState& x) const;
+  // Pose and J = ds/du (6x9): RPY-rate rows, base columns per the base model.
+  // Analytic, allocation free.
+  void pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const;
+  // Tip transform in the world frame (for tests against other kinematics).
+  Eigen::Isometry3d tip_transform(const RobotState& x) const;
+
+  // Plant: the input held over tau and integrated exactly (model.md step 3).
+  RobotState step(const RobotState& x, const Vec9& u, double tau) const;
+
+ private:
+  struct Segment {  // fixed transform from the previous joint frame, then a joint
+    Eigen::Isometry3d origin;
+    Vec3 axis;
+    bool prismatic = false;
+  };
+  RobotSpec spec_;
+  std::array<JointInfo, kArm> joints_{};
+  std::array<Segment, kArm> segments_{};
+  Eigen::Isometry3d tip_offset_ = Eigen::Isometry3d::Identity();  // after the last joint
+};
+
+// a - b with the orientation rows wrapped to (-pi, pi].
+Vec6 pose_difference(const Vec6& a, const Vec6& b);
+// Wraps an angle to (-pi, pi].
+double wrap_angle(double a);
+
+}  // namespace uampc
