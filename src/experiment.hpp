@@ -80,3 +80,17 @@ struct Experiment {
 };
 
 }  // namespace uampc
+
+namespace uampc {
+
+// Default initial configuration: arm folded in front of the robot, tip 0.95 m ahead
+// at 0.84 m height with roll = pitch = yaw = 0 (lift + elbow + wrist flex sum to zero,
+// rolls and pan at zero), away from the straight-arm singularity.
+inline RobotState default_initial_state() {
+  RobotState x;
+  x.theta << 0.0, 0.0, 0.6, 0.0, -1.5, 0.0, 0.9, 0.0;
+  x.base.setZero();
+  return x;
+}
+
+}  // namespace uampc
