@@ -23,6 +23,10 @@ struct HumanPath {
   std::vector<Vec3> h;
 };
 
+// A factor F with F F' = sigma: the symmetric PSD square root. Throws a usage Error
+// when sigma is not finite, not symmetric or has a negative eigenvalue.
+Mat3 covariance_factor(const Mat3& sigma);
+
 // Draws h(0..T) from the process with w ~ N(mu, sigma); h(0) = 0 for the random walk,
 // h(0) = w(0) for the offset process. sigma must be symmetric PSD (any rank).
 HumanPath sample_human(HumanProcess process, const Vec3& mu, const Mat3& sigma, int T,
@@ -41,5 +45,7 @@ struct Estimate {
 // process, on their increments for the random walk. Throws when the lengths differ or
 // there are fewer than 2 samples.
 Estimate estimate_human(const Trajectory& nominal, const Trajectory& held, HumanProcess process);
+// The same on observed offsets h(0..T) directly.
+Estimate estimate_from_offsets(const std::vector<Vec3>& offsets, HumanProcess process);
 
 }  // namespace uampc
