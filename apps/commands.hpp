@@ -21,6 +21,5 @@ Command add_validate(CLI::App& root);
 Command add_estimate(CLI::App& root);
 Command add_trajectories(CLI::App& root);
 Command add_merge(CLI::App& root);
-Command add_compare(CLI::App& root);
 
 }  // namespace uampc::app

@@ -18,7 +18,6 @@ int main(int argc, char** argv) {
   std::vector<app::Command> commands = {
       app::add_run(root),     app::add_validate(root),     app::add_kinematics(root),
       app::add_estimate(root), app::add_trajectories(root), app::add_merge(root),
-      app::add_compare(root),
   };
 
   try {

@@ -1,0 +1,212 @@
+#include "shard.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "error.hpp"
+
+namespace uampc {
+
+namespace {
+
+constexpr const char* kMagic = "uampc-shard 1";
+
+std::string hex(double x) { return fmt::format("{:a}", x); }
+
+void put_stats(std::string& out, const RunningStats& s) {
+  fmt::format_to(std::back_inserter(out), " {} {} {}", s.n, hex(s.mean), hex(s.m2));
+}
+
+// Length-prefixed text block, so any content (commas, newlines) survives.
+void put_text(std::string& out, const char* key, const std::string& text) {
+  fmt::format_to(std::back_inserter(out), "{} {}\n{}\n", key, text.size(), text);
+}
+
+struct Reader {
+  const std::filesystem::path& file;
+  std::istringstream in;
+  int line = 0;
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw usage_error("{}:{}: not a valid uampc shard result: {}", file.string(), line, what);
+  }
+  std::string next_line() {
+    std::string l;
+    if (!std::getline(in, l)) fail("unexpected end of file");
+    ++line;
+    return l;
+  }
+  std::istringstream expect(const std::string& key) {
+    const std::string l = next_line();
+    if (l.rfind(key + " ", 0) != 0 && l != key) fail(fmt::format("expected '{}'", key));
+    return std::istringstream(l.substr(std::min(l.size(), key.size() + 1)));
+  }
+  std::string text(const std::string& key) {
+    std::size_t n = 0;
+    if (!(expect(key) >> n)) fail("bad length of " + key);
+    std::string t(n, '\0');
+    in.read(t.data(), static_cast<std::streamsize>(n));
+    if (static_cast<std::size_t>(in.gcount()) != n) fail("truncated " + key);
+    line += static_cast<int>(std::count(t.begin(), t.end(), '\n'));
+    next_line();  // the newline closing the block
+    return t;
+  }
+};
+
+double read_double(std::istringstream& in, Reader& r) {
+  std::string tok;
+  if (!(in >> tok)) r.fail("missing number");
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(tok.c_str(), &end);
+  if (end != tok.c_str() + tok.size() || errno == ERANGE) r.fail("bad number '" + tok + "'");
+  return v;
+}
+
+void read_stats(std::istringstream& in, Reader& r, RunningStats& s) {
+  if (!(in >> s.n)) r.fail("missing count");
+  s.mean = read_double(in, r);
+  s.m2 = read_double(in, r);
+}
+
+std::vector<std::string> split_tabs(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (;;) {
+    const auto tab = s.find('\t', start);
+    out.push_back(s.substr(start, tab - start));
+    if (tab == std::string::npos) return out;
+    start = tab + 1;
+  }
+}
+
+}  // namespace
+
+std::uint64_t fingerprint(const std::string& text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a
+  for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
+std::filesystem::path shard_file_name(const std::filesystem::path& dir, Shard s) {
+  return dir / "shards" / fmt::format("shard-{:04}-of-{:04}.txt", s.index, s.count);
+}
+
+std::string format_shard(const ShardResult& s) {
+  std::string out = std::string(kMagic) + "\n";
+  fmt::format_to(std::back_inserter(out), "fingerprint {:016x}\nshard {} {}\njobs {} {} {}\n",
+                 s.fingerprint, s.shard.index, s.shard.count, s.range.begin, s.range.end, s.total_jobs);
+  put_text(out, "config", s.config_file);
+  put_text(out, "reference", s.reference);
+  put_text(out, "resolved", s.resolved);
+  put_text(out, "header", fmt::format("{}", fmt::join(s.label_header, "\t")));
+  fmt::format_to(std::back_inserter(out), "points {}\n", s.labels.size());
+  for (const auto& l : s.labels) put_text(out, "label", fmt::format("{}", fmt::join(l, "\t")));
+  fmt::format_to(std::back_inserter(out), "blocks {}\n", s.blocks.size());
+  for (const auto& [point, st] : s.blocks) {
+    fmt::format_to(std::back_inserter(out), "block {}", point);
+    put_stats(out, st.bhu);
+    put_stats(out, st.nbhu);
+    put_stats(out, st.diff);
+    fmt::format_to(std::back_inserter(out), " {}\n", st.bhu_wins);
+  }
+  fmt::format_to(std::back_inserter(out), "trials {}\n", s.has_trials ? 1 : 0);
+  put_text(out, "rows", s.trial_rows);
+  out += "end\n";
+  return out;
+}
+
+ShardResult parse_shard_file(const std::filesystem::path& file) {
+  std::ifstream f(file, std::ios::binary);
+  if (!f) throw usage_error("{}: cannot read shard result (missing file?)", file.string());
+  std::stringstream buf;
+  buf << f.rdbuf();
+  Reader r{file, std::istringstream(buf.str())};
+  ShardResult s;
+  if (r.next_line() != kMagic) r.fail(fmt::format("the first line must be '{}'", kMagic));
+  {
+    auto in = r.expect("fingerprint");
+    std::string h;
+    in >> h;
+    s.fingerprint = std::strtoull(h.c_str(), nullptr, 16);
+  }
+  if (!(r.expect("shard") >> s.shard.index >> s.shard.count)) r.fail("bad shard line");
+  if (!(r.expect("jobs") >> s.range.begin >> s.range.end >> s.total_jobs)) r.fail("bad jobs line");
+  s.config_file = r.text("config");
+  s.reference = r.text("reference");
+  s.resolved = r.text("resolved");
+  s.label_header = split_tabs(r.text("header"));
+  std::size_t points = 0, blocks = 0;
+  if (!(r.expect("points") >> points)) r.fail("bad points line");
+  for (std::size_t i = 0; i < points; ++i) s.labels.push_back(split_tabs(r.text("label")));
+  if (!(r.expect("blocks") >> blocks)) r.fail("bad blocks line");
+  if (blocks != s.range.end - s.range.begin) r.fail("block count does not match the job range");
+  for (std::size_t i = 0; i < blocks; ++i) {
+    auto in = r.expect("block");
+    int point = 0;
+    PairedStats st;
+    if (!(in >> point) || point < 0 || static_cast<std::size_t>(point) >= points) r.fail("bad point index");
+    read_stats(in, r, st.bhu);
+    read_stats(in, r, st.nbhu);
+    read_stats(in, r, st.diff);
+    if (!(in >> st.bhu_wins)) r.fail("missing win count");
+    s.blocks.emplace_back(point, st);
+  }
+  int trials = 0;
+  if (!(r.expect("trials") >> trials)) r.fail("bad trials line");
+  s.has_trials = trials != 0;
+  s.trial_rows = r.text("rows");
+  if (r.next_line() != "end") r.fail("expected 'end'");
+  return s;
+}
+
+MergedShards merge_shards(std::vector<ShardResult> shards) {
+  if (shards.empty()) throw usage_error("merge: no shard results given");
+  std::sort(shards.begin(), shards.end(),
+            [](const ShardResult& a, const ShardResult& b) { return a.shard.index < b.shard.index; });
+  const ShardResult& first = shards.front();
+  const int n = first.shard.count;
+  for (const auto& s : shards) {
+    if (s.fingerprint != first.fingerprint || s.total_jobs != first.total_jobs)
+      throw usage_error(
+          "merge: shard {}/{} (config {}) belongs to a different experiment than shard {}/{} "
+          "(config {}); merge only shards of one config and --set",
+          s.shard.index, s.shard.count, s.config_file, first.shard.index, first.shard.count,
+          first.config_file);
+    if (s.shard.count != n)
+      throw usage_error("merge: shards of different splits: {}/{} and {}/{}", s.shard.index,
+                        s.shard.count, first.shard.index, n);
+  }
+  std::vector<int> missing;
+  for (int i = 1, k = 0; i <= n; ++i) {
+    int seen = 0;
+    while (k < static_cast<int>(shards.size()) && shards[static_cast<std::size_t>(k)].shard.index == i) {
+      ++seen;
+      ++k;
+    }
+    if (seen > 1) throw usage_error("merge: shard {}/{} is given more than once", i, n);
+    if (seen == 0) missing.push_back(i);
+  }
+  if (!missing.empty())
+    throw usage_error("merge: missing shard(s) {} of {}; run them with --shard i/{}",
+                      fmt::join(missing, ", "), n, n);
+
+  MergedShards m;
+  m.table.label_header = first.label_header;
+  for (const auto& l : first.labels) m.table.rows.push_back(TableRow{l, PairedStats{}});
+  m.has_trials = first.has_trials;
+  for (const auto& s : shards) {
+    for (const auto& [point, st] : s.blocks) m.table.rows[static_cast<std::size_t>(point)].stats.merge(st);
+    m.trial_rows += s.trial_rows;
+  }
+  m.first = std::move(shards.front());
+  return m;
+}
+
+}  // namespace uampc

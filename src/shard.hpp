@@ -1,0 +1,48 @@
+// Shard results: the part of a job list that one process ran, with every statistic in
+// exact (hexadecimal) form, so that `uampc merge` folds them into the very table an
+// unsharded run writes.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "report.hpp"
+#include "runner.hpp"
+
+namespace uampc {
+
+struct ShardResult {
+  std::uint64_t fingerprint = 0;  // of the resolved experiment
+  Shard shard;
+  std::size_t total_jobs = 0;
+  JobRange range;
+  std::string config_file;
+  std::string reference;  // published table named by the config, or empty
+  std::string resolved;   // resolved experiment (for the manifest)
+  std::vector<std::string> label_header;
+  std::vector<std::vector<std::string>> labels;  // one per grid point
+  std::vector<std::pair<int, PairedStats>> blocks;  // (point, stats) per job, in job order
+  std::string trial_rows;  // preformatted OUT/trials.csv rows of these jobs, or empty
+  bool has_trials = false;
+};
+
+std::uint64_t fingerprint(const std::string& text);
+
+std::string format_shard(const ShardResult& s);
+// Throws a usage Error naming the file on anything malformed.
+ShardResult parse_shard_file(const std::filesystem::path& file);
+std::filesystem::path shard_file_name(const std::filesystem::path& dir, Shard s);
+
+// Checks that the shards belong to one experiment and together cover each part exactly
+// once, then folds them in job order. Throws a usage Error naming what is wrong.
+struct MergedShards {
+  Table table;
+  std::string trial_rows;
+  bool has_trials = false;
+  ShardResult first;  // metadata of the experiment
+};
+MergedShards merge_shards(std::vector<ShardResult> shards);
+
+}  // namespace uampc

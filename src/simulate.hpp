@@ -1,0 +1,40 @@
+// One closed-loop run (paper Algorithm 1; model.md "One closed-loop run"): observe,
+// linearise, plan, apply the first input, integrate the plant exactly, let the human
+// move, score. Knows nothing about files, YAML or threads.
+#pragma once
+
+#include <vector>
+
+#include "controller.hpp"
+#include "human.hpp"
+#include "robot.hpp"
+#include "trajectory.hpp"
+
+namespace uampc {
+
+// Row t = 1..T of a per-step trace: the state after step t-1 and the input that led there.
+struct StepRecord {
+  int t = 0;
+  Vec6 pose;       // s(t)
+  Vec6 nominal;    // r(t)
+  Vec6 reference;  // r(t) + D h(t): where the human holds the board
+  Vec6 error;      // e(t) = s(t) - reference, orientation wrapped
+  Vec9 u;          // u(t-1)
+  double stage_cost = 0.0;
+  double cumulative_cost = 0.0;
+};
+
+struct LoopSettings {
+  int steps = 400;   // T
+  double tau = 0.1;  // s
+  int horizon = 5;   // H
+  Weights score;     // Q, R of the realised cost C_total
+};
+
+// Runs T steps and returns C_total = sum_{t=1..T} e(t)'Q e(t) + u(t-1)'R u(t-1).
+// `human.h` must hold T+1 offsets. When `trace` is given it receives T records.
+double simulate(const Robot& robot, const RobotState& initial, const Trajectory& nominal,
+                const HumanPath& human, const LoopSettings& loop, Controller& controller,
+                std::vector<StepRecord>* trace = nullptr);
+
+}  // namespace uampc
