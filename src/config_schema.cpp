@@ -1,0 +1,224 @@
+#include "config_schema.hpp"
+
+#include <algorithm>
+#include <cctype>
+
+#include <fmt/format.h>
+
+namespace uampc::config {
+
+namespace {
+
+using K = KeyKind;
+
+// Every key of an experiment file. Order is the order of docs/config.md and of the
+// resolved dump.
+const std::vector<KeyInfo> kKeys = {
+    {"robot", K::section, false, false},
+    {"robot.urdf", K::value, true, true},
+    {"robot.root", K::value, true, false},
+    {"robot.tip", K::value, true, false},
+    {"robot.locked", K::names, false, false},
+    {"robot.base_model", K::value, true, false},
+    {"robot.track_width", K::value, true, false},
+    {"robot.initial", K::section, false, false},
+    {"robot.initial.heading", K::value, true, false},
+    {"robot.initial.base", K::value, true, false},
+    {"robot.initial.joints", K::value, true, false},  // a list of 7 or a map joint -> value
+    {"simulation", K::section, false, false},
+    {"simulation.steps", K::value, true, false},
+    {"simulation.tau", K::value, true, false},
+    {"controller", K::section, false, false},
+    {"controller.horizon", K::value, true, false},
+    {"controller.Q", K::value, true, false},
+    {"controller.R", K::value, true, false},
+    {"human", K::section, false, false},
+    {"human.process", K::value, true, false},
+    {"human.mu", K::value, true, false},
+    {"human.stddev", K::value, true, false},
+    {"human.covariance", K::value, true, false},
+    {"human.scale", K::value, true, false},
+    {"human.replay", K::value, true, true},
+    {"trajectories", K::names, false, true},
+    {"trajectory", K::value, true, false},
+    {"seed", K::value, false, false},
+    {"trials", K::value, false, false},
+    {"sweep", K::names, false, false},
+    {"output", K::section, false, false},
+    {"output.directory", K::value, false, true},
+    {"output.per_step", K::value, false, false},
+    {"output.trials", K::value, false, false},
+    {"output.reference", K::value, false, true},
+};
+
+// Symbols of the paper that users type for keys of another name.
+struct Alias {
+  std::string_view word;
+  std::string_view key;
+};
+const Alias kAliases[] = {
+    {"Sigma", "human.covariance"}, {"sigma", "human.covariance"}, {"q", "human.scale"},
+    {"T", "simulation.steps"},     {"H", "controller.horizon"},   {"dt", "simulation.tau"},
+    {"std", "human.stddev"},
+};
+
+const char* kNamedParents[] = {"robot.locked", "robot.initial.joints", "trajectories"};
+
+std::vector<std::string> children_of(std::string_view parent) {
+  std::vector<std::string> out;
+  for (const auto& k : kKeys) {
+    if (parent_of(k.path) == parent) out.emplace_back(leaf_of(k.path));
+  }
+  return out;
+}
+
+char lower(char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); }
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+}  // namespace
+
+const std::vector<KeyInfo>& all_keys() { return kKeys; }
+
+const KeyInfo* find_key(std::string_view path) {
+  for (const auto& k : kKeys) {
+    if (k.path == path) return &k;
+  }
+  return nullptr;
+}
+
+std::string_view parent_of(std::string_view path) {
+  const auto dot = path.rfind('.');
+  return dot == std::string_view::npos ? std::string_view{} : path.substr(0, dot);
+}
+
+std::string_view leaf_of(std::string_view path) {
+  const auto dot = path.rfind('.');
+  return dot == std::string_view::npos ? path : path.substr(dot + 1);
+}
+
+std::vector<std::string> split_path(std::string_view path) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (true) {
+    const auto dot = path.find('.', start);
+    parts.emplace_back(path.substr(start, dot == std::string_view::npos ? path.npos : dot - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return parts;
+}
+
+std::optional<std::string_view> named_entry_parent(std::string_view path) {
+  for (const char* p : kNamedParents) {
+    const std::string_view parent = p;
+    if (path.size() > parent.size() + 1 && path.substr(0, parent.size()) == parent &&
+        path[parent.size()] == '.') {
+      const auto name = path.substr(parent.size() + 1);
+      if (name.find('.') == std::string_view::npos) return parent;
+    }
+  }
+  return std::nullopt;
+}
+
+bool is_sweepable(std::string_view path) {
+  if (const auto* k = find_key(path)) return k->sweepable;
+  const auto parent = named_entry_parent(path);
+  return parent && *parent != "trajectories";
+}
+
+bool is_settable(std::string_view path) {
+  for (const auto& part : split_path(path)) {
+    if (part.empty()) return false;
+  }
+  if (find_key(path) || named_entry_parent(path)) return true;
+  if (path.substr(0, 6) == "sweep.") return is_sweepable(path.substr(6));
+  return false;
+}
+
+int edit_distance(std::string_view a, std::string_view b) {
+  const std::size_t n = a.size(), m = b.size();
+  std::vector<std::vector<int>> d(n + 1, std::vector<int>(m + 1, 0));
+  for (std::size_t i = 0; i <= n; ++i) d[i][0] = static_cast<int>(i);
+  for (std::size_t j = 0; j <= m; ++j) d[0][j] = static_cast<int>(j);
+  for (std::size_t i = 1; i <= n; ++i) {
+    for (std::size_t j = 1; j <= m; ++j) {
+      const int cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  }
+  return d[n][m];
+}
+
+std::optional<std::string> nearest(std::string_view word, const std::vector<std::string>& candidates) {
+  const std::string* best = nullptr;
+  int best_d = 0;
+  for (const auto& c : candidates) {
+    const int d = edit_distance(word, c);
+    if (!best || d < best_d) {
+      best = &c;
+      best_d = d;
+    }
+  }
+  // A typo changes a few characters; beyond that a suggestion misleads more than it helps.
+  const int limit = std::max<int>(2, static_cast<int>(word.size()) / 3);
+  if (!best || best_d > limit) return std::nullopt;
+  return *best;
+}
+
+std::string unknown_key_hint(std::string_view path) {
+  const auto parent = parent_of(path);
+  const auto leaf = leaf_of(path);
+  const auto siblings = children_of(parent);
+  const auto full = [&](const std::string& leaf_name) {
+    return parent.empty() ? leaf_name : fmt::format("{}.{}", parent, leaf_name);
+  };
+  // Only the case differs: certainly the sibling.
+  for (const auto& s : siblings) {
+    if (edit_distance(leaf, s) == 0) return fmt::format("; did you mean '{}'?", full(s));
+  }
+  for (const auto& a : kAliases) {
+    if (a.word == leaf) return fmt::format("; did you mean '{}'?", a.key);
+  }
+  // The right key in the wrong section.
+  for (const auto& k : kKeys) {
+    if (leaf_of(k.path) == leaf && parent_of(k.path) != parent)
+      return fmt::format("; did you mean '{}'?", k.path);
+  }
+  if (auto n = nearest(leaf, siblings)) return fmt::format("; did you mean '{}'?", full(*n));
+  if (parent.empty()) return fmt::format(" (valid top-level keys: {})", join(siblings));
+  return fmt::format(" (valid keys of {}: {})", parent, join(siblings));
+}
+
+std::string unknown_path_hint(std::string_view path, bool sweep_axis) {
+  std::vector<std::string> candidates;
+  for (const auto& k : kKeys) {
+    if (!sweep_axis || k.sweepable) candidates.emplace_back(k.path);
+  }
+  if (auto n = nearest(path, candidates)) return fmt::format("; did you mean '{}'?", *n);
+  // A misspelt section: search the keys of the nearest section.
+  const auto parts = split_path(path);
+  if (parts.size() == 2) {
+    std::vector<std::string> sections;
+    for (const auto& k : kKeys) {
+      if (k.kind == KeyKind::section && parent_of(k.path).empty()) sections.emplace_back(k.path);
+    }
+    if (auto s = nearest(parts[0], sections)) {
+      const std::string guess = fmt::format("{}.{}", *s, parts[1]);
+      if (find_key(guess)) return fmt::format("; did you mean '{}'?", guess);
+    }
+  }
+  for (const auto& a : kAliases) {
+    if (a.word == leaf_of(path)) return fmt::format("; did you mean '{}'?", a.key);
+  }
+  return sweep_axis ? " (a sweep axis is a key of robot, simulation, controller or human, or trajectory)"
+                    : " (see docs/config.md for the keys)";
+}
+
+}  // namespace uampc::config

@@ -1,0 +1,53 @@
+// The keys an experiment file may hold, and the "did you mean" search over them.
+// Private to config.cpp; kept apart so the key list is one table a reader can scan.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace uampc::config {
+
+enum class KeyKind {
+  section,  // a map of further keys from this table
+  value,    // a scalar, list or matrix read by the typed parser
+  names,    // a map whose keys are names the user chooses (joints, trajectories, axes)
+};
+
+struct KeyInfo {
+  std::string_view path;
+  KeyKind kind;
+  bool sweepable;  // may be a sweep axis: it lands in the settings of one run
+  bool is_path;    // a file or directory path, resolved relative to the config
+};
+
+const std::vector<KeyInfo>& all_keys();
+const KeyInfo* find_key(std::string_view path);
+
+// The part of `path` before its last '.', or "" at the top level; and the last part.
+std::string_view parent_of(std::string_view path);
+std::string_view leaf_of(std::string_view path);
+std::vector<std::string> split_path(std::string_view path);
+
+// Key paths with a user-chosen last part: robot.locked.<joint>, robot.initial.joints.<joint>,
+// trajectories.<name>. Returns the fixed prefix when `path` is one of them.
+std::optional<std::string_view> named_entry_parent(std::string_view path);
+
+// May `path` be a sweep axis? (A sweepable key from the table or a named joint entry.)
+bool is_sweepable(std::string_view path);
+// Does `path` name something an override may set? ("sweep.<axis>" included.)
+bool is_settable(std::string_view path);
+
+// Optimal string alignment distance, case-insensitive, so "q" is close to "Q".
+int edit_distance(std::string_view a, std::string_view b);
+
+// The nearest candidate to `word` when it is close enough to be a plausible typo.
+std::optional<std::string> nearest(std::string_view word, const std::vector<std::string>& candidates);
+
+// " did you mean 'x'?" or " (valid keys of human: a, b, c)" for an unknown key at `path`.
+std::string unknown_key_hint(std::string_view path);
+// The same for a full key path given on the command line or as a sweep axis.
+std::string unknown_path_hint(std::string_view path, bool sweep_axis);
+
+}  // namespace uampc::config
