@@ -36,11 +36,45 @@ double RunningStats::stddev() const { return std::sqrt(variance()); }
 
 double RunningStats::std_error() const { return stddev() / std::sqrt(static_cast<double>(n)); }
 
+namespace {
+
+// P(|T| < t) for Student's t with an integer number of degrees of freedom, by the finite
+// trigonometric series (Abramowitz and Stegun 26.7.3 and 26.7.4).
+double t_central_probability(double t, int dof) {
+  const double theta = std::atan(t / std::sqrt(static_cast<double>(dof)));
+  const double c2 = std::cos(theta) * std::cos(theta), s = std::sin(theta);
+  double sum = 0.0, term = 1.0;
+  if (dof % 2 == 0) {
+    for (int k = 2; k <= dof; k += 2) {  // 1 + c^2/2 + c^4 (1.3)/(2.4) + ...
+      sum += term;
+      term *= c2 * (k - 1) / k;
+    }
+    return s * sum;
+  }
+  if (dof == 1) return 2.0 * theta / std::numbers::pi;
+  term = std::cos(theta);
+  for (int k = 3; k <= dof; k += 2) {  // c + c^3 (2/3) + c^5 (2.4)/(3.5) + ...
+    sum += term;
+    term *= c2 * (k - 1) / k;
+  }
+  return 2.0 / std::numbers::pi * (theta + s * sum);
+}
+
+}  // namespace
+
 double student_t_quantile(double p, double dof) {
-  // Exact for 1 and 2 degrees of freedom; above, the Cornish-Fisher expansion around the
-  // normal quantile (error below 1e-4 from 3 dof on for p = 0.975).
-  if (dof == 1.0) return std::tan(std::numbers::pi * (p - 0.5));
-  if (dof == 2.0) return (2.0 * p - 1.0) / std::sqrt(2.0 * p * (1.0 - p));
+  // Exact (series and bisection) up to 200 degrees of freedom; above, the Cornish-Fisher
+  // expansion around the normal quantile, whose error there is below 1e-8.
+  if (dof <= 200.0 && dof == std::floor(dof)) {
+    const double target = 2.0 * p - 1.0;
+    double lo = 0.0, hi = 1.0;
+    while (t_central_probability(hi, static_cast<int>(dof)) < target) hi *= 2.0;
+    for (int i = 0; i < 200 && hi - lo > 1e-13 * hi; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (t_central_probability(mid, static_cast<int>(dof)) < target ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+  }
   // Normal quantile by Acklam's rational approximation refined by one Halley step.
   const double q = p - 0.5;
   double z;
@@ -56,13 +90,14 @@ double student_t_quantile(double p, double dof) {
                                4.374664141464968e+00,  2.938163982698783e+00};
     static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01,
                                2.445134137142996e+00, 3.754408661907416e+00};
-    if (std::abs(q) <= 0.425) {
+    if (std::abs(q) <= 0.5 - 0.02425) {
       const double r = q * q;
       z = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
           (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0);
     } else {
-      const double r = std::sqrt(-std::log(1.0 - p));
-      z = (((((c[0] * r + c[1]) * r + c[2]) * r + c[3]) * r + c[4]) * r + c[5]) /
+      // Upper tail (p > 0.5 here): the lower-tail formula at 1 - p, negated.
+      const double r = std::sqrt(-2.0 * std::log(1.0 - p));
+      z = -(((((c[0] * r + c[1]) * r + c[2]) * r + c[3]) * r + c[4]) * r + c[5]) /
           ((((d[0] * r + d[1]) * r + d[2]) * r + d[3]) * r + 1.0);
     }
     const double e = 0.5 * std::erfc(-z / std::numbers::sqrt2) - p;
