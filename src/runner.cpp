@@ -74,9 +74,8 @@ HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial
                       derive_seed(e.seed, static_cast<std::uint64_t>(trial)));
 }
 
-TrialResult run_trial(const Experiment& e, const PreparedPoint& p, int trial,
+TrialResult run_trial(const Experiment&, const PreparedPoint& p, int trial, const HumanPath& human,
                       std::vector<StepRecord>* bhu_trace, std::vector<StepRecord>* nbhu_trace) {
-  const HumanPath human = human_for_trial(e, p, trial);
   const RunSettings& rs = p.point->settings;
   UaMpcController bhu("bhu", rs.controller.weights, p.belief);
   UaMpcController nbhu("nbhu", rs.controller.weights, HumanBelief{});
@@ -99,14 +98,17 @@ JobResult run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
   std::vector<StepRecord> bhu_trace, nbhu_trace;
   const bool steps = !options.steps_dir.empty();
   for (int trial = job.first_trial; trial < job.first_trial + job.trials; ++trial) {
-    const TrialResult r = run_trial(e, p, trial, steps ? &bhu_trace : nullptr,
+    const HumanPath human = human_for_trial(e, p, trial);
+    const TrialResult r = run_trial(e, p, trial, human, steps ? &bhu_trace : nullptr,
                                     steps ? &nbhu_trace : nullptr);
     out.stats.add(r.bhu, r.nbhu);
     if (options.keep_trials) out.trials.push_back(r);
     if (steps) {
+      // The human of the run too, in the replay format, so that it can be replayed.
       const auto stem = fmt::format("point{:03}_trial{:05}", job.point, trial);
       write_file_atomic(options.steps_dir / (stem + "_bhu.csv"), format_steps_csv(bhu_trace));
       write_file_atomic(options.steps_dir / (stem + "_nbhu.csv"), format_steps_csv(nbhu_trace));
+      write_file_atomic(options.steps_dir / (stem + "_human.csv"), format_human_path(human));
     }
   }
   return out;

@@ -72,7 +72,7 @@ struct JobResult {
 HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial);
 
 // Runs BHU and N-BHU on one trial's human; traces are filled when given.
-TrialResult run_trial(const Experiment& e, const PreparedPoint& p, int trial,
+TrialResult run_trial(const Experiment& e, const PreparedPoint& p, int trial, const HumanPath& human,
                       std::vector<StepRecord>* bhu_trace = nullptr,
                       std::vector<StepRecord>* nbhu_trace = nullptr);
 

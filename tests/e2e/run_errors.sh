@@ -1,0 +1,45 @@
+# Bad input: exit status 2, a message naming the key (or file and line), nothing written.
+source "$(dirname "$0")/lib/common.bash" "$@"
+cfg=$(small_config)
+out=$TMP/never
+
+bad() {  # bad 'expected text' --set ... : runs and checks that nothing was written
+  local text=$1
+  shift
+  expect_error 2 "$text" "$UAMPC" run "$cfg" --out "$out" --quiet "$@"
+  [ ! -e "$out" ] || { fail "output written despite the error ($*)"; rm -rf "$out"; }
+}
+
+bad "simulation.tau" --set simulation.tau=0
+bad "simulation.tau" --set simulation.tau=-0.1
+bad "simulation.steps" --set simulation.steps=0
+bad "controller.horizon" --set controller.horizon=0
+bad "human" --set 'human.covariance=[[1, 0, 0], [0, -1, 0], [0, 0, 1]]' --set 'human.stddev=null'
+bad "controller.R" --set 'controller.R=0'
+bad "controller.Q" --set 'controller.Q=-1'
+bad "401" --set simulation.steps=300
+bad "simulation.tau" --set simulation.tau=.nan
+bad "controller.Q" --set 'controller.Q=.inf'
+bad "no_such_file.csv" --set "trajectories={A: $TMP/no_such_file.csv}"
+bad "elbow_flx_joint" --set 'robot.initial.joints={elbow_flx_joint: 0.1}'
+bad "controller.horizn" --set controller.horizn=3
+bad "did you mean 'controller.horizon'" --set controller.horizn=3
+bad "trials" --trials -3
+bad "shard" --shard 4/3
+
+# An unknown key in the file itself: file, line and column, and the nearest valid key.
+sed 's/^seed: 7/seeed: 7/' "$cfg" >"$TMP/cfg/typo.yaml"
+expect_error 2 "typo.yaml:" "$UAMPC" run "$TMP/cfg/typo.yaml" --out "$out"
+expect_error 2 "seed" "$UAMPC" run "$TMP/cfg/typo.yaml" --out "$out"
+expect_error 2 "typo.yaml:15:1" "$UAMPC" validate "$TMP/cfg/typo.yaml"
+[ ! -e "$out" ] || fail "output written for a config with a typo"
+
+# A malformed trajectory file names the file and the line.
+{ head -n 10 "$SRC/data/trajectories/A.csv"; echo "9,1,2"; } >"$TMP/short.csv"
+bad "short.csv:11" --set "trajectories={A: $TMP/short.csv}"
+
+expect_error 2 "No such file" "$UAMPC" run "$TMP/cfg/none.yaml"
+expect_error 2 "" "$UAMPC" run
+expect_error 2 "" "$UAMPC" run "$cfg" --no-such-flag
+expect_error 0 "" "$UAMPC" validate "$cfg"
+finish

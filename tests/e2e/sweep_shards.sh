@@ -1,0 +1,54 @@
+# The same table three ways: one run of the grid, scripts/sweep.sh one point at a time,
+# and three shards through GNU parallel merged by `uampc merge`. Also: interrupted runs.
+source "$(dirname "$0")/lib/common.bash" "$@"
+cfg=$(small_config)
+grid='sweep={trajectory: [A, C], controller.Q: [10000, 5000], human.scale: [1, 4]}'
+
+"$UAMPC" run "$cfg" --set "$grid" --out "$TMP/single" --quiet >/dev/null
+# sweep.sh: Q and q (and trajectories) one run each, with --set.
+sed "s|^trajectory: A|trajectory: A\nsweep: {trajectory: [A, C], controller.Q: [10000, 5000], human.scale: [1, 4]}|" \
+  "$cfg" >"$TMP/cfg/grid.yaml"
+UAMPC=$UAMPC bash "$SRC/scripts/sweep.sh" --config "$TMP/cfg/grid.yaml" --out "$TMP/sweep" \
+  --trajectories "A C" --Q "10000 5000" --q "1 4" >/dev/null
+cmp "$TMP/single/table.csv" "$TMP/sweep/table.csv" || fail "sweep.sh table differs from the single run"
+
+# Monte Carlo with several blocks per point, in 3 shards through GNU parallel.
+mc=(--set "$grid" --set trials=130 --set simulation.steps=40)
+head -n 42 "$SRC/data/trajectories/A.csv" >"$TMP/A40.csv"
+head -n 42 "$SRC/data/trajectories/C.csv" >"$TMP/C40.csv"
+mc+=(--set "trajectories={A: $TMP/A40.csv, C: $TMP/C40.csv}")
+"$UAMPC" run "$cfg" "${mc[@]}" --set output.trials=true --out "$TMP/mc" --quiet >/dev/null
+# Each shard a separate process; the arguments travel through a small wrapper script.
+{
+  echo '#!/usr/bin/env bash'
+  printf 'exec %q run %q' "$UAMPC" "$cfg"
+  printf ' %q' "${mc[@]}" --set output.trials=true --threads 1 --out "$TMP/sharded" --quiet
+  echo ' --shard "$1/3"'
+} >"$TMP/shard.sh"
+parallel --halt now,fail=1 -j 3 bash "$TMP/shard.sh" ::: 1 2 3 >/dev/null
+[ "$(ls "$TMP/sharded/shards" | wc -l)" -eq 3 ] || fail "expected 3 shard results"
+[ ! -e "$TMP/sharded/table.csv" ] || fail "a shard must not write the table"
+"$UAMPC" merge "$TMP/sharded" >/dev/null
+cmp "$TMP/mc/table.csv" "$TMP/sharded/table.csv" || fail "merged table differs from the single run"
+cmp "$TMP/mc/trials.csv" "$TMP/sharded/trials.csv" || fail "merged trials.csv differs from the single run"
+
+# Missing and foreign shards are refused.
+mkdir -p "$TMP/partial/shards"
+cp "$TMP/sharded/shards/shard-0001-of-0003.txt" "$TMP/sharded/shards/shard-0003-of-0003.txt" "$TMP/partial/shards/"
+expect_error 2 "missing shard(s) 2 of 3" "$UAMPC" merge "$TMP/partial"
+"$UAMPC" run "$cfg" "${mc[@]}" --set seed=99 --shard 2/3 --out "$TMP/other" --quiet >/dev/null
+cp "$TMP/other/shards/shard-0002-of-0003.txt" "$TMP/partial/shards/"
+expect_error 2 "different experiment" "$UAMPC" merge "$TMP/partial"
+
+# SIGINT: the run stops with status 1, and leaves neither a table nor temporary files.
+"$UAMPC" run "$cfg" --set "$grid" --trials 5000 --out "$TMP/int" --quiet >/dev/null 2>"$TMP/int.err" &
+pid=$!
+sleep 1
+kill -INT $pid
+status=0
+wait $pid || status=$?
+[ $status -eq 1 ] || fail "interrupted run exited $status, wanted 1"
+grep -q "interrupted" "$TMP/int.err" || fail "no 'interrupted' message: $(cat "$TMP/int.err")"
+[ ! -e "$TMP/int/table.csv" ] || fail "an interrupted run wrote a table"
+[ -z "$(find "$TMP" -name '.*.tmp.*')" ] || fail "temporary files left behind"
+finish
