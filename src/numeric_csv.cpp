@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <string_view>
 #include <system_error>
@@ -38,7 +39,13 @@ bool parse_double(std::string_view s, double& out) {
   // from_chars rejects a leading '+', which a hand-edited file may well contain.
   if (s.front() == '+' && s.size() > 1 && s[1] != '-') s.remove_prefix(1);
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
-  return ec == std::errc() && end == s.data() + s.size();
+  if (end != s.data() + s.size()) return false;
+  if (ec == std::errc::result_out_of_range) {
+    // Overflow becomes +-inf (rejected as not finite), underflow 0 or a subnormal.
+    out = std::strtod(std::string(s).c_str(), nullptr);
+    return true;
+  }
+  return ec == std::errc();
 }
 
 }  // namespace
