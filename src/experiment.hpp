@@ -83,12 +83,14 @@ struct Experiment {
 
 namespace uampc {
 
-// Default initial configuration: arm folded in front of the robot, tip 0.95 m ahead
-// at 0.84 m height with roll = pitch = yaw = 0 (lift + elbow + wrist flex sum to zero,
-// rolls and pan at zero), away from the straight-arm singularity.
+// Default initial configuration: the arm reaching forward and down, tip 0.96 m ahead at
+// 0.41 m height with roll = pitch = yaw = 0 (lift + elbow + wrist flex sum to zero, rolls
+// and pan at zero), elbow and wrist bent well away from the aligned-roll singularities.
+// Low on purpose: the paper's human drifts 400 mu_z = 0.84 m upwards in a run, and with
+// the gripper level (pitch 0) and the torso down the tip cannot rise above about 1.46 m.
 inline RobotState default_initial_state() {
   RobotState x;
-  x.theta << 0.0, 0.0, 0.6, 0.0, -1.5, 0.0, 0.9, 0.0;
+  x.theta << 0.0, 0.0, 0.3, 0.0, 0.7, 0.0, -1.0, 0.0;
   x.base.setZero();
   return x;
 }

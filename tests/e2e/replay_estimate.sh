@@ -13,7 +13,7 @@ rep=$(sed -n 2p "$TMP/replay/table.csv" | cut -d, -f5,6)
 [ "$gen" = "$rep" ] || fail "replay costs $rep differ from the generator's $gen"
 
 # A long human path with known mu and Sigma, made independently of uampc's sampler.
-python3 - "$TMP" <<'PY'
+/usr/bin/python3 - "$TMP" <<'PY'
 import sys, numpy as np
 out = sys.argv[1]
 rng = np.random.default_rng(5)
@@ -43,7 +43,7 @@ for name in rw off; do
   [ $name = off ] && process=offset
   "$UAMPC" estimate --nominal "$TMP/nominal_$name.csv" --human "$TMP/held_$name.csv" --process $process \
     --output "$TMP/est_$name.yaml" || fail "estimate ($process) failed"
-  python3 - "$TMP/est_$name.yaml" "$TMP/truth_$name.txt" $process <<'PY' || fail "estimate ($process) off"
+  /usr/bin/python3 - "$TMP/est_$name.yaml" "$TMP/truth_$name.txt" $process <<'PY' || fail "estimate ($process) off"
 import sys, numpy as np, re
 text = open(sys.argv[1]).read()
 truth = np.loadtxt(sys.argv[2])
