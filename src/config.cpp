@@ -70,7 +70,9 @@ std::string value_text(const YAML::Node& node) {
   if (node.IsNull()) return "null";
   if (node.IsScalar()) return node.Tag() == "!" ? fmt::format("'{}'", node.Scalar()) : node.Scalar();
   YAML::Emitter out;
-  out << YAML::Flow << node;
+  out.SetSeqFormat(YAML::Flow);
+  out.SetMapFormat(YAML::Flow);
+  out << node;
   return out.c_str();
 }
 
@@ -687,7 +689,14 @@ class Loader {
     try {
       return robots_.emplace(key, Robot::load(spec)).first->second;
     } catch (const Error& ex) {
+      // Point at the key the message is about when the file gives it.
+      const std::string what = ex.what();
       const char* at = r.given("robot.urdf") ? "robot.urdf" : "robot";
+      for (const char* k : {"robot.root", "robot.tip", "robot.locked"}) {
+        const bool about = what.find(k) != std::string::npos ||
+                           (std::string_view(k) == "robot.locked" && what.find("locked joint") != std::string::npos);
+        if (about && r.given(k)) at = k;
+      }
       throw usage_error("{}: robot: {}", r.where(at), ex.what());
     }
   }
@@ -702,9 +711,7 @@ class Loader {
       try {
         validate_weights(trial);
       } catch (const Error& ex) {
-        r.fail(key, r.get(key), "{} is not accepted: {} ({} must be {})", key, ex.what(), key,
-               std::string_view(key) == "controller.Q" ? "symmetric positive semidefinite"
-                                                       : "symmetric positive definite");
+        r.fail(key, r.get(key), "{}", ex.what());
       }
     }
   }
@@ -733,8 +740,8 @@ class Loader {
       validate_belief(b);
     } catch (const Error& ex) {
       const char* at = has_sd ? "human.stddev" : has_cov ? "human.covariance" : "human.scale";
-      r.fail(at, r.get(at), "human.scale * human.{} is not a valid covariance: {}",
-             has_sd ? "stddev^2" : "covariance", ex.what());
+      r.fail(at, r.get(at), "{}: {} (Sigma = human.scale * {})", at, ex.what(),
+             has_sd ? "diag(human.stddev^2)" : "human.covariance");
     }
     h.replay = r.path_at("human.replay");
     if (h.replay) {
@@ -839,8 +846,8 @@ class Loader {
       for (const auto& a : axes_) {
         if (a.key == key || is_under(key, a.key)) return "  # swept";
       }
-      if (r.command_line_origin(key)) return "  # --set";
       if (!r.given(key)) return "  # default";
+      if (r.command_line_origin(key)) return "  # --set";
       return "";
     };
     const auto line = [&](int indent, const std::string& key, const std::string& value) {
