@@ -1,0 +1,575 @@
+#!/usr/bin/env python3
+"""Figures of a `uampc run` output directory.
+
+    python3 scripts/figures.py OUT_DIR [--reference data/paper/table1.csv] [--out DIR]
+
+Reads OUT_DIR/table.csv (and comparison.csv, steps/, trials.csv, manifest.yaml when
+present) and writes PNG files:
+
+  fig3_<trajectory>.png  the paper's Fig. 3 for each trajectory: x, y, z of the end
+                         effector against time (nominal + human in blue, BHU in red,
+                         N-BHU in green, nominal r(t) dashed grey) and the per-step
+                         cost of both controllers. Drawn for the grid row with Q = 10000
+                         and q = 1 (the trajectory's first row when there is none), from
+                         OUT_DIR/steps/pointNNN_trial00000_{bhu,nbhu}.csv, which
+                         `uampc run` writes with `output.per_step: true`.
+  table1.png             Table I, ours beside the paper's: total cost per grid row, with
+                         95% confidence intervals when a row has more than one trial, and
+                         the ratio N-BHU / BHU.
+  distributions.png      when OUT_DIR/trials.csv exists (Monte Carlo runs with
+                         `output.trials: true`): the distribution of the total cost per
+                         grid point, BHU vs N-BHU, and of the paired difference
+                         N-BHU - BHU.
+
+Exit status: 0 on success, 2 when an input is missing or the command line is wrong,
+1 when an input is malformed. Only Debian's python3-matplotlib and python3-numpy are
+used; no display is needed.
+"""
+
+import argparse
+import csv
+import math
+import os
+import re
+import sys
+
+SYSTEM_PYTHON = "/usr/bin/python3"
+
+
+def _require_plotting():
+    """Re-runs under the system Python when the one running lacks matplotlib or numpy."""
+    from importlib.util import find_spec
+    absent = [m for m in ("numpy", "matplotlib") if find_spec(m) is None]
+    if not absent:
+        return
+    here = os.path.realpath(sys.executable or "")
+    if (os.path.exists(SYSTEM_PYTHON) and here != os.path.realpath(SYSTEM_PYTHON)
+            and not os.environ.get("UAMPC_FIGURES_REEXEC")):
+        os.environ["UAMPC_FIGURES_REEXEC"] = "1"
+        os.execv(SYSTEM_PYTHON, [SYSTEM_PYTHON] + sys.argv)
+    sys.exit(f"figures: error: {sys.executable} cannot import {', '.join(absent)}; install Debian's "
+             "python3-matplotlib and python3-numpy (scripts/setup.sh does)")
+
+
+_require_plotting()
+
+import numpy as np  # noqa: E402
+
+plt = None  # matplotlib.pyplot, imported once the inputs are known to be there
+Patch = None
+
+
+def _import_matplotlib():
+    global plt, Patch
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+    from matplotlib.patches import Patch as _Patch
+
+    plt, Patch = matplotlib.pyplot, _Patch
+
+
+BLUE, RED, GREEN, GREY = "#1f5fbf", "#d62728", "#2ca02c", "#808080"
+PAPER_RED, PAPER_GREEN = "#f4a6a6", "#a8dca8"
+FIG3_Q, FIG3_Q_SCALE = 10000.0, 1.0
+
+
+class InputError(Exception):
+    """An input is missing (exit 2) or malformed (exit 1)."""
+
+    def __init__(self, message, status=1):
+        super().__init__(message)
+        self.status = status
+
+
+def missing(message):
+    return InputError(message, status=2)
+
+
+# ---------------------------------------------------------------------------- reading
+
+
+def number(text):
+    """The float in a CSV cell; NaN for an empty cell or text that is not a number."""
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def read_csv(path, required=()):
+    """(header, rows as dicts) of a CSV file; checks that the required columns exist."""
+    if not os.path.isfile(path):
+        raise missing(f"{path}: no such file")
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        try:
+            header = next(reader)
+        except StopIteration:
+            raise InputError(f"{path}: empty file (expected a CSV header)")
+        absent = [c for c in required if c not in header]
+        if absent:
+            raise InputError(f"{path}:1: missing column(s) {', '.join(absent)} in header "
+                             f"'{','.join(header)}'")
+        rows = []
+        for n, cells in enumerate(reader, start=2):
+            if not cells:
+                continue
+            if len(cells) != len(header):
+                raise InputError(f"{path}:{n}: {len(cells)} fields, the header has {len(header)}")
+            rows.append(dict(zip(header, cells)))
+    return header, rows
+
+
+def read_table(out_dir):
+    """Grid rows of OUT/table.csv in grid order (row i = grid point i)."""
+    path = os.path.join(out_dir, "table.csv")
+    if not os.path.isfile(path):
+        raise missing(f"{path}: no such file; is {out_dir} the output directory of `uampc run`?")
+    header, rows = read_csv(path, required=("trajectory", "Q", "q", "trials", "bhu", "nbhu"))
+    if not rows:
+        raise InputError(f"{path}: no grid rows")
+    extra = header[3:header.index("trials")]  # sweep axes other than trajectory, Q, q
+    table = []
+    for i, r in enumerate(rows):
+        table.append({
+            "point": i,
+            "trajectory": r["trajectory"],
+            "Q": r["Q"],
+            "q": r["q"],
+            "Qv": number(r["Q"]),
+            "qv": number(r["q"]),
+            "extra": [(k, r[k]) for k in extra],
+            "trials": int(number(r["trials"])) if not math.isnan(number(r["trials"])) else 0,
+            "bhu": number(r["bhu"]),
+            "nbhu": number(r["nbhu"]),
+            "bhu_ci": (number(r.get("bhu_ci95_lo")), number(r.get("bhu_ci95_hi"))),
+            "nbhu_ci": (number(r.get("nbhu_ci95_lo")), number(r.get("nbhu_ci95_hi"))),
+            "tau": number(r.get("simulation.tau")),
+        })
+    return table
+
+
+def read_paper(out_dir, reference, table):
+    """Paper values (bhu, nbhu) per grid row, NaN where unknown, and where they came from."""
+    if reference:
+        _, rows = read_csv(reference, required=("trajectory", "Q", "q", "bhu", "nbhu"))
+        ref = {}
+        for r in rows:
+            ref[(r["trajectory"], number(r["Q"]), number(r["q"]))] = (number(r["bhu"]), number(r["nbhu"]))
+        values = [ref.get((t["trajectory"], t["Qv"], t["qv"]), (math.nan, math.nan)) for t in table]
+        return values, reference
+    path = os.path.join(out_dir, "comparison.csv")
+    if not os.path.isfile(path):
+        return [(math.nan, math.nan)] * len(table), None
+    _, rows = read_csv(path, required=("trajectory", "Q", "q", "paper_bhu", "paper_nbhu"))
+    if len(rows) != len(table):
+        raise InputError(f"{path}: {len(rows)} rows, table.csv has {len(table)}")
+    for n, (r, t) in enumerate(zip(rows, table), start=2):
+        if (r["trajectory"], r["Q"], r["q"]) != (t["trajectory"], t["Q"], t["q"]):
+            raise InputError(f"{path}:{n}: row {r['trajectory']},{r['Q']},{r['q']} does not match "
+                             f"table.csv row {t['trajectory']},{t['Q']},{t['q']}")
+    return [(number(r["paper_bhu"]), number(r["paper_nbhu"])) for r in rows], path
+
+
+def manifest_tau(out_dir):
+    """simulation.tau from OUT/manifest.yaml (its resolved config), or None."""
+    path = os.path.join(out_dir, "manifest.yaml")
+    try:
+        with open(path) as f:
+            text = f.read()
+    except OSError:
+        return None
+    # The resolved config is a literal block: "simulation:" then an indented "tau: X".
+    m = re.search(r"^(\s*)simulation:\s*\n(?:\1\s+.*\n)*?\1\s+tau:\s*([-+0-9.eE]+)", text, re.M)
+    if not m:
+        m = re.search(r"simulation\.tau:\s*([-+0-9.eE]+)", text)
+        value = m.group(1) if m else None
+    else:
+        value = m.group(2)
+    tau = number(value)
+    return tau if math.isfinite(tau) and tau > 0 else None
+
+
+STEP_COLUMNS = ("t", "x", "y", "z", "nominal_x", "nominal_y", "nominal_z", "ref_x", "ref_y", "ref_z",
+                "stage_cost")
+
+
+def read_steps(path):
+    """Columns of a per-step CSV as numpy arrays."""
+    header, rows = read_csv(path, required=STEP_COLUMNS)
+    if not rows:
+        raise InputError(f"{path}: no steps")
+    data = {}
+    for c in header:
+        data[c] = np.array([number(r[c]) for r in rows])
+    return data
+
+
+def read_trials(path, n_points):
+    """Per grid point: arrays of bhu, nbhu, diff of every trial."""
+    per = [([], [], []) for _ in range(n_points)]
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if header is None:
+            raise InputError(f"{path}: empty file (expected a CSV header)")
+        try:
+            ip, ib, inb = header.index("point"), header.index("bhu"), header.index("nbhu")
+        except ValueError:
+            raise InputError(f"{path}:1: header '{','.join(header)}' lacks point, bhu or nbhu")
+        for n, cells in enumerate(reader, start=2):
+            if not cells:
+                continue
+            if len(cells) != len(header):
+                raise InputError(f"{path}:{n}: {len(cells)} fields, the header has {len(header)}")
+            try:
+                p = int(cells[ip])
+            except ValueError:
+                raise InputError(f"{path}:{n}: point '{cells[ip]}' is not an integer")
+            if not 0 <= p < n_points:
+                raise InputError(f"{path}:{n}: point {p} is outside the table's {n_points} grid points")
+            b, nb = number(cells[ib]), number(cells[inb])
+            per[p][0].append(b)
+            per[p][1].append(nb)
+            per[p][2].append(nb - b)
+    return [tuple(np.array(v) for v in lists) for lists in per]
+
+
+# ---------------------------------------------------------------------------- writing
+
+
+def save(fig, path, written):
+    """Writes the figure under a temporary name and renames it into place."""
+    tmp = os.path.join(os.path.dirname(path) or ".", f".{os.path.basename(path)}.tmp.{os.getpid()}")
+    try:
+        fig.savefig(tmp, format="png", dpi=120)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    written.append(path)
+
+
+def safe_name(text):
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", text) or "_"
+
+
+def row_label(t, sep="\n"):
+    parts = [t["trajectory"], f"Q={t['Q']}", f"q={t['q']}"] + [f"{k}={v}" for k, v in t["extra"]]
+    return sep.join(parts)
+
+
+def weight_text(t):
+    return f"{t['Q']}·I6" if math.isfinite(t["Qv"]) else t["Q"]
+
+
+# ---------------------------------------------------------------------------- Fig. 3
+
+
+def fig3_rows(table):
+    """Per trajectory (in grid order): the row with Q = 10000 and q = 1, else its first row."""
+    chosen = {}
+    for t in table:
+        name = t["trajectory"]
+        if name not in chosen:
+            chosen[name] = t
+        elif not (chosen[name]["Qv"] == FIG3_Q and chosen[name]["qv"] == FIG3_Q_SCALE) and \
+                t["Qv"] == FIG3_Q and t["qv"] == FIG3_Q_SCALE:
+            chosen[name] = t
+    return list(chosen.values())
+
+
+def steps_files(out_dir, point):
+    stem = os.path.join(out_dir, "steps", f"point{point:03d}_trial00000")
+    return stem + "_bhu.csv", stem + "_nbhu.csv"
+
+
+def check_steps(out_dir, rows):
+    for t in rows:
+        for path in steps_files(out_dir, t["point"]):
+            if not os.path.isfile(path):
+                raise missing(
+                    f"{path}: no such file; Fig. 3 needs the per-step output of grid point "
+                    f"{t['point']} ({row_label(t, ', ')}): rerun `uampc run` with "
+                    f"`output.per_step: true` in the config (or --set output.per_step=true), "
+                    f"or pass --figures without fig3")
+
+
+def draw_fig3(out_dir, dest, t, tau, written):
+    bhu_path, nbhu_path = steps_files(out_dir, t["point"])
+    bhu, nbhu = read_steps(bhu_path), read_steps(nbhu_path)
+    if len(bhu["t"]) != len(nbhu["t"]) or not np.array_equal(bhu["t"], nbhu["t"]):
+        raise InputError(f"{bhu_path} and {nbhu_path} cover different steps")
+    time = bhu["t"] * tau
+
+    fig, axes = plt.subplots(4, 1, figsize=(11, 12), sharex=True,
+                             gridspec_kw={"height_ratios": [1, 1, 1, 1.1]})
+    for ax, c in zip(axes, "xyz"):
+        ax.plot(time, bhu[f"nominal_{c}"], color=GREY, lw=0.9, ls="--", label="nominal r(t)")
+        ax.plot(time, bhu[f"ref_{c}"], color=BLUE, lw=0, marker="o", ms=3.2, alpha=0.55,
+                label="nominal + human r(t) + D h(t)")
+        ax.plot(time, nbhu[c], color=GREEN, lw=1.8, marker=".", ms=3.5, label="N-BHU")
+        ax.plot(time, bhu[c], color=RED, lw=1.0, marker=".", ms=2.5, label="BHU")
+        ax.set_ylabel(f"{c} (m)")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8, ncol=2, framealpha=0.85)
+
+    ax = axes[3]
+    total_b, total_n = np.nansum(bhu["stage_cost"]), np.nansum(nbhu["stage_cost"])
+    ax.plot(time, nbhu["stage_cost"], color=GREEN, lw=1.0, label=f"N-BHU (total {total_n:.1f})")
+    ax.plot(time, bhu["stage_cost"], color=RED, lw=1.0, label=f"BHU (total {total_b:.1f})")
+    positive = np.concatenate([bhu["stage_cost"], nbhu["stage_cost"]])
+    positive = positive[np.isfinite(positive) & (positive > 0)]
+    if positive.size and positive.max() / max(positive.min(), 1e-300) > 1e3:
+        ax.set_yscale("log")
+    ax.set_ylabel("stage cost e'Qe + u'Ru")
+    ax.set_xlabel("time t·τ (s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+    fig.suptitle(f"Tracking and cost, trajectory {t['trajectory']}: Q = {weight_text(t)}, "
+                 f"q = {t['q']}" + "".join(f", {k} = {v}" for k, v in t["extra"])
+                 + f", τ = {tau:g} s (grid point {t['point']}, trial 0)", fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    save(fig, os.path.join(dest, f"fig3_{safe_name(t['trajectory'])}.png"), written)
+
+
+# ---------------------------------------------------------------------------- Table I
+
+
+def ci_errors(means, cis):
+    """Asymmetric error bars (2 x n) from 95% CIs; zero where the CI is undefined."""
+    err = np.zeros((2, len(means)))
+    for i, (m, (lo, hi)) in enumerate(zip(means, cis)):
+        if math.isfinite(lo) and math.isfinite(hi) and math.isfinite(m):
+            err[0, i], err[1, i] = max(m - lo, 0.0), max(hi - m, 0.0)
+    return err
+
+
+def draw_table1(dest, table, paper, paper_source, written):
+    n = len(table)
+    x = np.arange(n)
+    ours_b = np.array([t["bhu"] for t in table])
+    ours_n = np.array([t["nbhu"] for t in table])
+    pap_b = np.array([p[0] for p in paper])
+    pap_n = np.array([p[1] for p in paper])
+    have_paper = bool(np.isfinite(pap_b).any() or np.isfinite(pap_n).any())
+    with_ci = any(t["trials"] > 1 for t in table)
+
+    fig, (ax, axr) = plt.subplots(2, 1, figsize=(max(10, 0.75 * n + 3), 9.5), sharex=True,
+                                  gridspec_kw={"height_ratios": [2.2, 1]})
+    width = 0.2 if have_paper else 0.36
+    offsets = [-1.5, -0.5, 0.5, 1.5] if have_paper else [-0.5, 0.5]
+    kw = dict(capsize=2, error_kw={"lw": 0.8})
+    trials_note = ""
+    if with_ci:
+        counts = sorted({t["trials"] for t in table})
+        trials_note = f", mean of {counts[0]} trials" if len(counts) == 1 else ", mean over trials"
+        ax.bar(x + offsets[0] * width, ours_b, width, color=RED,
+               yerr=ci_errors(ours_b, [t["bhu_ci"] for t in table]), label="ours BHU (95% CI)", **kw)
+        ax.bar(x + offsets[1] * width, ours_n, width, color=GREEN,
+               yerr=ci_errors(ours_n, [t["nbhu_ci"] for t in table]), label="ours N-BHU (95% CI)", **kw)
+    else:
+        ax.bar(x + offsets[0] * width, ours_b, width, color=RED, label="ours BHU")
+        ax.bar(x + offsets[1] * width, ours_n, width, color=GREEN, label="ours N-BHU")
+    if have_paper:
+        ax.bar(x + offsets[2] * width, pap_b, width, color=PAPER_RED, edgecolor=RED, hatch="//",
+               label="paper BHU")
+        ax.bar(x + offsets[3] * width, pap_n, width, color=PAPER_GREEN, edgecolor=GREEN, hatch="//",
+               label="paper N-BHU")
+    values = np.concatenate([ours_b, ours_n, pap_b, pap_n])
+    values = values[np.isfinite(values) & (values > 0)]
+    log = bool(values.size) and values.max() / values.min() > 50.0
+    if log:  # ours and the paper's differ by orders of magnitude: keep both readable
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=values.min() / 2.0, top=values.max() * 3.0)
+    ax.set_ylabel("total cost $C_{total}$" + (" (log scale)" if log else ""))
+    ax.set_title("Table I: total cost over T steps, ours" + trials_note
+                 + (" beside the paper's" if have_paper else " (no paper values available)"))
+    ax.legend(fontsize=9, ncol=2)
+    ax.grid(True, axis="y", alpha=0.3)
+
+    ratio_ours = ours_n / ours_b
+    ratio_paper = pap_n / pap_b
+    rw = 0.36 if have_paper else 0.5
+    axr.bar(x - (rw / 2 if have_paper else 0), ratio_ours, rw, color="#555555", label="ours")
+    if have_paper:
+        axr.bar(x + rw / 2, ratio_paper, rw, color="#bbbbbb", edgecolor="#555555", hatch="//",
+                label="paper")
+    axr.axhline(1.0, color="black", lw=0.8)
+    axr.set_ylabel("ratio N-BHU / BHU")
+    axr.set_title("N-BHU / BHU (above 1: BHU costs less)", fontsize=10)
+    axr.legend(fontsize=9)
+    axr.grid(True, axis="y", alpha=0.3)
+    axr.set_xticks(x)
+    axr.set_xticklabels([row_label(t) for t in table], fontsize=8)
+    axr.set_xlabel("grid row (trajectory, Q, q)")
+    for a in (ax, axr):
+        for i in range(1, n):
+            if table[i]["trajectory"] != table[i - 1]["trajectory"]:
+                a.axvline(i - 0.5, color="black", lw=0.6, alpha=0.5)
+    if paper_source:
+        fig.text(0.01, 0.005, f"paper values: {paper_source}", fontsize=7, color="#555555")
+    fig.tight_layout(rect=(0, 0.015, 1, 1))
+    save(fig, os.path.join(dest, "table1.png"), written)
+
+
+# ---------------------------------------------------------------------------- distributions
+
+
+def draw_distributions(dest, table, trials, written):
+    n = len(table)
+    x = np.arange(n)
+    fig, (ax, axd) = plt.subplots(2, 1, figsize=(max(10, 0.75 * n + 3), 10), sharex=True)
+
+    def boxes(a, data, positions, color, width):
+        data = [d[np.isfinite(d)] if d.size else np.array([math.nan]) for d in data]
+        bp = a.boxplot(data, positions=positions, widths=width, patch_artist=True, showfliers=True,
+                       flierprops={"marker": ".", "markersize": 2, "alpha": 0.4,
+                                   "markeredgecolor": color},
+                       medianprops={"color": "black"}, manage_ticks=False)
+        for b in bp["boxes"]:
+            b.set_facecolor(color)
+            b.set_alpha(0.75)
+        return bp
+
+    counts = [len(tr[0]) for tr in trials]
+    boxes(ax, [tr[0] for tr in trials], x - 0.2, RED, 0.35)
+    boxes(ax, [tr[1] for tr in trials], x + 0.2, GREEN, 0.35)
+    ax.plot(x - 0.2, [np.mean(tr[0]) if tr[0].size else math.nan for tr in trials], "wD",
+            mec="black", ms=4, ls="none")
+    ax.plot(x + 0.2, [np.mean(tr[1]) if tr[1].size else math.nan for tr in trials], "wD",
+            mec="black", ms=4, ls="none", label="mean")
+    costs = np.concatenate([np.concatenate([tr[0], tr[1]]) for tr in trials])
+    costs = costs[np.isfinite(costs) & (costs > 0)]
+    log = bool(costs.size) and costs.max() / costs.min() > 50.0
+    if log:  # heavy tails or a wide grid: quartiles stay visible
+        ax.set_yscale("log")
+    ax.set_ylabel("total cost $C_{total}$" + (" (log scale)" if log else ""))
+    lo, hi = min(counts), max(counts)
+    ax.set_title(f"Total cost per grid point over {lo if lo == hi else f'{lo}-{hi}'} trials "
+                 "(box: quartiles, whiskers: 1.5 IQR)")
+    handles = [Patch(color=RED, alpha=0.75, label="BHU"), Patch(color=GREEN, alpha=0.75, label="N-BHU")]
+    handles += ax.get_legend_handles_labels()[0]
+    ax.legend(handles=handles, fontsize=9)
+    ax.grid(True, axis="y", alpha=0.3)
+
+    diffs = [tr[2] for tr in trials]
+    boxes(axd, diffs, x, "#8c6bb1", 0.5)
+    axd.plot(x, [np.mean(d) if d.size else math.nan for d in diffs], "wD", mec="black", ms=4,
+             ls="none", label="mean")
+    axd.axhline(0.0, color="black", lw=0.9)
+    finite = [d[np.isfinite(d)] for d in diffs]
+    spreads = [np.subtract(*np.percentile(d, [75, 25])) for d in finite if d.size > 1]
+    spreads = [v for v in spreads if v > 0]
+    every = np.concatenate(finite) if finite else np.array([])
+    symlog = False
+    if spreads and every.size:
+        scale = float(np.median(spreads))
+        if np.abs(every).max() > 30.0 * scale:  # outliers would flatten the boxes
+            axd.set_yscale("symlog", linthresh=scale)
+            symlog = True
+    top = axd.get_ylim()[1]
+    for i, d in enumerate(diffs):
+        if d.size:
+            axd.annotate(f"{100.0 * np.mean(d > 0):.0f}%", (i, 1.0), xycoords=("data", "axes fraction"),
+                         xytext=(0, -2), textcoords="offset points", ha="center", va="top", fontsize=7)
+    axd.set_ylim(top=top)
+    axd.set_ylabel("paired difference N-BHU − BHU" + (" (symlog scale)" if symlog else ""))
+    axd.set_title("Paired difference per grid point (same human in both; above 0: BHU wins; "
+                  "% = share of trials BHU wins)", fontsize=10)
+    axd.legend(fontsize=9, loc="lower right")
+    axd.grid(True, axis="y", alpha=0.3)
+    axd.set_xticks(x)
+    axd.set_xticklabels([row_label(t) for t in table], fontsize=8)
+    axd.set_xlabel("grid point (trajectory, Q, q)")
+    for a in (ax, axd):
+        for i in range(1, n):
+            if table[i]["trajectory"] != table[i - 1]["trajectory"]:
+                a.axvline(i - 0.5, color="black", lw=0.6, alpha=0.5)
+    fig.tight_layout()
+    save(fig, os.path.join(dest, "distributions.png"), written)
+
+
+# ---------------------------------------------------------------------------- main
+
+FIGURES = ("fig3", "table1", "distributions")
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(
+        prog="figures.py",
+        description="Draw the figures of a `uampc run` output directory (PNG files).")
+    p.add_argument("out_dir", metavar="OUT_DIR", help="the directory `uampc run` wrote")
+    p.add_argument("--reference", metavar="CSV",
+                   help="the paper's table (trajectory,Q,q,bhu,nbhu), e.g. data/paper/table1.csv; "
+                        "default: the paper columns of OUT_DIR/comparison.csv")
+    p.add_argument("--out", metavar="DIR", help="where to write the PNG files (default: OUT_DIR)")
+    p.add_argument("--tau", type=float, metavar="SECONDS",
+                   help="time step for the time axis (default: simulation.tau of "
+                        "OUT_DIR/manifest.yaml, else 0.1)")
+    p.add_argument("--figures", default=",".join(FIGURES), metavar="LIST",
+                   help=f"comma-separated subset of {','.join(FIGURES)} (default: all; "
+                        "distributions only when trials.csv exists)")
+    a = p.parse_args(argv)
+    a.figures = [f.strip() for f in a.figures.split(",") if f.strip()]
+    unknown = [f for f in a.figures if f not in FIGURES]
+    if unknown:
+        p.error(f"unknown figure(s) {', '.join(unknown)}; choose from {', '.join(FIGURES)}")
+    if a.tau is not None and not (math.isfinite(a.tau) and a.tau > 0):
+        p.error("--tau must be a positive number of seconds")
+    return a
+
+
+def main(argv):
+    a = parse_args(argv)
+    if not os.path.isdir(a.out_dir):
+        raise missing(f"{a.out_dir}: no such directory (the output directory of `uampc run`)")
+    dest = a.out or a.out_dir
+    table = read_table(a.out_dir)
+
+    # Check every input before drawing, so a missing file leaves no partial set behind.
+    rows3 = fig3_rows(table) if "fig3" in a.figures else []
+    check_steps(a.out_dir, rows3)
+    paper, paper_source = ([], None)
+    if "table1" in a.figures:
+        paper, paper_source = read_paper(a.out_dir, a.reference, table)
+    trials_path = os.path.join(a.out_dir, "trials.csv")
+    trials = None
+    if "distributions" in a.figures and os.path.isfile(trials_path):
+        trials = read_trials(trials_path, len(table))
+    elif "distributions" in a.figures and a.figures != list(FIGURES):
+        raise missing(f"{trials_path}: no such file; the distributions need per-trial output: "
+                      f"rerun `uampc run` with `output.trials: true` (and trials > 1)")
+
+    os.makedirs(dest, exist_ok=True)
+    _import_matplotlib()
+    written = []
+    tau_default = a.tau or manifest_tau(a.out_dir) or 0.1
+    for t in rows3:
+        tau = a.tau or (t["tau"] if math.isfinite(t["tau"]) and t["tau"] > 0 else tau_default)
+        draw_fig3(a.out_dir, dest, t, tau, written)
+    if "table1" in a.figures:
+        if paper_source is None:
+            print(f"figures: note: no paper values ({os.path.join(a.out_dir, 'comparison.csv')} "
+                  "is absent and no --reference given); table1.png shows ours only", file=sys.stderr)
+        draw_table1(dest, table, paper, paper_source, written)
+    if trials is not None:
+        draw_distributions(dest, table, trials, written)
+    for path in written:
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except InputError as e:
+        print(f"figures: error: {e}", file=sys.stderr)
+        sys.exit(e.status)
+    except OSError as e:
+        print(f"figures: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        sys.exit(1)
