@@ -74,16 +74,38 @@ class Robot {
   RobotState step(const RobotState& x, const Vec9& u, double tau) const;
 
  private:
-  struct Segment {  // fixed transform from the previous joint frame, then a joint
-    Eigen::Isometry3d origin;
-    Vec3 axis;
+  // One actuated joint of the chain: the fixed transform from the previous joint's
+  // moving frame (fixed and locked joints folded in), then the joint's own motion.
+  // Axes along a frame axis get a cheap two-column update instead of a 3x3 product.
+  enum class Axis : unsigned char { x, y, z, general };
+  struct Segment {
+    Mat3 rotation = Mat3::Identity();  // origin rotation (parent -> joint frame)
+    Vec3 translation = Vec3::Zero();   // origin translation, in the parent frame
+    Vec3 axis = Vec3::UnitZ();         // unit joint axis in the joint frame
+    Axis axis_kind = Axis::z;
+    double axis_sign = 1.0;            // +-1 when axis_kind is x, y or z
+    bool rotation_identity = true;
     bool prismatic = false;
   };
+  // Frames of one evaluation, in the world: the tip and each joint's point and axis.
+  struct Frames {
+    Mat3 tip_rotation;
+    Vec3 tip_position;
+    std::array<Vec3, kArm> joint_position;
+    std::array<Vec3, kArm> joint_axis;
+  };
+  void forward(const RobotState& x, Frames& f) const;
+
   RobotSpec spec_;
   std::array<JointInfo, kArm> joints_{};
   std::array<Segment, kArm> segments_{};
-  Eigen::Isometry3d tip_offset_ = Eigen::Isometry3d::Identity();  // after the last joint
+  Mat3 tip_rotation_ = Mat3::Identity();     // after the last joint
+  Vec3 tip_translation_ = Vec3::Zero();
+  bool tip_rotation_identity_ = true;
 };
+
+// URDF RPY angles of a rotation, R = Rz(yaw) Ry(pitch) Rx(roll); roll and yaw in (-pi, pi].
+Vec3 rotation_to_rpy(const Mat3& r);
 
 // a - b with the orientation rows wrapped to (-pi, pi].
 Vec6 pose_difference(const Vec6& a, const Vec6& b);

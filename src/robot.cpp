@@ -1,0 +1,476 @@
+// The robot model: a URDF chain folded into seven joint segments at load time, so
+// that forward kinematics and the Jacobian are one pass over fixed-size data.
+#include "robot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <numbers>
+#include <sstream>
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include "error.hpp"
+
+namespace uampc {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// urdfdom reports through console_bridge, several lines per problem on stderr. While
+// parsing, keep its first error instead so the user sees one line naming the problem.
+class ParserLog : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR && first_error.empty()) first_error = text;
+  }
+  std::string first_error;
+};
+
+std::string one_line(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  std::replace(s.begin(), s.end(), '\r', ' ');
+  const auto first = s.find_first_not_of(" \t");
+  const auto last = s.find_last_not_of(" \t");
+  return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// ", did you mean 'x'?" for the closest name, when one is reasonably close.
+std::string suggestion(const std::string& wanted, const std::vector<std::string>& names) {
+  std::string best;
+  std::size_t best_distance = std::numeric_limits<std::size_t>::max();
+  for (const auto& n : names) {
+    const std::size_t d = edit_distance(wanted, n);
+    if (d < best_distance) best_distance = d, best = n;
+  }
+  if (best.empty() || best_distance > std::max<std::size_t>(3, wanted.size() / 2)) return "";
+  return fmt::format(" (did you mean '{}'?)", best);
+}
+
+const char* joint_type_name(int type) {
+  switch (type) {
+    case urdf::Joint::REVOLUTE: return "revolute";
+    case urdf::Joint::CONTINUOUS: return "continuous";
+    case urdf::Joint::PRISMATIC: return "prismatic";
+    case urdf::Joint::FLOATING: return "floating";
+    case urdf::Joint::PLANAR: return "planar";
+    case urdf::Joint::FIXED: return "fixed";
+    default: return "unknown";
+  }
+}
+
+// A rigid transform as a rotation and a translation: cheaper to compose than an
+// Isometry3d and enough for folding fixed parts of the chain.
+struct Rigid {
+  Mat3 r = Mat3::Identity();
+  Vec3 p = Vec3::Zero();
+  void then(const Mat3& r2, const Vec3& p2) {  // *this = *this * (r2, p2)
+    p += r * p2;
+    r = r * r2;
+  }
+};
+
+Mat3 to_matrix(const urdf::Rotation& q) {
+  return Eigen::Quaterniond(q.w, q.x, q.y, q.z).toRotationMatrix();
+}
+
+// R * Rot(axis, angle) for an axis along x, y or z: only two columns change.
+inline void rotate_columns(Mat3& r, int a, int b, double c, double s) {
+  const Vec3 ca = r.col(a);
+  const Vec3 cb = r.col(b);
+  r.col(a) = c * ca + s * cb;
+  r.col(b) = c * cb - s * ca;
+}
+
+}  // namespace
+
+const char* to_string(BaseModel m) {
+  switch (m) {
+    case BaseModel::differential_drive: return "differential_drive";
+    case BaseModel::unicycle: return "unicycle";
+    case BaseModel::heading_only: return "heading_only";
+  }
+  return "unknown";
+}
+
+BaseModel parse_base_model(const std::string& name) {
+  for (BaseModel m : {BaseModel::differential_drive, BaseModel::unicycle, BaseModel::heading_only}) {
+    if (name == to_string(m)) return m;
+  }
+  throw usage_error("unknown base model '{}': expected differential_drive, unicycle or heading_only",
+                    name);
+}
+
+Robot Robot::load(const RobotSpec& spec) {
+  const std::string file = spec.urdf.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(spec.urdf, ec)) {
+    throw usage_error("{}: robot URDF file does not exist", file);
+  }
+  if (!std::filesystem::is_regular_file(spec.urdf, ec)) {
+    throw usage_error("{}: robot URDF is not a regular file", file);
+  }
+  std::ifstream in(spec.urdf, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw usage_error("{}: cannot read the robot URDF", file);
+
+  urdf::ModelInterfaceSharedPtr model;
+  {
+    // console_bridge's handler is global state: one parse at a time.
+    static std::mutex parse_mutex;
+    std::lock_guard<std::mutex> lock(parse_mutex);
+    ParserLog log;
+    console_bridge::OutputHandler* previous = console_bridge::getOutputHandler();
+    console_bridge::useOutputHandler(&log);
+    try {
+      model = urdf::parseURDF(text.str());
+    } catch (const std::exception& e) {
+      if (log.first_error.empty()) log.first_error = e.what();
+      model.reset();
+    }
+    console_bridge::useOutputHandler(previous);
+    if (!model) {
+      const std::string why = one_line(log.first_error);
+      throw usage_error("{}: malformed URDF: {}", file, why.empty() ? "the parser rejected it" : why);
+    }
+  }
+
+  if (!(spec.track_width > 0.0) || !std::isfinite(spec.track_width)) {
+    throw usage_error("{}: robot.track_width must be a finite number > 0 (metres), got {}", file,
+                      spec.track_width);
+  }
+
+  std::vector<std::string> link_names, joint_names;
+  for (const auto& [name, link] : model->links_) link_names.push_back(name);
+  for (const auto& [name, joint] : model->joints_) joint_names.push_back(name);
+  if (!model->getLink(spec.root)) {
+    throw usage_error("{}: robot.root '{}' is not a link of the URDF{}", file, spec.root,
+                      suggestion(spec.root, link_names));
+  }
+  if (!model->getLink(spec.tip)) {
+    throw usage_error("{}: robot.tip '{}' is not a link of the URDF{}", file, spec.tip,
+                      suggestion(spec.tip, link_names));
+  }
+
+  // The chain, walked up from the tip and then reversed into root -> tip order.
+  std::vector<urdf::JointConstSharedPtr> chain;
+  for (auto link = model->getLink(spec.tip); link->name != spec.root;) {
+    const auto joint = link->parent_joint;
+    if (!joint) {
+      throw usage_error("{}: robot.tip '{}' is not below robot.root '{}' in the URDF tree", file,
+                        spec.tip, spec.root);
+    }
+    chain.push_back(joint);
+    link = model->getLink(joint->parent_link_name);
+  }
+  std::reverse(chain.begin(), chain.end());
+
+  // Locked joints: each must be a movable joint of this chain, locked within its limits.
+  for (std::size_t i = 0; i < spec.locked.size(); ++i) {
+    const LockedJoint& l = spec.locked[i];
+    const auto joint = model->getJoint(l.name);
+    if (!joint) {
+      throw usage_error("{}: locked joint '{}' is not a joint of the URDF{}", file, l.name,
+                        suggestion(l.name, joint_names));
+    }
+    if (std::none_of(chain.begin(), chain.end(), [&](const auto& j) { return j->name == l.name; })) {
+      throw usage_error("{}: locked joint '{}' is not on the chain {} -> {}", file, l.name, spec.root,
+                        spec.tip);
+    }
+    for (std::size_t k = 0; k < i; ++k) {
+      if (spec.locked[k].name == l.name) {
+        throw usage_error("{}: joint '{}' is locked twice", file, l.name);
+      }
+    }
+    if (!std::isfinite(l.value)) {
+      throw usage_error("{}: locked joint '{}' needs a finite value, got {}", file, l.name, l.value);
+    }
+    const int type = joint->type;
+    if (type != urdf::Joint::REVOLUTE && type != urdf::Joint::CONTINUOUS &&
+        type != urdf::Joint::PRISMATIC) {
+      throw usage_error("{}: locked joint '{}' is {}: only revolute, continuous and prismatic joints "
+                        "can be locked",
+                        file, l.name, joint_type_name(type));
+    }
+    if (type != urdf::Joint::CONTINUOUS && joint->limits &&
+        (l.value < joint->limits->lower || l.value > joint->limits->upper)) {
+      throw usage_error("{}: locked joint '{}' value {} is outside its limits [{}, {}]", file, l.name,
+                        l.value, joint->limits->lower, joint->limits->upper);
+    }
+  }
+  auto locked_value = [&](const std::string& name) -> const LockedJoint* {
+    for (const auto& l : spec.locked) {
+      if (l.name == name) return &l;
+    }
+    return nullptr;
+  };
+
+  // Actuated joints must be exactly kArm; count and name them before building.
+  std::vector<std::string> actuated;
+  for (const auto& j : chain) {
+    if (j->type == urdf::Joint::FIXED || locked_value(j->name)) continue;
+    if (j->type != urdf::Joint::REVOLUTE && j->type != urdf::Joint::CONTINUOUS &&
+        j->type != urdf::Joint::PRISMATIC) {
+      throw usage_error("{}: joint '{}' on the chain {} -> {} is {}: only revolute, continuous, "
+                        "prismatic and fixed joints are supported",
+                        file, j->name, spec.root, spec.tip, joint_type_name(j->type));
+    }
+    actuated.push_back(j->name);
+  }
+  if (actuated.size() != static_cast<std::size_t>(kArm)) {
+    throw usage_error("{}: the chain {} -> {} has {} actuated joints ({}); exactly {} are needed "
+                      "(lock the others with robot.locked)",
+                      file, spec.root, spec.tip, actuated.size(),
+                      actuated.empty() ? std::string("none") : fmt::format("{}", fmt::join(actuated, ", ")),
+                      kArm);
+  }
+
+  Robot robot;
+  robot.spec_ = spec;
+  Rigid pending;  // fixed and locked motion since the last actuated joint
+  int n = 0;
+  for (const auto& j : chain) {
+    const auto& o = j->parent_to_joint_origin_transform;
+    pending.then(to_matrix(o.rotation), Vec3(o.position.x, o.position.y, o.position.z));
+    if (j->type == urdf::Joint::FIXED) continue;
+
+    Vec3 axis(j->axis.x, j->axis.y, j->axis.z);
+    if (!(axis.norm() > 0.0)) throw usage_error("{}: joint '{}' has a zero axis", file, j->name);
+    axis.normalize();
+    const bool prismatic = j->type == urdf::Joint::PRISMATIC;
+
+    if (const LockedJoint* l = locked_value(j->name)) {
+      if (prismatic) {
+        pending.then(Mat3::Identity(), l->value * axis);
+      } else {
+        pending.then(Eigen::AngleAxisd(l->value, axis).toRotationMatrix(), Vec3::Zero());
+      }
+      continue;
+    }
+
+    Segment& s = robot.segments_[n];
+    s.rotation = pending.r;
+    s.translation = pending.p;
+    s.rotation_identity = pending.r == Mat3::Identity();
+    s.axis = axis;
+    s.prismatic = prismatic;
+    s.axis_kind = Axis::general;
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(axis[k]) == 1.0) {
+        s.axis_kind = static_cast<Axis>(k);
+        s.axis_sign = axis[k];
+      }
+    }
+    JointInfo& info = robot.joints_[n];
+    info.name = j->name;
+    info.continuous = j->type == urdf::Joint::CONTINUOUS;
+    info.lower = info.continuous || !j->limits ? -kInf : j->limits->lower;
+    info.upper = info.continuous || !j->limits ? kInf : j->limits->upper;
+    info.max_velocity = j->limits ? j->limits->velocity : kInf;
+    pending = Rigid{};
+    ++n;
+  }
+  robot.tip_rotation_ = pending.r;
+  robot.tip_translation_ = pending.p;
+  robot.tip_rotation_identity_ = pending.r == Mat3::Identity();
+  return robot;
+}
+
+int Robot::joint_index(const std::string& name) const {
+  for (int i = 0; i < kArm; ++i) {
+    if (joints_[i].name == name) return i;
+  }
+  return -1;
+}
+
+// World frame: base_link at (x_b, y_b, 0), turned by psi about z; then the chain.
+void Robot::forward(const RobotState& x, Frames& f) const {
+  const double cpsi = std::cos(x.theta[0]);
+  const double spsi = std::sin(x.theta[0]);
+  Mat3 r;
+  r << cpsi, -spsi, 0.0, spsi, cpsi, 0.0, 0.0, 0.0, 1.0;
+  Vec3 p(x.base[0], x.base[1], 0.0);
+
+  for (int i = 0; i < kArm; ++i) {
+    const Segment& s = segments_[i];
+    p.noalias() += r * s.translation;
+    if (!s.rotation_identity) r = r * s.rotation;
+
+    const int k = static_cast<int>(s.axis_kind);
+    const Vec3 axis = s.axis_kind == Axis::general ? Vec3(r * s.axis) : Vec3(s.axis_sign * r.col(k));
+    f.joint_axis[i] = axis;
+    const double q = x.theta[i + 1];
+    if (s.prismatic) {
+      p.noalias() += q * axis;
+      f.joint_position[i] = p;
+      continue;
+    }
+    f.joint_position[i] = p;
+    const double c = std::cos(q);
+    const double sn = s.axis_sign * std::sin(q);
+    switch (s.axis_kind) {
+      case Axis::x: rotate_columns(r, 1, 2, c, sn); break;
+      case Axis::y: rotate_columns(r, 2, 0, c, sn); break;
+      case Axis::z: rotate_columns(r, 0, 1, c, sn); break;
+      case Axis::general: r = r * Eigen::AngleAxisd(q, s.axis).toRotationMatrix(); break;
+    }
+  }
+  p.noalias() += r * tip_translation_;
+  if (!tip_rotation_identity_) r = r * tip_rotation_;
+  f.tip_rotation = r;
+  f.tip_position = p;
+}
+
+Vec3 rotation_to_rpy(const Mat3& r) {
+  constexpr double pi = std::numbers::pi;
+  Vec3 rpy(std::atan2(r(2, 1), r(2, 2)), std::atan2(-r(2, 0), std::hypot(r(0, 0), r(1, 0))),
+           std::atan2(r(1, 0), r(0, 0)));
+  if (rpy[0] == -pi) rpy[0] = pi;
+  if (rpy[2] == -pi) rpy[2] = pi;
+  return rpy + Vec3::Zero();  // -0 + 0 = +0: no "-0" in printed poses
+}
+
+Vec6 Robot::pose(const RobotState& x) const {
+  Frames f;
+  forward(x, f);
+  Vec6 s;
+  s << f.tip_position, rotation_to_rpy(f.tip_rotation);
+  return s;
+}
+
+Eigen::Isometry3d Robot::tip_transform(const RobotState& x) const {
+  Frames f;
+  forward(x, f);
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = f.tip_rotation;
+  t.translation() = f.tip_position;
+  return t;
+}
+
+void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
+  Frames f;
+  forward(x, f);
+  const Mat3& r = f.tip_rotation;
+  const Vec3& p = f.tip_position;
+  s << p, rotation_to_rpy(r);
+
+  // omega = E(rpy) d(rpy)/dt (ZYX); E^-1 from the rotation itself, no extra trig:
+  // cos(pitch) = |(r00, r10)|, cos(yaw), sin(yaw) = (r00, r10) / cos(pitch), sin(pitch) = -r20.
+  const double cp = std::hypot(r(0, 0), r(1, 0));
+  const double cy = r(0, 0) / cp, sy = r(1, 0) / cp, sp = -r(2, 0);
+  const double ky = cy / cp, kx = sy / cp;
+  // Angular-velocity column (wx, wy, wz) -> RPY-rate column.
+  auto set_column = [&](int col, const Vec3& lin, double wx, double wy, double wz) {
+    jac(0, col) = lin[0];
+    jac(1, col) = lin[1];
+    jac(2, col) = lin[2];
+    const double droll = ky * wx + kx * wy;
+    jac(3, col) = droll;
+    jac(4, col) = -sy * wx + cy * wy;
+    jac(5, col) = wz + sp * droll;
+  };
+
+  for (int i = 0; i < kArm; ++i) {
+    const Vec3& z = f.joint_axis[i];
+    if (segments_[i].prismatic) {
+      set_column(i + 2, z, 0.0, 0.0, 0.0);
+    } else {
+      set_column(i + 2, z.cross(p - f.joint_position[i]), z[0], z[1], z[2]);
+    }
+  }
+
+  // Base: the heading turns the whole robot about the vertical through (x_b, y_b);
+  // the forward speed moves it along the heading.
+  const Vec3 turn(-(p[1] - x.base[1]), p[0] - x.base[0], 0.0);
+  const Vec3 drive(std::cos(x.theta[0]), std::sin(x.theta[0]), 0.0);
+  const double w_inv = 1.0 / spec_.track_width;
+  switch (spec_.base_model) {
+    case BaseModel::differential_drive:  // v = (v_a + v_b)/2, dpsi = (v_b - v_a)/W
+      set_column(0, 0.5 * drive - w_inv * turn, 0.0, 0.0, -w_inv);
+      set_column(1, 0.5 * drive + w_inv * turn, 0.0, 0.0, w_inv);
+      break;
+    case BaseModel::unicycle:  // u = [v, dpsi]
+      set_column(0, drive, 0.0, 0.0, 0.0);
+      set_column(1, turn, 0.0, 0.0, 1.0);
+      break;
+    case BaseModel::heading_only:  // dpsi = (v_b - v_a)/W, no translation
+      set_column(0, -w_inv * turn, 0.0, 0.0, -w_inv);
+      set_column(1, w_inv * turn, 0.0, 0.0, w_inv);
+      break;
+  }
+}
+
+namespace {
+// sin(x)/x, accurate near 0.
+double sinc(double x) {
+  if (std::abs(x) < 1e-4) return 1.0 - x * x / 6.0;
+  return std::sin(x) / x;
+}
+}  // namespace
+
+// model.md step 3: the input is held over tau; joint rates integrate exactly, and the
+// base runs along its arc. The arc is written with half-angle products,
+//   sin(psi + tau w) - sin psi =  2 cos(psi + tau w/2) sin(tau w/2),
+//   cos(psi + tau w) - cos psi = -2 sin(psi + tau w/2) sin(tau w/2),
+// which equals model.md's v/w form and stays accurate as w -> 0 (straight line).
+RobotState Robot::step(const RobotState& x, const Vec9& u, double tau) const {
+  double v = 0.0, w = 0.0;
+  switch (spec_.base_model) {
+    case BaseModel::differential_drive:
+      v = 0.5 * (u[0] + u[1]);
+      w = (u[1] - u[0]) / spec_.track_width;
+      break;
+    case BaseModel::unicycle:
+      v = u[0];
+      w = u[1];
+      break;
+    case BaseModel::heading_only:
+      w = (u[1] - u[0]) / spec_.track_width;
+      break;
+  }
+  RobotState next = x;
+  const double half = 0.5 * tau * w;
+  const double mid = x.theta[0] + half;
+  const double distance = v * tau * sinc(half);
+  next.base[0] += distance * std::cos(mid);
+  next.base[1] += distance * std::sin(mid);
+  next.theta[0] += tau * w;
+  next.theta.tail<kArm>() += tau * u.tail<kArm>();
+  return next;
+}
+
+double wrap_angle(double a) {
+  constexpr double two_pi = 2.0 * std::numbers::pi;
+  double r = std::remainder(a, two_pi);  // in [-pi, pi]
+  if (r <= -std::numbers::pi) r += two_pi;
+  return r;
+}
+
+Vec6 pose_difference(const Vec6& a, const Vec6& b) {
+  Vec6 d = a - b;
+  for (int i = 3; i < 6; ++i) d[i] = wrap_angle(d[i]);
+  return d;
+}
+
+}  // namespace uampc
