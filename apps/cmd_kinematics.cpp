@@ -1,10 +1,140 @@
-// Placeholder until the kinematics subcommand lands.
+// uampc kinematics: the tip pose and the Jacobian ds/du of one configuration, as JSON.
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
 #include "commands.hpp"
 #include "error.hpp"
+#include "robot.hpp"
 
 namespace uampc::app {
-Command add_kinematics(CLI::App& root) {
-  auto* sub = root.add_subcommand("kinematics", "(unavailable in this build)");
-  return {sub, [] () -> int { throw run_error("uampc kinematics is unavailable in this build"); }};
+
+namespace {
+
+struct KinematicsOptions {
+  std::string robot = UAMPC_DATA_DIR "/fetch.urdf";
+  std::string joints;
+  std::string base = "0,0";
+  std::string base_model = "differential_drive";
+  std::string root = RobotSpec{}.root;
+  std::string tip = RobotSpec{}.tip;
+  std::vector<std::string> locks;
+  double track_width = RobotSpec{}.track_width;
+};
+
+double parse_number(const std::string& text, const std::string& what) {
+  double value = 0.0;
+  const char* first = text.data();
+  const char* last = first + text.size();
+  while (first < last && *first == ' ') ++first;
+  if (first < last && *first == '+') ++first;
+  const auto [end, ec] = std::from_chars(first, last, value);
+  if (ec != std::errc() || end != last || first == last) {
+    throw usage_error("{} '{}' is not a number", what, text);
+  }
+  if (!std::isfinite(value)) throw usage_error("{} is {}; values must be finite", what, text);
+  return value;
 }
+
+std::vector<double> parse_list(const std::string& text, const std::string& option,
+                               std::size_t expected, const char* layout) {
+  std::vector<std::string> items;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    items.push_back(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (items.size() != expected) {
+    throw usage_error("{} needs {} comma-separated values ({}), got {}", option, expected, layout,
+                      items.size());
+  }
+  std::vector<double> values;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    values.push_back(parse_number(items[i], fmt::format("{} value {}", option, i + 1)));
+  }
+  return values;
+}
+
+LockedJoint parse_lock(const std::string& text) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw usage_error("--lock '{}' must be NAME=VALUE (or 'none')", text);
+  }
+  return {text.substr(0, eq), parse_number(text.substr(eq + 1), "--lock " + text.substr(0, eq))};
+}
+
+std::string json_number(double v) { return fmt::format("{:.17g}", v); }
+
+int run_kinematics(const KinematicsOptions& o) {
+  RobotSpec spec;
+  spec.urdf = o.robot;
+  spec.root = o.root;
+  spec.tip = o.tip;
+  spec.base_model = parse_base_model(o.base_model);
+  spec.track_width = o.track_width;
+  if (!o.locks.empty()) {
+    spec.locked.clear();
+    for (const auto& l : o.locks) {
+      if (l != "none") spec.locked.push_back(parse_lock(l));
+    }
+  }
+  if (!std::isfinite(o.track_width)) {
+    throw usage_error("--track-width is {}; values must be finite", o.track_width);
+  }
+  if (o.joints.empty()) throw usage_error("--joints is required: psi,q1,...,q7");
+  const std::vector<double> theta = parse_list(o.joints, "--joints", kTheta, "psi,q1,...,q7");
+  const std::vector<double> base = parse_list(o.base, "--base", 2, "x,y");
+
+  const Robot robot = Robot::load(spec);
+  RobotState x;
+  for (int i = 0; i < kTheta; ++i) x.theta[i] = theta[i];
+  x.base << base[0], base[1];
+
+  Vec6 s;
+  Mat69 jac;
+  robot.pose_and_jacobian(x, s, jac);
+
+  std::string out = "{\"pose\": [";
+  for (int i = 0; i < kPose; ++i) out += (i ? ", " : "") + json_number(s[i]);
+  out += "], \"jacobian\": [";
+  for (int r = 0; r < kPose; ++r) {
+    out += r ? ", [" : "[";
+    for (int c = 0; c < kInput; ++c) out += (c ? ", " : "") + json_number(jac(r, c));
+    out += "]";
+  }
+  out += "]}\n";
+  std::fputs(out.c_str(), stdout);
+  return 0;
+}
+
+}  // namespace
+
+Command add_kinematics(CLI::App& root) {
+  auto options = std::make_shared<KinematicsOptions>();
+  auto* sub = root.add_subcommand(
+      "kinematics", "Print the tip pose and the Jacobian ds/du of one configuration as JSON");
+  sub->add_option("--robot", options->robot, "Robot URDF file")->capture_default_str();
+  sub->add_option("--joints", options->joints, "theta = psi,q1,...,q7 (rad; prismatic joints in m)")
+      ->required();
+  sub->add_option("--base", options->base, "Base position x,y in the world (m)")
+      ->capture_default_str();
+  sub->add_option("--base-model", options->base_model,
+                  "differential_drive | unicycle | heading_only")
+      ->capture_default_str();
+  sub->add_option("--root", options->root, "Root link of the arm chain")->capture_default_str();
+  sub->add_option("--tip", options->tip, "Tip link of the arm chain")->capture_default_str();
+  sub->add_option("--lock", options->locks,
+                  "Locked joint NAME=VALUE, repeatable; replaces the default "
+                  "torso_lift_joint=0 ('none' locks nothing)");
+  sub->add_option("--track-width", options->track_width, "Wheel track W (m)")->capture_default_str();
+  return {sub, [options] { return run_kinematics(*options); }};
+}
+
 }  // namespace uampc::app

@@ -1,0 +1,767 @@
+// The robot model against independent truths: orocos-kdl on the same URDF, central
+// finite differences of the forward kinematics and of the plant, the official Fetch
+// description, and the error messages a user sees.
+//
+// Random configurations come from a seeded engine; set UAMPC_TEST_SEED to reproduce a
+// failure and UAMPC_TEST_CONFIGS to change how many are drawn (default 1000).
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <new>
+#include <numbers>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+#include <kdl/frames.hpp>
+#include <kdl/jacobian.hpp>
+#include <kdl/jntarray.hpp>
+#include <urdf_parser/urdf_parser.h>
+
+#include "error.hpp"
+#include "kdl_chain.hpp"
+#include "random.hpp"
+#include "robot.hpp"
+
+// Counts heap allocations, to show that FK and the Jacobian never allocate.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+// Out of line, so the compiler pairs each delete with its new rather than with free().
+[[gnu::noinline]] void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace uampc;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+const std::filesystem::path kShipped = UAMPC_SOURCE_DIR "/data/fetch.urdf";
+const std::filesystem::path kOfficial = UAMPC_SOURCE_DIR "/../shared/reference/fetch.urdf";
+
+std::uint64_t base_seed() {
+  const char* s = std::getenv("UAMPC_TEST_SEED");
+  return s ? std::strtoull(s, nullptr, 10) : 20240521ULL;
+}
+int config_count() {
+  const char* s = std::getenv("UAMPC_TEST_CONFIGS");
+  return s ? std::atoi(s) : 1000;
+}
+
+Robot load(BaseModel model = BaseModel::differential_drive,
+           const std::filesystem::path& urdf = kShipped, double torso = 0.0) {
+  RobotSpec spec;
+  spec.urdf = urdf;
+  spec.base_model = model;
+  spec.locked = {{"torso_lift_joint", torso}};
+  return Robot::load(spec);
+}
+
+double uniform(Engine& e, double lo, double hi) { return lo + (hi - lo) * e.uniform(); }
+
+// A configuration within the joint limits (continuous joints over one turn either way)
+// and a base anywhere in a 10 m square.
+RobotState random_state(const Robot& robot, Engine& e) {
+  RobotState x;
+  x.theta[0] = uniform(e, -kPi, kPi);
+  for (int i = 0; i < kArm; ++i) {
+    const JointInfo& j = robot.joints()[i];
+    x.theta[i + 1] = j.continuous ? uniform(e, -2 * kPi, 2 * kPi) : uniform(e, j.lower, j.upper);
+  }
+  x.base << uniform(e, -5, 5), uniform(e, -5, 5);
+  return x;
+}
+
+// RPY rates blow up as cos(pitch) -> 0 (model.md: E is singular at pitch = +-90 deg);
+// comparisons of RPY-rate rows use configurations away from there.
+bool away_from_gimbal_lock(const Robot& robot, const RobotState& x) {
+  return std::cos(robot.pose(x)[4]) > 0.2;
+}
+
+// Runs check(x, seed) on `count` random configurations that pass `accept`; each has its own
+// seed, captured so a failure names it.
+void for_random_states(const Robot& robot, std::uint64_t stream, int count,
+                       const std::function<void(const RobotState&, std::uint64_t)>& check,
+                       bool avoid_gimbal_lock = true) {
+  int done = 0;
+  for (std::uint64_t i = 0; done < count; ++i) {
+    const std::uint64_t seed = derive_seed(base_seed(), stream, i);
+    Engine e(seed);
+    const RobotState x = random_state(robot, e);
+    if (avoid_gimbal_lock && !away_from_gimbal_lock(robot, x)) continue;
+    check(x, seed);
+    ++done;
+  }
+}
+
+double max_abs(const Eigen::MatrixXd& m) { return m.cwiseAbs().maxCoeff(); }
+
+// ---- The reference: KDL's FK and Jacobian, mapped to the world, RPY rates and u here,
+// with trigonometry from KDL's own RPY angles (independent of robot.cpp's mapping).
+struct KdlModel {
+  explicit KdlModel(const std::filesystem::path& urdf)
+      : c(testing::make_kdl_chain(urdf, "base_link", "gripper_link")), fk(c.chain), jac(c.chain) {}
+  testing::KdlChain c;
+  KDL::ChainFkSolverPos_recursive fk;
+  KDL::ChainJntToJacSolver jac;
+};
+
+struct KdlResult {
+  Mat3 rotation;
+  Vec3 position;
+  Vec3 rpy;
+  Mat69 jacobian;
+};
+
+KdlResult kdl_evaluate(KdlModel& m, const Robot& robot, const RobotState& x) {
+  const unsigned n = m.c.chain.getNrOfJoints();
+  KDL::JntArray q(n);
+  std::vector<int> column(n, -1);  // u column of each KDL joint, -1 when locked
+  for (unsigned k = 0; k < n; ++k) {
+    const int idx = robot.joint_index(m.c.joint_names[k]);
+    if (idx >= 0) {
+      q(k) = x.theta[idx + 1];
+      column[k] = idx + 2;
+    } else {
+      bool found = false;
+      for (const auto& l : robot.spec().locked) {
+        if (l.name == m.c.joint_names[k]) q(k) = l.value, found = true;
+      }
+      REQUIRE(found);
+    }
+  }
+  KDL::Frame tip;
+  REQUIRE(m.fk.JntToCart(q, tip) >= 0);
+  KDL::Jacobian jk(n);
+  REQUIRE(m.jac.JntToJac(q, jk) >= 0);
+
+  const double psi = x.theta[0];
+  const KDL::Rotation rz = KDL::Rotation::RotZ(psi);
+  const KDL::Frame world(rz, KDL::Vector(x.base[0], x.base[1], 0.0));
+  const KDL::Frame t = world * tip;
+  jk.changeBase(rz);  // reference point stays the tip; now expressed in the world
+
+  KdlResult r;
+  for (int i = 0; i < 3; ++i) {
+    r.position[i] = t.p(i);
+    for (int j = 0; j < 3; ++j) r.rotation(i, j) = t.M(i, j);
+  }
+  double roll, pitch, yaw;
+  t.M.GetRPY(roll, pitch, yaw);
+  r.rpy << roll, pitch, yaw;
+
+  // Twist columns [v; omega] per u, before the RPY mapping.
+  Eigen::Matrix<double, 6, 9> twist = Eigen::Matrix<double, 6, 9>::Zero();
+  for (unsigned k = 0; k < n; ++k) {
+    if (column[k] < 0) continue;
+    for (int i = 0; i < 6; ++i) twist(i, column[k]) = jk(i, k);
+  }
+  Eigen::Matrix<double, 6, 1> turn, drive;  // d/dpsi and d/d(forward distance)
+  turn << -(r.position[1] - x.base[1]), r.position[0] - x.base[0], 0, 0, 0, 1;
+  drive << std::cos(psi), std::sin(psi), 0, 0, 0, 0;
+  const double w = robot.spec().track_width;
+  switch (robot.spec().base_model) {
+    case BaseModel::differential_drive:
+      twist.col(0) = 0.5 * drive - turn / w;
+      twist.col(1) = 0.5 * drive + turn / w;
+      break;
+    case BaseModel::unicycle:
+      twist.col(0) = drive;
+      twist.col(1) = turn;
+      break;
+    case BaseModel::heading_only:
+      twist.col(0) = -turn / w;
+      twist.col(1) = turn / w;
+      break;
+  }
+  Mat3 e_inv;  // d(rpy)/dt = E^-1 omega, ZYX
+  const double cp = std::cos(pitch), sp = std::sin(pitch), cy = std::cos(yaw), sy = std::sin(yaw);
+  e_inv << cy / cp, sy / cp, 0, -sy, cy, 0, cy * sp / cp, sy * sp / cp, 1;
+  r.jacobian.topRows<3>() = twist.topRows<3>();
+  r.jacobian.bottomRows<3>() = e_inv * twist.bottomRows<3>();
+  return r;
+}
+
+// ---- Running the executable.
+struct Run {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::filesystem::path scratch_dir() {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("uampc_test_robot_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+Run run_uampc(const std::string& args) {
+  const auto dir = scratch_dir();
+  const std::string cmd = std::string("'") + UAMPC_BINARY + "' " + args + " >'" +
+                          (dir / "out").string() + "' 2>'" + (dir / "err").string() + "'";
+  const int raw = std::system(cmd.c_str());
+  Run r;
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(dir / "out");
+  r.err = slurp(dir / "err");
+  return r;
+}
+
+std::filesystem::path write_file(const std::string& name, const std::string& text) {
+  const auto p = scratch_dir() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+// The message of the usage Error that loading `spec` throws, or nullopt when it loads.
+std::optional<std::string> load_error(const RobotSpec& spec) {
+  try {
+    Robot::load(spec);
+  } catch (const Error& e) {
+    CHECK(e.kind() == Error::Kind::usage);
+    CHECK(e.exit_status() == 2);
+    return std::string(e.what());
+  }
+  return std::nullopt;
+}
+
+std::string shipped_text_with(const std::string& marker, const std::string& insert) {
+  std::string text = slurp(kShipped);
+  const auto at = text.find(marker);
+  REQUIRE(at != std::string::npos);
+  return text.insert(at, insert);
+}
+
+const char* kModels[] = {"differential_drive", "unicycle", "heading_only"};
+
+}  // namespace
+
+TEST_CASE("the shipped URDF loads as the chain of model.md", "[robot]") {
+  const Robot robot = load();
+  // Joint names, limits and speeds as urdfdom reads them from the same file.
+  const auto model = urdf::parseURDFFile(kShipped.string());
+  REQUIRE(model);
+  const char* names[] = {"shoulder_pan_joint", "shoulder_lift_joint", "upperarm_roll_joint",
+                         "elbow_flex_joint",   "forearm_roll_joint",  "wrist_flex_joint",
+                         "wrist_roll_joint"};
+  for (int i = 0; i < kArm; ++i) {
+    const JointInfo& j = robot.joints()[i];
+    CAPTURE(i, j.name);
+    CHECK(j.name == names[i]);
+    CHECK(robot.joint_index(names[i]) == i);
+    const auto u = model->getJoint(names[i]);
+    REQUIRE(u);
+    CHECK(j.continuous == (u->type == urdf::Joint::CONTINUOUS));
+    CHECK(j.max_velocity == u->limits->velocity);
+    if (j.continuous) {
+      CHECK(std::isinf(j.lower));
+      CHECK(std::isinf(j.upper));
+      CHECK(j.lower < 0);
+    } else {
+      CHECK(j.lower == u->limits->lower);
+      CHECK(j.upper == u->limits->upper);
+    }
+  }
+  CHECK(robot.joint_index("torso_lift_joint") == -1);  // locked, not a DOF
+
+  // model.md: with every joint at 0 the gripper sits at (1.1281, 0, 0.7860) in base_link.
+  const Vec6 s = robot.pose(RobotState{});
+  CHECK(s[0] == Approx(1.1281).margin(1e-4));
+  CHECK(s[1] == Approx(0.0).margin(1e-4));
+  CHECK(s[2] == Approx(0.7860).margin(1e-4));
+  CHECK(s.tail<3>().norm() < 1e-15);
+}
+
+TEST_CASE("FK and Jacobian agree with orocos-kdl on random configurations", "[robot][kdl]") {
+  const std::filesystem::path file = GENERATE(as<std::filesystem::path>{}, kShipped, kOfficial);
+  if (!std::filesystem::exists(file)) {
+    WARN("skipped: " << file << " does not exist");
+    return;
+  }
+  KdlModel kdl(file);
+  REQUIRE(kdl.c.chain.getNrOfJoints() == 8);  // torso and the seven arm joints
+  const int per_lock = config_count() / 4 + 1;
+  int checked = 0;
+  for (const char* model_name : kModels) {
+    for (double torso : {0.0, 0.1, 0.25, 0.38615}) {
+      const Robot robot = load(parse_base_model(model_name), file, torso);
+      for_random_states(robot, 1 + static_cast<std::uint64_t>(torso * 1e5), per_lock,
+                        [&](const RobotState& x, std::uint64_t seed) {
+                          CAPTURE(seed, model_name, torso, file.string());
+                          const KdlResult ref = kdl_evaluate(kdl, robot, x);
+                          const Eigen::Isometry3d t = robot.tip_transform(x);
+                          Vec6 s;
+                          Mat69 jac;
+                          robot.pose_and_jacobian(x, s, jac);
+                          CHECK(max_abs(t.translation() - ref.position) < 1e-12);
+                          CHECK(max_abs(t.linear() - ref.rotation) < 1e-12);
+                          CHECK(max_abs(s.head<3>() - ref.position) < 1e-12);
+                          CHECK(max_abs(pose_difference(s, (Vec6() << ref.position, ref.rpy).finished())) <
+                                1e-12);
+                          CHECK(max_abs(jac - ref.jacobian) < 1e-9);
+                          ++checked;
+                        });
+    }
+  }
+  CHECK(checked >= 3 * config_count());
+}
+
+TEST_CASE("the Jacobian equals central finite differences of FK", "[robot][fd]") {
+  const char* model_name = GENERATE(from_range(std::begin(kModels), std::end(kModels)));
+  const Robot robot = load(parse_base_model(model_name));
+  const double h = 1e-6;
+  const double w = robot.spec().track_width;
+  for_random_states(robot, 100, config_count(), [&](const RobotState& x, std::uint64_t seed) {
+    CAPTURE(seed, model_name);
+    Vec6 s;
+    Mat69 jac;
+    robot.pose_and_jacobian(x, s, jac);
+    CHECK(max_abs(pose_difference(s, robot.pose(x))) == 0.0);
+
+    // d pose / d (psi, q1..q7, x_b, y_b), each by a central difference.
+    auto derivative = [&](auto perturb) {
+      RobotState plus = x, minus = x;
+      perturb(plus, h);
+      perturb(minus, -h);
+      return Vec6(pose_difference(robot.pose(plus), robot.pose(minus)) / (2 * h));
+    };
+    for (int i = 0; i < kArm; ++i) {
+      const Vec6 d = derivative([i](RobotState& y, double e) { y.theta[i + 1] += e; });
+      CAPTURE(i);
+      CHECK(max_abs(d - jac.col(i + 2)) < 1e-6);
+    }
+    const Vec6 d_psi = derivative([](RobotState& y, double e) { y.theta[0] += e; });
+    const Vec6 d_x = derivative([](RobotState& y, double e) { y.base[0] += e; });
+    const Vec6 d_y = derivative([](RobotState& y, double e) { y.base[1] += e; });
+    const Vec6 d_forward = std::cos(x.theta[0]) * d_x + std::sin(x.theta[0]) * d_y;
+    Vec6 col0, col1;  // chain rule through (v, dpsi) of each base model
+    switch (robot.spec().base_model) {
+      case BaseModel::differential_drive:
+        col0 = 0.5 * d_forward - d_psi / w;
+        col1 = 0.5 * d_forward + d_psi / w;
+        break;
+      case BaseModel::unicycle:
+        col0 = d_forward;
+        col1 = d_psi;
+        break;
+      case BaseModel::heading_only:
+        col0 = -d_psi / w;
+        col1 = d_psi / w;
+        break;
+    }
+    CHECK(max_abs(col0 - jac.col(0)) < 1e-6);
+    CHECK(max_abs(col1 - jac.col(1)) < 1e-6);
+  });
+}
+
+TEST_CASE("the Jacobian equals finite differences of the plant's own integration of u",
+          "[robot][fd][step]") {
+  const char* model_name = GENERATE(from_range(std::begin(kModels), std::end(kModels)));
+  const Robot robot = load(parse_base_model(model_name));
+  const double h = 1e-6;  // duration of the step: s(step(x, u, h)) = s(x) + h J u + O(h^2)
+  for_random_states(robot, 200, config_count(), [&](const RobotState& x, std::uint64_t seed) {
+    CAPTURE(seed, model_name);
+    Vec6 s;
+    Mat69 jac;
+    robot.pose_and_jacobian(x, s, jac);
+    for (int k = 0; k < kInput; ++k) {
+      CAPTURE(k);
+      const Vec9 u = Vec9::Unit(k);
+      const Vec6 d =
+          pose_difference(robot.pose(robot.step(x, u, h)), robot.pose(robot.step(x, -u, h))) / (2 * h);
+      CHECK(max_abs(d - jac.col(k)) < 1e-6);
+    }
+  });
+}
+
+TEST_CASE("the plant integrates a held input exactly", "[robot][step]") {
+  const char* model_name = GENERATE(from_range(std::begin(kModels), std::end(kModels)));
+  const Robot robot = load(parse_base_model(model_name));
+  const double w = robot.spec().track_width;
+  for_random_states(
+      robot, 300, config_count(),
+      [&](const RobotState& x, std::uint64_t seed) {
+        CAPTURE(seed, model_name);
+        Engine e(seed ^ 0x5bd1e995ULL);
+        Vec9 u;
+        for (int k = 0; k < kInput; ++k) u[k] = uniform(e, -1.0, 1.0);
+        const double t1 = uniform(e, 0.0, 0.3), t2 = uniform(e, 0.0, 0.3);
+
+        // A held input composes: two steps equal one of the summed duration (ZOH is exact;
+        // an Euler step of the base would not pass this).
+        const RobotState once = robot.step(x, u, t1 + t2);
+        const RobotState twice = robot.step(robot.step(x, u, t1), u, t2);
+        CHECK(max_abs(once.theta - twice.theta) < 1e-12);
+        CHECK(max_abs(once.base - twice.base) < 1e-12);
+
+        // Arm joints: theta += tau * dq.
+        CHECK(max_abs(once.theta.tail<kArm>() - (x.theta.tail<kArm>() + (t1 + t2) * u.tail<kArm>())) <
+              1e-15);
+
+        // The base against model.md step 3 as printed (v/w form; w is far from 0 here).
+        double v = 0, dpsi = 0;
+        switch (robot.spec().base_model) {
+          case BaseModel::differential_drive:
+            v = (u[0] + u[1]) / 2, dpsi = (u[1] - u[0]) / w;
+            break;
+          case BaseModel::unicycle:
+            v = u[0], dpsi = u[1];
+            break;
+          case BaseModel::heading_only:
+            dpsi = (u[1] - u[0]) / w;
+            break;
+        }
+        const double tau = t1 + t2, psi = x.theta[0];
+        CHECK(once.theta[0] == Approx(psi + tau * dpsi).margin(1e-14));
+        if (std::abs(dpsi) > 1e-3) {
+          CHECK(once.base[0] ==
+                Approx(x.base[0] + v / dpsi * (std::sin(psi + tau * dpsi) - std::sin(psi))).margin(1e-12));
+          CHECK(once.base[1] ==
+                Approx(x.base[1] - v / dpsi * (std::cos(psi + tau * dpsi) - std::cos(psi))).margin(1e-12));
+        }
+        if (robot.spec().base_model == BaseModel::heading_only) CHECK(once.base == x.base);
+      },
+      false);
+}
+
+TEST_CASE("the plant's base: straight lines, full circles, and the two base inputs", "[robot][step]") {
+  const Robot dd = load(BaseModel::differential_drive);
+  const Robot uni = load(BaseModel::unicycle);
+  const double w = dd.spec().track_width;
+  Engine e(derive_seed(base_seed(), 400));
+  for (int i = 0; i < 100; ++i) {
+    RobotState x = random_state(dd, e);
+    const double v = uniform(e, -1, 1), tau = uniform(e, 0.01, 1);
+    CAPTURE(i, v, tau);
+    // Equal wheel speeds drive straight along the heading.
+    const RobotState s = dd.step(x, (Vec9() << v, v, 0, 0, 0, 0, 0, 0, 0).finished(), tau);
+    CHECK(s.base[0] == Approx(x.base[0] + v * tau * std::cos(x.theta[0])).margin(1e-14));
+    CHECK(s.base[1] == Approx(x.base[1] + v * tau * std::sin(x.theta[0])).margin(1e-14));
+    CHECK(s.theta[0] == x.theta[0]);
+    // A turn rate of 1e-12 rad/s bends the path by |v| tau^2 w / 2 < 1e-12 m; the printed
+    // v/w form would lose ~1e-4 m to cancellation here.
+    const RobotState nearly = uni.step(x, (Vec9() << v, 1e-12, 0, 0, 0, 0, 0, 0, 0).finished(), tau);
+    CHECK(max_abs(nearly.base - s.base) < 1e-11);
+    // One full turn at a constant rate comes back to the start.
+    const double dpsi = uniform(e, 0.2, 4.5);
+    const RobotState circle =
+        uni.step(x, (Vec9() << v, dpsi, 0, 0, 0, 0, 0, 0, 0).finished(), 2 * kPi / dpsi);
+    CHECK(max_abs(circle.base - x.base) < 1e-12);
+    // Wheel speeds (v_a, v_b) and the unicycle input ((v_a+v_b)/2, (v_b-v_a)/W) agree.
+    const double va = uniform(e, -1, 1), vb = uniform(e, -1, 1);
+    const RobotState a = dd.step(x, (Vec9() << va, vb, 0, 0, 0, 0, 0, 0, 0).finished(), tau);
+    const RobotState b =
+        uni.step(x, (Vec9() << (va + vb) / 2, (vb - va) / w, 0, 0, 0, 0, 0, 0, 0).finished(), tau);
+    CHECK(max_abs(a.base - b.base) < 1e-14);
+    CHECK(a.theta[0] == Approx(b.theta[0]).margin(1e-14));
+  }
+}
+
+TEST_CASE("the shipped URDF and the official Fetch URDF give identical kinematics",
+          "[robot][official]") {
+  if (!std::filesystem::exists(kOfficial)) {
+    WARN("skipped: the official Fetch URDF " << kOfficial << " does not exist");
+    return;
+  }
+  for (double torso : {0.0, 0.2, 0.38615}) {
+    const Robot ours = load(BaseModel::differential_drive, kShipped, torso);
+    const Robot official = load(BaseModel::differential_drive, kOfficial, torso);
+    for (int i = 0; i < kArm; ++i) {
+      const JointInfo &a = ours.joints()[i], &b = official.joints()[i];
+      CAPTURE(i, a.name, b.name);
+      CHECK(a.name == b.name);
+      CHECK(a.continuous == b.continuous);
+      CHECK(a.lower == b.lower);
+      CHECK(a.upper == b.upper);
+      CHECK(a.max_velocity == b.max_velocity);
+    }
+    for_random_states(ours, 500, config_count() / 3 + 1, [&](const RobotState& x, std::uint64_t seed) {
+      CAPTURE(seed, torso);
+      Vec6 s1, s2;
+      Mat69 j1, j2;
+      ours.pose_and_jacobian(x, s1, j1);
+      official.pose_and_jacobian(x, s2, j2);
+      CHECK(max_abs(pose_difference(s1, s2)) < 1e-12);
+      CHECK(max_abs(j1 - j2) < 1e-12);
+    });
+  }
+}
+
+TEST_CASE("FK and Jacobian do not allocate", "[robot]") {
+  const Robot robot = load();
+  Engine e(derive_seed(base_seed(), 600));
+  const RobotState x = random_state(robot, e);
+  Vec6 s;
+  Mat69 jac;
+  const long before = g_allocations.load();
+  for (int i = 0; i < 100; ++i) {
+    robot.pose_and_jacobian(x, s, jac);
+    s = robot.pose(x);
+    const RobotState next = robot.step(x, Vec9::Constant(0.1), 0.1);
+    s[0] += next.base[0];
+  }
+  const long after = g_allocations.load();
+  CHECK(after - before == 0);
+  // The counter itself works.
+  auto* p = new int(3);
+  CHECK(g_allocations.load() == after + 1);
+  delete p;
+}
+
+TEST_CASE("RPY extraction inverts R = Rz(yaw) Ry(pitch) Rx(roll)", "[robot]") {
+  Engine e(derive_seed(base_seed(), 700));
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 rpy(uniform(e, -kPi, kPi), uniform(e, -1.5, 1.5), uniform(e, -kPi, kPi));
+    CAPTURE(i, rpy.transpose());
+    const Mat3 r = (Eigen::AngleAxisd(rpy[2], Vec3::UnitZ()) * Eigen::AngleAxisd(rpy[1], Vec3::UnitY()) *
+                    Eigen::AngleAxisd(rpy[0], Vec3::UnitX()))
+                       .toRotationMatrix();
+    CHECK(max_abs(rotation_to_rpy(r) - rpy) < 1e-12);
+  }
+}
+
+TEST_CASE("angles wrap to (-pi, pi]", "[robot]") {
+  CHECK(wrap_angle(kPi) == kPi);
+  CHECK(wrap_angle(-kPi) == kPi);
+  CHECK(wrap_angle(3 * kPi) == Approx(kPi));
+  CHECK(wrap_angle(0.5) == 0.5);
+  CHECK(wrap_angle(-0.5) == -0.5);
+  Engine e(derive_seed(base_seed(), 800));
+  for (int i = 0; i < 1000; ++i) {
+    const double a = uniform(e, -50, 50);
+    const double r = wrap_angle(a);
+    CAPTURE(a, r);
+    CHECK(r > -kPi);
+    CHECK(r <= kPi);
+    const double turns = (a - r) / (2 * kPi);
+    CHECK(std::abs(turns - std::round(turns)) < 1e-12);
+  }
+  // Orientation rows of a pose difference wrap; positions do not.
+  Vec6 a, b;
+  a << 10, 0, 0, 3.1, 0, -3.1;
+  b << -10, 0, 0, -3.1, 0, 3.1;
+  const Vec6 d = pose_difference(a, b);
+  CHECK(d[0] == 20);
+  CHECK(d[3] == Approx(6.2 - 2 * kPi));
+  CHECK(d[5] == Approx(2 * kPi - 6.2));
+}
+
+TEST_CASE("base models parse by name", "[robot]") {
+  for (const char* name : kModels) CHECK(std::string(to_string(parse_base_model(name))) == name);
+  try {
+    parse_base_model("tank");
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(e.kind() == Error::Kind::usage);
+    CHECK_THAT(e.what(), Catch::Contains("unknown base model 'tank'") &&
+                             Catch::Contains("differential_drive, unicycle or heading_only"));
+  }
+}
+
+TEST_CASE("bad robot descriptions give one-line usage errors naming file and problem",
+          "[robot][errors]") {
+  RobotSpec spec;
+  spec.urdf = kShipped;
+  const std::string file = kShipped.string();
+  auto expect = [](const std::optional<std::string>& m, const std::string& text) {
+    REQUIRE(m.has_value());
+    CHECK_THAT(*m, Catch::Contains(text));
+    CHECK(m->find('\n') == std::string::npos);
+  };
+  CHECK_FALSE(load_error(spec).has_value());
+
+  SECTION("missing file") {
+    spec.urdf = scratch_dir() / "absent.urdf";
+    expect(load_error(spec), spec.urdf.string() + ": robot URDF file does not exist");
+  }
+  SECTION("malformed XML") {
+    spec.urdf = write_file("truncated.urdf", slurp(kShipped).substr(0, 900));
+    expect(load_error(spec), spec.urdf.string() + ": malformed URDF");
+  }
+  SECTION("a URDF the parser rejects says why") {
+    spec.urdf = write_file("nolimit.urdf",
+                           "<robot name='r'><link name='a'/><link name='b'/>"
+                           "<joint name='j' type='revolute'><parent link='a'/><child link='b'/>"
+                           "<axis xyz='0 0 1'/></joint></robot>");
+    expect(load_error(spec), "malformed URDF: Joint [j] is of type REVOLUTE but it does not specify limits");
+  }
+  SECTION("unknown root") {
+    spec.root = "bse_link";
+    expect(load_error(spec), file + ": robot.root 'bse_link' is not a link of the URDF (did you mean 'base_link'?)");
+  }
+  SECTION("unknown tip") {
+    spec.tip = "hand";
+    expect(load_error(spec), file + ": robot.tip 'hand' is not a link of the URDF");
+  }
+  SECTION("tip not below root") {
+    spec.root = "wrist_roll_link";
+    spec.tip = "elbow_flex_link";
+    expect(load_error(spec), "robot.tip 'elbow_flex_link' is not below robot.root 'wrist_roll_link'");
+  }
+  SECTION("locked joint that does not exist") {
+    spec.locked = {{"torso_joint", 0.0}};
+    expect(load_error(spec), file + ": locked joint 'torso_joint' is not a joint of the URDF (did you mean 'torso_lift_joint'?)");
+  }
+  SECTION("locked joint not on the chain") {
+    spec.urdf = write_file(
+        "branch.urdf", shipped_text_with("</robot>", "<link name='head_link'/>"
+                                                     "<joint name='head_pan_joint' type='revolute'>"
+                                                     "<parent link='torso_lift_link'/><child link='head_link'/>"
+                                                     "<axis xyz='0 0 1'/><limit lower='-1' upper='1' "
+                                                     "velocity='1' effort='0'/></joint>"));
+    spec.locked.push_back({"head_pan_joint", 0.0});
+    expect(load_error(spec), spec.urdf.string() +
+                                 ": locked joint 'head_pan_joint' is not on the chain base_link -> gripper_link");
+  }
+  SECTION("locked value outside the limits") {
+    spec.locked = {{"torso_lift_joint", 0.5}};
+    expect(load_error(spec), "locked joint 'torso_lift_joint' value 0.5 is outside its limits [0, 0.38615]");
+  }
+  SECTION("locked fixed joint") {
+    spec.locked.push_back({"gripper_axis", 0.0});
+    expect(load_error(spec), "locked joint 'gripper_axis' is fixed");
+  }
+  SECTION("eight actuated joints") {
+    spec.locked.clear();
+    expect(load_error(spec), file + ": the chain base_link -> gripper_link has 8 actuated joints");
+  }
+  SECTION("six actuated joints") {
+    spec.locked.push_back({"wrist_roll_joint", 0.0});
+    expect(load_error(spec), "has 6 actuated joints");
+    expect(load_error(spec), "exactly 7 are needed");
+  }
+  SECTION("track width") {
+    spec.track_width = GENERATE(0.0, -0.3, std::numeric_limits<double>::quiet_NaN());
+    expect(load_error(spec), file + ": robot.track_width must be a finite number > 0");
+  }
+}
+
+TEST_CASE("another robot needs only another description", "[robot]") {
+  // A different chain: lock the wrist roll instead of the torso, so the torso is a DOF,
+  // and end at the wrist roll link with a new root further up the tree.
+  RobotSpec spec;
+  spec.urdf = kShipped;
+  spec.root = "base_link";
+  spec.tip = "gripper_link";
+  spec.locked = {{"wrist_roll_joint", 0.3}};
+  const Robot robot = Robot::load(spec);
+  CHECK(robot.joints()[0].name == "torso_lift_joint");
+  CHECK(robot.joints()[0].max_velocity == 0.1);
+  // A prismatic first joint: its Jacobian column is its axis (z) and it does not rotate.
+  KdlModel kdl(kShipped);
+  REQUIRE(kdl.c.joint_names.size() == 8);
+  for_random_states(robot, 900, 200, [&](const RobotState& x, std::uint64_t seed) {
+    CAPTURE(seed);
+    const KdlResult ref = kdl_evaluate(kdl, robot, x);
+    Vec6 s;
+    Mat69 jac;
+    robot.pose_and_jacobian(x, s, jac);
+    CHECK(max_abs(s.head<3>() - ref.position) < 1e-12);
+    CHECK(max_abs(jac - ref.jacobian) < 1e-9);
+    CHECK(jac(2, 2) == 1.0);
+  });
+}
+
+TEST_CASE("uampc kinematics prints the pose and Jacobian in full precision", "[robot][cli]") {
+  const Robot robot = load(BaseModel::unicycle);
+  Engine e(derive_seed(base_seed(), 1000));
+  const RobotState x = random_state(robot, e);
+  std::string joints;
+  for (int i = 0; i < kTheta; ++i) joints += fmt::format("{}{:.17g}", i ? "," : "", x.theta[i]);
+  const Run r = run_uampc(fmt::format("kinematics --robot '{}' --joints {} --base {:.17g},{:.17g} "
+                                      "--base-model unicycle",
+                                      kShipped.string(), joints, x.base[0], x.base[1]));
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  CHECK(r.err.empty());
+  REQUIRE(r.out.rfind("{\"pose\": [", 0) == 0);
+  const auto jac_at = r.out.find("\"jacobian\": [[");
+  REQUIRE(jac_at != std::string::npos);
+  CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 1);
+
+  auto numbers = [](const std::string& text) {
+    std::vector<double> v;
+    const std::regex number(R"([-+]?[0-9][0-9.eE+-]*)");
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), number); it != std::sregex_iterator(); ++it) {
+      v.push_back(std::strtod(it->str().c_str(), nullptr));
+    }
+    return v;
+  };
+  const std::vector<double> pose = numbers(r.out.substr(0, jac_at));
+  const std::vector<double> jac = numbers(r.out.substr(jac_at));
+  REQUIRE(pose.size() == 6);
+  REQUIRE(jac.size() == 54);
+  Vec6 s;
+  Mat69 j;
+  robot.pose_and_jacobian(x, s, j);
+  for (int i = 0; i < 6; ++i) CHECK(pose[i] == s[i]);  // 17 digits round-trip exactly
+  for (int row = 0; row < 6; ++row) {
+    for (int c = 0; c < 9; ++c) CHECK(jac[row * 9 + c] == j(row, c));
+  }
+}
+
+TEST_CASE("uampc kinematics rejects bad input with one line and exit status 2", "[robot][cli]") {
+  const std::string zeros = "--joints 0,0,0,0,0,0,0,0";
+  struct Case {
+    std::string args, message;
+  };
+  const auto bad = write_file("bad.urdf", "<robot name='x'><link name='a'");
+  const std::vector<Case> cases = {
+      {"--robot /nonexistent/robot.urdf " + zeros, "/nonexistent/robot.urdf: robot URDF file does not exist"},
+      {"--robot '" + bad.string() + "' " + zeros, bad.string() + ": malformed URDF"},
+      {"--root nowhere " + zeros, "robot.root 'nowhere' is not a link of the URDF"},
+      {"--tip grippr_link " + zeros, "robot.tip 'grippr_link' is not a link of the URDF (did you mean 'gripper_link'?)"},
+      {"--lock torso_lift_joint=0 --lock bogus_joint=1 " + zeros, "locked joint 'bogus_joint' is not a joint of the URDF"},
+      {"--lock none " + zeros, "has 8 actuated joints"},
+      {"--joints 0,0,0", "--joints needs 8 comma-separated values (psi,q1,...,q7), got 3"},
+      {"--joints 0,0,0,0,0,0,0,0,0", "--joints needs 8 comma-separated values (psi,q1,...,q7), got 9"},
+      {"--joints 0,0,nan,0,0,0,0,0", "--joints value 3 is nan; values must be finite"},
+      {"--joints 0,0,0,0,0,0,0,inf", "--joints value 8 is inf; values must be finite"},
+      {"--joints 0,0,0,x,0,0,0,0", "--joints value 4 'x' is not a number"},
+      {"--base 1,-inf " + zeros, "--base value 2 is -inf; values must be finite"},
+      {"--base 1 " + zeros, "--base needs 2 comma-separated values (x,y), got 1"},
+      {"--base-model tank " + zeros, "unknown base model 'tank'"},
+      {"--track-width 0 " + zeros, "robot.track_width must be a finite number > 0"},
+      {"--lock torso_lift_joint " + zeros, "--lock 'torso_lift_joint' must be NAME=VALUE"},
+  };
+  for (const auto& c : cases) {
+    CAPTURE(c.args);
+    const Run r = run_uampc("kinematics " + c.args);
+    CHECK(r.status == 2);
+    CHECK(r.out.empty());
+    CHECK_THAT(r.err, Catch::StartsWith("uampc: error: ") && Catch::Contains(c.message));
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  }
+  // The locked joint not on the chain, through the official file when it is there.
+  if (std::filesystem::exists(kOfficial)) {
+    const Run r = run_uampc("kinematics --robot '" + kOfficial.string() +
+                            "' --lock torso_lift_joint=0 --lock head_pan_joint=0 " + zeros);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Catch::Contains("locked joint 'head_pan_joint' is not on the chain base_link -> gripper_link"));
+  }
+}
