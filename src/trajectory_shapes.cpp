@@ -31,8 +31,9 @@ Vec3 displacement(const std::string& name, double t, double duration) {
   }
   if (name == "C") {
     // Transport with a change of height: 3 m forward while the board is lowered by
-    // 0.25 m in the middle half of the run (lowered rather than raised, so that the
-    // human's mean upward drift of 0.8 m per run stays within reach).
+    // 0.25 m in the middle half of the run (lowered rather than raised: the human's
+    // mean upward drift of 0.84 m per run already takes the tip near the top of the
+    // level-gripper workspace).
     return {3.0 * minimum_jerk(t, 0.0, d), 0.0, -0.25 * minimum_jerk(t, 0.25 * d, 0.75 * d)};
   }
   throw usage_error("unknown shipped trajectory '{}' (expected A, B or C)", name);

@@ -206,8 +206,11 @@ TEST_CASE("the shipped trajectories move smoothly at walking-with-a-board speeds
     // Starts and ends at rest.
     CHECK((tr.poses[1] - tr.poses[0]).head<3>().norm() / tau < 1e-3);
     CHECK((tr.poses[kShippedSteps] - tr.poses[kShippedSteps - 1]).head<3>().norm() / tau < 1e-3);
-    // Reachable with the human's mean upward drift of 0.8 m (tip height <= ~1.7 m).
-    for (const Vec6& r : tr.poses) CHECK(r(2) + 0.8 < 1.7);
+    // Reachable with the human's mean upward drift of 400 mu_z = 0.84 m: with the
+    // gripper level and the torso down the tip rises to at most 0.786 m (shoulder lift
+    // height) + 0.352 m (upper arm) + 0.3215 m (forearm) = 1.46 m, less with the
+    // shoulder-lift limit of -1.221 rad (sin = -0.939): 1.438 m.
+    for (const Vec6& r : tr.poses) CHECK(r(2) + 0.84 < 1.438);
   }
 }
 
