@@ -30,3 +30,4 @@ sweep:
 output:
   directory: ../out/table1
   reference: ../data/paper/table1.csv
+  per_step: true     # per-step CSVs for the Fig. 3 plots (scripts/figures.py)
