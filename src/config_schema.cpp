@@ -167,8 +167,10 @@ std::optional<std::string> nearest(std::string_view word, const std::vector<std:
     }
   }
   // A typo changes a few characters; beyond that a suggestion misleads more than it helps.
-  const int limit = std::max<int>(2, static_cast<int>(word.size()) / 3);
-  if (!best || best_d > limit) return std::nullopt;
+  // A suggestion must keep at least one character of the word ("D" is not a typo of "A").
+  const int size = static_cast<int>(word.size());
+  const int limit = std::max(1, size / 3);
+  if (!best || best_d > limit || best_d >= size) return std::nullopt;
   return *best;
 }
 

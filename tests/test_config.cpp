@@ -1,0 +1,681 @@
+// Experiment files: parsed values, defaults, relative paths, sweep expansion, --set, the
+// resolved dump, and the text of every error (file, line:col, key, suggestion).
+#include <atomic>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <fmt/format.h>
+
+#include "config.hpp"
+#include "error.hpp"
+#include "trajectory.hpp"
+
+namespace fs = std::filesystem;
+using namespace uampc;
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+
+namespace {
+
+// A fresh directory per test, removed afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    path_ = fs::temp_directory_path() /
+            fmt::format("uampc_test_config_{}_{}", ::getpid(), counter++);
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+  fs::path operator/(const std::string& rel) const { return path_ / rel; }
+
+ private:
+  fs::path path_;
+};
+
+void write_file(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A straight-line trajectory of T steps, r(0..T), offset by `x0` so files differ.
+void write_trajectory(const fs::path& p, int T, double x0 = 0.95) {
+  std::string s = "t,x,y,z,roll,pitch,yaw\n";
+  for (int t = 0; t <= T; ++t) s += fmt::format("{},{},0,0.84,0,0,0\n", t, x0 + 0.001 * t);
+  write_file(p, s);
+}
+
+void write_replay(const fs::path& p, int T) {
+  std::string s = "t,hx,hy,hz\n";
+  for (int t = 0; t <= T; ++t) s += fmt::format("{},{},0,0\n", t, 0.001 * t);
+  write_file(p, s);
+}
+
+// "line:col" (1-based) of the first occurrence of `needle` in `text`, so that expected
+// locations follow from the config text itself.
+std::string pos(const std::string& text, const std::string& needle, std::size_t from = 0) {
+  const auto at = text.find(needle, from);
+  REQUIRE(at != std::string::npos);
+  const auto line = std::count(text.begin(), text.begin() + static_cast<long>(at), '\n') + 1;
+  const auto bol = text.rfind('\n', at);
+  const auto col = bol == std::string::npos ? at + 1 : at - bol;
+  return fmt::format("{}:{}", line, col);
+}
+
+// The message of the usage Error that loading throws; fails the test when none is thrown.
+std::string error_of(const fs::path& file, const std::vector<Override>& overrides = {}) {
+  try {
+    load_experiment(file, overrides);
+  } catch (const Error& e) {
+    CHECK(e.kind() == Error::Kind::usage);
+    CHECK(e.exit_status() == 2);
+    return e.what();
+  }
+  FAIL("no error was thrown for " << file);
+  return {};
+}
+
+// A directory with trajectories A, B (T = 20) and a config writer.
+struct Fixture {
+  TempDir dir;
+  static constexpr int T = 20;
+  Fixture() {
+    write_trajectory(dir / "traj/A.csv", T, 0.95);
+    write_trajectory(dir / "traj/B.csv", T, 0.90);
+    write_trajectory(dir / "traj/short.csv", T - 1);
+  }
+  // The config text with a simulation of T steps and the two trajectories prepended.
+  std::string base() const {
+    return fmt::format("simulation:\n  steps: {}\ntrajectories:\n  A: traj/A.csv\n  B: traj/B.csv\n", T);
+  }
+  fs::path config(const std::string& text, const std::string& name = "exp.yaml") const {
+    const auto p = dir / name;
+    write_file(p, text);
+    return p;
+  }
+  std::string file(const std::string& name = "exp.yaml") const { return (dir / name).string(); }
+};
+
+Override set(const std::string& text) { return parse_override(text); }
+
+}  // namespace
+
+TEST_CASE("a minimal config takes every documented default", "[config]") {
+  Fixture f;
+  const auto p = f.config("trajectories: {only: traj/A.csv}\nsimulation: {steps: 20}\n");
+  const Experiment e = load_experiment(p);
+  REQUIRE(e.grid.size() == 1);
+  CHECK(e.axes.empty());
+  CHECK(e.grid[0].coordinates.empty());
+  const RunSettings& s = e.grid[0].settings;
+  CHECK(s.robot.urdf == fs::path(UAMPC_DATA_DIR "/fetch.urdf").lexically_normal());
+  CHECK(s.robot.root == "base_link");
+  CHECK(s.robot.tip == "gripper_link");
+  REQUIRE(s.robot.locked.size() == 1);
+  CHECK(s.robot.locked[0].name == "torso_lift_joint");
+  CHECK(s.robot.locked[0].value == 0.0);
+  CHECK(s.robot.base_model == BaseModel::differential_drive);
+  CHECK(s.robot.track_width == 0.37476);
+  CHECK(s.initial.theta == default_initial_state().theta);
+  CHECK(s.initial.base == default_initial_state().base);
+  CHECK(s.simulation.tau == 0.1);
+  CHECK(s.controller.horizon == 5);
+  CHECK(s.controller.weights.Q == Mat6::Identity());
+  CHECK(s.controller.weights.R == Mat9::Identity());
+  CHECK(s.human.process == HumanProcess::random_walk);
+  CHECK(s.human.mu == Vec3::Zero());
+  CHECK(s.human.covariance == Mat3::Zero());
+  CHECK(s.human.scale == 1.0);
+  CHECK_FALSE(s.human.replay);
+  CHECK(s.trajectory == "only");  // the only one
+  CHECK(s.trajectory_file == (f.dir / "traj/A.csv").lexically_normal());
+  CHECK(e.seed == 1);
+  CHECK(e.trials == 1);
+  CHECK(e.output.directory == (fs::current_path() / "out" / "exp").lexically_normal());
+  CHECK_FALSE(e.output.per_step);
+  CHECK_FALSE(e.output.trials);
+  CHECK_FALSE(e.output.reference);
+  // Every default is marked in the dump, and a given key is not.
+  CHECK_THAT(e.resolved, Contains("tau: 0.1  # default"));
+  CHECK_THAT(e.resolved, Contains("horizon: 5  # default"));
+  CHECK_THAT(e.resolved, Contains("steps: 20\n"));
+  CHECK_THAT(e.resolved, Contains("trajectory: only  # default"));
+}
+
+TEST_CASE("every key is read into the typed settings", "[config]") {
+  Fixture f;
+  write_replay(f.dir / "human/h.csv", Fixture::T);
+  write_file(f.dir / "paper.csv", "trajectory,Q,q,bhu,nbhu\n");
+  const std::string text = R"(robot:
+  root: base_link
+  tip: gripper_link
+  locked: {torso_lift_joint: 0.2}
+  base_model: unicycle
+  track_width: 0.4
+  initial:
+    heading: 0.25
+    base: [1.5, -2]
+    joints: [0.1, 0.5, 0, -1.2, 0, 0.7, 0.3]
+simulation:
+  steps: 20
+  tau: 0.05
+controller:
+  horizon: 7
+  Q: [1, 2, 3, 4, 5, 6]
+  R: 2
+human:
+  process: offset
+  mu: [0.0052, 0.0047, 0.0021]
+  stddev: [0.014, 0.025, 0.010]
+  scale: 2
+  replay: human/h.csv
+trajectories: {A: traj/A.csv, B: traj/B.csv}
+trajectory: B
+seed: 18446744073709551615
+trials: 1000
+output:
+  directory: results/here
+  per_step: true
+  trials: TRUE
+  reference: paper.csv
+)";
+  const Experiment e = load_experiment(f.config(text));
+  const RunSettings& s = e.grid.at(0).settings;
+  CHECK(s.robot.locked.at(0).value == 0.2);
+  CHECK(s.robot.base_model == BaseModel::unicycle);
+  CHECK(s.robot.track_width == 0.4);
+  CHECK(s.initial.theta(0) == 0.25);
+  CHECK(s.initial.base == Vec2(1.5, -2.0));
+  Vec7 q;
+  q << 0.1, 0.5, 0, -1.2, 0, 0.7, 0.3;
+  CHECK(s.initial.theta.tail<7>() == q);
+  CHECK(s.simulation.steps == Fixture::T);
+  CHECK(s.simulation.tau == 0.05);
+  CHECK(s.controller.horizon == 7);
+  Vec6 qd;
+  qd << 1, 2, 3, 4, 5, 6;
+  CHECK(s.controller.weights.Q == Mat6(qd.asDiagonal()));
+  CHECK(s.controller.weights.R == 2.0 * Mat9::Identity());
+  CHECK(s.human.process == HumanProcess::offset);
+  CHECK(s.human.mu == Vec3(0.0052, 0.0047, 0.0021));
+  const Vec3 sd(0.014, 0.025, 0.010);
+  CHECK(s.human.covariance == Mat3(sd.array().square().matrix().asDiagonal()));
+  CHECK(s.human.scale == 2.0);
+  CHECK(s.human.sigma() == 2.0 * s.human.covariance);
+  REQUIRE(s.human.replay);
+  CHECK(*s.human.replay == (f.dir / "human/h.csv").lexically_normal());
+  CHECK(s.trajectory == "B");
+  CHECK(s.trajectory_file == (f.dir / "traj/B.csv").lexically_normal());
+  CHECK(e.seed == 18446744073709551615ull);
+  CHECK(e.trials == 1000);
+  CHECK(e.output.directory == (f.dir / "results/here").lexically_normal());
+  CHECK(e.output.per_step);
+  CHECK(e.output.trials);
+  REQUIRE(e.output.reference);
+  CHECK(*e.output.reference == (f.dir / "paper.csv").lexically_normal());
+}
+
+TEST_CASE("Q, R and Sigma accept a scalar, a diagonal or a full matrix", "[config]") {
+  Fixture f;
+  SECTION("full Q and covariance") {
+    std::string rows, crow;
+    Mat6 want = Mat6::Identity();
+    want(0, 1) = want(1, 0) = 0.5;
+    for (int i = 0; i < 6; ++i) {
+      rows += i ? ", [" : "[";
+      for (int j = 0; j < 6; ++j) rows += fmt::format("{}{}", j ? ", " : "", want(i, j));
+      rows += "]";
+    }
+    const auto p = f.config(f.base() + "trajectory: A\ncontroller: {Q: [" + rows + "]}\n" +
+                            "human: {covariance: [[0.04, 0.01, 0], [0.01, 0.09, 0], [0, 0, 0.01]]}\n");
+    const auto s = load_experiment(p).grid.at(0).settings;
+    CHECK(s.controller.weights.Q == want);
+    Mat3 c;
+    c << 0.04, 0.01, 0, 0.01, 0.09, 0, 0, 0, 0.01;
+    CHECK(s.human.covariance == c);
+  }
+  SECTION("scalar Q, diagonal R") {
+    const auto p = f.config(f.base() + "trajectory: A\ncontroller: {Q: 10000, R: [1, 1, 2, 2, 2, 2, 2, 2, 3]}\n");
+    const auto s = load_experiment(p).grid.at(0).settings;
+    CHECK(s.controller.weights.Q == 10000.0 * Mat6::Identity());
+    CHECK(s.controller.weights.R(2, 2) == 2.0);
+    CHECK(s.controller.weights.R(8, 8) == 3.0);
+    CHECK(s.controller.weights.R(0, 1) == 0.0);
+  }
+}
+
+TEST_CASE("initial joints by name keep the default for joints not named", "[config]") {
+  Fixture f;
+  const auto p = f.config(f.base() + "trajectory: A\nrobot:\n  initial:\n    joints: {elbow_flex_joint: -1.0, "
+                                     "shoulder_pan_joint: 0.3}\n");
+  const auto s = load_experiment(p).grid.at(0).settings;
+  Vec8 want = default_initial_state().theta;
+  want(1) = 0.3;   // shoulder_pan is q1
+  want(4) = -1.0;  // elbow_flex is q4
+  CHECK(s.initial.theta == want);
+}
+
+TEST_CASE("relative paths are relative to the config file's directory", "[config]") {
+  Fixture f;
+  // The config lives two directories down; its paths climb back up.
+  const std::string text = fmt::format(
+      "simulation: {{steps: {}}}\nrobot: {{urdf: {}}}\ntrajectories: {{A: ../../traj/A.csv}}\n"
+      "output: {{directory: ../out}}\n",
+      Fixture::T, fs::relative(fs::path(UAMPC_DATA_DIR "/fetch.urdf"), f.dir / "conf/deep").string());
+  const auto p = f.config(text, "conf/deep/exp.yaml");
+  const auto e = load_experiment(p);
+  CHECK(e.grid.at(0).settings.trajectory_file == (f.dir / "traj/A.csv").lexically_normal());
+  CHECK(fs::equivalent(e.grid.at(0).settings.robot.urdf, fs::path(UAMPC_DATA_DIR "/fetch.urdf")));
+  CHECK(e.output.directory == (f.dir / "conf/out").lexically_normal());
+  // The same file loaded from another working directory resolves to the same paths.
+  const auto here = fs::current_path();
+  fs::current_path(f.dir / "traj");
+  const auto again = load_experiment(fs::relative(p));
+  fs::current_path(here);
+  CHECK(again.grid.at(0).settings.trajectory_file == e.grid.at(0).settings.trajectory_file);
+  CHECK(again.output.directory == e.output.directory);
+}
+
+TEST_CASE("the sweep is the product of its axes, first axis outermost", "[config][sweep]") {
+  Fixture f;
+  write_trajectory(f.dir / "traj/C.csv", Fixture::T, 0.85);
+  const std::string text = f.base() + "  C: traj/C.csv\n" +
+                           "sweep:\n  trajectory: [A, B, C]\n  controller.Q: [10000, 5000]\n"
+                           "  human.scale: [1, 2, 4]\n";
+  const auto e = load_experiment(f.config(text));
+  REQUIRE(e.axes.size() == 3);
+  CHECK(e.axes[0].key == "trajectory");
+  CHECK(e.axes[1].key == "controller.Q");
+  CHECK(e.axes[2].key == "human.scale");
+  CHECK(e.axes[0].values == std::vector<std::string>{"A", "B", "C"});
+  REQUIRE(e.grid.size() == 18);
+  const std::vector<std::string> traj = {"A", "B", "C"};
+  const std::vector<double> Q = {10000, 5000}, q = {1, 2, 4};
+  for (std::size_t i = 0; i < 18; ++i) {
+    const auto& gp = e.grid[i];
+    const std::size_t a = i / 6, b = (i / 3) % 2, c = i % 3;
+    INFO("grid point " << i);
+    CHECK(gp.index == static_cast<int>(i));
+    REQUIRE(gp.coordinates.size() == 3);
+    CHECK(gp.coordinates[0].key == "trajectory");
+    CHECK(gp.coordinates[0].value == traj[a]);
+    CHECK(gp.coordinates[1].value == fmt::format("{}", Q[b]));
+    CHECK(gp.coordinates[2].value == fmt::format("{}", q[c]));
+    CHECK(gp.settings.trajectory == traj[a]);
+    CHECK(gp.settings.trajectory_file == (f.dir / ("traj/" + traj[a] + ".csv")).lexically_normal());
+    CHECK(gp.settings.controller.weights.Q == Q[b] * Mat6::Identity());
+    CHECK(gp.settings.human.scale == q[c]);
+  }
+  const auto text_out = describe_experiment(e);
+  CHECK_THAT(text_out, Contains("# grid: 18 points = trajectory (3) x controller.Q (2) x human.scale (3)"));
+  CHECK_THAT(text_out, Contains("#    17  C           5000          4\n"));
+  CHECK_THAT(e.resolved, Contains("Q: 10000  # swept"));
+}
+
+TEST_CASE("a sweep may set keys the file does not give, and list values", "[config][sweep]") {
+  Fixture f;
+  const std::string text = f.base() + "trajectory: A\nsweep:\n  robot.initial.heading: [0, 0.5]\n"
+                                      "  human.mu: [[0, 0, 0], [0.01, 0, 0]]\n";
+  const auto e = load_experiment(f.config(text));
+  REQUIRE(e.grid.size() == 4);
+  CHECK(e.grid[1].settings.initial.theta(0) == 0.0);
+  CHECK(e.grid[1].settings.human.mu == Vec3(0.01, 0, 0));
+  CHECK(e.grid[2].settings.initial.theta(0) == 0.5);
+  CHECK(e.grid[2].settings.human.mu == Vec3::Zero());
+  CHECK(e.grid[1].coordinates[1].value == "[0.01, 0, 0]");
+}
+
+TEST_CASE("--set overrides keys before validation", "[config][set]") {
+  Fixture f;
+  const auto p = f.config(f.base() + "trajectory: A\ncontroller: {horizon: 5}\n");
+  SECTION("a scalar, a list, a key the file does not give") {
+    const auto e = load_experiment(p, {set("controller.horizon=9"), set("human.mu=[0.1, 0.2, 0.3]"),
+                                       set("robot.locked.torso_lift_joint=0.1"), set("seed=77")});
+    const auto& s = e.grid.at(0).settings;
+    CHECK(s.controller.horizon == 9);
+    CHECK(s.human.mu == Vec3(0.1, 0.2, 0.3));
+    CHECK(s.robot.locked.at(0).value == 0.1);
+    CHECK(e.seed == 77);
+    CHECK_THAT(e.resolved, Contains("horizon: 9  # --set"));
+  }
+  SECTION("the last --set of a key wins") {
+    const auto e = load_experiment(p, {set("controller.horizon=9"), set("controller.horizon=3")});
+    CHECK(e.grid.at(0).settings.controller.horizon == 3);
+  }
+  SECTION("paths given on the command line are relative to the current directory") {
+    const auto here = fs::current_path();
+    fs::current_path(f.dir / "traj");
+    const auto e = load_experiment(p, {set("trajectories.A=B.csv")});
+    fs::current_path(here);
+    CHECK(e.grid.at(0).settings.trajectory_file == (f.dir / "traj/B.csv").lexically_normal());
+  }
+  SECTION("an unknown key names the key and the nearest valid one") {
+    const auto msg = error_of(p, {set("controller.horizn=3")});
+    CHECK(msg == "--set controller.horizn=3: unknown key 'controller.horizn'; did you mean 'controller.horizon'?");
+    CHECK_THAT(error_of(p, {set("contoller.Q=3")}), Contains("did you mean 'controller.Q'?"));
+    CHECK_THAT(error_of(p, {set("human.sigma=1")}), Contains("unknown key 'human.sigma'"));
+  }
+  SECTION("a bad value is located at the --set argument") {
+    CHECK(error_of(p, {set("controller.horizon=0")}) ==
+          "--set controller.horizon=0: controller.horizon must be an integer between 1 and 64 (steps of the "
+          "MPC horizon H), got 0");
+    CHECK_THAT(error_of(p, {set("controller={horzon: 3}")}),
+               StartsWith("--set controller={horzon: 3}: unknown key 'controller.horzon'; did you mean "
+                          "'controller.horizon'?"));
+    CHECK_THAT(error_of(p, {set("controller.Q=[1, 2")}),
+               StartsWith("--set controller.Q=[1, 2: the value is not valid YAML"));
+  }
+}
+
+TEST_CASE("--set on a swept key leaves an axis of one value", "[config][set][sweep]") {
+  Fixture f;
+  const auto p = f.config(f.base() + "sweep:\n  trajectory: [A, B]\n  human.scale: [1, 2, 4]\n");
+  const auto e = load_experiment(p, {set("human.scale=8")});
+  REQUIRE(e.axes.size() == 2);
+  CHECK(e.axes[1].key == "human.scale");
+  CHECK(e.axes[1].values == std::vector<std::string>{"8"});
+  REQUIRE(e.grid.size() == 2);
+  for (const auto& gp : e.grid) {
+    CHECK(gp.settings.human.scale == 8.0);
+    CHECK(gp.coordinates.at(1).value == "8");
+  }
+  CHECK(e.grid[1].settings.trajectory == "B");
+  // An axis may be replaced by a list as well.
+  const auto e2 = load_experiment(p, {set("sweep.human.scale=[3, 5]")});
+  REQUIRE(e2.grid.size() == 4);
+  CHECK(e2.grid[3].settings.human.scale == 5.0);
+  // A bad value for a swept key is located at the --set argument.
+  CHECK_THAT(error_of(p, {set("human.scale=-1")}),
+             StartsWith("--set human.scale=-1: human.scale must be a number >= 0"));
+  CHECK_THAT(error_of(p, {set("sweep.human.scale=[1, -2]")}),
+             StartsWith("--set sweep.human.scale=[1, -2]: human.scale must be a number >= 0"));
+  CHECK_THAT(error_of(p, {set("sweep.human.scal=[1]")}), Contains("did you mean 'human.scale'?"));
+}
+
+TEST_CASE("parse_override splits at the first '='", "[config][set]") {
+  const auto o = parse_override("controller.Q=[1, 2, 3, 4, 5, 6]");
+  CHECK(o.key == "controller.Q");
+  CHECK(o.value == "[1, 2, 3, 4, 5, 6]");
+  CHECK(parse_override("output.directory=a=b").value == "a=b");
+  CHECK_THROWS_WITH(parse_override("controller.horizon"), StartsWith("--set controller.horizon: expected key.path=value"));
+  CHECK_THROWS_WITH(parse_override("=5"), Contains("the key before '=' is empty"));
+}
+
+TEST_CASE("unknown keys name file, line, column and the nearest key", "[config][errors]") {
+  Fixture f;
+  struct Case {
+    std::string yaml, needle, message;
+  };
+  const std::vector<Case> cases = {
+      {"controller:\n  horizn: 3\n", "horizn", "unknown key 'controller.horizn'; did you mean 'controller.horizon'?"},
+      {"simulaton:\n  steps: 20\n", "simulaton", "unknown key 'simulaton'; did you mean 'simulation'?"},
+      {"human:\n  Sigma: 1\n", "Sigma", "unknown key 'human.Sigma'; did you mean 'human.covariance'?"},
+      {"horizon: 5\n", "horizon", "unknown key 'horizon'; did you mean 'controller.horizon'?"},
+      {"controller:\n  q: 5\n", "q: 5", "unknown key 'controller.q'; did you mean 'controller.Q'?"},
+      {"robot:\n  initial:\n    headng: 0\n", "headng", "unknown key 'robot.initial.headng'; did you mean "
+                                                       "'robot.initial.heading'?"},
+      {"output:\n  zzzzzzzz: 1\n", "zzzzzzzz",
+       "unknown key 'output.zzzzzzzz' (valid keys of output: directory, per_step, trials, reference)"},
+  };
+  for (const auto& c : cases) {
+    const std::string text = f.base() + "trajectory: A\n" + c.yaml;
+    const auto p = f.config(text);
+    INFO(c.yaml);
+    const std::string at = f.file() + ":" + pos(text, c.needle, f.base().size());
+    CHECK(error_of(p) == at + ": " + c.message);
+  }
+  const std::string dup = f.base() + "trajectory: A\ncontroller:\n  horizon: 3\n  horizon: 4\n";
+  CHECK(error_of(f.config(dup)) == f.file() + ":" + pos(dup, "horizon: 4") +
+                                       ": duplicate key 'controller.horizon' (first given at line " +
+                                       pos(dup, "horizon: 3").substr(0, pos(dup, "horizon: 3").find(':')) + ")");
+}
+
+TEST_CASE("wrong types and out-of-range values name the place, the key and the value", "[config][errors]") {
+  Fixture f;
+  struct Case {
+    std::string yaml, needle, message;
+  };
+  const std::vector<Case> cases = {
+      {"controller: {horizon: 0}", "0}", "controller.horizon must be an integer between 1 and 64 (steps of the MPC horizon H), got 0"},
+      {"controller: {horizon: 65}", "65", "controller.horizon must be an integer between 1 and 64 (steps of the MPC horizon H), got 65"},
+      {"controller: {horizon: 2.5}", "2.5", "controller.horizon must be an integer between 1 and 64 (steps of the MPC horizon H), got 2.5"},
+      {"simulation2: {}", "simulation2", "unknown key 'simulation2'; did you mean 'simulation'?"},
+      {"trials: 0", "0", "trials must be an integer >= 1 (Monte Carlo trials per grid point), got 0"},
+      {"seed: -1", "-1", "seed must be an unsigned 64-bit integer (0 to 18446744073709551615), got -1"},
+      {"human: {mu: [0, .nan, 0]}", ".nan", "human.mu[1] must be a number, got .nan (NaN and infinity are not accepted)"},
+      {"human: {scale: .inf}", ".inf", "human.scale must be a number >= 0 (q, multiplies the covariance), got .inf (NaN and infinity are not accepted)"},
+      {"controller: {Q: [1, 1, 1, 1, 1, -.inf]}", "-.inf", "controller.Q[5] must be a number, got -.inf (NaN and infinity are not accepted)"},
+      {"controller: {Q: [1, 2]}", "[1, 2]", "controller.Q must be a number (times the 6x6 identity), a list of 6 numbers (the diagonal) or a 6x6 list of lists, got [1, 2]"},
+      {"controller: {R: abc}", "abc", "controller.R must be a number (times the 9x9 identity), a list of 9 numbers (the diagonal) or a 9x9 list of lists, got abc"},
+      {"human: {stddev: [0.1, -0.1, 0]}", "-0.1", "human.stddev[1] must be a number >= 0, got -0.1"},
+      {"human: {covariance: [1, 1, 1]}", "[1, 1, 1]", "human.covariance must be a 3x3 list of lists, got [1, 1, 1]"},
+      {"human: {process: brownian}", "brownian", "human.process must be one of random_walk | offset, got brownian"},
+      {"robot: {base_model: unicycl}", "unicycl", "robot.base_model must be one of differential_drive | unicycle | heading_only, got unicycl; did you mean 'unicycle'?"},
+      {"robot: {track_width: 0}", "0}", "robot.track_width must be a number > 0 (metres between the wheels), got 0"},
+      {"robot: {initial: {base: [1]}}", "[1]", "robot.initial.base must be a list of 2 numbers (x_b, y_b in metres), got [1]"},
+      {"output: {per_step: yes}", "yes", "output.per_step must be true or false, got yes"},
+      {"controller: [1]", "[1]", "controller must be a map of keys, got [1]"},
+      {"human: {stddev: [1, 1, 1], covariance: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}", "[[", "give either human.stddev or human.covariance, not both"},
+  };
+  for (const auto& c : cases) {
+    const std::string text = f.base() + "trajectory: A\n" + c.yaml + "\n";
+    INFO(c.yaml);
+    const std::string at = f.file() + ":" + pos(text, c.needle, text.find(c.yaml));
+    CHECK_THAT(error_of(f.config(text)), StartsWith(at + ": " + c.message));
+  }
+  SECTION("steps and tau") {
+    const std::string t0 = "simulation:\n  steps: 0\ntrajectories: {A: traj/A.csv}\n";
+    CHECK(error_of(f.config(t0)) == f.file() + ":" + pos(t0, "0\n") +
+                                        ": simulation.steps must be an integer >= 1 (control steps T), got 0");
+    for (const std::string tau : {"0", "-0.1", ".nan"}) {
+      const std::string t2 = fmt::format("simulation:\n  steps: 20\n  tau: {}\ntrajectories: {{A: traj/A.csv}}\n", tau);
+      INFO(tau);
+      CHECK_THAT(error_of(f.config(t2)),
+                 StartsWith(f.file() + ":" + pos(t2, tau + "\n", t2.find("tau:")) +
+                            ": simulation.tau must be a number > 0 (seconds per step), got " + tau));
+    }
+  }
+}
+
+TEST_CASE("weights and covariance are checked for definiteness", "[config][errors]") {
+  Fixture f;
+  const auto check = [&](const std::string& yaml, const std::string& needle, const std::string& start) {
+    const std::string text = f.base() + "trajectory: A\n" + yaml + "\n";
+    INFO(yaml);
+    const std::string msg = error_of(f.config(text));
+    CHECK_THAT(msg, StartsWith(f.file() + ":" + pos(text, needle, f.base().size()) + ": " + start));
+    return msg;
+  };
+  check("controller: {Q: -1}", "-1", "controller.Q must be symmetric positive semidefinite");
+  check("controller: {R: [1, 1, 1, 1, 1, 1, 1, 1, 0]}", "[1, 1", "controller.R must be symmetric positive definite");
+  const auto msg = check("human: {covariance: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]}", "[[",
+                         "human.covariance: human.Sigma must be symmetric positive semidefinite");
+  CHECK_THAT(msg, Contains("-1"));  // the offending eigenvalue
+  check("human: {covariance: [[1, 0.5, 0], [0, 1, 0], [0, 0, 1]]}", "[[", "human.covariance: human.Sigma must be symmetric");
+  // A PSD Q with a zero weight is accepted: Q need only be semidefinite.
+  const auto p = f.config(f.base() + "trajectory: A\ncontroller: {Q: [1, 1, 1, 0, 0, 0]}\n");
+  CHECK(load_experiment(p).grid.at(0).settings.controller.weights.Q(3, 3) == 0.0);
+}
+
+TEST_CASE("files, trajectories, joints and replays are checked", "[config][errors]") {
+  Fixture f;
+  const std::string base = f.base();
+  const auto at = [&](const std::string& text, const std::string& needle) {
+    return f.file() + ":" + pos(text, needle, 0) + ": ";
+  };
+  SECTION("a trajectory whose length is not steps + 1") {
+    const std::string text = base + "  S: traj/short.csv\ntrajectory: S\n";
+    CHECK(error_of(f.config(text)) ==
+          at(text, "traj/short.csv") +
+              fmt::format("trajectory 'S' ({}) holds r(0..19), 20 rows, but simulation.steps is 20: it must hold "
+                          "r(0..T), 21 rows",
+                          (f.dir / "traj/short.csv").string()));
+  }
+  SECTION("a missing trajectory file") {
+    const std::string text = base + "  C: traj/none.csv\ntrajectory: A\n";
+    CHECK_THAT(error_of(f.config(text)),
+               StartsWith(at(text, "traj/none.csv") + "trajectories.C: file not found: " + (f.dir / "traj/none.csv").string()));
+  }
+  SECTION("an unknown trajectory name") {
+    const std::string text = base + "trajectory: Bb\n";
+    CHECK(error_of(f.config(text)) ==
+          at(text, "Bb") + "unknown trajectory 'Bb'; did you mean 'B'? (defined in trajectories: A, B)");
+  }
+  SECTION("several trajectories and none chosen") {
+    CHECK_THAT(error_of(f.config(base)), Contains("trajectory is required when several trajectories are defined (A, B)"));
+  }
+  SECTION("no trajectories at all") {
+    CHECK(error_of(f.config("seed: 3\n")) ==
+          f.file() + ": trajectories must name at least one trajectory CSV file (e.g. trajectories: {A: A.csv})");
+  }
+  SECTION("a missing URDF") {
+    const std::string text = base + "trajectory: A\nrobot: {urdf: nowhere/robot.urdf}\n";
+    CHECK_THAT(error_of(f.config(text)),
+               StartsWith(at(text, "nowhere") + "robot.urdf: file not found: " + (f.dir / "nowhere/robot.urdf").string()));
+  }
+  SECTION("a joint name not on the chain") {
+    const std::string text = base + "trajectory: A\nrobot:\n  initial:\n    joints: {elbow_flx_joint: 0.1}\n";
+    CHECK_THAT(error_of(f.config(text)),
+               StartsWith(at(text, "elbow_flx_joint") +
+                          "'elbow_flx_joint' is not a joint of the chain base_link -> gripper_link; did you mean "
+                          "'elbow_flex_joint'?"));
+  }
+  SECTION("an initial joint outside its limits") {
+    const std::string text = base + "trajectory: A\nrobot: {initial: {joints: [0, 2.0, 0, -1.5, 0, 0.9, 0]}}\n";
+    CHECK_THAT(error_of(f.config(text)),
+               StartsWith(at(text, "2.0") + "robot.initial.joints: shoulder_lift_joint = 2 is outside the joint's limits"));
+  }
+  SECTION("a locked joint that is not in the URDF") {
+    const std::string text = base + "trajectory: A\nrobot:\n  locked: {foo_joint: 0}\n";
+    const auto msg = error_of(f.config(text));
+    CHECK_THAT(msg, StartsWith(at(text, "{foo_joint") + "robot: "));
+    CHECK_THAT(msg, Contains("foo_joint"));
+  }
+  SECTION("a replay of the wrong length, and a missing one") {
+    write_replay(f.dir / "h.csv", Fixture::T + 5);
+    const std::string text = base + "trajectory: A\nhuman: {replay: h.csv}\n";
+    CHECK(error_of(f.config(text)) ==
+          at(text, "h.csv") + fmt::format("human.replay {} holds h(0..25), 26 rows, but simulation.steps is 20: it "
+                                          "must hold h(0..T), 21 rows",
+                                          (f.dir / "h.csv").string()));
+    const std::string missing = base + "trajectory: A\nhuman: {replay: nope.csv}\n";
+    CHECK_THAT(error_of(f.config(missing)), StartsWith(at(missing, "nope.csv") + "human.replay: file not found"));
+  }
+  SECTION("a missing reference table") {
+    const std::string text = base + "trajectory: A\noutput: {reference: paper/none.csv}\n";
+    CHECK_THAT(error_of(f.config(text)), StartsWith(at(text, "paper/none.csv") + "output.reference: file not found"));
+  }
+  SECTION("a missing or malformed config file") {
+    CHECK(error_of(f.dir / "absent.yaml") == (f.dir / "absent.yaml").string() +
+                                                 ": cannot read the experiment file (missing or unreadable)");
+    const std::string bad = "controller: {horizon: [1, 2}\n";
+    CHECK_THAT(error_of(f.config(bad)), StartsWith(f.file() + ":1:"));
+    CHECK_THAT(error_of(f.config(bad)), Contains("not valid YAML"));
+    CHECK_THAT(error_of(f.config("- 1\n- 2\n")), StartsWith(f.file() + ":1:1: an experiment file must be a map"));
+  }
+}
+
+TEST_CASE("sweep axes are checked", "[config][errors][sweep]") {
+  Fixture f;
+  const auto check = [&](const std::string& yaml, const std::string& needle, const std::string& message) {
+    const std::string text = f.base() + "trajectory: A\nsweep:\n" + yaml;
+    INFO(yaml);
+    CHECK(error_of(f.config(text)) == f.file() + ":" + pos(text, needle, f.base().size()) + ": " + message);
+  };
+  check("  controller.horizn: [1, 2]\n", "controller.horizn",
+        "unknown sweep axis 'controller.horizn'; did you mean 'controller.horizon'?");
+  check("  human.scale: []\n", "[]", "sweep axis human.scale must be a non-empty list of values, got []");
+  check("  human.scale: 2\n", "2\n", "sweep axis human.scale must be a non-empty list of values, got 2");
+  check("  seed: [1, 2]\n", "seed", "seed is not a setting of one run and cannot be swept");
+  check("  trajectory: [A, D]\n", "D]", "unknown trajectory 'D' (defined in trajectories: A, B)");
+  check("  controller.horizon: [5, 0]\n", "0]",
+        "controller.horizon must be an integer between 1 and 64 (steps of the MPC horizon H), got 0");
+  check("  robot.initial.joints: [[0, 0, 0, 0, 0, 0, 0]]\n  robot.initial.joints.elbow_flex_joint: [0]\n",
+        "robot.initial.joints.elbow", "sweep axes robot.initial.joints and robot.initial.joints.elbow_flex_joint "
+                                      "overlap; sweep one of them");
+}
+
+TEST_CASE("the resolved dump loads back to the same experiment", "[config]") {
+  Fixture f;
+  const std::string text = f.base() + R"(robot: {initial: {joints: {elbow_flex_joint: -1.4}}}
+controller: {Q: [1, 2, 3, 4, 5, 6]}
+human: {mu: [0.0052, 0.0047, 0.0021], stddev: [0.014, 0.025, 0.010]}
+seed: 12345
+sweep:
+  trajectory: [A, B]
+  human.scale: [1, 2]
+output: {directory: out}
+)";
+  const auto e = load_experiment(f.config(text), {set("controller.horizon=4")});
+  // Load the dump from another directory: every path in it is absolute.
+  const auto again_file = f.dir / "elsewhere/resolved.yaml";
+  write_file(again_file, describe_experiment(e));
+  const auto again = load_experiment(again_file);
+  REQUIRE(again.grid.size() == e.grid.size());
+  CHECK(again.seed == e.seed);
+  CHECK(again.output.directory == e.output.directory);
+  for (std::size_t i = 0; i < e.grid.size(); ++i) {
+    const auto& a = e.grid[i].settings;
+    const auto& b = again.grid[i].settings;
+    INFO("grid point " << i);
+    CHECK(a.robot.urdf == b.robot.urdf);
+    CHECK(a.initial.theta == b.initial.theta);
+    CHECK(a.controller.horizon == b.controller.horizon);
+    CHECK(a.controller.weights.Q == b.controller.weights.Q);
+    CHECK(a.human.covariance == b.human.covariance);
+    CHECK(a.human.scale == b.human.scale);
+    CHECK(a.trajectory_file == b.trajectory_file);
+    CHECK(e.grid[i].coordinates.at(0).value == again.grid[i].coordinates.at(0).value);
+  }
+  CHECK(e.grid.at(0).settings.controller.horizon == 4);
+  CHECK_THAT(e.resolved, Contains("  horizon: 4  # --set\n"));
+  CHECK_THAT(e.resolved, Contains("  root: base_link  # default\n"));
+  CHECK_THAT(e.resolved, Contains("seed: 12345\n"));
+}
+
+TEST_CASE("uampc validate prints the experiment or the error", "[config][cli]") {
+  Fixture f;
+  const auto p = f.config(f.base() + "sweep: {trajectory: [A, B]}\n");
+  const auto out = f.dir / "stdout.txt";
+  const auto err = f.dir / "stderr.txt";
+  const auto run = [&](const std::string& args) {
+    const std::string cmd = fmt::format("'{}' validate {} > '{}' 2> '{}'", UAMPC_BINARY, args, out.string(), err.string());
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  CHECK(run("'" + p.string() + "'") == 0);
+  CHECK_THAT(read_file(out), Contains("# grid: 2 points = trajectory (2)"));
+  CHECK(run("'" + p.string() + "' --set simulation.steps=0") == 2);
+  CHECK_THAT(read_file(err), Contains("--set simulation.steps=0: simulation.steps must be an integer >= 1"));
+  CHECK(read_file(out).empty());
+  CHECK(run("'" + p.string() + "' --set simulation.stepz=3") == 2);
+  CHECK_THAT(read_file(err), Contains("did you mean 'simulation.steps'?"));
+}
+
+TEST_CASE("the shipped example config validates", "[config]") {
+  const fs::path example = fs::path(UAMPC_SOURCE_DIR) / "configs/example.yaml";
+  const auto e = load_experiment(example);
+  CHECK(!e.grid.empty());
+  CHECK(e.grid.size() == [&] {
+    std::size_t n = 1;
+    for (const auto& a : e.axes) n *= a.values.size();
+    return n;
+  }());
+}
