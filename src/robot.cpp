@@ -95,12 +95,24 @@ Mat3 to_matrix(const urdf::Rotation& q) {
 }
 
 // R * Rot(axis, angle) for an axis along x, y or z: only two columns change.
-inline void rotate_columns(Mat3& r, int a, int b, double c, double s) {
-  const Vec3 ca = r.col(a);
-  const Vec3 cb = r.col(b);
-  r.col(a) = c * ca + s * cb;
-  r.col(b) = c * cb - s * ca;
+template <int A, int B>
+[[gnu::always_inline]] inline void rotate_columns(Mat3& r, double c, double s) {
+  for (int i = 0; i < 3; ++i) {
+    const double ra = r(i, A), rb = r(i, B);
+    r(i, A) = c * ra + s * rb;
+    r(i, B) = c * rb - s * ra;
+  }
 }
+
+// Rot(axis, angle) from its cosine and sine (Rodrigues), for a unit axis.
+Mat3 axis_rotation(const Vec3& a, double c, double s) {
+  Mat3 k;
+  k << 0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0;
+  return c * Mat3::Identity() + s * k + (1.0 - c) * a * a.transpose();
+}
+
+// |(a, b)| for entries of a rotation: no overflow to guard against, so no std::hypot.
+inline double norm2(double a, double b) { return std::sqrt(a * a + b * b); }
 
 }  // namespace
 
@@ -306,34 +318,45 @@ int Robot::joint_index(const std::string& name) const {
 
 // World frame: base_link at (x_b, y_b, 0), turned by psi about z; then the chain.
 void Robot::forward(const RobotState& x, Frames& f) const {
-  const double cpsi = std::cos(x.theta[0]);
-  const double spsi = std::sin(x.theta[0]);
-  Mat3 r;
-  r << cpsi, -spsi, 0.0, spsi, cpsi, 0.0, 0.0, 0.0, 1.0;
-  Vec3 p(x.base[0], x.base[1], 0.0);
-
+  // All the trigonometry first: the calls are independent of each other, and the
+  // chain below then runs without calls that would spill the frame to the stack.
+  std::array<double, kTheta> c, s;
+  c[0] = std::cos(x.theta[0]);
+  s[0] = std::sin(x.theta[0]);
   for (int i = 0; i < kArm; ++i) {
-    const Segment& s = segments_[i];
-    p.noalias() += r * s.translation;
-    if (!s.rotation_identity) r = r * s.rotation;
+    const double q = segments_[i].prismatic ? 0.0 : x.theta[i + 1];
+    c[i + 1] = std::cos(q);
+    s[i + 1] = std::sin(q);
+  }
+  f.heading_cos = c[0];
+  f.heading_sin = s[0];
 
-    const int k = static_cast<int>(s.axis_kind);
-    const Vec3 axis = s.axis_kind == Axis::general ? Vec3(r * s.axis) : Vec3(s.axis_sign * r.col(k));
-    f.joint_axis[i] = axis;
-    const double q = x.theta[i + 1];
-    if (s.prismatic) {
-      p.noalias() += q * axis;
-      f.joint_position[i] = p;
-      continue;
+  Mat3 r;
+  r << c[0], -s[0], 0.0, s[0], c[0], 0.0, 0.0, 0.0, 1.0;
+  Vec3 p(x.base[0], x.base[1], 0.0);
+  for (int i = 0; i < kArm; ++i) {
+    const Segment& g = segments_[i];
+    p.noalias() += r * g.translation;
+    if (!g.rotation_identity) r = r * g.rotation;
+
+    const double sign = g.axis_sign;
+    Vec3& axis = f.joint_axis[i];
+    switch (g.axis_kind) {  // compile-time columns keep the frame in registers
+      case Axis::x: axis = sign * r.col(0); break;
+      case Axis::y: axis = sign * r.col(1); break;
+      case Axis::z: axis = sign * r.col(2); break;
+      case Axis::general: axis.noalias() = r * g.axis; break;
     }
+    if (g.prismatic) p.noalias() += x.theta[i + 1] * axis;
     f.joint_position[i] = p;
-    const double c = std::cos(q);
-    const double sn = s.axis_sign * std::sin(q);
-    switch (s.axis_kind) {
-      case Axis::x: rotate_columns(r, 1, 2, c, sn); break;
-      case Axis::y: rotate_columns(r, 2, 0, c, sn); break;
-      case Axis::z: rotate_columns(r, 0, 1, c, sn); break;
-      case Axis::general: r = r * Eigen::AngleAxisd(q, s.axis).toRotationMatrix(); break;
+    if (g.prismatic) continue;
+    const double ci = c[i + 1];
+    const double si = sign * s[i + 1];
+    switch (g.axis_kind) {
+      case Axis::x: rotate_columns<1, 2>(r, ci, si); break;
+      case Axis::y: rotate_columns<2, 0>(r, ci, si); break;
+      case Axis::z: rotate_columns<0, 1>(r, ci, si); break;
+      case Axis::general: r = r * axis_rotation(g.axis, ci, s[i + 1]); break;
     }
   }
   p.noalias() += r * tip_translation_;
@@ -344,7 +367,7 @@ void Robot::forward(const RobotState& x, Frames& f) const {
 
 Vec3 rotation_to_rpy(const Mat3& r) {
   constexpr double pi = std::numbers::pi;
-  Vec3 rpy(std::atan2(r(2, 1), r(2, 2)), std::atan2(-r(2, 0), std::hypot(r(0, 0), r(1, 0))),
+  Vec3 rpy(std::atan2(r(2, 1), r(2, 2)), std::atan2(-r(2, 0), norm2(r(0, 0), r(1, 0))),
            std::atan2(r(1, 0), r(0, 0)));
   if (rpy[0] == -pi) rpy[0] = pi;
   if (rpy[2] == -pi) rpy[2] = pi;
@@ -377,7 +400,7 @@ void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
 
   // omega = E(rpy) d(rpy)/dt (ZYX); E^-1 from the rotation itself, no extra trig:
   // cos(pitch) = |(r00, r10)|, cos(yaw), sin(yaw) = (r00, r10) / cos(pitch), sin(pitch) = -r20.
-  const double cp = std::hypot(r(0, 0), r(1, 0));
+  const double cp = norm2(r(0, 0), r(1, 0));
   const double cy = r(0, 0) / cp, sy = r(1, 0) / cp, sp = -r(2, 0);
   const double ky = cy / cp, kx = sy / cp;
   // Angular-velocity column (wx, wy, wz) -> RPY-rate column.
@@ -403,7 +426,7 @@ void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
   // Base: the heading turns the whole robot about the vertical through (x_b, y_b);
   // the forward speed moves it along the heading.
   const Vec3 turn(-(p[1] - x.base[1]), p[0] - x.base[0], 0.0);
-  const Vec3 drive(std::cos(x.theta[0]), std::sin(x.theta[0]), 0.0);
+  const Vec3 drive(f.heading_cos, f.heading_sin, 0.0);
   const double w_inv = 1.0 / spec_.track_width;
   switch (spec_.base_model) {
     case BaseModel::differential_drive:  // v = (v_a + v_b)/2, dpsi = (v_b - v_a)/W

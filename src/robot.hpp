@@ -93,6 +93,7 @@ class Robot {
     Vec3 tip_position;
     std::array<Vec3, kArm> joint_position;
     std::array<Vec3, kArm> joint_axis;
+    double heading_cos, heading_sin;
   };
   void forward(const RobotState& x, Frames& f) const;
 
