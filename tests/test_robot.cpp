@@ -545,7 +545,7 @@ TEST_CASE("RPY extraction inverts R = Rz(yaw) Ry(pitch) Rx(roll)", "[robot]") {
   }
 }
 
-TEST_CASE("angles wrap to (-pi, pi]", "[robot]") {
+TEST_CASE("angles wrap to the half-open interval above -pi up to pi", "[robot]") {
   CHECK(wrap_angle(kPi) == kPi);
   CHECK(wrap_angle(-kPi) == kPi);
   CHECK(wrap_angle(3 * kPi) == Approx(kPi));
