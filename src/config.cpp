@@ -433,10 +433,15 @@ class Loader {
  public:
   Loader(const fs::path& file, const std::vector<Override>& overrides)
       : file_(file), name_(file.string()), overrides_(overrides) {
-    std::ifstream in(file, std::ios::binary);
     std::error_code ec;
-    if (!in || fs::is_directory(file, ec))
-      throw usage_error("{}: cannot read the experiment file (missing or unreadable)", name_);
+    const auto st = fs::status(file, ec);
+    if (ec || !fs::exists(st))
+      throw usage_error("{}: cannot read the experiment file: {}", name_,
+                        (ec ? ec : std::make_error_code(std::errc::no_such_file_or_directory)).message());
+    if (fs::is_directory(st))
+      throw usage_error("{}: cannot read the experiment file: it is a directory", name_);
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw usage_error("{}: cannot read the experiment file: permission denied or unreadable", name_);
     std::ostringstream s;
     s << in.rdbuf();
     text_ = s.str();

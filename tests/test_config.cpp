@@ -17,6 +17,7 @@
 namespace fs = std::filesystem;
 using namespace uampc;
 using Catch::Matchers::Contains;
+using Catch::Matchers::EndsWith;
 using Catch::Matchers::StartsWith;
 
 namespace {
@@ -342,7 +343,7 @@ TEST_CASE("a sweep may set keys the file does not give, and list values", "[conf
   CHECK(e.grid[1].coordinates[1].value == "[0.01, 0, 0]");
 }
 
-TEST_CASE("--set overrides keys before validation", "[config][set]") {
+TEST_CASE("overrides from the command line apply before validation", "[config][set]") {
   Fixture f;
   const auto p = f.config(f.base() + "trajectory: A\ncontroller: {horizon: 5}\n");
   SECTION("a scalar, a list, a key the file does not give") {
@@ -384,7 +385,7 @@ TEST_CASE("--set overrides keys before validation", "[config][set]") {
   }
 }
 
-TEST_CASE("--set on a swept key leaves an axis of one value", "[config][set][sweep]") {
+TEST_CASE("an override of a swept key leaves an axis of one value", "[config][set][sweep]") {
   Fixture f;
   const auto p = f.config(f.base() + "sweep:\n  trajectory: [A, B]\n  human.scale: [1, 2, 4]\n");
   const auto e = load_experiment(p, {set("human.scale=8")});
@@ -584,7 +585,8 @@ TEST_CASE("files, trajectories, joints and replays are checked", "[config][error
   }
   SECTION("a missing or malformed config file") {
     CHECK(error_of(f.dir / "absent.yaml") == (f.dir / "absent.yaml").string() +
-                                                 ": cannot read the experiment file (missing or unreadable)");
+                                                 ": cannot read the experiment file: No such file or directory");
+    CHECK_THAT(error_of(f.dir / "traj"), EndsWith(": cannot read the experiment file: it is a directory"));
     const std::string bad = "controller: {horizon: [1, 2}\n";
     CHECK_THAT(error_of(f.config(bad)), StartsWith(f.file() + ":1:"));
     CHECK_THAT(error_of(f.config(bad)), Contains("not valid YAML"));
