@@ -93,7 +93,7 @@ int run(const RunArgs& a) {
   const std::string reference = e.output.reference ? e.output.reference->string() : std::string();
   if (!a.shard.empty()) {
     ShardResult s;
-    s.fingerprint = fingerprint(e.resolved);
+    s.fingerprint = experiment_fingerprint(e.resolved);
     s.shard = shard;
     s.total_jobs = jobs.size();
     s.range = range;

@@ -94,6 +94,27 @@ std::uint64_t fingerprint(const std::string& text) {
   return h;
 }
 
+std::uint64_t experiment_fingerprint(const std::string& resolved) {
+  // What decides the numbers: the resolved experiment without its output section and
+  // without the "# default" / "# --set" annotations, so shards of one experiment agree
+  // even when they were started with different --out or --set output.* options.
+  std::string canonical;
+  bool in_output = false;
+  std::size_t start = 0;
+  while (start < resolved.size()) {
+    std::size_t end = resolved.find('\n', start);
+    if (end == std::string::npos) end = resolved.size();
+    std::string line = resolved.substr(start, end - start);
+    start = end + 1;
+    if (!line.empty() && line[0] != ' ' && line[0] != '#') in_output = line.rfind("output:", 0) == 0;
+    if (in_output || line.empty() || line[0] == '#') continue;
+    const auto comment = line.find("  # ");
+    if (comment != std::string::npos) line.resize(comment);
+    canonical += line + "\n";
+  }
+  return fingerprint(canonical);
+}
+
 std::filesystem::path shard_file_name(const std::filesystem::path& dir, Shard s) {
   return dir / "shards" / fmt::format("shard-{:04}-of-{:04}.txt", s.index, s.count);
 }
@@ -179,6 +200,11 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
           "(config {}); merge only shards of one config and --set",
           s.shard.index, s.shard.count, s.config_file, first.shard.index, first.shard.count,
           first.config_file);
+    if (s.has_trials != first.has_trials)
+      throw usage_error("merge: shard {}/{} {} per-trial rows and shard {}/{} {}; run all shards with the "
+                        "same output.trials",
+                        s.shard.index, s.shard.count, s.has_trials ? "has" : "has no", first.shard.index,
+                        first.shard.count, first.has_trials ? "has" : "has none");
     if (s.shard.count != n)
       throw usage_error("merge: shards of different splits: {}/{} and {}/{}", s.shard.index,
                         s.shard.count, first.shard.index, n);

@@ -29,6 +29,8 @@ struct ShardResult {
 };
 
 std::uint64_t fingerprint(const std::string& text);
+// Fingerprint of a resolved experiment, ignoring its output section and annotations.
+std::uint64_t experiment_fingerprint(const std::string& resolved);
 
 std::string format_shard(const ShardResult& s);
 // Throws a usage Error naming the file on anything malformed.

@@ -109,3 +109,11 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   CHECK_THROWS_WITH(parse_shard_file(file), Catch::Contains("bad.txt") && Catch::Contains("not a valid uampc shard"));
   CHECK_THROWS_WITH(parse_shard_file(temp_dir() / "none.txt"), Catch::Contains("cannot read shard result"));
 }
+
+TEST_CASE("the experiment fingerprint ignores the output section and annotations", "[shard]") {
+  const std::string a = "seed: 1\ntrials: 10  # --set\noutput:\n  directory: /x/out\n  trials: true\n";
+  const std::string b = "seed: 1\ntrials: 10\noutput:\n  directory: /y/elsewhere\n";
+  const std::string c = "seed: 2\ntrials: 10\noutput:\n  directory: /x/out\n";
+  CHECK(experiment_fingerprint(a) == experiment_fingerprint(b));
+  CHECK(experiment_fingerprint(a) != experiment_fingerprint(c));
+}

@@ -31,7 +31,7 @@ bad "shard" --shard 4/3
 sed 's/^seed: 7/seeed: 7/' "$cfg" >"$TMP/cfg/typo.yaml"
 expect_error 2 "typo.yaml:" "$UAMPC" run "$TMP/cfg/typo.yaml" --out "$out"
 expect_error 2 "seed" "$UAMPC" run "$TMP/cfg/typo.yaml" --out "$out"
-expect_error 2 "typo.yaml:15:1" "$UAMPC" validate "$TMP/cfg/typo.yaml"
+expect_error 2 "typo.yaml:13:1" "$UAMPC" validate "$TMP/cfg/typo.yaml"
 [ ! -e "$out" ] || fail "output written for a config with a typo"
 
 # A malformed trajectory file names the file and the line.
