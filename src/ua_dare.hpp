@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <string_view>
 
 #include "types.hpp"
 
@@ -18,11 +19,18 @@ struct HumanBelief {
   Mat3 sigma = Mat3::Zero();
 };
 
+// kMaxHorizon + 1 zero poses (Eigen leaves fixed-size vectors uninitialised otherwise).
+inline std::array<Vec6, kMaxHorizon + 1> zero_window() {
+  std::array<Vec6, kMaxHorizon + 1> a;
+  for (auto& v : a) v.setZero();
+  return a;
+}
+
 // One horizon: the problem handed to a controller.
 struct Horizon {
   Mat69 B = Mat69::Zero();          // tau * J(theta(t)), constant over the horizon
   int H = 1;                        // 1 <= H <= kMaxHorizon
-  std::array<Vec6, kMaxHorizon + 1> ref{};  // nominal r(t+k), k = 0..H (orientation rows unwrapped ok)
+  std::array<Vec6, kMaxHorizon + 1> ref = zero_window();  // nominal r(t+k), k = 0..H (orientation rows unwrapped ok)
   HumanBelief human;                // mu = 0, Sigma = 0 gives plain LQ tracking (N-BHU)
   Vec6 e0 = Vec6::Zero();           // e(0) = s(t) - (r(t) + D h(t))
 };
@@ -38,35 +46,60 @@ struct Plan {
   const Vec9& first() const { return u[0]; }
 };
 
+// The whole recursion of one solve, for tests, diagnostics and variants that need more
+// than the plan (pose selection by cost, risk-sensitive criteria). Filled only on request,
+// so the closed loop does not pay for it.
+struct RiccatiTrace {
+  int H = 0;
+  std::array<Mat6, kMaxHorizon + 1> P{};  // P(0..H), P(H) = Q
+  std::array<Vec6, kMaxHorizon + 1> p{};  // p(0..H), p(H) = 0
+  std::array<double, kMaxHorizon + 1> c{};  // c(0..H), c(H) = 0
+  std::array<Vec6, kMaxHorizon> d{};      // d_k = r(k) - r(k+1) - D mu, orientation wrapped
+  std::array<Vec6, kMaxHorizon + 1> e{};  // mean error trajectory e(0..H) under u*
+};
+
 // Weights of the tracking cost; validated once, reused by every solve.
 struct Weights {
   Mat6 Q = Mat6::Identity();
   Mat9 R = Mat9::Identity();
 };
 
-// Throws a usage Error with a specific message: Q not symmetric PSD, R not symmetric PD,
-// non-finite entries. `where` prefixes the message (e.g. "controller.Q").
-void validate_weights(const Weights& w);
-// Throws a usage Error: Sigma not symmetric PSD, non-finite mu or Sigma.
-void validate_belief(const HumanBelief& b);
-// Throws a usage Error: H < 1 or H > kMaxHorizon, non-finite B, ref or e0.
-void validate_horizon(const Horizon& h);
+// Each throws a usage Error with a specific message; `where` names the setting in the
+// message (e.g. "controller" gives "controller.Q must be ...").
+// Q not symmetric PSD, R not symmetric PD, non-finite entries.
+void validate_weights(const Weights& w, std::string_view where = "controller");
+// Sigma not symmetric PSD, non-finite mu or Sigma.
+void validate_belief(const HumanBelief& b, std::string_view where = "human");
+// H < 1 or H > kMaxHorizon, non-finite B, ref(0..H) or e0.
+void validate_horizon(const Horizon& h, std::string_view where = "horizon");
+
+// r(k) - r(k+1) with the orientation rows (3..5) wrapped to (-pi, pi], so a reference
+// that crosses +-pi in roll, pitch or yaw gives a small step, not a 2 pi jump.
+Vec6 reference_step(const Horizon& h, int k);
 
 // The ua-DARE solver. Construction validates and factors the weights; solve() is
 // allocation free and does not re-validate (call validate_horizon at the edges).
+//
+// Fast form: B is constant over the horizon, so with R = L L' and C = B L^-T every stage
+// is written through a 6x6 factor F with F F' = C C' = B R^-1 B' (from a QR of C', so it
+// exists for a rank-deficient B) and the SPD matrix W = I + F' P F (SPD for any PSD P).
+// This is the push-through identity of model.md without ever inverting P or G.
 class UaDareSolver {
  public:
   explicit UaDareSolver(const Weights& w);
-  void solve(const Horizon& h, Plan& out) const;
+  void solve(const Horizon& h, Plan& out) const { solve(h, out, nullptr); }
+  // As above; fills *trace as well when trace is not null.
+  void solve(const Horizon& h, Plan& out, RiccatiTrace* trace) const;
   const Weights& weights() const { return w_; }
 
  private:
   Weights w_;
-  Mat9 Rinv_;
+  Mat9 Linv_;               // L^-1 (lower triangular) with R = L L'
+  bool r_diagonal_ = false;  // R diagonal (the paper's R = I): C = B L^-T costs 54 products
 };
 
 // Reference implementation: the textbook 9x9 recursion of model.md, used by tests and
 // benchmarks as the dense truth beside the fast path.
-void solve_textbook(const Weights& w, const Horizon& h, Plan& out);
+void solve_textbook(const Weights& w, const Horizon& h, Plan& out, RiccatiTrace* trace = nullptr);
 
 }  // namespace uampc

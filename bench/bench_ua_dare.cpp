@@ -1,0 +1,176 @@
+// Speed of one ua-DARE solve: the 6x6 fast form at H = 1, 5, 10, 20 (the cost should
+// grow linearly in H), and beside it at H = 5 the textbook 9x9 recursion and the dense
+// stacked least-squares solve of the same horizon. A table of ratios closes the run.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+
+#include "random.hpp"
+#include "ua_dare.hpp"
+
+namespace {
+
+using namespace uampc;
+
+// Paper-like weights (Q = 1e4 I, R = I) and sizes: B = tau J with tau = 0.1, a reference
+// moving a few millimetres per step, the paper's mu and Sigma (standard deviations).
+constexpr int kInstances = 8;
+
+Weights paper_weights() {
+  Weights w;
+  w.Q = 1e4 * Mat6::Identity();
+  w.R = Mat9::Identity();
+  return w;
+}
+
+std::vector<Horizon> make_instances(int H) {
+  NormalSampler n(derive_seed(20240611, static_cast<std::uint64_t>(H)));
+  std::vector<Horizon> out(kInstances);
+  for (auto& h : out) {
+    h.H = H;
+    for (int j = 0; j < 9; ++j)
+      for (int i = 0; i < 6; ++i) h.B(i, j) = 0.1 * n();
+    h.ref[0] = Vec6::Zero();
+    for (int k = 1; k <= H; ++k) {
+      for (int i = 0; i < 6; ++i) h.ref[k](i) = h.ref[k - 1](i) + 0.005 * n();
+    }
+    h.human.mu = Vec3(0.0052, 0.0047, 0.0021);
+    h.human.sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, 0.010 * 0.010).asDiagonal();
+    for (int i = 0; i < 6; ++i) h.e0(i) = 0.01 * n();
+  }
+  return out;
+}
+
+// The dense truth: the quadratic in the stacked U = [u(0); ..; u(H-1)] along the mean
+// trajectory e(k) = a(k) + sum_{j<k} B u(j), a(k) = e0 + sum_{j<k} d_j, factored by LLT.
+struct DenseStacked {
+  Eigen::MatrixXd hess;
+  Eigen::VectorXd grad, U;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+
+  void solve(const Weights& w, const Horizon& h) {
+    const int H = h.H;
+    const int n = 9 * H;
+    hess.resize(n, n);
+    grad.resize(n);
+    const Mat9 BQB = h.B.transpose() * w.Q * h.B;
+    for (int i = 0; i < H; ++i) {
+      for (int j = 0; j < H; ++j) {
+        // sum over k = max(i, j) + 1 .. H of B'QB
+        hess.block<9, 9>(9 * i, 9 * j) = static_cast<double>(H - std::max(i, j)) * BQB;
+      }
+      hess.block<9, 9>(9 * i, 9 * i) += w.R;
+    }
+    // a(k), then grad_j = B' Q sum_{k>j} a(k)
+    Vec6 a = h.e0;
+    Vec6 tail = Vec6::Zero();
+    std::array<Vec6, kMaxHorizon + 1> as;
+    as[0] = a;
+    for (int k = 0; k < H; ++k) {
+      Vec6 d = reference_step(h, k);
+      d.head<3>() -= h.human.mu;
+      a += d;
+      as[static_cast<std::size_t>(k + 1)] = a;
+    }
+    for (int j = H - 1; j >= 0; --j) {
+      tail += as[static_cast<std::size_t>(j + 1)];
+      grad.segment<9>(9 * j) = h.B.transpose() * (w.Q * tail);
+    }
+    llt.compute(hess);
+    U = -llt.solve(grad);
+  }
+};
+
+void BM_UaDare(benchmark::State& state) {
+  const int H = static_cast<int>(state.range(0));
+  const UaDareSolver solver(paper_weights());
+  const auto inst = make_instances(H);
+  Plan plan;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    solver.solve(inst[i], plan);
+    benchmark::DoNotOptimize(plan.u[0].data());
+    benchmark::ClobberMemory();
+    i = (i + 1) % inst.size();
+  }
+  state.counters["per_stage"] = benchmark::Counter(
+      H, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_UaDare)->Arg(1)->Arg(5)->Arg(10)->Arg(20);
+
+void BM_Textbook(benchmark::State& state) {
+  const int H = static_cast<int>(state.range(0));
+  const Weights w = paper_weights();
+  const auto inst = make_instances(H);
+  Plan plan;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    solve_textbook(w, inst[i], plan);
+    benchmark::DoNotOptimize(plan.u[0].data());
+    benchmark::ClobberMemory();
+    i = (i + 1) % inst.size();
+  }
+}
+BENCHMARK(BM_Textbook)->Arg(5);
+
+void BM_DenseStacked(benchmark::State& state) {
+  const int H = static_cast<int>(state.range(0));
+  const Weights w = paper_weights();
+  const auto inst = make_instances(H);
+  DenseStacked dense;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    dense.solve(w, inst[i]);
+    benchmark::DoNotOptimize(dense.U.data());
+    benchmark::ClobberMemory();
+    i = (i + 1) % inst.size();
+  }
+}
+BENCHMARK(BM_DenseStacked)->Arg(5);
+
+// Keeps the median (or the single run) of each benchmark for the closing table.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const auto& r : runs) {
+      const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
+      const bool single = r.run_type == Run::RT_Iteration && r.repetitions <= 1;
+      if (median || single) ns_[r.run_name.function_name + "/" + r.run_name.args] = r.GetAdjustedCPUTime();
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    auto get = [&](const std::string& k) { return ns_.count(k) ? ns_[k] : std::nan(""); };
+    const double fast5 = get("BM_UaDare/5");
+    std::printf("\nMedian CPU time (ns) of the ua-DARE fast form, per solve and per stage:\n");
+    for (int H : {1, 5, 10, 20}) {
+      const double t = get("BM_UaDare/" + std::to_string(H));
+      std::printf("  H = %2d: %8.1f ns   %6.1f ns/stage\n", H, t, t / H);
+    }
+    std::printf("At H = 5: textbook 9x9 %.1f ns (%.2fx the fast form), dense stacked %.1f ns (%.2fx)\n",
+                get("BM_Textbook/5"), get("BM_Textbook/5") / fast5, get("BM_DenseStacked/5"),
+                get("BM_DenseStacked/5") / fast5);
+  }
+
+ private:
+  std::map<std::string, double> ns_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}

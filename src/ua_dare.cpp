@@ -1,0 +1,408 @@
+#include "ua_dare.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include "error.hpp"
+
+namespace uampc {
+
+namespace {
+
+using Vec8 = Eigen::Matrix<double, 8, 1>;
+using Mat86 = Eigen::Matrix<double, 8, 6>;
+using Mat89 = Eigen::Matrix<double, 8, 9>;
+
+// Symmetry and definiteness are judged relative to the size of the matrix, so that a
+// weight of 1e4 written with a few decimals is not rejected for its last digit.
+constexpr double kSymmetryTolerance = 1e-10;
+constexpr double kDefinitenessTolerance = 1e-12;
+// Beyond this condition number R cannot be factored reliably in double precision.
+constexpr double kMaxConditionR = 1e12;
+
+template <typename Derived>
+void require_finite(const Eigen::MatrixBase<Derived>& m, std::string_view name) {
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      if (std::isfinite(m(i, j))) continue;
+      if (m.cols() == 1) {
+        throw usage_error("{} has a non-finite entry at row {} ({}); every entry must be a finite number",
+                          name, i + 1, m(i, j));
+      }
+      throw usage_error(
+          "{} has a non-finite entry at row {}, column {} ({}); every entry must be a finite number",
+          name, i + 1, j + 1, m(i, j));
+    }
+  }
+}
+
+template <typename Mat>
+void require_symmetric(const Mat& m, std::string_view name, std::string_view kind) {
+  const double scale = m.cwiseAbs().maxCoeff();
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    for (Eigen::Index i = j + 1; i < m.rows(); ++i) {
+      if (std::abs(m(i, j) - m(j, i)) > kSymmetryTolerance * scale) {
+        throw usage_error(
+            "{} must be symmetric {}, but row {}, column {} is {:.6g} while row {}, column {} is {:.6g}",
+            name, kind, i + 1, j + 1, m(i, j), j + 1, i + 1, m(j, i));
+      }
+    }
+  }
+}
+
+// Smallest and largest eigenvalue of a symmetric matrix.
+template <typename Mat>
+std::pair<double, double> eigen_range(const Mat& m) {
+  Eigen::SelfAdjointEigenSolver<Mat> es(m, Eigen::EigenvaluesOnly);
+  return {es.eigenvalues()(0), es.eigenvalues()(m.rows() - 1)};
+}
+
+template <typename Mat>
+void require_psd(const Mat& m, std::string_view name) {
+  require_symmetric(m, name, "positive semidefinite");
+  const auto [lo, hi] = eigen_range(m);
+  if (lo < -kDefinitenessTolerance * std::max(std::abs(hi), 1e-300)) {
+    throw usage_error(
+        "{} must be symmetric positive semidefinite, but its smallest eigenvalue is {:.6g} "
+        "(largest {:.6g})",
+        name, lo, hi);
+  }
+}
+
+void require_pd(const Mat9& m, std::string_view name) {
+  require_symmetric(m, name, "positive definite");
+  const auto [lo, hi] = eigen_range(m);
+  if (!(lo > 0.0)) {
+    throw usage_error(
+        "{} must be symmetric positive definite, but its smallest eigenvalue is {:.6g} (largest {:.6g})",
+        name, lo, hi);
+  }
+  if (hi > kMaxConditionR * lo) {
+    throw usage_error(
+        "{} must be symmetric positive definite and usable in double precision, but its condition "
+        "number {:.3g} exceeds {:.0e}",
+        name, hi / lo, kMaxConditionR);
+  }
+}
+
+// Angle to (-pi, pi]. Most differences already lie there; only a crossing pays for remainder.
+double wrap_pi(double a) {
+  constexpr double pi = std::numbers::pi;
+  if (a > -pi && a <= pi) return a;
+  double w = std::remainder(a, 2.0 * pi);  // in [-pi, pi], exact
+  if (w <= -pi) w += 2.0 * pi;
+  return w;
+}
+
+// d_k = r(k) - r(k+1) - D mu (model.md, "ua-DARE, corrected").
+Vec6 mean_step(const Horizon& h, int k) {
+  Vec6 d = reference_step(h, k);
+  d.head<3>() -= h.human.mu;
+  return d;
+}
+
+// Tr(Sigma D' P D): D = [I3; 0] picks the position block of P.
+double trace_sigma(const Mat3& sigma, const Mat6& P) {
+  return sigma.cwiseProduct(P.topLeftCorner<3, 3>()).sum();
+}
+
+// C = [F 0] H' with F 6x6 lower triangular and H orthogonal (Householder reflections
+// applied to C from the right, an LQ factorisation), so C C' = F F' = G and C' = E F' with
+// E the first six columns of H (orthonormal). Unlike a Cholesky factor of C C' this exists,
+// with no tolerance, when B (and so C) is rank deficient. The columns carry two rows of
+// zero padding so that every column operation is whole SSE2 packets.
+void gram_factor(const Mat69& C, Mat6& F, Mat96& E) {
+  Mat89 A;
+  A.topRows<6>() = C;
+  A.bottomRows<2>().setZero();
+  std::array<Vec9, 6> v;
+  std::array<double, 6> beta{};
+  for (int i = 0; i < 6; ++i) {
+    double sq = 0.0;
+    for (int j = i; j < 9; ++j) sq += A(i, j) * A(i, j);
+    if (sq == 0.0) continue;  // row already zero right of the diagonal: no reflection
+    const double sigma = std::sqrt(sq);
+    const double x0 = A(i, i);
+    const double alpha = x0 >= 0.0 ? -sigma : sigma;
+    const auto I = static_cast<std::size_t>(i);
+    beta[I] = 1.0 / (sigma * (sigma + std::abs(x0)));  // 2 / ||v||^2
+    Vec9& vi = v[I];
+    vi.head(i).setZero();
+    vi.tail(9 - i) = A.row(i).tail(9 - i).transpose();
+    vi(i) = x0 - alpha;
+    // Rows above i are zero in columns i.., so reflecting every row leaves them alone.
+    Vec8 s = Vec8::Zero();
+    for (int j = i; j < 9; ++j) s += vi(j) * A.col(j);
+    s *= beta[I];
+    for (int j = i; j < 9; ++j) A.col(j) -= vi(j) * s;
+    A(i, i) = alpha;
+    for (int j = i + 1; j < 9; ++j) A(i, j) = 0.0;
+  }
+  F = A.topLeftCorner<6, 6>();
+  // E = H_0 H_1 .. H_5 [I; 0]
+  E.setZero();
+  E.topRows<6>().setIdentity();
+  for (int i = 5; i >= 0; --i) {
+    const auto I = static_cast<std::size_t>(i);
+    if (beta[I] == 0.0) continue;
+    Eigen::Matrix<double, 1, 6> t;
+    t.noalias() = v[I].transpose().lazyProduct(E);
+    E.noalias() -= (beta[I] * v[I]).lazyProduct(t);
+  }
+}
+
+// W = L D L' (L unit lower triangular; W: 6x6 SPD, destroyed) and X <- X L^-T; dinv gets
+// D^-1. Right-looking, so that the factorisation and the solve are column operations, and
+// free of square roots, so that the serial chain per pivot is one division. W >= I keeps
+// every pivot >= 1. Written out because Eigen's general LLT and triangular solve cost
+// several times the arithmetic at this size.
+void ldlt_solve6(Mat6& W, Mat86& X, Vec6& dinv) {
+  for (int j = 0; j < 6; ++j) {
+    const double inv = 1.0 / W(j, j);
+    dinv(j) = inv;
+    for (int c = j + 1; c < 6; ++c) {
+      const double l = W(c, j) * inv;  // L(c, j)
+      W.col(c) -= l * W.col(j);        // only the lower part is read
+      X.col(c) -= l * X.col(j);
+    }
+  }
+}
+
+// a <- W^-1 a from the factors ldlt_solve6 left in W (d_j L(c, j) below the diagonal)
+// and dinv.
+void ldlt_apply6(const Mat6& W, const Vec6& dinv, Vec6& a) {
+  for (int j = 0; j < 6; ++j) {
+    const double aj = a(j) * dinv(j);
+    for (int c = j + 1; c < 6; ++c) a(c) -= W(c, j) * aj;
+  }
+  a.array() *= dinv.array();
+  for (int j = 4; j >= 0; --j) {
+    double t = a(j);
+    for (int c = j + 1; c < 6; ++c) t -= W(c, j) * dinv(j) * a(c);
+    a(j) = t;
+  }
+}
+
+double plan_cost(const Vec6& e0, const Plan& out) {
+  return e0.dot(out.P0 * e0) + 2.0 * e0.dot(out.p0) + out.c0;
+}
+
+}  // namespace
+
+void validate_weights(const Weights& w, std::string_view where) {
+  const std::string q = fmt::format("{}.Q", where);
+  const std::string r = fmt::format("{}.R", where);
+  require_finite(w.Q, q);
+  require_finite(w.R, r);
+  require_psd(w.Q, q);
+  require_pd(w.R, r);
+}
+
+void validate_belief(const HumanBelief& b, std::string_view where) {
+  const std::string mu = fmt::format("{}.mu", where);
+  const std::string sigma = fmt::format("{}.Sigma", where);
+  require_finite(b.mu, mu);
+  require_finite(b.sigma, sigma);
+  require_psd(b.sigma, sigma);
+}
+
+void validate_horizon(const Horizon& h, std::string_view where) {
+  if (h.H < 1 || h.H > kMaxHorizon) {
+    throw usage_error("{}.H must be an integer in [1, {}], got {}", where, kMaxHorizon, h.H);
+  }
+  require_finite(h.B, fmt::format("{}.B", where));
+  for (int k = 0; k <= h.H; ++k) {
+    require_finite(h.ref[static_cast<std::size_t>(k)], fmt::format("{}.ref({})", where, k));
+  }
+  require_finite(h.e0, fmt::format("{}.e0", where));
+}
+
+Vec6 reference_step(const Horizon& h, int k) {
+  const auto i = static_cast<std::size_t>(k);
+  Vec6 d = h.ref[i] - h.ref[i + 1];
+  for (int j = 3; j < 6; ++j) d(j) = wrap_pi(d(j));
+  return d;
+}
+
+UaDareSolver::UaDareSolver(const Weights& w) : w_(w) {
+  validate_weights(w_);
+  const Eigen::LLT<Mat9> llt(w_.R);
+  Linv_ = llt.matrixL().solve(Mat9::Identity());
+  r_diagonal_ = w_.R.isDiagonal(0.0);
+  if (r_diagonal_) Linv_ = Mat9(Linv_.diagonal().asDiagonal());
+}
+
+void UaDareSolver::solve(const Horizon& h, Plan& out, RiccatiTrace* trace) const {
+  const int H = h.H;
+  const Mat6& Q = w_.Q;
+  const Mat3& sigma = h.human.sigma;
+
+  // Once per solve: C = B L^-T = [F 0] H', G = B R^-1 B' = F F', R^-1 B' = N F'.
+  Mat69 C;
+  if (r_diagonal_) {
+    C.noalias() = h.B * Linv_.diagonal().asDiagonal();
+  } else {
+    C.noalias() = h.B.lazyProduct(Linv_.transpose());
+  }
+  Mat6 F;
+  Mat96 E;
+  gram_factor(C, F, E);
+  const Mat6 Ft = F.transpose();
+  Mat96 N;  // L^-T E
+  if (r_diagonal_) {
+    N.noalias() = Linv_.diagonal().asDiagonal() * E;
+  } else {
+    N.noalias() = Linv_.transpose().lazyProduct(E);
+  }
+
+  // Per stage the recursion needs (I + P G)^-1 applied to P and to g. With T = P F and
+  // W = I + F' P F = L D L', Woodbury gives (I + P G)^-1 = I - T W^-1 F'; so with
+  // [Y; y'] = [T; g'F] L^-T:
+  //   P(k) = Q + P - Y D^-1 Y'                         (eq. 9: Q + P - P B M P)
+  //   p(k) = (I + P G)^-1 g = g - Y D^-1 y             (eq. 10, corrected)
+  //   g' B M g = g' G (I + P G)^-1 g = y' D^-1 y       (eq. 11, corrected)
+  // W >= I whatever P (singular when Q has zero rows) and G (singular with B).
+  std::array<Mat6, kMaxHorizon + 1> P;  // P(0..H)
+  std::array<Mat6, kMaxHorizon> Wf;     // factors of W(k) = I + F' P(k+1) F
+  std::array<Vec6, kMaxHorizon> Dinv;
+  std::array<Vec6, kMaxHorizon> g;  // P(k+1) d_k + p(k+1)
+  std::array<Vec6, kMaxHorizon> d;
+  const auto last = static_cast<std::size_t>(H);
+  P[last] = Q;
+  Vec6 p = Vec6::Zero();
+  double c = 0.0;
+  if (trace) {
+    trace->H = H;
+    trace->P[last] = Q;
+    trace->p[last].setZero();
+    trace->c[last] = 0.0;
+  }
+  Mat86 X;
+  X.row(7).setZero();
+  Mat6 Ys;
+  for (int k = H - 1; k >= 0; --k) {
+    const auto i = static_cast<std::size_t>(k);
+    const Mat6& Pn = P[i + 1];
+    d[i] = mean_step(h, k);
+    Vec6 Pd;
+    Pd.noalias() = Pn.lazyProduct(d[i]);
+    g[i] = Pd + p;
+    // T = P F, F lower triangular: column j needs columns j.. of P.
+    for (int j = 0; j < 6; ++j) {
+      Vec6 t = F(j, j) * Pn.col(j);
+      for (int m = j + 1; m < 6; ++m) t += F(m, j) * Pn.col(m);
+      X.col(j).head<6>() = t;
+    }
+    X.row(6).noalias() = g[i].transpose().lazyProduct(F);
+    // Lower part of W = I + F' T: column j (rows j..) needs rows j.. of T only.
+    Mat6& W = Wf[i];
+    for (int j = 0; j < 6; ++j) {
+      Vec6 wj = X(j, j) * Ft.col(j);
+      for (int m = j + 1; m < 6; ++m) wj += X(m, j) * Ft.col(m);
+      W.col(j) = wj;
+      W(j, j) += 1.0;
+    }
+    ldlt_solve6(W, X, Dinv[i]);
+    const auto Y = X.topRows<6>();
+    const auto y = X.row(6).transpose();
+    Ys.noalias() = Y * Dinv[i].asDiagonal();
+    // eq. 11 corrected: d'P d + 2 d'p - g'BMg + Tr(Sigma D'P D)
+    c += d[i].dot(Pd + 2.0 * p) - y.dot(Dinv[i].cwiseProduct(y)) + trace_sigma(sigma, Pn);
+    p = g[i];
+    p.noalias() -= Ys.lazyProduct(y);
+    Mat6& Pk = P[i];
+    Pk.noalias() = Q + Pn;
+    Pk.noalias() -= Ys.lazyProduct(Y.transpose());
+    Pk.triangularView<Eigen::StrictlyUpper>() = Pk.transpose();  // exactly symmetric
+    if (trace) {
+      trace->P[i] = Pk;
+      trace->p[i] = p;
+      trace->c[i] = c;
+      trace->d[i] = d[i];
+    }
+  }
+
+  // Forward along the mean trajectory (eq. 13): u*(k) = -M v with v = P(k+1) e(k) + g_k.
+  // By push-through M = R^-1 B' (I + P G)^-1 = N F' (I + P F F')^-1 = N W^-1 F', and
+  // B u*(k) = -G (I + P G)^-1 v = -F W^-1 F' v. No difference of large terms is formed, so
+  // u keeps its relative accuracy when cheap inputs make P G large.
+  out.H = H;
+  out.P0 = P[0];
+  out.p0 = p;
+  out.c0 = c;
+  out.cost = plan_cost(h.e0, out);
+  Vec6 e = h.e0;
+  if (trace) trace->e[0] = e;
+  for (int k = 0; k < H; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    Vec6 v = g[i];
+    v.noalias() += P[i + 1].lazyProduct(e);
+    Vec6 s;
+    s.noalias() = Ft.lazyProduct(v);
+    ldlt_apply6(Wf[i], Dinv[i], s);
+    out.u[i].noalias() = -N.lazyProduct(s);
+    e += d[i];
+    e.noalias() -= F.lazyProduct(s);
+    if (trace) trace->e[i + 1] = e;
+  }
+}
+
+void solve_textbook(const Weights& w, const Horizon& h, Plan& out, RiccatiTrace* trace) {
+  const int H = h.H;
+  const Mat6& Q = w.Q;
+  const Mat69& B = h.B;
+  std::array<Mat96, kMaxHorizon> M;
+  std::array<Mat6, kMaxHorizon + 1> P;
+  std::array<Vec6, kMaxHorizon + 1> p;
+  std::array<Vec6, kMaxHorizon> d;
+  const auto last = static_cast<std::size_t>(H);
+  P[last] = Q;
+  p[last].setZero();
+  double c = 0.0;
+  if (trace) {
+    trace->H = H;
+    trace->P[last] = Q;
+    trace->p[last].setZero();
+    trace->c[last] = 0.0;
+  }
+  for (int k = H - 1; k >= 0; --k) {
+    const auto i = static_cast<std::size_t>(k);
+    const Mat6& Pn = P[i + 1];
+    const Vec6& pn = p[i + 1];
+    d[i] = mean_step(h, k);
+    const Mat9 S = w.R + B.transpose() * Pn * B;  // 9x9, positive definite
+    M[i] = Eigen::LLT<Mat9>(S).solve(B.transpose());
+    const Mat6 PBM = Pn * B * M[i];
+    const Vec6 g = Pn * d[i] + pn;
+    Mat6 Pk = Q + Pn - PBM * Pn;  // eq. 9
+    P[i] = 0.5 * (Pk + Pk.transpose());
+    p[i] = g - PBM * g;  // eq. 10, corrected
+    c += d[i].dot(Pn * d[i]) + 2.0 * d[i].dot(pn) - g.dot(B * (M[i] * g)) +
+         trace_sigma(h.human.sigma, Pn);  // eq. 11, corrected
+    if (trace) {
+      trace->P[i] = P[i];
+      trace->p[i] = p[i];
+      trace->c[i] = c;
+      trace->d[i] = d[i];
+    }
+  }
+  out.H = H;
+  out.P0 = P[0];
+  out.p0 = p[0];
+  out.c0 = c;
+  out.cost = plan_cost(h.e0, out);
+  Vec6 e = h.e0;
+  if (trace) trace->e[0] = e;
+  for (int k = 0; k < H; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    out.u[i] = -M[i] * (P[i + 1] * (e + d[i]) + p[i + 1]);  // eq. 13
+    e += B * out.u[i] + d[i];
+    if (trace) trace->e[i + 1] = e;
+  }
+}
+
+}  // namespace uampc

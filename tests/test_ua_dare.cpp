@@ -1,0 +1,837 @@
+// The ua-DARE solver against independent truths: the dense stacked least-squares solve
+// of the same horizon (in long double), Monte Carlo of the feedback policy on the linear
+// model, the textbook 9x9 recursion, plain LQ tracking written in pose coordinates, and
+// the H = 1 closed form. Every property runs over seeded random instances, including
+// badly scaled R, Q with zero rows and rank-deficient B; a failure prints the seed.
+//
+// UAMPC_TEST_SEED and UAMPC_TEST_INSTANCES override the base seed and the count.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
+
+#include "error.hpp"
+#include "random.hpp"
+#include "ua_dare.hpp"
+
+// Heap allocations are counted while `g_count_allocations` is set: every allocation of
+// the process (operator new, Eigen's aligned_malloc) ends in malloc, which this test
+// executable interposes and forwards to glibc.
+extern "C" void* __libc_malloc(std::size_t size);
+namespace {
+bool g_count_allocations = false;
+long g_allocations = 0;
+}  // namespace
+extern "C" void* malloc(std::size_t size) noexcept {
+  if (g_count_allocations) ++g_allocations;
+  return __libc_malloc(size);
+}
+
+namespace {
+
+using namespace uampc;
+using LD = long double;
+using MatL = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
+using VecL = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
+constexpr double kPi = std::numbers::pi;
+
+std::uint64_t env_or(const char* name, std::uint64_t fallback) {
+  const char* v = std::getenv(name);
+  return v ? std::strtoull(v, nullptr, 0) : fallback;
+}
+std::uint64_t base_seed() { return env_or("UAMPC_TEST_SEED", 20240611); }
+int instance_count() { return static_cast<int>(env_or("UAMPC_TEST_INSTANCES", 1000)); }
+
+class Random {
+ public:
+  explicit Random(std::uint64_t seed) : engine_(seed), normal_(derive_seed(seed, 1)) {}
+  double normal() { return normal_(); }
+  double uniform() { return engine_.uniform(); }
+  int integer(int lo, int hi) {
+    return lo + static_cast<int>(engine_.next() % static_cast<std::uint64_t>(hi - lo + 1));
+  }
+  double log_uniform(double lo_exp, double hi_exp) {
+    return std::pow(10.0, lo_exp + (hi_exp - lo_exp) * uniform());
+  }
+  template <int R, int C>
+  Eigen::Matrix<double, R, C> gaussian() {
+    Eigen::Matrix<double, R, C> m;
+    for (int j = 0; j < C; ++j)
+      for (int i = 0; i < R; ++i) m(i, j) = normal();
+    return m;
+  }
+  Eigen::MatrixXd gaussian(int rows, int cols) {
+    Eigen::MatrixXd m(rows, cols);
+    for (int j = 0; j < cols; ++j)
+      for (int i = 0; i < rows; ++i) m(i, j) = normal();
+    return m;
+  }
+  template <int N>
+  Eigen::Matrix<double, N, N> orthogonal() {
+    const Eigen::HouseholderQR<Eigen::Matrix<double, N, N>> qr(gaussian<N, N>());
+    return qr.householderQ();
+  }
+
+ private:
+  Engine engine_;
+  NormalSampler normal_;
+};
+
+// The test's own wrap to (-pi, pi], by a different route than the solver's.
+double wrap(double a) {
+  const double w = std::atan2(std::sin(a), std::cos(a));
+  return w == -kPi ? kPi : w;
+}
+
+struct Instance {
+  std::uint64_t seed = 0;
+  Weights w;
+  Horizon h;
+  Eigen::MatrixXd null_Q;  // orthonormal basis of the null space of Q (may have 0 columns)
+  std::string kind;
+};
+
+std::string describe(const Instance& in) {
+  std::ostringstream s;
+  s << "seed " << in.seed << " (" << in.kind << ", H = " << in.h.H << ")";
+  return s.str();
+}
+
+struct InstanceOptions {
+  int max_H = 12;
+  bool orientation_crossing = true;  // orientation samples wrapped, so steps may jump 2 pi
+  double mu_scale = 0.01;
+  int q_kind = -1;  // -1: drawn; else 0 pd, 1 zero rows, 2 rotated psd, 3 c I
+  int r_kind = -1;  // -1: drawn; else 0 identity, 1 badly scaled diagonal, 2 rotated
+  int b_kind = -1;  // -1: drawn; else 0 full, 1 rank deficient, 2 dead joints
+};
+
+int pick(Random& r, int forced, int hi) {
+  const int drawn = r.integer(0, hi);
+  return forced >= 0 ? forced : drawn;
+}
+
+Instance random_instance(std::uint64_t seed, const InstanceOptions& opt = {}) {
+  Random r(seed);
+  Instance in;
+  in.seed = seed;
+  std::string q_kind, r_kind, b_kind;
+
+  // Q: positive definite, zero rows, rotated semidefinite, or the paper's c I.
+  const Mat6 V = r.orthogonal<6>();
+  Vec6 lam;
+  for (int i = 0; i < 6; ++i) lam(i) = r.log_uniform(-1, 4);
+  switch (pick(r, opt.q_kind, 3)) {
+    case 0:
+      in.w.Q = V * lam.asDiagonal() * V.transpose();
+      in.w.Q = 0.5 * (in.w.Q + in.w.Q.transpose()).eval();
+      in.null_Q.resize(6, 0);
+      q_kind = "Q pd";
+      break;
+    case 1: {
+      Vec6 mask = Vec6::Ones();
+      const int zeros = r.integer(1, 5);
+      for (int z = 0; z < zeros;) {
+        const int i = r.integer(0, 5);
+        if (mask(i) == 1.0) {
+          mask(i) = 0.0;
+          ++z;
+        }
+      }
+      const Mat6 full = V * lam.asDiagonal() * V.transpose();
+      in.w.Q = mask.asDiagonal() * (0.5 * (full + full.transpose())) * mask.asDiagonal();
+      in.null_Q.resize(6, zeros);
+      int col = 0;
+      for (int i = 0; i < 6; ++i) {
+        if (mask(i) == 0.0) in.null_Q.col(col++) = Vec6::Unit(i);
+      }
+      q_kind = "Q zero rows";
+      break;
+    }
+    case 2: {
+      const int zeros = r.integer(1, 4);
+      lam.head(zeros).setZero();
+      in.w.Q = V * lam.asDiagonal() * V.transpose();
+      in.w.Q = 0.5 * (in.w.Q + in.w.Q.transpose()).eval();
+      in.null_Q = V.leftCols(zeros);
+      q_kind = "Q rotated psd";
+      break;
+    }
+    default:
+      in.w.Q = (r.uniform() < 0.5 ? 5000.0 : 10000.0) * Mat6::Identity();
+      in.null_Q.resize(6, 0);
+      q_kind = "Q paper";
+  }
+
+  // R: identity, badly scaled diagonal, badly scaled rotated.
+  Vec9 rho;
+  for (int i = 0; i < 9; ++i) rho(i) = r.log_uniform(-2.5, 2.5);
+  switch (pick(r, opt.r_kind, 2)) {
+    case 0:
+      in.w.R = Mat9::Identity();
+      r_kind = "R identity";
+      break;
+    case 1:
+      in.w.R = rho.asDiagonal();
+      r_kind = "R diag, cond <= 1e5";
+      break;
+    default: {
+      const Mat9 U = r.orthogonal<9>();
+      in.w.R = U * rho.asDiagonal() * U.transpose();
+      in.w.R = 0.5 * (in.w.R + in.w.R.transpose()).eval();
+      r_kind = "R rotated, cond <= 1e5";
+    }
+  }
+
+  // B = tau J: full rank, rank deficient (a singular Jacobian), or with dead joints.
+  switch (pick(r, opt.b_kind, 2)) {
+    case 0:
+      in.h.B = 0.1 * r.gaussian<6, 9>();
+      b_kind = "B full";
+      break;
+    case 1: {
+      const int rank = r.integer(1, 5);
+      in.h.B = 0.1 / std::sqrt(rank) * r.gaussian(6, rank) * r.gaussian(rank, 9);
+      b_kind = "B rank " + std::to_string(rank);
+      break;
+    }
+    default: {
+      in.h.B = 0.1 * r.gaussian<6, 9>();
+      const int dead = r.integer(1, 3);
+      for (int z = 0; z < dead; ++z) in.h.B.col(r.integer(0, 8)).setZero();
+      b_kind = "B dead joints";
+    }
+  }
+
+  Horizon& h = in.h;
+  h.H = r.integer(1, opt.max_H);
+  for (int i = 0; i < 3; ++i) h.ref[0](i) = 0.5 * r.normal();
+  for (int i = 3; i < 6; ++i) {
+    h.ref[0](i) = opt.orientation_crossing ? kPi * (2.0 * r.uniform() - 1.0) : 0.3 * r.normal();
+  }
+  for (int k = 1; k <= h.H; ++k) {
+    const auto K = static_cast<std::size_t>(k);
+    for (int i = 0; i < 3; ++i) h.ref[K](i) = h.ref[K - 1](i) + 0.02 * r.normal();
+    for (int i = 3; i < 6; ++i) {
+      const double next = h.ref[K - 1](i) + 0.05 * r.normal();
+      h.ref[K](i) = opt.orientation_crossing ? wrap(next) : next;
+    }
+  }
+  for (int i = 0; i < 3; ++i) h.human.mu(i) = opt.mu_scale * r.normal();
+  const int sigma_rank = r.integer(0, 3);
+  Eigen::MatrixXd A = r.gaussian(3, sigma_rank);
+  h.human.sigma = 1e-4 * A * A.transpose();
+  for (int i = 0; i < 6; ++i) h.e0(i) = 0.05 * r.normal();
+  in.kind = q_kind + ", " + r_kind + ", " + b_kind + ", Sigma rank " + std::to_string(sigma_rank);
+  return in;
+}
+
+std::uint64_t instance_seed(std::uint64_t test, int i) {
+  return derive_seed(base_seed(), test, static_cast<std::uint64_t>(i));
+}
+
+// d_k = r(k) - r(k+1) - D mu, computed here with the test's own wrap.
+Vec6 mean_step(const Horizon& h, int k) {
+  const auto i = static_cast<std::size_t>(k);
+  Vec6 d = h.ref[i] - h.ref[i + 1];
+  for (int j = 3; j < 6; ++j) d(j) = wrap(d(j));
+  d.head<3>() -= h.human.mu;
+  return d;
+}
+
+// The dense truth: the quadratic in the stacked U = [u(0); ..; u(H-1)] of
+//   sum_{k=0..H} ||e(k)||_Q^2 + sum_{k<H} ||u(k)||_R^2,  e(k+1) = e(k) + B u(k) + d_k,
+// built term by term (e(k) = a(k) + Gamma_k U) and solved by LDLT, in long double.
+std::vector<Vec9> dense_controls(const Weights& w, const Horizon& h) {
+  const int H = h.H;
+  const int n = 9 * H;
+  const Eigen::Matrix<LD, 6, 9> B = h.B.cast<LD>();
+  const Eigen::Matrix<LD, 6, 6> Q = w.Q.cast<LD>();
+  const Eigen::Matrix<LD, 9, 9> BQB = B.transpose() * Q * B;
+  MatL hess = MatL::Zero(n, n);
+  VecL grad = VecL::Zero(n);
+  Eigen::Matrix<LD, 6, 1> a = h.e0.cast<LD>();
+  for (int k = 1; k <= H; ++k) {
+    a += mean_step(h, k - 1).cast<LD>();  // a(k) = e0 + sum_{j<k} d_j
+    // Gamma_k = [B, .., B (k blocks), 0, ..]
+    for (int i = 0; i < k; ++i) {
+      grad.segment<9>(9 * i) += B.transpose() * (Q * a);
+      for (int j = 0; j < k; ++j) hess.block<9, 9>(9 * i, 9 * j) += BQB;
+    }
+  }
+  for (int i = 0; i < H; ++i) hess.block<9, 9>(9 * i, 9 * i) += w.R.cast<LD>();
+  const VecL U = -hess.ldlt().solve(grad);
+  std::vector<Vec9> u(static_cast<std::size_t>(H));
+  for (int i = 0; i < H; ++i) u[static_cast<std::size_t>(i)] = U.segment<9>(9 * i).cast<double>();
+  return u;
+}
+
+// ||u - v|| / ||v|| over the stacked sequence.
+double relative_error(const Plan& plan, const std::vector<Vec9>& truth) {
+  double num = 0.0, den = 0.0;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    num += (plan.u[k] - truth[k]).squaredNorm();
+    den += truth[k].squaredNorm();
+  }
+  return std::sqrt(num / den);
+}
+
+double min_eigenvalue(const Eigen::MatrixXd& m) {
+  if (m.rows() == 0) return 0.0;
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m, Eigen::EigenvaluesOnly).eigenvalues()(0);
+}
+
+// The feedback gain of eq. 13 at stage k from the recursion's P(k+1), p(k+1):
+// u = -M (P(k+1)(e + d_k) + p(k+1)), M = (R + B' P(k+1) B)^-1 B'.
+struct StagePolicy {
+  Mat96 gain;   // M P(k+1)
+  Vec9 offset;  // M (P(k+1) d_k + p(k+1))
+};
+
+StagePolicy stage_policy(const Weights& w, const Horizon& h, const Mat6& Pn, const Vec6& pn,
+                         const Vec6& d) {
+  const Mat9 S = w.R + h.B.transpose() * Pn * h.B;
+  const Mat96 M = S.ldlt().solve(h.B.transpose());
+  return {M * Pn, M * (Pn * d + pn)};
+}
+
+}  // namespace
+
+TEST_CASE("u* equals the dense stacked least-squares minimiser", "[ua_dare][dense]") {
+  double worst = 0.0;
+  for (int i = 0; i < instance_count(); ++i) {
+    const Instance in = random_instance(instance_seed(1, i));
+    INFO(describe(in));
+    const UaDareSolver solver(in.w);
+    Plan plan;
+    solver.solve(in.h, plan);
+    REQUIRE(plan.H == in.h.H);
+    const auto truth = dense_controls(in.w, in.h);
+    const double err = relative_error(plan, truth);
+    worst = std::max(worst, err);
+    CHECK(err <= 1e-9);
+  }
+  WARN("largest relative error against the dense solve: " << worst);
+}
+
+TEST_CASE("J*(e0) equals the Monte Carlo mean cost of the feedback policy", "[ua_dare][monte_carlo]") {
+  constexpr int kSamples = 200000;
+  const Mat63 D = human_map();
+  // (Q, R, B) kinds: zero rows with a rotated badly scaled R; c I with a rank-deficient B;
+  // positive definite with a badly scaled diagonal R; c I with dead joints.
+  const int kinds[4][3] = {{1, 2, 0}, {3, 0, 1}, {0, 1, 0}, {3, 2, 2}};
+  for (int i = 0; i < 4; ++i) {
+    InstanceOptions opt;
+    opt.max_H = 8;
+    opt.mu_scale = 0.05;
+    opt.q_kind = kinds[i][0];
+    opt.r_kind = kinds[i][1];
+    opt.b_kind = kinds[i][2];
+    Instance in = random_instance(instance_seed(2, i), opt);
+    // A visible covariance, so that Tr(Sigma D'PD) matters against the sampling error.
+    Random r(derive_seed(in.seed, 7));
+    const Mat3 A = r.gaussian<3, 3>();
+    in.h.human.sigma = 2.5e-3 * A * A.transpose();
+    INFO(describe(in));
+
+    const UaDareSolver solver(in.w);
+    Plan plan;
+    RiccatiTrace trace;
+    solver.solve(in.h, plan, &trace);
+    const int H = in.h.H;
+    std::vector<StagePolicy> policy;
+    std::vector<Vec6> step;  // r(k) - r(k+1), wrapped
+    for (int k = 0; k < H; ++k) {
+      const auto K = static_cast<std::size_t>(k);
+      const Vec6 d = mean_step(in.h, k);
+      policy.push_back(stage_policy(in.w, in.h, trace.P[K + 1], trace.p[K + 1], d));
+      step.push_back(d + D * in.h.human.mu);
+    }
+    const Mat3 L = Eigen::LLT<Mat3>(in.h.human.sigma).matrixL();
+
+    NormalSampler normal(derive_seed(in.seed, 8));
+    double mean = 0.0, m2 = 0.0;
+    for (int s = 1; s <= kSamples; ++s) {
+      Vec6 e = in.h.e0;
+      double cost = e.dot(in.w.Q * e);
+      for (int k = 0; k < H; ++k) {
+        const auto& pk = policy[static_cast<std::size_t>(k)];
+        const Vec9 u = -(pk.gain * e + pk.offset);
+        const Vec3 n(normal(), normal(), normal());
+        const Vec3 wk = in.h.human.mu + L * n;
+        e += in.h.B * u + step[static_cast<std::size_t>(k)] - D * wk;
+        cost += u.dot(in.w.R * u) + e.dot(in.w.Q * e);
+      }
+      const double delta = cost - mean;
+      mean += delta / s;
+      m2 += delta * (cost - mean);
+    }
+    const double se = std::sqrt(m2 / (kSamples - 1) / kSamples);
+    INFO("J* = " << plan.cost << ", Monte Carlo " << mean << " +- " << se);
+    CHECK(plan.cost == Approx(plan.P0.cwiseProduct(Mat6(in.h.e0 * in.h.e0.transpose())).sum() +
+                              2.0 * in.h.e0.dot(plan.p0) + plan.c0));
+    CHECK(std::abs(plan.cost - mean) <= 4.0 * se);
+
+    // Power, where Q = c I makes both terms large against the sampling error: the paper's
+    // printed eq. 11 (without mu'D'P D mu per stage) and a recursion without
+    // Tr(Sigma D'P D) are both rejected by the same samples.
+    if (opt.q_kind != 3) continue;
+    double mu_terms = 0.0, sigma_terms = 0.0;
+    for (int k = 0; k < H; ++k) {
+      const Mat6& Pn = trace.P[static_cast<std::size_t>(k + 1)];
+      mu_terms += (D * in.h.human.mu).dot(Pn * (D * in.h.human.mu));
+      sigma_terms += (in.h.human.sigma * (D.transpose() * Pn * D)).trace();
+    }
+    CHECK(std::abs(plan.cost - mu_terms - mean) > 4.0 * se);
+    CHECK(std::abs(plan.cost - sigma_terms - mean) > 4.0 * se);
+  }
+}
+
+TEST_CASE("certainty equivalence: Sigma changes only c0, by sum Tr(Sigma D'P(k+1)D)", "[ua_dare]") {
+  const Mat63 D = human_map();
+  for (int i = 0; i < instance_count(); ++i) {
+    Instance in = random_instance(instance_seed(3, i));
+    INFO(describe(in));
+    Random r(derive_seed(in.seed, 3));
+    const Mat3 A = r.gaussian<3, 3>();
+    const UaDareSolver solver(in.w);
+    Plan with, without;
+    RiccatiTrace trace;
+    in.h.human.sigma = r.log_uniform(-6, -1) * A * A.transpose();
+    solver.solve(in.h, with, &trace);
+    const Mat3 sigma = in.h.human.sigma;
+    in.h.human.sigma.setZero();
+    solver.solve(in.h, without);
+    bool same_u = true;
+    for (int k = 0; k < in.h.H; ++k) same_u = same_u && with.u[static_cast<std::size_t>(k)] == without.u[static_cast<std::size_t>(k)];
+    CHECK(same_u);
+    CHECK(with.P0 == without.P0);
+    CHECK(with.p0 == without.p0);
+    double expected = 0.0, scale = std::abs(without.c0);
+    for (int k = 0; k < in.h.H; ++k) {
+      const double t = (sigma * (D.transpose() * trace.P[static_cast<std::size_t>(k + 1)] * D)).trace();
+      expected += t;
+      scale += std::abs(t);
+    }
+    REQUIRE(expected >= 0.0);  // 0 when Q weighs no position row
+    CHECK(std::abs((with.c0 - without.c0) - expected) <= 1e-12 * scale);
+  }
+}
+
+TEST_CASE("mu = 0, Sigma = 0 is plain finite-horizon LQ tracking", "[ua_dare]") {
+  // The tracker written in pose coordinates, s(k+1) = s(k) + B u(k), cost
+  // sum ||s(k) - r(k)||_Q^2 + sum ||u(k)||_R^2, value s'P s - 2 v's + w (textbook LQ
+  // tracking), in long double. It shares nothing with the error form but the model.
+  InstanceOptions opt;
+  opt.orientation_crossing = false;  // pose coordinates see the raw reference
+  double worst_u = 0.0, worst_cost = 0.0;
+  for (int i = 0; i < instance_count(); ++i) {
+    Instance in = random_instance(instance_seed(4, i), opt);
+    in.h.human = HumanBelief{};
+    INFO(describe(in));
+    const int H = in.h.H;
+    using M6 = Eigen::Matrix<LD, 6, 6>;
+    using V6 = Eigen::Matrix<LD, 6, 1>;
+    using M9 = Eigen::Matrix<LD, 9, 9>;
+    using M69 = Eigen::Matrix<LD, 6, 9>;
+    const M6 Q = in.w.Q.cast<LD>();
+    const M9 R = in.w.R.cast<LD>();
+    const M69 B = in.h.B.cast<LD>();
+    auto r = [&](int k) -> V6 { return in.h.ref[static_cast<std::size_t>(k)].cast<LD>(); };
+    std::vector<M6> P(static_cast<std::size_t>(H + 1));
+    std::vector<V6> v(static_cast<std::size_t>(H + 1));
+    std::vector<LD> wv(static_cast<std::size_t>(H + 1));
+    P[static_cast<std::size_t>(H)] = Q;
+    v[static_cast<std::size_t>(H)] = Q * r(H);
+    wv[static_cast<std::size_t>(H)] = r(H).dot(Q * r(H));
+    std::vector<Eigen::Matrix<LD, 9, 6>> M(static_cast<std::size_t>(H));
+    for (int k = H - 1; k >= 0; --k) {
+      const auto K = static_cast<std::size_t>(k);
+      const M9 S = R + B.transpose() * P[K + 1] * B;
+      M[K] = S.ldlt().solve(B.transpose());
+      const M6 BM = B * M[K];
+      P[K] = Q + P[K + 1] - P[K + 1] * BM * P[K + 1];
+      v[K] = Q * r(k) + v[K + 1] - P[K + 1] * BM * v[K + 1];
+      wv[K] = r(k).dot(Q * r(k)) + wv[K + 1] - v[K + 1].dot(BM * v[K + 1]);
+    }
+    V6 s = in.h.e0.cast<LD>() + r(0);
+    const LD cost = s.dot(P[0] * s) - 2 * v[0].dot(s) + wv[0];
+    std::vector<Vec9> truth;
+    for (int k = 0; k < H; ++k) {
+      const auto K = static_cast<std::size_t>(k);
+      const Eigen::Matrix<LD, 9, 1> u = -M[K] * (P[K + 1] * s - v[K + 1]);
+      truth.push_back(u.cast<double>());
+      s += B * u;
+    }
+    const UaDareSolver solver(in.w);
+    Plan plan;
+    solver.solve(in.h, plan);
+    const double eu = relative_error(plan, truth);
+    const double ec = std::abs(plan.cost - static_cast<double>(cost)) / static_cast<double>(cost);
+    worst_u = std::max(worst_u, eu);
+    worst_cost = std::max(worst_cost, ec);
+    CHECK(eu <= 1e-9);
+    CHECK(ec <= 1e-9);
+  }
+  WARN("plain LQ tracking: largest relative error of u " << worst_u << ", of J* " << worst_cost);
+}
+
+TEST_CASE("H = 1 matches the closed form", "[ua_dare]") {
+  const Mat63 D = human_map();
+  for (int i = 0; i < instance_count(); ++i) {
+    InstanceOptions opt;
+    opt.max_H = 1;
+    Instance in = random_instance(instance_seed(5, i), opt);
+    INFO(describe(in));
+    const bool zero_belief = i % 2 == 0;  // half plain LQ tracking, half with a belief
+    if (zero_belief) in.h.human = HumanBelief{};
+    const Mat6& Q = in.w.Q;
+    const Mat69& B = in.h.B;
+    // x = e0 + r(0) - r(1) - D mu; u*(0) = -(R + B'QB)^-1 B'Q x;
+    // J* = e0'Q e0 + x'(Q - Q B (R + B'QB)^-1 B'Q) x + Tr(Sigma D'Q D).
+    const Vec6 x = in.h.e0 + mean_step(in.h, 0);
+    const Mat9 S = in.w.R + B.transpose() * Q * B;
+    const Eigen::LDLT<Mat9> ldlt(S);
+    const Vec9 u = -ldlt.solve(B.transpose() * (Q * x));
+    const double cost = in.h.e0.dot(Q * in.h.e0) + x.dot(Q * x) -
+                        (B.transpose() * Q * x).dot(ldlt.solve(B.transpose() * (Q * x))) +
+                        (in.h.human.sigma * (D.transpose() * Q * D)).trace();
+    const UaDareSolver solver(in.w);
+    Plan plan;
+    solver.solve(in.h, plan);
+    CHECK((plan.first() - u).norm() <= 1e-9 * u.norm());
+    CHECK(std::abs(plan.cost - cost) <= 1e-9 * std::abs(cost));
+  }
+}
+
+TEST_CASE("every P(k) is symmetric, P(k) >= P(k+1) >= Q, and P(k) shares the null space of Q",
+          "[ua_dare]") {
+  // What holds, and what is tested: with A = I a component of e that Q does not weigh
+  // (a zero row of Q, or any null vector) never reaches the cost, so P(k) n = 0 for every
+  // k and null vector n of Q: P(k) is positive definite exactly when Q is. In general
+  // P(k) is symmetric, P(k) - Q and P(k) - P(k+1) are positive semidefinite (one more
+  // stage can only add cost), and on the complement of null(Q) P(k) is positive definite
+  // with smallest eigenvalue at least that of Q there.
+  for (int i = 0; i < instance_count(); ++i) {
+    const Instance in = random_instance(instance_seed(6, i));
+    INFO(describe(in));
+    const UaDareSolver solver(in.w);
+    Plan plan;
+    RiccatiTrace trace;
+    solver.solve(in.h, plan, &trace);
+    REQUIRE(trace.H == in.h.H);
+    CHECK(trace.P[static_cast<std::size_t>(in.h.H)] == in.w.Q);
+    CHECK(trace.P[0] == plan.P0);
+    // Complement of null(Q): orthonormal basis from the full QR of the null basis.
+    const int z = static_cast<int>(in.null_Q.cols());
+    Eigen::MatrixXd range_Q;
+    if (z == 0) {
+      range_Q = Eigen::MatrixXd::Identity(6, 6);
+    } else {
+      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(in.null_Q);
+      const Eigen::MatrixXd full = qr.householderQ() * Eigen::MatrixXd::Identity(6, 6);
+      range_Q = full.rightCols(6 - z);
+    }
+    const double q_floor = min_eigenvalue(range_Q.transpose() * in.w.Q * range_Q);
+    REQUIRE(q_floor > 0.0);
+    for (int k = 0; k <= in.h.H; ++k) {
+      INFO("k = " << k);
+      const Mat6& P = trace.P[static_cast<std::size_t>(k)];
+      const double scale = P.norm();
+      CHECK(P == P.transpose());
+      CHECK(min_eigenvalue(P - in.w.Q) >= -1e-12 * scale);
+      if (k < in.h.H) CHECK(min_eigenvalue(P - trace.P[static_cast<std::size_t>(k + 1)]) >= -1e-12 * scale);
+      if (z > 0) CHECK((P * in.null_Q).norm() <= 1e-12 * scale);
+      CHECK(min_eigenvalue(range_Q.transpose() * P * range_Q) >= q_floor * (1.0 - 1e-9));
+      if (z == 0) CHECK(min_eigenvalue(P) > 0.0);
+    }
+  }
+}
+
+TEST_CASE("the 6x6 fast form agrees with the textbook 9x9 recursion to rounding", "[ua_dare]") {
+  double worst_u = 0.0, worst_P = 0.0, worst_p = 0.0, worst_c = 0.0;
+  for (int i = 0; i < instance_count(); ++i) {
+    const Instance in = random_instance(instance_seed(7, i));
+    INFO(describe(in));
+    const UaDareSolver solver(in.w);
+    Plan fast, book;
+    RiccatiTrace tf, tb;
+    solver.solve(in.h, fast, &tf);
+    solve_textbook(in.w, in.h, book, &tb);
+    double eu = 0.0, nu = 0.0, eP = 0.0, ep = 0.0, ec = 0.0;
+    for (int k = 0; k < in.h.H; ++k) {
+      const auto K = static_cast<std::size_t>(k);
+      eu += (fast.u[K] - book.u[K]).squaredNorm();
+      nu += book.u[K].squaredNorm();
+    }
+    for (int k = 0; k <= in.h.H; ++k) {
+      const auto K = static_cast<std::size_t>(k);
+      eP = std::max(eP, (tf.P[K] - tb.P[K]).norm() / tb.P[K].norm());
+      // p and c are sums of terms of both signs: judged against the size of those terms.
+      const double pscale = tb.P[K].norm() * (1.0 + tb.e[0].norm()) + tb.p[K].norm();
+      ep = std::max(ep, (tf.p[K] - tb.p[K]).norm() / pscale);
+      ec = std::max(ec, std::abs(tf.c[K] - tb.c[K]) / (std::abs(tb.c[K]) + pscale));
+    }
+    eu = std::sqrt(eu / nu);
+    worst_u = std::max(worst_u, eu);
+    worst_P = std::max(worst_P, eP);
+    worst_p = std::max(worst_p, ep);
+    worst_c = std::max(worst_c, ec);
+    CHECK(eu <= 1e-8);
+    CHECK(eP <= 1e-11);
+    CHECK(ep <= 1e-12);
+    CHECK(ec <= 1e-12);
+    CHECK(std::abs(fast.cost - book.cost) <= 1e-10 * std::abs(book.cost));
+  }
+  WARN("fast vs textbook, largest relative differences: u " << worst_u << ", P " << worst_P
+                                                            << ", p " << worst_p << ", c " << worst_c);
+}
+
+TEST_CASE("orientation differences are wrapped across +-pi, positions are not", "[ua_dare]") {
+  SECTION("reference_step") {
+    Horizon h;
+    h.H = 1;
+    h.ref[0] << 7.5, 0.0, 0.0, 3.1, -3.1, kPi;
+    h.ref[1] << 0.5, 0.0, 0.0, -3.1, 3.1, 0.0;
+    const Vec6 d = reference_step(h, 0);
+    CHECK(d(0) == 7.0);  // a position difference above 2 pi stays as it is
+    CHECK(d(3) == Approx(6.2 - 2 * kPi).margin(1e-15));
+    CHECK(d(4) == Approx(2 * kPi - 6.2).margin(1e-15));
+    CHECK(d(5) == kPi);  // exactly pi stays pi
+    h.ref[0](5) = 0.0;
+    h.ref[1](5) = kPi;
+    CHECK(reference_step(h, 0)(5) == kPi);  // -pi maps to pi: the interval is (-pi, pi]
+    h.ref[1](5) = 4 * kPi + 0.25;
+    CHECK(reference_step(h, 0)(5) == Approx(-0.25).margin(1e-14));
+  }
+  SECTION("a plan does not see which 2 pi representative the reference uses") {
+    for (int i = 0; i < instance_count(); ++i) {
+      Instance in = random_instance(instance_seed(8, i));
+      INFO(describe(in));
+      Random r(derive_seed(in.seed, 8));
+      // Roll and yaw cross +-pi within the horizon.
+      in.h.ref[0](3) = kPi - 0.03;
+      in.h.ref[0](5) = -kPi + 0.02;
+      for (int k = 1; k <= in.h.H; ++k) {
+        const auto K = static_cast<std::size_t>(k);
+        in.h.ref[K](3) = in.h.ref[K - 1](3) + 0.04;
+        in.h.ref[K](5) = in.h.ref[K - 1](5) - 0.03;
+      }
+      Horizon wrapped = in.h, shifted = in.h;
+      for (int k = 0; k <= in.h.H; ++k) {
+        const auto K = static_cast<std::size_t>(k);
+        for (int j = 3; j < 6; ++j) {
+          wrapped.ref[K](j) = wrap(in.h.ref[K](j));
+          shifted.ref[K](j) = in.h.ref[K](j) + 2 * kPi * r.integer(-3, 3);
+        }
+      }
+      const UaDareSolver solver(in.w);
+      Plan a, b, c;
+      solver.solve(in.h, a);  // continuous, beyond pi
+      solver.solve(wrapped, b);
+      solver.solve(shifted, c);
+      const auto truth = dense_controls(in.w, in.h);
+      CHECK(relative_error(a, truth) <= 1e-9);
+      CHECK(relative_error(b, truth) <= 1e-9);
+      CHECK(relative_error(c, truth) <= 1e-9);
+      CHECK(std::abs(b.cost - a.cost) <= 1e-9 * std::abs(a.cost));
+      CHECK(std::abs(c.cost - a.cost) <= 1e-9 * std::abs(a.cost));
+    }
+  }
+}
+
+TEST_CASE("N-BHU is the same solve with a zero belief", "[ua_dare]") {
+  // One code path: a zero belief gives exactly the mu = 0 recursion, and the belief moves
+  // the plan through mu (d_k = r(k) - r(k+1) - D mu) and nothing else.
+  for (int i = 0; i < instance_count(); ++i) {
+    Instance in = random_instance(instance_seed(9, i));
+    INFO(describe(in));
+    const UaDareSolver solver(in.w);
+    Plan bhu, nbhu, shifted;
+    solver.solve(in.h, bhu);
+    Horizon h0 = in.h;
+    h0.human = HumanBelief{};
+    solver.solve(h0, nbhu);
+    // Moving the reference by D mu per step is the same as a mean human drift mu.
+    Horizon moved = h0;
+    for (int k = 0; k <= in.h.H; ++k) {
+      moved.ref[static_cast<std::size_t>(k)].head<3>() += k * in.h.human.mu;
+    }
+    solver.solve(moved, shifted);
+    const auto truth = dense_controls(in.w, in.h);
+    CHECK(relative_error(bhu, truth) <= 1e-9);
+    CHECK(relative_error(shifted, truth) <= 1e-9);
+    CHECK(relative_error(nbhu, dense_controls(in.w, h0)) <= 1e-9);
+  }
+}
+
+TEST_CASE("a solve does not allocate", "[ua_dare]") {
+  const Instance in = random_instance(instance_seed(10, 0));
+  const UaDareSolver solver(in.w);
+  Plan plan;
+  RiccatiTrace trace;
+  Horizon h = in.h;
+  long before = 0, after = 0;
+  for (int H : {1, 5, kMaxHorizon}) {
+    h.H = H;
+    g_allocations = 0;
+    g_count_allocations = true;
+    before = g_allocations;
+    solver.solve(h, plan);
+    solver.solve(h, plan, &trace);
+    solve_textbook(in.w, h, plan);
+    after = g_allocations;
+    g_count_allocations = false;
+    INFO("H = " << H);
+    CHECK(after == before);
+  }
+  // The counter works (called through a volatile pointer so that it cannot be elided).
+  void* (*volatile allocate)(std::size_t) = std::malloc;
+  g_count_allocations = true;
+  before = g_allocations;
+  void* block = allocate(64);
+  after = g_allocations;
+  g_count_allocations = false;
+  std::free(block);
+  CHECK(after == before + 1);
+}
+
+namespace {
+
+// The message of the usage Error thrown by f, or "" when nothing is thrown.
+template <typename F>
+std::string usage_message(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    CHECK(e.kind() == Error::Kind::usage);
+    CHECK(e.exit_status() == 2);
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("validation names what is wrong", "[ua_dare][validation]") {
+  using Catch::Matchers::Contains;
+  using Catch::Matchers::Equals;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+
+  SECTION("valid input passes") {
+    const Instance in = random_instance(instance_seed(11, 0));
+    CHECK(usage_message([&] { validate_weights(in.w); }).empty());
+    CHECK(usage_message([&] { validate_belief(in.h.human); }).empty());
+    CHECK(usage_message([&] { validate_horizon(in.h); }).empty());
+    Weights w;
+    w.Q.setZero();  // Q = 0 is positive semidefinite
+    CHECK(usage_message([&] { UaDareSolver s(w); }).empty());
+  }
+  SECTION("Q") {
+    Weights w;
+    w.Q(0, 1) = 0.5;
+    CHECK_THAT(usage_message([&] { validate_weights(w); }),
+               Equals("controller.Q must be symmetric positive semidefinite, but row 2, column 1 "
+                      "is 0 while row 1, column 2 is 0.5"));
+    w = Weights{};
+    w.Q(2, 2) = -0.25;
+    CHECK_THAT(usage_message([&] { validate_weights(w); }),
+               Equals("controller.Q must be symmetric positive semidefinite, but its smallest "
+                      "eigenvalue is -0.25 (largest 1)"));
+    w.Q = 1e4 * Mat6::Identity();
+    w.Q(0, 1) = w.Q(1, 0) = 2e4;  // symmetric, indefinite
+    CHECK_THAT(usage_message([&] { UaDareSolver s(w); }),
+               Contains("controller.Q must be symmetric positive semidefinite, but its smallest "
+                        "eigenvalue is -10000"));
+    w = Weights{};
+    w.Q(2, 3) = nan;
+    CHECK_THAT(usage_message([&] { validate_weights(w, "mpc"); }),
+               Equals("mpc.Q has a non-finite entry at row 3, column 4 (nan); every entry must be "
+                      "a finite number"));
+  }
+  SECTION("R") {
+    Weights w;
+    w.R(4, 4) = -1.0;
+    CHECK_THAT(usage_message([&] { validate_weights(w); }),
+               Equals("controller.R must be symmetric positive definite, but its smallest "
+                      "eigenvalue is -1 (largest 1)"));
+    w.R(4, 4) = 0.0;
+    CHECK_THAT(usage_message([&] { UaDareSolver s(w); }),
+               Contains("controller.R must be symmetric positive definite"));
+    w = Weights{};
+    w.R(8, 0) = 0.1;
+    CHECK_THAT(usage_message([&] { validate_weights(w); }),
+               Equals("controller.R must be symmetric positive definite, but row 9, column 1 is "
+                      "0.1 while row 1, column 9 is 0"));
+    w = Weights{};
+    w.R(0, 0) = 1e-13;
+    CHECK_THAT(usage_message([&] { validate_weights(w); }),
+               Contains("controller.R must be symmetric positive definite and usable in double "
+                        "precision, but its condition number 1e+13 exceeds 1e+12"));
+    w = Weights{};
+    w.R(1, 1) = inf;
+    CHECK_THAT(usage_message([&] { validate_weights(w); }),
+               Equals("controller.R has a non-finite entry at row 2, column 2 (inf); every entry "
+                      "must be a finite number"));
+  }
+  SECTION("Sigma and mu") {
+    HumanBelief b;
+    b.sigma = Mat3::Identity();
+    b.sigma(0, 2) = 0.1;
+    CHECK_THAT(usage_message([&] { validate_belief(b); }),
+               Equals("human.Sigma must be symmetric positive semidefinite, but row 3, column 1 "
+                      "is 0 while row 1, column 3 is 0.1"));
+    b.sigma = Mat3::Identity();
+    b.sigma(0, 1) = b.sigma(1, 0) = 2.0;
+    CHECK_THAT(usage_message([&] { validate_belief(b); }),
+               Equals("human.Sigma must be symmetric positive semidefinite, but its smallest "
+                      "eigenvalue is -1 (largest 3)"));
+    b = HumanBelief{};
+    b.mu(1) = nan;
+    CHECK_THAT(usage_message([&] { validate_belief(b, "bhu"); }),
+               Equals("bhu.mu has a non-finite entry at row 2 (nan); every entry must be a finite "
+                      "number"));
+    b = HumanBelief{};
+    b.sigma(2, 2) = -inf;
+    CHECK_THAT(usage_message([&] { validate_belief(b); }),
+               Equals("human.Sigma has a non-finite entry at row 3, column 3 (-inf); every entry "
+                      "must be a finite number"));
+  }
+  SECTION("horizon") {
+    Horizon h;
+    h.H = 0;
+    CHECK_THAT(usage_message([&] { validate_horizon(h); }),
+               Equals("horizon.H must be an integer in [1, 64], got 0"));
+    h.H = kMaxHorizon + 1;
+    CHECK_THAT(usage_message([&] { validate_horizon(h, "mpc.horizon"); }),
+               Equals("mpc.horizon.H must be an integer in [1, 64], got 65"));
+    h.H = kMaxHorizon;
+    CHECK(usage_message([&] { validate_horizon(h); }).empty());
+    h.H = 3;
+    h.B(5, 8) = nan;
+    CHECK_THAT(usage_message([&] { validate_horizon(h); }),
+               Equals("horizon.B has a non-finite entry at row 6, column 9 (nan); every entry "
+                      "must be a finite number"));
+    h.B(5, 8) = 0.0;
+    h.ref[3](4) = inf;
+    CHECK_THAT(usage_message([&] { validate_horizon(h); }),
+               Equals("horizon.ref(3) has a non-finite entry at row 5 (inf); every entry must be "
+                      "a finite number"));
+    h.H = 2;  // ref(3) lies beyond the horizon and is not read
+    CHECK(usage_message([&] { validate_horizon(h); }).empty());
+    h.e0(0) = nan;
+    CHECK_THAT(usage_message([&] { validate_horizon(h); }),
+               Equals("horizon.e0 has a non-finite entry at row 1 (nan); every entry must be a "
+                      "finite number"));
+  }
+}
