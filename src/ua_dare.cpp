@@ -187,6 +187,61 @@ void ldlt_apply6(const Mat6& W, const Vec6& dinv, Vec6& a) {
   }
 }
 
+// Beyond this Frobenius condition number kappa_F(F) = ||F||_F ||F^-1||_F the transformed
+// form is not used: P(k) = F^-T S(k) F^-1 carries rounding of S amplified by up to
+// kappa(F)^2, and the tests hold P to 1e-12 of its size (null space of Q, agreement with
+// the textbook recursion). kappa_2 <= kappa_F <= 1e2 bounds eps kappa^2 by 2.2e-12; on
+// the test instances that take this form the largest difference is 4-6 % of its bound
+// (tests/test_ua_dare.cpp, "both paths"). Rank-deficient B and badly scaled R fall back
+// to the general form.
+constexpr double kMaxFactorCondition = 1e2;
+// The transformed form needs Q positive definite, and not nearly singular.
+constexpr double kMaxConditionQTransformed = 1e6;
+
+// G = L L' in place (lower triangle of G; the upper part is not read), right-looking
+// like ldlt_solve6. False when a pivot is not positive (G singular or indefinite).
+bool cholesky6(Mat6& G) {
+  for (int j = 0; j < 6; ++j) {
+    const double piv = G(j, j);
+    if (!(piv > 0.0)) return false;
+    const double r = std::sqrt(piv);
+    const double inv = 1.0 / r;
+    G.col(j) *= inv;  // rows above j are overwritten below by setting them to zero
+    for (int c = j + 1; c < 6; ++c) G.col(c) -= G(c, j) * G.col(j);
+  }
+  G.triangularView<Eigen::StrictlyUpper>().setZero();
+  return true;
+}
+
+// Finv = F^-1 for F lower triangular with a nonzero diagonal (rows, forward substitution).
+void lower_inverse6(const Mat6& F, Mat6& Finv) {
+  Finv.setZero();
+  for (int i = 0; i < 6; ++i) {
+    // row i of Finv: (e_i' - sum_{m<i} F(i, m) Finv.row(m)) / F(i, i)
+    Eigen::Matrix<double, 1, 6> r = Eigen::Matrix<double, 1, 6>::Unit(i);
+    for (int m = 0; m < i; ++m) r -= F(i, m) * Finv.row(m);
+    Finv.row(i) = r / F(i, i);
+  }
+}
+
+// A' S A for A lower triangular and S symmetric, exactly symmetric. Column j of S A needs
+// columns j.. of S; entry (i, j) of A'(S A), i >= j, needs rows i.. of S A.
+void congruence_lower(const Mat6& A, const Mat6& S, Mat6& out) {
+  Mat6 SA;
+  for (int j = 0; j < 6; ++j) {
+    Vec6 t = A(j, j) * S.col(j);
+    for (int m = j + 1; m < 6; ++m) t += A(m, j) * S.col(m);
+    SA.col(j) = t;
+  }
+  const Mat6 At = A.transpose();
+  for (int j = 0; j < 6; ++j) {
+    Vec6 t = SA(j, j) * At.col(j);
+    for (int m = j + 1; m < 6; ++m) t += SA(m, j) * At.col(m);
+    out.col(j) = t;
+  }
+  out.triangularView<Eigen::StrictlyUpper>() = out.transpose();
+}
+
 double plan_cost(const Vec6& e0, const Plan& out) {
   return e0.dot(out.P0 * e0) + 2.0 * e0.dot(out.p0) + out.c0;
 }
@@ -234,20 +289,61 @@ UaDareSolver::UaDareSolver(const Weights& w) : w_(w) {
   Linv_ = llt.matrixL().solve(Mat9::Identity());
   r_diagonal_ = w_.R.isDiagonal(0.0);
   if (r_diagonal_) Linv_ = Mat9(Linv_.diagonal().asDiagonal());
+  const auto [qlo, qhi] = eigen_range(w_.Q);
+  q_definite_ = qlo > 0.0 && qhi <= kMaxConditionQTransformed * qlo;
 }
 
 void UaDareSolver::solve(const Horizon& h, Plan& out, RiccatiTrace* trace) const {
+  solve_path(h, out, trace, Path::automatic);
+}
+
+bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, Path path) const {
   const int H = h.H;
   const Mat6& Q = w_.Q;
   const Mat3& sigma = h.human.sigma;
 
-  // Once per solve: C = B L^-T = [F 0] H', G = B R^-1 B' = F F', R^-1 B' = N F'.
+  // Once per solve: C = B L^-T.
   Mat69 C;
   if (r_diagonal_) {
     C.noalias() = h.B * Linv_.diagonal().asDiagonal();
   } else {
     C.noalias() = h.B.lazyProduct(Linv_.transpose());
   }
+
+  // Transformed form, when F is invertible and well conditioned: with S = F' P F,
+  // pt = F' p, dt_k = F^-1 d_k and Qt = F' Q F the stage reads (W = I + S = L D L')
+  //   S(k) = Qt + S - S W^-1 S,  pt(k) = W^-1 (S dt + pt) = gt - S W^-1 gt,
+  //   c(k) = c + dt'S dt + 2 dt'pt - gt'W^-1 gt + Tr(Sigma K'S K),  K = F^-1 D,
+  // the general stage below without its two 6x6 products with F. Here F is the Cholesky
+  // factor of G = C C' (any F with F F' = G serves), accurate because kappa(F) is small,
+  // and R^-1 B' = N F' with N = L^-T C' F^-T.
+  if (path == Path::transformed || (path == Path::automatic && q_definite_)) {
+    Mat6 Fc;  // G = C C', lower part
+    for (int j = 0; j < 6; ++j) {
+      Vec6 t = C(j, 0) * C.col(0);
+      for (int m = 1; m < 9; ++m) t += C(j, m) * C.col(m);
+      Fc.col(j) = t;
+    }
+    if (cholesky6(Fc)) {
+      Mat6 Finv;
+      lower_inverse6(Fc, Finv);
+      const double kappa = Fc.norm() * Finv.norm();
+      if (std::isfinite(kappa) && (path == Path::transformed || kappa <= kMaxFactorCondition)) {
+        Eigen::Matrix<double, 6, 9> FC;  // F^-1 C
+        FC.noalias() = Finv.lazyProduct(C);
+        Mat96 Nt;
+        if (r_diagonal_) {
+          Nt.noalias() = Linv_.diagonal().asDiagonal() * FC.transpose();
+        } else {
+          Nt.noalias() = Linv_.transpose().lazyProduct(FC.transpose());
+        }
+        solve_transformed(h, Fc, Finv, Nt, out, trace);
+        return true;
+      }
+    }
+  }
+
+  // General form: C = [F 0] H', G = B R^-1 B' = F F', R^-1 B' = N F'.
   Mat6 F;
   Mat96 E;
   gram_factor(C, F, E);
@@ -348,6 +444,108 @@ void UaDareSolver::solve(const Horizon& h, Plan& out, RiccatiTrace* trace) const
     e += d[i];
     e.noalias() -= F.lazyProduct(s);
     if (trace) trace->e[i + 1] = e;
+  }
+  return false;
+}
+
+void UaDareSolver::solve_transformed(const Horizon& h, const Mat6& F, const Mat6& Finv,
+                                     const Mat96& N, Plan& out, RiccatiTrace* trace) const {
+  const int H = h.H;
+  const Mat6& Q = w_.Q;
+  const Mat3& sigma = h.human.sigma;
+  const auto last = static_cast<std::size_t>(H);
+
+  // Once per solve: Qt = F' Q F, and Tr(Sigma D'P D) = <K Sigma K', S> with K = F^-1 D.
+  std::array<Mat6, kMaxHorizon + 1> S;  // S(0..H)
+  congruence_lower(F, Q, S[last]);
+  const Mat6& Qt = S[last];
+  const bool has_sigma = !sigma.isZero(0.0);
+  Mat6 Ms;
+  if (has_sigma) {
+    const Mat63 K = Finv.leftCols<3>();
+    const Mat63 KS = K.lazyProduct(sigma);
+    Ms.noalias() = KS.lazyProduct(K.transpose());
+  }
+  std::array<Mat6, kMaxHorizon> Z;    // S(k+1) W^-1 = W^-1 S(k+1) = S(k) - Qt
+  std::array<Vec6, kMaxHorizon> ptk;  // pt(k) = W^-1 gt_k
+  std::array<Vec6, kMaxHorizon> dt;   // F^-1 d_k
+  Vec6 pt = Vec6::Zero();
+  double c = 0.0;
+  if (trace) {
+    trace->H = H;
+    trace->P[last] = Q;
+    trace->p[last].setZero();
+    trace->c[last] = 0.0;
+  }
+  Mat86 X;  // [S; gt'] L^-T, padded to whole packets
+  Mat86 Xs;  // X D^-1
+  X.row(7).setZero();
+  Mat6 W;
+  Vec6 dinv;
+  for (int k = H - 1; k >= 0; --k) {
+    const auto i = static_cast<std::size_t>(k);
+    const Mat6& Sn = S[i + 1];
+    const Vec6 d = mean_step(h, k);
+    dt[i].noalias() = Finv.lazyProduct(d);
+    Vec6 Sd;
+    Sd.noalias() = Sn.lazyProduct(dt[i]);
+    const Vec6 gt = Sd + pt;
+    X.topRows<6>() = Sn;
+    X.row(6) = gt.transpose();
+    W = Sn;
+    W.diagonal().array() += 1.0;
+    ldlt_solve6(W, X, dinv);
+    for (int m = 0; m < 6; ++m) Xs.col(m) = dinv(m) * X.col(m);
+    // Column j of [S; gt'] W^-1 [S; gt']' = X D^-1 X': S W^-1 S for j < 6, then
+    // [S W^-1 gt; gt' W^-1 gt] for j = 6. Z = S - S W^-1 S, pt(k) = gt - S W^-1 gt.
+    Mat6& Zk = Z[i];
+    for (int j = 0; j < 6; ++j) {
+      Vec8 t = X(j, 0) * Xs.col(0);
+      for (int m = 1; m < 6; ++m) t += X(j, m) * Xs.col(m);
+      Zk.col(j) = Sn.col(j) - t.head<6>();
+    }
+    Zk.triangularView<Eigen::StrictlyUpper>() = Zk.transpose();  // exactly symmetric
+    Vec8 t = X(6, 0) * Xs.col(0);
+    for (int m = 1; m < 6; ++m) t += X(6, m) * Xs.col(m);
+    // eq. 11 corrected: dt'S dt + 2 dt'pt - gt'W^-1 gt + Tr(Sigma K'S K)
+    c += dt[i].dot(Sd + 2.0 * pt) - t(6);
+    if (has_sigma) c += Ms.cwiseProduct(Sn).sum();
+    pt = gt - t.head<6>();
+    ptk[i] = pt;
+    Mat6& Sk = S[i];
+    Sk = Qt + Zk;
+    if (trace) {
+      congruence_lower(Finv, Sk, trace->P[i]);
+      trace->p[i].noalias() = Finv.transpose() * pt;
+      trace->c[i] = c;
+      trace->d[i] = d;
+    }
+  }
+
+  // P0 = F^-T S(0) F^-1, p0 = F^-T pt(0): the trace (when filled) holds the same numbers.
+  out.H = H;
+  if (trace) {
+    out.P0 = trace->P[0];
+    out.p0 = trace->p[0];
+  } else {
+    congruence_lower(Finv, S[0], out.P0);
+    out.p0.noalias() = Finv.transpose() * pt;
+  }
+  out.c0 = c;
+  out.cost = plan_cost(h.e0, out);
+
+  // Forward in transformed coordinates, et = F^-1 e: with s = W^-1 (S(k+1) et + gt_k)
+  // = Z_k et + pt(k), u*(k) = -N s and et(k+1) = et + dt_k - s. No solve with W.
+  Vec6 et;
+  et.noalias() = Finv.lazyProduct(h.e0);
+  if (trace) trace->e[0] = h.e0;
+  for (int k = 0; k < H; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    Vec6 v = ptk[i];
+    v.noalias() += Z[i].lazyProduct(et);
+    out.u[i].noalias() = -N.lazyProduct(v);
+    et += dt[i] - v;
+    if (trace) trace->e[i + 1].noalias() = F.lazyProduct(et);
   }
 }
 

@@ -93,9 +93,23 @@ class UaDareSolver {
   const Weights& weights() const { return w_; }
 
  private:
+  // Which recursion a solve runs. automatic: the transformed form S = F' P F when F is
+  // well conditioned (kappa_F(F) <= kMaxFactorCondition) and Q definite, the general form otherwise.
+  // The forced choices exist for tests; transformed falls back when F is singular.
+  enum class Path { automatic, general, transformed };
+  // Returns true when the transformed form ran.
+  bool solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, Path path) const;
+  void solve_transformed(const Horizon& h, const Mat6& F, const Mat6& Finv, const Mat96& N,
+                         Plan& out, RiccatiTrace* trace) const;
+  friend struct UaDareSolverTestAccess;
+
   Weights w_;
   Mat9 Linv_;               // L^-1 (lower triangular) with R = L L'
   bool r_diagonal_ = false;  // R diagonal (the paper's R = I): C = B L^-T costs 54 products
+  // Q positive definite with cond(Q) <= 1e6: P(k) >= Q keeps P(k) = F^-T S(k) F^-1 away
+  // from the rounding that the transformed form spreads over it. Otherwise (zero rows of Q
+  // and its exact null space in P) only the general form runs.
+  bool q_definite_ = false;
 };
 
 // Reference implementation: the textbook 9x9 recursion of model.md, used by tests and

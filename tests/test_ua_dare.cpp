@@ -835,3 +835,132 @@ TEST_CASE("validation names what is wrong", "[ua_dare][validation]") {
                       "finite number"));
   }
 }
+
+namespace uampc {
+// Reaches the solver's forced paths, so that both recursions are tested on purpose.
+struct UaDareSolverTestAccess {
+  static bool general(const UaDareSolver& s, const Horizon& h, Plan& out, RiccatiTrace* t) {
+    return s.solve_path(h, out, t, UaDareSolver::Path::general);
+  }
+  static bool transformed(const UaDareSolver& s, const Horizon& h, Plan& out, RiccatiTrace* t) {
+    return s.solve_path(h, out, t, UaDareSolver::Path::transformed);
+  }
+  static bool automatic(const UaDareSolver& s, const Horizon& h, Plan& out, RiccatiTrace* t) {
+    return s.solve_path(h, out, t, UaDareSolver::Path::automatic);
+  }
+};
+}  // namespace uampc
+
+namespace {
+
+// The bounds of "the 6x6 fast form agrees with the textbook 9x9 recursion to rounding" and
+// of the dense truth, for one plan and trace.
+// Returns the largest ratio of a difference to its bound.
+double check_against_truths(const Instance& in, const Plan& fast, const RiccatiTrace& tf) {
+  Plan book;
+  RiccatiTrace tb;
+  solve_textbook(in.w, in.h, book, &tb);
+  double eu = 0.0, nu = 0.0, eP = 0.0, ep = 0.0, ec = 0.0;
+  for (int k = 0; k < in.h.H; ++k) {
+    const auto K = static_cast<std::size_t>(k);
+    eu += (fast.u[K] - book.u[K]).squaredNorm();
+    nu += book.u[K].squaredNorm();
+  }
+  for (int k = 0; k <= in.h.H; ++k) {
+    const auto K = static_cast<std::size_t>(k);
+    eP = std::max(eP, (tf.P[K] - tb.P[K]).norm() / tb.P[K].norm());
+    const double pscale = tb.P[K].norm() * (1.0 + tb.e[0].norm()) + tb.p[K].norm();
+    ep = std::max(ep, (tf.p[K] - tb.p[K]).norm() / pscale);
+    ec = std::max(ec, std::abs(tf.c[K] - tb.c[K]) / (std::abs(tb.c[K]) + pscale));
+    CHECK(tf.P[K] == tf.P[K].transpose());
+    CHECK((tf.e[K] - tb.e[K]).norm() <= 1e-8 * (1.0 + tb.e[K].norm()));
+  }
+  CHECK(std::sqrt(eu / nu) <= 1e-8);
+  CHECK(eP <= 1e-11);
+  CHECK(ep <= 1e-12);
+  CHECK(ec <= 1e-12);
+  CHECK(std::abs(fast.cost - book.cost) <= 1e-10 * std::abs(book.cost));
+  CHECK(fast.P0 == tf.P[0]);
+  CHECK(fast.p0 == tf.p[0]);
+  const double ed = relative_error(fast, dense_controls(in.w, in.h));
+  CHECK(ed <= 1e-9);
+  return std::max({std::sqrt(eu / nu) / 1e-8, eP / 1e-11, ep / 1e-12, ec / 1e-12, ed / 1e-9,
+                   std::abs(fast.cost - book.cost) / (1e-10 * std::abs(book.cost))});
+}
+
+}  // namespace
+
+TEST_CASE("both paths: transformed S = F'PF and general, each against textbook and dense truth",
+          "[ua_dare][paths]") {
+  using Access = UaDareSolverTestAccess;
+  int transformed_runs = 0, general_runs = 0;
+  double worst_transformed = 0.0, worst_general = 0.0;
+  for (int i = 0; i < instance_count(); ++i) {
+    const Instance in = random_instance(instance_seed(7, i));  // the textbook test's instances
+    INFO(describe(in));
+    const UaDareSolver solver(in.w);
+    Plan plan, plain;
+    RiccatiTrace trace;
+    // The automatic choice, with and without the trace: the same numbers either way.
+    const bool fast = Access::automatic(solver, in.h, plan, &trace);
+    CHECK(Access::automatic(solver, in.h, plain, nullptr) == fast);
+    bool same = plan.P0 == plain.P0 && plan.p0 == plain.p0 && plan.c0 == plain.c0;
+    for (int k = 0; k < in.h.H; ++k) same = same && plan.u[static_cast<std::size_t>(k)] == plain.u[static_cast<std::size_t>(k)];
+    CHECK(same);
+    (fast ? transformed_runs : general_runs) += 1;
+    const double m = check_against_truths(in, plan, trace);
+    (fast ? worst_transformed : worst_general) = std::max(fast ? worst_transformed : worst_general, m);
+    // The general path, forced, on every instance.
+    {
+      INFO("forced general");
+      Plan g;
+      RiccatiTrace tg;
+      CHECK_FALSE(Access::general(solver, in.h, g, &tg));
+      check_against_truths(in, g, tg);
+    }
+  }
+  WARN("automatic choice: " << transformed_runs << " transformed, " << general_runs
+                              << " general; largest difference / bound: transformed "
+                              << worst_transformed << ", general " << worst_general);
+  CHECK(transformed_runs > 0);
+  CHECK(general_runs > 0);
+}
+
+TEST_CASE("transformed path, forced, on well-conditioned B; rank-deficient B falls back", "[ua_dare][paths]") {
+  using Access = UaDareSolverTestAccess;
+  for (int i = 0; i < instance_count(); ++i) {
+    InstanceOptions opt;
+    opt.r_kind = i % 2 == 0 ? 0 : -1;
+    opt.q_kind = i % 4 < 2 ? 0 : 3;  // definite Q
+    opt.b_kind = 0;
+    opt.max_H = 20;
+    const Instance in = random_instance(instance_seed(13, i), opt);
+    INFO(describe(in));
+    const UaDareSolver solver(in.w);
+    Plan plan;
+    RiccatiTrace trace;
+    if (opt.r_kind == 0) {
+      // R = I and B = 0.1 x Gaussian: F is well conditioned, the automatic choice agrees.
+      Plan a;
+      CHECK(Access::automatic(solver, in.h, a, nullptr));
+    }
+    REQUIRE(Access::transformed(solver, in.h, plan, &trace));
+    if (opt.r_kind == 0) {
+      check_against_truths(in, plan, trace);
+    } else {
+      CHECK(plan.P0.allFinite());
+      CHECK(std::isfinite(plan.cost));
+    }
+  }
+  for (int i = 0; i < 50; ++i) {
+    InstanceOptions opt;
+    opt.b_kind = 1;  // rank deficient: F singular
+    const Instance in = random_instance(instance_seed(14, i), opt);
+    INFO(describe(in));
+    const UaDareSolver solver(in.w);
+    Plan plan;
+    RiccatiTrace trace;
+    CHECK_FALSE(Access::automatic(solver, in.h, plan, &trace));
+    check_against_truths(in, plan, trace);
+  }
+}
