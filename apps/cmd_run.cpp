@@ -30,6 +30,7 @@ struct RunArgs {
   std::string config;
   std::vector<std::string> sets;
   int trials = 0;
+  bool trials_given = false;
   int threads = 0;
   std::string shard;
   std::string out;
@@ -40,7 +41,7 @@ int run(const RunArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<Override> overrides;
   for (const auto& s : a.sets) overrides.push_back(parse_override(s));
-  if (a.trials != 0) {
+  if (a.trials_given) {
     if (a.trials < 1) throw usage_error("--trials must be an integer >= 1, got {}", a.trials);
     overrides.push_back(Override{"trials", std::to_string(a.trials)});
   }
@@ -124,12 +125,15 @@ Command add_run(CLI::App& root) {
   auto* sub = root.add_subcommand("run", "Run an experiment: BHU and N-BHU closed loops over its grid");
   sub->add_option("config", args->config, "Experiment YAML file")->required();
   sub->add_option("--set", args->sets, "Override a config key: key.path=value (repeatable)");
-  sub->add_option("--trials", args->trials, "Monte Carlo trials per grid point (overrides `trials`)");
+  auto* trials = sub->add_option("--trials", args->trials, "Monte Carlo trials per grid point (overrides `trials`)");
   sub->add_option("--threads", args->threads, "Worker threads (default: all cores)");
   sub->add_option("--shard", args->shard, "Run only part i of n of the job list: i/n, 1 <= i <= n");
   sub->add_option("--out", args->out, "Output directory (overrides output.directory)");
   sub->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
-  return {sub, [args] { return run(*args); }};
+  return {sub, [args, trials] {
+            args->trials_given = trials->count() > 0;
+            return run(*args);
+          }};
 }
 
 }  // namespace uampc::app

@@ -25,6 +25,7 @@ bad "elbow_flx_joint" --set 'robot.initial.joints={elbow_flx_joint: 0.1}'
 bad "controller.horizn" --set controller.horizn=3
 bad "did you mean 'controller.horizon'" --set controller.horizn=3
 bad "trials" --trials -3
+bad "--trials must be an integer >= 1, got 0" --trials 0
 bad "shard" --shard 4/3
 
 # An unknown key in the file itself: file, line and column, and the nearest valid key.
