@@ -17,6 +17,7 @@
 #include "error.hpp"
 #include "human.hpp"
 #include "random.hpp"
+#include "test_files.hpp"
 #include "trajectory.hpp"
 
 namespace fs = std::filesystem;
@@ -24,25 +25,9 @@ using namespace uampc;
 
 namespace {
 
-fs::path fresh_dir(const std::string& tag) {
-  static int counter = 0;
-  const fs::path dir = fs::temp_directory_path() /
-                       fmt::format("uampc_test_human_{}_{}_{}", ::getpid(), tag, counter++);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-void write_text(const fs::path& file, const std::string& text) {
-  std::ofstream(file, std::ios::binary) << text;
-}
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+fs::path fresh_dir(const std::string& tag) { return testing::fresh_dir("human_" + tag); }
+using testing::read_text;
+using testing::write_text;
 
 // A full-rank, correlated covariance (m^2) and a mean of the size the paper uses.
 Mat3 test_sigma() {
