@@ -13,6 +13,15 @@ namespace uampc {
 
 namespace {
 
+// Terminal conditions (eq. 12) in a trace: P(H) = Q, p(H) = 0, c(H) = 0.
+void start_trace(RiccatiTrace& trace, int H, const Mat6& Q) {
+  const auto last = static_cast<std::size_t>(H);
+  trace.H = H;
+  trace.P[last] = Q;
+  trace.p[last].setZero();
+  trace.c[last] = 0.0;
+}
+
 using Vec8 = Eigen::Matrix<double, 8, 1>;
 using Mat86 = Eigen::Matrix<double, 8, 6>;
 using Mat89 = Eigen::Matrix<double, 8, 9>;
@@ -371,12 +380,7 @@ bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, 
   P[last] = Q;
   Vec6 p = Vec6::Zero();
   double c = 0.0;
-  if (trace) {
-    trace->H = H;
-    trace->P[last] = Q;
-    trace->p[last].setZero();
-    trace->c[last] = 0.0;
-  }
+  if (trace) start_trace(*trace, H, Q);
   Mat86 X;
   X.row(7).setZero();
   Mat6 Ys;
@@ -471,12 +475,7 @@ void UaDareSolver::solve_transformed(const Horizon& h, const Mat6& F, const Mat6
   std::array<Vec6, kMaxHorizon> dt;   // F^-1 d_k
   Vec6 pt = Vec6::Zero();
   double c = 0.0;
-  if (trace) {
-    trace->H = H;
-    trace->P[last] = Q;
-    trace->p[last].setZero();
-    trace->c[last] = 0.0;
-  }
+  if (trace) start_trace(*trace, H, Q);
   Mat86 X;  // [S; gt'] L^-T, padded to whole packets
   Mat86 Xs;  // X D^-1
   X.row(7).setZero();
@@ -561,12 +560,7 @@ void solve_textbook(const Weights& w, const Horizon& h, Plan& out, RiccatiTrace*
   P[last] = Q;
   p[last].setZero();
   double c = 0.0;
-  if (trace) {
-    trace->H = H;
-    trace->P[last] = Q;
-    trace->p[last].setZero();
-    trace->c[last] = 0.0;
-  }
+  if (trace) start_trace(*trace, H, Q);
   for (int k = H - 1; k >= 0; --k) {
     const auto i = static_cast<std::size_t>(k);
     const Mat6& Pn = P[i + 1];
