@@ -65,7 +65,7 @@ Verdict verdict_every_row(const std::vector<ComparisonRow>& rows) {
     ours.holds += r.bhu < r.nbhu;
     if (r.trials > 1) {
       ++sure.total;
-      sure.holds += r.bhu_ci_lo > 0.0;
+      sure.holds += r.gap_ci_lo > 0.0;
     }
     if (r.paper) {
       ++paper.total;
@@ -200,8 +200,8 @@ Comparison compare_with_reference(const Table& table, const std::vector<Referenc
     r.nbhu = row.stats.nbhu.mean;
     r.trials = row.stats.bhu.n;
     const Interval ci = confidence95(row.stats.diff);
-    r.bhu_ci_lo = ci.lo;
-    r.bhu_ci_hi = ci.hi;
+    r.gap_ci_lo = ci.lo;
+    r.gap_ci_hi = ci.hi;
     for (const auto& p : reference)
       if (p.trajectory == r.trajectory && p.Q == r.Qv && p.q == r.qv) r.paper = p;
     c.rows.push_back(r);
@@ -225,7 +225,7 @@ std::string format_comparison_csv(const Comparison& c) {
     const double pb = r.paper ? r.paper->bhu : kNaN, pn = r.paper ? r.paper->nbhu : kNaN;
     out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.trajectory, r.Q, r.q, r.trials,
                        format_cell(r.bhu), format_cell(r.nbhu), format_cell(r.nbhu / r.bhu),
-                       format_cell(r.nbhu - r.bhu), format_cell(r.bhu_ci_lo), format_cell(r.bhu_ci_hi),
+                       format_cell(r.nbhu - r.bhu), format_cell(r.gap_ci_lo), format_cell(r.gap_ci_hi),
                        format_cell(pb), format_cell(pn), format_cell(pn / pb), format_cell(pn - pb));
   }
   return out;

@@ -23,7 +23,7 @@ struct ComparisonRow {
   std::string Q, q;
   double Qv = 0.0, qv = 0.0;  // numeric values, NaN when not scalar
   double bhu = 0.0, nbhu = 0.0;
-  double bhu_ci_lo = 0.0, bhu_ci_hi = 0.0;  // of the gap nbhu - bhu (NaN for one trial)
+  double gap_ci_lo = 0.0, gap_ci_hi = 0.0;  // of the gap nbhu - bhu (NaN for one trial)
   std::int64_t trials = 0;
   std::optional<ReferenceRow> paper;
 };
