@@ -16,6 +16,7 @@
 #include "kdl_chain.hpp"
 #include "random.hpp"
 #include "robot.hpp"
+#include "trig.hpp"
 
 namespace {
 
@@ -101,6 +102,42 @@ void BM_kdl_fk_and_jacobian(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_kdl_fk_and_jacobian);
+
+// The trigonometry of one FK call on its own: 8 sin/cos pairs and 3 atan2, from libm
+// and from src/trig.hpp.
+void BM_libm_trig(benchmark::State& state) {
+  const Robot robot = Robot::load(spec());
+  const auto xs = random_states(robot);
+  std::size_t i = 0;
+  double s[kTheta], c[kTheta], a[3];
+  for (auto _ : state) {
+    const RobotState& x = xs[i++ % kConfigs];
+    for (int k = 0; k < kTheta; ++k) {
+      s[k] = std::sin(x.theta[k]);
+      c[k] = std::cos(x.theta[k]);
+    }
+    for (int k = 0; k < 3; ++k) a[k] = std::atan2(s[k], c[k + 1]);
+    benchmark::DoNotOptimize(a);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_libm_trig);
+
+void BM_uampc_trig(benchmark::State& state) {
+  const Robot robot = Robot::load(spec());
+  const auto xs = random_states(robot);
+  std::size_t i = 0;
+  double s[kTheta], c[kTheta], a[4];
+  for (auto _ : state) {
+    const RobotState& x = xs[i++ % kConfigs];
+    sincos_batch<kTheta>(x.theta.data(), s, c);
+    const double y[4] = {s[0], s[1], s[2], 0.0}, w[4] = {c[1], c[2], c[3], 1.0};
+    atan2_batch<4>(y, w, a);
+    benchmark::DoNotOptimize(a);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_uampc_trig);
 
 }  // namespace
 

@@ -15,6 +15,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "error.hpp"
+#include "trig.hpp"
 
 namespace uampc {
 
@@ -92,16 +93,6 @@ struct Rigid {
 
 Mat3 to_matrix(const urdf::Rotation& q) {
   return Eigen::Quaterniond(q.w, q.x, q.y, q.z).toRotationMatrix();
-}
-
-// R * Rot(axis, angle) for an axis along x, y or z: only two columns change.
-template <int A, int B>
-[[gnu::always_inline]] inline void rotate_columns(Mat3& r, double c, double s) {
-  for (int i = 0; i < 3; ++i) {
-    const double ra = r(i, A), rb = r(i, B);
-    r(i, A) = c * ra + s * rb;
-    r(i, B) = c * rb - s * ra;
-  }
 }
 
 // Rot(axis, angle) from its cosine and sine (Rodrigues), for a unit axis.
@@ -316,69 +307,102 @@ int Robot::joint_index(const std::string& name) const {
   return -1;
 }
 
+Mat3 Robot::Frames::tip_rotation() const {
+  Mat3 r;
+  r << tip_x.head<3>(), tip_y.head<3>(), tip_z.head<3>();
+  return r;
+}
+
 // World frame: base_link at (x_b, y_b, 0), turned by psi about z; then the chain.
+// The running frame is four padded columns (rotation x, y, z and the origin) that
+// stay in registers; a joint about a frame axis changes two of them.
 void Robot::forward(const RobotState& x, Frames& f) const {
-  // All the trigonometry first: the calls are independent of each other, and the
-  // chain below then runs without calls that would spill the frame to the stack.
+  // All the trigonometry first, as one branch-free batch (a prismatic joint's pair is
+  // computed and not used).
   std::array<double, kTheta> c, s;
-  c[0] = std::cos(x.theta[0]);
-  s[0] = std::sin(x.theta[0]);
-  for (int i = 0; i < kArm; ++i) {
-    const double q = segments_[i].prismatic ? 0.0 : x.theta[i + 1];
-    c[i + 1] = std::cos(q);
-    s[i + 1] = std::sin(q);
-  }
+  sincos_batch<kTheta>(x.theta.data(), s.data(), c.data());
   f.heading_cos = c[0];
   f.heading_sin = s[0];
 
-  Mat3 r;
-  r << c[0], -s[0], 0.0, s[0], c[0], 0.0, 0.0, 0.0, 1.0;
-  Vec3 p(x.base[0], x.base[1], 0.0);
+  Col ex(c[0], s[0], 0.0, 0.0), ey(-s[0], c[0], 0.0, 0.0), ez(0.0, 0.0, 1.0, 0.0);
+  Col p(x.base[0], x.base[1], 0.0, 0.0);
+  // (ex ey ez) * m: the frame turned by a fixed rotation m.
+  auto turn = [&](const Mat3& m) __attribute__((always_inline)) {
+    const Col nx = m(0, 0) * ex + m(1, 0) * ey + m(2, 0) * ez;
+    const Col ny = m(0, 1) * ex + m(1, 1) * ey + m(2, 1) * ez;
+    const Col nz = m(0, 2) * ex + m(1, 2) * ey + m(2, 2) * ez;
+    ex = nx, ey = ny, ez = nz;
+  };
+  // Rotation by (c, s) about frame axis a -> b (z: x -> y, x: y -> z, y: z -> x).
+  auto spin = [](Col& a, Col& b, double ci, double si) __attribute__((always_inline)) {
+    const Col na = ci * a + si * b;
+    b = ci * b - si * a;
+    a = na;
+  };
   for (int i = 0; i < kArm; ++i) {
     const Segment& g = segments_[i];
-    p.noalias() += r * g.translation;
-    if (!g.rotation_identity) r = r * g.rotation;
+    const Vec3& t = g.translation;
+    p += t[0] * ex + t[1] * ey + t[2] * ez;
+    if (!g.rotation_identity) turn(g.rotation);
 
     const double sign = g.axis_sign;
-    Vec3& axis = f.joint_axis[i];
-    switch (g.axis_kind) {  // compile-time columns keep the frame in registers
-      case Axis::x: axis = sign * r.col(0); break;
-      case Axis::y: axis = sign * r.col(1); break;
-      case Axis::z: axis = sign * r.col(2); break;
-      case Axis::general: axis.noalias() = r * g.axis; break;
+    Col& axis = f.joint_axis[i];
+    switch (g.axis_kind) {
+      case Axis::x: axis = sign * ex; break;
+      case Axis::y: axis = sign * ey; break;
+      case Axis::z: axis = sign * ez; break;
+      case Axis::general: axis = g.axis[0] * ex + g.axis[1] * ey + g.axis[2] * ez; break;
     }
-    if (g.prismatic) p.noalias() += x.theta[i + 1] * axis;
+    if (g.prismatic) p += x.theta[i + 1] * axis;
     f.joint_position[i] = p;
     if (g.prismatic) continue;
     const double ci = c[i + 1];
     const double si = sign * s[i + 1];
     switch (g.axis_kind) {
-      case Axis::x: rotate_columns<1, 2>(r, ci, si); break;
-      case Axis::y: rotate_columns<2, 0>(r, ci, si); break;
-      case Axis::z: rotate_columns<0, 1>(r, ci, si); break;
-      case Axis::general: r = r * axis_rotation(g.axis, ci, s[i + 1]); break;
+      case Axis::x: spin(ey, ez, ci, si); break;
+      case Axis::y: spin(ez, ex, ci, si); break;
+      case Axis::z: spin(ex, ey, ci, si); break;
+      case Axis::general: turn(axis_rotation(g.axis, ci, s[i + 1])); break;
     }
   }
-  p.noalias() += r * tip_translation_;
-  if (!tip_rotation_identity_) r = r * tip_rotation_;
-  f.tip_rotation = r;
+  const Vec3& t = tip_translation_;
+  p += t[0] * ex + t[1] * ey + t[2] * ez;
+  if (!tip_rotation_identity_) turn(tip_rotation_);
+  f.tip_x = ex;
+  f.tip_y = ey;
+  f.tip_z = ez;
   f.tip_position = p;
 }
 
-Vec3 rotation_to_rpy(const Mat3& r) {
+namespace {
+// URDF RPY of the rotation with columns ex, ey, ez (their fourth entries unused).
+template <class Column>
+[[gnu::always_inline]] inline Vec3 rpy_of_columns(const Column& ex, const Column& ey,
+                                                  const Column& ez) {
   constexpr double pi = std::numbers::pi;
-  Vec3 rpy(std::atan2(r(2, 1), r(2, 2)), std::atan2(-r(2, 0), norm2(r(0, 0), r(1, 0))),
-           std::atan2(r(1, 0), r(0, 0)));
+  const double y[4] = {ey[2], -ex[2], ex[1], 0.0};
+  const double x[4] = {ez[2], norm2(ex[0], ex[1]), ex[0], 1.0};
+  double a[4];
+  atan2_batch<4>(y, x, a);
+  Vec3 rpy(a[0], a[1], a[2]);
   if (rpy[0] == -pi) rpy[0] = pi;
   if (rpy[2] == -pi) rpy[2] = pi;
   return rpy + Vec3::Zero();  // -0 + 0 = +0: no "-0" in printed poses
+}
+}  // namespace
+
+Vec3 rotation_to_rpy(const Mat3& r) {
+  const Vec3 ex = r.col(0), ey = r.col(1), ez = r.col(2);
+  return rpy_of_columns(ex, ey, ez);
 }
 
 Vec6 Robot::pose(const RobotState& x) const {
   Frames f;
   forward(x, f);
+  const Col& p = f.tip_position;
+  const Vec3 rpy = rpy_of_columns(f.tip_x, f.tip_y, f.tip_z);
   Vec6 s;
-  s << f.tip_position, rotation_to_rpy(f.tip_rotation);
+  s << p[0], p[1], p[2], rpy[0], rpy[1], rpy[2];
   return s;
 }
 
@@ -386,22 +410,23 @@ Eigen::Isometry3d Robot::tip_transform(const RobotState& x) const {
   Frames f;
   forward(x, f);
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = f.tip_rotation;
-  t.translation() = f.tip_position;
+  t.linear() = f.tip_rotation();
+  t.translation() = f.tip_position.head<3>();
   return t;
 }
 
 void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
   Frames f;
   forward(x, f);
-  const Mat3& r = f.tip_rotation;
-  const Vec3& p = f.tip_position;
-  s << p, rotation_to_rpy(r);
+  const Col& ex = f.tip_x;  // first column of the tip rotation r
+  const Col& p = f.tip_position;
+  const Vec3 rpy = rpy_of_columns(ex, f.tip_y, f.tip_z);
+  s << p[0], p[1], p[2], rpy[0], rpy[1], rpy[2];
 
   // omega = E(rpy) d(rpy)/dt (ZYX); E^-1 from the rotation itself, no extra trig:
   // cos(pitch) = |(r00, r10)|, cos(yaw), sin(yaw) = (r00, r10) / cos(pitch), sin(pitch) = -r20.
-  const double cp = norm2(r(0, 0), r(1, 0));
-  const double cy = r(0, 0) / cp, sy = r(1, 0) / cp, sp = -r(2, 0);
+  const double cp = norm2(ex[0], ex[1]);
+  const double cy = ex[0] / cp, sy = ex[1] / cp, sp = -ex[2];
   const double ky = cy / cp, kx = sy / cp;
   // Angular-velocity column (wx, wy, wz) -> RPY-rate column.
   auto set_column = [&](int col, const Vec3& lin, double wx, double wy, double wz) {
@@ -415,11 +440,13 @@ void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
   };
 
   for (int i = 0; i < kArm; ++i) {
-    const Vec3& z = f.joint_axis[i];
+    const Col& z = f.joint_axis[i];
     if (segments_[i].prismatic) {
-      set_column(i + 2, z, 0.0, 0.0, 0.0);
+      set_column(i + 2, z.head<3>(), 0.0, 0.0, 0.0);
     } else {
-      set_column(i + 2, z.cross(p - f.joint_position[i]), z[0], z[1], z[2]);
+      const Col d = p - f.joint_position[i];  // z x d, written out for the padded vectors
+      const Vec3 lin(z[1] * d[2] - z[2] * d[1], z[2] * d[0] - z[0] * d[2], z[0] * d[1] - z[1] * d[0]);
+      set_column(i + 2, lin, z[0], z[1], z[2]);
     }
   }
 

@@ -88,12 +88,17 @@ class Robot {
     bool prismatic = false;
   };
   // Frames of one evaluation, in the world: the tip and each joint's point and axis.
+  // Vectors are padded to 4 (x, y, z, 0) so that they move as two whole SSE2 packets:
+  // 3-vectors are written as scalars and read back as a packet, and each such read
+  // stalls on store forwarding.
+  using Col = Eigen::Matrix<double, 4, 1>;
   struct Frames {
-    Mat3 tip_rotation;
-    Vec3 tip_position;
-    std::array<Vec3, kArm> joint_position;
-    std::array<Vec3, kArm> joint_axis;
+    Col tip_x, tip_y, tip_z;  // columns of the tip rotation
+    Col tip_position;
+    std::array<Col, kArm> joint_position;
+    std::array<Col, kArm> joint_axis;
     double heading_cos, heading_sin;
+    Mat3 tip_rotation() const;
   };
   void forward(const RobotState& x, Frames& f) const;
 

@@ -695,6 +695,58 @@ TEST_CASE("another robot needs only another description", "[robot]") {
   });
 }
 
+TEST_CASE("a chain with tilted axes and turned joint frames matches KDL", "[robot]") {
+  // Fetch's axes lie along frame axes and its joint frames are not turned, so this
+  // synthetic arm covers the other paths: axes off the frame axes (one of them
+  // negative), origins with rpy, a prismatic joint, and a fixed tip with its own turn.
+  struct J {
+    const char* type;
+    const char* xyz;
+    const char* rpy;
+    const char* axis;
+  };
+  const J joints[] = {
+      {"revolute", "0.1 0 0.3", "0 0 0", "0 0 1"},
+      {"revolute", "0.05 0.02 0.1", "0.3 -0.2 0.1", "0.6 0 0.8"},
+      {"continuous", "0.2 0 0", "0 0.5 0", "0 -1 0"},
+      {"prismatic", "0 0.1 0.05", "-0.4 0 0.7", "0.48 0.6 0.64"},
+      {"revolute", "0.15 -0.05 0", "0 0 0", "-1 0 0"},
+      {"revolute", "0.1 0 0.02", "1.1 0.2 -0.3", "0 0.28 0.96"},
+      {"continuous", "0.08 0 0", "0 0 0", "1 1 1"},
+  };
+  std::string urdf = "<robot name='tilted'><link name='base_link'/>";
+  for (int i = 0; i < 7; ++i) {
+    const std::string parent = i == 0 ? "base_link" : fmt::format("l{}", i - 1);
+    urdf += fmt::format(
+        "<link name='l{0}'/><joint name='j{0}' type='{1}'><parent link='{2}'/><child link='l{0}'/>"
+        "<origin xyz='{3}' rpy='{4}'/><axis xyz='{5}'/>"
+        "<limit lower='-2' upper='2' velocity='1' effort='1'/></joint>",
+        i, joints[i].type, parent, joints[i].xyz, joints[i].rpy, joints[i].axis);
+  }
+  urdf += "<link name='gripper_link'/><joint name='tip' type='fixed'><parent link='l6'/>"
+          "<child link='gripper_link'/><origin xyz='0.12 0.01 -0.02' rpy='0.2 0.3 -0.5'/></joint>"
+          "</robot>";
+  RobotSpec spec;
+  spec.urdf = write_file("tilted.urdf", urdf);
+  spec.locked.clear();
+  const Robot robot = Robot::load(spec);
+  KdlModel kdl(spec.urdf);
+  REQUIRE(kdl.c.joint_names.size() == 7);
+  for_random_states(robot, 950, 300, [&](const RobotState& x, std::uint64_t seed) {
+    CAPTURE(seed);
+    const KdlResult ref = kdl_evaluate(kdl, robot, x);
+    const Eigen::Isometry3d t = robot.tip_transform(x);
+    Vec6 s;
+    Mat69 jac;
+    robot.pose_and_jacobian(x, s, jac);
+    CHECK(max_abs(t.translation() - ref.position) < 1e-12);
+    CHECK(max_abs(t.linear() - ref.rotation) < 1e-12);
+    CHECK(max_abs(s.head<3>() - ref.position) < 1e-12);
+    CHECK(max_abs(pose_difference(s, (Vec6() << ref.position, ref.rpy).finished()).tail<3>()) < 1e-12);
+    CHECK(max_abs(jac - ref.jacobian) < 1e-9);
+  });
+}
+
 TEST_CASE("uampc kinematics prints the pose and Jacobian in full precision", "[robot][cli]") {
   const Robot robot = load(BaseModel::unicycle);
   Engine e(derive_seed(base_seed(), 1000));
