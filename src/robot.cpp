@@ -425,9 +425,12 @@ void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
 
   // omega = E(rpy) d(rpy)/dt (ZYX); E^-1 from the rotation itself, no extra trig:
   // cos(pitch) = |(r00, r10)|, cos(yaw), sin(yaw) = (r00, r10) / cos(pitch), sin(pitch) = -r20.
-  const double cp = norm2(ex[0], ex[1]);
-  const double cy = ex[0] / cp, sy = ex[1] / cp, sp = -ex[2];
-  const double ky = cy / cp, kx = sy / cp;
+  // ky = cos(yaw) / cos(pitch) = r00 / cos^2(pitch), kx likewise: no square root on
+  // their way, so they are not one sqrt and two divisions deep.
+  const double cp2 = ex[0] * ex[0] + ex[1] * ex[1];
+  const double inv_cp2 = 1.0 / cp2, inv_cp = 1.0 / std::sqrt(cp2);
+  const double cy = ex[0] * inv_cp, sy = ex[1] * inv_cp, sp = -ex[2];
+  const double ky = ex[0] * inv_cp2, kx = ex[1] * inv_cp2;
   // Angular-velocity column (wx, wy, wz) -> RPY-rate column.
   auto set_column = [&](int col, const Vec3& lin, double wx, double wy, double wz) {
     jac(0, col) = lin[0];

@@ -8,8 +8,8 @@
 // into an FMA here; it does not unless -march enables FMA.
 //
 // Accuracy, checked against long double in tests/test_trig.cpp:
-//   sin, cos: within 1.5 ulp for |x| <= 100 and 2.5 ulp for |x| <= kFastTrigLimit;
-//             larger and non-finite angles go to libm.
+//   sin, cos: within 2 ulp for |x| <= kFastTrigLimit; larger and non-finite angles
+//             go to libm.
 //   atan2:    within 2.5 ulp for finite arguments; non-finite ones go to libm.
 // The constants are printed by scripts/trig_coefficients.py.
 #pragma once
@@ -76,7 +76,7 @@ inline constexpr double kAtan[11] = {
 // p(w) = c[0] + c[1] w + ... by Estrin's scheme: halves evaluated side by side and
 // joined by w^(2^k), so the dependent chain is log2(N) steps instead of Horner's N.
 // Unrolled at compile time. On these arguments the terms fall off quickly and the
-// rounding matches Horner's.
+// rounding is within a few tenths of an ulp of Horner's.
 template <int Lo, int Len, int N>
 [[gnu::always_inline]] inline V2 estrin_part(const double (&c)[N], const V2* w_pow) {
   if constexpr (Len == 1) {
@@ -85,18 +85,6 @@ template <int Lo, int Len, int N>
     constexpr int half = std::bit_floor(static_cast<unsigned>(Len - 1));  // largest 2^k < Len
     constexpr int level = std::countr_zero(static_cast<unsigned>(half));
     return estrin_part<Lo, half>(c, w_pow) + w_pow[level] * estrin_part<Lo + half, Len - half>(c, w_pow);
-  }
-}
-// The same by Horner's rule, c[N-1] first: a chain of N steps, which the four
-// independent angle pairs of an FK call hide, and slightly more accurate.
-template <int N, int I = N - 1>
-[[gnu::always_inline]] inline V2 horner(const double (&c)[N], V2 w, V2 p = V2{}) {
-  if constexpr (I == N - 1) {
-    return horner<N, I - 1>(c, w, splat(c[I]));
-  } else if constexpr (I < 0) {
-    return p;
-  } else {
-    return horner<N, I - 1>(c, w, p * w + c[I]);
   }
 }
 template <int N>
@@ -111,10 +99,11 @@ template <int N>
 // sin and cos of two angles with |x| <= kFastTrigLimit.
 [[gnu::always_inline]] inline void sincos2(V2 x, V2& s, V2& c) {
   const V2 k = (x * kTwoOverPi + kRoundShift) - kRoundShift;  // nearest multiple of pi/2
-  const V2 r = ((x - k * kPio2Hi) - k * kPio2Mid) - k * kPio2Lo;  // |r| <= pi/4
+  // x - k kPio2Hi is exact; the two small parts are summed first, off the chain.
+  const V2 r = (x - k * kPio2Hi) - (k * kPio2Mid + k * kPio2Lo);  // |r| <= pi/4
   const V2 r2 = r * r;
-  const V2 sr = r + r * (r2 * horner(kSin, r2));
-  const V2 cr = 1.0 + r2 * horner(kCos, r2);
+  const V2 sr = r + (r * r2) * estrin(kSin, r2);
+  const V2 cr = 1.0 + r2 * estrin(kCos, r2);
   // x = r + m pi/2 with m = k mod 4 in {-2, ..., 2}; (cos, sin)(m pi/2) in {0, +-1} are
   // polynomials in m, exact at these integers. Then the angle-sum formulas are exact
   // too: each product is by 0 or +-1, each sum adds a zero.
@@ -158,7 +147,7 @@ template <int N>
 
 // s[i] = sin(x[i]), c[i] = cos(x[i]) for i < N, N even.
 template <int N>
-inline void sincos_batch(const double* x, double* s, double* c) {
+[[gnu::always_inline]] inline void sincos_batch(const double* x, double* s, double* c) {
   static_assert(N % 2 == 0, "sincos_batch works on pairs");
   using namespace trig_detail;
   const M2 sign = M2{kSignBit, kSignBit};
@@ -185,7 +174,7 @@ inline void sincos_batch(const double* x, double* s, double* c) {
 
 // a[i] = atan2(y[i], x[i]) for i < N, N even.
 template <int N>
-inline void atan2_batch(const double* y, const double* x, double* a) {
+[[gnu::always_inline]] inline void atan2_batch(const double* y, const double* x, double* a) {
   static_assert(N % 2 == 0, "atan2_batch works on pairs");
   using namespace trig_detail;
   for (int i = 0; i < N; i += 2) store2(a + i, atan2_2(load2(y + i), load2(x + i)));

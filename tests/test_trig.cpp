@@ -46,15 +46,15 @@ constexpr int kDraws = 200000;  // pairs per magnitude
 
 }  // namespace
 
-TEST_CASE("trig: sin and cos are within 1.5 ulp to |x| = 100 and 2.5 ulp to the fast limit") {
+TEST_CASE("trig: sin and cos are within 2 ulp up to the fast limit") {
   const std::uint64_t seed = base_seed();
   INFO("seed " << seed << " (UAMPC_TEST_SEED)");
   Engine e(seed);
   struct Range {
     double half_width, bound;
   };
-  for (const Range range : {Range{std::numbers::pi / 4, 1.5}, Range{4.0, 1.5}, Range{100.0, 1.5},
-                            Range{kFastTrigLimit, 2.5}}) {
+  for (const Range range : {Range{std::numbers::pi / 4, 2.0}, Range{4.0, 2.0}, Range{100.0, 2.0},
+                            Range{kFastTrigLimit, 2.0}}) {
     Worst ws, wc;
     for (int n = 0; n < kDraws; ++n) {
       double x[2], s[2], c[2];
