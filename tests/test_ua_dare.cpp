@@ -8,6 +8,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <iomanip>
 #include <cstdlib>
 #include <limits>
 #include <numbers>
@@ -248,41 +249,87 @@ Vec6 mean_step(const Horizon& h, int k) {
   return d;
 }
 
-// The dense truth: the quadratic in the stacked U = [u(0); ..; u(H-1)] of
+// The dense problem: the quadratic in the stacked U = [u(0); ..; u(H-1)] of
 //   sum_{k=0..H} ||e(k)||_Q^2 + sum_{k<H} ||u(k)||_R^2,  e(k+1) = e(k) + B u(k) + d_k,
-// built term by term (e(k) = a(k) + Gamma_k U) and solved by LDLT, in long double.
-std::vector<Vec9> dense_controls(const Weights& w, const Horizon& h) {
+// built term by term (e(k) = a(k) + Gamma_k U) in long double: hess U = -grad. grad_abs
+// is grad with every term taken in absolute value, the size of what cancels in it.
+struct DenseProblem {
+  MatL hess;
+  VecL grad, grad_abs;
+};
+DenseProblem dense_problem(const Weights& w, const Horizon& h) {
   const int H = h.H;
   const int n = 9 * H;
   const Eigen::Matrix<LD, 6, 9> B = h.B.cast<LD>();
   const Eigen::Matrix<LD, 6, 6> Q = w.Q.cast<LD>();
   const Eigen::Matrix<LD, 9, 9> BQB = B.transpose() * Q * B;
-  MatL hess = MatL::Zero(n, n);
-  VecL grad = VecL::Zero(n);
-  Eigen::Matrix<LD, 6, 1> a = h.e0.cast<LD>();
+  DenseProblem d{MatL::Zero(n, n), VecL::Zero(n), VecL::Zero(n)};
+  Eigen::Matrix<LD, 6, 1> a = h.e0.cast<LD>(), a_abs = a.cwiseAbs();
   for (int k = 1; k <= H; ++k) {
-    a += mean_step(h, k - 1).cast<LD>();  // a(k) = e0 + sum_{j<k} d_j
+    const Eigen::Matrix<LD, 6, 1> step = mean_step(h, k - 1).cast<LD>();
+    a += step;  // a(k) = e0 + sum_{j<k} d_j
+    a_abs += step.cwiseAbs();
     // Gamma_k = [B, .., B (k blocks), 0, ..]
     for (int i = 0; i < k; ++i) {
-      grad.segment<9>(9 * i) += B.transpose() * (Q * a);
-      for (int j = 0; j < k; ++j) hess.block<9, 9>(9 * i, 9 * j) += BQB;
+      d.grad.segment<9>(9 * i) += B.transpose() * (Q * a);
+      d.grad_abs.segment<9>(9 * i) += B.cwiseAbs().transpose() * (Q.cwiseAbs() * a_abs);
+      for (int j = 0; j < k; ++j) d.hess.block<9, 9>(9 * i, 9 * j) += BQB;
     }
   }
-  for (int i = 0; i < H; ++i) hess.block<9, 9>(9 * i, 9 * i) += w.R.cast<LD>();
-  const VecL U = -hess.ldlt().solve(grad);
-  std::vector<Vec9> u(static_cast<std::size_t>(H));
-  for (int i = 0; i < H; ++i) u[static_cast<std::size_t>(i)] = U.segment<9>(9 * i).cast<double>();
+  for (int i = 0; i < H; ++i) d.hess.block<9, 9>(9 * i, 9 * i) += w.R.cast<LD>();
+  return d;
+}
+std::vector<Vec9> dense_controls(const Weights& w, const Horizon& h) {
+  const DenseProblem d = dense_problem(w, h);
+  const VecL U = -d.hess.ldlt().solve(d.grad);
+  std::vector<Vec9> u(static_cast<std::size_t>(h.H));
+  for (int i = 0; i < h.H; ++i) u[static_cast<std::size_t>(i)] = U.segment<9>(9 * i).cast<double>();
   return u;
 }
 
+
 // ||u - v|| / ||v|| over the stacked sequence.
-double relative_error(const Plan& plan, const std::vector<Vec9>& truth) {
+double relative_error(const std::vector<Vec9>& u, const std::vector<Vec9>& truth) {
   double num = 0.0, den = 0.0;
   for (std::size_t k = 0; k < truth.size(); ++k) {
-    num += (plan.u[k] - truth[k]).squaredNorm();
+    num += (u[k] - truth[k]).squaredNorm();
     den += truth[k].squaredNorm();
   }
   return std::sqrt(num / den);
+}
+double relative_error(const Plan& plan, const std::vector<Vec9>& truth) {
+  return relative_error(std::vector<Vec9>(plan.u.begin(), plan.u.begin() + plan.H), truth);
+}
+
+// What "agrees with the dense truth" means: within 1e-9 relative, or, where the instance
+// amplifies rounding beyond that, within the first-order perturbation bound for relative
+// errors of eps in the data, eps kappa(hess) (1 + |grad_abs| / |grad|): kappa for an
+// ill-conditioned stacked Hessian, the ratio for controls that are a small difference of
+// large terms. Over 60 seeds the worst error reached 4% of that bound.
+double dense_bound(const Weights& w, const Horizon& h, double err) {
+  constexpr double kRelative = 1e-9;
+  if (err <= kRelative) return kRelative;
+  const DenseProblem d = dense_problem(w, h);
+  const Eigen::VectorXd ev =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(d.hess.cast<double>(), Eigen::EigenvaluesOnly).eigenvalues();
+  const double kappa = ev(ev.size() - 1) / ev(0);
+  const double cancel = static_cast<double>(d.grad_abs.norm() / d.grad.norm());
+  const double eps = std::numeric_limits<double>::epsilon();
+  return std::max(kRelative, eps * kappa * (1.0 + cancel));
+}
+
+// J* = e0'P0 e0 + 2 e0'p0 + c0, and c0 sums terms of both signs: a cost is judged against
+// the size of those terms, as p and c are in the textbook comparison.
+double cost_scale(const Plan& plan, const Horizon& h) {
+  const double e = 1.0 + h.e0.norm();
+  return std::abs(plan.cost) + plan.P0.norm() * e * e + plan.p0.norm() * e;
+}
+
+void check_dense(const Plan& plan, const Weights& w, const Horizon& h, const std::vector<Vec9>& truth) {
+  const double err = relative_error(plan, truth);
+  const double bound = dense_bound(w, h, err);
+  INFO("relative error against the dense truth " << err << ", bound " << bound);
+  CHECK(err <= bound);
 }
 
 double min_eigenvalue(const Eigen::MatrixXd& m) {
@@ -318,7 +365,7 @@ TEST_CASE("u* equals the dense stacked least-squares minimiser", "[ua_dare][dens
     const auto truth = dense_controls(in.w, in.h);
     const double err = relative_error(plan, truth);
     worst = std::max(worst, err);
-    CHECK(err <= 1e-9);
+    check_dense(plan, in.w, in.h, truth);
   }
   WARN("largest relative error against the dense solve: " << worst);
 }
@@ -379,7 +426,9 @@ TEST_CASE("J*(e0) equals the Monte Carlo mean cost of the feedback policy", "[ua
     INFO("J* = " << plan.cost << ", Monte Carlo " << mean << " +- " << se);
     CHECK(plan.cost == Approx(plan.P0.cwiseProduct(Mat6(in.h.e0 * in.h.e0.transpose())).sum() +
                               2.0 * in.h.e0.dot(plan.p0) + plan.c0));
-    CHECK(std::abs(plan.cost - mean) <= 4.0 * se);
+    // When the noise only moves directions that Q ignores, every sample costs the same
+    // and se is 0: the mean then equals J* to rounding of the sums.
+    CHECK(std::abs(plan.cost - mean) <= 4.0 * se + 1e-12 * std::abs(plan.cost));
 
     // Power, where Q = c I makes both terms large against the sampling error: the paper's
     // printed eq. 11 (without mu'D'P D mu per stage) and a recursion without
@@ -479,7 +528,7 @@ TEST_CASE("mu = 0, Sigma = 0 is plain finite-horizon LQ tracking", "[ua_dare]") 
     const double ec = std::abs(plan.cost - static_cast<double>(cost)) / static_cast<double>(cost);
     worst_u = std::max(worst_u, eu);
     worst_cost = std::max(worst_cost, ec);
-    CHECK(eu <= 1e-9);
+    CHECK(eu <= dense_bound(in.w, in.h, eu));
     CHECK(ec <= 1e-9);
   }
   WARN("plain LQ tracking: largest relative error of u " << worst_u << ", of J* " << worst_cost);
@@ -501,14 +550,20 @@ TEST_CASE("H = 1 matches the closed form", "[ua_dare]") {
     const Vec6 x = in.h.e0 + mean_step(in.h, 0);
     const Mat9 S = in.w.R + B.transpose() * Q * B;
     const Eigen::LDLT<Mat9> ldlt(S);
-    const Vec9 u = -ldlt.solve(B.transpose() * (Q * x));
+    // u*(0) in long double: the closed form in double can itself be off by more than
+    // 1e-9 relative (see dense_bound).
+    const Eigen::Matrix<LD, 9, 9> SL =
+        in.w.R.cast<LD>() + B.cast<LD>().transpose() * Q.cast<LD>() * B.cast<LD>();
+    const Vec9 u = (-SL.ldlt().solve(B.cast<LD>().transpose() * (Q.cast<LD>() * x.cast<LD>())))
+                       .cast<double>();
     const double cost = in.h.e0.dot(Q * in.h.e0) + x.dot(Q * x) -
                         (B.transpose() * Q * x).dot(ldlt.solve(B.transpose() * (Q * x))) +
                         (in.h.human.sigma * (D.transpose() * Q * D)).trace();
     const UaDareSolver solver(in.w);
     Plan plan;
     solver.solve(in.h, plan);
-    CHECK((plan.first() - u).norm() <= 1e-9 * u.norm());
+    const double rel = (plan.first() - u).norm() / u.norm();
+    CHECK(rel <= dense_bound(in.w, in.h, rel));
     CHECK(std::abs(plan.cost - cost) <= 1e-9 * std::abs(cost));
   }
 }
@@ -559,6 +614,7 @@ TEST_CASE("every P(k) is symmetric, P(k) >= P(k+1) >= Q, and P(k) shares the nul
 
 TEST_CASE("the 6x6 fast form agrees with the textbook 9x9 recursion to rounding", "[ua_dare]") {
   double worst_u = 0.0, worst_P = 0.0, worst_p = 0.0, worst_c = 0.0;
+  int textbook_off = 0;  // instances where the textbook misses the truth by > 1e-8
   for (int i = 0; i < instance_count(); ++i) {
     const Instance in = random_instance(instance_seed(7, i));
     INFO(describe(in));
@@ -586,14 +642,28 @@ TEST_CASE("the 6x6 fast form agrees with the textbook 9x9 recursion to rounding"
     worst_P = std::max(worst_P, eP);
     worst_p = std::max(worst_p, ep);
     worst_c = std::max(worst_c, ec);
-    CHECK(eu <= 1e-8);
+    // On some ill-conditioned instances (PSD Q, rank-deficient B, cond(R) near 1e5) the
+    // textbook's 9x9 solve is itself off the long-double truth by more than 1e-8; the
+    // bound then widens by the textbook's own error, and the fast form must be the
+    // closer of the two to the truth.
+    const auto truth = dense_controls(in.w, in.h);
+    const double book_error = relative_error(book, truth);
+    CHECK(eu <= 1e-8 + book_error);
+    if (book_error > 1e-8) {
+      ++textbook_off;
+      CHECK(relative_error(fast, truth) <= book_error);
+    }
     CHECK(eP <= 1e-11);
     CHECK(ep <= 1e-12);
     CHECK(ec <= 1e-12);
-    CHECK(std::abs(fast.cost - book.cost) <= 1e-10 * std::abs(book.cost));
+    INFO(std::setprecision(17) << "J* " << fast.cost << ", textbook " << book.cost << ", term scale "
+                               << cost_scale(book, in.h));
+    CHECK(std::abs(fast.cost - book.cost) <= 1e-10 * cost_scale(book, in.h));
   }
   WARN("fast vs textbook, largest relative differences: u " << worst_u << ", P " << worst_P
-                                                            << ", p " << worst_p << ", c " << worst_c);
+                                                            << ", p " << worst_p << ", c " << worst_c
+                                                            << "; textbook off the truth by > 1e-8 on "
+                                                            << textbook_off << " instances");
 }
 
 TEST_CASE("orientation differences are wrapped across +-pi, positions are not", "[ua_dare]") {
@@ -640,9 +710,9 @@ TEST_CASE("orientation differences are wrapped across +-pi, positions are not", 
       solver.solve(wrapped, b);
       solver.solve(shifted, c);
       const auto truth = dense_controls(in.w, in.h);
-      CHECK(relative_error(a, truth) <= 1e-9);
-      CHECK(relative_error(b, truth) <= 1e-9);
-      CHECK(relative_error(c, truth) <= 1e-9);
+      check_dense(a, in.w, in.h, truth);
+      check_dense(b, in.w, in.h, truth);
+      check_dense(c, in.w, in.h, truth);
       CHECK(std::abs(b.cost - a.cost) <= 1e-9 * std::abs(a.cost));
       CHECK(std::abs(c.cost - a.cost) <= 1e-9 * std::abs(a.cost));
     }
@@ -668,9 +738,9 @@ TEST_CASE("N-BHU is the same solve with a zero belief", "[ua_dare]") {
     }
     solver.solve(moved, shifted);
     const auto truth = dense_controls(in.w, in.h);
-    CHECK(relative_error(bhu, truth) <= 1e-9);
-    CHECK(relative_error(shifted, truth) <= 1e-9);
-    CHECK(relative_error(nbhu, dense_controls(in.w, h0)) <= 1e-9);
+    check_dense(bhu, in.w, in.h, truth);
+    check_dense(shifted, in.w, in.h, truth);
+    check_dense(nbhu, in.w, h0, dense_controls(in.w, h0));
   }
 }
 
@@ -860,7 +930,7 @@ double check_against_truths(const Instance& in, const Plan& fast, const RiccatiT
   Plan book;
   RiccatiTrace tb;
   solve_textbook(in.w, in.h, book, &tb);
-  double eu = 0.0, nu = 0.0, eP = 0.0, ep = 0.0, ec = 0.0;
+  double eu = 0.0, nu = 0.0, eP = 0.0, ep = 0.0, ec = 0.0, drift = 0.0;
   for (int k = 0; k < in.h.H; ++k) {
     const auto K = static_cast<std::size_t>(k);
     eu += (fast.u[K] - book.u[K]).squaredNorm();
@@ -873,19 +943,30 @@ double check_against_truths(const Instance& in, const Plan& fast, const RiccatiT
     ep = std::max(ep, (tf.p[K] - tb.p[K]).norm() / pscale);
     ec = std::max(ec, std::abs(tf.c[K] - tb.c[K]) / (std::abs(tb.c[K]) + pscale));
     CHECK(tf.P[K] == tf.P[K].transpose());
-    CHECK((tf.e[K] - tb.e[K]).norm() <= 1e-8 * (1.0 + tb.e[K].norm()));
+    // The mean errors differ by what the controls' differences explain,
+    // e_f(k) - e_b(k) = sum_{j<k} B (u_f(j) - u_b(j)), and by rounding.
+    CHECK((tf.e[K] - tb.e[K]).norm() <= 1e-8 * (1.0 + tb.e[K].norm()) + drift);
+    if (k < in.h.H) drift += (in.h.B * (fast.u[K] - book.u[K])).norm();
   }
-  CHECK(std::sqrt(eu / nu) <= 1e-8);
+  // The textbook bound widens by the textbook's own error against the truth (see the
+  // textbook test above); the dense bound does not.
+  const auto truth = dense_controls(in.w, in.h);
+  const double book_error = relative_error(book, truth);
+  const double u_bound = 1e-8 + book_error;
+  CHECK(std::sqrt(eu / nu) <= u_bound);
   CHECK(eP <= 1e-11);
   CHECK(ep <= 1e-12);
   CHECK(ec <= 1e-12);
-  CHECK(std::abs(fast.cost - book.cost) <= 1e-10 * std::abs(book.cost));
+  INFO(std::setprecision(17) << "J* " << fast.cost << ", textbook " << book.cost << ", term scale "
+                               << cost_scale(book, in.h));
+    CHECK(std::abs(fast.cost - book.cost) <= 1e-10 * cost_scale(book, in.h));
   CHECK(fast.P0 == tf.P[0]);
   CHECK(fast.p0 == tf.p[0]);
-  const double ed = relative_error(fast, dense_controls(in.w, in.h));
-  CHECK(ed <= 1e-9);
-  return std::max({std::sqrt(eu / nu) / 1e-8, eP / 1e-11, ep / 1e-12, ec / 1e-12, ed / 1e-9,
-                   std::abs(fast.cost - book.cost) / (1e-10 * std::abs(book.cost))});
+  const double ed = relative_error(fast, truth);
+  const double d_bound = dense_bound(in.w, in.h, ed);
+  CHECK(ed <= d_bound);
+  return std::max({std::sqrt(eu / nu) / u_bound, eP / 1e-11, ep / 1e-12, ec / 1e-12, ed / d_bound,
+                   std::abs(fast.cost - book.cost) / (1e-10 * cost_scale(book, in.h))});
 }
 
 }  // namespace
@@ -940,9 +1021,15 @@ TEST_CASE("transformed path, forced, on well-conditioned B; rank-deficient B fal
     Plan plan;
     RiccatiTrace trace;
     if (opt.r_kind == 0) {
-      // R = I and B = 0.1 x Gaussian: F is well conditioned, the automatic choice agrees.
+      // R = I: G = B B' = F F', so kappa_F(F) = sqrt(sum sigma^2 sum sigma^-2) over the
+      // singular values of B. B = 0.1 x Gaussian is usually well conditioned; the
+      // automatic choice takes the transformed form exactly when kappa_F <= 1e2 (Q is
+      // definite and well conditioned in these instances).
+      const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(in.h.B).singularValues();
+      const double kappa_f = std::sqrt(sv.squaredNorm() * sv.cwiseInverse().squaredNorm());
+      INFO("kappa_F(F) = " << kappa_f);
       Plan a;
-      CHECK(Access::automatic(solver, in.h, a, nullptr));
+      if (std::abs(kappa_f - 1e2) > 1e-6) CHECK(Access::automatic(solver, in.h, a, nullptr) == (kappa_f < 1e2));
     }
     REQUIRE(Access::transformed(solver, in.h, plan, &trace));
     if (opt.r_kind == 0) {
