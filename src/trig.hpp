@@ -8,8 +8,8 @@
 // into an FMA here; it does not unless -march enables FMA.
 //
 // Accuracy, checked against long double in tests/test_trig.cpp:
-//   sin, cos: within 2 ulp for |x| <= kFastTrigLimit; larger and non-finite angles
-//             go to libm.
+//   sin, cos: within 2 ulp for |x| <= kFastTrigLimit, also next to multiples of pi/2;
+//             larger and non-finite angles go to libm.
 //   atan2:    within 2.5 ulp for finite arguments; non-finite ones go to libm.
 // The constants are printed by scripts/trig_coefficients.py.
 #pragma once
@@ -99,8 +99,16 @@ template <int N>
 // sin and cos of two angles with |x| <= kFastTrigLimit.
 [[gnu::always_inline]] inline void sincos2(V2 x, V2& s, V2& c) {
   const V2 k = (x * kTwoOverPi + kRoundShift) - kRoundShift;  // nearest multiple of pi/2
-  // x - k kPio2Hi is exact; the two small parts are summed first, off the chain.
-  const V2 r = (x - k * kPio2Hi) - (k * kPio2Mid + k * kPio2Lo);  // |r| <= pi/4
+  // r = x - k pi/2 to half an ulp: a = x - k kPio2Hi and b = k kPio2Mid are exact, the
+  // rounding error of a - b is recovered exactly (Knuth's two-sum), and the last part
+  // joins it before the one rounding that is left. Rounding a - b and then subtracting
+  // k kPio2Lo would cost up to 1 ulp of r once k kPio2Lo is near ulp(r) (|x| > 1e3);
+  // summing the two small parts first would cost up to 40 ulp next to multiples of pi/2.
+  const V2 a = x - k * kPio2Hi, b = -(k * kPio2Mid);
+  const V2 ab = a + b;
+  const V2 a_part = ab - b, b_part = ab - a_part;
+  const V2 ab_error = (a - a_part) + (b - b_part);
+  const V2 r = ab + (ab_error - k * kPio2Lo);  // |r| <= pi/4
   const V2 r2 = r * r;
   const V2 sr = r + (r * r2) * estrin(kSin, r2);
   const V2 cr = 1.0 + r2 * estrin(kCos, r2);

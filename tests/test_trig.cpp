@@ -95,6 +95,33 @@ TEST_CASE("trig: sin and cos at multiples of pi/2, and each lane independent of 
   }
 }
 
+TEST_CASE("trig: sin and cos next to every multiple of pi/2 up to the fast limit") {
+  // The reduction's hard cases: x within a few ulp of k pi/2, where r = x - k pi/2 is
+  // tiny and any rounding in forming it is large relative to the result.
+  Worst w;
+  const int k_max = static_cast<int>(kFastTrigLimit / (std::numbers::pi / 2));
+  for (int k = 1; k <= k_max; ++k) {
+    const double q = static_cast<double>(k * (std::numbers::pi_v<long double> / 2));
+    // The nearest double to k pi/2 and its neighbours up to 4 ulp above and 3 below,
+    // with alternating signs of x.
+    double x[8];
+    double up = q, down = q;
+    x[0] = q;
+    for (int j = 1; j < 8; ++j) x[j] = j % 2 ? (up = std::nextafter(up, 1e9)) : (down = std::nextafter(down, 0.0));
+    if (k % 2 == 0) {
+      for (double& v : x) v = -v;
+    }
+    double s[8], c[8];
+    sincos_batch<8>(x, s, c);
+    for (int j = 0; j < 8; ++j) {
+      const long double xl = x[j];
+      w.see(std::max(ulps(s[j], std::sin(xl)), ulps(c[j], std::cos(xl))), x[j]);
+    }
+  }
+  INFO("worst " << w.ulps << " ulp at x = " << w.at);
+  CHECK(w.ulps <= 2.0);
+}
+
 TEST_CASE("trig: sin and cos of large and non-finite angles are libm's") {
   const double inf = std::numeric_limits<double>::infinity();
   double x[6] = {1e300, -3.5e7, inf, -inf, std::nan(""), 0.5};
