@@ -19,20 +19,23 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(urdfdom REQUIRED)
 
-# The version and git revision go into every manifest.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE UAMPC_GIT_REV
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT UAMPC_GIT_REV)
-  set(UAMPC_GIT_REV "unknown")
-endif()
-configure_file(src/version.hpp.in ${CMAKE_BINARY_DIR}/generated/uampc/version.hpp @ONLY)
+# The version and git revision go into every manifest. The header is rewritten at every
+# build when the revision changed (cmake/version.cmake), not only at configure time.
+set(UAMPC_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/uampc/version.hpp)
+set(UAMPC_VERSION_ARGS -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${UAMPC_VERSION_HEADER}
+    -DPROJECT_VERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake)
+execute_process(COMMAND ${CMAKE_COMMAND} ${UAMPC_VERSION_ARGS})
+add_custom_target(uampc_version
+  COMMAND ${CMAKE_COMMAND} ${UAMPC_VERSION_ARGS}
+  BYPRODUCTS ${UAMPC_VERSION_HEADER}
+  COMMENT "Checking the git revision")
 
 set(UAMPC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 
 file(GLOB UAMPC_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 add_library(uampc_core STATIC ${UAMPC_SOURCES})
 target_include_directories(uampc_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+add_dependencies(uampc_core uampc_version)
 # Eigen as a system header: its own headers warn under GCC 12.
 get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(uampc_core SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
@@ -46,6 +49,7 @@ target_compile_definitions(uampc_core PUBLIC UAMPC_DATA_DIR="${CMAKE_SOURCE_DIR}
 file(GLOB UAMPC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.cpp)
 add_executable(uampc ${UAMPC_APP_SOURCES})
 target_link_libraries(uampc PRIVATE uampc_core CLI11::CLI11)
+add_dependencies(uampc uampc_version)
 target_compile_options(uampc PRIVATE ${UAMPC_WARNINGS})
 
 if(UAMPC_BUILD_TESTS OR UAMPC_BUILD_BENCH)
