@@ -200,6 +200,21 @@ KdlResult kdl_evaluate(KdlModel& m, const Robot& robot, const RobotState& x) {
   return r;
 }
 
+// uampc's tip transform, pose and Jacobian at x against KDL's: 1e-12 for the pose
+// (position, rotation, RPY), 1e-9 for J.
+void check_against_kdl(KdlModel& kdl, const Robot& robot, const RobotState& x) {
+  const KdlResult ref = kdl_evaluate(kdl, robot, x);
+  const Eigen::Isometry3d t = robot.tip_transform(x);
+  Vec6 s;
+  Mat69 jac;
+  robot.pose_and_jacobian(x, s, jac);
+  CHECK(max_abs(t.translation() - ref.position) < 1e-12);
+  CHECK(max_abs(t.linear() - ref.rotation) < 1e-12);
+  CHECK(max_abs(s.head<3>() - ref.position) < 1e-12);
+  CHECK(max_abs(pose_difference(s, (Vec6() << ref.position, ref.rpy).finished())) < 1e-12);
+  CHECK(max_abs(jac - ref.jacobian) < 1e-9);
+}
+
 // ---- Running the executable.
 struct Run {
   int status = -1;
@@ -321,17 +336,7 @@ TEST_CASE("FK and Jacobian agree with orocos-kdl on random configurations", "[ro
       for_random_states(robot, 1 + static_cast<std::uint64_t>(torso * 1e5), per_lock,
                         [&](const RobotState& x, std::uint64_t seed) {
                           CAPTURE(seed, model_name, torso, file.string());
-                          const KdlResult ref = kdl_evaluate(kdl, robot, x);
-                          const Eigen::Isometry3d t = robot.tip_transform(x);
-                          Vec6 s;
-                          Mat69 jac;
-                          robot.pose_and_jacobian(x, s, jac);
-                          CHECK(max_abs(t.translation() - ref.position) < 1e-12);
-                          CHECK(max_abs(t.linear() - ref.rotation) < 1e-12);
-                          CHECK(max_abs(s.head<3>() - ref.position) < 1e-12);
-                          CHECK(max_abs(pose_difference(s, (Vec6() << ref.position, ref.rpy).finished())) <
-                                1e-12);
-                          CHECK(max_abs(jac - ref.jacobian) < 1e-9);
+                          check_against_kdl(kdl, robot, x);
                           ++checked;
                         });
     }
@@ -734,16 +739,7 @@ TEST_CASE("a chain with tilted axes and turned joint frames matches KDL", "[robo
   REQUIRE(kdl.c.joint_names.size() == 7);
   for_random_states(robot, 950, 300, [&](const RobotState& x, std::uint64_t seed) {
     CAPTURE(seed);
-    const KdlResult ref = kdl_evaluate(kdl, robot, x);
-    const Eigen::Isometry3d t = robot.tip_transform(x);
-    Vec6 s;
-    Mat69 jac;
-    robot.pose_and_jacobian(x, s, jac);
-    CHECK(max_abs(t.translation() - ref.position) < 1e-12);
-    CHECK(max_abs(t.linear() - ref.rotation) < 1e-12);
-    CHECK(max_abs(s.head<3>() - ref.position) < 1e-12);
-    CHECK(max_abs(pose_difference(s, (Vec6() << ref.position, ref.rpy).finished()).tail<3>()) < 1e-12);
-    CHECK(max_abs(jac - ref.jacobian) < 1e-9);
+    check_against_kdl(kdl, robot, x);
   });
 }
 
