@@ -612,6 +612,58 @@ TEST_CASE("every P(k) is symmetric, P(k) >= P(k+1) >= Q, and P(k) shares the nul
   }
 }
 
+// uampc's plan and trace against the textbook 9x9 recursion's on one instance.
+struct TextbookComparison {
+  Plan book;
+  RiccatiTrace trace;
+  double u = 0.0, P = 0.0, p = 0.0, c = 0.0;  // relative differences
+  std::vector<Vec9> truth;                     // the dense truth
+  double book_error = 0.0;                     // the textbook's u against it
+  // On some ill-conditioned instances (PSD Q, rank-deficient B, cond(R) near 1e5) the
+  // textbook's 9x9 solve is itself off the long-double truth by more than 1e-8; the
+  // bound on u then widens by the textbook's own error.
+  double u_bound() const { return 1e-8 + book_error; }
+};
+
+TextbookComparison compare_with_textbook(const Instance& in, const Plan& fast, const RiccatiTrace& tf) {
+  TextbookComparison t;
+  solve_textbook(in.w, in.h, t.book, &t.trace);
+  const RiccatiTrace& tb = t.trace;
+  double eu = 0.0, nu = 0.0;
+  for (int k = 0; k < in.h.H; ++k) {
+    const auto K = static_cast<std::size_t>(k);
+    eu += (fast.u[K] - t.book.u[K]).squaredNorm();
+    nu += t.book.u[K].squaredNorm();
+  }
+  t.u = std::sqrt(eu / nu);
+  for (int k = 0; k <= in.h.H; ++k) {
+    const auto K = static_cast<std::size_t>(k);
+    t.P = std::max(t.P, (tf.P[K] - tb.P[K]).norm() / tb.P[K].norm());
+    // p and c are sums of terms of both signs: judged against the size of those terms.
+    const double pscale = tb.P[K].norm() * (1.0 + tb.e[0].norm()) + tb.p[K].norm();
+    t.p = std::max(t.p, (tf.p[K] - tb.p[K]).norm() / pscale);
+    t.c = std::max(t.c, std::abs(tf.c[K] - tb.c[K]) / (std::abs(tb.c[K]) + pscale));
+  }
+  t.truth = dense_controls(in.w, in.h);
+  t.book_error = relative_error(t.book, t.truth);
+  return t;
+}
+
+// The bounds of "agrees with the textbook recursion to rounding"; returns the largest
+// ratio of a difference to its bound.
+double check_textbook_bounds(const TextbookComparison& t, const Instance& in, const Plan& fast) {
+  CHECK(t.u <= t.u_bound());
+  CHECK(t.P <= 1e-11);
+  CHECK(t.p <= 1e-12);
+  CHECK(t.c <= 1e-12);
+  const double cost_bound = 1e-10 * cost_scale(t.book, in.h);
+  INFO(std::setprecision(17) << "J* " << fast.cost << ", textbook " << t.book.cost << ", term scale "
+                             << cost_scale(t.book, in.h));
+  CHECK(std::abs(fast.cost - t.book.cost) <= cost_bound);
+  return std::max({t.u / t.u_bound(), t.P / 1e-11, t.p / 1e-12, t.c / 1e-12,
+                   std::abs(fast.cost - t.book.cost) / cost_bound});
+}
+
 TEST_CASE("the 6x6 fast form agrees with the textbook 9x9 recursion to rounding", "[ua_dare]") {
   double worst_u = 0.0, worst_P = 0.0, worst_p = 0.0, worst_c = 0.0;
   int textbook_off = 0;  // instances where the textbook misses the truth by > 1e-8
@@ -619,46 +671,20 @@ TEST_CASE("the 6x6 fast form agrees with the textbook 9x9 recursion to rounding"
     const Instance in = random_instance(instance_seed(7, i));
     INFO(describe(in));
     const UaDareSolver solver(in.w);
-    Plan fast, book;
-    RiccatiTrace tf, tb;
+    Plan fast;
+    RiccatiTrace tf;
     solver.solve(in.h, fast, &tf);
-    solve_textbook(in.w, in.h, book, &tb);
-    double eu = 0.0, nu = 0.0, eP = 0.0, ep = 0.0, ec = 0.0;
-    for (int k = 0; k < in.h.H; ++k) {
-      const auto K = static_cast<std::size_t>(k);
-      eu += (fast.u[K] - book.u[K]).squaredNorm();
-      nu += book.u[K].squaredNorm();
-    }
-    for (int k = 0; k <= in.h.H; ++k) {
-      const auto K = static_cast<std::size_t>(k);
-      eP = std::max(eP, (tf.P[K] - tb.P[K]).norm() / tb.P[K].norm());
-      // p and c are sums of terms of both signs: judged against the size of those terms.
-      const double pscale = tb.P[K].norm() * (1.0 + tb.e[0].norm()) + tb.p[K].norm();
-      ep = std::max(ep, (tf.p[K] - tb.p[K]).norm() / pscale);
-      ec = std::max(ec, std::abs(tf.c[K] - tb.c[K]) / (std::abs(tb.c[K]) + pscale));
-    }
-    eu = std::sqrt(eu / nu);
-    worst_u = std::max(worst_u, eu);
-    worst_P = std::max(worst_P, eP);
-    worst_p = std::max(worst_p, ep);
-    worst_c = std::max(worst_c, ec);
-    // On some ill-conditioned instances (PSD Q, rank-deficient B, cond(R) near 1e5) the
-    // textbook's 9x9 solve is itself off the long-double truth by more than 1e-8; the
-    // bound then widens by the textbook's own error, and the fast form must be the
-    // closer of the two to the truth.
-    const auto truth = dense_controls(in.w, in.h);
-    const double book_error = relative_error(book, truth);
-    CHECK(eu <= 1e-8 + book_error);
-    if (book_error > 1e-8) {
+    const TextbookComparison t = compare_with_textbook(in, fast, tf);
+    worst_u = std::max(worst_u, t.u);
+    worst_P = std::max(worst_P, t.P);
+    worst_p = std::max(worst_p, t.p);
+    worst_c = std::max(worst_c, t.c);
+    check_textbook_bounds(t, in, fast);
+    // Where the textbook is off the truth, the fast form must be the closer of the two.
+    if (t.book_error > 1e-8) {
       ++textbook_off;
-      CHECK(relative_error(fast, truth) <= book_error);
+      CHECK(relative_error(fast, t.truth) <= t.book_error);
     }
-    CHECK(eP <= 1e-11);
-    CHECK(ep <= 1e-12);
-    CHECK(ec <= 1e-12);
-    INFO(std::setprecision(17) << "J* " << fast.cost << ", textbook " << book.cost << ", term scale "
-                               << cost_scale(book, in.h));
-    CHECK(std::abs(fast.cost - book.cost) <= 1e-10 * cost_scale(book, in.h));
   }
   WARN("fast vs textbook, largest relative differences: u " << worst_u << ", P " << worst_P
                                                             << ", p " << worst_p << ", c " << worst_c
@@ -927,46 +953,25 @@ namespace {
 // of the dense truth, for one plan and trace.
 // Returns the largest ratio of a difference to its bound.
 double check_against_truths(const Instance& in, const Plan& fast, const RiccatiTrace& tf) {
-  Plan book;
-  RiccatiTrace tb;
-  solve_textbook(in.w, in.h, book, &tb);
-  double eu = 0.0, nu = 0.0, eP = 0.0, ep = 0.0, ec = 0.0, drift = 0.0;
-  for (int k = 0; k < in.h.H; ++k) {
-    const auto K = static_cast<std::size_t>(k);
-    eu += (fast.u[K] - book.u[K]).squaredNorm();
-    nu += book.u[K].squaredNorm();
-  }
+  const TextbookComparison t = compare_with_textbook(in, fast, tf);
+  const RiccatiTrace& tb = t.trace;
+  double drift = 0.0;
   for (int k = 0; k <= in.h.H; ++k) {
     const auto K = static_cast<std::size_t>(k);
-    eP = std::max(eP, (tf.P[K] - tb.P[K]).norm() / tb.P[K].norm());
-    const double pscale = tb.P[K].norm() * (1.0 + tb.e[0].norm()) + tb.p[K].norm();
-    ep = std::max(ep, (tf.p[K] - tb.p[K]).norm() / pscale);
-    ec = std::max(ec, std::abs(tf.c[K] - tb.c[K]) / (std::abs(tb.c[K]) + pscale));
     CHECK(tf.P[K] == tf.P[K].transpose());
     // The mean errors differ by what the controls' differences explain,
     // e_f(k) - e_b(k) = sum_{j<k} B (u_f(j) - u_b(j)), and by rounding.
     CHECK((tf.e[K] - tb.e[K]).norm() <= 1e-8 * (1.0 + tb.e[K].norm()) + drift);
-    if (k < in.h.H) drift += (in.h.B * (fast.u[K] - book.u[K])).norm();
+    if (k < in.h.H) drift += (in.h.B * (fast.u[K] - t.book.u[K])).norm();
   }
-  // The textbook bound widens by the textbook's own error against the truth (see the
-  // textbook test above); the dense bound does not.
-  const auto truth = dense_controls(in.w, in.h);
-  const double book_error = relative_error(book, truth);
-  const double u_bound = 1e-8 + book_error;
-  CHECK(std::sqrt(eu / nu) <= u_bound);
-  CHECK(eP <= 1e-11);
-  CHECK(ep <= 1e-12);
-  CHECK(ec <= 1e-12);
-  INFO(std::setprecision(17) << "J* " << fast.cost << ", textbook " << book.cost << ", term scale "
-                               << cost_scale(book, in.h));
-    CHECK(std::abs(fast.cost - book.cost) <= 1e-10 * cost_scale(book, in.h));
+  const double textbook_ratio = check_textbook_bounds(t, in, fast);
   CHECK(fast.P0 == tf.P[0]);
   CHECK(fast.p0 == tf.p[0]);
-  const double ed = relative_error(fast, truth);
+  // The dense bound does not widen with the textbook's error.
+  const double ed = relative_error(fast, t.truth);
   const double d_bound = dense_bound(in.w, in.h, ed);
   CHECK(ed <= d_bound);
-  return std::max({std::sqrt(eu / nu) / u_bound, eP / 1e-11, ep / 1e-12, ec / 1e-12, ed / d_bound,
-                   std::abs(fast.cost - book.cost) / (1e-10 * cost_scale(book, in.h))});
+  return std::max(textbook_ratio, ed / d_bound);
 }
 
 }  // namespace
