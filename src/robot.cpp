@@ -375,13 +375,14 @@ void Robot::forward(const RobotState& x, Frames& f) const {
 }
 
 namespace {
-// URDF RPY of the rotation with columns ex, ey, ez (their fourth entries unused).
+// URDF RPY of the rotation with columns ex, ey, ez (their fourth entries unused), given
+// cos(pitch) = |(ex[0], ex[1])|, which the Jacobian needs too.
 template <class Column>
 [[gnu::always_inline]] inline Vec3 rpy_of_columns(const Column& ex, const Column& ey,
-                                                  const Column& ez) {
+                                                  const Column& ez, double cos_pitch) {
   constexpr double pi = std::numbers::pi;
   const double y[4] = {ey[2], -ex[2], ex[1], 0.0};
-  const double x[4] = {ez[2], norm2(ex[0], ex[1]), ex[0], 1.0};
+  const double x[4] = {ez[2], cos_pitch, ex[0], 1.0};
   double a[4];
   atan2_batch<4>(y, x, a);
   Vec3 rpy(a[0], a[1], a[2]);
@@ -393,14 +394,14 @@ template <class Column>
 
 Vec3 rotation_to_rpy(const Mat3& r) {
   const Vec3 ex = r.col(0), ey = r.col(1), ez = r.col(2);
-  return rpy_of_columns(ex, ey, ez);
+  return rpy_of_columns(ex, ey, ez, norm2(ex[0], ex[1]));
 }
 
 Vec6 Robot::pose(const RobotState& x) const {
   Frames f;
   forward(x, f);
   const Col& p = f.tip_position;
-  const Vec3 rpy = rpy_of_columns(f.tip_x, f.tip_y, f.tip_z);
+  const Vec3 rpy = rpy_of_columns(f.tip_x, f.tip_y, f.tip_z, norm2(f.tip_x[0], f.tip_x[1]));
   Vec6 s;
   s << p[0], p[1], p[2], rpy[0], rpy[1], rpy[2];
   return s;
@@ -420,15 +421,17 @@ void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
   forward(x, f);
   const Col& ex = f.tip_x;  // first column of the tip rotation r
   const Col& p = f.tip_position;
-  const Vec3 rpy = rpy_of_columns(ex, f.tip_y, f.tip_z);
+  // cos(pitch) = |(r00, r10)|, for the pitch angle and for E^-1 below.
+  const double cp2 = ex[0] * ex[0] + ex[1] * ex[1];
+  const double cp = std::sqrt(cp2);
+  const Vec3 rpy = rpy_of_columns(ex, f.tip_y, f.tip_z, cp);
   s << p[0], p[1], p[2], rpy[0], rpy[1], rpy[2];
 
   // omega = E(rpy) d(rpy)/dt (ZYX); E^-1 from the rotation itself, no extra trig:
-  // cos(pitch) = |(r00, r10)|, cos(yaw), sin(yaw) = (r00, r10) / cos(pitch), sin(pitch) = -r20.
+  // cos(yaw), sin(yaw) = (r00, r10) / cos(pitch), sin(pitch) = -r20.
   // ky = cos(yaw) / cos(pitch) = r00 / cos^2(pitch), kx likewise: no square root on
   // their way, so they are not one sqrt and two divisions deep.
-  const double cp2 = ex[0] * ex[0] + ex[1] * ex[1];
-  const double inv_cp2 = 1.0 / cp2, inv_cp = 1.0 / std::sqrt(cp2);
+  const double inv_cp2 = 1.0 / cp2, inv_cp = 1.0 / cp;
   const double cy = ex[0] * inv_cp, sy = ex[1] * inv_cp, sp = -ex[2];
   const double ky = ex[0] * inv_cp2, kx = ex[1] * inv_cp2;
   // Angular-velocity column (wx, wy, wz) -> RPY-rate column.
