@@ -32,7 +32,7 @@ add_custom_target(uampc_version
 
 set(UAMPC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 
-file(GLOB UAMPC_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE UAMPC_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 add_library(uampc_core STATIC ${UAMPC_SOURCES})
 target_include_directories(uampc_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 add_dependencies(uampc_core uampc_version)

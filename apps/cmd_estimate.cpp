@@ -7,9 +7,9 @@
 
 #include "commands.hpp"
 #include "error.hpp"
-#include "output.hpp"
-#include "human.hpp"
-#include "trajectory.hpp"
+#include "output/output.hpp"
+#include "world/human.hpp"
+#include "world/trajectory.hpp"
 
 namespace uampc::app {
 

@@ -10,7 +10,7 @@
 
 #include "commands.hpp"
 #include "error.hpp"
-#include "robot.hpp"
+#include "robot/robot.hpp"
 
 namespace uampc::app {
 

@@ -4,9 +4,9 @@
 
 #include "commands.hpp"
 #include "error.hpp"
-#include "output.hpp"
-#include "publish.hpp"
-#include "shard.hpp"
+#include "output/output.hpp"
+#include "output/publish.hpp"
+#include "output/shard.hpp"
 
 namespace uampc::app {
 

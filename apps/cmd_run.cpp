@@ -10,14 +10,14 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
-#include "config.hpp"
+#include "config/config.hpp"
 #include "error.hpp"
-#include "output.hpp"
+#include "output/output.hpp"
 #include "progress.hpp"
-#include "publish.hpp"
-#include "report.hpp"
-#include "runner.hpp"
-#include "shard.hpp"
+#include "output/publish.hpp"
+#include "output/report.hpp"
+#include "experiment/runner.hpp"
+#include "output/shard.hpp"
 
 namespace uampc::app {
 

@@ -7,10 +7,10 @@
 
 #include "commands.hpp"
 #include "error.hpp"
-#include "experiment.hpp"
-#include "output.hpp"
-#include "robot.hpp"
-#include "trajectory_shapes.hpp"
+#include "experiment/experiment.hpp"
+#include "output/output.hpp"
+#include "robot/robot.hpp"
+#include "world/trajectory_shapes.hpp"
 
 namespace uampc::app {
 

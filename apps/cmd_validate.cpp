@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "config.hpp"
+#include "config/config.hpp"
 
 namespace uampc::app {
 

@@ -1,11 +1,11 @@
 // Closed-loop throughput on one core: FK + Jacobian + ua-DARE + plant + cost per step.
 #include <benchmark/benchmark.h>
 
-#include "controller.hpp"
-#include "experiment.hpp"
-#include "human.hpp"
-#include "random.hpp"
-#include "simulate.hpp"
+#include "controllers/controller.hpp"
+#include "experiment/experiment.hpp"
+#include "world/human.hpp"
+#include "world/random.hpp"
+#include "experiment/simulate.hpp"
 
 using namespace uampc;
 

@@ -14,9 +14,9 @@
 #include <kdl/jntarray.hpp>
 
 #include "kdl_chain.hpp"
-#include "random.hpp"
-#include "robot.hpp"
-#include "trig.hpp"
+#include "world/random.hpp"
+#include "robot/robot.hpp"
+#include "robot/trig.hpp"
 
 namespace {
 

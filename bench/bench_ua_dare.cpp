@@ -12,8 +12,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 
-#include "random.hpp"
-#include "ua_dare.hpp"
+#include "world/random.hpp"
+#include "solvers/ua_dare.hpp"
 
 namespace {
 

@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Derives the constants of src/trig.hpp in 60-digit arithmetic and prints them as
+"""Derives the constants of src/robot/trig.hpp in 60-digit arithmetic and prints them as
 `name = hex, hex, ...` lines, one per constant of the header.
 
   /usr/bin/python3 scripts/trig_coefficients.py            # print
-  /usr/bin/python3 scripts/trig_coefficients.py --check src/trig.hpp
+  /usr/bin/python3 scripts/trig_coefficients.py --check src/robot/trig.hpp
 
 --check exits 1 unless every printed hex literal appears in the header, in order,
 under the header's name for it (tests/e2e/trig_constants.sh runs it).

@@ -10,9 +10,9 @@
 #include <catch2/catch.hpp>
 #include <fmt/format.h>
 
-#include "config.hpp"
+#include "config/config.hpp"
 #include "error.hpp"
-#include "trajectory.hpp"
+#include "world/trajectory.hpp"
 
 namespace fs = std::filesystem;
 using namespace uampc;

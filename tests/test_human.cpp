@@ -15,10 +15,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include "error.hpp"
-#include "human.hpp"
-#include "random.hpp"
+#include "world/human.hpp"
+#include "world/random.hpp"
 #include "test_files.hpp"
-#include "trajectory.hpp"
+#include "world/trajectory.hpp"
 
 namespace fs = std::filesystem;
 using namespace uampc;

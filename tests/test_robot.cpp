@@ -33,8 +33,8 @@
 
 #include "error.hpp"
 #include "kdl_chain.hpp"
-#include "random.hpp"
-#include "robot.hpp"
+#include "world/random.hpp"
+#include "robot/robot.hpp"
 
 // Counts heap allocations, to show that FK and the Jacobian never allocate.
 namespace {

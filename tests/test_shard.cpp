@@ -5,9 +5,9 @@
 #include <fstream>
 
 #include "error.hpp"
-#include "output.hpp"
-#include "random.hpp"
-#include "shard.hpp"
+#include "output/output.hpp"
+#include "world/random.hpp"
+#include "output/shard.hpp"
 
 using namespace uampc;
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include "random.hpp"
-#include "stats.hpp"
+#include "world/random.hpp"
+#include "experiment/stats.hpp"
 
 using namespace uampc;
 

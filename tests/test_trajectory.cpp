@@ -15,11 +15,11 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
-#include "experiment.hpp"
-#include "robot.hpp"
+#include "experiment/experiment.hpp"
+#include "robot/robot.hpp"
 #include "test_files.hpp"
-#include "trajectory.hpp"
-#include "trajectory_shapes.hpp"
+#include "world/trajectory.hpp"
+#include "world/trajectory_shapes.hpp"
 
 namespace fs = std::filesystem;
 using namespace uampc;

@@ -11,8 +11,8 @@
 #include <limits>
 #include <numbers>
 
-#include "random.hpp"
-#include "trig.hpp"
+#include "world/random.hpp"
+#include "robot/trig.hpp"
 
 using namespace uampc;
 

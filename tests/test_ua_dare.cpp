@@ -21,8 +21,8 @@
 #include <Eigen/Eigenvalues>
 
 #include "error.hpp"
-#include "random.hpp"
-#include "ua_dare.hpp"
+#include "world/random.hpp"
+#include "solvers/ua_dare.hpp"
 
 // Heap allocations are counted while `g_count_allocations` is set: every allocation of
 // the process (operator new, Eigen's aligned_malloc) ends in malloc, which this test

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "trajectory.hpp"
+#include "world/trajectory.hpp"
 #include "types.hpp"
 
 namespace uampc {

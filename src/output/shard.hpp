@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "report.hpp"
-#include "runner.hpp"
+#include "output/report.hpp"
+#include "experiment/runner.hpp"
 
 namespace uampc {
 

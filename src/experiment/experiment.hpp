@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "human.hpp"
-#include "robot.hpp"
-#include "ua_dare.hpp"
+#include "world/human.hpp"
+#include "robot/robot.hpp"
+#include "solvers/ua_dare.hpp"
 
 namespace uampc {
 

@@ -1,8 +1,8 @@
-#include "trajectory.hpp"
+#include "world/trajectory.hpp"
 
 #include <fmt/format.h>
 
-#include "numeric_csv.hpp"
+#include "world/numeric_csv.hpp"
 
 namespace uampc {
 

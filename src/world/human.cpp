@@ -1,4 +1,4 @@
-#include "human.hpp"
+#include "world/human.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
-#include "numeric_csv.hpp"
-#include "random.hpp"
+#include "world/numeric_csv.hpp"
+#include "world/random.hpp"
 
 namespace uampc {
 

@@ -1,4 +1,4 @@
-#include "random.hpp"
+#include "world/random.hpp"
 
 #include <cmath>
 

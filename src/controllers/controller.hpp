@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "ua_dare.hpp"
+#include "solvers/ua_dare.hpp"
 
 namespace uampc {
 

@@ -1,6 +1,6 @@
 // The robot model: a URDF chain folded into seven joint segments at load time, so
 // that forward kinematics and the Jacobian are one pass over fixed-size data.
-#include "robot.hpp"
+#include "robot/robot.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -15,7 +15,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "error.hpp"
-#include "trig.hpp"
+#include "robot/trig.hpp"
 
 namespace uampc {
 

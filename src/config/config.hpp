@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "experiment.hpp"
+#include "experiment/experiment.hpp"
 
 namespace uampc {
 

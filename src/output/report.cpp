@@ -1,8 +1,8 @@
-#include "report.hpp"
+#include "output/report.hpp"
 
 #include <fmt/format.h>
 
-#include "output.hpp"
+#include "output/output.hpp"
 
 namespace uampc {
 

@@ -1,4 +1,4 @@
-#include "numeric_csv.hpp"
+#include "world/numeric_csv.hpp"
 
 #include <charconv>
 #include <cmath>

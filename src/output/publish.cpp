@@ -1,12 +1,12 @@
-#include "publish.hpp"
+#include "output/publish.hpp"
 
 #include <ostream>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
-#include "compare.hpp"
-#include "output.hpp"
+#include "output/compare.hpp"
+#include "output/output.hpp"
 #include "uampc/version.hpp"
 
 namespace uampc {

@@ -1,4 +1,4 @@
-#include "compare.hpp"
+#include "output/compare.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
-#include "output.hpp"
+#include "output/output.hpp"
 
 namespace uampc {
 

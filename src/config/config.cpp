@@ -3,7 +3,7 @@
 //        --schema check + typed read--> RunSettings per point --dump--> resolved YAML
 // Each grid point is read from a fresh tree so that every error names the place in the
 // file (or the --set argument) where the offending value was written.
-#include "config.hpp"
+#include "config/config.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -19,10 +19,10 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
-#include "config_schema.hpp"
+#include "config/config_schema.hpp"
 #include "error.hpp"
-#include "human.hpp"
-#include "trajectory.hpp"
+#include "world/human.hpp"
+#include "world/trajectory.hpp"
 
 namespace uampc {
 

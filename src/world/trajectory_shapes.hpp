@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "trajectory.hpp"
+#include "world/trajectory.hpp"
 #include "types.hpp"
 
 namespace uampc {

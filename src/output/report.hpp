@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "experiment.hpp"
-#include "simulate.hpp"
-#include "stats.hpp"
+#include "experiment/experiment.hpp"
+#include "experiment/simulate.hpp"
+#include "experiment/stats.hpp"
 
 namespace uampc {
 

@@ -1,4 +1,4 @@
-#include "trajectory_shapes.hpp"
+#include "world/trajectory_shapes.hpp"
 
 #include "error.hpp"
 

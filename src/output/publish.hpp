@@ -7,7 +7,7 @@
 #include <iosfwd>
 #include <string>
 
-#include "report.hpp"
+#include "output/report.hpp"
 
 namespace uampc {
 

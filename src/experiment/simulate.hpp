@@ -5,10 +5,10 @@
 
 #include <vector>
 
-#include "controller.hpp"
-#include "human.hpp"
-#include "robot.hpp"
-#include "trajectory.hpp"
+#include "controllers/controller.hpp"
+#include "world/human.hpp"
+#include "robot/robot.hpp"
+#include "world/trajectory.hpp"
 
 namespace uampc {
 

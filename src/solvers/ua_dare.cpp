@@ -1,4 +1,4 @@
-#include "ua_dare.hpp"
+#include "solvers/ua_dare.hpp"
 
 #include <cmath>
 #include <numbers>

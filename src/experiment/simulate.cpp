@@ -1,4 +1,4 @@
-#include "simulate.hpp"
+#include "experiment/simulate.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "shard.hpp"
+#include "output/shard.hpp"
 
 #include <algorithm>
 #include <cerrno>

@@ -1,4 +1,4 @@
-#include "runner.hpp"
+#include "experiment/runner.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -11,9 +11,9 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
-#include "output.hpp"
-#include "random.hpp"
-#include "report.hpp"
+#include "output/output.hpp"
+#include "world/random.hpp"
+#include "output/report.hpp"
 
 namespace uampc {
 

@@ -1,4 +1,4 @@
-#include "stats.hpp"
+#include "experiment/stats.hpp"
 
 #include <cmath>
 #include <limits>
