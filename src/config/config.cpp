@@ -20,6 +20,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include "config/config_schema.hpp"
+#include "controllers/registry.hpp"
+#include "solvers/ua_dare.hpp"
 #include "error.hpp"
 #include "world/human.hpp"
 #include "world/trajectory.hpp"
@@ -500,6 +502,8 @@ class Loader {
       }
       e.grid.push_back(std::move(gp));
     }
+    for (const auto& c : e.grid.front().settings.controllers) e.controller_names.push_back(c.name);
+    e.baseline = 1;
     e.resolved = dump(*first, e);
     return e;
   }
@@ -615,6 +619,7 @@ class Loader {
     check_weights(r, s.controller.weights);
     read_human(r, s);
     read_trajectory(r, s);
+    s.controllers = default_controllers();
     return s;
   }
 

@@ -1,42 +1,42 @@
-// Controllers: each takes one horizon problem and returns a plan. The closed loop only
-// knows this interface, so a new criterion, an estimator of mu and Sigma, or input
-// bounds arrive as another Controller, not as another copy of the loop.
+// The controller interface: what a controller sees at each step of the closed loop and
+// what it returns. The loop knows only this; each kind (controllers/<kind>.cpp) builds
+// its own problem from the observation (a linearised horizon for the ua-DARE, bounds for
+// a constrained MPC, a running estimate of mu and Sigma for a learning one).
 #pragma once
 
 #include <memory>
+#include <span>
 #include <string>
 
-#include "solvers/ua_dare.hpp"
+#include "robot/robot.hpp"
+#include "solvers/horizon.hpp"
+#include "types.hpp"
+#include "world/trajectory.hpp"
 
 namespace uampc {
+
+// The world at step t, as the robot's sensors and the experiment give it. References
+// into the loop's state: valid only during the call to plan().
+struct Observation {
+  int t = 0;                        // step index, 0..T-1
+  double tau = 0.1;                 // seconds per step
+  const RobotState& state;          // heading psi, base position, arm joints
+  const Vec6& pose;                 // s(t), from exact forward kinematics
+  const Mat69& jacobian;            // J(theta(t)) of s with respect to u
+  const Vec3& h;                    // the human's offset h(t)
+  std::span<const Vec3> history;    // h(0..t), the human so far
+  const Trajectory& nominal;        // r(0..T), the last sample held beyond the end
+  const Vec6& error;                // e(t) = s(t) - (r(t) + D h(t)), orientation wrapped
+};
 
 class Controller {
  public:
   virtual ~Controller() = default;
   virtual const std::string& name() const = 0;
-  // Called once before a run starts (stateful variants reset here).
+  // Called before each trial: stateful controllers forget what they learnt.
   virtual void reset() {}
-  // The loop fills B, H, ref and e0; the controller adds its view of the human.
-  virtual void plan(Horizon& horizon, Plan& out) = 0;
-};
-
-// The ua-DARE MPC of the paper. BHU carries the estimated belief (mu, Sigma); N-BHU is
-// the same controller with a zero belief: one code path for both.
-class UaMpcController final : public Controller {
- public:
-  UaMpcController(std::string name, const Weights& weights, const HumanBelief& belief)
-      : name_(std::move(name)), solver_(weights), belief_(belief) {}
-  const std::string& name() const override { return name_; }
-  void plan(Horizon& horizon, Plan& out) override {
-    horizon.human = belief_;
-    solver_.solve(horizon, out);
-  }
-  const HumanBelief& belief() const { return belief_; }
-
- private:
-  std::string name_;
-  UaDareSolver solver_;
-  HumanBelief belief_;
+  // Fills `out`: at least u*(0) (out.u[0]); out.cost when the controller predicts one.
+  virtual void plan(const Observation& obs, Plan& out) = 0;
 };
 
 }  // namespace uampc

@@ -9,9 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "world/human.hpp"
+#include "controllers/spec.hpp"
 #include "robot/robot.hpp"
-#include "solvers/ua_dare.hpp"
+#include "solvers/horizon.hpp"
+#include "world/human.hpp"
 
 namespace uampc {
 
@@ -20,6 +21,8 @@ struct SimulationSettings {
   double tau = 0.1;  // seconds per step
 };
 
+// The `controller:` section: what every controller of the experiment shares. Q and R
+// are also the weights of the realised cost that scores each run.
 struct ControllerSettings {
   int horizon = 5;  // H
   Weights weights;  // Q (6x6), R (9x9)
@@ -40,6 +43,9 @@ struct RunSettings {
   RobotState initial;                    // theta(0) and base(0)
   SimulationSettings simulation;
   ControllerSettings controller;
+  // The `controllers:` section at this grid point, in file order (their keys may be swept;
+  // names, order and kinds are the same at every point).
+  std::vector<ControllerSpec> controllers;
   HumanSettings human;
   std::string trajectory;                // name, a key of `trajectories`
   std::filesystem::path trajectory_file; // resolved path of that trajectory
@@ -75,6 +81,8 @@ struct Experiment {
   int trials = 1;
   std::vector<SweepAxis> axes;   // the grid is their product, first axis outermost
   std::vector<GridPoint> grid;
+  std::vector<std::string> controller_names;  // in file order, as in every grid point
+  std::size_t baseline = 0;                   // index into controller_names (`baseline:`)
   OutputSettings output;
   std::string resolved;          // the resolved config as YAML, defaults marked
 };

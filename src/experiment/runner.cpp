@@ -54,14 +54,16 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
   for (const auto& gp : e.grid) {
     const RunSettings& rs = gp.settings;
     PreparedPoint p{&gp, Robot::load(rs.robot), read_trajectory(rs.trajectory_file, rs.trajectory),
-                    std::nullopt, LoopSettings{}, HumanBelief{}};
+                    std::nullopt, LoopSettings{}, ControllerContext{}};
     if (rs.human.replay) p.replay = read_human_path(*rs.human.replay);
     p.loop.steps = rs.simulation.steps;
     p.loop.tau = rs.simulation.tau;
-    p.loop.horizon = rs.controller.horizon;
     p.loop.score = rs.controller.weights;
-    p.belief.mu = rs.human.mu;
-    p.belief.sigma = rs.human.sigma();
+    p.context.weights = rs.controller.weights;
+    p.context.horizon = rs.controller.horizon;
+    p.context.tau = rs.simulation.tau;
+    p.context.model.mu = rs.human.mu;
+    p.context.model.sigma = rs.human.sigma();
     points.push_back(std::move(p));
   }
   return points;
@@ -77,8 +79,10 @@ HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial
 TrialResult run_trial(const Experiment&, const PreparedPoint& p, int trial, const HumanPath& human,
                       std::vector<StepRecord>* bhu_trace, std::vector<StepRecord>* nbhu_trace) {
   const RunSettings& rs = p.point->settings;
-  UaMpcController bhu("bhu", rs.controller.weights, p.belief);
-  UaMpcController nbhu("nbhu", rs.controller.weights, HumanBelief{});
+  const auto bhu_ptr = make_controller(rs.controllers[0], p.context);
+  const auto nbhu_ptr = make_controller(rs.controllers[1], p.context);
+  Controller& bhu = *bhu_ptr;
+  Controller& nbhu = *nbhu_ptr;
   TrialResult r;
   r.point = p.point->index;
   r.trial = trial;

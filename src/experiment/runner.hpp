@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "controllers/registry.hpp"
 #include "experiment/experiment.hpp"
 #include "experiment/simulate.hpp"
 #include "experiment/stats.hpp"
@@ -48,7 +49,7 @@ struct PreparedPoint {
   Trajectory nominal;
   std::optional<HumanPath> replay;
   LoopSettings loop;
-  HumanBelief belief;  // BHU's view of the human; N-BHU's is zero
+  ControllerContext context;  // what the controllers' factories see at this point
 };
 std::vector<PreparedPoint> prepare_points(const Experiment& e);
 

@@ -31,32 +31,29 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
 
   const Mat6& Q = loop.score.Q;
   const Mat9& R = loop.score.R;
+  const std::span<const Vec3> offsets(human.h);
   RobotState x = initial;
-  Horizon horizon;
-  horizon.H = loop.horizon;
   Plan plan;
   Vec6 s;
   Mat69 jac;
   robot.pose_and_jacobian(x, s, jac);
+  Vec6 e = pose_difference(s, held_reference(nominal, human.h[0], 0));  // e(0)
   double total = 0.0;
 
   for (int t = 0; t < T; ++t) {
-    // 1. observe s(t) and h(t); 2. B = tau J(theta(t)), plan over H steps.
-    const Vec3& h = human.h[static_cast<std::size_t>(t)];
-    horizon.B = loop.tau * jac;
-    for (int k = 0; k <= horizon.H; ++k) horizon.ref[static_cast<std::size_t>(k)] = nominal.at(t + k);
-    horizon.e0 = pose_difference(s, held_reference(nominal, h, t));
-    controller.plan(horizon, plan);
+    // 1. observe s(t), h(t) and e(t); 2. plan.
+    const auto ti = static_cast<std::size_t>(t);
+    const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e};
+    controller.plan(obs, plan);
     const Vec9 u = plan.first();
 
     // 3. plant: zero-order hold, exact integration, exact FK.
     x = robot.step(x, u, loop.tau);
     robot.pose_and_jacobian(x, s, jac);
 
-    // 4. the human has moved to h(t+1); 5. score.
-    const Vec3& h_next = human.h[static_cast<std::size_t>(t + 1)];
-    const Vec6 ref_next = held_reference(nominal, h_next, t + 1);
-    const Vec6 e = pose_difference(s, ref_next);
+    // 4. the human has moved to h(t+1); 5. score e(t+1), which the next step observes.
+    const Vec6 ref_next = held_reference(nominal, human.h[ti + 1], t + 1);
+    e = pose_difference(s, ref_next);
     const double stage = e.dot(Q * e) + u.dot(R * u);
     total += stage;
     if (trace) {

@@ -6,8 +6,9 @@
 #include <vector>
 
 #include "controllers/controller.hpp"
-#include "world/human.hpp"
 #include "robot/robot.hpp"
+#include "solvers/horizon.hpp"
+#include "world/human.hpp"
 #include "world/trajectory.hpp"
 
 namespace uampc {
@@ -27,7 +28,6 @@ struct StepRecord {
 struct LoopSettings {
   int steps = 400;   // T
   double tau = 0.1;  // s
-  int horizon = 5;   // H
   Weights score;     // Q, R of the realised cost C_total
 };
 

@@ -1,50 +1,14 @@
 // The uncertainty-aware Riccati recursion of one MPC horizon (paper Theorem 1, as
-// corrected in model.md) and the controller interface built on it.
+// corrected in model.md).
 #pragma once
 
 #include <array>
 #include <string_view>
 
+#include "solvers/horizon.hpp"
 #include "types.hpp"
 
 namespace uampc {
-
-// Longest horizon a solve accepts: the plan is stored in fixed-size arrays so that a
-// solve never allocates.
-inline constexpr int kMaxHorizon = 64;
-
-// The human model as the controller sees it: one step w ~ N(mu, Sigma).
-struct HumanBelief {
-  Vec3 mu = Vec3::Zero();
-  Mat3 sigma = Mat3::Zero();
-};
-
-// kMaxHorizon + 1 zero poses (Eigen leaves fixed-size vectors uninitialised otherwise).
-inline std::array<Vec6, kMaxHorizon + 1> zero_window() {
-  std::array<Vec6, kMaxHorizon + 1> a;
-  for (auto& v : a) v.setZero();
-  return a;
-}
-
-// One horizon: the problem handed to a controller.
-struct Horizon {
-  Mat69 B = Mat69::Zero();          // tau * J(theta(t)), constant over the horizon
-  int H = 1;                        // 1 <= H <= kMaxHorizon
-  std::array<Vec6, kMaxHorizon + 1> ref = zero_window();  // nominal r(t+k), k = 0..H (orientation rows unwrapped ok)
-  HumanBelief human;                // mu = 0, Sigma = 0 gives plain LQ tracking (N-BHU)
-  Vec6 e0 = Vec6::Zero();           // e(0) = s(t) - (r(t) + D h(t))
-};
-
-// What a solve returns.
-struct Plan {
-  int H = 0;
-  std::array<Vec9, kMaxHorizon> u{};  // u*(0..H-1) along the mean trajectory
-  double cost = 0.0;                  // J*(e0) = e0' P0 e0 + 2 e0' p0 + c0
-  Mat6 P0 = Mat6::Zero();
-  Vec6 p0 = Vec6::Zero();
-  double c0 = 0.0;
-  const Vec9& first() const { return u[0]; }
-};
 
 // The whole recursion of one solve, for tests, diagnostics and variants that need more
 // than the plan (pose selection by cost, risk-sensitive criteria). Filled only on request,
@@ -56,12 +20,6 @@ struct RiccatiTrace {
   std::array<double, kMaxHorizon + 1> c{};  // c(0..H), c(H) = 0
   std::array<Vec6, kMaxHorizon> d{};      // d_k = r(k) - r(k+1) - D mu, orientation wrapped
   std::array<Vec6, kMaxHorizon + 1> e{};  // mean error trajectory e(0..H) under u*
-};
-
-// Weights of the tracking cost; validated once, reused by every solve.
-struct Weights {
-  Mat6 Q = Mat6::Identity();
-  Mat9 R = Mat9::Identity();
 };
 
 // Each throws a usage Error with a specific message; `where` names the setting in the

@@ -1,0 +1,73 @@
+// The controller kinds an experiment file may name: kind -> parameter table and factory.
+// Adding a kind is one file in controllers/ that defines `ControllerKind <kind>_kind()`
+// and one line in registry.cpp; the config layer reads, checks and dumps the kind's keys
+// from its parameter table, so no other file changes.
+#pragma once
+
+#include <limits>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "controllers/controller.hpp"
+#include "controllers/spec.hpp"
+#include "solvers/horizon.hpp"
+
+namespace uampc {
+
+enum class ParamType {
+  real,     // a finite number in [min, max]
+  integer,  // an integer in [min, max]
+  boolean,  // true | false
+  choice,   // one of `choices`
+  belief,   // model | none | {mu: [3 numbers], stddev: [3 numbers] | covariance: 3x3}
+};
+
+struct ParamSpec {
+  std::string name;
+  ParamType type = ParamType::real;
+  ParamValue fallback;               // the default, of the type's alternative
+  std::vector<std::string> choices;  // ParamType::choice only
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+  std::string doc;                   // one line, for messages and `uampc validate`
+};
+
+// What a factory may use besides the controller's own parameters: the settings of the
+// grid point it runs on.
+struct ControllerContext {
+  Weights weights;     // controller.Q, controller.R
+  int horizon = 5;     // controller.horizon, H
+  double tau = 0.1;    // simulation.tau
+  HumanBelief model;   // the human section's mu and q Sigma
+};
+
+using ControllerFactory = std::unique_ptr<Controller> (*)(const ControllerSpec&, const ControllerContext&);
+
+struct ControllerKind {
+  std::string kind;     // the value of `kind:`
+  std::string summary;  // one line
+  std::vector<ParamSpec> params;
+  ControllerFactory make = nullptr;
+};
+
+// Every kind, in registration order.
+const std::vector<ControllerKind>& controller_kinds();
+const ControllerKind* find_controller_kind(std::string_view kind);
+
+// The belief a controller holds at a grid point whose human model is `model`.
+HumanBelief resolve_belief(const BeliefSpec& spec, const HumanBelief& model);
+
+// The default pair when an experiment names no controllers: the paper's BHU and N-BHU,
+// baseline nbhu. Parameters filled from the ua_dare kind's table.
+std::vector<ControllerSpec> default_controllers();
+inline constexpr std::string_view kDefaultBaseline = "nbhu";
+
+// A spec with every parameter of `kind` at its default (the config layer overwrites what
+// the file gives).
+ControllerSpec spec_with_defaults(const ControllerKind& kind, std::string name);
+
+std::unique_ptr<Controller> make_controller(const ControllerSpec& spec, const ControllerContext& context);
+
+}  // namespace uampc

@@ -1,0 +1,72 @@
+// kind: ua_dare. The paper's uncertainty-aware MPC (Theorem 1, corrected in model.md):
+// linearise at the observed pose (B = tau J(theta(t))), hand the horizon to the ua-DARE
+// solver with the controller's belief about the human, apply u*(0). BHU is belief: model,
+// N-BHU belief: none; one code path for both.
+#include <memory>
+
+#include "controllers/registry.hpp"
+#include "solvers/ua_dare.hpp"
+
+namespace uampc {
+
+namespace {
+
+enum class Preview {
+  nominal,  // the window holds r(t+k) + D h(t): feed-forward of the nominal trajectory
+  none,     // the window holds r(t) + D h(t) for every k: a regulator on the current error
+};
+
+class UaDareController final : public Controller {
+ public:
+  UaDareController(std::string name, const ControllerContext& c, const HumanBelief& belief, Preview preview)
+      : name_(std::move(name)), solver_(c.weights), preview_(preview) {
+    horizon_.H = c.horizon;
+    horizon_.human = belief;
+  }
+  const std::string& name() const override { return name_; }
+
+  void plan(const Observation& o, Plan& out) override {
+    horizon_.B = o.tau * o.jacobian;
+    // The solver sees the window relative to the held reference: e0 already contains
+    // D h(t), and only the differences r(k) - r(k+1) of the window enter (model.md).
+    if (preview_ == Preview::nominal) {
+      for (int k = 0; k <= horizon_.H; ++k) horizon_.ref[static_cast<std::size_t>(k)] = o.nominal.at(o.t + k);
+    } else {
+      for (int k = 0; k <= horizon_.H; ++k) horizon_.ref[static_cast<std::size_t>(k)] = o.nominal.at(o.t);
+    }
+    horizon_.e0 = o.error;
+    solver_.solve(horizon_, out);
+  }
+
+ private:
+  std::string name_;
+  UaDareSolver solver_;
+  Preview preview_;
+  Horizon horizon_;
+};
+
+std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
+  const Preview preview = spec.get<std::string>("preview") == "none" ? Preview::none : Preview::nominal;
+  return std::make_unique<UaDareController>(spec.name, c, resolve_belief(spec.get<BeliefSpec>("belief"), c.model),
+                                            preview);
+}
+
+}  // namespace
+
+ControllerKind ua_dare_kind() {
+  ControllerKind k;
+  k.kind = "ua_dare";
+  k.summary = "the paper's uncertainty-aware MPC: the ua-DARE solved over the horizon every step";
+  k.params = {
+      ParamSpec{"belief", ParamType::belief, BeliefSpec{}, {}, 0, 0,
+                "the human as the controller sees it: model (the human section's mu and q Sigma), none "
+                "(zero), or {mu: [...], stddev: [...] | covariance: [[...]]}"},
+      ParamSpec{"preview", ParamType::choice, std::string("nominal"), {"nominal", "none"}, 0, 0,
+                "nominal: the window holds r(t+k) + D h(t); none: r(t) + D h(t) for every k (no "
+                "feed-forward of the nominal trajectory)"},
+  };
+  k.make = &make;
+  return k;
+}
+
+}  // namespace uampc

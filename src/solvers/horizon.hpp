@@ -1,0 +1,55 @@
+// The problem one MPC horizon poses and what a solve returns: shared by every solver and
+// by the controllers that build these problems from an observation. Fixed sizes, so that
+// neither building a horizon nor solving one allocates.
+#pragma once
+
+#include <array>
+
+#include "types.hpp"
+
+namespace uampc {
+
+// Longest horizon a solve accepts: the plan is stored in fixed-size arrays so that a
+// solve never allocates.
+inline constexpr int kMaxHorizon = 64;
+
+// The human model as the controller sees it: one step w ~ N(mu, Sigma).
+struct HumanBelief {
+  Vec3 mu = Vec3::Zero();
+  Mat3 sigma = Mat3::Zero();
+};
+
+// kMaxHorizon + 1 zero poses (Eigen leaves fixed-size vectors uninitialised otherwise).
+inline std::array<Vec6, kMaxHorizon + 1> zero_window() {
+  std::array<Vec6, kMaxHorizon + 1> a;
+  for (auto& v : a) v.setZero();
+  return a;
+}
+
+// One horizon: the problem a controller hands to a solver.
+struct Horizon {
+  Mat69 B = Mat69::Zero();          // tau * J(theta(t)), constant over the horizon
+  int H = 1;                        // 1 <= H <= kMaxHorizon
+  std::array<Vec6, kMaxHorizon + 1> ref = zero_window();  // nominal r(t+k), k = 0..H (orientation rows unwrapped ok)
+  HumanBelief human;                // mu = 0, Sigma = 0 gives plain LQ tracking (N-BHU)
+  Vec6 e0 = Vec6::Zero();           // e(0) = s(t) - (r(t) + D h(t))
+};
+
+// What a solve returns.
+struct Plan {
+  int H = 0;
+  std::array<Vec9, kMaxHorizon> u{};  // u*(0..H-1) along the mean trajectory
+  double cost = 0.0;                  // J*(e0) = e0' P0 e0 + 2 e0' p0 + c0
+  Mat6 P0 = Mat6::Zero();
+  Vec6 p0 = Vec6::Zero();
+  double c0 = 0.0;
+  const Vec9& first() const { return u[0]; }
+};
+
+// Weights of the tracking cost; validated once, reused by every solve.
+struct Weights {
+  Mat6 Q = Mat6::Identity();
+  Mat9 R = Mat9::Identity();
+};
+
+}  // namespace uampc
