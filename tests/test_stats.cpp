@@ -1,10 +1,19 @@
-// Streaming statistics against two-pass truths, and the t quantiles against tables.
+// Streaming statistics against two-pass truths, the t quantiles against tables, and the
+// quantile sketch against sort-based order statistics.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "error.hpp"
 #include "world/random.hpp"
+#include "experiment/quantiles.hpp"
 #include "experiment/stats.hpp"
 
 using namespace uampc;
@@ -111,4 +120,403 @@ TEST_CASE("paired statistics count wins and the difference", "[stats]") {
   CHECK(p.win_fraction() == Approx(2.0 / 3.0));
   CHECK(p.diff.mean == Approx((1.0 - 0.5 + 2.0) / 3.0));
   CHECK(p.nbhu.mean - p.bhu.mean == Approx(p.diff.mean));
+}
+
+namespace {
+
+const std::vector<double> kProbes = {0.05, 0.25, 0.5, 0.75, 0.95};
+
+std::uint64_t bits(double x) { return std::bit_cast<std::uint64_t>(x); }
+
+// Hyndman-Fan type 7 from a sorted copy, written independently of the sketch.
+double type7(std::vector<double> x, double p) {
+  std::sort(x.begin(), x.end());
+  const double h = p * static_cast<double>(x.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const auto hi = static_cast<std::size_t>(std::ceil(h));
+  return x[lo] + (h - std::floor(h)) * (x[hi] - x[lo]);
+}
+
+// The order statistic a binned quantile stands for: rank floor(p (n - 1) + 1/2).
+double order_statistic(const std::vector<double>& sorted, double p) {
+  const double h = p * static_cast<double>(sorted.size() - 1);
+  return sorted[static_cast<std::size_t>(std::floor(h + 0.5))];
+}
+
+void shuffle(std::vector<double>& x, std::uint64_t seed) {
+  Engine e(seed);
+  for (std::size_t i = x.size(); i > 1; --i) std::swap(x[i - 1], x[e.next() % i]);
+}
+
+QuantileSketch sketch_of(const std::vector<double>& x) {
+  QuantileSketch s;
+  for (double v : x) s.add(v);
+  return s;
+}
+
+// Consecutive blocks of the given sizes (the last one takes the rest), as the runner's jobs.
+std::vector<QuantileSketch> blocks(const std::vector<double>& x,
+                                   const std::vector<std::size_t>& sizes) {
+  std::vector<QuantileSketch> out;
+  std::size_t i = 0, b = 0;
+  while (i < x.size()) {
+    const std::size_t n = b < sizes.size() ? sizes[b++] : x.size() - i;
+    QuantileSketch s;
+    for (std::size_t k = i; k < std::min(i + n, x.size()); ++k) s.add(x[k]);
+    out.push_back(s);
+    i += n;
+  }
+  return out;
+}
+
+// Relative error of a binned estimate; values below the zero floor must be reported as 0.
+double binned_error(double estimate, double truth) {
+  if (std::abs(truth) < QuantileSketch::kZeroFloor) return estimate == 0.0 ? 0.0 : 1.0;
+  return std::abs(estimate - truth) / std::abs(truth);
+}
+
+Error parse_error(const std::string& text) {
+  try {
+    QuantileSketch::parse(text);
+  } catch (const Error& e) {
+    return e;
+  }
+  return Error(Error::Kind::run, "parse accepted the text");
+}
+
+}  // namespace
+
+TEST_CASE("exact quantiles equal hand-computed type 7 values", "[stats][quantiles]") {
+  QuantileSketch a;
+  for (double v : {4.0, 1.0, 3.0, 2.0}) a.add(v);
+  CHECK(a.exact());
+  CHECK(a.count() == 4);
+  CHECK(a.quantile(0.0) == 1.0);
+  CHECK(a.quantile(0.25) == 1.75);
+  CHECK(a.quantile(0.5) == 2.5);
+  CHECK(a.quantile(0.75) == 3.25);
+  CHECK(a.quantile(1.0) == 4.0);
+  CHECK(a.quantile(0.05) == Approx(1.15).epsilon(1e-15));
+  CHECK(a.quantile(0.95) == Approx(3.85).epsilon(1e-15));
+
+  QuantileSketch b;  // sorted: -1 0 2 3 10
+  for (double v : {3.0, -1.0, 0.0, 10.0, 2.0}) b.add(v);
+  CHECK(b.quantile(0.25) == 0.0);
+  CHECK(b.quantile(0.5) == 2.0);
+  CHECK(b.quantile(0.75) == 3.0);
+  CHECK(b.quantile(0.1) == Approx(-0.6).epsilon(1e-15));
+  CHECK(b.quantile(0.95) == Approx(8.6).epsilon(1e-15));
+
+  QuantileSketch c;
+  for (double v : {1.0, 2.0, 1.0}) c.add(v);
+  CHECK(c.quantile(0.5) == 1.0);
+  CHECK(c.quantile(0.75) == 1.5);
+
+  QuantileSketch one;
+  one.add(7.0);
+  for (double p : {0.0, 0.05, 0.5, 1.0}) CHECK(one.quantile(p) == 7.0);
+}
+
+TEST_CASE("exact quantiles equal a sort-based reference on random sets", "[stats][quantiles]") {
+  Engine e(11);
+  NormalSampler z(12);
+  for (int rep = 0; rep < 200; ++rep) {
+    const auto n = static_cast<std::size_t>(1 + e.next() % 600);
+    std::vector<double> x(n);
+    for (double& v : x) v = rep % 2 ? 100.0 * z() : std::exp(10.0 + 3.0 * z());
+    if (rep % 5 == 0)
+      for (std::size_t i = 0; i < n; i += 3) x[i] = x[0];  // ties
+    const QuantileSketch s = sketch_of(x);
+    REQUIRE(s.exact());
+    const double scale = std::abs(type7(x, 0.0)) + std::abs(type7(x, 1.0));
+    for (double p : {0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0, e.uniform()}) {
+      CAPTURE(rep, n, p);
+      CHECK(s.quantile(p) == Approx(type7(x, p)).epsilon(1e-15).margin(1e-15 * scale));
+    }
+  }
+}
+
+TEST_CASE("every bin reports a value within the relative accuracy", "[stats][quantiles]") {
+  // A log sweep over the whole binned range, with the extremes themselves.
+  std::vector<double> m = {QuantileSketch::kZeroFloor, std::numeric_limits<double>::max()};
+  for (double v = QuantileSketch::kZeroFloor; v < 1e308; v *= 1.000137) m.push_back(v);
+  std::sort(m.begin(), m.end());
+  double worst = 0.0;
+  int previous = QuantileSketch::bin_index(m.front()), descents = 0;
+  for (double v : m) {
+    const int i = QuantileSketch::bin_index(v);
+    descents += i < previous;  // must stay monotone, so the bins keep the order of the values
+    previous = i;
+    worst = std::max(worst, std::abs(QuantileSketch::bin_value(i) - v) / v);
+  }
+  CAPTURE(worst);
+  CHECK(descents == 0);
+  CHECK(worst <= QuantileSketch::kRelativeAccuracy);
+  CHECK(worst > 0.99 * QuantileSketch::kRelativeAccuracy);  // the bins are as wide as allowed
+}
+
+TEST_CASE("binned quantiles of log-normal costs are within the relative accuracy",
+          "[stats][quantiles]") {
+  NormalSampler z(21);
+  std::vector<double> x(100000);
+  for (double& v : x) v = std::exp(std::log(1e5) + 2.0 * z());  // about 1e1 .. 1e9
+  const QuantileSketch s = sketch_of(x);
+  REQUIRE_FALSE(s.exact());
+  std::sort(x.begin(), x.end());
+  for (double p : kProbes) {
+    CAPTURE(p, s.quantile(p), order_statistic(x, p));
+    CHECK(binned_error(s.quantile(p), order_statistic(x, p)) <= QuantileSketch::kRelativeAccuracy);
+  }
+  double worst = 0.0;
+  for (int k = 0; k <= 1000; ++k) {
+    const double p = k / 1000.0;
+    worst = std::max(worst, binned_error(s.quantile(p), order_statistic(x, p)));
+  }
+  CAPTURE(worst);
+  CHECK(worst <= QuantileSketch::kRelativeAccuracy);
+  CHECK(worst > 0.5 * QuantileSketch::kRelativeAccuracy);  // binned, not exact
+}
+
+TEST_CASE("binned quantiles of mixed-sign differences with zeros are within the accuracy",
+          "[stats][quantiles]") {
+  NormalSampler z(31);
+  Engine e(32);
+  std::vector<double> x(30000);
+  for (double& v : x) {
+    const double u = e.uniform();
+    v = u < 0.2    ? 0.0
+        : u < 0.22 ? 1e-305 * z()
+                   : 1e3 * z();  // exact ties at 0, some below the floor
+  }
+  const QuantileSketch s = sketch_of(x);
+  REQUIRE_FALSE(s.exact());
+  std::sort(x.begin(), x.end());
+  double worst = 0.0;
+  std::vector<double> probes = kProbes;
+  for (int k = 0; k <= 1000; ++k) probes.push_back(k / 1000.0);
+  for (double p : probes) {
+    CAPTURE(p, s.quantile(p), order_statistic(x, p));
+    const double err = binned_error(s.quantile(p), order_statistic(x, p));
+    CHECK(err <= QuantileSketch::kRelativeAccuracy);
+    worst = std::max(worst, err);
+  }
+  CHECK(s.quantile(0.0) < 0.0);
+  CHECK(s.quantile(0.5) == 0.0);  // ~22% of the mass sits at (or reports as) 0 around the median
+  CHECK(s.quantile(1.0) > 0.0);
+  CAPTURE(worst);
+  CHECK(worst > 0.5 * QuantileSketch::kRelativeAccuracy);
+}
+
+TEST_CASE("binned quantiles take the order statistic at the nearest rank, halves up",
+          "[stats][quantiles]") {
+  // 8193 values: ranks 0 .. 4096 hold 1, ranks 4097 .. 8192 hold 2; p (n - 1) is exact here.
+  QuantileSketch s;
+  for (int i = 0; i < 8193; ++i) s.add(i <= 4096 ? 1.0 : 2.0);
+  REQUIRE_FALSE(s.exact());
+  const double one = QuantileSketch::bin_value(QuantileSketch::bin_index(1.0));
+  const double two = QuantileSketch::bin_value(QuantileSketch::bin_index(2.0));
+  CHECK(s.quantile(4096.0 / 8192) == one);
+  CHECK(s.quantile(4096.4 / 8192) == one);  // rank 4096.4 -> 4096
+  CHECK(s.quantile(4096.5 / 8192) == two);  // rank 4096.5 -> 4097: halves go up
+  CHECK(s.quantile(4095.5 / 8192) == one);  // rank 4095.5 -> 4096
+  CHECK(s.quantile(0.0) == one);
+  CHECK(s.quantile(1.0) == two);
+  CHECK(std::abs(one - 1.0) <= QuantileSketch::kRelativeAccuracy);
+  CHECK(std::abs(two - 2.0) <= 2.0 * QuantileSketch::kRelativeAccuracy);
+}
+
+TEST_CASE("the sketch is the same for any order of adds and merges", "[stats][quantiles]") {
+  const std::size_t n = GENERATE(std::size_t{1}, std::size_t{64}, std::size_t{1000},
+                                 std::size_t{4096}, std::size_t{4097}, std::size_t{20000});
+  CAPTURE(n);
+  NormalSampler z(41);
+  Engine e(42);
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u = e.uniform();
+    x[i] = u < 0.1    ? 0.0
+           : u < 0.15 ? -0.0
+           : u < 0.2  ? 17.0
+                      : 1e4 * z();  // zeros of both signs, ties
+  }
+  const QuantileSketch ref = sketch_of(x);
+  CHECK(ref.count() == static_cast<std::int64_t>(n));
+  CHECK(ref.exact() == (n <= 4096));
+
+  std::vector<QuantileSketch> variants;
+  {
+    std::vector<double> r(x.rbegin(), x.rend());
+    variants.push_back(sketch_of(r));
+    std::vector<double> sh = x;
+    shuffle(sh, 43);
+    variants.push_back(sketch_of(sh));
+  }
+  // Blocks of 64 in job order, and in reverse order.
+  const std::vector<QuantileSketch> b64 = blocks(x, std::vector<std::size_t>(n / 64 + 1, 64));
+  {
+    QuantileSketch fwd, rev;
+    for (const auto& b : b64) fwd.merge(b);
+    for (auto it = b64.rbegin(); it != b64.rend(); ++it) rev.merge(*it);
+    variants.push_back(fwd);
+    variants.push_back(rev);
+  }
+  // Pairwise tree of the blocks, as threads merging their partial results.
+  {
+    std::vector<QuantileSketch> level = b64;
+    while (level.size() > 1) {
+      std::vector<QuantileSketch> next;
+      for (std::size_t i = 0; i + 1 < level.size(); i += 2) {
+        next.push_back(level[i + 1]);
+        next.back().merge(level[i]);
+      }
+      if (level.size() % 2) next.push_back(level.back());
+      level = next;
+    }
+    variants.push_back(level.front());
+  }
+  // Random splits of a shuffled copy, merged in reverse, into a sketch that already holds a block.
+  for (std::uint64_t seed : {44u, 45u, 46u}) {
+    std::vector<double> sh = x;
+    shuffle(sh, seed);
+    Engine se(seed);
+    std::vector<std::size_t> sizes;
+    for (std::size_t total = 0; total < n;) total += sizes.emplace_back(1 + se.next() % 3000);
+    std::vector<QuantileSketch> parts = blocks(sh, sizes);
+    QuantileSketch m = parts.back();
+    for (std::size_t i = parts.size() - 1; i-- > 0;) m.merge(parts[i]);
+    variants.push_back(m);
+  }
+  // Into an empty sketch, and an empty sketch into a full one.
+  {
+    QuantileSketch m;
+    m.merge(ref);
+    m.merge(QuantileSketch{});
+    variants.push_back(m);
+  }
+
+  for (std::size_t v = 0; v < variants.size(); ++v) {
+    CAPTURE(v);
+    CHECK(variants[v] == ref);
+    CHECK(variants[v].serialize() == ref.serialize());
+    for (int k = 0; k <= 100; ++k)
+      CHECK(bits(variants[v].quantile(k / 100.0)) == bits(ref.quantile(k / 100.0)));
+  }
+}
+
+TEST_CASE("the switch to bins depends on the merged count only", "[stats][quantiles]") {
+  NormalSampler z(51);
+  std::vector<double> x(4097);
+  for (double& v : x) v = std::exp(5.0 + z());
+  const std::vector<double> first(x.begin(), x.begin() + 4000);
+  const std::vector<double> at_limit(x.begin(), x.begin() + 4096);
+
+  QuantileSketch a = sketch_of(first), b = sketch_of({x.begin() + 4000, x.begin() + 4096});
+  a.merge(b);
+  CHECK(a.exact());  // 4096: still exact
+  CHECK(a == sketch_of(at_limit));
+  CHECK(a.quantile(0.5) == type7(at_limit, 0.5));
+
+  QuantileSketch c = sketch_of(first), d = sketch_of({x.begin() + 4000, x.end()});
+  REQUIRE(c.exact());
+  REQUIRE(d.exact());
+  c.merge(d);
+  CHECK_FALSE(c.exact());  // 4097: both exact halves are binned together
+  CHECK(c == sketch_of(x));
+  QuantileSketch e = sketch_of(at_limit);
+  e.add(x.back());
+  CHECK(e == c);
+  QuantileSketch self = sketch_of(first);
+  self.merge(self);  // 8000 values, each twice
+  std::vector<double> twice = first;
+  twice.insert(twice.end(), first.begin(), first.end());
+  CHECK(self == sketch_of(twice));
+}
+
+TEST_CASE("serialize and parse round-trip exactly", "[stats][quantiles]") {
+  NormalSampler z(61);
+  std::vector<QuantileSketch> cases(4);
+  for (double v : {0.0, -1.5, 5e-324, std::numeric_limits<double>::max(),
+                   -std::numeric_limits<double>::max(), 0.1, 0.1, 1e-310})
+    cases[1].add(v);
+  for (int i = 0; i < 4096; ++i) cases[2].add(1e3 * z());
+  for (int i = 0; i < 9000; ++i) cases[3].add(i % 7 ? 1e3 * z() : 0.0);
+  REQUIRE(cases[2].exact());
+  REQUIRE_FALSE(cases[3].exact());
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    CAPTURE(k);
+    const std::string text = cases[k].serialize();
+    CHECK(text.find('\n') == std::string::npos);
+    const QuantileSketch back = QuantileSketch::parse(text);
+    CHECK(back == cases[k]);
+    CHECK(back.serialize() == text);
+    for (double p : {0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0}) {
+      if (k == 0)
+        CHECK(std::isnan(back.quantile(p)));
+      else
+        CHECK(bits(back.quantile(p)) == bits(cases[k].quantile(p)));
+    }
+  }
+  CHECK(cases[1].serialize() ==
+        "qsketch1 a=0x1.0624dd2f1a9fcp-10 limit=4096 exact 8 -0x1.fffffffffffffp+1023 -0x1.8p+0 "
+        "0x0p+0 0x0.0000000000001p-1022 0x0.012688b70e62bp-1022 0x1.999999999999ap-4 "
+        "0x1.999999999999ap-4 0x1.fffffffffffffp+1023");
+  // Shards read back and merged give what merging in memory gives.
+  QuantileSketch in_memory = cases[2], from_text = QuantileSketch::parse(cases[2].serialize());
+  in_memory.merge(cases[3]);
+  from_text.merge(QuantileSketch::parse(cases[3].serialize()));
+  CHECK(from_text == in_memory);
+}
+
+TEST_CASE("malformed sketch text is a usage error that says what is wrong", "[stats][quantiles]") {
+  const std::string head = "qsketch1 a=0x1.0624dd2f1a9fcp-10 limit=4096 ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "the text ends early, expected 'qsketch1'"},
+      {"qsketch2 a=0x1p+0", "expected text starting with 'qsketch1', got 'qsketch2'"},
+      {"qsketch1 a=0x1.0624dd2f1a9fcp-9 limit=4096 exact 0", "this build reads only"},
+      {"qsketch1 a=0x1.0624dd2f1a9fcp-10 limit=100 exact 0", "exact limit 4096"},
+      {head + "fuzzy 3", "mode 'fuzzy' is neither 'exact' nor 'binned'"},
+      {head + "exact -1", "count '-1' is not a non-negative integer"},
+      {head + "exact 2 0x1p+0", "the text ends early, expected value 2 of 2"},
+      {head + "exact 2 0x1p+0 1.5", "value 2 '1.5' is not a finite hexadecimal double"},
+      {head + "exact 1 0x1p+0x", "value 1 '0x1p+0x' is not a finite hexadecimal double"},
+      {head + "exact 1 0xinf", "is not a finite hexadecimal double"},
+      {head + "exact 2 0x1p+1 0x1p+0", "value 2 '0x1p+0' is below the one before"},
+      {head + "exact 1 0x1p+0 0x1p+0", "unexpected text after the end: '0x1p+0'"},
+      {head + "exact 5000", "exact mode holds at most 4096 values, got a count of 5000"},
+      {head + "binned 10 zero 10 neg 0 pos 0", "binned mode needs a count above 4096, got 10"},
+      {head + "binned 5000 zer 0", "expected 'zero', got 'zer'"},
+      {head + "binned 5000 zero 4000 neg 0 pos 1 5:999",
+       "the bins hold 4999 values but the count says 5000"},
+      {head + "binned 5000 zero 0 neg 0 pos 2 5:2500 5:2500",
+       "pos bin '5:2500': the indexes must be strictly ascending"},
+      {head + "binned 5000 zero 0 neg 1 5:-5000 pos 0", "neg bin '5:-5000' is not index:count"},
+      {head + "binned 5000 zero 0 neg 0 pos 1 5x5000", "pos bin '5x5000' is not index:count"},
+      {head + "binned 5000 zero 0 neg 0 pos 1 999999999:5000", "with an index in [-345"},
+      {head + "binned 5000 zero 0 neg 0 pos 2 5:4999",
+       "the text ends early, expected pos bin 2 of 2"},
+  };
+  for (const auto& [text, message] : cases) {
+    CAPTURE(text);
+    const Error e = parse_error(text);
+    CHECK(e.kind() == Error::Kind::usage);
+    CHECK_THAT(e.what(), Catch::Contains(message));
+    CHECK_THAT(e.what(), Catch::StartsWith("quantile sketch: "));
+  }
+  CHECK_THROWS_AS(QuantileSketch::parse("nonsense"), Error);
+}
+
+TEST_CASE("an empty sketch is NaN and non-finite values are refused", "[stats][quantiles]") {
+  QuantileSketch s;
+  CHECK(s.count() == 0);
+  CHECK(s.exact());
+  for (double p : {0.0, 0.5, 1.0}) CHECK(std::isnan(s.quantile(p)));
+  CHECK_THROWS_AS(s.add(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  CHECK_THROWS_AS(s.add(std::numeric_limits<double>::infinity()), std::invalid_argument);
+  CHECK_THROWS_AS(s.add(-std::numeric_limits<double>::infinity()), std::invalid_argument);
+  CHECK(s.count() == 0);  // a refused value leaves the sketch as it was
+  CHECK(s == QuantileSketch{});
+  s.add(1.0);
+  CHECK_THROWS_AS(s.quantile(-0.1), std::invalid_argument);
+  CHECK_THROWS_AS(s.quantile(1.5), std::invalid_argument);
+  CHECK_THROWS_AS(s.quantile(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
 }
