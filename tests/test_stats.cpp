@@ -111,16 +111,6 @@ TEST_CASE("the 95% interval covers the true mean about 95% of the time", "[stats
   CHECK(covered < 0.95 * reps + 70);
 }
 
-TEST_CASE("paired statistics count wins and the difference", "[stats]") {
-  PairedStats p;
-  p.add(1.0, 2.0);
-  p.add(3.0, 2.5);
-  p.add(2.0, 4.0);
-  CHECK(p.bhu_wins == 2);
-  CHECK(p.win_fraction() == Approx(2.0 / 3.0));
-  CHECK(p.diff.mean == Approx((1.0 - 0.5 + 2.0) / 3.0));
-  CHECK(p.nbhu.mean - p.bhu.mean == Approx(p.diff.mean));
-}
 
 namespace {
 

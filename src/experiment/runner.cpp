@@ -8,12 +8,8 @@
 #include <mutex>
 #include <thread>
 
-#include <fmt/format.h>
-
 #include "error.hpp"
-#include "output/output.hpp"
 #include "world/random.hpp"
-#include "output/report.hpp"
 
 namespace uampc {
 
@@ -76,70 +72,98 @@ HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial
                       derive_seed(e.seed, static_cast<std::uint64_t>(trial)));
 }
 
-TrialResult run_trial(const Experiment&, const PreparedPoint& p, int trial, const HumanPath& human,
-                      std::vector<StepRecord>* bhu_trace, std::vector<StepRecord>* nbhu_trace) {
+std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p) {
+  std::vector<std::unique_ptr<Controller>> out;
+  for (const auto& spec : p.point->settings.controllers) out.push_back(make_controller(spec, p.context));
+  return out;
+}
+
+TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers,
+                     int trial, const HumanPath& human, std::vector<std::vector<StepRecord>>* traces) {
   const RunSettings& rs = p.point->settings;
-  const auto bhu_ptr = make_controller(rs.controllers[0], p.context);
-  const auto nbhu_ptr = make_controller(rs.controllers[1], p.context);
-  Controller& bhu = *bhu_ptr;
-  Controller& nbhu = *nbhu_ptr;
-  TrialResult r;
+  TrialCosts r;
   r.point = p.point->index;
   r.trial = trial;
-  r.bhu = simulate(p.robot, rs.initial, p.nominal, human, p.loop, bhu, bhu_trace);
-  r.nbhu = simulate(p.robot, rs.initial, p.nominal, human, p.loop, nbhu, nbhu_trace);
+  r.cost.reserve(controllers.size());
+  for (std::size_t i = 0; i < controllers.size(); ++i) {
+    r.cost.push_back(simulate(p.robot, rs.initial, p.nominal, human, p.loop, *controllers[i],
+                              traces ? &(*traces)[i] : nullptr));
+  }
   return r;
 }
 
 namespace {
 
-JobResult run_job(const Experiment& e, const std::vector<PreparedPoint>& points, const Job& job,
-                  const RunOptions& options) {
+struct JobOutput {
+  std::size_t job = 0;
+  int point = 0;
+  PointStats stats;
+  std::vector<TrialCosts> trials;  // only when RunOptions::trials
+};
+
+JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points, const Job& job,
+                  const RunOptions& options, RunSink* sink) {
   const PreparedPoint& p = points[static_cast<std::size_t>(job.point)];
-  JobResult out;
+  const auto controllers = make_controllers(p);
+  JobOutput out;
   out.job = job.index;
   out.point = job.point;
-  std::vector<StepRecord> bhu_trace, nbhu_trace;
-  const bool steps = !options.steps_dir.empty();
+  out.stats = PointStats(controllers.size(), e.baseline);
+  const bool traces = options.traces && sink;
+  std::vector<std::vector<StepRecord>> steps(traces ? controllers.size() : 0);
+  std::vector<ControllerTrace> views;
   for (int trial = job.first_trial; trial < job.first_trial + job.trials; ++trial) {
     const HumanPath human = human_for_trial(e, p, trial);
-    const TrialResult r = run_trial(e, p, trial, human, steps ? &bhu_trace : nullptr,
-                                    steps ? &nbhu_trace : nullptr);
-    out.stats.add(r.bhu, r.nbhu);
-    if (options.keep_trials) out.trials.push_back(r);
-    if (steps) {
-      // The human of the run too, in the replay format, so that it can be replayed.
-      const auto stem = fmt::format("point{:03}_trial{:05}", job.point, trial);
-      write_file_atomic(options.steps_dir / (stem + "_bhu.csv"), format_steps_csv(bhu_trace));
-      write_file_atomic(options.steps_dir / (stem + "_nbhu.csv"), format_steps_csv(nbhu_trace));
-      write_file_atomic(options.steps_dir / (stem + "_human.csv"), format_human_path(human));
+    TrialCosts r = run_trial(p, controllers, trial, human, traces ? &steps : nullptr);
+    out.stats.add(r.cost);
+    if (traces) {
+      views.clear();
+      for (std::size_t i = 0; i < controllers.size(); ++i) views.push_back({&controllers[i]->name(), &steps[i]});
+      sink->traces(job.point, trial, human, views);
     }
+    if (options.trials) out.trials.push_back(std::move(r));
   }
   return out;
 }
 
+int thread_count(int requested, std::size_t jobs) {
+  int threads = requested > 0 ? requested : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(jobs, 1)));
+}
+
 }  // namespace
 
-void run_jobs(const Experiment& e, const std::vector<PreparedPoint>& points,
-              const std::vector<Job>& jobs, JobRange range, const RunOptions& options,
-              const std::function<void(JobResult&&)>& sink) {
+Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* sink) {
+  const std::vector<PreparedPoint> points = prepare_points(e);
+  const std::vector<Job> jobs = expand_jobs(e);
+  const JobRange range = options.range ? *options.range : JobRange{0, jobs.size()};
   const std::size_t total = range.end - range.begin;
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(total, 1)));
+  const int threads = thread_count(options.threads, total);
   // Workers may run at most `window` jobs ahead of the oldest unfinished one, so the
   // reorder buffer (and memory) stays bounded whatever the trial count.
   const std::size_t window = 4 * static_cast<std::size_t>(threads);
 
+  Results results;
+  results.table = make_table(e);
+  results.total_jobs = jobs.size();
+  results.first_job = range.begin;
+  results.end_job = range.end;
+  results.threads = threads;
+
   std::mutex mutex;
   std::condition_variable cv;
   std::size_t next = range.begin;     // next job to hand out
-  std::size_t emitted = range.begin;  // next job to pass to the sink
-  std::map<std::size_t, JobResult> pending;
+  std::size_t emitted = range.begin;  // next job to fold
+  std::map<std::size_t, JobOutput> pending;
   std::exception_ptr failure;
-  bool stopped = false;
 
   auto should_stop = [&] { return failure || (options.stop && options.stop->load()); };
+  // Called with the mutex held, in job order.
+  auto fold = [&](JobOutput&& r) {
+    if (sink && options.trials) sink->trials(r.trials);
+    results.table.rows[static_cast<std::size_t>(r.point)].stats.merge(r.stats);
+    if (options.keep_blocks) results.blocks.push_back(JobBlock{r.point, std::move(r.stats)});
+  };
 
   auto worker = [&] {
     for (;;) {
@@ -151,11 +175,11 @@ void run_jobs(const Experiment& e, const std::vector<PreparedPoint>& points,
         j = next++;
       }
       try {
-        JobResult r = run_job(e, points, jobs[j], options);
+        JobOutput r = run_job(e, points, jobs[j], options, sink);
         std::unique_lock lock(mutex);
         pending.emplace(j, std::move(r));
         while (!pending.empty() && pending.begin()->first == emitted && !failure) {
-          sink(std::move(pending.begin()->second));
+          fold(std::move(pending.begin()->second));
           pending.erase(pending.begin());
           ++emitted;
           if (options.progress) options.progress(emitted - range.begin, total);
@@ -173,8 +197,9 @@ void run_jobs(const Experiment& e, const std::vector<PreparedPoint>& points,
   worker();
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
-  stopped = emitted < range.end;
-  if (stopped) throw run_error("interrupted after {} of {} jobs; nothing was written", emitted - range.begin, total);
+  if (emitted < range.end)
+    throw run_error("interrupted after {} of {} jobs; nothing was written", emitted - range.begin, total);
+  return results;
 }
 
 }  // namespace uampc

@@ -1,11 +1,10 @@
-// Expand an experiment into jobs and simulate them: BHU and N-BHU on the same human
+// Expand an experiment into jobs and simulate them: every controller on the same human
 // realisation, trials grouped in fixed blocks, results handed on in job order so that
 // every reduction is bitwise the same for any thread count or sharding.
 #pragma once
 
 #include <atomic>
 #include <cstddef>
-#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -13,8 +12,8 @@
 
 #include "controllers/registry.hpp"
 #include "experiment/experiment.hpp"
+#include "experiment/results.hpp"
 #include "experiment/simulate.hpp"
-#include "experiment/stats.hpp"
 
 namespace uampc {
 
@@ -53,42 +52,32 @@ struct PreparedPoint {
 };
 std::vector<PreparedPoint> prepare_points(const Experiment& e);
 
-struct TrialResult {
-  int point = 0;
-  int trial = 0;
-  double bhu = 0.0;
-  double nbhu = 0.0;
-};
-
-struct JobResult {
-  std::size_t job = 0;
-  int point = 0;
-  PairedStats stats;
-  std::vector<TrialResult> trials;  // only when RunOptions::keep_trials
-};
-
 // The human realisation of one trial. Its seed depends on (seed, trial) only, so every
 // grid point sees the same draws for a given trial (common random numbers across Q, q
 // and trajectories) and a one-point run from `--set` reproduces its row of the grid.
 HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial);
 
-// Runs BHU and N-BHU on one trial's human; traces are filled when given.
-TrialResult run_trial(const Experiment& e, const PreparedPoint& p, int trial, const HumanPath& human,
-                      std::vector<StepRecord>* bhu_trace = nullptr,
-                      std::vector<StepRecord>* nbhu_trace = nullptr);
+// The controllers of one point, built from their specs, in file order.
+std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p);
+
+// Runs every controller on one trial's human: costs[i] for controller i. traces[i] is
+// filled when `traces` is given (sized to the controllers).
+TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers,
+                     int trial, const HumanPath& human, std::vector<std::vector<StepRecord>>* traces = nullptr);
 
 struct RunOptions {
-  int threads = 0;  // 0: all cores
-  bool keep_trials = false;
-  std::filesystem::path steps_dir;  // non-empty: write per-step CSVs there
+  int threads = 0;           // 0: all cores
+  std::optional<JobRange> range;  // default: every job
+  bool trials = false;       // hand every trial's costs to the sink
+  bool traces = false;       // hand every trial's per-step traces to the sink
+  bool keep_blocks = false;  // keep each job's statistics in Results::blocks (shards)
   const std::atomic<bool>* stop = nullptr;
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
 
-// Runs jobs[range] on a pool of threads and hands each result to `sink` in job order
-// (sink is called from one thread at a time). Throws a run Error when stopped.
-void run_jobs(const Experiment& e, const std::vector<PreparedPoint>& points,
-              const std::vector<Job>& jobs, JobRange range, const RunOptions& options,
-              const std::function<void(JobResult&&)>& sink);
+// What `uampc run` does apart from reading the command line and publishing: runs the
+// jobs of options.range on a pool of threads and folds them in job order. Rows and traces
+// go to `sink` when asked for. Throws a run Error when stopped or when a run fails.
+Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* sink = nullptr);
 
 }  // namespace uampc

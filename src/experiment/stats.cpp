@@ -121,23 +121,4 @@ Interval confidence95(const RunningStats& s) {
   return {s.mean - half, s.mean + half};
 }
 
-void PairedStats::add(double bhu_cost, double nbhu_cost) {
-  bhu.add(bhu_cost);
-  nbhu.add(nbhu_cost);
-  diff.add(nbhu_cost - bhu_cost);
-  if (bhu_cost < nbhu_cost) ++bhu_wins;
-}
-
-void PairedStats::merge(const PairedStats& o) {
-  bhu.merge(o.bhu);
-  nbhu.merge(o.nbhu);
-  diff.merge(o.diff);
-  bhu_wins += o.bhu_wins;
-}
-
-double PairedStats::win_fraction() const {
-  return bhu.n == 0 ? std::numeric_limits<double>::quiet_NaN()
-                    : static_cast<double>(bhu_wins) / static_cast<double>(bhu.n);
-}
-
 }  // namespace uampc

@@ -30,14 +30,4 @@ Interval confidence95(const RunningStats& s);
 // Quantile of Student's t distribution at probability p in (0.5, 1) for dof >= 1.
 double student_t_quantile(double p, double dof);
 
-// One grid point's paired comparison: BHU and N-BHU on the same human realisations.
-struct PairedStats {
-  RunningStats bhu, nbhu, diff;  // diff = nbhu - bhu per trial
-  std::int64_t bhu_wins = 0;     // trials with bhu < nbhu
-
-  void add(double bhu_cost, double nbhu_cost);
-  void merge(const PairedStats& other);
-  double win_fraction() const;
-};
-
 }  // namespace uampc

@@ -189,6 +189,14 @@ std::vector<ReferenceRow> read_reference_table(const std::filesystem::path& file
 
 Comparison compare_with_reference(const Table& table, const std::vector<ReferenceRow>& reference) {
   Comparison c;
+  // The paper's N-BHU column is our baseline; its BHU column the first controller compared
+  // with it (file order). Tables without a compared controller have nothing to compare.
+  if (table.controllers.size() < 2)
+    throw usage_error("output.reference: the comparison with a published table needs a controller besides the "
+                      "baseline '{}'",
+                      table.controllers.empty() ? "" : table.controllers[table.baseline]);
+  c.controller = table.controllers[table.rows.empty() ? 0 : table.rows.front().stats.others.front()];
+  c.baseline = table.controllers[table.baseline];
   for (const auto& row : table.rows) {
     ComparisonRow r;
     r.trajectory = row.labels[0];
@@ -196,10 +204,11 @@ Comparison compare_with_reference(const Table& table, const std::vector<Referenc
     r.q = row.labels[2];
     r.Qv = to_number(r.Q);
     r.qv = to_number(r.q);
-    r.bhu = row.stats.bhu.mean;
-    r.nbhu = row.stats.nbhu.mean;
-    r.trials = row.stats.bhu.n;
-    const Interval ci = confidence95(row.stats.diff);
+    const PointStats& st = row.stats;
+    r.bhu = st.cost[st.others.front()].mean;
+    r.nbhu = st.cost[st.baseline].mean;
+    r.trials = st.trials();
+    const Interval ci = confidence95(st.diff.front());
     r.gap_ci_lo = ci.lo;
     r.gap_ci_hi = ci.hi;
     for (const auto& p : reference)
@@ -232,7 +241,10 @@ std::string format_comparison_csv(const Comparison& c) {
 }
 
 std::string format_comparison_md(const Comparison& c) {
-  std::string out =
+  std::string out;
+  if (c.controller != "bhu" || c.baseline != "nbhu")
+    out += fmt::format("Ours: BHU is controller '{}', N-BHU is the baseline '{}'.\n\n", c.controller, c.baseline);
+  out +=
       "| traj | Q | q | BHU | N-BHU | ratio | paper BHU | paper N-BHU | paper ratio |\n"
       "|---|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : c.rows) {
@@ -250,12 +262,18 @@ std::string format_comparison_md(const Comparison& c) {
 }
 
 std::string format_summary(const Table& table) {
-  std::string out = fmt::format("{:<12} {:>10} {:>6} {:>14} {:>14} {:>8}\n", "trajectory", "Q", "q", "bhu",
-                                "nbhu", "ratio");
+  // Every controller's mean cost, then the ratio baseline / controller of each compared one.
+  std::string out = fmt::format("{:<12} {:>10} {:>6}", "trajectory", "Q", "q");
+  for (const auto& c : table.controllers) out += fmt::format(" {:>14}", c);
+  for (std::size_t j = 0; j < table.controllers.size() - 1; ++j) out += fmt::format(" {:>8}", ratio_column(table, j));
+  out += "\n";
   for (const auto& row : table.rows) {
-    out += fmt::format("{:<12} {:>10} {:>6} {:>14} {:>14} {:>8}\n", row.labels[0], row.labels[1],
-                       row.labels[2], num(row.stats.bhu.mean, 3), num(row.stats.nbhu.mean, 3),
-                       num(row.stats.nbhu.mean / row.stats.bhu.mean, 4));
+    const PointStats& s = row.stats;
+    out += fmt::format("{:<12} {:>10} {:>6}", row.labels[0], row.labels[1], row.labels[2]);
+    for (const auto& c : s.cost) out += fmt::format(" {:>14}", num(c.mean, 3));
+    for (std::size_t j = 0; j < s.others.size(); ++j)
+      out += fmt::format(" {:>8}", num(s.cost[s.baseline].mean / s.cost[s.others[j]].mean, 4));
+    out += "\n";
   }
   return out;
 }

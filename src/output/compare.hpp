@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "experiment/results.hpp"
 #include "output/report.hpp"
 
 namespace uampc {
@@ -36,7 +37,10 @@ struct Verdict {
   bool holds_paper = false;
 };
 
+// Our `bhu` / `nbhu` fields hold the controller compared with the paper's BHU column and
+// the baseline (compared with its N-BHU column), whatever their names.
 struct Comparison {
+  std::string controller, baseline;  // names of the two controllers compared
   std::vector<ComparisonRow> rows;
   std::vector<Verdict> verdicts;
 };

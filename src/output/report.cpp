@@ -8,66 +8,73 @@ namespace uampc {
 
 namespace {
 
-bool is_named_axis(const std::string& key) {
-  return key == "trajectory" || key == "controller.Q" || key == "human.scale";
+std::string join(const std::vector<std::string>& cells) { return fmt::format("{}", fmt::join(cells, ",")); }
+
+// The non-baseline controllers in file order (what PointStats::others holds).
+std::vector<std::size_t> compared(const Table& t) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < t.controllers.size(); ++i)
+    if (i != t.baseline) out.push_back(i);
+  return out;
 }
 
-std::string join(const std::vector<std::string>& cells) { return fmt::format("{}", fmt::join(cells, ",")); }
+constexpr double kQuantiles[] = {0.5, 0.25, 0.75, 0.05, 0.95};
+constexpr const char* kQuantileNames[] = {"median", "q25", "q75", "q05", "q95"};
 
 }  // namespace
 
-std::string format_weight(const Mat6& Q) {
-  const double c = Q(0, 0);
-  if (Q == c * Mat6::Identity()) return format_double(c);
-  std::vector<std::string> cells;
-  if (Q.isDiagonal(0.0)) {
-    for (int i = 0; i < 6; ++i) cells.push_back(format_double(Q(i, i)));
-    return fmt::format("diag({})", fmt::join(cells, " "));
-  }
-  for (int i = 0; i < 6; ++i)
-    for (int j = 0; j < 6; ++j) cells.push_back(format_double(Q(i, j)));
-  return fmt::format("[{}]", fmt::join(cells, " "));
+std::string diff_column(const Table& t, std::size_t other) {
+  if (t.controllers.size() == 2) return "diff";
+  return fmt::format("diff_{}", t.controllers[compared(t)[other]]);
 }
 
-Table make_table(const Experiment& e) {
-  Table t;
-  t.label_header = {"trajectory", "Q", "q"};
-  for (const auto& axis : e.axes)
-    if (!is_named_axis(axis.key)) t.label_header.push_back(axis.key);
-  for (const auto& gp : e.grid) {
-    TableRow row;
-    row.labels = {gp.settings.trajectory, format_weight(gp.settings.controller.weights.Q),
-                  format_double(gp.settings.human.scale)};
-    for (const auto& c : gp.coordinates)
-      if (!is_named_axis(c.key)) row.labels.push_back(c.value);
-    t.rows.push_back(std::move(row));
-  }
-  return t;
+std::string ratio_column(const Table& t, std::size_t other) {
+  if (t.controllers.size() == 2) return "ratio";
+  return fmt::format("ratio_{}", t.controllers[compared(t)[other]]);
 }
 
 std::string format_table_csv(const Table& t) {
+  const std::size_t n = t.controllers.size(), m = compared(t).size();
   std::vector<std::string> header = t.label_header;
-  for (const char* h : {"trials", "bhu", "nbhu", "ratio", "diff"}) header.emplace_back(h);
-  for (const char* s : {"bhu", "nbhu", "diff"})
-    for (const char* f : {"sd", "se", "ci95_lo", "ci95_hi"}) header.push_back(fmt::format("{}_{}", s, f));
-  header.emplace_back("bhu_win_fraction");
+  header.emplace_back("trials");
+  for (const auto& c : t.controllers) header.push_back(c);
+  for (std::size_t j = 0; j < m; ++j) {
+    header.push_back(ratio_column(t, j));
+    header.push_back(diff_column(t, j));
+  }
+  auto interval_columns = [&header](const std::string& stem) {
+    for (const char* f : {"sd", "se", "ci95_lo", "ci95_hi"}) header.push_back(fmt::format("{}_{}", stem, f));
+  };
+  for (const auto& c : t.controllers) interval_columns(c);
+  for (std::size_t j = 0; j < m; ++j) interval_columns(diff_column(t, j));
+  for (std::size_t j = 0; j < m; ++j) header.push_back(t.controllers[compared(t)[j]] + "_win_fraction");
+  for (const auto& c : t.controllers)
+    for (const char* q : kQuantileNames) header.push_back(fmt::format("{}_{}", c, q));
+  for (std::size_t j = 0; j < m; ++j) header.push_back(diff_column(t, j) + "_median");
+
   std::string out = join(header) + "\n";
   for (const auto& row : t.rows) {
-    const PairedStats& s = row.stats;
+    const PointStats& s = row.stats;
     std::vector<std::string> cells = row.labels;
-    cells.push_back(fmt::format("{}", s.bhu.n));
-    cells.push_back(format_cell(s.bhu.mean));
-    cells.push_back(format_cell(s.nbhu.mean));
-    cells.push_back(format_cell(s.nbhu.mean / s.bhu.mean));
-    cells.push_back(format_cell(s.diff.mean));
-    for (const RunningStats* r : {&s.bhu, &s.nbhu, &s.diff}) {
-      const Interval ci = confidence95(*r);
-      cells.push_back(format_cell(r->stddev()));
-      cells.push_back(format_cell(r->std_error()));
+    cells.push_back(fmt::format("{}", s.trials()));
+    for (std::size_t i = 0; i < n; ++i) cells.push_back(format_cell(s.cost[i].mean));
+    for (std::size_t j = 0; j < m; ++j) {
+      cells.push_back(format_cell(s.cost[s.baseline].mean / s.cost[s.others[j]].mean));
+      cells.push_back(format_cell(s.diff[j].mean));
+    }
+    auto interval_cells = [&cells](const RunningStats& r) {
+      const Interval ci = confidence95(r);
+      cells.push_back(format_cell(r.stddev()));
+      cells.push_back(format_cell(r.std_error()));
       cells.push_back(format_cell(ci.lo));
       cells.push_back(format_cell(ci.hi));
-    }
-    cells.push_back(format_cell(s.win_fraction()));
+    };
+    for (std::size_t i = 0; i < n; ++i) interval_cells(s.cost[i]);
+    for (std::size_t j = 0; j < m; ++j) interval_cells(s.diff[j]);
+    for (std::size_t j = 0; j < m; ++j) cells.push_back(format_cell(s.win_fraction(j)));
+    for (std::size_t i = 0; i < n; ++i)
+      for (double p : kQuantiles) cells.push_back(format_cell(s.cost_q[i].quantile(p)));
+    for (std::size_t j = 0; j < m; ++j) cells.push_back(format_cell(s.diff_q[j].quantile(0.5)));
     out += join(cells) + "\n";
   }
   return out;
@@ -76,20 +83,24 @@ std::string format_table_csv(const Table& t) {
 std::string trials_csv_header(const Table& t) {
   std::vector<std::string> header = {"point"};
   header.insert(header.end(), t.label_header.begin(), t.label_header.end());
-  for (const char* h : {"trial", "bhu", "nbhu", "diff"}) header.emplace_back(h);
+  header.emplace_back("trial");
+  for (const auto& c : t.controllers) header.push_back(c);
+  for (std::size_t j = 0; j < compared(t).size(); ++j) header.push_back(diff_column(t, j));
   return join(header) + "\n";
 }
 
-std::string format_trial_row(const Table& t, int point, int trial, double bhu, double nbhu) {
-  std::vector<std::string> cells = {fmt::format("{}", point)};
-  const auto& labels = t.rows[static_cast<std::size_t>(point)].labels;
+std::string format_trial_row(const Table& t, const TrialCosts& r) {
+  std::vector<std::string> cells = {fmt::format("{}", r.point)};
+  const auto& labels = t.rows[static_cast<std::size_t>(r.point)].labels;
   cells.insert(cells.end(), labels.begin(), labels.end());
-  cells.push_back(fmt::format("{}", trial));
-  cells.push_back(format_double(bhu));
-  cells.push_back(format_double(nbhu));
-  cells.push_back(format_double(nbhu - bhu));
+  cells.push_back(fmt::format("{}", r.trial));
+  for (double c : r.cost) cells.push_back(format_double(c));
+  const double b = r.cost[t.baseline];
+  for (std::size_t i : compared(t)) cells.push_back(format_double(b - r.cost[i]));
   return join(cells) + "\n";
 }
+
+std::string steps_file_stem(int point, int trial) { return fmt::format("point{:03}_trial{:05}", point, trial); }
 
 std::string format_steps_csv(const std::vector<StepRecord>& trace) {
   std::string out =

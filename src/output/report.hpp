@@ -1,39 +1,40 @@
-// Reduce results into tables and write them as CSV text. Formatting only: the numbers
-// come from the runner, the files are written by the caller (atomically).
+// Results as CSV text. Formatting only: the numbers come from the runner, the files are
+// written by the publish stage (atomically).
+//
+// Column names for N controllers (docs/outputs.md): each controller's columns carry its
+// name (`bhu`, `bhu_sd`, `bhu_median`, ...); the paired columns of a non-baseline
+// controller c are `ratio_c` (baseline / c), `diff_c` (baseline - c, per trial),
+// `diff_c_sd`, ..., `diff_c_median` and `c_win_fraction`. When only one controller is
+// compared with the baseline the suffix is dropped (`ratio`, `diff`, `diff_sd`, ...), which
+// gives exactly the columns of the default pair bhu / nbhu.
 #pragma once
 
 #include <string>
 #include <vector>
 
-#include "experiment/experiment.hpp"
+#include "experiment/results.hpp"
 #include "experiment/simulate.hpp"
-#include "experiment/stats.hpp"
 
 namespace uampc {
 
-struct TableRow {
-  std::vector<std::string> labels;  // trajectory, Q, q, then any other sweep axes
-  PairedStats stats;
-};
+// The name stem of the paired columns of `other` (an index into stats.others): "diff" or
+// "diff_<name>"; and "ratio" or "ratio_<name>".
+std::string diff_column(const Table& t, std::size_t other);
+std::string ratio_column(const Table& t, std::size_t other);
 
-struct Table {
-  std::vector<std::string> label_header;
-  std::vector<TableRow> rows;  // one per grid point, in grid order
-};
-
-// The rows of an experiment's table with labels filled in and empty statistics.
-Table make_table(const Experiment& e);
-// Q as the scalar when it is a multiple of the identity, else its diagonal or full matrix.
-std::string format_weight(const Mat6& Q);
-
-// OUT/table.csv: labels, trials, bhu, nbhu (means), ratio = nbhu/bhu, diff = nbhu - bhu,
-// then sd, standard error and 95% CI of bhu, nbhu and diff, and the BHU win fraction.
+// OUT/table.csv: labels, trials; per controller its mean; per compared controller the
+// ratio and mean difference; per controller sd, se and 95% CI; the same for each
+// difference; win fractions; then (appended) per controller median, quartiles and the 5% and
+// 95% quantiles, and per compared controller the median difference.
 std::string format_table_csv(const Table& t);
 
+// OUT/trials.csv: point, labels, trial, every controller's cost, every difference.
 std::string trials_csv_header(const Table& t);
-std::string format_trial_row(const Table& t, int point, int trial, double bhu, double nbhu);
+std::string format_trial_row(const Table& t, const TrialCosts& r);
 
 // Per-step CSV of one run (header names every column).
 std::string format_steps_csv(const std::vector<StepRecord>& trace);
+// OUT/steps/<stem>_<controller>.csv and <stem>_human.csv for one trial.
+std::string steps_file_stem(int point, int trial);
 
 }  // namespace uampc

@@ -10,12 +10,13 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
+#include "experiment/fingerprint.hpp"
 
 namespace uampc {
 
 namespace {
 
-constexpr const char* kMagic = "uampc-shard 1";
+constexpr const char* kMagic = "uampc-shard 2";
 
 std::string hex(double x) { return fmt::format("{:a}", x); }
 
@@ -88,31 +89,23 @@ std::vector<std::string> split_tabs(const std::string& s) {
 
 }  // namespace
 
-std::uint64_t fingerprint(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a
-  for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
-  return h;
-}
-
-std::uint64_t experiment_fingerprint(const std::string& resolved) {
-  // What decides the numbers: the resolved experiment without its output section and
-  // without the "# default" / "# --set" annotations, so shards of one experiment agree
-  // even when they were started with different --out or --set output.* options.
-  std::string canonical;
-  bool in_output = false;
-  std::size_t start = 0;
-  while (start < resolved.size()) {
-    std::size_t end = resolved.find('\n', start);
-    if (end == std::string::npos) end = resolved.size();
-    std::string line = resolved.substr(start, end - start);
-    start = end + 1;
-    if (!line.empty() && line[0] != ' ' && line[0] != '#') in_output = line.rfind("output:", 0) == 0;
-    if (in_output || line.empty() || line[0] == '#') continue;
-    const auto comment = line.find("  # ");
-    if (comment != std::string::npos) line.resize(comment);
-    canonical += line + "\n";
-  }
-  return fingerprint(canonical);
+ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows) {
+  ShardResult s;
+  s.fingerprint = experiment_fingerprint(e);
+  s.shard = shard;
+  s.total_jobs = r.total_jobs;
+  s.range = {r.first_job, r.end_job};
+  s.config_file = e.config_file.string();
+  s.reference = e.output.reference ? e.output.reference->string() : std::string();
+  s.resolved = e.resolved;
+  s.label_header = r.table.label_header;
+  for (const auto& row : r.table.rows) s.labels.push_back(row.labels);
+  s.controllers = r.table.controllers;
+  s.baseline = r.table.baseline;
+  s.blocks = r.blocks;
+  s.has_trials = e.output.trials;
+  s.trial_rows = std::move(trial_rows);
+  return s;
 }
 
 std::filesystem::path shard_file_name(const std::filesystem::path& dir, Shard s) {
@@ -129,13 +122,23 @@ std::string format_shard(const ShardResult& s) {
   put_text(out, "header", fmt::format("{}", fmt::join(s.label_header, "\t")));
   fmt::format_to(std::back_inserter(out), "points {}\n", s.labels.size());
   for (const auto& l : s.labels) put_text(out, "label", fmt::format("{}", fmt::join(l, "\t")));
+  put_text(out, "controllers", fmt::format("{}", fmt::join(s.controllers, "\t")));
+  fmt::format_to(std::back_inserter(out), "baseline {}\n", s.baseline);
+  // Per block: one line per controller (its cost statistics and quantile sketch), then one
+  // per compared controller (the difference, its win count and sketch).
   fmt::format_to(std::back_inserter(out), "blocks {}\n", s.blocks.size());
-  for (const auto& [point, st] : s.blocks) {
-    fmt::format_to(std::back_inserter(out), "block {}", point);
-    put_stats(out, st.bhu);
-    put_stats(out, st.nbhu);
-    put_stats(out, st.diff);
-    fmt::format_to(std::back_inserter(out), " {}\n", st.bhu_wins);
+  for (const auto& b : s.blocks) {
+    fmt::format_to(std::back_inserter(out), "block {}\n", b.point);
+    for (std::size_t i = 0; i < b.stats.cost.size(); ++i) {
+      out += "cost";
+      put_stats(out, b.stats.cost[i]);
+      fmt::format_to(std::back_inserter(out), " {}\n", b.stats.cost_q[i].serialize());
+    }
+    for (std::size_t j = 0; j < b.stats.diff.size(); ++j) {
+      out += "diff";
+      put_stats(out, b.stats.diff[j]);
+      fmt::format_to(std::back_inserter(out), " {} {}\n", b.stats.wins[j], b.stats.diff_q[j].serialize());
+    }
   }
   fmt::format_to(std::back_inserter(out), "trials {}\n", s.has_trials ? 1 : 0);
   put_text(out, "rows", s.trial_rows);
@@ -166,18 +169,38 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
   std::size_t points = 0, blocks = 0;
   if (!(r.expect("points") >> points)) r.fail("bad points line");
   for (std::size_t i = 0; i < points; ++i) s.labels.push_back(split_tabs(r.text("label")));
+  s.controllers = split_tabs(r.text("controllers"));
+  if (s.controllers.empty() || s.controllers.front().empty()) r.fail("no controllers");
+  if (!(r.expect("baseline") >> s.baseline) || s.baseline >= s.controllers.size()) r.fail("bad baseline index");
   if (!(r.expect("blocks") >> blocks)) r.fail("bad blocks line");
   if (blocks != s.range.end - s.range.begin) r.fail("block count does not match the job range");
   for (std::size_t i = 0; i < blocks; ++i) {
-    auto in = r.expect("block");
-    int point = 0;
-    PairedStats st;
-    if (!(in >> point) || point < 0 || static_cast<std::size_t>(point) >= points) r.fail("bad point index");
-    read_stats(in, r, st.bhu);
-    read_stats(in, r, st.nbhu);
-    read_stats(in, r, st.diff);
-    if (!(in >> st.bhu_wins)) r.fail("missing win count");
-    s.blocks.emplace_back(point, st);
+    JobBlock b;
+    if (!(r.expect("block") >> b.point) || b.point < 0 || static_cast<std::size_t>(b.point) >= points)
+      r.fail("bad point index");
+    b.stats = PointStats(s.controllers.size(), s.baseline);
+    // The sketch is the rest of the line after the fixed fields.
+    auto sketch = [&r](std::istringstream& in) {
+      std::string rest;
+      std::getline(in >> std::ws, rest);
+      try {
+        return QuantileSketch::parse(rest);
+      } catch (const Error& ex) {
+        r.fail(ex.what());
+      }
+    };
+    for (std::size_t c = 0; c < b.stats.cost.size(); ++c) {
+      auto in = r.expect("cost");
+      read_stats(in, r, b.stats.cost[c]);
+      b.stats.cost_q[c] = sketch(in);
+    }
+    for (std::size_t j = 0; j < b.stats.diff.size(); ++j) {
+      auto in = r.expect("diff");
+      read_stats(in, r, b.stats.diff[j]);
+      if (!(in >> b.stats.wins[j])) r.fail("missing win count");
+      b.stats.diff_q[j] = sketch(in);
+    }
+    s.blocks.push_back(std::move(b));
   }
   int trials = 0;
   if (!(r.expect("trials") >> trials)) r.fail("bad trials line");
@@ -225,10 +248,13 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
 
   MergedShards m;
   m.table.label_header = first.label_header;
-  for (const auto& l : first.labels) m.table.rows.push_back(TableRow{l, PairedStats{}});
+  m.table.controllers = first.controllers;
+  m.table.baseline = first.baseline;
+  for (const auto& l : first.labels)
+    m.table.rows.push_back(TableRow{l, PointStats(first.controllers.size(), first.baseline)});
   m.has_trials = first.has_trials;
   for (const auto& s : shards) {
-    for (const auto& [point, st] : s.blocks) m.table.rows[static_cast<std::size_t>(point)].stats.merge(st);
+    for (const auto& b : s.blocks) m.table.rows[static_cast<std::size_t>(b.point)].stats.merge(b.stats);
     m.trial_rows += s.trial_rows;
   }
   m.first = std::move(shards.front());

@@ -8,13 +8,13 @@
 #include <string>
 #include <vector>
 
-#include "output/report.hpp"
+#include "experiment/results.hpp"
 #include "experiment/runner.hpp"
 
 namespace uampc {
 
 struct ShardResult {
-  std::uint64_t fingerprint = 0;  // of the resolved experiment
+  std::uint64_t fingerprint = 0;  // experiment_fingerprint() of the typed experiment
   Shard shard;
   std::size_t total_jobs = 0;
   JobRange range;
@@ -23,14 +23,15 @@ struct ShardResult {
   std::string resolved;   // resolved experiment (for the manifest)
   std::vector<std::string> label_header;
   std::vector<std::vector<std::string>> labels;  // one per grid point
-  std::vector<std::pair<int, PairedStats>> blocks;  // (point, stats) per job, in job order
+  std::vector<std::string> controllers;          // names in file order
+  std::size_t baseline = 0;
+  std::vector<JobBlock> blocks;                  // per job, in job order
   std::string trial_rows;  // preformatted OUT/trials.csv rows of these jobs, or empty
   bool has_trials = false;
 };
 
-std::uint64_t fingerprint(const std::string& text);
-// Fingerprint of a resolved experiment, ignoring its output section and annotations.
-std::uint64_t experiment_fingerprint(const std::string& resolved);
+// The shard result of a run over part of the job list.
+ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows);
 
 std::string format_shard(const ShardResult& s);
 // Throws a usage Error naming the file on anything malformed.

@@ -1,0 +1,97 @@
+#include "experiment/results.hpp"
+
+#include <limits>
+
+#include <fmt/format.h>
+
+namespace uampc {
+
+PointStats::PointStats(std::size_t controllers, std::size_t baseline_index)
+    : baseline(baseline_index), cost(controllers), cost_q(controllers) {
+  for (std::size_t i = 0; i < controllers; ++i)
+    if (i != baseline) others.push_back(i);
+  diff.resize(others.size());
+  diff_q.resize(others.size());
+  wins.assign(others.size(), 0);
+}
+
+void PointStats::add(std::span<const double> costs) {
+  for (std::size_t i = 0; i < cost.size(); ++i) {
+    cost[i].add(costs[i]);
+    cost_q[i].add(costs[i]);
+  }
+  const double b = costs[baseline];
+  for (std::size_t j = 0; j < others.size(); ++j) {
+    const double c = costs[others[j]];
+    diff[j].add(b - c);
+    diff_q[j].add(b - c);
+    if (c < b) ++wins[j];
+  }
+}
+
+void PointStats::merge(const PointStats& o) {
+  if (cost.empty()) {
+    *this = o;
+    return;
+  }
+  for (std::size_t i = 0; i < cost.size(); ++i) {
+    cost[i].merge(o.cost[i]);
+    cost_q[i].merge(o.cost_q[i]);
+  }
+  for (std::size_t j = 0; j < others.size(); ++j) {
+    diff[j].merge(o.diff[j]);
+    diff_q[j].merge(o.diff_q[j]);
+    wins[j] += o.wins[j];
+  }
+}
+
+double PointStats::win_fraction(std::size_t other) const {
+  const auto n = trials();
+  return n == 0 ? std::numeric_limits<double>::quiet_NaN()
+                : static_cast<double>(wins[other]) / static_cast<double>(n);
+}
+
+namespace {
+
+// The axes that have their own column whether swept or not.
+bool is_named_axis(const std::string& key) {
+  return key == "trajectory" || key == "controller.Q" || key == "human.scale";
+}
+
+std::string real_label(double x) { return fmt::format("{}", x); }
+
+}  // namespace
+
+std::string format_weight(const Mat6& Q) {
+  const double c = Q(0, 0);
+  if (Q == c * Mat6::Identity()) return real_label(c);
+  std::vector<std::string> cells;
+  if (Q.isDiagonal(0.0)) {
+    for (int i = 0; i < 6; ++i) cells.push_back(real_label(Q(i, i)));
+    return fmt::format("diag({})", fmt::join(cells, " "));
+  }
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) cells.push_back(real_label(Q(i, j)));
+  return fmt::format("[{}]", fmt::join(cells, " "));
+}
+
+Table make_table(const Experiment& e) {
+  Table t;
+  t.label_header = {"trajectory", "Q", "q"};
+  t.controllers = e.controller_names;
+  t.baseline = e.baseline;
+  for (const auto& axis : e.axes)
+    if (!is_named_axis(axis.key)) t.label_header.push_back(axis.key);
+  for (const auto& gp : e.grid) {
+    TableRow row;
+    row.labels = {gp.settings.trajectory, format_weight(gp.settings.controller.weights.Q),
+                  real_label(gp.settings.human.scale)};
+    for (const auto& c : gp.coordinates)
+      if (!is_named_axis(c.key)) row.labels.push_back(c.value);
+    row.stats = PointStats(t.controllers.size(), t.baseline);
+    t.rows.push_back(std::move(row));
+  }
+  return t;
+}
+
+}  // namespace uampc

@@ -1,0 +1,99 @@
+// What a run produces, before anything is formatted or written: per grid point the
+// statistics of every controller's total cost and of each paired difference with the
+// baseline, and the sink through which per-trial rows and per-step traces leave the
+// runner. The output layer formats these; nothing here writes a file.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "experiment/experiment.hpp"
+#include "experiment/quantiles.hpp"
+#include "experiment/simulate.hpp"
+#include "experiment/stats.hpp"
+#include "world/human.hpp"
+
+namespace uampc {
+
+// The statistics of one grid point (or of one block of its trials). Controllers are
+// indexed in file order; the paired vectors are indexed by the non-baseline controllers
+// in file order (see `others`). All controllers run on the same human draws, so every
+// difference is paired.
+struct PointStats {
+  std::size_t baseline = 0;
+  std::vector<std::size_t> others;      // indices of the non-baseline controllers
+  std::vector<RunningStats> cost;       // per controller: C_total
+  std::vector<QuantileSketch> cost_q;   // per controller
+  std::vector<RunningStats> diff;       // per other controller: baseline - controller
+  std::vector<QuantileSketch> diff_q;   // per other controller
+  std::vector<std::int64_t> wins;       // per other controller: trials with controller < baseline
+
+  PointStats() = default;
+  PointStats(std::size_t controllers, std::size_t baseline_index);
+  void add(std::span<const double> costs);  // one trial, one cost per controller
+  void merge(const PointStats& other);      // other's trials after this one's
+  std::int64_t trials() const { return cost.empty() ? 0 : cost.front().n; }
+  double win_fraction(std::size_t other) const;  // NaN without trials
+};
+
+struct TableRow {
+  std::vector<std::string> labels;  // trajectory, Q, q, then any other sweep axes
+  PointStats stats;
+};
+
+// The experiment's table: one row per grid point, in grid order.
+struct Table {
+  std::vector<std::string> label_header;
+  std::vector<std::string> controllers;  // names in file order
+  std::size_t baseline = 0;
+  std::vector<TableRow> rows;
+};
+
+// The rows of an experiment's table with labels filled in and empty statistics.
+Table make_table(const Experiment& e);
+// Q as the scalar when it is a multiple of the identity, else its diagonal or full matrix.
+std::string format_weight(const Mat6& Q);
+
+// One trial's costs, one per controller in file order.
+struct TrialCosts {
+  int point = 0;
+  int trial = 0;
+  std::vector<double> cost;
+};
+
+// One controller's per-step trace of one trial.
+struct ControllerTrace {
+  const std::string* name = nullptr;
+  const std::vector<StepRecord>* steps = nullptr;
+};
+
+// Where rows and traces go while a run proceeds (the publish stage implements it).
+class RunSink {
+ public:
+  virtual ~RunSink() = default;
+  // In job order, one call at a time: the trials of one finished job (RunOptions::trials).
+  virtual void trials(std::span<const TrialCosts> rows) { (void)rows; }
+  // From the worker threads, concurrently (so implementations must be thread safe): the
+  // human and every controller's trace of one trial (RunOptions::traces).
+  virtual void traces(int point, int trial, const HumanPath& human, std::span<const ControllerTrace> traces) {
+    (void)point, (void)trial, (void)human, (void)traces;
+  }
+};
+
+// The statistics of one job (a block of trials of one point), for shard results.
+struct JobBlock {
+  int point = 0;
+  PointStats stats;
+};
+
+struct Results {
+  Table table;                  // the blocks of the run's range folded in job order
+  std::vector<JobBlock> blocks;  // every job of the range, in job order (RunOptions::keep_blocks)
+  std::size_t total_jobs = 0;    // of the whole experiment
+  std::size_t first_job = 0, end_job = 0;  // the range that ran
+  int threads = 0;               // worker threads used
+};
+
+}  // namespace uampc

@@ -1,0 +1,552 @@
+// The pipeline above the kernels, stage by stage: the closed loop and what a controller
+// observes, the controllers of the registry, the runner, the reduction into tables, the
+// report's columns, the publish stage and shard results.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include <Eigen/Cholesky>
+
+#include "config/config.hpp"
+#include "controllers/registry.hpp"
+#include "error.hpp"
+#include "experiment/fingerprint.hpp"
+#include "experiment/runner.hpp"
+#include "output/output.hpp"
+#include "output/publish.hpp"
+#include "output/report.hpp"
+#include "output/shard.hpp"
+#include "test_files.hpp"
+#include "world/random.hpp"
+
+using namespace uampc;
+using Catch::Contains;
+using uampc::testing::fresh_dir;
+using uampc::testing::read_text;
+using uampc::testing::write_text;
+
+namespace {
+
+const std::string kSrc = UAMPC_SOURCE_DIR;
+
+// A small experiment: trajectory A cut to `steps` steps, the paper's human.
+std::filesystem::path small_config(const std::filesystem::path& dir, int steps, const std::string& extra = "") {
+  std::ifstream in(kSrc + "/data/trajectories/A.csv");
+  std::ofstream out(dir / "A.csv");
+  std::string line;
+  for (int i = 0; i < steps + 2 && std::getline(in, line); ++i) out << line << "\n";
+  out.close();
+  const auto cfg = dir / "small.yaml";
+  write_text(cfg, fmt::format(R"(robot: {{urdf: {}/data/fetch.urdf}}
+simulation: {{steps: {}, tau: 0.1}}
+controller: {{horizon: 5, Q: 10000, R: 1}}
+human:
+  mu: [0.0052, 0.0047, 0.0021]
+  stddev: [0.014, 0.025, 0.010]
+trajectories: {{A: A.csv}}
+seed: 11
+{}
+)",
+                              kSrc, steps, extra));
+  return cfg;
+}
+
+// A controller that records what it observes and applies a fixed small input.
+class Recorder final : public Controller {
+ public:
+  const std::string& name() const override { return name_; }
+  void reset() override { ++resets; }
+  void plan(const Observation& o, Plan& out) override {
+    ts.push_back(o.t);
+    history_sizes.push_back(o.history.size());
+    hs.push_back(o.h);
+    poses.push_back(o.pose);
+    errors.push_back(o.error);
+    jacobians.push_back(o.jacobian);
+    states.push_back(o.state);
+    nominal_next.push_back(o.nominal.at(o.t + 1));
+    out.u[0] = Vec9::Constant(0.01);
+  }
+  int resets = 0;
+  std::vector<int> ts;
+  std::vector<std::size_t> history_sizes;
+  std::vector<Vec3> hs;
+  std::vector<Vec6> poses, errors, nominal_next;
+  std::vector<Mat69> jacobians;
+  std::vector<RobotState> states;
+
+ private:
+  std::string name_ = "recorder";
+};
+
+struct World {
+  Robot robot;
+  Trajectory nominal;
+  HumanPath human;
+  LoopSettings loop;
+};
+
+World world(int steps) {
+  RobotSpec spec;
+  spec.urdf = kSrc + "/data/fetch.urdf";
+  World w{Robot::load(spec), read_trajectory(kSrc + "/data/trajectories/A.csv", "A"), {}, {}};
+  w.loop.steps = steps;
+  w.loop.score.Q = 10000.0 * Mat6::Identity();
+  w.human = sample_human(HumanProcess::random_walk, Vec3(0.0052, 0.0047, 0.0021),
+                         Vec3(0.014 * 0.014, 0.025 * 0.025, 0.01 * 0.01).asDiagonal(), steps, 5);
+  return w;
+}
+
+Vec6 held(const World& w, int t) {
+  Vec6 r = w.nominal.at(t);
+  r.head<3>() += w.human.h[static_cast<std::size_t>(t)];
+  return r;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// The closed loop
+
+TEST_CASE("the closed loop shows each controller the observed world at every step", "[loop]") {
+  const World w = world(30);
+  Recorder rec;
+  std::vector<StepRecord> trace;
+  const double total = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec, &trace);
+  CHECK(rec.resets == 1);
+  REQUIRE(rec.ts.size() == 30);
+  double sum = 0.0;
+  RobotState x = default_initial_state();
+  for (int t = 0; t < 30; ++t) {
+    const auto i = static_cast<std::size_t>(t);
+    CHECK(rec.ts[i] == t);
+    CHECK(rec.history_sizes[i] == i + 1);  // h(0..t)
+    CHECK(rec.hs[i] == w.human.h[i]);
+    CHECK(rec.states[i].theta == x.theta);
+    Vec6 s;
+    Mat69 J;
+    w.robot.pose_and_jacobian(x, s, J);
+    CHECK(rec.poses[i] == s);
+    CHECK(rec.jacobians[i] == J);
+    CHECK(rec.errors[i] == pose_difference(s, held(w, t)));  // e(t) = s(t) - (r(t) + D h(t))
+    CHECK(rec.nominal_next[i] == w.nominal.at(t + 1));
+    x = w.robot.step(x, Vec9::Constant(0.01), w.loop.tau);
+    // The stage cost scores e(t+1) and u(t) with the loop's weights.
+    const Vec6 e = trace[i].error;
+    if (i + 1 < rec.errors.size()) CHECK(e == rec.errors[i + 1]);  // what the next step observes
+    sum += e.dot(w.loop.score.Q * e) + Vec9::Constant(0.01).squaredNorm();
+    CHECK(trace[i].cumulative_cost == Approx(sum).epsilon(1e-14));
+  }
+  CHECK(total == trace.back().cumulative_cost);
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec);
+  CHECK(rec.resets == 2);
+}
+
+TEST_CASE("the closed loop refuses a short human path and a diverging controller", "[loop]") {
+  World w = world(10);
+  Recorder rec;
+  HumanPath short_path{std::vector<Vec3>(5, Vec3::Zero())};
+  CHECK_THROWS_WITH(simulate(w.robot, default_initial_state(), w.nominal, short_path, w.loop, rec),
+                    Contains("holds 5 offsets, the run needs 11"));
+  class Wild final : public Controller {
+   public:
+    const std::string& name() const override { return n_; }
+    void plan(const Observation&, Plan& out) override { out.u[0] = Vec9::Constant(1e300); }
+    std::string n_ = "wild";
+  } wild;
+  CHECK_THROWS_WITH(simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, wild),
+                    Contains("controller 'wild' diverged"));
+}
+
+// ---------------------------------------------------------------------------------------
+// Controllers
+
+TEST_CASE("the registry holds the ua_dare kind and the default pair", "[controllers]") {
+  const auto pair = default_controllers();
+  REQUIRE(pair.size() == 2);
+  CHECK(pair[0].name == "bhu");
+  CHECK(pair[1].name == "nbhu");
+  CHECK(pair[0].kind == "ua_dare");
+  CHECK(pair[0].get<BeliefSpec>("belief").source == BeliefSpec::Source::model);
+  CHECK(pair[1].get<BeliefSpec>("belief").source == BeliefSpec::Source::none);
+  CHECK(pair[0].get<std::string>("preview") == "nominal");
+  CHECK(kDefaultBaseline == "nbhu");
+  for (const auto& kind : controller_kinds()) {
+    CHECK(kind.make != nullptr);
+    CHECK(find_controller_kind(kind.kind) == &kind);
+    for (const auto& p : kind.params) CHECK_FALSE(p.doc.empty());
+  }
+  CHECK(find_controller_kind("nope") == nullptr);
+  HumanBelief model;
+  model.mu = Vec3(1, 2, 3);
+  CHECK(resolve_belief(BeliefSpec{}, model).mu == model.mu);
+  CHECK(resolve_belief(BeliefSpec{BeliefSpec::Source::none, {}}, model).mu == Vec3::Zero());
+  BeliefSpec given{BeliefSpec::Source::given, {}};
+  given.given.mu = Vec3(4, 5, 6);
+  CHECK(resolve_belief(given, model).mu == Vec3(4, 5, 6));
+}
+
+// u*(0) of the first step from a dense 9x9 recursion written here (model.md, ua-DARE),
+// for a window that holds r(t) at every k: d_k = -D mu.
+Vec9 regulator_control(const Weights& w, const Mat69& B, const Vec6& e0, const Vec3& mu, int H) {
+  Vec6 d = Vec6::Zero();
+  d.head<3>() = -mu;
+  Mat6 P = w.Q;
+  Vec6 p = Vec6::Zero();
+  Vec9 u = Vec9::Zero();
+  for (int k = H - 1; k >= 0; --k) {
+    const Mat9 S = w.R + B.transpose() * P * B;
+    const Mat96 M = S.ldlt().solve(B.transpose());
+    const Vec6 g = P * d + p;
+    if (k == 0) u = -M * (P * (e0 + d) + p);
+    const Mat6 Pk = w.Q + P - P * B * M * P;
+    p = g - P * B * M * g;
+    P = Pk;
+  }
+  return u;
+}
+
+TEST_CASE("preview none plans on the current error without the nominal feed-forward", "[controllers]") {
+  const World w = world(1);
+  ControllerContext c;
+  c.weights = w.loop.score;
+  c.horizon = 5;
+  c.tau = w.loop.tau;
+  c.model.mu = Vec3(0.0052, 0.0047, 0.0021);
+  Vec6 s;
+  Mat69 J;
+  const RobotState x0 = default_initial_state();
+  w.robot.pose_and_jacobian(x0, s, J);
+  const Vec6 e0 = pose_difference(s, held(w, 0));
+  for (const char* belief : {"none", "model"}) {
+    ControllerSpec spec = spec_with_defaults(*find_controller_kind("ua_dare"), "reg");
+    for (auto& [k, v] : spec.params) {
+      if (k == "preview") v = std::string("none");
+      if (k == "belief" && std::string(belief) == "none") v = BeliefSpec{BeliefSpec::Source::none, {}};
+    }
+    const auto ctrl = make_controller(spec, c);
+    std::vector<StepRecord> trace;
+    LoopSettings loop = w.loop;
+    simulate(w.robot, x0, w.nominal, w.human, loop, *ctrl, &trace);
+    const Vec3 mu = std::string(belief) == "none" ? Vec3::Zero() : c.model.mu;
+    const Vec9 truth = regulator_control(c.weights, c.tau * J, e0, mu, 5);
+    INFO("belief " << belief);
+    CHECK((trace[0].u - truth).norm() <= 1e-9 * truth.norm());
+    // and it is not the nominal-preview control
+    ControllerSpec nominal = spec;
+    for (auto& [k, v] : nominal.params)
+      if (k == "preview") v = std::string("nominal");
+    const auto with_preview = make_controller(nominal, c);
+    simulate(w.robot, x0, w.nominal, w.human, loop, *with_preview, &trace);
+    CHECK((trace[0].u - truth).norm() > 1e-6 * truth.norm());
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Statistics of a point
+
+TEST_CASE("point statistics pair every controller with the baseline", "[results]") {
+  PointStats p(3, 1);  // controllers a, b (baseline), c
+  REQUIRE(p.others == std::vector<std::size_t>{0, 2});
+  const double trials[][3] = {{1.0, 2.0, 3.0}, {3.0, 2.5, 1.0}, {2.0, 4.0, 5.0}};
+  for (const auto& t : trials) p.add(t);
+  CHECK(p.trials() == 3);
+  CHECK(p.wins[0] == 2);  // a < b in trials 0 and 2
+  CHECK(p.wins[1] == 1);  // c < b in trial 1
+  CHECK(p.win_fraction(0) == Approx(2.0 / 3.0));
+  CHECK(p.diff[0].mean == Approx((1.0 - 0.5 + 2.0) / 3.0));
+  CHECK(p.diff[1].mean == Approx((-1.0 + 1.5 - 1.0) / 3.0));
+  CHECK(p.cost[1].mean - p.cost[0].mean == Approx(p.diff[0].mean));
+  CHECK(p.cost_q[2].quantile(0.5) == 3.0);
+  CHECK(p.diff_q[0].quantile(0.5) == 1.0);
+  // Merging blocks gives what adding one by one gives.
+  PointStats a(3, 1), b(3, 1);
+  a.add(trials[0]);
+  b.add(trials[1]);
+  b.add(trials[2]);
+  a.merge(b);
+  CHECK(a.cost[0].mean == p.cost[0].mean);
+  CHECK(a.wins == p.wins);
+  CHECK(a.diff_q[1] == p.diff_q[1]);
+}
+
+// ---------------------------------------------------------------------------------------
+// The runner
+
+TEST_CASE("run_experiment is independent of threads and equals the trials it runs", "[runner]") {
+  const auto dir = fresh_dir("runner");
+  const Experiment e = load_experiment(small_config(dir, 20), {{"trials", "70"}});
+  RunOptions one;
+  one.threads = 1;
+  one.trials = true;
+  struct Rows final : RunSink {
+    std::vector<TrialCosts> rows;
+    void trials(std::span<const TrialCosts> r) override { rows.insert(rows.end(), r.begin(), r.end()); }
+  } rows1, rows2;
+  const Results r1 = run_experiment(e, one, &rows1);
+  RunOptions two = one;
+  two.threads = 2;
+  const Results r2 = run_experiment(e, two, &rows2);
+  CHECK(format_table_csv(r1.table) == format_table_csv(r2.table));
+  REQUIRE(rows1.rows.size() == 70);
+  CHECK(rows1.rows[69].trial == 69);
+  RunningStats bhu;
+  for (std::size_t i = 0; i < rows1.rows.size(); ++i) {
+    CHECK(rows1.rows[i].cost == rows2.rows[i].cost);
+    bhu.add(rows1.rows[i].cost[0]);
+  }
+  CHECK(r1.table.rows[0].stats.cost[0].mean == bhu.mean);
+  CHECK(r1.total_jobs == 2);  // 70 trials in blocks of 64
+
+  // One trial through the library call equals run_trial on the prepared point.
+  const auto points = prepare_points(e);
+  const auto controllers = make_controllers(points[0]);
+  const TrialCosts t5 = run_trial(points[0], controllers, 5, human_for_trial(e, points[0], 5));
+  CHECK(t5.cost == rows1.rows[5].cost);
+
+  // A range runs only its jobs and keeps their blocks.
+  RunOptions part = one;
+  part.range = JobRange{1, 2};
+  part.keep_blocks = true;
+  const Results r3 = run_experiment(e, part);
+  REQUIRE(r3.blocks.size() == 1);
+  CHECK(r3.blocks[0].stats.trials() == 6);
+  CHECK(r3.table.rows[0].stats.trials() == 6);
+}
+
+TEST_CASE("a stopped run throws and a traced run hands every controller's steps to the sink", "[runner]") {
+  const auto dir = fresh_dir("runner_stop");
+  const Experiment e = load_experiment(small_config(dir, 10), {{"trials", "3"}});
+  std::atomic<bool> stop{true};
+  RunOptions o;
+  o.stop = &stop;
+  CHECK_THROWS_WITH(run_experiment(e, o), Contains("interrupted after 0 of 1 jobs"));
+  struct Traces final : RunSink {
+    std::mutex m;
+    std::vector<std::string> seen;
+    void traces(int point, int trial, const HumanPath& h, std::span<const ControllerTrace> t) override {
+      std::lock_guard lock(m);
+      CHECK(h.h.size() == 11);
+      for (const auto& c : t) {
+        CHECK(c.steps->size() == 10);
+        seen.push_back(fmt::format("{}:{}:{}", point, trial, *c.name));
+      }
+    }
+  } sink;
+  RunOptions traced;
+  traced.traces = true;
+  run_experiment(e, traced, &sink);
+  std::sort(sink.seen.begin(), sink.seen.end());
+  CHECK(sink.seen == std::vector<std::string>{"0:0:bhu", "0:0:nbhu", "0:1:bhu", "0:1:nbhu", "0:2:bhu", "0:2:nbhu"});
+}
+
+// ---------------------------------------------------------------------------------------
+// The report
+
+Table three_controller_table() {
+  Table t;
+  t.label_header = {"trajectory", "Q", "q"};
+  t.controllers = {"a", "b", "c"};
+  t.baseline = 1;
+  TableRow row{{"A", "10", "1"}, PointStats(3, 1)};
+  const double trials[][3] = {{1.0, 2.0, 3.0}, {3.0, 2.5, 1.0}};
+  for (const auto& x : trials) row.stats.add(x);
+  t.rows.push_back(row);
+  return t;
+}
+
+TEST_CASE("the default pair keeps its column names; more controllers name theirs", "[report]") {
+  Table pair = three_controller_table();
+  pair.controllers = {"bhu", "nbhu"};
+  pair.rows[0].stats = PointStats(2, 1);
+  const double x[] = {1.0, 2.0};
+  pair.rows[0].stats.add(x);
+  const std::string csv = format_table_csv(pair);
+  CHECK(csv.rfind("trajectory,Q,q,trials,bhu,nbhu,ratio,diff,bhu_sd,bhu_se,bhu_ci95_lo,bhu_ci95_hi,"
+                  "nbhu_sd,nbhu_se,nbhu_ci95_lo,nbhu_ci95_hi,diff_sd,diff_se,diff_ci95_lo,diff_ci95_hi,"
+                  "bhu_win_fraction,bhu_median,bhu_q25,bhu_q75,bhu_q05,bhu_q95,nbhu_median,nbhu_q25,nbhu_q75,"
+                  "nbhu_q05,nbhu_q95,diff_median\n",
+                  0) == 0);
+  CHECK(trials_csv_header(pair) == "point,trajectory,Q,q,trial,bhu,nbhu,diff\n");
+
+  const Table t = three_controller_table();
+  const std::string three = format_table_csv(t);
+  const std::string header = three.substr(0, three.find('\n'));
+  CHECK(header.rfind("trajectory,Q,q,trials,a,b,c,ratio_a,diff_a,ratio_c,diff_c,a_sd,", 0) == 0);
+  CHECK_THAT(header, Contains(",diff_a_sd,diff_a_se,diff_a_ci95_lo,diff_a_ci95_hi,diff_c_sd,"));
+  CHECK_THAT(header, Contains(",a_win_fraction,c_win_fraction,a_median,"));
+  CHECK_THAT(header, Contains(",c_q95,diff_a_median,diff_c_median"));
+  // values: a's mean 2, b's 2.25, c's 2; ratio_a = 2.25 / 2; a wins 1 of 2
+  const std::string row = three.substr(three.find('\n') + 1);
+  CHECK(row.rfind("A,10,1,2,2,2.25,2,1.125,0.25,1.125,0.25,", 0) == 0);
+  CHECK(trials_csv_header(t) == "point,trajectory,Q,q,trial,a,b,c,diff_a,diff_c\n");
+  CHECK(format_trial_row(t, TrialCosts{0, 4, {1.0, 2.0, 3.5}}) == "0,A,10,1,4,1,2,3.5,1,-1.5\n");
+}
+
+// ---------------------------------------------------------------------------------------
+// Publishing
+
+TEST_CASE("the publish stage writes the table, trials, traces and manifest of a run", "[publish]") {
+  const auto dir = fresh_dir("publish");
+  const Table t = three_controller_table();
+  {
+    FileSink sink(dir / "out", t, true, true);
+    const TrialCosts rows[] = {{0, 0, {1.0, 2.0, 3.0}}};
+    sink.trials(rows);
+    std::vector<StepRecord> steps(2);
+    const std::string names[] = {"a", "b", "c"};
+    const ControllerTrace traces[] = {{&names[0], &steps}, {&names[1], &steps}, {&names[2], &steps}};
+    sink.traces(0, 0, HumanPath{std::vector<Vec3>(3, Vec3::Zero())}, traces);
+    // Not committed: no trials.csv, no temporary file left.
+  }
+  CHECK_FALSE(std::filesystem::exists(dir / "out" / "trials.csv"));
+  for (const char* f : {"a", "b", "c", "human"})
+    CHECK(std::filesystem::exists(dir / "out" / "steps" / fmt::format("point000_trial00000_{}.csv", f)));
+  FileSink sink(dir / "out", t, true, false);
+  const TrialCosts rows[] = {{0, 0, {1.0, 2.0, 3.0}}};
+  sink.trials(rows);
+  sink.commit();
+  CHECK(read_text(dir / "out" / "trials.csv") == trials_csv_header(t) + "0,A,10,1,0,1,2,3,1,-1\n");
+
+  RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, ""};
+  std::ostringstream console;
+  publish(dir / "out", t, info, console);
+  CHECK(read_text(dir / "out" / "table.csv") == format_table_csv(t));
+  const std::string manifest = read_text(dir / "out" / "manifest.yaml");
+  CHECK_THAT(manifest, Contains("controllers: [a, b, c]"));
+  CHECK_THAT(manifest, Contains("baseline: b"));
+  CHECK_THAT(console.str(), Contains("ratio_a"));
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
+    CHECK(entry.path().filename().string().find(".tmp.") == std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------
+// Shard results
+
+namespace {
+
+ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp = 0xabcdef) {
+  ShardResult s;
+  s.fingerprint = fp;
+  s.shard = {index, count};
+  s.total_jobs = total;
+  s.range = shard_range(total, s.shard);
+  s.config_file = "configs/x.yaml";
+  s.resolved = "seed: 1\ntrials: 100\n";
+  s.label_header = {"trajectory", "Q", "q"};
+  s.labels = {{"A", "10000", "1"}, {"A", "5000", "1"}};
+  s.controllers = {"bhu", "nbhu", "wrong"};
+  s.baseline = 1;
+  NormalSampler z(static_cast<std::uint64_t>(index));
+  for (std::size_t j = s.range.begin; j < s.range.end; ++j) {
+    JobBlock b{static_cast<int>(j % 2), PointStats(3, 1)};
+    for (int i = 0; i < 5; ++i) {
+      const double x[] = {100 + z(), 101 + z(), 102 + z()};
+      b.stats.add(x);
+    }
+    s.blocks.push_back(b);
+  }
+  s.has_trials = true;
+  s.trial_rows = fmt::format("0,A,10000,1,{},1.5,2.5,3,1,-0.5\n", index);
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("a shard result reads back bitwise", "[shard]") {
+  const ShardResult s = make_shard(2, 3, 10);
+  const auto file = fresh_dir("shard") / "s.txt";
+  write_file_atomic(file, format_shard(s));
+  const ShardResult r = parse_shard_file(file);
+  CHECK(r.fingerprint == s.fingerprint);
+  CHECK(r.range.begin == s.range.begin);
+  CHECK(r.range.end == s.range.end);
+  CHECK(r.labels == s.labels);
+  CHECK(r.controllers == s.controllers);
+  CHECK(r.baseline == 1);
+  CHECK(r.resolved == s.resolved);
+  CHECK(r.trial_rows == s.trial_rows);
+  REQUIRE(r.blocks.size() == s.blocks.size());
+  for (std::size_t i = 0; i < r.blocks.size(); ++i) {
+    CHECK(r.blocks[i].point == s.blocks[i].point);
+    CHECK(r.blocks[i].stats.cost[2].mean == s.blocks[i].stats.cost[2].mean);
+    CHECK(r.blocks[i].stats.diff[1].m2 == s.blocks[i].stats.diff[1].m2);
+    CHECK(r.blocks[i].stats.wins == s.blocks[i].stats.wins);
+    CHECK(r.blocks[i].stats.cost_q[0] == s.blocks[i].stats.cost_q[0]);
+    CHECK(r.blocks[i].stats.diff_q[1] == s.blocks[i].stats.diff_q[1]);
+  }
+  CHECK(format_shard(r) == format_shard(s));
+}
+
+TEST_CASE("shard ranges partition the job list", "[shard]") {
+  for (std::size_t jobs : {1u, 7u, 18u, 100u}) {
+    for (int n = 1; n <= 7; ++n) {
+      std::size_t next = 0;
+      for (int i = 1; i <= n; ++i) {
+        const JobRange r = shard_range(jobs, Shard{i, n});
+        CHECK(r.begin == next);
+        next = r.end;
+      }
+      CHECK(next == jobs);
+    }
+  }
+  CHECK_THROWS_WITH(parse_shard("0/3"), Contains("1 <= i <= n"));
+  CHECK_THROWS_WITH(parse_shard("4/3"), Contains("got '4/3'"));
+  CHECK_THROWS_WITH(parse_shard("x"), Contains("--shard must be i/n"));
+  CHECK(parse_shard("2/5").index == 2);
+}
+
+TEST_CASE("merge folds shards in job order and refuses mismatches", "[shard]") {
+  std::vector<ShardResult> all = {make_shard(3, 3, 10), make_shard(1, 3, 10), make_shard(2, 3, 10)};
+  const MergedShards m = merge_shards(all);
+  REQUIRE(m.table.rows.size() == 2);
+  CHECK(m.table.controllers == std::vector<std::string>{"bhu", "nbhu", "wrong"});
+  PointStats expect0(3, 1);
+  for (int i : {1, 2, 3})
+    for (const auto& b : make_shard(i, 3, 10).blocks)
+      if (b.point == 0) expect0.merge(b.stats);
+  CHECK(m.table.rows[0].stats.cost[0].mean == expect0.cost[0].mean);
+  CHECK(m.table.rows[0].stats.cost[2].n == expect0.cost[2].n);
+  CHECK(m.table.rows[0].stats.diff_q[1] == expect0.diff_q[1]);
+  CHECK(m.trial_rows.find("0,A,10000,1,1,") == 0);  // shard 1's rows first
+
+  CHECK_THROWS_WITH(merge_shards({make_shard(1, 3, 10), make_shard(3, 3, 10)}), Contains("missing shard(s) 2 of 3"));
+  CHECK_THROWS_WITH(merge_shards({make_shard(1, 2, 10), make_shard(2, 2, 10, 0x1234)}),
+                    Contains("belongs to a different experiment"));
+  CHECK_THROWS_WITH(merge_shards({make_shard(1, 2, 10), make_shard(1, 2, 10)}), Contains("given more than once"));
+}
+
+TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
+  const auto dir = fresh_dir("shard_bad");
+  const auto file = dir / "bad.txt";
+  std::string text = format_shard(make_shard(1, 2, 4));
+  text.resize(text.size() / 2);
+  write_file_atomic(file, text);
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("bad.txt") && Contains("not a valid uampc shard"));
+  CHECK_THROWS_WITH(parse_shard_file(dir / "none.txt"), Contains("cannot read shard result"));
+  std::string sketch = format_shard(make_shard(1, 2, 4));
+  sketch.replace(sketch.find("qsketch1"), 8, "qsketch9");
+  write_file_atomic(file, sketch);
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("bad.txt:") && Contains("qsketch"));
+}
+
+TEST_CASE("the experiment fingerprint follows what decides the numbers, not the output", "[shard]") {
+  const auto dir = fresh_dir("fingerprint");
+  const auto cfg = small_config(dir, 10);
+  const auto fp = [&](std::vector<Override> o) { return experiment_fingerprint(load_experiment(cfg, o)); };
+  const auto base = fp({});
+  CHECK(fp({{"output.directory", "/elsewhere"}}) == base);
+  CHECK(fp({{"output.trials", "true"}}) == base);
+  CHECK(fp({{"seed", "12"}}) != base);
+  CHECK(fp({{"trials", "2"}}) != base);
+  CHECK(fp({{"controller.R", "1.001"}}) != base);
+  CHECK(fp({{"human.scale", "2"}}) != base);
+  // The trajectory file's contents count, wherever it lies.
+  std::filesystem::copy_file(dir / "A.csv", dir / "A2.csv");
+  CHECK(fp({{"trajectories", fmt::format("{{A: {}}}", (dir / "A2.csv").string())}}) == base);
+  std::string text = read_text(dir / "A2.csv");
+  text.replace(text.rfind('0'), 1, "1");
+  write_text(dir / "A2.csv", text);
+  CHECK(fp({{"trajectories", fmt::format("{{A: {}}}", (dir / "A2.csv").string())}}) != base);
+}
