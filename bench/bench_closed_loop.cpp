@@ -2,7 +2,9 @@
 #include <benchmark/benchmark.h>
 
 #include "controllers/registry.hpp"
+#include "config/config.hpp"
 #include "experiment/experiment.hpp"
+#include "experiment/runner.hpp"
 #include "world/human.hpp"
 #include "world/random.hpp"
 #include "experiment/simulate.hpp"
@@ -50,18 +52,17 @@ void BM_ClosedLoopBhu(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopBhu)->Unit(benchmark::kMillisecond);
 
-// One trial of one grid point: both controllers on one human draw, as `uampc run` does.
+// One trial of one grid point as `uampc run` does it: the library's run_trial with the
+// controllers of configs/table1.yaml (the default pair) on one human draw.
 void BM_TrialBothControllers(benchmark::State& state) {
-  const Setup& s = setup();
-  std::uint64_t trial = 0;
+  static const Experiment e = load_experiment(UAMPC_SOURCE_DIR "/configs/table1.yaml",
+                                              {{"sweep", "{}"}, {"output.per_step", "false"}});
+  static const std::vector<PreparedPoint> points = prepare_points(e);
+  const auto controllers = make_controllers(points[0]);
+  int trial = 0;
   for (auto _ : state) {
-    const HumanPath h = sample_human(HumanProcess::random_walk, s.belief.mu, s.belief.sigma, s.loop.steps,
-                                     derive_seed(1, trial++));
-    const auto controllers = default_controllers();
-    const auto bhu = make_controller(controllers[0], s.context);
-    const auto nbhu = make_controller(controllers[1], s.context);
-    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, h, s.loop, *bhu));
-    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, h, s.loop, *nbhu));
+    const HumanPath h = human_for_trial(e, points[0], trial++);
+    benchmark::DoNotOptimize(run_trial(points[0], controllers, trial, h));
   }
 }
 BENCHMARK(BM_TrialBothControllers)->Unit(benchmark::kMillisecond);
