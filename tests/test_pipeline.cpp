@@ -550,3 +550,32 @@ TEST_CASE("the experiment fingerprint follows what decides the numbers, not the 
   write_text(dir / "A2.csv", text);
   CHECK(fp({{"trajectories", fmt::format("{{A: {}}}", (dir / "A2.csv").string())}}) != base);
 }
+
+// ---------------------------------------------------------------------------------------
+// Every kind of the registry
+
+TEST_CASE("every controller kind with its defaults runs, resets and repeats bit for bit", "[controllers]") {
+  const World w = world(40);
+  ControllerContext c;
+  c.weights = w.loop.score;
+  c.model.mu = Vec3(0.0052, 0.0047, 0.0021);
+  c.model.sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, 0.01 * 0.01).asDiagonal();
+  for (const auto& kind : controller_kinds()) {
+    INFO("kind " << kind.kind);
+    const auto ctrl = make_controller(spec_with_defaults(kind, "x"), c);
+    CHECK(ctrl->name() == "x");
+    std::vector<StepRecord> a, b;
+    const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
+    const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
+    CHECK(std::isfinite(first));
+    CHECK(first == again);  // reset() forgets everything a trial taught it
+    // It tracks: far better than doing nothing.
+    class Idle final : public Controller {
+     public:
+      const std::string& name() const override { return n_; }
+      void plan(const Observation&, Plan& out) override { out.u[0].setZero(); }
+      std::string n_ = "idle";
+    } idle;
+    CHECK(first < 0.5 * simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, idle));
+  }
+}
