@@ -124,6 +124,25 @@ BaseModel parse_base_model(const std::string& name) {
                     name);
 }
 
+namespace {
+
+PlantLimits plant_limits(const RobotSpec& spec, const std::array<JointInfo, kArm>& joints) {
+  PlantLimits l;
+  const double v = spec.max_wheel_speed;
+  l.max_input[0] = v;
+  l.max_input[1] = spec.base_model == BaseModel::unicycle ? 2.0 * v / spec.track_width : v;
+  for (int j = 0; j < kArm; ++j) {
+    const JointInfo& info = joints[static_cast<std::size_t>(j)];
+    if (info.max_velocity > 0.0) l.max_input[2 + j] = info.max_velocity;
+    l.limited[static_cast<std::size_t>(j)] = !info.continuous && std::isfinite(info.lower) && std::isfinite(info.upper);
+    l.lower[j] = info.lower;
+    l.upper[j] = info.upper;
+  }
+  return l;
+}
+
+}  // namespace
+
 Robot Robot::load(const RobotSpec& spec) {
   const std::string file = spec.urdf.string();
   std::error_code ec;
@@ -297,6 +316,7 @@ Robot Robot::load(const RobotSpec& spec) {
   robot.tip_rotation_ = pending.r;
   robot.tip_translation_ = pending.p;
   robot.tip_rotation_identity_ = pending.r == Mat3::Identity();
+  robot.limits_ = plant_limits(spec, robot.joints_);
   return robot;
 }
 
@@ -513,6 +533,27 @@ RobotState Robot::step(const RobotState& x, const Vec9& u, double tau) const {
   next.base[1] += distance * std::sin(mid);
   next.theta[0] += tau * w;
   next.theta.tail<kArm>() += tau * u.tail<kArm>();
+  return next;
+}
+
+RobotState Robot::step_within_limits(const RobotState& x, const Vec9& u, double tau, Vec9& applied) const {
+  applied = u.cwiseMax(-limits_.max_input).cwiseMin(limits_.max_input);
+  for (int j = 0; j < kArm; ++j) {
+    if (!limits_.limited[static_cast<std::size_t>(j)]) continue;
+    // A joint that reaches its limit within the step stops there: its mean rate over the
+    // step is what moved it to the limit.
+    const double q = x.theta[1 + j];
+    const double next = q + tau * applied[2 + j];
+    if (next > limits_.upper[j]) applied[2 + j] = (limits_.upper[j] - q) / tau;
+    else if (next < limits_.lower[j]) applied[2 + j] = (limits_.lower[j] - q) / tau;
+    else continue;
+  }
+  RobotState next = step(x, applied, tau);
+  // q + tau (limit - q) / tau may round past the limit: the limit is exact.
+  for (int j = 0; j < kArm; ++j) {
+    if (!limits_.limited[static_cast<std::size_t>(j)]) continue;
+    next.theta[1 + j] = std::clamp(next.theta[1 + j], limits_.lower[j], limits_.upper[j]);
+  }
   return next;
 }
 

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,20 @@ struct RobotSpec {
   std::vector<LockedJoint> locked = {{"torso_lift_joint", 0.0}};
   BaseModel base_model = BaseModel::differential_drive;
   double track_width = 0.37476;  // W, metres between the wheels
+  // Wheel surface speed limit, m/s (the Fetch base controller's 1.0 m/s; its wheels'
+  // 17.4 rad/s at 0.0605 m give 1.05). It bounds the turn rate too.
+  double max_wheel_speed = 1.0;
+};
+
+// What the plant can do (robot.limits): the largest |u_i| and the joint position range.
+struct PlantLimits {
+  // Per input: the wheel speeds (differential_drive, heading_only) or v and the turn rate
+  // 2 max_wheel_speed / W (unicycle), then each arm joint's URDF velocity limit (a URDF
+  // velocity of 0 or none means no limit). +inf where there is none.
+  Vec9 max_input = Vec9::Constant(std::numeric_limits<double>::infinity());
+  std::array<bool, kArm> limited{};  // joints with a position range (not continuous)
+  Vec7 lower = Vec7::Constant(-std::numeric_limits<double>::infinity());
+  Vec7 upper = Vec7::Constant(std::numeric_limits<double>::infinity());
 };
 
 struct JointInfo {
@@ -72,6 +87,14 @@ class Robot {
 
   // Plant: the input held over tau and integrated exactly (model.md step 3).
   RobotState step(const RobotState& x, const Vec9& u, double tau) const;
+  // The same within the limits: each input clipped to its limit; a joint whose motion
+  // would pass a position limit within the step stops at the limit and rests there for
+  // the rest of the step. `applied` receives the input the plant actually executed (the
+  // mean rate over the step: the clipped input, or (limit - q) / tau for a stopped joint);
+  // returns true when any limit acted. Exactly step() when none does.
+  RobotState step_within_limits(const RobotState& x, const Vec9& u, double tau, Vec9& applied) const;
+  bool step_hit_limit(const Vec9& commanded, const Vec9& applied) const { return commanded != applied; }
+  const PlantLimits& limits() const { return limits_; }
 
  private:
   // One actuated joint of the chain: the fixed transform from the previous joint's
@@ -103,6 +126,7 @@ class Robot {
   void forward(const RobotState& x, Frames& f) const;
 
   RobotSpec spec_;
+  PlantLimits limits_;
   std::array<JointInfo, kArm> joints_{};
   std::array<Segment, kArm> segments_{};
   Mat3 tip_rotation_ = Mat3::Identity();     // after the last joint
