@@ -1,15 +1,16 @@
 // uampc kinematics: the tip pose and the Jacobian ds/du of one configuration, as JSON.
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "commands.hpp"
 #include "error.hpp"
+#include "numbers.hpp"
 #include "robot/robot.hpp"
 
 namespace uampc::app {
@@ -28,17 +29,12 @@ struct KinematicsOptions {
 };
 
 double parse_number(const std::string& text, const std::string& what) {
-  double value = 0.0;
-  const char* first = text.data();
-  const char* last = first + text.size();
-  while (first < last && *first == ' ') ++first;
-  if (first < last && *first == '+') ++first;
-  const auto [end, ec] = std::from_chars(first, last, value);
-  if (ec != std::errc() || end != last || first == last) {
-    throw usage_error("{} '{}' is not a number", what, text);
-  }
-  if (!std::isfinite(value)) throw usage_error("{} is {}; values must be finite", what, text);
-  return value;
+  std::string_view s = text;
+  while (!s.empty() && s.front() == ' ') s.remove_prefix(1);  // "--joints '0, 0.1, ...'"
+  const auto value = parse_real(s);
+  if (!value) throw usage_error("{} '{}' is not a number", what, text);
+  if (!std::isfinite(*value)) throw usage_error("{} is {}; values must be finite", what, text);
+  return *value;
 }
 
 std::vector<double> parse_list(const std::string& text, const std::string& option,

@@ -1,6 +1,11 @@
 // Experiment files: parsed values, defaults, relative paths, sweep expansion, --set, the
 // resolved dump, and the text of every error (file, line:col, key, suggestion).
 #include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <optional>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -12,6 +17,7 @@
 
 #include "config/config.hpp"
 #include "error.hpp"
+#include "numbers.hpp"
 #include "world/trajectory.hpp"
 
 namespace fs = std::filesystem;
@@ -681,3 +687,65 @@ TEST_CASE("the shipped example config validates", "[config]") {
     return n;
   }());
 }
+
+// ---------------------------------------------------------------------------------------
+// The shared helpers the readers use: numbers, angles, suggestions, the data directory.
+
+TEST_CASE("parse_real reads a whole string strictly", "[numbers]") {
+  const double inf = std::numeric_limits<double>::infinity();
+  CHECK(parse_real("1.5") == 1.5);
+  CHECK(parse_real("+2") == 2.0);
+  CHECK(parse_real("-2.5e-3") == -2.5e-3);
+  CHECK(parse_real(".inf") == inf);
+  CHECK(parse_real("+.Inf") == inf);
+  CHECK(parse_real("-.INF") == -inf);
+  CHECK(std::isnan(parse_real(".nan").value()));
+  CHECK(std::isnan(parse_real(".NaN").value()));
+  CHECK(parse_real("inf") == inf);
+  // Not numbers: empty, a sign alone, two signs, spaces, trailing text, YAML nan with a sign.
+  for (const char* bad : {"", "+", "-", "+-1", "-+1", "++1", " 1", "1 ", "1x", "1,5", "-.nan", "0x10", "."}) {
+    CAPTURE(bad);
+    CHECK_FALSE(parse_real(bad).has_value());
+  }
+  // Out of range: overflow is infinity (callers reject it as not finite), underflow 0 or a subnormal.
+  CHECK(parse_real("1e999") == inf);
+  CHECK(parse_real("-1e999") == -inf);
+  CHECK(parse_real("1e-999") == 0.0);
+  CHECK(std::signbit(parse_real("-1e-999").value()));
+  CHECK(parse_real("4.9e-324") == std::numeric_limits<double>::denorm_min());
+}
+
+TEST_CASE("parse_real reads hexadecimal floats only when asked", "[numbers]") {
+  constexpr auto hex = RealSyntax::decimal_or_hex;
+  for (const double x : {1.5, -3.0, 0.1, -0.0, std::numeric_limits<double>::denorm_min(),
+                         std::numeric_limits<double>::max(), -std::numeric_limits<double>::infinity()}) {
+    const std::string text = fmt::format("{:a}", x);
+    CAPTURE(text);
+    const auto v = parse_real(text, hex);
+    REQUIRE(v.has_value());
+    CHECK(std::memcmp(&*v, &x, sizeof x) == 0);  // bit for bit, the sign of zero included
+  }
+  CHECK(std::isnan(parse_real("nan", hex).value()));
+  CHECK(parse_real("2.5", hex) == 2.5);
+  CHECK_FALSE(parse_real("0x1.8p+0").has_value());
+  for (const char* bad : {"0x", "0x-1p0", "0x+1p0", "-0x", "0xg", "0x1p", "x1p0", "+-0x1p0"}) {
+    CAPTURE(bad);
+    CHECK_FALSE(parse_real(bad, hex).has_value());
+  }
+}
+
+TEST_CASE("parse_integer reads a whole decimal integer within range", "[numbers]") {
+  CHECK(parse_integer<int>("42") == 42);
+  CHECK(parse_integer<int>("+7") == 7);
+  CHECK(parse_integer<int>("-7") == -7);
+  CHECK(parse_integer<long long>("9223372036854775807") == std::numeric_limits<long long>::max());
+  CHECK(parse_integer<std::uint64_t>("18446744073709551615") == std::numeric_limits<std::uint64_t>::max());
+  CHECK_FALSE(parse_integer<std::uint64_t>("18446744073709551616").has_value());
+  CHECK_FALSE(parse_integer<std::uint64_t>("-1").has_value());
+  CHECK_FALSE(parse_integer<int>("2147483648").has_value());
+  for (const char* bad : {"", "+", "-", "+-1", "1.0", "1e3", " 1", "1 ", "0x10", "1/2"}) {
+    CAPTURE(bad);
+    CHECK_FALSE(parse_integer<int>(bad).has_value());
+  }
+}
+

@@ -21,6 +21,7 @@
 
 #include "config/config_schema.hpp"
 #include "error.hpp"
+#include "numbers.hpp"
 #include "world/human.hpp"
 #include "world/trajectory.hpp"
 
@@ -33,30 +34,6 @@ namespace {
 
 // ---------------------------------------------------------------------------------------
 // Scalars: YAML 1.2 core-schema numbers and booleans, parsed strictly.
-
-std::optional<double> parse_real(std::string_view s) {
-  if (s.empty()) return std::nullopt;
-  const bool neg = s[0] == '-';
-  std::string_view body = (s[0] == '+' || s[0] == '-') ? s.substr(1) : s;
-  if (body == ".inf" || body == ".Inf" || body == ".INF")
-    return neg ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
-  if (s == ".nan" || s == ".NaN" || s == ".NAN") return std::numeric_limits<double>::quiet_NaN();
-  if (s[0] == '+') s.remove_prefix(1);
-  double v = 0.0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
-  return v;
-}
-
-template <typename Int>
-std::optional<Int> parse_integer(std::string_view s) {
-  if (!s.empty() && s[0] == '+') s.remove_prefix(1);
-  if (s.empty()) return std::nullopt;
-  Int v{};
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
-  return v;
-}
 
 std::optional<bool> parse_bool(std::string_view s) {
   if (s == "true" || s == "True" || s == "TRUE") return true;

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
+#include "numbers.hpp"
 #include "output/output.hpp"
 #include "world/random.hpp"
 #include "output/report.hpp"
@@ -31,9 +32,9 @@ Shard parse_shard(const std::string& text) {
   Shard s;
   const auto slash = text.find('/');
   auto parse = [&](std::string_view part, int& out) {
-    const auto* end = part.data() + part.size();
-    auto [ptr, ec] = std::from_chars(part.data(), end, out);
-    return ec == std::errc() && ptr == end;
+    const auto v = parse_integer<int>(part);
+    if (v) out = *v;
+    return v.has_value();
   };
   if (slash == std::string::npos || !parse(std::string_view(text).substr(0, slash), s.index) ||
       !parse(std::string_view(text).substr(slash + 1), s.count) || s.count < 1 || s.index < 1 ||

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
+#include "numbers.hpp"
 #include "output/output.hpp"
 
 namespace uampc {
@@ -19,9 +20,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double to_number(const std::string& s) {
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  return (!s.empty() && end == s.c_str() + s.size()) ? v : kNaN;
+  const auto v = parse_real(s);
+  return v ? *v : kNaN;
 }
 
 std::vector<std::string> split_csv(const std::string& line) {

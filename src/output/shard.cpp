@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
+#include "numbers.hpp"
 
 namespace uampc {
 
@@ -62,11 +63,9 @@ struct Reader {
 double read_double(std::istringstream& in, Reader& r) {
   std::string tok;
   if (!(in >> tok)) r.fail("missing number");
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(tok.c_str(), &end);
-  if (end != tok.c_str() + tok.size() || errno == ERANGE) r.fail("bad number '" + tok + "'");
-  return v;
+  const auto v = parse_real(tok, RealSyntax::decimal_or_hex);  // written as {:a}
+  if (!v) r.fail("bad number '" + tok + "'");
+  return *v;
 }
 
 void read_stats(std::istringstream& in, Reader& r, RunningStats& s) {

@@ -1,13 +1,12 @@
 #include "world/numeric_csv.hpp"
 
-#include <charconv>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <string_view>
-#include <system_error>
 
 #include "error.hpp"
+#include "numbers.hpp"
 
 namespace uampc {
 
@@ -31,21 +30,6 @@ std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
   return s;
-}
-
-// Parses the whole field as a double; false if anything is left over.
-bool parse_double(std::string_view s, double& out) {
-  if (s.empty()) return false;
-  // from_chars rejects a leading '+', which a hand-edited file may well contain.
-  if (s.front() == '+' && s.size() > 1 && s[1] != '-') s.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
-  if (end != s.data() + s.size()) return false;
-  if (ec == std::errc::result_out_of_range) {
-    // Overflow becomes +-inf (rejected as not finite), underflow 0 or a subnormal.
-    out = std::strtod(std::string(s).c_str(), nullptr);
-    return true;
-  }
-  return ec == std::errc();
 }
 
 }  // namespace
@@ -81,11 +65,12 @@ std::vector<std::vector<double>> read_numeric_csv(const std::filesystem::path& f
     std::vector<double> row(columns.size() - 1);
     for (std::size_t i = 0; i < fields.size(); ++i) {
       const std::string_view field = trim(fields[i]);
-      double v = 0.0;
-      if (!parse_double(field, v)) {
+      const std::optional<double> parsed = parse_real(field);
+      if (!parsed) {
         throw usage_error("{}:{}: {} must be a number, got '{}'", name, line_no, columns[i],
                           field);
       }
+      const double v = *parsed;
       if (!std::isfinite(v)) {
         throw usage_error("{}:{}: {} must be finite, got '{}'", name, line_no, columns[i], field);
       }

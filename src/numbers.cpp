@@ -1,0 +1,55 @@
+#include "numbers.hpp"
+
+#include <cstdlib>
+#include <limits>
+#include <string>
+
+namespace uampc {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool is_digit(char c, bool hex) {
+  return (c >= '0' && c <= '9') || (hex && ((c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F')));
+}
+
+// The unsigned body of a number (no sign left), all of it, or nothing.
+std::optional<double> parse_body(std::string_view body, std::chars_format format) {
+  const bool hex = format == std::chars_format::hex;
+  // from_chars would take a sign of its own; the caller has consumed the only one allowed.
+  if (body.empty() || body.front() == '-' || body.front() == '+') return std::nullopt;
+  if (hex && !(is_digit(body.front(), true) || body.front() == '.')) return std::nullopt;
+  double v = 0.0;
+  const auto [end, ec] = std::from_chars(body.data(), body.data() + body.size(), v, format);
+  if (end != body.data() + body.size()) return std::nullopt;
+  if (ec == std::errc::result_out_of_range) {
+    // from_chars reports the range without a value; strtod rounds as we want it:
+    // overflow to infinity, underflow to 0 or a subnormal.
+    const std::string text = hex ? "0x" + std::string(body) : std::string(body);
+    return std::strtod(text.c_str(), nullptr);
+  }
+  if (ec != std::errc()) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
+std::optional<double> parse_real(std::string_view s, RealSyntax syntax) {
+  if (s.empty()) return std::nullopt;
+  const bool neg = s.front() == '-';
+  const std::string_view body = (neg || s.front() == '+') ? s.substr(1) : s;
+  if (body == ".inf" || body == ".Inf" || body == ".INF") return neg ? -kInf : kInf;
+  if (s == ".nan" || s == ".NaN" || s == ".NAN") return std::numeric_limits<double>::quiet_NaN();
+  std::optional<double> v;
+  if (syntax == RealSyntax::decimal_or_hex && body.size() > 2 && body[0] == '0' &&
+      (body[1] == 'x' || body[1] == 'X')) {
+    v = parse_body(body.substr(2), std::chars_format::hex);
+  } else {
+    v = parse_body(body, std::chars_format::general);
+  }
+  if (v && neg) *v = -*v;
+  return v;
+}
+
+}  // namespace uampc
