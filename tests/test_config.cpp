@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <cstdlib>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include <catch2/catch.hpp>
 #include <fmt/format.h>
 
+#include "angles.hpp"
 #include "config/config.hpp"
 #include "error.hpp"
 #include "numbers.hpp"
@@ -746,6 +748,31 @@ TEST_CASE("parse_integer reads a whole decimal integer within range", "[numbers]
   for (const char* bad : {"", "+", "-", "+-1", "1.0", "1e3", " 1", "1 ", "0x10", "1/2"}) {
     CAPTURE(bad);
     CHECK_FALSE(parse_integer<int>(bad).has_value());
+  }
+}
+
+TEST_CASE("wrap_angle gives the same bits as the exact remainder", "[angles]") {
+  constexpr double pi = std::numbers::pi;
+  const auto reference = [](double a) {
+    double r = std::remainder(a, 2.0 * pi);
+    if (r <= -pi) r += 2.0 * pi;
+    return r;
+  };
+  CHECK(wrap_angle(pi) == pi);
+  CHECK(wrap_angle(-pi) == pi);
+  CHECK(wrap_angle(std::nextafter(-pi, 0.0)) == std::nextafter(-pi, 0.0));
+  CHECK(wrap_angle(3 * pi) == reference(3 * pi));
+  CHECK(wrap_angle(-0.0) == 0.0);
+  CHECK(std::signbit(wrap_angle(-0.0)));
+  CHECK(wrap_angle(2 * pi) == 0.0);
+  CHECK(std::isnan(wrap_angle(std::numeric_limits<double>::quiet_NaN())));
+  for (int i = -20000; i <= 20000; ++i) {
+    const double a = i * 0.00271828 * pi;  // about +-170 rad, both sides of every multiple of pi
+    for (const double x : {a, std::nextafter(a, -1e9), std::nextafter(a, 1e9)}) {
+      const double w = wrap_angle(x), r = reference(x);
+      if (std::memcmp(&w, &r, sizeof w) != 0) FAIL(fmt::format("wrap_angle({:a}) = {:a}, want {:a}", x, w, r));
+      if (!(w > -pi && w <= pi)) FAIL(fmt::format("wrap_angle({:a}) = {:a} is outside (-pi, pi]", x, w));
+    }
   }
 }
 

@@ -516,13 +516,6 @@ RobotState Robot::step(const RobotState& x, const Vec9& u, double tau) const {
   return next;
 }
 
-double wrap_angle(double a) {
-  constexpr double two_pi = 2.0 * std::numbers::pi;
-  double r = std::remainder(a, two_pi);  // in [-pi, pi]
-  if (r <= -std::numbers::pi) r += two_pi;
-  return r;
-}
-
 Vec6 pose_difference(const Vec6& a, const Vec6& b) {
   Vec6 d = a - b;
   for (int i = 3; i < 6; ++i) d[i] = wrap_angle(d[i]);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "angles.hpp"  // wrap_angle, used with pose_difference
 #include "types.hpp"
 
 namespace uampc {
@@ -115,7 +116,5 @@ Vec3 rotation_to_rpy(const Mat3& r);
 
 // a - b with the orientation rows wrapped to (-pi, pi].
 Vec6 pose_difference(const Vec6& a, const Vec6& b);
-// Wraps an angle to (-pi, pi].
-double wrap_angle(double a);
 
 }  // namespace uampc

@@ -1,12 +1,12 @@
 #include "solvers/ua_dare.hpp"
 
 #include <cmath>
-#include <numbers>
 #include <string>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "angles.hpp"
 #include "error.hpp"
 
 namespace uampc {
@@ -96,15 +96,6 @@ void require_pd(const Mat9& m, std::string_view name) {
         "number {:.3g} exceeds {:.0e}",
         name, hi / lo, kMaxConditionR);
   }
-}
-
-// Angle to (-pi, pi]. Most differences already lie there; only a crossing pays for remainder.
-double wrap_pi(double a) {
-  constexpr double pi = std::numbers::pi;
-  if (a > -pi && a <= pi) return a;
-  double w = std::remainder(a, 2.0 * pi);  // in [-pi, pi], exact
-  if (w <= -pi) w += 2.0 * pi;
-  return w;
 }
 
 // d_k = r(k) - r(k+1) - D mu (model.md, "ua-DARE, corrected").
@@ -288,7 +279,7 @@ void validate_horizon(const Horizon& h, std::string_view where) {
 Vec6 reference_step(const Horizon& h, int k) {
   const auto i = static_cast<std::size_t>(k);
   Vec6 d = h.ref[i] - h.ref[i + 1];
-  for (int j = 3; j < 6; ++j) d(j) = wrap_pi(d(j));
+  for (int j = 3; j < 6; ++j) d(j) = wrap_angle(d(j));
   return d;
 }
 
