@@ -20,6 +20,7 @@
 #include "config/config.hpp"
 #include "error.hpp"
 #include "numbers.hpp"
+#include "suggest.hpp"
 #include "world/trajectory.hpp"
 
 namespace fs = std::filesystem;
@@ -774,5 +775,41 @@ TEST_CASE("wrap_angle gives the same bits as the exact remainder", "[angles]") {
       if (!(w > -pi && w <= pi)) FAIL(fmt::format("wrap_angle({:a}) = {:a} is outside (-pi, pi]", x, w));
     }
   }
+}
+
+TEST_CASE("edit_distance counts edits case-insensitively, swaps as one", "[suggest]") {
+  CHECK(edit_distance("horizon", "horizon") == 0);
+  CHECK(edit_distance("Q", "q") == 0);
+  CHECK(edit_distance("horizn", "horizon") == 1);   // insertion
+  CHECK(edit_distance("horizonn", "horizon") == 1); // deletion
+  CHECK(edit_distance("horixon", "horizon") == 1);  // substitution
+  CHECK(edit_distance("hoirzon", "horizon") == 1);  // adjacent swap
+  CHECK(edit_distance("", "abc") == 3);
+  CHECK(edit_distance("abc", "") == 3);
+  CHECK(edit_distance("kitten", "sitting") == 3);
+}
+
+TEST_CASE("nearest suggests only a plausible typo", "[suggest]") {
+  const std::vector<std::string> keys{"horizon", "Q", "R", "steps", "tau"};
+  CHECK(nearest("horizn", keys) == std::optional<std::string>("horizon"));
+  CHECK(nearest("q", keys) == std::optional<std::string>("Q"));
+  CHECK(nearest("stpes", keys) == std::optional<std::string>("steps"));
+  CHECK_FALSE(nearest("D", keys).has_value());        // a one-letter change rewrites the word
+  CHECK_FALSE(nearest("seed", keys).has_value());     // too far from any key
+  CHECK_FALSE(nearest("horizon", {}).has_value());
+  // The first of equally close candidates.
+  CHECK(nearest("ab", {"ax", "xb"}, 1) == std::optional<std::string>("ax"));
+  // An explicit bound admits a missing word in a compound name.
+  const std::vector<std::string> joints{"torso_lift_joint", "shoulder_pan_joint"};
+  CHECK_FALSE(nearest("torso_joint", joints).has_value());
+  CHECK(nearest("torso_joint", joints, 5) == std::optional<std::string>("torso_lift_joint"));
+  CHECK_FALSE(nearest("torso_joint", joints, 4).has_value());
+}
+
+TEST_CASE("did_you_mean ends a message with the nearest candidate or nothing", "[suggest]") {
+  CHECK(did_you_mean("controller.horizon") == "; did you mean 'controller.horizon'?");
+  CHECK(did_you_mean("unicycl", {"differential_drive", "unicycle", "heading_only"}) ==
+        "; did you mean 'unicycle'?");
+  CHECK(did_you_mean("zzz", {"differential_drive", "unicycle", "heading_only"}).empty());
 }
 

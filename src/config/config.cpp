@@ -22,6 +22,7 @@
 #include "config/config_schema.hpp"
 #include "error.hpp"
 #include "numbers.hpp"
+#include "suggest.hpp"
 #include "world/human.hpp"
 #include "world/trajectory.hpp"
 
@@ -259,9 +260,7 @@ class Reader {
     if (std::find(choices.begin(), choices.end(), v) != choices.end()) return v;
     std::string list;
     for (const auto& c : choices) list += (list.empty() ? "" : " | ") + c;
-    const auto near = config::nearest(v, choices);
-    fail(path, n, "{} must be one of {}, got {}{}", path, list, value_text(n),
-         near ? fmt::format("; did you mean '{}'?", *near) : "");
+    fail(path, n, "{} must be one of {}, got {}{}", path, list, value_text(n), did_you_mean(v, choices));
   }
 
   // A path: relative to the config file's directory, or to the current directory when
@@ -633,9 +632,8 @@ class Loader {
             names.push_back(info.name);
             list += (list.empty() ? "" : ", ") + info.name;
           }
-          const auto near = config::nearest(e.name, names);
           r.fail(shown, e.key, "'{}' is not a joint of the chain {} -> {}{} (joints: {})", e.name, spec.root,
-                 spec.tip, near ? fmt::format("; did you mean '{}'?", *near) : "", list);
+                 spec.tip, did_you_mean(e.name, names), list);
         }
         x.theta(1 + j) = r.real(shown, e.value, shown, "a joint position (rad)");
         written[static_cast<std::size_t>(j)] = e.value;
@@ -773,9 +771,8 @@ class Loader {
     } else {
       s.trajectory = r.text("trajectory", n, "trajectory");
       if (std::find(names.begin(), names.end(), s.trajectory) == names.end()) {
-        const auto near = config::nearest(s.trajectory, names);
         r.fail("trajectory", n, "unknown trajectory '{}'{} (defined in trajectories: {})", s.trajectory,
-               near ? fmt::format("; did you mean '{}'?", *near) : "", list);
+               did_you_mean(s.trajectory, names), list);
       }
     }
     const auto& e = *std::find_if(entries.begin(), entries.end(), [&](const auto& x) { return x.name == s.trajectory; });

@@ -1,9 +1,10 @@
 #include "config/config_schema.hpp"
 
 #include <algorithm>
-#include <cctype>
 
 #include <fmt/format.h>
+
+#include "suggest.hpp"
 
 namespace uampc::config {
 
@@ -72,8 +73,6 @@ std::vector<std::string> children_of(std::string_view parent) {
   return out;
 }
 
-char lower(char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); }
-
 std::string join(const std::vector<std::string>& v) {
   std::string s;
   for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
@@ -140,40 +139,6 @@ bool is_settable(std::string_view path) {
   return false;
 }
 
-int edit_distance(std::string_view a, std::string_view b) {
-  const std::size_t n = a.size(), m = b.size();
-  std::vector<std::vector<int>> d(n + 1, std::vector<int>(m + 1, 0));
-  for (std::size_t i = 0; i <= n; ++i) d[i][0] = static_cast<int>(i);
-  for (std::size_t j = 0; j <= m; ++j) d[0][j] = static_cast<int>(j);
-  for (std::size_t i = 1; i <= n; ++i) {
-    for (std::size_t j = 1; j <= m; ++j) {
-      const int cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
-      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  }
-  return d[n][m];
-}
-
-std::optional<std::string> nearest(std::string_view word, const std::vector<std::string>& candidates) {
-  const std::string* best = nullptr;
-  int best_d = 0;
-  for (const auto& c : candidates) {
-    const int d = edit_distance(word, c);
-    if (!best || d < best_d) {
-      best = &c;
-      best_d = d;
-    }
-  }
-  // A typo changes a few characters; beyond that a suggestion misleads more than it helps.
-  // A suggestion must keep at least one character of the word ("D" is not a typo of "A").
-  const int size = static_cast<int>(word.size());
-  const int limit = std::max(1, size / 3);
-  if (!best || best_d > limit || best_d >= size) return std::nullopt;
-  return *best;
-}
-
 std::string unknown_key_hint(std::string_view path) {
   const auto parent = parent_of(path);
   const auto leaf = leaf_of(path);
@@ -183,17 +148,17 @@ std::string unknown_key_hint(std::string_view path) {
   };
   // Only the case differs: certainly the sibling.
   for (const auto& s : siblings) {
-    if (edit_distance(leaf, s) == 0) return fmt::format("; did you mean '{}'?", full(s));
+    if (edit_distance(leaf, s) == 0) return did_you_mean(full(s));
   }
   for (const auto& a : kAliases) {
-    if (a.word == leaf) return fmt::format("; did you mean '{}'?", a.key);
+    if (a.word == leaf) return did_you_mean(a.key);
   }
   // The right key in the wrong section.
   for (const auto& k : kKeys) {
     if (leaf_of(k.path) == leaf && parent_of(k.path) != parent)
-      return fmt::format("; did you mean '{}'?", k.path);
+      return did_you_mean(k.path);
   }
-  if (auto n = nearest(leaf, siblings)) return fmt::format("; did you mean '{}'?", full(*n));
+  if (auto n = nearest(leaf, siblings)) return did_you_mean(full(*n));
   if (parent.empty()) return fmt::format(" (valid top-level keys: {})", join(siblings));
   return fmt::format(" (valid keys of {}: {})", parent, join(siblings));
 }
@@ -203,7 +168,7 @@ std::string unknown_path_hint(std::string_view path, bool sweep_axis) {
   for (const auto& k : kKeys) {
     if (!sweep_axis || k.sweepable) candidates.emplace_back(k.path);
   }
-  if (auto n = nearest(path, candidates)) return fmt::format("; did you mean '{}'?", *n);
+  if (auto n = nearest(path, candidates)) return did_you_mean(*n);
   // A misspelt section: search the keys of the nearest section.
   const auto parts = split_path(path);
   if (parts.size() == 2) {
@@ -213,11 +178,11 @@ std::string unknown_path_hint(std::string_view path, bool sweep_axis) {
     }
     if (auto s = nearest(parts[0], sections)) {
       const std::string guess = fmt::format("{}.{}", *s, parts[1]);
-      if (find_key(guess)) return fmt::format("; did you mean '{}'?", guess);
+      if (find_key(guess)) return did_you_mean(guess);
     }
   }
   for (const auto& a : kAliases) {
-    if (a.word == leaf_of(path)) return fmt::format("; did you mean '{}'?", a.key);
+    if (a.word == leaf_of(path)) return did_you_mean(a.key);
   }
   return sweep_axis ? " (a sweep axis is a key of robot, simulation, controller or human, or trajectory)"
                     : " (see docs/config.md for the keys)";

@@ -39,12 +39,6 @@ bool is_sweepable(std::string_view path);
 // Does `path` name something an override may set? ("sweep.<axis>" included.)
 bool is_settable(std::string_view path);
 
-// Optimal string alignment distance, case-insensitive, so "q" is close to "Q".
-int edit_distance(std::string_view a, std::string_view b);
-
-// The nearest candidate to `word` when it is close enough to be a plausible typo.
-std::optional<std::string> nearest(std::string_view word, const std::vector<std::string>& candidates);
-
 // " did you mean 'x'?" or " (valid keys of human: a, b, c)" for an unknown key at `path`.
 std::string unknown_key_hint(std::string_view path);
 // The same for a full key path given on the command line or as a sweep axis.

@@ -16,6 +16,7 @@
 
 #include "error.hpp"
 #include "robot/trig.hpp"
+#include "suggest.hpp"
 
 namespace uampc {
 
@@ -41,31 +42,12 @@ std::string one_line(std::string s) {
   return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
 }
 
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
-
-// ", did you mean 'x'?" for the closest name, when one is reasonably close.
+// " (did you mean 'x'?)" for the closest name, when one is reasonably close. URDF names
+// are compound ("torso_lift_joint"), so a whole missing word still counts as close.
 std::string suggestion(const std::string& wanted, const std::vector<std::string>& names) {
-  std::string best;
-  std::size_t best_distance = std::numeric_limits<std::size_t>::max();
-  for (const auto& n : names) {
-    const std::size_t d = edit_distance(wanted, n);
-    if (d < best_distance) best_distance = d, best = n;
-  }
-  if (best.empty() || best_distance > std::max<std::size_t>(3, wanted.size() / 2)) return "";
-  return fmt::format(" (did you mean '{}'?)", best);
+  const int max_edits = std::max(3, static_cast<int>(wanted.size()) / 2);
+  const auto best = nearest(wanted, names, max_edits);
+  return best ? fmt::format(" (did you mean '{}'?)", *best) : std::string();
 }
 
 const char* joint_type_name(int type) {
