@@ -43,13 +43,48 @@ target_link_libraries(uampc_core PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES})
 find_package(Threads REQUIRED)
 target_link_libraries(uampc_core PUBLIC Threads::Threads)
 target_compile_options(uampc_core PRIVATE ${UAMPC_WARNINGS})
-# Default robot description and data shipped with the source tree.
-target_compile_definitions(uampc_core PUBLIC UAMPC_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
+
+# The data uampc reads at run time, staged into BUILD/share/uampc: executables find it
+# there (or in PREFIX/share/uampc once installed, or in $UAMPC_DATA_DIR; see
+# src/world/data_dir.hpp), so no source path is compiled in. Re-copied when any of it
+# changes; the glob notices added or removed files.
+set(UAMPC_SHARE_DIR ${CMAKE_BINARY_DIR}/share/uampc)
+file(GLOB_RECURSE UAMPC_DATA_FILES CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/data/fetch.urdf ${CMAKE_SOURCE_DIR}/data/trajectories/*
+  ${CMAKE_SOURCE_DIR}/data/paper/*)
+file(GLOB UAMPC_CONFIG_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/configs/*.yaml)
+set(_staged)
+set(_data_rel)
+foreach(f ${UAMPC_DATA_FILES})
+  file(RELATIVE_PATH rel ${CMAKE_SOURCE_DIR}/data ${f})
+  list(APPEND _data_rel ${rel})
+  list(APPEND _staged ${UAMPC_SHARE_DIR}/${rel})
+endforeach()
+set(_config_rel)
+foreach(f ${UAMPC_CONFIG_FILES})
+  get_filename_component(rel ${f} NAME)
+  list(APPEND _config_rel ${rel})
+  list(APPEND _staged ${UAMPC_SHARE_DIR}/configs/${rel})
+endforeach()
+string(JOIN "|" _data_arg ${_data_rel})
+string(JOIN "|" _config_arg ${_config_rel})
+add_custom_command(OUTPUT ${_staged}
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DSHARE_DIR=${UAMPC_SHARE_DIR}
+          "-DFILES=${_data_arg}" "-DCONFIGS=${_config_arg}" -P ${CMAKE_SOURCE_DIR}/cmake/stage_data.cmake
+  DEPENDS ${UAMPC_DATA_FILES} ${UAMPC_CONFIG_FILES} ${CMAKE_SOURCE_DIR}/cmake/stage_data.cmake
+  COMMENT "Copying the run-time data into share/uampc"
+  VERBATIM)
+add_custom_target(uampc_data DEPENDS ${_staged})
 
 file(GLOB UAMPC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.cpp)
 add_executable(uampc ${UAMPC_APP_SOURCES})
 target_link_libraries(uampc PRIVATE uampc_core CLI11::CLI11)
-add_dependencies(uampc uampc_version)
+add_dependencies(uampc uampc_version uampc_data)
+
+install(TARGETS uampc RUNTIME DESTINATION bin)
+# The staged tree as it is: fetch.urdf, trajectories/, paper/ and configs/. Fixed paths,
+# since data_dir() looks for BIN/../share/uampc.
+install(DIRECTORY ${UAMPC_SHARE_DIR}/ DESTINATION share/uampc)
 target_compile_options(uampc PRIVATE ${UAMPC_WARNINGS})
 
 if(UAMPC_BUILD_TESTS OR UAMPC_BUILD_BENCH)

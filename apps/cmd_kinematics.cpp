@@ -1,6 +1,7 @@
 // uampc kinematics: the tip pose and the Jacobian ds/du of one configuration, as JSON.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -12,13 +13,14 @@
 #include "error.hpp"
 #include "numbers.hpp"
 #include "robot/robot.hpp"
+#include "world/data_dir.hpp"
 
 namespace uampc::app {
 
 namespace {
 
 struct KinematicsOptions {
-  std::string robot = UAMPC_DATA_DIR "/fetch.urdf";
+  std::string robot;  // empty: fetch.urdf of the data directory
   std::string joints;
   std::string base = "0,0";
   std::string base_model = "differential_drive";
@@ -70,7 +72,7 @@ std::string json_number(double v) { return fmt::format("{:.17g}", v); }
 
 int run_kinematics(const KinematicsOptions& o) {
   RobotSpec spec;
-  spec.urdf = o.robot;
+  spec.urdf = o.robot.empty() ? data_file("fetch.urdf") : std::filesystem::path(o.robot);
   spec.root = o.root;
   spec.tip = o.tip;
   spec.base_model = parse_base_model(o.base_model);
@@ -116,7 +118,7 @@ Command add_kinematics(CLI::App& root) {
   auto options = std::make_shared<KinematicsOptions>();
   auto* sub = root.add_subcommand(
       "kinematics", "Print the tip pose and the Jacobian ds/du of one configuration as JSON");
-  sub->add_option("--robot", options->robot, "Robot URDF file")->capture_default_str();
+  sub->add_option("--robot", options->robot, "Robot URDF file (default: fetch.urdf of the data directory)");
   sub->add_option("--joints", options->joints, "theta = psi,q1,...,q7 (rad; prismatic joints in m)")
       ->required();
   sub->add_option("--base", options->base, "Base position x,y in the world (m)")

@@ -10,6 +10,7 @@
 #include "experiment/experiment.hpp"
 #include "output/output.hpp"
 #include "robot/robot.hpp"
+#include "world/data_dir.hpp"
 #include "world/trajectory_shapes.hpp"
 
 namespace uampc::app {
@@ -17,14 +18,14 @@ namespace uampc::app {
 namespace {
 
 struct TrajectoriesOptions {
-  std::string out = UAMPC_DATA_DIR "/trajectories";
-  std::string urdf = UAMPC_DATA_DIR "/fetch.urdf";
+  std::string out = "data/trajectories";  // relative: run from the source tree to rewrite them
+  std::string urdf;                       // empty: fetch.urdf of the data directory
 };
 
 int run_trajectories(const TrajectoriesOptions& o) {
   namespace fs = std::filesystem;
   RobotSpec spec;
-  spec.urdf = o.urdf;
+  spec.urdf = o.urdf.empty() ? data_file("fetch.urdf") : fs::path(o.urdf);
   const Robot robot = Robot::load(spec);
   const Vec6 start = robot.pose(default_initial_state());
 
@@ -50,8 +51,9 @@ Command add_trajectories(CLI::App& root) {
       "trajectories", "Regenerate the shipped nominal trajectories A, B, C (T = 400, tau = 0.1 s)");
   sub->add_option("--out", opts->out, "Directory to write A.csv, B.csv, C.csv into")
       ->capture_default_str();
-  sub->add_option("--robot", opts->urdf, "URDF whose default initial tip pose starts them")
-      ->capture_default_str();
+  sub->add_option("--robot", opts->urdf,
+                  "URDF whose default initial tip pose starts them (default: fetch.urdf of the data "
+                  "directory)");
   return {sub, [opts]() -> int { return run_trajectories(*opts); }};
 }
 

@@ -21,6 +21,7 @@
 #include "error.hpp"
 #include "numbers.hpp"
 #include "suggest.hpp"
+#include "world/data_dir.hpp"
 #include "world/trajectory.hpp"
 
 namespace fs = std::filesystem;
@@ -135,7 +136,7 @@ TEST_CASE("a minimal config takes every documented default", "[config]") {
   CHECK(e.axes.empty());
   CHECK(e.grid[0].coordinates.empty());
   const RunSettings& s = e.grid[0].settings;
-  CHECK(s.robot.urdf == fs::path(UAMPC_DATA_DIR "/fetch.urdf").lexically_normal());
+  CHECK(s.robot.urdf == data_file("fetch.urdf"));
   CHECK(s.robot.root == "base_link");
   CHECK(s.robot.tip == "gripper_link");
   REQUIRE(s.robot.locked.size() == 1);
@@ -288,11 +289,11 @@ TEST_CASE("relative paths are relative to the config file's directory", "[config
   const std::string text = fmt::format(
       "simulation: {{steps: {}}}\nrobot: {{urdf: {}}}\ntrajectories: {{A: ../../traj/A.csv}}\n"
       "output: {{directory: ../out}}\n",
-      Fixture::T, fs::relative(fs::path(UAMPC_DATA_DIR "/fetch.urdf"), f.dir / "conf/deep").string());
+      Fixture::T, fs::relative(fs::path(UAMPC_SOURCE_DIR "/data/fetch.urdf"), f.dir / "conf/deep").string());
   const auto p = f.config(text, "conf/deep/exp.yaml");
   const auto e = load_experiment(p);
   CHECK(e.grid.at(0).settings.trajectory_file == (f.dir / "traj/A.csv").lexically_normal());
-  CHECK(fs::equivalent(e.grid.at(0).settings.robot.urdf, fs::path(UAMPC_DATA_DIR "/fetch.urdf")));
+  CHECK(fs::equivalent(e.grid.at(0).settings.robot.urdf, fs::path(UAMPC_SOURCE_DIR "/data/fetch.urdf")));
   CHECK(e.output.directory == (f.dir / "conf/out").lexically_normal());
   // The same file loaded from another working directory resolves to the same paths.
   const auto here = fs::current_path();
@@ -813,3 +814,65 @@ TEST_CASE("did_you_mean ends a message with the nearest candidate or nothing", "
   CHECK(did_you_mean("zzz", {"differential_drive", "unicycle", "heading_only"}).empty());
 }
 
+namespace {
+
+// Sets an environment variable for one scope, restoring the previous state afterwards.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    if (value) ::setenv(name, value, 1);
+    else ::unsetenv(name);
+  }
+  ~ScopedEnv() {
+    if (old_) ::setenv(name_, old_->c_str(), 1);
+    else ::unsetenv(name_);
+  }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
+std::string data_dir_error() {
+  try {
+    (void)data_dir();
+  } catch (const Error& e) {
+    CHECK(e.exit_status() == 2);
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+TEST_CASE("the data directory is found next to the executable or in UAMPC_DATA_DIR", "[data_dir]") {
+  const fs::path exe_dir = fs::read_symlink("/proc/self/exe").parent_path();
+  SECTION("by default, the build tree's share/uampc beside the test program") {
+    ScopedEnv env("UAMPC_DATA_DIR", nullptr);
+    CHECK(data_dir() == exe_dir / "share/uampc");
+    CHECK(data_file("fetch.urdf") == exe_dir / "share/uampc/fetch.urdf");
+    // The staged copy is the shipped file.
+    CHECK(read_file(data_file("fetch.urdf")) == read_file(fs::path(UAMPC_SOURCE_DIR) / "data/fetch.urdf"));
+  }
+  SECTION("UAMPC_DATA_DIR, when set, is the only place searched") {
+    TempDir t;
+    write_file(t / "fetch.urdf", "<robot/>");
+    {
+      ScopedEnv env("UAMPC_DATA_DIR", t.path().c_str());
+      CHECK(data_dir() == t.path());
+    }
+    const std::string missing = (t / "none").string();
+    ScopedEnv env("UAMPC_DATA_DIR", missing.c_str());
+    const std::string msg = data_dir_error();
+    CHECK_THAT(msg, Contains("cannot find the uampc data (fetch.urdf)"));
+    CHECK_THAT(msg, Contains("searched $UAMPC_DATA_DIR=" + missing));
+    CHECK_THAT(msg, !Contains((exe_dir / "share/uampc").string()));
+  }
+  SECTION("an empty UAMPC_DATA_DIR counts as unset") {
+    ScopedEnv env("UAMPC_DATA_DIR", "");
+    CHECK(data_dir() == exe_dir / "share/uampc");
+  }
+}

@@ -23,6 +23,7 @@
 #include "error.hpp"
 #include "numbers.hpp"
 #include "suggest.hpp"
+#include "world/data_dir.hpp"
 #include "world/human.hpp"
 #include "world/trajectory.hpp"
 
@@ -597,7 +598,7 @@ class Loader {
   void read_robot(const Reader& r, RunSettings& s) {
     RobotSpec& spec = s.robot;
     const auto urdf = r.path_at("robot.urdf");
-    spec.urdf = urdf ? *urdf : fs::path(UAMPC_DATA_DIR "/fetch.urdf").lexically_normal();
+    spec.urdf = urdf ? *urdf : data_file("fetch.urdf");
     r.require_file("robot.urdf", r.get("robot.urdf"), "robot.urdf", spec.urdf);
     spec.root = r.text_at("robot.root", spec.root);
     spec.tip = r.text_at("robot.tip", spec.tip);
