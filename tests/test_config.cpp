@@ -1,6 +1,12 @@
 // Experiment files: parsed values, defaults, relative paths, sweep expansion, --set, the
 // resolved dump, and the text of every error (file, line:col, key, suggestion).
 #include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <numbers>
+#include <optional>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -10,8 +16,12 @@
 #include <catch2/catch.hpp>
 #include <fmt/format.h>
 
+#include "angles.hpp"
 #include "config/config.hpp"
 #include "error.hpp"
+#include "numbers.hpp"
+#include "suggest.hpp"
+#include "world/data_dir.hpp"
 #include "world/trajectory.hpp"
 
 namespace fs = std::filesystem;
@@ -126,7 +136,7 @@ TEST_CASE("a minimal config takes every documented default", "[config]") {
   CHECK(e.axes.empty());
   CHECK(e.grid[0].coordinates.empty());
   const RunSettings& s = e.grid[0].settings;
-  CHECK(s.robot.urdf == fs::path(UAMPC_DATA_DIR "/fetch.urdf").lexically_normal());
+  CHECK(s.robot.urdf == data_file("fetch.urdf"));
   CHECK(s.robot.root == "base_link");
   CHECK(s.robot.tip == "gripper_link");
   REQUIRE(s.robot.locked.size() == 1);
@@ -279,11 +289,11 @@ TEST_CASE("relative paths are relative to the config file's directory", "[config
   const std::string text = fmt::format(
       "simulation: {{steps: {}}}\nrobot: {{urdf: {}}}\ntrajectories: {{A: ../../traj/A.csv}}\n"
       "output: {{directory: ../out}}\n",
-      Fixture::T, fs::relative(fs::path(UAMPC_DATA_DIR "/fetch.urdf"), f.dir / "conf/deep").string());
+      Fixture::T, fs::relative(fs::path(UAMPC_SOURCE_DIR "/data/fetch.urdf"), f.dir / "conf/deep").string());
   const auto p = f.config(text, "conf/deep/exp.yaml");
   const auto e = load_experiment(p);
   CHECK(e.grid.at(0).settings.trajectory_file == (f.dir / "traj/A.csv").lexically_normal());
-  CHECK(fs::equivalent(e.grid.at(0).settings.robot.urdf, fs::path(UAMPC_DATA_DIR "/fetch.urdf")));
+  CHECK(fs::equivalent(e.grid.at(0).settings.robot.urdf, fs::path(UAMPC_SOURCE_DIR "/data/fetch.urdf")));
   CHECK(e.output.directory == (f.dir / "conf/out").lexically_normal());
   // The same file loaded from another working directory resolves to the same paths.
   const auto here = fs::current_path();
@@ -680,4 +690,189 @@ TEST_CASE("the shipped example config validates", "[config]") {
     for (const auto& a : e.axes) n *= a.values.size();
     return n;
   }());
+}
+
+// ---------------------------------------------------------------------------------------
+// The shared helpers the readers use: numbers, angles, suggestions, the data directory.
+
+TEST_CASE("parse_real reads a whole string strictly", "[numbers]") {
+  const double inf = std::numeric_limits<double>::infinity();
+  CHECK(parse_real("1.5") == 1.5);
+  CHECK(parse_real("+2") == 2.0);
+  CHECK(parse_real("-2.5e-3") == -2.5e-3);
+  CHECK(parse_real(".inf") == inf);
+  CHECK(parse_real("+.Inf") == inf);
+  CHECK(parse_real("-.INF") == -inf);
+  CHECK(std::isnan(parse_real(".nan").value()));
+  CHECK(std::isnan(parse_real(".NaN").value()));
+  CHECK(parse_real("inf") == inf);
+  // Not numbers: empty, a sign alone, two signs, spaces, trailing text, YAML nan with a sign.
+  for (const char* bad : {"", "+", "-", "+-1", "-+1", "++1", " 1", "1 ", "1x", "1,5", "-.nan", "0x10", "."}) {
+    CAPTURE(bad);
+    CHECK_FALSE(parse_real(bad).has_value());
+  }
+  // Out of range: overflow is infinity (callers reject it as not finite), underflow 0 or a subnormal.
+  CHECK(parse_real("1e999") == inf);
+  CHECK(parse_real("-1e999") == -inf);
+  CHECK(parse_real("1e-999") == 0.0);
+  CHECK(std::signbit(parse_real("-1e-999").value()));
+  CHECK(parse_real("4.9e-324") == std::numeric_limits<double>::denorm_min());
+}
+
+TEST_CASE("parse_real reads hexadecimal floats only when asked", "[numbers]") {
+  constexpr auto hex = RealSyntax::decimal_or_hex;
+  for (const double x : {1.5, -3.0, 0.1, -0.0, std::numeric_limits<double>::denorm_min(),
+                         std::numeric_limits<double>::max(), -std::numeric_limits<double>::infinity()}) {
+    const std::string text = fmt::format("{:a}", x);
+    CAPTURE(text);
+    const auto v = parse_real(text, hex);
+    REQUIRE(v.has_value());
+    CHECK(std::memcmp(&*v, &x, sizeof x) == 0);  // bit for bit, the sign of zero included
+  }
+  CHECK(std::isnan(parse_real("nan", hex).value()));
+  CHECK(parse_real("2.5", hex) == 2.5);
+  CHECK_FALSE(parse_real("0x1.8p+0").has_value());
+  for (const char* bad : {"0x", "0x-1p0", "0x+1p0", "-0x", "0xg", "0x1p", "x1p0", "+-0x1p0"}) {
+    CAPTURE(bad);
+    CHECK_FALSE(parse_real(bad, hex).has_value());
+  }
+}
+
+TEST_CASE("parse_integer reads a whole decimal integer within range", "[numbers]") {
+  CHECK(parse_integer<int>("42") == 42);
+  CHECK(parse_integer<int>("+7") == 7);
+  CHECK(parse_integer<int>("-7") == -7);
+  CHECK(parse_integer<long long>("9223372036854775807") == std::numeric_limits<long long>::max());
+  CHECK(parse_integer<std::uint64_t>("18446744073709551615") == std::numeric_limits<std::uint64_t>::max());
+  CHECK_FALSE(parse_integer<std::uint64_t>("18446744073709551616").has_value());
+  CHECK_FALSE(parse_integer<std::uint64_t>("-1").has_value());
+  CHECK_FALSE(parse_integer<int>("2147483648").has_value());
+  for (const char* bad : {"", "+", "-", "+-1", "1.0", "1e3", " 1", "1 ", "0x10", "1/2"}) {
+    CAPTURE(bad);
+    CHECK_FALSE(parse_integer<int>(bad).has_value());
+  }
+}
+
+TEST_CASE("wrap_angle gives the same bits as the exact remainder", "[angles]") {
+  constexpr double pi = std::numbers::pi;
+  const auto reference = [](double a) {
+    double r = std::remainder(a, 2.0 * pi);
+    if (r <= -pi) r += 2.0 * pi;
+    return r;
+  };
+  CHECK(wrap_angle(pi) == pi);
+  CHECK(wrap_angle(-pi) == pi);
+  CHECK(wrap_angle(std::nextafter(-pi, 0.0)) == std::nextafter(-pi, 0.0));
+  CHECK(wrap_angle(3 * pi) == reference(3 * pi));
+  CHECK(wrap_angle(-0.0) == 0.0);
+  CHECK(std::signbit(wrap_angle(-0.0)));
+  CHECK(wrap_angle(2 * pi) == 0.0);
+  CHECK(std::isnan(wrap_angle(std::numeric_limits<double>::quiet_NaN())));
+  for (int i = -20000; i <= 20000; ++i) {
+    const double a = i * 0.00271828 * pi;  // about +-170 rad, both sides of every multiple of pi
+    for (const double x : {a, std::nextafter(a, -1e9), std::nextafter(a, 1e9)}) {
+      const double w = wrap_angle(x), r = reference(x);
+      if (std::memcmp(&w, &r, sizeof w) != 0) FAIL(fmt::format("wrap_angle({:a}) = {:a}, want {:a}", x, w, r));
+      if (!(w > -pi && w <= pi)) FAIL(fmt::format("wrap_angle({:a}) = {:a} is outside (-pi, pi]", x, w));
+    }
+  }
+}
+
+TEST_CASE("edit_distance counts edits case-insensitively, swaps as one", "[suggest]") {
+  CHECK(edit_distance("horizon", "horizon") == 0);
+  CHECK(edit_distance("Q", "q") == 0);
+  CHECK(edit_distance("horizn", "horizon") == 1);   // insertion
+  CHECK(edit_distance("horizonn", "horizon") == 1); // deletion
+  CHECK(edit_distance("horixon", "horizon") == 1);  // substitution
+  CHECK(edit_distance("hoirzon", "horizon") == 1);  // adjacent swap
+  CHECK(edit_distance("", "abc") == 3);
+  CHECK(edit_distance("abc", "") == 3);
+  CHECK(edit_distance("kitten", "sitting") == 3);
+}
+
+TEST_CASE("nearest suggests only a plausible typo", "[suggest]") {
+  const std::vector<std::string> keys{"horizon", "Q", "R", "steps", "tau"};
+  CHECK(nearest("horizn", keys) == std::optional<std::string>("horizon"));
+  CHECK(nearest("q", keys) == std::optional<std::string>("Q"));
+  CHECK(nearest("stpes", keys) == std::optional<std::string>("steps"));
+  CHECK_FALSE(nearest("D", keys).has_value());        // a one-letter change rewrites the word
+  CHECK_FALSE(nearest("seed", keys).has_value());     // too far from any key
+  CHECK_FALSE(nearest("horizon", {}).has_value());
+  // The first of equally close candidates.
+  CHECK(nearest("ab", {"ax", "xb"}, 1) == std::optional<std::string>("ax"));
+  // An explicit bound admits a missing word in a compound name.
+  const std::vector<std::string> joints{"torso_lift_joint", "shoulder_pan_joint"};
+  CHECK_FALSE(nearest("torso_joint", joints).has_value());
+  CHECK(nearest("torso_joint", joints, 5) == std::optional<std::string>("torso_lift_joint"));
+  CHECK_FALSE(nearest("torso_joint", joints, 4).has_value());
+}
+
+TEST_CASE("did_you_mean ends a message with the nearest candidate or nothing", "[suggest]") {
+  CHECK(did_you_mean("controller.horizon") == "; did you mean 'controller.horizon'?");
+  CHECK(did_you_mean("unicycl", {"differential_drive", "unicycle", "heading_only"}) ==
+        "; did you mean 'unicycle'?");
+  CHECK(did_you_mean("zzz", {"differential_drive", "unicycle", "heading_only"}).empty());
+}
+
+namespace {
+
+// Sets an environment variable for one scope, restoring the previous state afterwards.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    if (value) ::setenv(name, value, 1);
+    else ::unsetenv(name);
+  }
+  ~ScopedEnv() {
+    if (old_) ::setenv(name_, old_->c_str(), 1);
+    else ::unsetenv(name_);
+  }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
+std::string data_dir_error() {
+  try {
+    (void)data_dir();
+  } catch (const Error& e) {
+    CHECK(e.exit_status() == 2);
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+TEST_CASE("the data directory is found next to the executable or in UAMPC_DATA_DIR", "[data_dir]") {
+  const fs::path exe_dir = fs::read_symlink("/proc/self/exe").parent_path();
+  SECTION("by default, the build tree's share/uampc beside the test program") {
+    ScopedEnv env("UAMPC_DATA_DIR", nullptr);
+    CHECK(data_dir() == exe_dir / "share/uampc");
+    CHECK(data_file("fetch.urdf") == exe_dir / "share/uampc/fetch.urdf");
+    // The staged copy is the shipped file.
+    CHECK(read_file(data_file("fetch.urdf")) == read_file(fs::path(UAMPC_SOURCE_DIR) / "data/fetch.urdf"));
+  }
+  SECTION("UAMPC_DATA_DIR, when set, is the only place searched") {
+    TempDir t;
+    write_file(t / "fetch.urdf", "<robot/>");
+    {
+      ScopedEnv env("UAMPC_DATA_DIR", t.path().c_str());
+      CHECK(data_dir() == t.path());
+    }
+    const std::string missing = (t / "none").string();
+    ScopedEnv env("UAMPC_DATA_DIR", missing.c_str());
+    const std::string msg = data_dir_error();
+    CHECK_THAT(msg, Contains("cannot find the uampc data (fetch.urdf)"));
+    CHECK_THAT(msg, Contains("searched $UAMPC_DATA_DIR=" + missing));
+    CHECK_THAT(msg, !Contains((exe_dir / "share/uampc").string()));
+  }
+  SECTION("an empty UAMPC_DATA_DIR counts as unset") {
+    ScopedEnv env("UAMPC_DATA_DIR", "");
+    CHECK(data_dir() == exe_dir / "share/uampc");
+  }
 }

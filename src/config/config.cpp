@@ -23,6 +23,9 @@
 #include "controllers/registry.hpp"
 #include "solvers/ua_dare.hpp"
 #include "error.hpp"
+#include "numbers.hpp"
+#include "suggest.hpp"
+#include "world/data_dir.hpp"
 #include "world/human.hpp"
 #include "world/trajectory.hpp"
 
@@ -35,30 +38,6 @@ namespace {
 
 // ---------------------------------------------------------------------------------------
 // Scalars: YAML 1.2 core-schema numbers and booleans, parsed strictly.
-
-std::optional<double> parse_real(std::string_view s) {
-  if (s.empty()) return std::nullopt;
-  const bool neg = s[0] == '-';
-  std::string_view body = (s[0] == '+' || s[0] == '-') ? s.substr(1) : s;
-  if (body == ".inf" || body == ".Inf" || body == ".INF")
-    return neg ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
-  if (s == ".nan" || s == ".NaN" || s == ".NAN") return std::numeric_limits<double>::quiet_NaN();
-  if (s[0] == '+') s.remove_prefix(1);
-  double v = 0.0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
-  return v;
-}
-
-template <typename Int>
-std::optional<Int> parse_integer(std::string_view s) {
-  if (!s.empty() && s[0] == '+') s.remove_prefix(1);
-  if (s.empty()) return std::nullopt;
-  Int v{};
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
-  return v;
-}
 
 std::optional<bool> parse_bool(std::string_view s) {
   if (s == "true" || s == "True" || s == "TRUE") return true;
@@ -284,9 +263,7 @@ class Reader {
     if (std::find(choices.begin(), choices.end(), v) != choices.end()) return v;
     std::string list;
     for (const auto& c : choices) list += (list.empty() ? "" : " | ") + c;
-    const auto near = config::nearest(v, choices);
-    fail(path, n, "{} must be one of {}, got {}{}", path, list, value_text(n),
-         near ? fmt::format("; did you mean '{}'?", *near) : "");
+    fail(path, n, "{} must be one of {}, got {}{}", path, list, value_text(n), did_you_mean(v, choices));
   }
 
   // A path: relative to the config file's directory, or to the current directory when
@@ -626,7 +603,7 @@ class Loader {
   void read_robot(const Reader& r, RunSettings& s) {
     RobotSpec& spec = s.robot;
     const auto urdf = r.path_at("robot.urdf");
-    spec.urdf = urdf ? *urdf : fs::path(UAMPC_DATA_DIR "/fetch.urdf").lexically_normal();
+    spec.urdf = urdf ? *urdf : data_file("fetch.urdf");
     r.require_file("robot.urdf", r.get("robot.urdf"), "robot.urdf", spec.urdf);
     spec.root = r.text_at("robot.root", spec.root);
     spec.tip = r.text_at("robot.tip", spec.tip);
@@ -661,9 +638,8 @@ class Loader {
             names.push_back(info.name);
             list += (list.empty() ? "" : ", ") + info.name;
           }
-          const auto near = config::nearest(e.name, names);
           r.fail(shown, e.key, "'{}' is not a joint of the chain {} -> {}{} (joints: {})", e.name, spec.root,
-                 spec.tip, near ? fmt::format("; did you mean '{}'?", *near) : "", list);
+                 spec.tip, did_you_mean(e.name, names), list);
         }
         x.theta(1 + j) = r.real(shown, e.value, shown, "a joint position (rad)");
         written[static_cast<std::size_t>(j)] = e.value;
@@ -801,9 +777,8 @@ class Loader {
     } else {
       s.trajectory = r.text("trajectory", n, "trajectory");
       if (std::find(names.begin(), names.end(), s.trajectory) == names.end()) {
-        const auto near = config::nearest(s.trajectory, names);
         r.fail("trajectory", n, "unknown trajectory '{}'{} (defined in trajectories: {})", s.trajectory,
-               near ? fmt::format("; did you mean '{}'?", *near) : "", list);
+               did_you_mean(s.trajectory, names), list);
       }
     }
     const auto& e = *std::find_if(entries.begin(), entries.end(), [&](const auto& x) { return x.name == s.trajectory; });

@@ -1,7 +1,6 @@
 #include "experiment/runner.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <condition_variable>
 #include <exception>
 #include <map>
@@ -9,6 +8,7 @@
 #include <thread>
 
 #include "error.hpp"
+#include "numbers.hpp"
 #include "world/random.hpp"
 
 namespace uampc {
@@ -27,9 +27,9 @@ Shard parse_shard(const std::string& text) {
   Shard s;
   const auto slash = text.find('/');
   auto parse = [&](std::string_view part, int& out) {
-    const auto* end = part.data() + part.size();
-    auto [ptr, ec] = std::from_chars(part.data(), end, out);
-    return ec == std::errc() && ptr == end;
+    const auto v = parse_integer<int>(part);
+    if (v) out = *v;
+    return v.has_value();
   };
   if (slash == std::string::npos || !parse(std::string_view(text).substr(0, slash), s.index) ||
       !parse(std::string_view(text).substr(slash + 1), s.count) || s.count < 1 || s.index < 1 ||
