@@ -663,7 +663,7 @@ def draw_distributions(dest, table, trials, ctl, written):
             handles = [Patch(color=colour[c], alpha=0.75, label=f"{base} − {ctl.label(c)}")
                        for c in ctl.compared]
             handles += axd.get_legend_handles_labels()[0]
-            axd.legend(handles=handles, fontsize=9, loc="lower right")
+            axd.legend(handles=handles, fontsize=9, loc="best")
         axd.grid(True, axis="y", alpha=0.3)
         bottom = axd
     bottom.set_xticks(x)
