@@ -53,12 +53,112 @@ expected=("$mc/fig3_A.png" "$mc/fig3_B.png" "$mc/fig3_C.png" "$mc/table1.png" "$
 expect_listed "$listed" "${expected[@]}"
 for f in "${expected[@]}"; do expect_png "$f"; done
 
+# Three controllers, baseline nbhu, compared bhu and wrong. Written here from a default-pair
+# run (the config cannot name controllers in every build yet): wrong costs 1.1 times bhu and
+# has copies of bhu's step files; the columns follow uampc's rule (a _c suffix on ratio,
+# diff, diff_sd, ... only when more than one controller is compared with the baseline).
+three=$TMP/three
+"$UAMPC" run "$SRC/configs/table1.yaml" --trials 3 --set output.trials=true --set output.per_step=true \
+  --set 'sweep={trajectory: [A, B], human.scale: [1, 2]}' --out "$three" --quiet >/dev/null
+"$PY" - "$three" <<'PY' || fail "could not turn $three into a three-controller output"
+import csv, glob, math, os, re, shutil, statistics, sys
+
+d = sys.argv[1]
+S = 1.1  # wrong = 1.1 x bhu
+STATS, QUANTILES = ("sd", "se", "ci95_lo", "ci95_hi"), ("median", "q25", "q75", "q05", "q95")
+NAMES, COMPARED = ("bhu", "nbhu", "wrong"), ("bhu", "wrong")
+
+
+def read(name):
+    with open(os.path.join(d, name), newline="") as f:
+        r = csv.reader(f)
+        header = next(r)
+        return header, [dict(zip(header, cells)) for cells in r if cells]
+
+
+def write(name, header, rows):
+    for r in rows:
+        assert set(r) == set(header), (name, sorted(set(r) ^ set(header)))
+    with open(os.path.join(d, name), "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(header)
+        w.writerows([r[c] for c in header] for r in rows)
+
+
+header, trials = read("trials.csv")
+assert header[-3:] == ["bhu", "nbhu", "diff"], header
+diffs = {}
+for r in trials:
+    nbhu, wrong = float(r["nbhu"]), S * float(r["bhu"])
+    r["wrong"], r["diff_bhu"], r["diff_wrong"] = repr(wrong), r.pop("diff"), repr(nbhu - wrong)
+    diffs.setdefault(int(r["point"]), []).append(nbhu - wrong)
+write("trials.csv", header[:-3] + list(NAMES) + ["diff_bhu", "diff_wrong"], trials)
+
+header, table = read("table.csv")
+labels = header[:header.index("trials") + 1]
+for point, r in enumerate(table):
+    nbhu, wrong, ds = float(r["nbhu"]), S * float(r["bhu"]), diffs[point]
+    r["wrong"] = repr(wrong)
+    for f in STATS + QUANTILES:
+        r[f"wrong_{f}"] = repr(S * float(r[f"bhu_{f}"])) if r[f"bhu_{f}"] else ""
+    for f in ("ratio", "diff") + tuple(f"diff_{s}" for s in STATS) + ("diff_median",):
+        r[f.replace("diff", "diff_bhu") if f != "ratio" else "ratio_bhu"] = r.pop(f)
+    r["ratio_wrong"], r["diff_wrong"] = repr(nbhu / wrong), repr(statistics.fmean(ds))
+    # The t quantile of these trials, read off bhu's paired interval (same number of trials).
+    t = (float(r["diff_bhu_ci95_hi"]) - float(r["diff_bhu"])) / float(r["diff_bhu_se"])
+    sd = statistics.stdev(ds)
+    se = sd / math.sqrt(len(ds))
+    mean = statistics.fmean(ds)
+    r.update(diff_wrong_sd=repr(sd), diff_wrong_se=repr(se), diff_wrong_ci95_lo=repr(mean - t * se),
+             diff_wrong_ci95_hi=repr(mean + t * se), diff_wrong_median=repr(statistics.median(ds)),
+             wrong_win_fraction=repr(sum(x > 0 for x in ds) / len(ds)))
+header = (labels + list(NAMES) + [f"{k}_{c}" for c in COMPARED for k in ("ratio", "diff")]
+          + [f"{c}_{s}" for c in NAMES for s in STATS] + [f"diff_{c}_{s}" for c in COMPARED for s in STATS]
+          + [f"{c}_win_fraction" for c in COMPARED] + [f"{c}_{q}" for c in NAMES for q in QUANTILES]
+          + [f"diff_{c}_median" for c in COMPARED])
+write("table.csv", header, table)
+
+for f in glob.glob(os.path.join(d, "steps", "*_bhu.csv")):
+    shutil.copyfile(f, f[:-len("bhu.csv")] + "wrong.csv")
+
+path = os.path.join(d, "manifest.yaml")
+text = open(path).read()
+for key, value in (("controllers", "[bhu, nbhu, wrong]"), ("baseline", "nbhu")):
+    text, found = re.subn(rf"^{key}:.*$", f"{key}: {value}", text, flags=re.M)
+    if not found:
+        text = f"{key}: {value}\n" + text
+open(path, "w").write(text)
+PY
+grep -qx 'controllers: \[bhu, nbhu, wrong\]' "$three/manifest.yaml" || fail "manifest.yaml does not list wrong"
+head -1 "$three/table.csv" | grep -q '^trajectory,Q,q,trials,bhu,nbhu,wrong,ratio_bhu,diff_bhu,ratio_wrong,diff_wrong,' ||
+  fail "table.csv columns not rewritten: $(head -1 "$three/table.csv")"
+listed=$("$PY" "$FIG" "$three") || fail "figures.py failed on three controllers"
+expected=("$three/fig3_A.png" "$three/fig3_B.png" "$three/table1.png" "$three/distributions.png")
+expect_listed "$listed" "${expected[@]}"
+for f in "${expected[@]}"; do expect_png "$f"; done
+
+# A listed controller without its column or its step file: exit 1, naming file and controller.
+cp "$three/manifest.yaml" "$TMP/manifest.yaml"
+sed -i 's/^controllers: .*/controllers: [bhu, nbhu, wrong, ghost]/' "$three/manifest.yaml"
+expect_error 1 "table.csv:1: no mean-cost column for controller(s) ghost" "$PY" "$FIG" "$three"
+cp "$TMP/manifest.yaml" "$three/manifest.yaml"
+cp "$three/trials.csv" "$TMP/trials.csv"
+sed -i '1s/,wrong,/,wrong_cost,/' "$three/trials.csv"
+expect_error 1 "trials.csv:1: no cost column for controller(s) wrong" "$PY" "$FIG" "$three" --figures distributions
+cp "$TMP/trials.csv" "$three/trials.csv"
+rm "$three/steps/point000_trial00000_wrong.csv"
+expect_error 1 "$three/steps/point000_trial00000_wrong.csv: no such file; controller(s) wrong" \
+  "$PY" "$FIG" "$three" --out "$TMP/three_png"
+[ ! -e "$TMP/three_png" ] || fail "a failed run created its --out directory"
+
 # Without per-step output Fig. 3 cannot be drawn: exit 2, naming the file and the key.
 rm -rf "$out/steps" "$out"/*.png
 expect_error 2 "output.per_step" "$PY" "$FIG" "$out"
 expect_error 2 "point000_trial00000_bhu.csv" "$PY" "$FIG" "$out"
 ls "$out"/*.png >/dev/null 2>&1 && fail "a failed run left PNG files behind"
-# ... the other figures still can be asked for.
+# ... the other figures still can be asked for; a manifest without `controllers:` (older
+# outputs) means bhu and nbhu with baseline nbhu.
+sed -i '/^controllers:/d; /^baseline:/d' "$out/manifest.yaml"
 listed=$("$PY" "$FIG" "$out" --figures table1) || fail "--figures table1 failed without steps"
 expect_listed "$listed" "$out/table1.png"
 expect_png "$out/table1.png"
