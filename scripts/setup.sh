@@ -9,6 +9,7 @@ packages=(
   liburdfdom-dev liburdfdom-headers-dev
   catch2 liborocos-kdl-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy python3-mpmath parallel time
+  slurm-wlm munge
 )
 
 missing=()
