@@ -5,6 +5,7 @@
 #   scripts/slurm/submit.sh CONFIG N OUT [sbatch options...]
 # OUT must be on a file system every node sees. Requeued or rerun shards replace their
 # result atomically; `uampc merge OUT` can be rerun by hand at any time.
+# Prints `array=ID` and `merge=ID` (the job ids, for squeue, scontrol or scancel).
 set -euo pipefail
 [ $# -ge 3 ] || { echo "usage: scripts/slurm/submit.sh CONFIG N OUT [sbatch options...]" >&2; exit 2; }
 here=$(cd "$(dirname "$0")" && pwd)
@@ -14,6 +15,9 @@ export UAMPC=${UAMPC:-$(realpath "$here/../../build/uampc")}
 mkdir -p "$out/logs"
 array=$(sbatch --parsable --array=1-"$n" --output="$out/logs/shard-%a.log" "$@" \
   --export=ALL,UAMPC_CONFIG="$config",UAMPC_OUT="$out",UAMPC_SHARDS="$n" "$here/shard.sbatch")
-sbatch --parsable --dependency=afterok:"${array%%;*}" --output="$out/logs/merge.log" "$@" \
-  --export=ALL,UAMPC_OUT="$out" "$here/merge.sbatch"
-echo "submitted array $array ($n shards) and its merge; results in $out"
+array=${array%%;*} # --parsable prints ID or ID;CLUSTER
+merge=$(sbatch --parsable --dependency=afterok:"$array" --output="$out/logs/merge.log" "$@" \
+  --export=ALL,UAMPC_OUT="$out" "$here/merge.sbatch")
+echo "array=$array"
+echo "merge=${merge%%;*}"
+echo "submitted $n shards and their merge; results in $out, logs in $out/logs" >&2
