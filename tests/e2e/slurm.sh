@@ -17,6 +17,7 @@ die() {
   exit 1
 }
 
+[ "$(id -u)" -eq 0 ] || die "the Slurm test runs slurmd and slurmctld as root (SlurmUser=root); run it as root"
 for tool in munged mungekey slurmctld slurmd sbatch squeue scontrol sinfo scancel python3; do
   command -v "$tool" >/dev/null ||
     die "'$tool' not found: the Slurm test needs Debian's slurm-wlm and munge (bash scripts/setup.sh)"
