@@ -13,11 +13,14 @@ config=$(realpath "$1") n=$2 out=$(realpath -m "$3")
 shift 3
 export UAMPC=${UAMPC:-$(realpath "$here/../../build/uampc")}
 mkdir -p "$out/logs"
+# The jobs get their settings from this environment (--export=ALL), not from
+# --export=ALL,VAR=value, which would cut a path at its first comma.
+export UAMPC_CONFIG=$config UAMPC_OUT=$out UAMPC_SHARDS=$n
 array=$(sbatch --parsable --array=1-"$n" --output="$out/logs/shard-%a.log" "$@" \
-  --export=ALL,UAMPC_CONFIG="$config",UAMPC_OUT="$out",UAMPC_SHARDS="$n" "$here/shard.sbatch")
+  --export=ALL "$here/shard.sbatch")
 array=${array%%;*} # --parsable prints ID or ID;CLUSTER
 merge=$(sbatch --parsable --dependency=afterok:"$array" --output="$out/logs/merge.log" "$@" \
-  --export=ALL,UAMPC_OUT="$out" "$here/merge.sbatch")
+  --export=ALL "$here/merge.sbatch")
 echo "array=$array"
 echo "merge=${merge%%;*}"
 echo "submitted $n shards and their merge; results in $out, logs in $out/logs" >&2

@@ -51,7 +51,7 @@ cleanup() {
     done
   fi
   if [ "$status" -ne 0 ] && [ -d "$TMP/slurm/log" ]; then
-    for f in "$TMP"/slurm/log/* "$TMP"/out/logs/*; do
+    for f in "$TMP"/slurm/log/* "${OUT:-$TMP/out}"/logs/*; do
       [ -f "$f" ] || continue
       echo "--- $f (last lines)" >&2
       tail -n 15 "$f" >&2
@@ -66,6 +66,9 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
+
+# The results directory has a comma in its name: sbatch --export=A=x,B=y would cut it.
+OUT=$TMP/out,1
 
 # --- a cluster of one node under $TMP/slurm ----------------------------------------------
 S=$TMP/slurm
@@ -192,7 +195,7 @@ job_states() { job_field JobState "$1"; }
 
 # One CPU per shard, so that the test runs on a node of any size (and the option reaches
 # both sbatch calls).
-submitted=$(UAMPC=$UAMPC bash "$SRC/scripts/slurm/submit.sh" "$TMP/mc.yaml" 3 "$TMP/out" \
+submitted=$(UAMPC=$UAMPC bash "$SRC/scripts/slurm/submit.sh" "$TMP/mc.yaml" 3 "$OUT" \
   --cpus-per-task=1 2>"$TMP/submit.err") || die "submit.sh failed: $submitted $(cat "$TMP/submit.err")"
 array=$(sed -n 's/^array=\([0-9]*\).*/\1/p' <<<"$submitted")
 merge=$(sed -n 's/^merge=\([0-9]*\).*/\1/p' <<<"$submitted")
@@ -207,15 +210,15 @@ wait_jobs "$WAIT_JOBS" "$array" "$merge"
 last_end=$(job_field EndTime "$array" | sort | tail -n 1)
 merge_start=$(job_field StartTime "$merge")
 [ -n "$last_end" ] && [[ ! "$merge_start" < "$last_end" ]] || fail "merge started at $merge_start, before a shard ended ($last_end)"
-[ "$(ls "$TMP/out/shards" 2>/dev/null | wc -l)" -eq 3 ] || fail "expected 3 shard results"
-cmp "$TMP/single/table.csv" "$TMP/out/table.csv" || fail "Slurm table.csv differs from the unsharded run"
-cmp "$TMP/single/trials.csv" "$TMP/out/trials.csv" || fail "Slurm trials.csv differs from the unsharded run"
+[ "$(ls "$OUT/shards" 2>/dev/null | wc -l)" -eq 3 ] || fail "expected 3 shard results"
+cmp "$TMP/single/table.csv" "$OUT/table.csv" || fail "Slurm table.csv differs from the unsharded run"
+cmp "$TMP/single/trials.csv" "$OUT/trials.csv" || fail "Slurm trials.csv differs from the unsharded run"
 
 # --- requeue shard 2 (completed) and merge again ------------------------------------------
 # Slurm 22.05 requeues a completed batch job, but holds it until its credential has
 # expired (BeginTime = now + 121 s by default); releasing it now is what an impatient
 # user does too.
-shard2=$TMP/out/shards/shard-0002-of-0003.txt
+shard2=$OUT/shards/shard-0002-of-0003.txt
 inode=$(stat -c %i "$shard2")
 scontrol requeue "${array}_2" || die "scontrol requeue ${array}_2 refused"
 scontrol update JobId="${array}_2" StartTime=now || die "could not release the requeued shard"
@@ -223,12 +226,12 @@ wait_jobs "$WAIT_JOBS" "${array}_2"
 [ "$(job_states "${array}_2")" = COMPLETED ] || fail "requeued shard: $(job_states "${array}_2")"
 scontrol -o show job "${array}_2" | grep -q ' Restarts=1 ' || fail "shard 2 did not run again"
 [ "$(stat -c %i "$shard2")" != "$inode" ] || fail "the rerun of shard 2 did not replace its result"
-merge2=$(sbatch --parsable --output="$TMP/out/logs/merge-2.log" \
-  --export=ALL,UAMPC="$UAMPC",UAMPC_OUT="$TMP/out" "$SRC/scripts/slurm/merge.sbatch") ||
+merge2=$(UAMPC=$UAMPC UAMPC_OUT=$OUT sbatch --parsable --output="$OUT/logs/merge-2.log" \
+  --export=ALL "$SRC/scripts/slurm/merge.sbatch") ||
   die "sbatch of the second merge failed"
 JOBS+=("$merge2")
 wait_jobs "$WAIT_JOBS" "$merge2"
 [ "$(job_states "$merge2")" = COMPLETED ] || fail "second merge: $(job_states "$merge2")"
-cmp "$TMP/single/table.csv" "$TMP/out/table.csv" || fail "table.csv after the requeue differs"
-cmp "$TMP/single/trials.csv" "$TMP/out/trials.csv" || fail "trials.csv after the requeue differs"
+cmp "$TMP/single/table.csv" "$OUT/table.csv" || fail "table.csv after the requeue differs"
+cmp "$TMP/single/trials.csv" "$OUT/trials.csv" || fail "trials.csv after the requeue differs"
 finish
