@@ -179,10 +179,11 @@ YAML
 
 # wait_jobs SECONDS JOBID...: until none of them is pending or running.
 wait_jobs() {
-  local limit=$1 i
+  local limit=$1 i left
   shift
   for ((i = 0; i < limit * 2; i++)); do
-    [ -z "$(squeue -h -o %i -j "$(IFS=,; echo "$*")" 2>/dev/null)" ] && return 0
+    # Done when squeue answers and lists none of them (a failed squeue is no answer).
+    left=$(squeue -h -o %i -j "$(IFS=,; echo "$*")" 2>/dev/null) && [ -z "$left" ] && return 0
     sleep 0.5
   done
   die "jobs $* not finished after ${limit}s: $(squeue -o '%i %T %r' 2>&1)"
