@@ -41,7 +41,7 @@ stop_pid() { # stop_pid NAME PID
   wait "$pid" 2>/dev/null || true
 }
 cleanup() {
-  local status=$? i
+  local status=$? i name pid
   set +e
   if [ ${#JOBS[@]} -gt 0 ] && [ -n "${SLURM_CONF:-}" ]; then
     scancel "${JOBS[@]}" 2>/dev/null
@@ -58,7 +58,8 @@ cleanup() {
     done
   fi
   for ((i = ${#DAEMONS[@]} - 1; i >= 0; i--)); do
-    stop_pid ${DAEMONS[i]}
+    read -r name pid <<<"${DAEMONS[i]}"
+    stop_pid "$name" "$pid"
   done
   rm -rf "$TMP"
   exit "$status"
