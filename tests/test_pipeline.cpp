@@ -366,9 +366,10 @@ TEST_CASE("the default pair keeps its column names; more controllers name theirs
   CHECK(csv.rfind("trajectory,Q,q,trials,bhu,nbhu,ratio,diff,bhu_sd,bhu_se,bhu_ci95_lo,bhu_ci95_hi,"
                   "nbhu_sd,nbhu_se,nbhu_ci95_lo,nbhu_ci95_hi,diff_sd,diff_se,diff_ci95_lo,diff_ci95_hi,"
                   "bhu_win_fraction,bhu_median,bhu_q25,bhu_q75,bhu_q05,bhu_q95,nbhu_median,nbhu_q25,nbhu_q75,"
-                  "nbhu_q05,nbhu_q95,diff_median\n",
+                  "nbhu_q05,nbhu_q95,diff_median,bhu_limited_steps,bhu_unreachable_fraction,nbhu_limited_steps,"
+                  "nbhu_unreachable_fraction\n",
                   0) == 0);
-  CHECK(trials_csv_header(pair) == "point,trajectory,Q,q,trial,bhu,nbhu,diff\n");
+  CHECK(trials_csv_header(pair).rfind("point,trajectory,Q,q,trial,bhu,nbhu,diff,bhu_tracking,bhu_effort,", 0) == 0);
 
   const Table t = three_controller_table();
   const std::string three = format_table_csv(t);
@@ -380,8 +381,9 @@ TEST_CASE("the default pair keeps its column names; more controllers name theirs
   // values: a's mean 2, b's 2.25, c's 2; ratio_a = 2.25 / 2; a wins 1 of 2
   const std::string row = three.substr(three.find('\n') + 1);
   CHECK(row.rfind("A,10,1,2,2,2.25,2,1.125,0.25,1.125,0.25,", 0) == 0);
-  CHECK(trials_csv_header(t) == "point,trajectory,Q,q,trial,a,b,c,diff_a,diff_c\n");
-  CHECK(format_trial_row(t, TrialCosts{0, 4, {1.0, 2.0, 3.5}}) == "0,A,10,1,4,1,2,3.5,1,-1.5\n");
+  CHECK(trials_csv_header(t).rfind("point,trajectory,Q,q,trial,a,b,c,diff_a,diff_c,a_tracking,", 0) == 0);
+  CHECK_THAT(trials_csv_header(t), Contains(",c_limited_steps,c_unreachable\n"));
+  CHECK(format_trial_row(t, TrialCosts{0, 4, {1.0, 2.0, 3.5}, {}}) == "0,A,10,1,4,1,2,3.5,1,-1.5\n");
 }
 
 // ---------------------------------------------------------------------------------------
@@ -392,7 +394,7 @@ TEST_CASE("the publish stage writes the table, trials, traces and manifest of a 
   const Table t = three_controller_table();
   {
     FileSink sink(dir / "out", t, true, true);
-    const TrialCosts rows[] = {{0, 0, {1.0, 2.0, 3.0}}};
+    const TrialCosts rows[] = {{0, 0, {1.0, 2.0, 3.0}, {}}};
     sink.trials(rows);
     std::vector<StepRecord> steps(2);
     const std::string names[] = {"a", "b", "c"};
@@ -404,7 +406,7 @@ TEST_CASE("the publish stage writes the table, trials, traces and manifest of a 
   for (const char* f : {"a", "b", "c", "human"})
     CHECK(std::filesystem::exists(dir / "out" / "steps" / fmt::format("point000_trial00000_{}.csv", f)));
   FileSink sink(dir / "out", t, true, false);
-  const TrialCosts rows[] = {{0, 0, {1.0, 2.0, 3.0}}};
+  const TrialCosts rows[] = {{0, 0, {1.0, 2.0, 3.0}, {}}};
   sink.trials(rows);
   sink.commit();
   CHECK(read_text(dir / "out" / "trials.csv") == trials_csv_header(t) + "0,A,10,1,0,1,2,3,1,-1\n");

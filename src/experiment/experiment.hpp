@@ -19,6 +19,10 @@ namespace uampc {
 struct SimulationSettings {
   int steps = 400;   // T: control steps of one run; a trajectory holds r(0..T)
   double tau = 0.1;  // seconds per step
+  // A run is flagged unreachable when its position error stays above unreachable_error
+  // (m) for more than unreachable_steps consecutive steps.
+  double unreachable_error = 0.10;
+  int unreachable_steps = 20;
 };
 
 // The `controller:` section: what every controller of the experiment shares. Q and R

@@ -7,7 +7,8 @@
 namespace uampc {
 
 PointStats::PointStats(std::size_t controllers, std::size_t baseline_index)
-    : baseline(baseline_index), cost(controllers), cost_q(controllers) {
+    : baseline(baseline_index), cost(controllers), cost_q(controllers), limited(controllers),
+      unreachable(controllers, 0) {
   for (std::size_t i = 0; i < controllers; ++i)
     if (i != baseline) others.push_back(i);
   diff.resize(others.size());
@@ -15,10 +16,14 @@ PointStats::PointStats(std::size_t controllers, std::size_t baseline_index)
   wins.assign(others.size(), 0);
 }
 
-void PointStats::add(std::span<const double> costs) {
+void PointStats::add(std::span<const double> costs, std::span<const TrialOutcome> outcomes) {
   for (std::size_t i = 0; i < cost.size(); ++i) {
     cost[i].add(costs[i]);
     cost_q[i].add(costs[i]);
+  }
+  for (std::size_t i = 0; i < outcomes.size(); ++i) {
+    limited[i].add(outcomes[i].limited_steps);
+    unreachable[i] += outcomes[i].unreachable;
   }
   const double b = costs[baseline];
   for (std::size_t j = 0; j < others.size(); ++j) {
@@ -37,6 +42,8 @@ void PointStats::merge(const PointStats& o) {
   for (std::size_t i = 0; i < cost.size(); ++i) {
     cost[i].merge(o.cost[i]);
     cost_q[i].merge(o.cost_q[i]);
+    limited[i].merge(o.limited[i]);
+    unreachable[i] += o.unreachable[i];
   }
   for (std::size_t j = 0; j < others.size(); ++j) {
     diff[j].merge(o.diff[j]);
@@ -49,6 +56,12 @@ double PointStats::win_fraction(std::size_t other) const {
   const auto n = trials();
   return n == 0 ? std::numeric_limits<double>::quiet_NaN()
                 : static_cast<double>(wins[other]) / static_cast<double>(n);
+}
+
+double PointStats::unreachable_fraction(std::size_t controller) const {
+  const auto n = trials();
+  return n == 0 ? std::numeric_limits<double>::quiet_NaN()
+                : static_cast<double>(unreachable[controller]) / static_cast<double>(n);
 }
 
 namespace {

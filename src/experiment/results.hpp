@@ -29,13 +29,17 @@ struct PointStats {
   std::vector<RunningStats> diff;       // per other controller: baseline - controller
   std::vector<QuantileSketch> diff_q;   // per other controller
   std::vector<std::int64_t> wins;       // per other controller: trials with controller < baseline
+  std::vector<RunningStats> limited;    // per controller: steps in which a plant limit acted
+  std::vector<std::int64_t> unreachable;  // per controller: trials flagged unreachable
 
   PointStats() = default;
   PointStats(std::size_t controllers, std::size_t baseline_index);
-  void add(std::span<const double> costs);  // one trial, one cost per controller
+  // One trial: a cost per controller, and (when given) each controller's run outcome.
+  void add(std::span<const double> costs, std::span<const TrialOutcome> outcomes = {});
   void merge(const PointStats& other);      // other's trials after this one's
   std::int64_t trials() const { return cost.empty() ? 0 : cost.front().n; }
   double win_fraction(std::size_t other) const;  // NaN without trials
+  double unreachable_fraction(std::size_t controller) const;  // NaN without trials
 };
 
 struct TableRow {
@@ -56,11 +60,12 @@ Table make_table(const Experiment& e);
 // Q as the scalar when it is a multiple of the identity, else its diagonal or full matrix.
 std::string format_weight(const Mat6& Q);
 
-// One trial's costs, one per controller in file order.
+// One trial's costs, one per controller in file order, and what each run did.
 struct TrialCosts {
   int point = 0;
   int trial = 0;
   std::vector<double> cost;
+  std::vector<TrialOutcome> outcome;  // empty, or one per controller
 };
 
 // One controller's per-step trace of one trial.

@@ -55,6 +55,9 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     p.loop.steps = rs.simulation.steps;
     p.loop.tau = rs.simulation.tau;
     p.loop.score = rs.controller.weights;
+    p.loop.enforce_limits = rs.robot.enforce_limits;
+    p.loop.unreachable_error = rs.simulation.unreachable_error;
+    p.loop.unreachable_steps = rs.simulation.unreachable_steps;
     p.context.weights = rs.controller.weights;
     p.context.horizon = rs.controller.horizon;
     p.context.tau = rs.simulation.tau;
@@ -84,10 +87,11 @@ TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Con
   TrialCosts r;
   r.point = p.point->index;
   r.trial = trial;
-  r.cost.reserve(controllers.size());
+  r.cost.resize(controllers.size());
+  r.outcome.resize(controllers.size());
   for (std::size_t i = 0; i < controllers.size(); ++i) {
-    r.cost.push_back(simulate(p.robot, rs.initial, p.nominal, human, p.loop, *controllers[i],
-                              traces ? &(*traces)[i] : nullptr));
+    r.cost[i] = simulate(p.robot, rs.initial, p.nominal, human, p.loop, *controllers[i],
+                         traces ? &(*traces)[i] : nullptr, &r.outcome[i]);
   }
   return r;
 }
@@ -115,7 +119,7 @@ JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
   for (int trial = job.first_trial; trial < job.first_trial + job.trials; ++trial) {
     const HumanPath human = human_for_trial(e, p, trial);
     TrialCosts r = run_trial(p, controllers, trial, human, traces ? &steps : nullptr);
-    out.stats.add(r.cost);
+    out.stats.add(r.cost, r.outcome);
     if (traces) {
       views.clear();
       for (std::size_t i = 0; i < controllers.size(); ++i) views.push_back({&controllers[i]->name(), &steps[i]});

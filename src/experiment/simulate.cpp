@@ -1,5 +1,6 @@
 #include "experiment/simulate.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "error.hpp"
@@ -18,7 +19,7 @@ Vec6 held_reference(const Trajectory& nominal, const Vec3& h, int t) {
 
 double simulate(const Robot& robot, const RobotState& initial, const Trajectory& nominal,
                 const HumanPath& human, const LoopSettings& loop, Controller& controller,
-                std::vector<StepRecord>* trace) {
+                std::vector<StepRecord>* trace, TrialOutcome* outcome) {
   const int T = loop.steps;
   if (static_cast<int>(human.h.size()) < T + 1) {
     throw run_error("the human path holds {} offsets, the run needs {}", human.h.size(), T + 1);
@@ -39,29 +40,55 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
   robot.pose_and_jacobian(x, s, jac);
   Vec6 e = pose_difference(s, held_reference(nominal, human.h[0], 0));  // e(0)
   double total = 0.0;
+  TrialOutcome o;
+  double position_sq = 0.0, orientation_sq = 0.0;
+  int far_run = 0;  // consecutive steps with the position error above the threshold
 
   for (int t = 0; t < T; ++t) {
     // 1. observe s(t), h(t) and e(t); 2. plan.
     const auto ti = static_cast<std::size_t>(t);
     const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e};
     controller.plan(obs, plan);
-    const Vec9 u = plan.first();
+    Vec9 u = plan.first();
 
-    // 3. plant: zero-order hold, exact integration, exact FK.
-    x = robot.step(x, u, loop.tau);
+    // 3. plant: zero-order hold, exact integration (within the limits when enforced), exact FK.
+    if (loop.enforce_limits) {
+      Vec9 applied;
+      x = robot.step_within_limits(x, u, loop.tau, applied);
+      o.limited_steps += applied != u;
+      u = applied;
+    } else {
+      x = robot.step(x, u, loop.tau);
+    }
     robot.pose_and_jacobian(x, s, jac);
 
     // 4. the human has moved to h(t+1); 5. score e(t+1), which the next step observes.
     const Vec6 ref_next = held_reference(nominal, human.h[ti + 1], t + 1);
     e = pose_difference(s, ref_next);
-    const double stage = e.dot(Q * e) + u.dot(R * u);
+    const double tracking = e.dot(Q * e), effort = u.dot(R * u);
+    const double stage = tracking + effort;
     total += stage;
+    o.tracking += tracking;
+    o.effort += effort;
+    const double position = e.head<3>().squaredNorm();
+    o.max_position_error = std::max(o.max_position_error, position);
+    position_sq += position;
+    orientation_sq += e.tail<3>().squaredNorm();
+    far_run = position > loop.unreachable_error * loop.unreachable_error ? far_run + 1 : 0;
+    o.unreachable = o.unreachable || far_run > loop.unreachable_steps;
     if (trace) {
       trace->push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total});
     }
   }
   if (!std::isfinite(total)) {
     throw run_error("controller '{}' diverged: the total cost is not finite", controller.name());
+  }
+  if (outcome) {
+    o.cost = total;
+    o.max_position_error = std::sqrt(o.max_position_error);
+    o.rms_position_error = std::sqrt(position_sq / T);
+    o.rms_orientation_error = std::sqrt(orientation_sq / T);
+    *outcome = o;
   }
   return total;
 }

@@ -29,12 +29,31 @@ struct LoopSettings {
   int steps = 400;   // T
   double tau = 0.1;  // s
   Weights score;     // Q, R of the realised cost C_total
+  bool enforce_limits = false;     // robot.limits: the plant clips inputs and stops joints
+  double unreachable_error = 0.10; // m: a position error above this ...
+  int unreachable_steps = 20;      // ... for more consecutive steps than this flags the run
 };
 
-// Runs T steps and returns C_total = sum_{t=1..T} e(t)'Q e(t) + u(t-1)'R u(t-1).
-// `human.h` must hold T+1 offsets. When `trace` is given it receives T records.
+// What one closed-loop run did, besides its total cost.
+struct TrialOutcome {
+  double cost = 0.0;                   // C_total = tracking + effort
+  double tracking = 0.0;               // sum_{t=1..T} e(t)' Q e(t)
+  double effort = 0.0;                 // sum_{t=1..T} u(t-1)' R u(t-1), u as executed
+  double max_position_error = 0.0;     // m, max_t |e_xyz(t)|
+  double rms_position_error = 0.0;     // m
+  double rms_orientation_error = 0.0;  // rad, RMS of |e_rpy(t)|
+  int limited_steps = 0;               // steps in which some limit acted on the input
+  // The held reference out of reach: the position error stayed above
+  // LoopSettings::unreachable_error for more than unreachable_steps consecutive steps.
+  bool unreachable = false;
+};
+
+// Runs T steps and returns C_total = sum_{t=1..T} e(t)'Q e(t) + u(t-1)'R u(t-1), where
+// u is the input the plant executed (the controller's, clipped when limits are enforced).
+// `human.h` must hold T+1 offsets. When `trace` is given it receives T records; when
+// `outcome` is given it receives the run's breakdown.
 double simulate(const Robot& robot, const RobotState& initial, const Trajectory& nominal,
                 const HumanPath& human, const LoopSettings& loop, Controller& controller,
-                std::vector<StepRecord>* trace = nullptr);
+                std::vector<StepRecord>* trace = nullptr, TrialOutcome* outcome = nullptr);
 
 }  // namespace uampc

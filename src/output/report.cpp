@@ -51,6 +51,10 @@ std::string format_table_csv(const Table& t) {
   for (const auto& c : t.controllers)
     for (const char* q : kQuantileNames) header.push_back(fmt::format("{}_{}", c, q));
   for (std::size_t j = 0; j < m; ++j) header.push_back(diff_column(t, j) + "_median");
+  for (const auto& c : t.controllers) {
+    header.push_back(c + "_limited_steps");
+    header.push_back(c + "_unreachable_fraction");
+  }
 
   std::string out = join(header) + "\n";
   for (const auto& row : t.rows) {
@@ -75,6 +79,10 @@ std::string format_table_csv(const Table& t) {
     for (std::size_t i = 0; i < n; ++i)
       for (double p : kQuantiles) cells.push_back(format_cell(s.cost_q[i].quantile(p)));
     for (std::size_t j = 0; j < m; ++j) cells.push_back(format_cell(s.diff_q[j].quantile(0.5)));
+    for (std::size_t i = 0; i < n; ++i) {
+      cells.push_back(format_cell(s.limited[i].mean));
+      cells.push_back(format_cell(s.unreachable_fraction(i)));
+    }
     out += join(cells) + "\n";
   }
   return out;
@@ -86,6 +94,10 @@ std::string trials_csv_header(const Table& t) {
   header.emplace_back("trial");
   for (const auto& c : t.controllers) header.push_back(c);
   for (std::size_t j = 0; j < compared(t).size(); ++j) header.push_back(diff_column(t, j));
+  for (const auto& c : t.controllers)
+    for (const char* f : {"tracking", "effort", "max_position_error", "rms_position_error", "rms_orientation_error",
+                          "limited_steps", "unreachable"})
+      header.push_back(fmt::format("{}_{}", c, f));
   return join(header) + "\n";
 }
 
@@ -97,6 +109,12 @@ std::string format_trial_row(const Table& t, const TrialCosts& r) {
   for (double c : r.cost) cells.push_back(format_double(c));
   const double b = r.cost[t.baseline];
   for (std::size_t i : compared(t)) cells.push_back(format_double(b - r.cost[i]));
+  for (const TrialOutcome& o : r.outcome) {
+    for (double v : {o.tracking, o.effort, o.max_position_error, o.rms_position_error, o.rms_orientation_error})
+      cells.push_back(format_double(v));
+    cells.push_back(fmt::format("{}", o.limited_steps));
+    cells.push_back(o.unreachable ? "1" : "0");
+  }
   return join(cells) + "\n";
 }
 

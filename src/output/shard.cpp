@@ -131,7 +131,8 @@ std::string format_shard(const ShardResult& s) {
     for (std::size_t i = 0; i < b.stats.cost.size(); ++i) {
       out += "cost";
       put_stats(out, b.stats.cost[i]);
-      fmt::format_to(std::back_inserter(out), " {}\n", b.stats.cost_q[i].serialize());
+      put_stats(out, b.stats.limited[i]);
+      fmt::format_to(std::back_inserter(out), " {} {}\n", b.stats.unreachable[i], b.stats.cost_q[i].serialize());
     }
     for (std::size_t j = 0; j < b.stats.diff.size(); ++j) {
       out += "diff";
@@ -191,6 +192,8 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
     for (std::size_t c = 0; c < b.stats.cost.size(); ++c) {
       auto in = r.expect("cost");
       read_stats(in, r, b.stats.cost[c]);
+      read_stats(in, r, b.stats.limited[c]);
+      if (!(in >> b.stats.unreachable[c])) r.fail("missing unreachable count");
       b.stats.cost_q[c] = sketch(in);
     }
     for (std::size_t j = 0; j < b.stats.diff.size(); ++j) {

@@ -37,6 +37,9 @@ struct RobotSpec {
   std::vector<LockedJoint> locked = {{"torso_lift_joint", 0.0}};
   BaseModel base_model = BaseModel::differential_drive;
   double track_width = 0.37476;  // W, metres between the wheels
+  // robot.limits: the plant respects the limits below (enforce) or integrates any input
+  // (ignore, the paper's idealised robot).
+  bool enforce_limits = false;
   // Wheel surface speed limit, m/s (the Fetch base controller's 1.0 m/s; its wheels'
   // 17.4 rad/s at 0.0605 m give 1.05). It bounds the turn rate too.
   double max_wheel_speed = 1.0;

@@ -22,7 +22,7 @@ header=$(head -n 1 "$TMP/three/table.csv")
 for col in wrong_ci95_hi diff_wrong_sd bhu_win_fraction wrong_win_fraction wrong_median wrong_q05 diff_bhu_median diff_wrong_median; do
   [[ ",$header," == *",$col,"* ]] || fail "table lacks column $col"
 done
-[ "$(head -n 1 "$TMP/three/trials.csv")" = "point,trajectory,Q,q,trial,bhu,nbhu,wrong,diff_bhu,diff_wrong" ] ||
+[[ "$(head -n 1 "$TMP/three/trials.csv")" == point,trajectory,Q,q,trial,bhu,nbhu,wrong,diff_bhu,diff_wrong,bhu_tracking,* ]] ||
   fail "trials header: $(head -n 1 "$TMP/three/trials.csv")"
 [ "$(wc -l <"$TMP/three/trials.csv")" -eq 261 ] || fail "trials.csv should hold 2 x 130 rows"
 grep -q "controllers: \[bhu, nbhu, wrong\]" "$TMP/three/manifest.yaml" || fail "manifest lacks the controllers"

@@ -39,7 +39,7 @@ head -n 52 "$SRC/data/trajectories/A.csv" >"$TMP/A50.csv"
   --set "trajectories={A: $TMP/A50.csv}" --out "$TMP/mc" --quiet >/dev/null
 [ "$(wc -l <"$TMP/mc/trials.csv")" -eq 71 ] || fail "trials.csv should have 70 rows"
 [ "$(sed -n 2p "$TMP/mc/table.csv" | cut -d, -f4)" = 70 ] || fail "trials column"
-mean=$(awk -F, 'NR>1 { s += $(NF-2) } END { printf "%.6f", s / (NR-1) }' "$TMP/mc/trials.csv")
+mean=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "bhu") c = i; next } { s += $c } END { printf "%.6f", s / (NR-1) }' "$TMP/mc/trials.csv")
 table_mean=$(awk -F, 'NR==2 { printf "%.6f", $5 }' "$TMP/mc/table.csv")
 [ "$mean" = "$table_mean" ] || fail "mean of trials.csv ($mean) != table bhu ($table_mean)"
 "$UAMPC" run "$cfg" --trials 70 --set output.trials=true --set simulation.steps=50 \
