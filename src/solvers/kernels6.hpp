@@ -1,0 +1,144 @@
+// The 6x6 kernels of the ua-DARE's fast form, shared by every solver that works on the
+// push-through identity (model.md, "A cheaper, equivalent form"): the LQ factor of
+// C = B L^-T, square-root-free LDL' solves with W >= I, a Cholesky factor, a triangular
+// inverse and the congruence A' S A. Fixed sizes, no allocation, written out because
+// Eigen's general decompositions cost several times the arithmetic at this size.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include "types.hpp"
+
+namespace uampc::kernels6 {
+
+using Mat86 = Eigen::Matrix<double, 8, 6>;  // 6 columns padded to 8 rows (whole SSE2 packets)
+using Mat89 = Eigen::Matrix<double, 8, 9>;
+
+// Tr(Sigma D' P D): D = [I3; 0] picks the position block of P.
+inline double trace_sigma(const Mat3& sigma, const Mat6& P) {
+  return sigma.cwiseProduct(P.topLeftCorner<3, 3>()).sum();
+}
+
+// C = [F 0] H' with F 6x6 lower triangular and H orthogonal (Householder reflections
+// applied to C from the right, an LQ factorisation), so C C' = F F' = G and C' = E F' with
+// E the first six columns of H (orthonormal). Unlike a Cholesky factor of C C' this exists,
+// with no tolerance, when B (and so C) is rank deficient. The columns carry two rows of
+// zero padding so that every column operation is whole SSE2 packets.
+inline void gram_factor(const Mat69& C, Mat6& F, Mat96& E) {
+  Mat89 A;
+  A.topRows<6>() = C;
+  A.bottomRows<2>().setZero();
+  std::array<Vec9, 6> v;
+  std::array<double, 6> beta{};
+  for (int i = 0; i < 6; ++i) {
+    double sq = 0.0;
+    for (int j = i; j < 9; ++j) sq += A(i, j) * A(i, j);
+    if (sq == 0.0) continue;  // row already zero right of the diagonal: no reflection
+    const double sigma = std::sqrt(sq);
+    const double x0 = A(i, i);
+    const double alpha = x0 >= 0.0 ? -sigma : sigma;
+    const auto I = static_cast<std::size_t>(i);
+    beta[I] = 1.0 / (sigma * (sigma + std::abs(x0)));  // 2 / ||v||^2
+    Vec9& vi = v[I];
+    vi.head(i).setZero();
+    vi.tail(9 - i) = A.row(i).tail(9 - i).transpose();
+    vi(i) = x0 - alpha;
+    // Rows above i are zero in columns i.., so reflecting every row leaves them alone.
+    Vec8 s = Vec8::Zero();
+    for (int j = i; j < 9; ++j) s += vi(j) * A.col(j);
+    s *= beta[I];
+    for (int j = i; j < 9; ++j) A.col(j) -= vi(j) * s;
+    A(i, i) = alpha;
+    for (int j = i + 1; j < 9; ++j) A(i, j) = 0.0;
+  }
+  F = A.topLeftCorner<6, 6>();
+  // E = H_0 H_1 .. H_5 [I; 0]
+  E.setZero();
+  E.topRows<6>().setIdentity();
+  for (int i = 5; i >= 0; --i) {
+    const auto I = static_cast<std::size_t>(i);
+    if (beta[I] == 0.0) continue;
+    Eigen::Matrix<double, 1, 6> t;
+    t.noalias() = v[I].transpose().lazyProduct(E);
+    E.noalias() -= (beta[I] * v[I]).lazyProduct(t);
+  }
+}
+
+// W = L D L' (L unit lower triangular; W: 6x6 SPD, destroyed) and X <- X L^-T; dinv gets
+// D^-1. Right-looking, so that the factorisation and the solve are column operations, and
+// free of square roots, so that the serial chain per pivot is one division. W >= I keeps
+// every pivot >= 1. Written out because Eigen's general LLT and triangular solve cost
+// several times the arithmetic at this size.
+inline void ldlt_solve6(Mat6& W, Mat86& X, Vec6& dinv) {
+  for (int j = 0; j < 6; ++j) {
+    const double inv = 1.0 / W(j, j);
+    dinv(j) = inv;
+    for (int c = j + 1; c < 6; ++c) {
+      const double l = W(c, j) * inv;  // L(c, j)
+      W.col(c) -= l * W.col(j);        // only the lower part is read
+      X.col(c) -= l * X.col(j);
+    }
+  }
+}
+
+// a <- W^-1 a from the factors ldlt_solve6 left in W (d_j L(c, j) below the diagonal)
+// and dinv.
+inline void ldlt_apply6(const Mat6& W, const Vec6& dinv, Vec6& a) {
+  for (int j = 0; j < 6; ++j) {
+    const double aj = a(j) * dinv(j);
+    for (int c = j + 1; c < 6; ++c) a(c) -= W(c, j) * aj;
+  }
+  a.array() *= dinv.array();
+  for (int j = 4; j >= 0; --j) {
+    double t = a(j);
+    for (int c = j + 1; c < 6; ++c) t -= W(c, j) * dinv(j) * a(c);
+    a(j) = t;
+  }
+}
+
+// G = L L' in place (lower triangle of G; the upper part is not read), right-looking
+// like ldlt_solve6. False when a pivot is not positive (G singular or indefinite).
+inline bool cholesky6(Mat6& G) {
+  for (int j = 0; j < 6; ++j) {
+    const double piv = G(j, j);
+    if (!(piv > 0.0)) return false;
+    const double r = std::sqrt(piv);
+    const double inv = 1.0 / r;
+    G.col(j) *= inv;  // rows above j are overwritten below by setting them to zero
+    for (int c = j + 1; c < 6; ++c) G.col(c) -= G(c, j) * G.col(j);
+  }
+  G.triangularView<Eigen::StrictlyUpper>().setZero();
+  return true;
+}
+
+// Finv = F^-1 for F lower triangular with a nonzero diagonal (rows, forward substitution).
+inline void lower_inverse6(const Mat6& F, Mat6& Finv) {
+  Finv.setZero();
+  for (int i = 0; i < 6; ++i) {
+    // row i of Finv: (e_i' - sum_{m<i} F(i, m) Finv.row(m)) / F(i, i)
+    Eigen::Matrix<double, 1, 6> r = Eigen::Matrix<double, 1, 6>::Unit(i);
+    for (int m = 0; m < i; ++m) r -= F(i, m) * Finv.row(m);
+    Finv.row(i) = r / F(i, i);
+  }
+}
+
+// A' S A for A lower triangular and S symmetric, exactly symmetric. Column j of S A needs
+// columns j.. of S; entry (i, j) of A'(S A), i >= j, needs rows i.. of S A.
+inline void congruence_lower(const Mat6& A, const Mat6& S, Mat6& out) {
+  Mat6 SA;
+  for (int j = 0; j < 6; ++j) {
+    Vec6 t = A(j, j) * S.col(j);
+    for (int m = j + 1; m < 6; ++m) t += A(m, j) * S.col(m);
+    SA.col(j) = t;
+  }
+  const Mat6 At = A.transpose();
+  for (int j = 0; j < 6; ++j) {
+    Vec6 t = SA(j, j) * At.col(j);
+    for (int m = j + 1; m < 6; ++m) t += SA(m, j) * At.col(m);
+    out.col(j) = t;
+  }
+  out.triangularView<Eigen::StrictlyUpper>() = out.transpose();
+}
+
+}  // namespace uampc::kernels6
