@@ -25,6 +25,30 @@ class Error : public std::runtime_error {
   Kind kind_;
 };
 
+// An input a kernel (the solver, the robot loader) rejects. `subject` is the kernel's own
+// name of that input ("Q", "R", "mu", "Sigma", "root", "tip", "locked", "chain",
+// "track_width"), never a config key; `problem` is what is wrong with it, worded to follow
+// the subject's name ("must be symmetric positive definite, but ..."); what() is the whole
+// message as the kernel says it. A caller that knows which setting holds the input maps the
+// subject to it and words the message from `problem`, without reading the text.
+class InputError : public Error {
+ public:
+  InputError(std::string subject, std::string problem, const std::string& message)
+      : Error(Kind::usage, message), subject_(std::move(subject)), problem_(std::move(problem)) {}
+  // The usual form: "<subject> <problem>", after `context: ` when a context is given.
+  static InputError about(std::string subject, std::string problem, const std::string& context = {}) {
+    std::string message = (context.empty() ? "" : context + ": ") + subject + " " + problem;
+    return InputError(std::move(subject), std::move(problem), message);
+  }
+
+  const std::string& subject() const { return subject_; }
+  const std::string& problem() const { return problem_; }
+
+ private:
+  std::string subject_;
+  std::string problem_;
+};
+
 // Shorthands: usage_error("{}: robot.tip '{}' is not a link of the URDF", file, tip)
 template <typename... Args>
 Error usage_error(fmt::format_string<Args...> f, Args&&... args) {

@@ -625,16 +625,16 @@ TEST_CASE("bad robot descriptions give one-line usage errors naming file and pro
   }
   SECTION("unknown root") {
     spec.root = "bse_link";
-    expect(load_error(spec), file + ": robot.root 'bse_link' is not a link of the URDF (did you mean 'base_link'?)");
+    expect(load_error(spec), file + ": root 'bse_link' is not a link of the URDF (did you mean 'base_link'?)");
   }
   SECTION("unknown tip") {
     spec.tip = "hand";
-    expect(load_error(spec), file + ": robot.tip 'hand' is not a link of the URDF");
+    expect(load_error(spec), file + ": tip 'hand' is not a link of the URDF");
   }
   SECTION("tip not below root") {
     spec.root = "wrist_roll_link";
     spec.tip = "elbow_flex_link";
-    expect(load_error(spec), "robot.tip 'elbow_flex_link' is not below robot.root 'wrist_roll_link'");
+    expect(load_error(spec), "tip 'elbow_flex_link' is not below the root 'wrist_roll_link'");
   }
   SECTION("locked joint that does not exist") {
     spec.locked = {{"torso_joint", 0.0}};
@@ -790,8 +790,8 @@ TEST_CASE("uampc kinematics rejects bad input with one line and exit status 2", 
   const std::vector<Case> cases = {
       {"--robot /nonexistent/robot.urdf " + zeros, "/nonexistent/robot.urdf: robot URDF file does not exist"},
       {"--robot '" + bad.string() + "' " + zeros, bad.string() + ": malformed URDF"},
-      {"--root nowhere " + zeros, "robot.root 'nowhere' is not a link of the URDF"},
-      {"--tip grippr_link " + zeros, "robot.tip 'grippr_link' is not a link of the URDF (did you mean 'gripper_link'?)"},
+      {"--root nowhere " + zeros, ": root 'nowhere' is not a link of the URDF"},
+      {"--tip grippr_link " + zeros, ": tip 'grippr_link' is not a link of the URDF (did you mean 'gripper_link'?)"},
       {"--lock torso_lift_joint=0 --lock bogus_joint=1 " + zeros, "locked joint 'bogus_joint' is not a joint of the URDF"},
       {"--lock none " + zeros, "has 8 actuated joints"},
       {"--joints 0,0,0", "--joints needs 8 comma-separated values (psi,q1,...,q7), got 3"},

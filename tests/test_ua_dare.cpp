@@ -837,47 +837,47 @@ TEST_CASE("validation names what is wrong", "[ua_dare][validation]") {
     Weights w;
     w.Q(0, 1) = 0.5;
     CHECK_THAT(usage_message([&] { validate_weights(w); }),
-               Equals("controller.Q must be symmetric positive semidefinite, but row 2, column 1 "
+               Equals("Q must be symmetric positive semidefinite, but row 2, column 1 "
                       "is 0 while row 1, column 2 is 0.5"));
     w = Weights{};
     w.Q(2, 2) = -0.25;
     CHECK_THAT(usage_message([&] { validate_weights(w); }),
-               Equals("controller.Q must be symmetric positive semidefinite, but its smallest "
+               Equals("Q must be symmetric positive semidefinite, but its smallest "
                       "eigenvalue is -0.25 (largest 1)"));
     w.Q = 1e4 * Mat6::Identity();
     w.Q(0, 1) = w.Q(1, 0) = 2e4;  // symmetric, indefinite
     CHECK_THAT(usage_message([&] { UaDareSolver s(w); }),
-               Contains("controller.Q must be symmetric positive semidefinite, but its smallest "
+               Contains("Q must be symmetric positive semidefinite, but its smallest "
                         "eigenvalue is -10000"));
     w = Weights{};
     w.Q(2, 3) = nan;
-    CHECK_THAT(usage_message([&] { validate_weights(w, "mpc"); }),
-               Equals("mpc.Q has a non-finite entry at row 3, column 4 (nan); every entry must be "
+    CHECK_THAT(usage_message([&] { validate_weights(w); }),
+               Equals("Q has a non-finite entry at row 3, column 4 (nan); every entry must be "
                       "a finite number"));
   }
   SECTION("R") {
     Weights w;
     w.R(4, 4) = -1.0;
     CHECK_THAT(usage_message([&] { validate_weights(w); }),
-               Equals("controller.R must be symmetric positive definite, but its smallest "
+               Equals("R must be symmetric positive definite, but its smallest "
                       "eigenvalue is -1 (largest 1)"));
     w.R(4, 4) = 0.0;
     CHECK_THAT(usage_message([&] { UaDareSolver s(w); }),
-               Contains("controller.R must be symmetric positive definite"));
+               Contains("R must be symmetric positive definite"));
     w = Weights{};
     w.R(8, 0) = 0.1;
     CHECK_THAT(usage_message([&] { validate_weights(w); }),
-               Equals("controller.R must be symmetric positive definite, but row 9, column 1 is "
+               Equals("R must be symmetric positive definite, but row 9, column 1 is "
                       "0.1 while row 1, column 9 is 0"));
     w = Weights{};
     w.R(0, 0) = 1e-13;
     CHECK_THAT(usage_message([&] { validate_weights(w); }),
-               Contains("controller.R must be symmetric positive definite and usable in double "
+               Contains("R must be symmetric positive definite and usable in double "
                         "precision, but its condition number 1e+13 exceeds 1e+12"));
     w = Weights{};
     w.R(1, 1) = inf;
     CHECK_THAT(usage_message([&] { validate_weights(w); }),
-               Equals("controller.R has a non-finite entry at row 2, column 2 (inf); every entry "
+               Equals("R has a non-finite entry at row 2, column 2 (inf); every entry "
                       "must be a finite number"));
   }
   SECTION("Sigma and mu") {
@@ -885,23 +885,43 @@ TEST_CASE("validation names what is wrong", "[ua_dare][validation]") {
     b.sigma = Mat3::Identity();
     b.sigma(0, 2) = 0.1;
     CHECK_THAT(usage_message([&] { validate_belief(b); }),
-               Equals("human.Sigma must be symmetric positive semidefinite, but row 3, column 1 "
+               Equals("Sigma must be symmetric positive semidefinite, but row 3, column 1 "
                       "is 0 while row 1, column 3 is 0.1"));
     b.sigma = Mat3::Identity();
     b.sigma(0, 1) = b.sigma(1, 0) = 2.0;
     CHECK_THAT(usage_message([&] { validate_belief(b); }),
-               Equals("human.Sigma must be symmetric positive semidefinite, but its smallest "
+               Equals("Sigma must be symmetric positive semidefinite, but its smallest "
                       "eigenvalue is -1 (largest 3)"));
     b = HumanBelief{};
     b.mu(1) = nan;
-    CHECK_THAT(usage_message([&] { validate_belief(b, "bhu"); }),
-               Equals("bhu.mu has a non-finite entry at row 2 (nan); every entry must be a finite "
+    CHECK_THAT(usage_message([&] { validate_belief(b); }),
+               Equals("mu has a non-finite entry at row 2 (nan); every entry must be a finite "
                       "number"));
     b = HumanBelief{};
     b.sigma(2, 2) = -inf;
     CHECK_THAT(usage_message([&] { validate_belief(b); }),
-               Equals("human.Sigma has a non-finite entry at row 3, column 3 (-inf); every entry "
+               Equals("Sigma has a non-finite entry at row 3, column 3 (-inf); every entry "
                       "must be a finite number"));
+  }
+  SECTION("the error names the input in a field of its own") {
+    Weights w;
+    w.R(4, 4) = -1.0;
+    try {
+      validate_weights(w);
+      FAIL("no error");
+    } catch (const InputError& e) {
+      CHECK(e.subject() == "R");
+      CHECK(e.problem() == "must be symmetric positive definite, but its smallest eigenvalue is -1 (largest 1)");
+      CHECK(e.kind() == Error::Kind::usage);
+    }
+    HumanBelief b;
+    b.sigma(0, 0) = -1.0;
+    try {
+      validate_belief(b);
+      FAIL("no error");
+    } catch (const InputError& e) {
+      CHECK(e.subject() == "Sigma");
+    }
   }
   SECTION("horizon") {
     Horizon h;

@@ -160,20 +160,20 @@ Robot Robot::load(const RobotSpec& spec) {
   }
 
   if (!(spec.track_width > 0.0) || !std::isfinite(spec.track_width)) {
-    throw usage_error("{}: robot.track_width must be a finite number > 0 (metres), got {}", file,
-                      spec.track_width);
+    throw InputError::about("track_width", fmt::format("must be a finite number > 0 (metres), got {}", spec.track_width),
+                            file);
   }
 
   std::vector<std::string> link_names, joint_names;
   for (const auto& [name, link] : model->links_) link_names.push_back(name);
   for (const auto& [name, joint] : model->joints_) joint_names.push_back(name);
   if (!model->getLink(spec.root)) {
-    throw usage_error("{}: robot.root '{}' is not a link of the URDF{}", file, spec.root,
-                      suggestion(spec.root, link_names));
+    throw InputError::about(
+        "root", fmt::format("'{}' is not a link of the URDF{}", spec.root, suggestion(spec.root, link_names)), file);
   }
   if (!model->getLink(spec.tip)) {
-    throw usage_error("{}: robot.tip '{}' is not a link of the URDF{}", file, spec.tip,
-                      suggestion(spec.tip, link_names));
+    throw InputError::about(
+        "tip", fmt::format("'{}' is not a link of the URDF{}", spec.tip, suggestion(spec.tip, link_names)), file);
   }
 
   // The chain, walked up from the tip and then reversed into root -> tip order.
@@ -181,8 +181,8 @@ Robot Robot::load(const RobotSpec& spec) {
   for (auto link = model->getLink(spec.tip); link->name != spec.root;) {
     const auto joint = link->parent_joint;
     if (!joint) {
-      throw usage_error("{}: robot.tip '{}' is not below robot.root '{}' in the URDF tree", file,
-                        spec.tip, spec.root);
+      throw InputError::about(
+          "tip", fmt::format("'{}' is not below the root '{}' in the URDF tree", spec.tip, spec.root), file);
     }
     chain.push_back(joint);
     link = model->getLink(joint->parent_link_name);
@@ -194,32 +194,39 @@ Robot Robot::load(const RobotSpec& spec) {
     const LockedJoint& l = spec.locked[i];
     const auto joint = model->getJoint(l.name);
     if (!joint) {
-      throw usage_error("{}: locked joint '{}' is not a joint of the URDF{}", file, l.name,
-                        suggestion(l.name, joint_names));
+      throw InputError::about(
+          "locked", fmt::format("joint '{}' is not a joint of the URDF{}", l.name, suggestion(l.name, joint_names)),
+          file);
     }
     if (std::none_of(chain.begin(), chain.end(), [&](const auto& j) { return j->name == l.name; })) {
-      throw usage_error("{}: locked joint '{}' is not on the chain {} -> {}", file, l.name, spec.root,
-                        spec.tip);
+      throw InputError::about(
+          "locked", fmt::format("joint '{}' is not on the chain {} -> {}", l.name, spec.root, spec.tip), file);
     }
     for (std::size_t k = 0; k < i; ++k) {
       if (spec.locked[k].name == l.name) {
-        throw usage_error("{}: joint '{}' is locked twice", file, l.name);
+        const auto problem = fmt::format("joint '{}' is locked twice", l.name);
+        throw InputError("locked", problem, fmt::format("{}: {}", file, problem));
       }
     }
     if (!std::isfinite(l.value)) {
-      throw usage_error("{}: locked joint '{}' needs a finite value, got {}", file, l.name, l.value);
+      throw InputError::about("locked", fmt::format("joint '{}' needs a finite value, got {}", l.name, l.value),
+                              file);
     }
     const int type = joint->type;
     if (type != urdf::Joint::REVOLUTE && type != urdf::Joint::CONTINUOUS &&
         type != urdf::Joint::PRISMATIC) {
-      throw usage_error("{}: locked joint '{}' is {}: only revolute, continuous and prismatic joints "
-                        "can be locked",
-                        file, l.name, joint_type_name(type));
+      throw InputError::about("locked",
+                              fmt::format("joint '{}' is {}: only revolute, continuous and prismatic joints "
+                                          "can be locked",
+                                          l.name, joint_type_name(type)),
+                              file);
     }
     if (type != urdf::Joint::CONTINUOUS && joint->limits &&
         (l.value < joint->limits->lower || l.value > joint->limits->upper)) {
-      throw usage_error("{}: locked joint '{}' value {} is outside its limits [{}, {}]", file, l.name,
-                        l.value, joint->limits->lower, joint->limits->upper);
+      throw InputError::about("locked",
+                              fmt::format("joint '{}' value {} is outside its limits [{}, {}]", l.name, l.value,
+                                          joint->limits->lower, joint->limits->upper),
+                              file);
     }
   }
   auto locked_value = [&](const std::string& name) -> const LockedJoint* {
@@ -242,11 +249,11 @@ Robot Robot::load(const RobotSpec& spec) {
     actuated.push_back(j->name);
   }
   if (actuated.size() != static_cast<std::size_t>(kArm)) {
-    throw usage_error("{}: the chain {} -> {} has {} actuated joints ({}); exactly {} are needed "
-                      "(lock the others with robot.locked)",
-                      file, spec.root, spec.tip, actuated.size(),
-                      actuated.empty() ? std::string("none") : fmt::format("{}", fmt::join(actuated, ", ")),
-                      kArm);
+    const auto problem =
+        fmt::format("{} -> {} has {} actuated joints ({}); exactly {} are needed", spec.root, spec.tip,
+                    actuated.size(),
+                    actuated.empty() ? std::string("none") : fmt::format("{}", fmt::join(actuated, ", ")), kArm);
+    throw InputError("chain", problem, fmt::format("{}: the chain {} (lock the others)", file, problem));
   }
 
   Robot robot;

@@ -39,12 +39,14 @@ void require_finite(const Eigen::MatrixBase<Derived>& m, std::string_view name) 
     for (Eigen::Index i = 0; i < m.rows(); ++i) {
       if (std::isfinite(m(i, j))) continue;
       if (m.cols() == 1) {
-        throw usage_error("{} has a non-finite entry at row {} ({}); every entry must be a finite number",
-                          name, i + 1, m(i, j));
+        throw InputError::about(
+            std::string(name),
+            fmt::format("has a non-finite entry at row {} ({}); every entry must be a finite number", i + 1, m(i, j)));
       }
-      throw usage_error(
-          "{} has a non-finite entry at row {}, column {} ({}); every entry must be a finite number",
-          name, i + 1, j + 1, m(i, j));
+      throw InputError::about(
+          std::string(name),
+          fmt::format("has a non-finite entry at row {}, column {} ({}); every entry must be a finite number",
+                      i + 1, j + 1, m(i, j)));
     }
   }
 }
@@ -55,9 +57,10 @@ void require_symmetric(const Mat& m, std::string_view name, std::string_view kin
   for (Eigen::Index j = 0; j < m.cols(); ++j) {
     for (Eigen::Index i = j + 1; i < m.rows(); ++i) {
       if (std::abs(m(i, j) - m(j, i)) > kSymmetryTolerance * scale) {
-        throw usage_error(
-            "{} must be symmetric {}, but row {}, column {} is {:.6g} while row {}, column {} is {:.6g}",
-            name, kind, i + 1, j + 1, m(i, j), j + 1, i + 1, m(j, i));
+        throw InputError::about(
+            std::string(name),
+            fmt::format("must be symmetric {}, but row {}, column {} is {:.6g} while row {}, column {} is {:.6g}",
+                        kind, i + 1, j + 1, m(i, j), j + 1, i + 1, m(j, i)));
       }
     }
   }
@@ -75,10 +78,10 @@ void require_psd(const Mat& m, std::string_view name) {
   require_symmetric(m, name, "positive semidefinite");
   const auto [lo, hi] = eigen_range(m);
   if (lo < -kDefinitenessTolerance * std::max(std::abs(hi), 1e-300)) {
-    throw usage_error(
-        "{} must be symmetric positive semidefinite, but its smallest eigenvalue is {:.6g} "
-        "(largest {:.6g})",
-        name, lo, hi);
+    throw InputError::about(std::string(name),
+                            fmt::format("must be symmetric positive semidefinite, but its smallest eigenvalue is "
+                                        "{:.6g} (largest {:.6g})",
+                                        lo, hi));
   }
 }
 
@@ -86,15 +89,16 @@ void require_pd(const Mat9& m, std::string_view name) {
   require_symmetric(m, name, "positive definite");
   const auto [lo, hi] = eigen_range(m);
   if (!(lo > 0.0)) {
-    throw usage_error(
-        "{} must be symmetric positive definite, but its smallest eigenvalue is {:.6g} (largest {:.6g})",
-        name, lo, hi);
+    throw InputError::about(
+        std::string(name),
+        fmt::format("must be symmetric positive definite, but its smallest eigenvalue is {:.6g} (largest {:.6g})",
+                    lo, hi));
   }
   if (hi > kMaxConditionR * lo) {
-    throw usage_error(
-        "{} must be symmetric positive definite and usable in double precision, but its condition "
-        "number {:.3g} exceeds {:.0e}",
-        name, hi / lo, kMaxConditionR);
+    throw InputError::about(std::string(name),
+                            fmt::format("must be symmetric positive definite and usable in double precision, but "
+                                        "its condition number {:.3g} exceeds {:.0e}",
+                                        hi / lo, kMaxConditionR));
   }
 }
 
@@ -257,21 +261,17 @@ double plan_cost(const Vec6& e0, const Plan& out) {
 
 }  // namespace
 
-void validate_weights(const Weights& w, std::string_view where) {
-  const std::string q = fmt::format("{}.Q", where);
-  const std::string r = fmt::format("{}.R", where);
-  require_finite(w.Q, q);
-  require_finite(w.R, r);
-  require_psd(w.Q, q);
-  require_pd(w.R, r);
+void validate_weights(const Weights& w) {
+  require_finite(w.Q, "Q");
+  require_finite(w.R, "R");
+  require_psd(w.Q, "Q");
+  require_pd(w.R, "R");
 }
 
-void validate_belief(const HumanBelief& b, std::string_view where) {
-  const std::string mu = fmt::format("{}.mu", where);
-  const std::string sigma = fmt::format("{}.Sigma", where);
-  require_finite(b.mu, mu);
-  require_finite(b.sigma, sigma);
-  require_psd(b.sigma, sigma);
+void validate_belief(const HumanBelief& b) {
+  require_finite(b.mu, "mu");
+  require_finite(b.sigma, "Sigma");
+  require_psd(b.sigma, "Sigma");
 }
 
 void validate_horizon(const Horizon& h, std::string_view where) {

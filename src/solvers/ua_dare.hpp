@@ -22,12 +22,14 @@ struct RiccatiTrace {
   std::array<Vec6, kMaxHorizon + 1> e{};  // mean error trajectory e(0..H) under u*
 };
 
-// Each throws a usage Error with a specific message; `where` names the setting in the
-// message (e.g. "controller" gives "controller.Q must be ...").
+// Each throws an InputError (error.hpp) whose subject is the offending input, "Q" or "R",
+// "mu" or "Sigma", with a message such as "Q must be symmetric positive semidefinite, ...";
+// the caller maps the subject to its own name for the input.
 // Q not symmetric PSD, R not symmetric PD, non-finite entries.
-void validate_weights(const Weights& w, std::string_view where = "controller");
+void validate_weights(const Weights& w);
 // Sigma not symmetric PSD, non-finite mu or Sigma.
-void validate_belief(const HumanBelief& b, std::string_view where = "human");
+void validate_belief(const HumanBelief& b);
+// Throws a usage Error; `where` names the horizon in the message ("horizon.B has ...").
 // H < 1 or H > kMaxHorizon, non-finite B, ref(0..H) or e0.
 void validate_horizon(const Horizon& h, std::string_view where = "horizon");
 

@@ -29,5 +29,5 @@ expect_error() {  # expected message fragment, then the arguments
 expect_error "robot URDF file does not exist" --robot "$src/data/absent.urdf" --joints 0,0,0,0,0,0,0,0
 expect_error "needs 8 comma-separated values" --joints 0,0
 expect_error "is nan; values must be finite" --joints 0,0,0,0,nan,0,0,0
-expect_error "robot.tip 'nowhere' is not a link" --tip nowhere --joints 0,0,0,0,0,0,0,0
+expect_error "tip 'nowhere' is not a link" --tip nowhere --joints 0,0,0,0,0,0,0,0
 exit $fail
