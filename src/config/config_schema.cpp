@@ -32,6 +32,9 @@ const std::vector<KeyInfo> kKeys = {
     {"controller.horizon", K::value, true, false},
     {"controller.Q", K::value, true, false},
     {"controller.R", K::value, true, false},
+    // controllers.<name>.kind and .<parameter>: the kind's table (controllers/registry.hpp).
+    {"controllers", K::names, false, false},
+    {"baseline", K::value, false, false},
     {"human", K::section, false, false},
     {"human.process", K::value, true, false},
     {"human.mu", K::value, true, false},
@@ -62,7 +65,7 @@ const Alias kAliases[] = {
     {"std", "human.stddev"},
 };
 
-const char* kNamedParents[] = {"robot.locked", "robot.initial.joints", "trajectories"};
+const char* kNamedParents[] = {"robot.locked", "robot.initial.joints", "trajectories", "controllers"};
 
 std::vector<std::string> children_of(std::string_view parent) {
   std::vector<std::string> out;
@@ -125,10 +128,17 @@ std::optional<std::string_view> named_entry_parent(std::string_view path) {
   return std::nullopt;
 }
 
+std::optional<std::string_view> controller_parameter(std::string_view path) {
+  const auto parts = split_path(path);
+  if (parts.size() != 3 || parts[0] != "controllers" || parts[1].empty() || parts[2].empty()) return std::nullopt;
+  return leaf_of(path);
+}
+
 bool is_sweepable(std::string_view path) {
   if (const auto* k = find_key(path)) return k->sweepable;
+  if (const auto p = controller_parameter(path)) return *p != "kind";
   const auto parent = named_entry_parent(path);
-  return parent && *parent != "trajectories";
+  return parent && *parent != "trajectories" && *parent != "controllers";
 }
 
 bool is_settable(std::string_view path) {
@@ -136,6 +146,7 @@ bool is_settable(std::string_view path) {
     if (part.empty()) return false;
   }
   if (find_key(path) || named_entry_parent(path)) return true;
+  if (path.substr(0, 12) == "controllers.") return true;  // checked against the kind when read
   if (path.substr(0, 6) == "sweep.") return is_sweepable(path.substr(6));
   return false;
 }
@@ -219,7 +230,8 @@ std::string unknown_path_hint(std::string_view path, bool sweep_axis) {
   for (const auto& a : kAliases) {
     if (a.word == leaf_of(path)) return fmt::format("; did you mean '{}'?", a.key);
   }
-  return sweep_axis ? " (a sweep axis is a key of robot, simulation, controller or human, or trajectory)"
+  return sweep_axis ? " (a sweep axis is a key of robot, simulation, controller or human, trajectory, or a "
+                      "parameter of a controller, controllers.NAME.KEY)"
                     : " (see docs/config.md for the keys)";
 }
 

@@ -1,5 +1,5 @@
 // The keys an experiment file may hold, and the "did you mean" search over them.
-// Private to config.cpp; kept apart so the key list is one table a reader can scan.
+// Private to src/config; kept apart so the key list is one table a reader can scan.
 #pragma once
 
 #include <optional>
@@ -31,8 +31,11 @@ std::string_view leaf_of(std::string_view path);
 std::vector<std::string> split_path(std::string_view path);
 
 // Key paths with a user-chosen last part: robot.locked.<joint>, robot.initial.joints.<joint>,
-// trajectories.<name>. Returns the fixed prefix when `path` is one of them.
+// trajectories.<name>, controllers.<name> (whose keys the controllers section checks). Returns the fixed prefix when `path` is one of them.
 std::optional<std::string_view> named_entry_parent(std::string_view path);
+
+// "controllers.<name>.<key>": the key, else nullopt.
+std::optional<std::string_view> controller_parameter(std::string_view path);
 
 // May `path` be a sweep axis? (A sweepable key from the table or a named joint entry.)
 bool is_sweepable(std::string_view path);

@@ -1,0 +1,121 @@
+// robot: the URDF, the arm chain, the base model and the initial state.
+#include "config/sections/sections.hpp"
+
+#include <array>
+
+namespace uampc::config {
+
+namespace {
+
+const Robot& load_robot(const Reader& r, Caches& c, const RobotSpec& spec) {
+  std::string key = fmt::format("{}\n{}\n{}\n{}\n{}", spec.urdf.string(), spec.root, spec.tip,
+                                to_string(spec.base_model), spec.track_width);
+  for (const auto& l : spec.locked) key += fmt::format("\n{}={}", l.name, l.value);
+  if (auto it = c.robots.find(key); it != c.robots.end()) return it->second;
+  try {
+    return c.robots.emplace(key, Robot::load(spec)).first->second;
+  } catch (const InputError& ex) {
+    // The input the loader rejected, as the key that holds it; pointed at when the file gives it.
+    const std::string setting = "robot." + ex.subject();
+    const char* fallback = r.given("robot.urdf") ? "robot.urdf" : "robot";
+    const std::string at = r.given(setting) ? setting : fallback;
+    const std::string file = spec.urdf.string();
+    if (ex.subject() == "chain")  // the fix is to lock joints
+      throw usage_error("{}: robot: {}: the chain {} (lock the others with robot.locked)",
+                        r.where(r.given("robot.locked") ? "robot.locked" : fallback), file, ex.problem());
+    if (ex.subject() == "locked") throw usage_error("{}: robot: {}", r.where(at), ex.what());
+    throw usage_error("{}: robot: {}: {} {}", r.where(at), file, setting, ex.problem());
+  } catch (const Error& ex) {
+    throw usage_error("{}: robot: {}", r.where(r.given("robot.urdf") ? "robot.urdf" : "robot"), ex.what());
+  }
+}
+
+}  // namespace
+
+void read_robot(const Reader& r, Caches& c, RunSettings& s) {
+  RobotSpec& spec = s.robot;
+  const auto urdf = r.path_at("robot.urdf");
+  spec.urdf = urdf ? *urdf : fs::path(UAMPC_DATA_DIR "/fetch.urdf").lexically_normal();
+  r.require_file("robot.urdf", r.get("robot.urdf"), "robot.urdf", spec.urdf);
+  spec.root = r.text_at("robot.root", spec.root);
+  spec.tip = r.text_at("robot.tip", spec.tip);
+  if (r.get("robot.locked").IsDefined()) {
+    spec.locked.clear();
+    for (const auto& e : r.entries_at("robot.locked", "joint name -> position (m or rad)")) {
+      const auto shown = "robot.locked." + e.name;
+      spec.locked.push_back({e.name, r.real(shown, e.value, shown, "a joint position (m or rad)")});
+    }
+  }
+  spec.base_model = parse_base_model(r.choice_at("robot.base_model", to_string(spec.base_model),
+                                                 {"differential_drive", "unicycle", "heading_only"}));
+  spec.track_width = r.real_at("robot.track_width", spec.track_width, "a number > 0 (metres between the wheels)",
+                               [](double v) { return v > 0; });
+
+  const Robot& robot = load_robot(r, c, spec);
+  RobotState& x = s.initial;
+  x = default_initial_state();
+  x.theta(0) = r.real_at("robot.initial.heading", x.theta(0), "a number (rad)", [](double) { return true; });
+  x.base = r.vector_at<2>("robot.initial.base", x.base, "x_b, y_b in metres");
+
+  const auto joints = r.get("robot.initial.joints");
+  std::array<YAML::Node, kArm> written;  // per joint, where its value was given
+  if (joints.IsDefined() && joints.IsMap()) {
+    for (const auto& e : r.entries_at("robot.initial.joints", "joint name -> position (rad)")) {
+      const auto shown = "robot.initial.joints." + e.name;
+      const int j = robot.joint_index(e.name);
+      if (j < 0) {
+        std::vector<std::string> names;
+        std::string list;
+        for (const auto& info : robot.joints()) {
+          names.push_back(info.name);
+          list += (list.empty() ? "" : ", ") + info.name;
+        }
+        const auto near = config::nearest(e.name, names);
+        r.fail(shown, e.key, "'{}' is not a joint of the chain {} -> {}{} (joints: {})", e.name, spec.root,
+               spec.tip, near ? fmt::format("; did you mean '{}'?", *near) : "", list);
+      }
+      x.theta(1 + j) = r.real(shown, e.value, shown, "a joint position (rad)");
+      written[static_cast<std::size_t>(j)] = e.value;
+    }
+  } else if (joints.IsDefined()) {
+    if (!joints.IsSequence() || joints.size() != kArm)
+      r.fail("robot.initial.joints", joints,
+             "robot.initial.joints must be a list of {} joint positions (rad) or a map joint name -> "
+             "position, got {}",
+             kArm, value_text(joints));
+    for (int j = 0; j < kArm; ++j) {
+      x.theta(1 + j) = r.real("robot.initial.joints", joints[j], fmt::format("robot.initial.joints[{}]", j),
+                              "a joint position (rad)");
+      written[static_cast<std::size_t>(j)] = joints[j];
+    }
+  }
+  for (int j = 0; j < kArm; ++j) {
+    const auto& info = robot.joints()[static_cast<std::size_t>(j)];
+    const double q = x.theta(1 + j);
+    if (info.continuous || (q >= info.lower && q <= info.upper)) continue;
+    const auto& node = written[static_cast<std::size_t>(j)];
+    r.fail("robot.initial.joints", node.IsDefined() ? node : joints,
+           "robot.initial.joints: {} = {} is outside the joint's limits [{}, {}]{}", info.name, real_text(q),
+           real_text(info.lower), real_text(info.upper), node.IsDefined() ? "" : " (the default position)");
+  }
+}
+
+void dump_robot(Dump& d, const Experiment& e) {
+  const RunSettings& s = e.grid.front().settings;
+  d.head(0, "robot");
+  d.line(2, "robot.urdf", yaml_string(s.robot.urdf.string()));
+  d.line(2, "robot.root", yaml_string(s.robot.root));
+  d.line(2, "robot.tip", yaml_string(s.robot.tip));
+  std::string locked = "{";
+  for (const auto& l : s.robot.locked)
+    locked += fmt::format("{}{}: {}", locked.size() > 1 ? ", " : "", yaml_string(l.name), real_text(l.value));
+  d.line(2, "robot.locked", locked + "}");
+  d.line(2, "robot.base_model", to_string(s.robot.base_model));
+  d.line(2, "robot.track_width", real_text(s.robot.track_width));
+  d.head(2, "robot.initial");
+  d.line(4, "robot.initial.heading", real_text(s.initial.theta(0)));
+  d.line(4, "robot.initial.base", list_text(s.initial.base));
+  d.line(4, "robot.initial.joints", list_text(s.initial.theta.tail<kArm>()));
+}
+
+}  // namespace uampc::config

@@ -1,0 +1,78 @@
+// One reader and one dumper per section of an experiment file, side by side in
+// sections/<section>.cpp; the table in sections/table.cpp lists them in the order they are
+// read and dumped. The keys themselves, and whether they may be swept, are in
+// config_schema.cpp.
+#pragma once
+
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "config/expand.hpp"
+#include "config/yaml_reader.hpp"
+#include "experiment/experiment.hpp"
+#include "robot/robot.hpp"
+
+namespace uampc::config {
+
+// What reading a grid point may keep for the next: loaded robots, rows of files.
+struct Caches {
+  std::map<std::string, Robot> robots;
+  std::map<std::string, int> trajectory_steps;
+  std::map<std::string, std::size_t> replay_rows;
+};
+
+// The resolved experiment as YAML, key by key: every key with its value, marked
+// `# default` (not given), `# swept` (an axis; grid point 0 shown) or `# --set`.
+class Dump {
+ public:
+  Dump(const Reader& r, const std::vector<Axis>& swept) : reader(r), axes(swept) {}
+
+  std::string mark(const std::string& key) const;
+  void line(int indent, const std::string& key, const std::string& value);
+  void head(int indent, const std::string& key);
+
+  const Reader& reader;             // the tree of grid point 0
+  const std::vector<Axis>& axes;
+  std::string out;
+};
+
+struct Section {
+  std::string_view name;
+  // Reads the section's settings of one grid point (null: nothing per point).
+  void (*read_run)(const Reader&, Caches&, RunSettings&);
+  // Reads what the section says about the whole experiment, after every grid point is read
+  // (e.grid is complete; r is the tree of grid point 0). Null: nothing.
+  void (*read_experiment)(const Reader&, Experiment&);
+  void (*dump)(Dump&, const Experiment&);
+};
+
+// Every section, in reading and dump order: a section may use what the ones before it read.
+const std::vector<Section>& sections();
+
+// The defaults the command line may modify before they are read (see TreeDefault).
+std::vector<TreeDefault> tree_defaults();
+
+// Per section (sections/<name>.cpp).
+void read_robot(const Reader& r, Caches& c, RunSettings& s);
+void dump_robot(Dump& d, const Experiment& e);
+void read_simulation(const Reader& r, Caches& c, RunSettings& s);
+void dump_simulation(Dump& d, const Experiment& e);
+void read_controller(const Reader& r, Caches& c, RunSettings& s);
+void dump_controller(Dump& d, const Experiment& e);
+void read_controllers(const Reader& r, Caches& c, RunSettings& s);
+void read_baseline(const Reader& r, Experiment& e);
+void dump_controllers(Dump& d, const Experiment& e);
+std::vector<TreeDefault> controllers_defaults();
+void read_human(const Reader& r, Caches& c, RunSettings& s);
+void dump_human(Dump& d, const Experiment& e);
+void read_trajectories(const Reader& r, Caches& c, RunSettings& s);
+void dump_trajectories(Dump& d, const Experiment& e);
+void read_runs(const Reader& r, Experiment& e);
+void dump_runs(Dump& d, const Experiment& e);
+void dump_sweep(Dump& d, const Experiment& e);
+void read_output(const Reader& r, Experiment& e);
+void dump_output(Dump& d, const Experiment& e);
+
+}  // namespace uampc::config
