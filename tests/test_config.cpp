@@ -569,6 +569,21 @@ TEST_CASE("files, trajectories, joints and replays are checked", "[config][error
     CHECK_THAT(msg, StartsWith(at(text, "{foo_joint") + "robot: "));
     CHECK_THAT(msg, Contains("foo_joint"));
   }
+  SECTION("the robot loader's complaint points at the key it is about") {
+    const std::string urdf = fs::path(UAMPC_SOURCE_DIR "/data/fetch.urdf").lexically_normal().string();
+    const std::string root = base + "trajectory: A\nrobot: {root: bse_link}\n";
+    CHECK(error_of(f.config(root)) == at(root, "bse_link") + "robot: " + urdf +
+                                          ": robot.root 'bse_link' is not a link of the URDF (did you mean 'base_link'?)");
+    const std::string tip = base + "trajectory: A\nrobot: {tip: hand}\n";
+    CHECK(error_of(f.config(tip)) == at(tip, "hand") + "robot: " + urdf + ": robot.tip 'hand' is not a link of the URDF");
+    const std::string chain = base + "trajectory: A\nrobot: {locked: {}}\n";
+    CHECK_THAT(error_of(f.config(chain)),
+               StartsWith(at(chain, "{}") + "robot: " + urdf + ": the chain base_link -> gripper_link has 8 actuated joints"));
+    CHECK_THAT(error_of(f.config(chain)), EndsWith("(lock the others with robot.locked)"));
+    const std::string twice = base + "trajectory: A\nrobot: {locked: {torso_lift_joint: 0.5}}\n";
+    CHECK_THAT(error_of(f.config(twice)),
+               StartsWith(at(twice, "{torso") + "robot: " + urdf + ": locked joint 'torso_lift_joint' value 0.5 is outside"));
+  }
   SECTION("a replay of the wrong length, and a missing one") {
     write_replay(f.dir / "h.csv", Fixture::T + 5);
     const std::string text = base + "trajectory: A\nhuman: {replay: h.csv}\n";
@@ -680,4 +695,264 @@ TEST_CASE("the shipped example config validates", "[config]") {
     for (const auto& a : e.axes) n *= a.values.size();
     return n;
   }());
+}
+
+// ---------------------------------------------------------------------------------------
+// controllers and baseline
+
+namespace {
+
+const BeliefSpec& belief_of(const ControllerSpec& c) { return c.get<BeliefSpec>("belief"); }
+const std::string& preview_of(const ControllerSpec& c) { return c.get<std::string>("preview"); }
+
+}  // namespace
+
+TEST_CASE("without a controllers section the default pair is BHU and N-BHU with baseline nbhu", "[config][controllers]") {
+  Fixture f;
+  const auto e = load_experiment(f.config(f.base() + "trajectory: A\n"));
+  REQUIRE(e.controller_names == std::vector<std::string>{"bhu", "nbhu"});
+  CHECK(e.baseline == 1);
+  const auto& cs = e.grid.at(0).settings.controllers;
+  REQUIRE(cs.size() == 2);
+  CHECK(cs[0].name == "bhu");
+  CHECK(cs[0].kind == "ua_dare");
+  CHECK(belief_of(cs[0]).source == BeliefSpec::Source::model);
+  CHECK(preview_of(cs[0]) == "nominal");
+  CHECK(cs[1].name == "nbhu");
+  CHECK(cs[1].kind == "ua_dare");
+  CHECK(belief_of(cs[1]).source == BeliefSpec::Source::none);
+  CHECK(preview_of(cs[1]) == "nominal");
+  CHECK_THAT(e.resolved, Contains("controllers:\n  bhu:\n    kind: ua_dare  # default\n    belief: model  # default\n"
+                                  "    preview: nominal  # default\n  nbhu:\n    kind: ua_dare  # default\n"
+                                  "    belief: none  # default\n    preview: nominal  # default\nbaseline: nbhu  # default\n"));
+  // The file may name the baseline of the default pair.
+  CHECK(load_experiment(f.config(f.base() + "trajectory: A\nbaseline: bhu\n")).baseline == 0);
+}
+
+TEST_CASE("an explicit controllers section is read in file order with its parameters", "[config][controllers]") {
+  Fixture f;
+  const std::string text = f.base() + R"(trajectory: A
+controllers:
+  given_sd: {kind: ua_dare, belief: {mu: [0.001, 0, -0.002], stddev: [0.01, 0.02, 0.03]}}
+  regulator: {kind: ua_dare, belief: none, preview: none}
+  given_cov: {kind: ua_dare, belief: {covariance: [[4e-4, 1e-4, 0], [1e-4, 4e-4, 0], [0, 0, 1e-4]]}}
+baseline: regulator
+)";
+  const auto e = load_experiment(f.config(text));
+  REQUIRE(e.controller_names == std::vector<std::string>{"given_sd", "regulator", "given_cov"});
+  CHECK(e.baseline == 1);
+  const auto& cs = e.grid.at(0).settings.controllers;
+  REQUIRE(cs.size() == 3);
+  const auto& a = belief_of(cs[0]);
+  CHECK(a.source == BeliefSpec::Source::given);
+  CHECK(a.given.mu == Vec3(0.001, 0, -0.002));
+  CHECK(a.given.sigma == Vec3(0.01 * 0.01, 0.02 * 0.02, 0.03 * 0.03).asDiagonal().toDenseMatrix());
+  CHECK(preview_of(cs[0]) == "nominal");
+  CHECK(belief_of(cs[1]).source == BeliefSpec::Source::none);
+  CHECK(preview_of(cs[1]) == "none");
+  const auto& c = belief_of(cs[2]);
+  CHECK(c.source == BeliefSpec::Source::given);
+  CHECK(c.given.mu == Vec3::Zero());
+  CHECK(c.given.sigma(0, 1) == 1e-4);
+  // Parameters come in the order of the kind's table, whatever the file's order.
+  REQUIRE(cs[1].params.size() == 2);
+  CHECK(cs[1].params[0].first == "belief");
+  CHECK(cs[1].params[1].first == "preview");
+
+  // One controller needs no baseline.
+  const auto one = load_experiment(f.config(f.base() + "trajectory: A\ncontrollers: {solo: {kind: ua_dare}}\n"));
+  CHECK(one.controller_names == std::vector<std::string>{"solo"});
+  CHECK(one.baseline == 0);
+  CHECK_THAT(one.resolved, Contains("  solo:\n    kind: ua_dare\n    belief: model  # default\n"));
+  CHECK_THAT(one.resolved, Contains("baseline: solo  # default\n"));
+}
+
+TEST_CASE("controllers errors name the place, the key and what is accepted", "[config][controllers][errors]") {
+  Fixture f;
+  const std::string base = f.base();
+  const auto check = [&](const std::string& yaml, const std::string& needle, const std::string& message) {
+    const std::string text = f.base() + "trajectory: A\n" + yaml;
+    INFO(yaml);
+    CHECK(error_of(f.config(text)) == f.file() + ":" + pos(text, needle, f.base().size()) + ": " + message);
+  };
+  check("controllers: {x-y: {kind: ua_dare}}\n", "x-y",
+        "controller name 'x-y' is not accepted: a name is a letter followed by letters, digits or _ "
+        "([A-Za-z][A-Za-z0-9_]*), as it becomes a CSV column and part of file names");
+  check("controllers: {2nd: {kind: ua_dare}}\n", "2nd", "controller name '2nd' is not accepted: a name is a letter "
+        "followed by letters, digits or _ ([A-Za-z][A-Za-z0-9_]*), as it becomes a CSV column and part of file names");
+  check("controllers: {a: {belief: none}}\n", "a:", "controllers.a.kind is required: the kind of controller (kinds: ua_dare)");
+  check("controllers: {a: {kind: ua_dar}}\n", "ua_dar}",
+        "unknown controller kind 'ua_dar'; did you mean 'ua_dare'? (kinds: ua_dare)");
+  check("controllers: {a: {kind: ua_dare, previw: none}}\n", "previw",
+        "unknown key 'controllers.a.previw'; did you mean 'controllers.a.preview'? (keys of a ua_dare controller: "
+        "kind, belief, preview)");
+  check("controllers: {a: {kind: ua_dare, Kind: ua_dare}}\n", "Kind",
+        "unknown key 'controllers.a.Kind'; did you mean 'controllers.a.kind'? (keys of a ua_dare controller: "
+        "kind, belief, preview)");
+  check("controllers: {a: {kind: ua_dare, preview: nomnal}}\n", "nomnal",
+        "controllers.a.preview must be one of nominal | none, got nomnal; did you mean 'nominal'?");
+  check("controllers: {a: {kind: ua_dare, belief: mdel}}\n", "mdel",
+        "controllers.a.belief must be model, none, {mu: [3 numbers], stddev: [3 numbers >= 0]} or {mu: [3 numbers], "
+        "covariance: a 3x3 list of lists} (mu defaults to zero), got mdel; did you mean 'model'?");
+  check("controllers: {a: {kind: ua_dare, belief: {stdev: [1, 1, 1]}}}\n", "stdev",
+        "unknown key 'controllers.a.belief.stdev'; did you mean 'controllers.a.belief.stddev'? (keys of a belief: mu, "
+        "stddev, covariance)");
+  check("controllers: {a: {kind: ua_dare, belief: {stddev: [1, 1, 1], covariance: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}}\n",
+        "[[", "give either controllers.a.belief.stddev or controllers.a.belief.covariance, not both");
+  check("controllers: {a: {kind: ua_dare, belief: {stddev: [1, -1, 1]}}}\n", "-1",
+        "controllers.a.belief.stddev[1] must be a number >= 0, got -1");
+  check("controllers: {a: {kind: ua_dare, belief: {mu: [0, 0], stddev: [1, 1, 1]}}}\n", "[0, 0]",
+        "controllers.a.belief.mu must be a list of 3 numbers (metres per step), got [0, 0]");
+  const std::string bad_cov = "controllers: {a: {kind: ua_dare, belief: {covariance: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]}}}\n";
+  check(bad_cov, "[[",
+        "controllers.a.belief.covariance: Sigma must be symmetric positive semidefinite, but its smallest eigenvalue "
+        "is -1 (largest 3)");
+  check("controllers: {a: 3}\n", "3}", "controllers.a must be a map {kind: K, parameters of K} (kinds: ua_dare), got 3");
+  check("controllers: {}\n", "{}", "controllers must define at least one controller, name -> {kind: K, ...} (kinds: ua_dare)");
+  check("baseline: nbh\n", "nbh", "unknown controller 'nbh' in baseline; did you mean 'nbhu'? (controllers: bhu, nbhu)");
+  check("controllers: {a: {kind: ua_dare}, b: {kind: ua_dare}}\n", "{a:",
+        "baseline is required when several controllers are defined (a, b): name the one the others are compared with");
+  check("controllers: {a: {kind: ua_dare, preview: none, preview: none}}\n", "preview: none}",
+        "duplicate key 'controllers.a.preview' (first given at line " +
+            std::to_string(std::count(base.begin(), base.end(), '\n') + 2) + ")");
+}
+
+TEST_CASE("the command line modifies or replaces the default pair", "[config][controllers][set]") {
+  Fixture f;
+  const auto p = f.config(f.base() + "trajectory: A\n");
+  {
+    const auto e = load_experiment(p, {set("controllers.nbhu.preview=none")});
+    const auto& cs = e.grid.at(0).settings.controllers;
+    REQUIRE(cs.size() == 2);
+    CHECK(preview_of(cs[1]) == "none");
+    CHECK(belief_of(cs[1]).source == BeliefSpec::Source::none);
+    CHECK(preview_of(cs[0]) == "nominal");
+    CHECK(e.baseline == 1);
+    CHECK_THAT(e.resolved, Contains("  nbhu:\n    kind: ua_dare  # default\n    belief: none  # default\n"
+                                    "    preview: none  # --set\n"));
+  }
+  {
+    const auto e = load_experiment(p, {set("controllers.bhu.belief=none")});
+    CHECK(belief_of(e.grid.at(0).settings.controllers.at(0)).source == BeliefSpec::Source::none);
+  }
+  {
+    const auto e = load_experiment(
+        p, {set("controllers={a: {kind: ua_dare}, b: {kind: ua_dare, belief: none}}"), set("baseline=b")});
+    CHECK(e.controller_names == std::vector<std::string>{"a", "b"});
+    CHECK(e.baseline == 1);
+    CHECK_THAT(e.resolved, Contains("baseline: b  # --set\n"));
+  }
+  {
+    const auto e = load_experiment(p, {set("controllers={solo: {kind: ua_dare}}")});
+    CHECK(e.controller_names == std::vector<std::string>{"solo"});
+    CHECK(e.baseline == 0);
+  }
+  {
+    const auto e = load_experiment(p, {set("controllers.third.kind=ua_dare"), set("controllers.third.preview=none")});
+    CHECK(e.controller_names == std::vector<std::string>{"bhu", "nbhu", "third"});
+    CHECK(e.baseline == 1);
+  }
+  // Errors in the default entries are located at the --set argument that caused them.
+  CHECK(error_of(p, {set("controllers.nbhu.preview=x")}) ==
+        "--set controllers.nbhu.preview=x: controllers.nbhu.preview must be one of nominal | none, got x");
+  CHECK(error_of(p, {set("controllers.nbhu.previw=none")}) ==
+        "--set controllers.nbhu.previw=none: unknown key 'controllers.nbhu.previw'; did you mean "
+        "'controllers.nbhu.preview'? (keys of a ua_dare controller: kind, belief, preview)");
+  CHECK(error_of(p, {set("controllers.c.belief=none")}) ==
+        "--set controllers.c.belief=none: controllers.c.kind is required: the kind of controller (kinds: ua_dare)");
+  CHECK(error_of(p, {set("baseline=nbh")}) ==
+        "--set baseline=nbh: unknown controller 'nbh' in baseline; did you mean 'nbhu'? (controllers: bhu, nbhu)");
+  CHECK(error_of(p, {set("controllers={a: {kind: ua_dare}, b: {kind: ua_dare}}")}) ==
+        "--set controllers={a: {kind: ua_dare}, b: {kind: ua_dare}}: baseline is required when several controllers "
+        "are defined (a, b): name the one the others are compared with");
+}
+
+TEST_CASE("a parameter of a controller may be swept", "[config][controllers][sweep]") {
+  Fixture f;
+  const auto p = f.config(f.base() + "trajectory: A\nsweep: {controllers.nbhu.preview: [nominal, none]}\n");
+  const auto e = load_experiment(p);
+  REQUIRE(e.grid.size() == 2);
+  CHECK(preview_of(e.grid[0].settings.controllers.at(1)) == "nominal");
+  CHECK(preview_of(e.grid[1].settings.controllers.at(1)) == "none");
+  CHECK(preview_of(e.grid[1].settings.controllers.at(0)) == "nominal");
+  CHECK(e.grid[1].coordinates.at(0).key == "controllers.nbhu.preview");
+  CHECK(e.grid[1].coordinates.at(0).value == "none");
+  CHECK(e.controller_names == std::vector<std::string>{"bhu", "nbhu"});
+  CHECK_THAT(e.resolved, Contains("    preview: nominal  # swept\n"));
+
+  const auto s = load_experiment(f.config(f.base() + "trajectory: A\n"),
+                                 {set("sweep={controllers.bhu.belief: [model, {stddev: [0.01, 0.01, 0.01]}]}")});
+  REQUIRE(s.grid.size() == 2);
+  CHECK(belief_of(s.grid[0].settings.controllers.at(0)).source == BeliefSpec::Source::model);
+  CHECK(belief_of(s.grid[1].settings.controllers.at(0)).source == BeliefSpec::Source::given);
+  CHECK(belief_of(s.grid[1].settings.controllers.at(0)).given.sigma(2, 2) == 0.01 * 0.01);
+
+  const auto check = [&](const std::string& axis, const std::string& message) {
+    const std::string text = f.base() + "trajectory: A\nsweep:\n  " + axis + ": [x]\n";
+    INFO(axis);
+    CHECK(error_of(f.config(text)) == f.file() + ":" + pos(text, axis, f.base().size()) + ": " + message);
+  };
+  const std::string why = " cannot be swept: the controllers, their names, order and kinds are the same at every "
+                          "grid point (a parameter of one may be swept: controllers.NAME.KEY)";
+  check("controllers.nbhu.kind", "controllers.nbhu.kind" + why);
+  check("controllers.nbhu", "controllers.nbhu" + why);
+  check("controllers", "controllers" + why);
+  check("baseline", "baseline is not a setting of one run and cannot be swept");
+  // A swept value is checked against the kind's table at its place in the sweep.
+  const std::string text = f.base() + "trajectory: A\nsweep: {controllers.nbhu.preview: [nominal, nomnal]}\n";
+  CHECK(error_of(f.config(text)) == f.file() + ":" + pos(text, "nomnal") +
+                                        ": controllers.nbhu.preview must be one of nominal | none, got nomnal; did "
+                                        "you mean 'nominal'?");
+}
+
+TEST_CASE("a swept key's own value is checked like any other", "[config][sweep][errors]") {
+  Fixture f;
+  const std::string text = f.base() + "trajectory: A\ncontroller: {Q: abc}\nsweep: {controller.Q: [1, 2]}\n";
+  CHECK_THAT(error_of(f.config(text)),
+             StartsWith(f.file() + ":" + pos(text, "abc") + ": controller.Q must be a number (times the 6x6 identity)"));
+  const std::string text2 =
+      f.base() + "trajectory: A\ncontrollers: {a: {kind: ua_dare, preview: nomnal}}\nsweep: {controllers.a.preview: [none]}\n";
+  CHECK_THAT(error_of(f.config(text2)),
+             StartsWith(f.file() + ":" + pos(text2, "nomnal") + ": controllers.a.preview must be one of nominal | none"));
+  // A --set of the swept key replaces the file's value, as for any key.
+  CHECK(load_experiment(f.config(text), {set("controller.Q=3")}).grid.size() == 1);
+}
+
+TEST_CASE("the resolved dump with controllers loads back to the same experiment", "[config][controllers]") {
+  Fixture f;
+  const std::string text = f.base() + R"(trajectory: A
+controllers:
+  mine: {kind: ua_dare, belief: {mu: [0.001, 0.002, 0.003], stddev: [0.014, 0.025, 0.010]}}
+  plain: {kind: ua_dare, belief: none}
+  other: {kind: ua_dare, belief: {covariance: [[4e-4, 1e-4, 0], [1e-4, 4e-4, 0], [0, 0, 1e-4]]}}
+baseline: plain
+sweep: {controllers.other.preview: [none, nominal]}
+)";
+  const auto e = load_experiment(f.config(text), {set("controllers.plain.preview=none")});
+  const auto again_file = f.dir / "elsewhere/resolved.yaml";
+  write_file(again_file, describe_experiment(e));
+  const auto again = load_experiment(again_file);
+  CHECK(again.controller_names == e.controller_names);
+  CHECK(again.baseline == e.baseline);
+  REQUIRE(again.grid.size() == e.grid.size());
+  for (std::size_t i = 0; i < e.grid.size(); ++i) {
+    INFO("grid point " << i);
+    const auto& a = e.grid[i].settings.controllers;
+    const auto& b = again.grid[i].settings.controllers;
+    REQUIRE(a.size() == b.size());
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      INFO(a[k].name);
+      CHECK(a[k].name == b[k].name);
+      CHECK(a[k].kind == b[k].kind);
+      CHECK(preview_of(a[k]) == preview_of(b[k]));
+      CHECK(belief_of(a[k]).source == belief_of(b[k]).source);
+      CHECK(belief_of(a[k]).given.mu == belief_of(b[k]).given.mu);
+      CHECK(belief_of(a[k]).given.sigma == belief_of(b[k]).given.sigma);
+    }
+  }
+  CHECK(preview_of(e.grid[0].settings.controllers[1]) == "none");
+  CHECK(preview_of(e.grid[1].settings.controllers[2]) == "nominal");
+  CHECK_THAT(e.resolved, Contains("    preview: none  # --set\n"));
+  CHECK_THAT(e.resolved, Contains("    preview: none  # swept\n"));
+  CHECK_THAT(e.resolved, Contains("baseline: plain\n"));
 }

@@ -217,7 +217,8 @@ void read_baseline(const Reader& r, Experiment& e) {
       e.baseline = 0;
       return;
     }
-    r.fail("baseline", n,
+    // Pointed at the controllers: that is where the several were written.
+    r.fail("controllers", r.get("controllers"),
            "baseline is required when several controllers are defined ({}): name the one the others are "
            "compared with",
            list);
