@@ -670,7 +670,7 @@ TEST_CASE("bad robot descriptions give one-line usage errors naming file and pro
   }
   SECTION("track width") {
     spec.track_width = GENERATE(0.0, -0.3, std::numeric_limits<double>::quiet_NaN());
-    expect(load_error(spec), file + ": robot.track_width must be a finite number > 0");
+    expect(load_error(spec), file + ": track_width must be a finite number > 0");
   }
 }
 
@@ -802,7 +802,7 @@ TEST_CASE("uampc kinematics rejects bad input with one line and exit status 2", 
       {"--base 1,-inf " + zeros, "--base value 2 is -inf; values must be finite"},
       {"--base 1 " + zeros, "--base needs 2 comma-separated values (x,y), got 1"},
       {"--base-model tank " + zeros, "unknown base model 'tank'"},
-      {"--track-width 0 " + zeros, "robot.track_width must be a finite number > 0"},
+      {"--track-width 0 " + zeros, "track_width must be a finite number > 0"},
       {"--lock torso_lift_joint " + zeros, "--lock 'torso_lift_joint' must be NAME=VALUE"},
   };
   for (const auto& c : cases) {
