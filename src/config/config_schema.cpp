@@ -147,7 +147,11 @@ bool is_settable(std::string_view path) {
   }
   if (find_key(path) || named_entry_parent(path)) return true;
   if (path.substr(0, 12) == "controllers.") return true;  // checked against the kind when read
-  if (path.substr(0, 6) == "sweep.") return is_sweepable(path.substr(6));
+  if (path.substr(0, 6) == "sweep.") {
+    // Known keys that cannot be swept are let through to the axis check, which says why.
+    const auto axis = path.substr(6);
+    return is_sweepable(axis) || find_key(axis) || axis.substr(0, 12) == "controllers.";
+  }
   return false;
 }
 

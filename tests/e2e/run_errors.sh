@@ -24,6 +24,10 @@ bad "no_such_file.csv" --set "trajectories={A: $TMP/no_such_file.csv}"
 bad "elbow_flx_joint" --set 'robot.initial.joints={elbow_flx_joint: 0.1}'
 bad "controller.horizn" --set controller.horizn=3
 bad "did you mean 'controller.horizon'" --set controller.horizn=3
+bad "did you mean 'controllers.nbhu.preview'" --set controllers.nbhu.previw=none
+bad "unknown controller kind 'ua_dar'; did you mean 'ua_dare'?" --set controllers.extra.kind=ua_dar
+bad "baseline is required" --set 'controllers={a: {kind: ua_dare}, b: {kind: ua_dare, belief: none}}'
+bad "controllers.nbhu.kind cannot be swept" --set 'sweep.controllers.nbhu.kind=[ua_dare]'
 bad "trials" --trials -3
 bad "--trials must be an integer >= 1, got 0" --trials 0
 bad "shard" --shard 4/3
