@@ -57,9 +57,8 @@ Tree parse(const std::string& name, const std::string& text) {
 RunSettings read_run(const Reader& r, config::Caches& caches) {
   config::check_section(r, r.root(), "");
   RunSettings s;
-  for (const auto& section : config::sections()) {
-    if (section.read_run) section.read_run(r, caches, s);
-  }
+  s.initial = default_initial_state();
+  config::read_run_sections(r, caches, s);
   return s;
 }
 
@@ -106,11 +105,9 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
     if (index == 0) first.emplace(std::move(r));
     e.grid.push_back(std::move(gp));
   }
-  for (const auto& section : config::sections()) {
-    if (section.read_experiment) section.read_experiment(*first, e);
-  }
+  config::read_experiment_sections(*first, e);
   config::Dump dump(*first, expansion.axes());
-  for (const auto& section : config::sections()) section.dump(dump, e);
+  config::dump_sections(dump, e);
   e.resolved = std::move(dump.out);
   return e;
 }

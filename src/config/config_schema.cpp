@@ -2,8 +2,15 @@
 
 #include <algorithm>
 #include <cctype>
+#include <limits>
+#include <type_traits>
 
 #include <fmt/format.h>
+
+#include "config/yaml_reader.hpp"
+#include "experiment/experiment.hpp"
+#include "robot/robot.hpp"
+#include "world/human.hpp"
 
 namespace uampc::config {
 
@@ -11,47 +18,130 @@ namespace {
 
 using K = KeyKind;
 
+// Fields: `get` is a generic lambda returning a reference to the setting, so that one
+// lambda serves reading (non-const) and showing (const).
+template <typename Get>
+Field run_integer(long long lo, long long hi, std::string accepted, Get get) {
+  Field f;
+  f.read_run = [=](const Reader& r, std::string_view path, RunSettings& s) {
+    auto& v = get(s);
+    v = static_cast<std::remove_reference_t<decltype(v)>>(r.integer_at(path, v, lo, hi, accepted));
+  };
+  f.text_run = [=](const RunSettings& s) { return std::to_string(get(s)); };
+  return f;
+}
+
+template <typename Ok, typename Get>
+Field run_real(std::string accepted, Ok ok, Get get) {
+  Field f;
+  f.read_run = [=](const Reader& r, std::string_view path, RunSettings& s) {
+    get(s) = r.real_at(path, get(s), accepted, ok);
+  };
+  f.text_run = [=](const RunSettings& s) { return real_text(get(s)); };
+  return f;
+}
+
+template <typename Get>
+Field run_name(Get get) {
+  Field f;
+  f.read_run = [=](const Reader& r, std::string_view path, RunSettings& s) { get(s) = r.text_at(path, get(s)); };
+  f.text_run = [=](const RunSettings& s) { return yaml_string(get(s)); };
+  return f;
+}
+
+// An enum written as one of `choices`; parse and name convert.
+template <typename Get, typename Parse, typename Name>
+Field run_choice(std::vector<std::string> choices, Get get, Parse parse, Name name) {
+  Field f;
+  f.read_run = [=](const Reader& r, std::string_view path, RunSettings& s) {
+    get(s) = parse(r.choice_at(path, name(get(s)), choices));
+  };
+  f.text_run = [=](const RunSettings& s) { return std::string(name(get(s))); };
+  return f;
+}
+
+template <typename Get>
+Field experiment_integer(long long lo, long long hi, std::string accepted, Get get) {
+  Field f;
+  f.read_experiment = [=](const Reader& r, std::string_view path, Experiment& e) {
+    auto& v = get(e);
+    v = static_cast<std::remove_reference_t<decltype(v)>>(r.integer_at(path, v, lo, hi, accepted));
+  };
+  f.text_experiment = [=](const Experiment& e) { return std::to_string(get(e)); };
+  return f;
+}
+
+template <typename Get>
+Field experiment_boolean(Get get) {
+  Field f;
+  f.read_experiment = [=](const Reader& r, std::string_view path, Experiment& e) {
+    get(e) = r.boolean_at(path, get(e));
+  };
+  f.text_experiment = [=](const Experiment& e) { return get(e) ? "true" : "false"; };
+  return f;
+}
+
+const auto kAny = [](double) { return true; };
+const auto kPositive = [](double v) { return v > 0; };
+const auto kNonNegative = [](double v) { return v >= 0; };
+
 // Every key of an experiment file. Order is the order of docs/config.md and of the
-// resolved dump.
+// resolved dump. A key with a Field is read and dumped from this line alone.
 const std::vector<KeyInfo> kKeys = {
-    {"robot", K::section, false, false},
-    {"robot.urdf", K::value, true, true},
-    {"robot.root", K::value, true, false},
-    {"robot.tip", K::value, true, false},
-    {"robot.locked", K::names, false, false},
-    {"robot.base_model", K::value, true, false},
-    {"robot.track_width", K::value, true, false},
-    {"robot.initial", K::section, false, false},
-    {"robot.initial.heading", K::value, true, false},
-    {"robot.initial.base", K::value, true, false},
-    {"robot.initial.joints", K::value, true, false},  // a list of 7 or a map joint -> value
-    {"simulation", K::section, false, false},
-    {"simulation.steps", K::value, true, false},
-    {"simulation.tau", K::value, true, false},
-    {"controller", K::section, false, false},
-    {"controller.horizon", K::value, true, false},
-    {"controller.Q", K::value, true, false},
-    {"controller.R", K::value, true, false},
+    {"robot", K::section, false, false, {}},
+    {"robot.urdf", K::value, true, true, {}},
+    {"robot.root", K::value, true, false, run_name([](auto& s) -> auto& { return s.robot.root; })},
+    {"robot.tip", K::value, true, false, run_name([](auto& s) -> auto& { return s.robot.tip; })},
+    {"robot.locked", K::names, false, false, {}},
+    {"robot.base_model", K::value, true, false,
+     run_choice({"differential_drive", "unicycle", "heading_only"}, [](auto& s) -> auto& { return s.robot.base_model; },
+                parse_base_model, [](BaseModel m) { return to_string(m); })},
+    {"robot.track_width", K::value, true, false,
+     run_real("a number > 0 (metres between the wheels)", kPositive,
+              [](auto& s) -> auto& { return s.robot.track_width; })},
+    {"robot.initial", K::section, false, false, {}},
+    {"robot.initial.heading", K::value, true, false,
+     run_real("a number (rad)", kAny, [](auto& s) -> auto& { return s.initial.theta(0); })},
+    {"robot.initial.base", K::value, true, false, {}},
+    {"robot.initial.joints", K::value, true, false, {}},  // a list of 7 or a map joint -> value
+    {"simulation", K::section, false, false, {}},
+    {"simulation.steps", K::value, true, false,
+     run_integer(1, 100'000'000, "an integer >= 1 (control steps T)", [](auto& s) -> auto& { return s.simulation.steps; })},
+    {"simulation.tau", K::value, true, false,
+     run_real("a number > 0 (seconds per step)", kPositive, [](auto& s) -> auto& { return s.simulation.tau; })},
+    {"controller", K::section, false, false, {}},
+    {"controller.horizon", K::value, true, false,
+     run_integer(1, kMaxHorizon, fmt::format("an integer between 1 and {} (steps of the MPC horizon H)", kMaxHorizon),
+                 [](auto& s) -> auto& { return s.controller.horizon; })},
+    {"controller.Q", K::value, true, false, {}},
+    {"controller.R", K::value, true, false, {}},
     // controllers.<name>.kind and .<parameter>: the kind's table (controllers/registry.hpp).
-    {"controllers", K::names, false, false},
-    {"baseline", K::value, false, false},
-    {"human", K::section, false, false},
-    {"human.process", K::value, true, false},
-    {"human.mu", K::value, true, false},
-    {"human.stddev", K::value, true, false},
-    {"human.covariance", K::value, true, false},
-    {"human.scale", K::value, true, false},
-    {"human.replay", K::value, true, true},
-    {"trajectories", K::names, false, true},
-    {"trajectory", K::value, true, false},
-    {"seed", K::value, false, false},
-    {"trials", K::value, false, false},
-    {"sweep", K::names, false, false},
-    {"output", K::section, false, false},
-    {"output.directory", K::value, false, true},
-    {"output.per_step", K::value, false, false},
-    {"output.trials", K::value, false, false},
-    {"output.reference", K::value, false, true},
+    {"controllers", K::names, false, false, {}},
+    {"baseline", K::value, false, false, {}},
+    {"human", K::section, false, false, {}},
+    {"human.process", K::value, true, false,
+     run_choice({"random_walk", "offset"}, [](auto& s) -> auto& { return s.human.process; }, parse_human_process,
+                [](HumanProcess p) { return to_string(p); })},
+    {"human.mu", K::value, true, false, {}},
+    {"human.stddev", K::value, true, false, {}},
+    {"human.covariance", K::value, true, false, {}},
+    {"human.scale", K::value, true, false,
+     run_real("a number >= 0 (q, multiplies the covariance)", kNonNegative,
+              [](auto& s) -> auto& { return s.human.scale; })},
+    {"human.replay", K::value, true, true, {}},
+    {"trajectories", K::names, false, true, {}},
+    {"trajectory", K::value, true, false, {}},
+    {"seed", K::value, false, false, {}},
+    {"trials", K::value, false, false,
+     experiment_integer(1, std::numeric_limits<int>::max(), "an integer >= 1 (Monte Carlo trials per grid point)",
+                        [](auto& e) -> auto& { return e.trials; })},
+    {"sweep", K::names, false, false, {}},
+    {"output", K::section, false, false, {}},
+    {"output.directory", K::value, false, true, {}},
+    {"output.per_step", K::value, false, false,
+     experiment_boolean([](auto& e) -> auto& { return e.output.per_step; })},
+    {"output.trials", K::value, false, false, experiment_boolean([](auto& e) -> auto& { return e.output.trials; })},
+    {"output.reference", K::value, false, true, {}},
 };
 
 // Symbols of the paper that users type for keys of another name.

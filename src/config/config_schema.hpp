@@ -2,12 +2,32 @@
 // Private to src/config; kept apart so the key list is one table a reader can scan.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+namespace uampc {
+struct RunSettings;
+struct Experiment;
+}  // namespace uampc
+
 namespace uampc::config {
+
+class Reader;
+
+// How a plain key is read and shown when its section needs nothing else of it: then its
+// line in the table is the only place in the code that names it (sections/table.cpp reads
+// and dumps every such key; the section's own code does the rest). A key of one run has
+// the *_run pair, a key of the whole experiment the *_experiment pair.
+struct Field {
+  std::function<void(const Reader&, std::string_view path, RunSettings&)> read_run;
+  std::function<std::string(const RunSettings&)> text_run;
+  std::function<void(const Reader&, std::string_view path, Experiment&)> read_experiment;
+  std::function<std::string(const Experiment&)> text_experiment;
+  bool generic() const { return read_run || read_experiment; }
+};
 
 enum class KeyKind {
   section,  // a map of further keys from this table
@@ -20,6 +40,7 @@ struct KeyInfo {
   KeyKind kind;
   bool sweepable;  // may be a sweep axis: it lands in the settings of one run
   bool is_path;    // a file or directory path, resolved relative to the config
+  Field field;     // empty: the section's own code reads and shows the key
 };
 
 const std::vector<KeyInfo>& all_keys();

@@ -231,15 +231,18 @@ void read_baseline(const Reader& r, Experiment& e) {
   e.baseline = static_cast<std::size_t>(it - e.controller_names.begin());
 }
 
-void dump_controllers(Dump& d, const Experiment& e) {
-  d.head(0, "controllers");
+void dump_controllers(Dump& d, std::string_view key, const Experiment& e) {
+  if (key == "baseline") {
+    d.line("baseline", yaml_string(e.controller_names.at(e.baseline)));
+    return;
+  }
+  d.head("controllers");
   for (const auto& spec : e.grid.front().settings.controllers) {
     const std::string path = "controllers." + spec.name;
-    d.head(2, path);
-    d.line(4, path + ".kind", yaml_string(spec.kind));
-    for (const auto& [key, value] : spec.params) d.line(4, path + "." + key, param_text(value));
+    d.head(path);
+    d.line(path + ".kind", yaml_string(spec.kind));
+    for (const auto& [name, value] : spec.params) d.line(path + "." + name, param_text(value));
   }
-  d.line(0, "baseline", yaml_string(e.controller_names.at(e.baseline)));
 }
 
 std::vector<TreeDefault> controllers_defaults() {

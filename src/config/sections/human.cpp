@@ -8,7 +8,6 @@ namespace uampc::config {
 
 void read_human(const Reader& r, Caches& c, RunSettings& s) {
   HumanSettings& h = s.human;
-  h.process = parse_human_process(r.choice_at("human.process", to_string(h.process), {"random_walk", "offset"}));
   h.mu = r.vector_at<3>("human.mu", h.mu, "metres per step");
   const bool has_sd = r.given("human.stddev"), has_cov = r.given("human.covariance");
   if (has_sd && has_cov)
@@ -21,8 +20,6 @@ void read_human(const Reader& r, Caches& c, RunSettings& s) {
   } else if (has_cov) {
     h.covariance = r.weight_at<kHuman>("human.covariance", false);
   }
-  h.scale = r.real_at("human.scale", h.scale, "a number >= 0 (q, multiplies the covariance)",
-                      [](double v) { return v >= 0; });
   HumanBelief b;
   b.mu = h.mu;
   b.sigma = h.sigma();
@@ -56,18 +53,20 @@ void read_human(const Reader& r, Caches& c, RunSettings& s) {
   }
 }
 
-void dump_human(Dump& d, const Experiment& e) {
+void dump_human(Dump& d, std::string_view key, const Experiment& e) {
   const RunSettings& s = e.grid.front().settings;
   const Reader& r = d.reader;
-  d.head(0, "human");
-  d.line(2, "human.process", to_string(s.human.process));
-  d.line(2, "human.mu", list_text(s.human.mu));
-  if (r.given("human.stddev"))
-    d.line(2, "human.stddev", list_text(r.vector_at<3>("human.stddev", Vec3::Zero(), "", true)));
-  else
-    d.line(2, "human.covariance", matrix_text(s.human.covariance, false));
-  d.line(2, "human.scale", real_text(s.human.scale));
-  d.line(2, "human.replay", s.human.replay ? yaml_string(s.human.replay->string()) : "null");
+  // Sigma as it was given: stddev when the file gives it, else the covariance.
+  const bool by_stddev = r.given("human.stddev");
+  if (key == "human.mu") {
+    d.line("human.mu", list_text(s.human.mu));
+  } else if (key == "human.stddev" && by_stddev) {
+    d.line("human.stddev", list_text(r.vector_at<3>("human.stddev", Vec3::Zero(), "", true)));
+  } else if (key == "human.covariance" && !by_stddev) {
+    d.line("human.covariance", matrix_text(s.human.covariance, false));
+  } else if (key == "human.replay") {
+    d.line("human.replay", s.human.replay ? yaml_string(s.human.replay->string()) : "null");
+  }
 }
 
 }  // namespace uampc::config

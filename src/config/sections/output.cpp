@@ -7,24 +7,20 @@ void read_output(const Reader& r, Experiment& e) {
   OutputSettings& o = e.output;
   const auto dir = r.path_at("output.directory");
   o.directory = dir ? *dir : (fs::current_path() / "out" / fs::path(r.file()).stem()).lexically_normal();
-  o.per_step = r.boolean_at("output.per_step", o.per_step);
-  o.trials = r.boolean_at("output.trials", o.trials);
   o.reference = r.path_at("output.reference");
   if (o.reference) r.require_file("output.reference", r.get("output.reference"), "output.reference", *o.reference);
 }
 
-void dump_output(Dump& d, const Experiment& e) {
-  d.head(0, "output");
-  d.line(2, "output.directory", yaml_string(e.output.directory.string()));
-  d.line(2, "output.per_step", e.output.per_step ? "true" : "false");
-  d.line(2, "output.trials", e.output.trials ? "true" : "false");
-  d.line(2, "output.reference", e.output.reference ? yaml_string(e.output.reference->string()) : "null");
+void dump_output(Dump& d, std::string_view key, const Experiment& e) {
+  if (key == "output.directory") d.line("output.directory", yaml_string(e.output.directory.string()));
+  if (key == "output.reference")
+    d.line("output.reference", e.output.reference ? yaml_string(e.output.reference->string()) : "null");
 }
 
-void dump_sweep(Dump& d, const Experiment&) {
+void dump_sweep(Dump& d, std::string_view, const Experiment&) {
   const Reader& r = d.reader;
   if (!d.axes.empty()) {
-    d.head(0, "sweep");
+    d.head("sweep");
     for (const auto& a : d.axes) {
       const auto* info = config::find_key(a.key);
       std::string values;

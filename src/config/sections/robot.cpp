@@ -37,8 +37,6 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   const auto urdf = r.path_at("robot.urdf");
   spec.urdf = urdf ? *urdf : fs::path(UAMPC_DATA_DIR "/fetch.urdf").lexically_normal();
   r.require_file("robot.urdf", r.get("robot.urdf"), "robot.urdf", spec.urdf);
-  spec.root = r.text_at("robot.root", spec.root);
-  spec.tip = r.text_at("robot.tip", spec.tip);
   if (r.get("robot.locked").IsDefined()) {
     spec.locked.clear();
     for (const auto& e : r.entries_at("robot.locked", "joint name -> position (m or rad)")) {
@@ -46,15 +44,9 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
       spec.locked.push_back({e.name, r.real(shown, e.value, shown, "a joint position (m or rad)")});
     }
   }
-  spec.base_model = parse_base_model(r.choice_at("robot.base_model", to_string(spec.base_model),
-                                                 {"differential_drive", "unicycle", "heading_only"}));
-  spec.track_width = r.real_at("robot.track_width", spec.track_width, "a number > 0 (metres between the wheels)",
-                               [](double v) { return v > 0; });
 
   const Robot& robot = load_robot(r, c, spec);
-  RobotState& x = s.initial;
-  x = default_initial_state();
-  x.theta(0) = r.real_at("robot.initial.heading", x.theta(0), "a number (rad)", [](double) { return true; });
+  RobotState& x = s.initial;  // the heading is a plain key, read already
   x.base = r.vector_at<2>("robot.initial.base", x.base, "x_b, y_b in metres");
 
   const auto joints = r.get("robot.initial.joints");
@@ -100,22 +92,20 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   }
 }
 
-void dump_robot(Dump& d, const Experiment& e) {
+void dump_robot(Dump& d, std::string_view key, const Experiment& e) {
   const RunSettings& s = e.grid.front().settings;
-  d.head(0, "robot");
-  d.line(2, "robot.urdf", yaml_string(s.robot.urdf.string()));
-  d.line(2, "robot.root", yaml_string(s.robot.root));
-  d.line(2, "robot.tip", yaml_string(s.robot.tip));
-  std::string locked = "{";
-  for (const auto& l : s.robot.locked)
-    locked += fmt::format("{}{}: {}", locked.size() > 1 ? ", " : "", yaml_string(l.name), real_text(l.value));
-  d.line(2, "robot.locked", locked + "}");
-  d.line(2, "robot.base_model", to_string(s.robot.base_model));
-  d.line(2, "robot.track_width", real_text(s.robot.track_width));
-  d.head(2, "robot.initial");
-  d.line(4, "robot.initial.heading", real_text(s.initial.theta(0)));
-  d.line(4, "robot.initial.base", list_text(s.initial.base));
-  d.line(4, "robot.initial.joints", list_text(s.initial.theta.tail<kArm>()));
+  if (key == "robot.urdf") {
+    d.line("robot.urdf", yaml_string(s.robot.urdf.string()));
+  } else if (key == "robot.locked") {
+    std::string locked = "{";
+    for (const auto& l : s.robot.locked)
+      locked += fmt::format("{}{}: {}", locked.size() > 1 ? ", " : "", yaml_string(l.name), real_text(l.value));
+    d.line("robot.locked", locked + "}");
+  } else if (key == "robot.initial.base") {
+    d.line("robot.initial.base", list_text(s.initial.base));
+  } else if (key == "robot.initial.joints") {
+    d.line("robot.initial.joints", list_text(s.initial.theta.tail<kArm>()));
+  }
 }
 
 }  // namespace uampc::config

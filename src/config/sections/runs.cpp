@@ -1,4 +1,4 @@
-// seed and trials: the Monte Carlo draws of the whole experiment.
+// seed and trials (a plain key): the Monte Carlo draws of the whole experiment.
 #include "config/sections/sections.hpp"
 
 #include <limits>
@@ -14,13 +14,10 @@ void read_runs(const Reader& r, Experiment& e) {
                    std::numeric_limits<std::uint64_t>::max(), value_text(seed));
     e.seed = *v;
   }
-  e.trials = static_cast<int>(r.integer_at("trials", e.trials, 1, std::numeric_limits<int>::max(),
-                                           "an integer >= 1 (Monte Carlo trials per grid point)"));
 }
 
-void dump_runs(Dump& d, const Experiment& e) {
-  d.line(0, "seed", std::to_string(e.seed));
-  d.line(0, "trials", std::to_string(e.trials));
+void dump_runs(Dump& d, std::string_view key, const Experiment& e) {
+  if (key == "seed") d.line("seed", std::to_string(e.seed));
 }
 
 }  // namespace uampc::config

@@ -30,49 +30,57 @@ class Dump {
   Dump(const Reader& r, const std::vector<Axis>& swept) : reader(r), axes(swept) {}
 
   std::string mark(const std::string& key) const;
-  void line(int indent, const std::string& key, const std::string& value);
-  void head(int indent, const std::string& key);
+  // "key: value  # mark" and "key:", indented by the key's depth.
+  void line(const std::string& key, const std::string& value);
+  void head(const std::string& key);
 
   const Reader& reader;             // the tree of grid point 0
   const std::vector<Axis>& axes;
   std::string out;
 };
 
+// A section: the top-level keys it holds, and its own code for the keys that are not plain
+// Fields of the schema table (config_schema.cpp). Its plain keys are read before its own
+// code runs, and dumped in table order with the others.
 struct Section {
-  std::string_view name;
-  // Reads the section's settings of one grid point (null: nothing per point).
+  std::vector<std::string_view> keys;
+  // Reads the rest of the section's settings of one grid point (null: nothing).
   void (*read_run)(const Reader&, Caches&, RunSettings&);
   // Reads what the section says about the whole experiment, after every grid point is read
   // (e.grid is complete; r is the tree of grid point 0). Null: nothing.
   void (*read_experiment)(const Reader&, Experiment&);
-  void (*dump)(Dump&, const Experiment&);
+  // Dumps one key that is not a plain Field (nothing, for a key to leave out).
+  void (*dump_key)(Dump&, std::string_view key, const Experiment&);
 };
 
 // Every section, in reading and dump order: a section may use what the ones before it read.
 const std::vector<Section>& sections();
 
+// Reads one grid point / the whole experiment, section by section; and dumps it all.
+void read_run_sections(const Reader& r, Caches& c, RunSettings& s);
+void read_experiment_sections(const Reader& r, Experiment& e);
+void dump_sections(Dump& d, const Experiment& e);
+
 // The defaults the command line may modify before they are read (see TreeDefault).
 std::vector<TreeDefault> tree_defaults();
 
-// Per section (sections/<name>.cpp).
+// Per section (sections/<name>.cpp); the simulation section is plain keys only.
 void read_robot(const Reader& r, Caches& c, RunSettings& s);
-void dump_robot(Dump& d, const Experiment& e);
-void read_simulation(const Reader& r, Caches& c, RunSettings& s);
-void dump_simulation(Dump& d, const Experiment& e);
+void dump_robot(Dump& d, std::string_view key, const Experiment& e);
 void read_controller(const Reader& r, Caches& c, RunSettings& s);
-void dump_controller(Dump& d, const Experiment& e);
+void dump_controller(Dump& d, std::string_view key, const Experiment& e);
 void read_controllers(const Reader& r, Caches& c, RunSettings& s);
 void read_baseline(const Reader& r, Experiment& e);
-void dump_controllers(Dump& d, const Experiment& e);
+void dump_controllers(Dump& d, std::string_view key, const Experiment& e);
 std::vector<TreeDefault> controllers_defaults();
 void read_human(const Reader& r, Caches& c, RunSettings& s);
-void dump_human(Dump& d, const Experiment& e);
+void dump_human(Dump& d, std::string_view key, const Experiment& e);
 void read_trajectories(const Reader& r, Caches& c, RunSettings& s);
-void dump_trajectories(Dump& d, const Experiment& e);
+void dump_trajectories(Dump& d, std::string_view key, const Experiment& e);
 void read_runs(const Reader& r, Experiment& e);
-void dump_runs(Dump& d, const Experiment& e);
-void dump_sweep(Dump& d, const Experiment& e);
+void dump_runs(Dump& d, std::string_view key, const Experiment& e);
+void dump_sweep(Dump& d, std::string_view key, const Experiment& e);
 void read_output(const Reader& r, Experiment& e);
-void dump_output(Dump& d, const Experiment& e);
+void dump_output(Dump& d, std::string_view key, const Experiment& e);
 
 }  // namespace uampc::config

@@ -6,20 +6,65 @@ namespace uampc::config {
 
 const std::vector<Section>& sections() {
   static const std::vector<Section> table = {
-      {"robot", read_robot, nullptr, dump_robot},
-      {"simulation", read_simulation, nullptr, dump_simulation},
-      {"controller", read_controller, nullptr, dump_controller},
-      {"controllers", read_controllers, read_baseline, dump_controllers},  // and baseline
-      {"human", read_human, nullptr, dump_human},
-      {"trajectories", read_trajectories, nullptr, dump_trajectories},  // and trajectory
-      {"runs", nullptr, read_runs, dump_runs},                          // seed, trials
-      {"sweep", nullptr, nullptr, dump_sweep},
-      {"output", nullptr, read_output, dump_output},
+      {{"robot"}, read_robot, nullptr, dump_robot},
+      {{"simulation"}, nullptr, nullptr, nullptr},
+      {{"controller"}, read_controller, nullptr, dump_controller},
+      {{"controllers", "baseline"}, read_controllers, read_baseline, dump_controllers},
+      {{"human"}, read_human, nullptr, dump_human},
+      {{"trajectories", "trajectory"}, read_trajectories, nullptr, dump_trajectories},
+      {{"seed", "trials"}, nullptr, read_runs, dump_runs},
+      {{"sweep"}, nullptr, nullptr, dump_sweep},
+      {{"output"}, nullptr, read_output, dump_output},
   };
   return table;
 }
 
 std::vector<TreeDefault> tree_defaults() { return controllers_defaults(); }
+
+namespace {
+
+// The keys of the table that belong to `s`, in table order.
+std::vector<const KeyInfo*> keys_of(const Section& s) {
+  std::vector<const KeyInfo*> out;
+  for (const auto& k : all_keys()) {
+    const auto top = split_path(k.path).front();
+    if (std::find(s.keys.begin(), s.keys.end(), top) != s.keys.end()) out.push_back(&k);
+  }
+  return out;
+}
+
+}  // namespace
+
+void read_run_sections(const Reader& r, Caches& c, RunSettings& s) {
+  for (const auto& section : sections()) {
+    for (const auto* k : keys_of(section)) {
+      if (k->field.read_run) k->field.read_run(r, k->path, s);
+    }
+    if (section.read_run) section.read_run(r, c, s);
+  }
+}
+
+void read_experiment_sections(const Reader& r, Experiment& e) {
+  for (const auto& section : sections()) {
+    for (const auto* k : keys_of(section)) {
+      if (k->field.read_experiment) k->field.read_experiment(r, k->path, e);
+    }
+    if (section.read_experiment) section.read_experiment(r, e);
+  }
+}
+
+void dump_sections(Dump& d, const Experiment& e) {
+  const RunSettings& s = e.grid.front().settings;
+  for (const auto& section : sections()) {
+    for (const auto* k : keys_of(section)) {
+      const std::string key(k->path);
+      if (k->kind == KeyKind::section) d.head(key);
+      else if (k->field.text_run) d.line(key, k->field.text_run(s));
+      else if (k->field.text_experiment) d.line(key, k->field.text_experiment(e));
+      else if (section.dump_key) section.dump_key(d, key, e);
+    }
+  }
+}
 
 std::string Dump::mark(const std::string& key) const {
   for (const auto& a : axes) {
@@ -30,12 +75,14 @@ std::string Dump::mark(const std::string& key) const {
   return "";
 }
 
-void Dump::line(int indent, const std::string& key, const std::string& value) {
-  out += fmt::format("{:{}}{}: {}{}\n", "", indent, config::leaf_of(key), value, mark(key));
+namespace {
+int indent_of(const std::string& key) { return 2 * static_cast<int>(std::count(key.begin(), key.end(), '.')); }
+}  // namespace
+
+void Dump::line(const std::string& key, const std::string& value) {
+  out += fmt::format("{:{}}{}: {}{}\n", "", indent_of(key), config::leaf_of(key), value, mark(key));
 }
 
-void Dump::head(int indent, const std::string& key) {
-  out += fmt::format("{:{}}{}:\n", "", indent, config::leaf_of(key));
-}
+void Dump::head(const std::string& key) { out += fmt::format("{:{}}{}:\n", "", indent_of(key), config::leaf_of(key)); }
 
 }  // namespace uampc::config

@@ -55,16 +55,18 @@ void read_trajectories(const Reader& r, Caches& c, RunSettings& s) {
            e.name, s.trajectory_file.string(), steps, steps + 1, s.simulation.steps, s.simulation.steps + 1);
 }
 
-void dump_trajectories(Dump& d, const Experiment& e) {
-  const RunSettings& s = e.grid.front().settings;
+void dump_trajectories(Dump& d, std::string_view key, const Experiment& e) {
   const Reader& r = d.reader;
-  d.head(0, "trajectories");
-  for (const auto& entry : r.entries_at("trajectories", "")) {
-    const auto key = "trajectories." + entry.name;
-    d.out += fmt::format("  {}: {}{}\n", yaml_string(entry.name),
-                         yaml_string(r.resolve(key, entry.value, key).string()), d.mark(key));
+  if (key == "trajectories") {
+    d.head("trajectories");
+    for (const auto& entry : r.entries_at("trajectories", "")) {
+      const auto shown = "trajectories." + entry.name;
+      d.out += fmt::format("  {}: {}{}\n", yaml_string(entry.name),
+                           yaml_string(r.resolve(shown, entry.value, shown).string()), d.mark(shown));
+    }
+  } else if (key == "trajectory") {
+    d.line("trajectory", yaml_string(e.grid.front().settings.trajectory));
   }
-  d.line(0, "trajectory", yaml_string(s.trajectory));
 }
 
 }  // namespace uampc::config
