@@ -23,14 +23,21 @@ std::vector<TreeDefault> tree_defaults() { return controllers_defaults(); }
 
 namespace {
 
-// The keys of the table that belong to `s`, in table order.
-std::vector<const KeyInfo*> keys_of(const Section& s) {
-  std::vector<const KeyInfo*> out;
-  for (const auto& k : all_keys()) {
-    const auto top = split_path(k.path).front();
-    if (std::find(s.keys.begin(), s.keys.end(), top) != s.keys.end()) out.push_back(&k);
-  }
-  return out;
+// The keys of the table that belong to `s`, in table order (worked out once: every grid
+// point asks).
+const std::vector<const KeyInfo*>& keys_of(const Section& s) {
+  static const auto by_section = [] {
+    std::map<const Section*, std::vector<const KeyInfo*>> out;
+    for (const auto& section : sections()) {
+      auto& keys = out[&section];
+      for (const auto& k : all_keys()) {
+        const auto top = split_path(k.path).front();
+        if (std::find(section.keys.begin(), section.keys.end(), top) != section.keys.end()) keys.push_back(&k);
+      }
+    }
+    return out;
+  }();
+  return by_section.at(&s);
 }
 
 }  // namespace
