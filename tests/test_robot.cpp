@@ -625,16 +625,16 @@ TEST_CASE("bad robot descriptions give one-line usage errors naming file and pro
   }
   SECTION("unknown root") {
     spec.root = "bse_link";
-    expect(load_error(spec), file + ": robot.root 'bse_link' is not a link of the URDF (did you mean 'base_link'?)");
+    expect(load_error(spec), file + ": root 'bse_link' is not a link of the URDF (did you mean 'base_link'?)");
   }
   SECTION("unknown tip") {
     spec.tip = "hand";
-    expect(load_error(spec), file + ": robot.tip 'hand' is not a link of the URDF");
+    expect(load_error(spec), file + ": tip 'hand' is not a link of the URDF");
   }
   SECTION("tip not below root") {
     spec.root = "wrist_roll_link";
     spec.tip = "elbow_flex_link";
-    expect(load_error(spec), "robot.tip 'elbow_flex_link' is not below robot.root 'wrist_roll_link'");
+    expect(load_error(spec), "tip 'elbow_flex_link' is not below the root 'wrist_roll_link'");
   }
   SECTION("locked joint that does not exist") {
     spec.locked = {{"torso_joint", 0.0}};
@@ -670,7 +670,7 @@ TEST_CASE("bad robot descriptions give one-line usage errors naming file and pro
   }
   SECTION("track width") {
     spec.track_width = GENERATE(0.0, -0.3, std::numeric_limits<double>::quiet_NaN());
-    expect(load_error(spec), file + ": robot.track_width must be a finite number > 0");
+    expect(load_error(spec), file + ": track_width must be a finite number > 0");
   }
 }
 
@@ -790,8 +790,8 @@ TEST_CASE("uampc kinematics rejects bad input with one line and exit status 2", 
   const std::vector<Case> cases = {
       {"--robot /nonexistent/robot.urdf " + zeros, "/nonexistent/robot.urdf: robot URDF file does not exist"},
       {"--robot '" + bad.string() + "' " + zeros, bad.string() + ": malformed URDF"},
-      {"--root nowhere " + zeros, "robot.root 'nowhere' is not a link of the URDF"},
-      {"--tip grippr_link " + zeros, "robot.tip 'grippr_link' is not a link of the URDF (did you mean 'gripper_link'?)"},
+      {"--root nowhere " + zeros, ": root 'nowhere' is not a link of the URDF"},
+      {"--tip grippr_link " + zeros, ": tip 'grippr_link' is not a link of the URDF (did you mean 'gripper_link'?)"},
       {"--lock torso_lift_joint=0 --lock bogus_joint=1 " + zeros, "locked joint 'bogus_joint' is not a joint of the URDF"},
       {"--lock none " + zeros, "has 8 actuated joints"},
       {"--joints 0,0,0", "--joints needs 8 comma-separated values (psi,q1,...,q7), got 3"},
@@ -802,7 +802,7 @@ TEST_CASE("uampc kinematics rejects bad input with one line and exit status 2", 
       {"--base 1,-inf " + zeros, "--base value 2 is -inf; values must be finite"},
       {"--base 1 " + zeros, "--base needs 2 comma-separated values (x,y), got 1"},
       {"--base-model tank " + zeros, "unknown base model 'tank'"},
-      {"--track-width 0 " + zeros, "robot.track_width must be a finite number > 0"},
+      {"--track-width 0 " + zeros, "track_width must be a finite number > 0"},
       {"--lock torso_lift_joint " + zeros, "--lock 'torso_lift_joint' must be NAME=VALUE"},
   };
   for (const auto& c : cases) {

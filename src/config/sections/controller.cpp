@@ -1,0 +1,33 @@
+// controller: what every controller shares: H (a plain key), Q and R.
+#include "config/sections/sections.hpp"
+
+#include "solvers/ua_dare.hpp"
+
+namespace uampc::config {
+
+namespace {
+
+void check_weights(const Reader& r, const Weights& w) {
+  try {
+    validate_weights(w);
+  } catch (const InputError& ex) {
+    const std::string key = "controller." + ex.subject();  // "Q" or "R"
+    r.fail(key, r.get(key), "{} {}", key, ex.problem());
+  }
+}
+
+}  // namespace
+
+void read_controller(const Reader& r, Caches&, RunSettings& s) {
+  s.controller.weights.Q = r.weight_at<kPose>("controller.Q", true);
+  s.controller.weights.R = r.weight_at<kInput>("controller.R", true);
+  check_weights(r, s.controller.weights);
+}
+
+void dump_controller(Dump& d, std::string_view key, const Experiment& e) {
+  const Weights& w = e.grid.front().settings.controller.weights;
+  if (key == "controller.Q") d.line("controller.Q", matrix_text(w.Q, true));
+  if (key == "controller.R") d.line("controller.R", matrix_text(w.R, true));
+}
+
+}  // namespace uampc::config

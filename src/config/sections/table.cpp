@@ -1,0 +1,95 @@
+#include "config/sections/sections.hpp"
+
+#include <fmt/format.h>
+
+namespace uampc::config {
+
+const std::vector<Section>& sections() {
+  static const std::vector<Section> table = {
+      {{"robot"}, read_robot, nullptr, dump_robot},
+      {{"simulation"}, nullptr, nullptr, nullptr},
+      {{"controller"}, read_controller, nullptr, dump_controller},
+      {{"controllers", "baseline"}, read_controllers, read_baseline, dump_controllers},
+      {{"human"}, read_human, nullptr, dump_human},
+      {{"trajectories", "trajectory"}, read_trajectories, nullptr, dump_trajectories},
+      {{"seed", "trials"}, nullptr, read_runs, dump_runs},
+      {{"sweep"}, nullptr, nullptr, dump_sweep},
+      {{"output"}, nullptr, read_output, dump_output},
+  };
+  return table;
+}
+
+std::vector<TreeDefault> tree_defaults() { return controllers_defaults(); }
+
+namespace {
+
+// The keys of the table that belong to `s`, in table order (worked out once: every grid
+// point asks).
+const std::vector<const KeyInfo*>& keys_of(const Section& s) {
+  static const auto by_section = [] {
+    std::map<const Section*, std::vector<const KeyInfo*>> out;
+    for (const auto& section : sections()) {
+      auto& keys = out[&section];
+      for (const auto& k : all_keys()) {
+        const auto top = split_path(k.path).front();
+        if (std::find(section.keys.begin(), section.keys.end(), top) != section.keys.end()) keys.push_back(&k);
+      }
+    }
+    return out;
+  }();
+  return by_section.at(&s);
+}
+
+}  // namespace
+
+void read_run_sections(const Reader& r, Caches& c, RunSettings& s) {
+  for (const auto& section : sections()) {
+    for (const auto* k : keys_of(section)) {
+      if (k->field.read_run) k->field.read_run(r, k->path, s);
+    }
+    if (section.read_run) section.read_run(r, c, s);
+  }
+}
+
+void read_experiment_sections(const Reader& r, Experiment& e) {
+  for (const auto& section : sections()) {
+    for (const auto* k : keys_of(section)) {
+      if (k->field.read_experiment) k->field.read_experiment(r, k->path, e);
+    }
+    if (section.read_experiment) section.read_experiment(r, e);
+  }
+}
+
+void dump_sections(Dump& d, const Experiment& e) {
+  const RunSettings& s = e.grid.front().settings;
+  for (const auto& section : sections()) {
+    for (const auto* k : keys_of(section)) {
+      const std::string key(k->path);
+      if (k->kind == KeyKind::section) d.head(key);
+      else if (k->field.text_run) d.line(key, k->field.text_run(s));
+      else if (k->field.text_experiment) d.line(key, k->field.text_experiment(e));
+      else if (section.dump_key) section.dump_key(d, key, e);
+    }
+  }
+}
+
+std::string Dump::mark(const std::string& key) const {
+  for (const auto& a : axes) {
+    if (a.key == key || is_under(key, a.key)) return "  # swept";
+  }
+  if (!reader.given(key)) return "  # default";
+  if (reader.command_line_origin(key)) return "  # --set";
+  return "";
+}
+
+namespace {
+int indent_of(const std::string& key) { return 2 * static_cast<int>(std::count(key.begin(), key.end(), '.')); }
+}  // namespace
+
+void Dump::line(const std::string& key, const std::string& value) {
+  out += fmt::format("{:{}}{}: {}{}\n", "", indent_of(key), config::leaf_of(key), value, mark(key));
+}
+
+void Dump::head(const std::string& key) { out += fmt::format("{:{}}{}:\n", "", indent_of(key), config::leaf_of(key)); }
+
+}  // namespace uampc::config
