@@ -4,6 +4,9 @@
 robot:
   urdf: ../data/fetch.urdf
   base_model: differential_drive
+  # The paper's robot has no limits: the plant integrates any input (the default, enforce,
+  # clips velocities and stops joints at their limits; configs/table1_limits.yaml).
+  limits: ignore
 simulation:
   steps: 400
   tau: 0.1

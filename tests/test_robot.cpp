@@ -34,6 +34,7 @@
 #include "error.hpp"
 #include "kdl_chain.hpp"
 #include "world/random.hpp"
+#include "experiment/experiment.hpp"
 #include "robot/robot.hpp"
 
 // Counts heap allocations, to show that FK and the Jacobian never allocate.
@@ -819,5 +820,64 @@ TEST_CASE("uampc kinematics rejects bad input with one line and exit status 2", 
                             "' --lock torso_lift_joint=0 --lock head_pan_joint=0 " + zeros);
     CHECK(r.status == 2);
     CHECK_THAT(r.err, Catch::Contains("locked joint 'head_pan_joint' is not on the chain base_link -> gripper_link"));
+  }
+}
+
+TEST_CASE("the plant within its limits clips inputs and stops joints exactly at their limits", "[robot][limits]") {
+  const Robot robot = load();
+  const PlantLimits& l = robot.limits();
+  // From the shipped URDF: shoulder_pan [-1.6056, 1.6056] at 1.256 rad/s, upperarm_roll continuous.
+  CHECK(l.max_input[0] == 1.0);
+  CHECK(l.max_input[1] == 1.0);
+  CHECK(l.max_input[2] == 1.256);
+  CHECK(l.limited[0]);
+  CHECK(l.lower[0] == -1.6056);
+  CHECK(l.upper[0] == 1.6056);
+  CHECK_FALSE(l.limited[2]);  // upperarm_roll_joint is continuous
+  RobotState x = default_initial_state();
+  const double tau = 0.1;
+  SECTION("no limit acting: exactly the unlimited step") {
+    const Vec9 u = Vec9::Constant(0.05);
+    Vec9 applied;
+    const RobotState a = robot.step_within_limits(x, u, tau, applied);
+    const RobotState b = robot.step(x, u, tau);
+    CHECK(applied == u);
+    CHECK(a.theta == b.theta);
+    CHECK(a.base == b.base);
+  }
+  SECTION("velocity and wheel-speed clipping") {
+    Vec9 u = Vec9::Zero();
+    u[0] = 3.0;    // wheel a
+    u[1] = -2.0;   // wheel b
+    u[2] = -5.0;   // shoulder pan, limit 1.256 rad/s
+    u[4] = 9.0;    // upperarm roll (continuous), limit 1.571 rad/s
+    Vec9 applied;
+    const RobotState next = robot.step_within_limits(x, u, tau, applied);
+    CHECK(applied[0] == 1.0);
+    CHECK(applied[1] == -1.0);
+    CHECK(applied[2] == -1.256);
+    CHECK(applied[4] == 1.571);
+    CHECK(next.theta == robot.step(x, applied, tau).theta);
+  }
+  SECTION("a joint commanded past its position limit stops exactly at it and stays there") {
+    x.theta[1] = 1.6;  // shoulder pan, 0.0056 rad below its upper limit
+    Vec9 u = Vec9::Zero();
+    u[2] = 1.0;
+    Vec9 applied;
+    RobotState next = robot.step_within_limits(x, u, tau, applied);
+    CHECK(next.theta[1] == 1.6056);
+    CHECK(applied[2] == Approx((1.6056 - 1.6) / tau));
+    next = robot.step_within_limits(next, u, tau, applied);
+    CHECK(next.theta[1] == 1.6056);
+    CHECK(applied[2] == 0.0);
+    u[2] = -1.0;  // and it moves away freely
+    next = robot.step_within_limits(next, u, tau, applied);
+    CHECK(applied[2] == -1.0);
+    CHECK(next.theta[1] == Approx(1.5056));
+  }
+  SECTION("the unicycle's turn rate is bounded by the wheels") {
+    const Robot uni = load(BaseModel::unicycle);
+    CHECK(uni.limits().max_input[0] == 1.0);
+    CHECK(uni.limits().max_input[1] == Approx(2.0 / 0.37476));
   }
 }

@@ -80,10 +80,14 @@ std::string canonical_experiment(const Experiment& e) {
     for (const auto& l : s.robot.locked) c.real("robot.locked." + l.name, l.value);
     c.put("robot.base_model", to_string(s.robot.base_model));
     c.real("robot.track_width", s.robot.track_width);
+    c.put("robot.limits", s.robot.enforce_limits ? "enforce" : "ignore");
+    c.real("robot.max_wheel_speed", s.robot.max_wheel_speed);
     c.matrix("initial.theta", s.initial.theta);
     c.matrix("initial.base", s.initial.base);
     c.put("simulation.steps", fmt::format("{}", s.simulation.steps));
     c.real("simulation.tau", s.simulation.tau);
+    c.real("simulation.unreachable_error", s.simulation.unreachable_error);
+    c.put("simulation.unreachable_steps", fmt::format("{}", s.simulation.unreachable_steps));
     c.put("controller.horizon", fmt::format("{}", s.controller.horizon));
     c.matrix("controller.Q", s.controller.weights.Q);
     c.matrix("controller.R", s.controller.weights.R);

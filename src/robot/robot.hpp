@@ -39,7 +39,7 @@ struct RobotSpec {
   double track_width = 0.37476;  // W, metres between the wheels
   // robot.limits: the plant respects the limits below (enforce) or integrates any input
   // (ignore, the paper's idealised robot).
-  bool enforce_limits = false;
+  bool enforce_limits = true;
   // Wheel surface speed limit, m/s (the Fetch base controller's 1.0 m/s; its wheels'
   // 17.4 rad/s at 0.0605 m give 1.05). It bounds the turn rate too.
   double max_wheel_speed = 1.0;

@@ -9,8 +9,8 @@ namespace uampc::config {
 namespace {
 
 const Robot& load_robot(const Reader& r, Caches& c, const RobotSpec& spec) {
-  std::string key = fmt::format("{}\n{}\n{}\n{}\n{}", spec.urdf.string(), spec.root, spec.tip,
-                                to_string(spec.base_model), spec.track_width);
+  std::string key = fmt::format("{}\n{}\n{}\n{}\n{}\n{}", spec.urdf.string(), spec.root, spec.tip,
+                                to_string(spec.base_model), spec.track_width, spec.max_wheel_speed);
   for (const auto& l : spec.locked) key += fmt::format("\n{}={}", l.name, l.value);
   if (auto it = c.robots.find(key); it != c.robots.end()) return it->second;
   try {
