@@ -12,6 +12,7 @@
 #include "config/config.hpp"
 #include "error.hpp"
 #include "experiment/runner.hpp"
+#include "output/compare.hpp"
 #include "output/output.hpp"
 #include "output/publish.hpp"
 #include "output/shard.hpp"
@@ -32,6 +33,7 @@ struct RunArgs {
   int threads = 0;
   std::string shard;
   std::string out;
+  bool out_given = false;
   bool quiet = false;
 };
 
@@ -47,13 +49,18 @@ int run(const RunArgs& a) {
   const bool sharded = !a.shard.empty();
   const Shard shard = sharded ? parse_shard(a.shard) : Shard{};
 
-  const Experiment e = load_experiment(a.config, overrides);
-  const std::filesystem::path out_dir = a.out.empty() ? e.output.directory : std::filesystem::path(a.out);
+  if (a.out_given && a.out.empty()) throw usage_error("--out must name a directory, got ''");
 
-  // Ctrl-C or SIGTERM: stop handing out jobs; nothing half-written stays behind.
+  const Experiment e = load_experiment(a.config, overrides);
+  const std::filesystem::path out_dir = a.out_given ? std::filesystem::path(a.out) : e.output.directory;
+  // What the outputs need is checked before computing: the published table to compare
+  // with, and a directory that can be written.
+  if (e.output.reference && !sharded) read_reference_table(*e.output.reference);
+  check_writable_directory(out_dir);
+
+  // Ctrl-C, SIGTERM, SIGHUP or SIGQUIT: stop handing out jobs; nothing half-written stays.
   g_stop = false;
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(sig, on_signal);
 
   RunOptions opts;
   opts.threads = a.threads;
@@ -98,8 +105,9 @@ Command add_run(CLI::App& root) {
   sub->add_option("--shard", args->shard, "Run only part i of n of the job list: i/n, 1 <= i <= n");
   sub->add_option("--out", args->out, "Output directory (overrides output.directory)");
   sub->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
-  return {sub, [args, trials] {
+  return {sub, [args, trials, out = sub->get_option("--out")] {
             args->trials_given = trials->count() > 0;
+            args->out_given = out->count() > 0;
             return run(*args);
           }};
 }

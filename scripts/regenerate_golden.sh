@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# Rewrites the golden copy of Table I (data/expected/table1.csv) from a fresh run. Run it
+# Rewrites the golden copies of Table I (data/expected/table1.csv, and table1_limits.csv
+# under the physical limits) from fresh runs. Run it
 # only when a change of the model is meant to change the numbers, and say why in the commit.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 uampc=${UAMPC:-$root/build/uampc}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-"$uampc" run "$root/configs/table1.yaml" --out "$tmp" --quiet >/dev/null
 mkdir -p "$root/data/expected"
-cp "$tmp/table.csv" "$root/data/expected/table1.csv"
-echo "wrote data/expected/table1.csv"
+for name in table1 table1_limits; do
+  "$uampc" run "$root/configs/$name.yaml" --out "$tmp/$name" --quiet >/dev/null
+  cp "$tmp/$name/table.csv" "$root/data/expected/$name.csv"
+  echo "wrote data/expected/$name.csv"
+done

@@ -581,3 +581,37 @@ TEST_CASE("every controller kind with its defaults runs, resets and repeats bit 
     CHECK(first < 0.5 * simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, idle));
   }
 }
+
+TEST_CASE("trial t of every point replays the human drawn from derive_seed(seed, t)", "[runner]") {
+  const auto dir = fresh_dir("runner_seed");
+  const Experiment e = load_experiment(small_config(dir, 15), {{"trials", "70"}});
+  RunOptions o;
+  o.trials = true;
+  struct Rows final : RunSink {
+    std::vector<TrialCosts> rows;
+    void trials(std::span<const TrialCosts> r) override { rows.insert(rows.end(), r.begin(), r.end()); }
+  } rows;
+  run_experiment(e, o, &rows);
+  REQUIRE(rows.rows.size() == 70);
+  const auto points = prepare_points(e);
+  const HumanSettings& hs = e.grid[0].settings.human;
+  for (int t : {0, 1, 63, 64, 65, 69}) {
+    const HumanPath h = sample_human(hs.process, hs.mu, hs.sigma(), 15, derive_seed(e.seed, static_cast<std::uint64_t>(t)));
+    const auto controllers = make_controllers(points[0]);
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      const double direct = simulate(points[0].robot, e.grid[0].settings.initial, points[0].nominal, h, points[0].loop,
+                                     *controllers[c]);
+      CHECK(rows.rows[static_cast<std::size_t>(t)].cost[c] == direct);
+    }
+  }
+  CHECK(rows.rows[0].cost[0] != rows.rows[64].cost[0]);  // a new block is not the first one again
+}
+
+TEST_CASE("CSV cells with a comma, quote or line break are quoted as RFC 4180 says", "[report]") {
+  Table t = three_controller_table();
+  t.rows[0].labels = {"A,1", "say \"x\"", "[0, 0, 0]"};
+  const std::string csv = format_table_csv(t);
+  const std::string row = csv.substr(csv.find('\n') + 1);
+  CHECK(row.rfind("\"A,1\",\"say \"\"x\"\"\",\"[0, 0, 0]\",2,", 0) == 0);
+  CHECK(format_trial_row(t, TrialCosts{0, 1, {1.0, 2.0, 3.0}, {}}).rfind("0,\"A,1\",", 0) == 0);
+}

@@ -12,6 +12,7 @@
 
 #include "controllers/controller.hpp"
 #include "controllers/spec.hpp"
+#include "robot/robot.hpp"
 #include "solvers/horizon.hpp"
 
 namespace uampc {
@@ -41,6 +42,7 @@ struct ControllerContext {
   int horizon = 5;     // controller.horizon, H
   double tau = 0.1;    // simulation.tau
   HumanBelief model;   // the human section's mu and q Sigma
+  PlantLimits limits;  // the robot's input and joint-position limits (whether or not enforced)
 };
 
 using ControllerFactory = std::unique_ptr<Controller> (*)(const ControllerSpec&, const ControllerContext&);

@@ -4,17 +4,13 @@
 // N-BHU belief: none; one code path for both.
 #include <memory>
 
+#include "controllers/preview.hpp"
 #include "controllers/registry.hpp"
 #include "solvers/ua_dare.hpp"
 
 namespace uampc {
 
 namespace {
-
-enum class Preview {
-  nominal,  // the window holds r(t+k) + D h(t): feed-forward of the nominal trajectory
-  none,     // the window holds r(t) + D h(t) for every k: a regulator on the current error
-};
 
 class UaDareController final : public Controller {
  public:
@@ -26,15 +22,7 @@ class UaDareController final : public Controller {
   const std::string& name() const override { return name_; }
 
   void plan(const Observation& o, Plan& out) override {
-    horizon_.B = o.tau * o.jacobian;
-    // The solver sees the window relative to the held reference: e0 already contains
-    // D h(t), and only the differences r(k) - r(k+1) of the window enter (model.md).
-    if (preview_ == Preview::nominal) {
-      for (int k = 0; k <= horizon_.H; ++k) horizon_.ref[static_cast<std::size_t>(k)] = o.nominal.at(o.t + k);
-    } else {
-      for (int k = 0; k <= horizon_.H; ++k) horizon_.ref[static_cast<std::size_t>(k)] = o.nominal.at(o.t);
-    }
-    horizon_.e0 = o.error;
+    fill_horizon(o, preview_, horizon_);
     solver_.solve(horizon_, out);
   }
 
@@ -46,7 +34,7 @@ class UaDareController final : public Controller {
 };
 
 std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
-  const Preview preview = spec.get<std::string>("preview") == "none" ? Preview::none : Preview::nominal;
+  const Preview preview = parse_preview(spec.get<std::string>("preview"));
   return std::make_unique<UaDareController>(spec.name, c, resolve_belief(spec.get<BeliefSpec>("belief"), c.model),
                                             preview);
 }

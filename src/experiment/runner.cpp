@@ -7,6 +7,8 @@
 #include <mutex>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "error.hpp"
 #include "numbers.hpp"
 #include "world/random.hpp"
@@ -63,7 +65,11 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     p.context.tau = rs.simulation.tau;
     p.context.model.mu = rs.human.mu;
     p.context.model.sigma = rs.human.sigma();
+    p.context.limits = p.robot.limits();
     points.push_back(std::move(p));
+    // Every controller is built once here, so that a kind's own checks (a margin wider
+    // than a joint's range, ...) fail before any job runs.
+    make_controllers(points.back());
   }
   return points;
 }
@@ -90,8 +96,14 @@ TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Con
   r.cost.resize(controllers.size());
   r.outcome.resize(controllers.size());
   for (std::size_t i = 0; i < controllers.size(); ++i) {
-    r.cost[i] = simulate(p.robot, rs.initial, p.nominal, human, p.loop, *controllers[i],
-                         traces ? &(*traces)[i] : nullptr, &r.outcome[i]);
+    try {
+      r.cost[i] = simulate(p.robot, rs.initial, p.nominal, human, p.loop, *controllers[i],
+                           traces ? &(*traces)[i] : nullptr, &r.outcome[i]);
+    } catch (const Error& ex) {
+      std::string where;
+      for (const auto& c : p.point->coordinates) where += fmt::format(", {} = {}", c.key, c.value);
+      throw Error(ex.kind(), fmt::format("grid point {}{}, trial {}: {}", r.point, where, trial, ex.what()));
+    }
   }
   return r;
 }

@@ -60,6 +60,20 @@ void write_file_atomic(const std::filesystem::path& file, std::string_view conte
   f.commit();
 }
 
+void check_writable_directory(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw usage_error("output directory {}: cannot create it: {}", dir.string(),
+                      ec ? ec.message() : std::string("a file of that name exists"));
+  const auto probe = temp_name(dir / "probe");
+  {
+    std::ofstream f(probe);
+    if (!f) throw usage_error("output directory {}: cannot write there (permission denied?)", dir.string());
+  }
+  std::filesystem::remove(probe, ec);
+}
+
 std::string format_double(double x) { return fmt::format("{}", x); }
 
 std::string format_cell(double x) { return std::isfinite(x) ? fmt::format("{}", x) : std::string(); }

@@ -30,6 +30,10 @@ class AtomicFile {
   bool committed_ = false;
 };
 
+// Creates `dir` if needed and checks that a file can be created in it; throws a usage
+// Error naming the directory otherwise (before a run computes anything).
+void check_writable_directory(const std::filesystem::path& dir);
+
 // Shortest text that reads back to the same double ("nan" never appears: callers write
 // an empty cell for undefined values through format_cell).
 std::string format_double(double x);

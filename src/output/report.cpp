@@ -8,7 +8,20 @@ namespace uampc {
 
 namespace {
 
-std::string join(const std::vector<std::string>& cells) { return fmt::format("{}", fmt::join(cells, ",")); }
+// RFC 4180: a cell holding a comma, a quote or a line break is quoted, quotes doubled (a
+// list-valued sweep axis gives labels like "[0, 0, 0]").
+std::string csv_cell(const std::string& c) {
+  if (c.find_first_of(",\"\r\n") == std::string::npos) return c;
+  std::string q = "\"";
+  for (char ch : c) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+std::string join(const std::vector<std::string>& cells) {
+  std::string out;
+  for (std::size_t i = 0; i < cells.size(); ++i) out += (i ? "," : "") + csv_cell(cells[i]);
+  return out;
+}
 
 // The non-baseline controllers in file order (what PointStats::others holds).
 std::vector<std::size_t> compared(const Table& t) {

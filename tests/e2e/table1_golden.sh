@@ -14,6 +14,10 @@ for png in fig3_A.png fig3_B.png fig3_C.png table1.png; do
   [ -s "$f" ] || { fail "figure $png missing"; continue; }
   [ "$(head -c 8 "$f" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "$png is not a PNG"
 done
+# Table I under the physical limits with the constrained MPC: its own golden copy.
+"$UAMPC" run "$SRC/configs/table1_limits.yaml" --out "$TMP/limits" --quiet >/dev/null || fail "table1_limits run failed"
+/usr/bin/python3 "$SRC/scripts/compare_tables.py" "$SRC/data/expected/table1_limits.csv" "$TMP/limits/table.csv" ||
+  fail "Table I under limits drifted from data/expected/table1_limits.csv"
 # The check itself can fail: a changed weight must be caught.
 "$UAMPC" run "$SRC/configs/table1.yaml" --set controller.R=1.001 --set output.per_step=false --out "$TMP/drift" --quiet >/dev/null
 if /usr/bin/python3 "$SRC/scripts/compare_tables.py" "$SRC/data/expected/table1.csv" "$TMP/drift/table.csv" 2>/dev/null; then

@@ -1,0 +1,103 @@
+// kind: ua_mpc_box. The uncertainty-aware MPC under the plant's limits: the ua-DARE's
+// expected cost over the horizon, minimised subject to |u_i(k)| <= the input limits (joint
+// velocities, wheel speeds) and, for every joint with a position range, theta(k) =
+// theta(0) + tau sum u(0..k-1) within [lower + margin, upper - margin] for k = 1..H. The QP
+// is solved exactly (solvers/box_qp.hpp); when no constraint is active the control is the
+// ua-DARE's, bit for bit. As in the ua-DARE, Sigma changes only the predicted cost, never
+// the control.
+#include <algorithm>
+#include <memory>
+
+#include "controllers/preview.hpp"
+#include "controllers/registry.hpp"
+#include "error.hpp"
+#include "solvers/box_qp.hpp"
+
+namespace uampc {
+
+namespace {
+
+class UaMpcBoxController final : public Controller {
+ public:
+  UaMpcBoxController(std::string name, const ControllerContext& c, const HumanBelief& belief, Preview preview,
+                     double margin)
+      : name_(std::move(name)), solver_(c.weights), preview_(preview) {
+    horizon_.H = c.horizon;
+    horizon_.human = belief;
+    inputs_.lower = -c.limits.max_input;
+    inputs_.upper = c.limits.max_input;
+    positions_.tau = c.tau;
+    for (int j = 0; j < kArm; ++j) {
+      const auto J = static_cast<std::size_t>(j);
+      positions_.limited[J + 2] = c.limits.limited[J];
+      if (!c.limits.limited[J]) continue;
+      lower_[j] = c.limits.lower[j] + margin;
+      upper_[j] = c.limits.upper[j] - margin;
+    }
+  }
+  const std::string& name() const override { return name_; }
+
+  void plan(const Observation& o, Plan& out) override {
+    fill_horizon(o, preview_, horizon_);
+    for (int j = 0; j < kArm; ++j) {
+      if (!positions_.limited[static_cast<std::size_t>(j + 2)]) continue;
+      // A joint inside the margin (it started there, or the plant stopped it at its limit)
+      // may stay where it is but not move further out: the QP stays feasible with u = 0.
+      const double q = o.state.theta[1 + j];
+      positions_.position[2 + j] = q;
+      positions_.lower[2 + j] = std::min(lower_[j], q);
+      positions_.upper[2 + j] = std::max(upper_[j], q);
+    }
+    solver_.solve(horizon_, inputs_, positions_, out);
+  }
+
+ private:
+  std::string name_;
+  BoxQpSolver solver_;
+  Preview preview_;
+  Horizon horizon_;
+  InputLimits inputs_;
+  PositionLimits positions_;
+  Vec7 lower_ = Vec7::Zero(), upper_ = Vec7::Zero();
+};
+
+std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
+  const double margin = spec.get<double>("margin");
+  for (int j = 0; j < kArm; ++j) {
+    if (!c.limits.limited[static_cast<std::size_t>(j)]) continue;
+    if (c.limits.lower[j] + margin >= c.limits.upper[j] - margin)
+      throw usage_error("controllers.{}.margin: {} leaves no range for arm joint {} (limits [{}, {}] rad); it must be "
+                        "less than half the joint's range, {}",
+                        spec.name, margin, j + 1, c.limits.lower[j], c.limits.upper[j],
+                        0.5 * (c.limits.upper[j] - c.limits.lower[j]));
+  }
+  for (int i = 0; i < kInput; ++i) {
+    if (!(c.limits.max_input[i] > 0.0))
+      throw usage_error("controllers.{}: input {} has a zero-width velocity range; the constrained MPC needs every "
+                        "input limit > 0 (robot.max_wheel_speed, the URDF's joint velocities)",
+                        spec.name, i);
+  }
+  return std::make_unique<UaMpcBoxController>(spec.name, c, resolve_belief(spec.get<BeliefSpec>("belief"), c.model),
+                                              parse_preview(spec.get<std::string>("preview")), margin);
+}
+
+}  // namespace
+
+ControllerKind ua_mpc_box_kind() {
+  ControllerKind k;
+  k.kind = "ua_mpc_box";
+  k.summary = "the uncertainty-aware MPC under the plant's input and joint-position limits, solved exactly";
+  k.params = {
+      ParamSpec{"belief", ParamType::belief, BeliefSpec{}, {}, 0, 0,
+                "the human as the controller sees it: model (the human section's mu and q Sigma), none "
+                "(zero), or {mu: [...], stddev: [...] | covariance: [[...]]}"},
+      ParamSpec{"preview", ParamType::choice, std::string("nominal"), {"nominal", "none"}, 0, 0,
+                "nominal: the window holds r(t+k) + D h(t); none: r(t) + D h(t) for every k"},
+      ParamSpec{"margin", ParamType::real, 0.02, {}, 0.0, 1.0,
+                "rad kept clear of each joint's position limits over the horizon, in [0, 1]"},
+  };
+  k.make = &make;
+  return k;
+}
+
+}  // namespace uampc
