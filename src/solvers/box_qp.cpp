@@ -1,0 +1,436 @@
+#include "solvers/box_qp.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Cholesky>
+
+#include "error.hpp"
+
+namespace uampc {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// n_p'z below this fraction of n_p'G^-1 n_p: n_p lies in the span of the active normals
+// (the Schur complement of an independent set is bounded away from zero far above it).
+constexpr double kDependenceTolerance = 1e-12;
+
+bool is_lower(QpConstraint::Kind k) {
+  return k == QpConstraint::Kind::input_lower || k == QpConstraint::Kind::position_lower;
+}
+bool is_position(QpConstraint::Kind k) {
+  return k == QpConstraint::Kind::position_lower || k == QpConstraint::Kind::position_upper;
+}
+
+}  // namespace
+
+// n'U >= b with n = sign * (v (x) e_i): v = e_k for a velocity bound at step k, v = tau
+// 1_{m<k} for a position bound after k steps; sign +1 for a lower bound, -1 for an upper.
+struct BoxQpSolver::Normal {
+  QpConstraint::Kind kind;
+  int input;
+  int step;
+  double sign;
+  double b;
+  double tau;
+  double norm1() const { return is_position(kind) ? tau * step : 1.0; }
+  double norm2() const { return is_position(kind) ? tau * std::sqrt(static_cast<double>(step)) : 1.0; }
+};
+
+BoxQpSolver::BoxQpSolver(const Weights& w) : dare_(w), R_(w.R), Q_(w.Q) {}
+
+// C = Gamma'Gamma with Gamma lower triangular of ones, so C^-1 = Gamma^-1 Gamma^-T is the
+// tridiagonal (1, 2, .., 2 on the diagonal, -1 beside it). Its eigenvectors are
+// x_m = cos((m + 1/2) theta_j) with x_H = 0, theta_j = (2j + 1) pi / (2H + 1), eigenvalue
+// 2 - 2 cos theta_j; so C has eigenvalues 1 / (4 sin^2(theta_j / 2)), in closed form.
+void BoxQpSolver::set_horizon(int H) {
+  if (H == cached_H_) return;
+  V_.resize(H, H);
+  lambda_.resize(H);
+  for (int j = 0; j < H; ++j) {
+    const double theta = (2.0 * j + 1.0) * std::numbers::pi / (2.0 * H + 1.0);
+    for (int m = 0; m < H; ++m) V_(m, j) = std::cos((m + 0.5) * theta);
+    V_.col(j).normalize();
+    const double s = std::sin(0.5 * theta);
+    lambda_(j) = 1.0 / (4.0 * s * s);
+  }
+  Vsum_.resize(H, H);
+  Vsum_.row(0) = V_.row(0);
+  for (int m = 1; m < H; ++m) Vsum_.row(m) = Vsum_.row(m - 1) + V_.row(m);
+  cached_H_ = H;
+}
+
+void BoxQpSolver::ensure_capacity(int H) {
+  const int n = 9 * H;
+  if (n <= capacity_) return;
+  capacity_ = n;
+  const auto nn = static_cast<std::size_t>(n);
+  W_.assign((nn + 1) * nn, 0.0);
+  L_.assign((nn + 1) * (nn + 1), 0.0);
+  work_.assign(6 * nn + 4 * 9 * (nn / 9 + 1), 0.0);
+  active_.assign(nn + 1, QpConstraint{});
+  rhs_.assign(nn + 1, 0.0);
+}
+
+void BoxQpSolver::prepare_factors(const Horizon& h) {
+  const Mat69 QB = Q_ * h.B;
+  Mat9 M = h.B.transpose() * QB;
+  M = (0.5 * (M + M.transpose())).eval();
+  for (int a = 0; a < h.H; ++a) {
+    const auto A = static_cast<std::size_t>(a);
+    block_llt_[A] = R_ + lambda_(a) * M;  // SPD: R > 0, lambda_a > 0, M >= 0
+    const Eigen::LLT<Eigen::Ref<Mat9>> llt(block_llt_[A]);  // in place: the lower factor
+  }
+  col_ready_.fill(false);
+}
+
+// Column i of every block inverse S_a^-1, solved on first use in a solve.
+void BoxQpSolver::ensure_column(int i) {
+  const auto I = static_cast<std::size_t>(i);
+  if (col_ready_[I]) return;
+  for (int a = 0; a < cached_H_; ++a) {
+    const auto A = static_cast<std::size_t>(a);
+    Vec9 x = Vec9::Unit(i);
+    block_llt_[A].triangularView<Eigen::Lower>().solveInPlace(x);
+    block_llt_[A].transpose().triangularView<Eigen::Upper>().solveInPlace(x);
+    block_col_[A].col(i) = x;
+  }
+  col_ready_[I] = true;
+}
+
+// w = G^-1 n = (V (x) I) blockdiag(S_a^-1) (V'v (x) e_i).
+void BoxQpSolver::apply_inverse(const Normal& n, double* w) {
+  const int H = cached_H_;
+  ensure_column(n.input);
+  Eigen::Map<Eigen::Matrix<double, 9, Eigen::Dynamic>> Wm(w, 9, H);
+  Eigen::Matrix<double, 9, Eigen::Dynamic, 0, 9, kMaxHorizon> T(9, H);
+  const double s = is_position(n.kind) ? n.sign * n.tau : n.sign;
+  for (int a = 0; a < H; ++a) {
+    const double c = is_position(n.kind) ? Vsum_(n.step - 1, a) : V_(n.step, a);
+    T.col(a) = (s * c) * block_col_[static_cast<std::size_t>(a)].col(n.input);
+  }
+  Wm.noalias() = T * V_.transpose();
+}
+
+double BoxQpSolver::dot_normal(const Normal& n, const double* x) const {
+  if (!is_position(n.kind)) return n.sign * x[9 * n.step + n.input];
+  double sum = 0.0;
+  for (int m = 0; m < n.step; ++m) sum += x[9 * m + n.input];
+  return n.sign * n.tau * sum;
+}
+
+double BoxQpSolver::slack(const Normal& n, const double* U) const { return dot_normal(n, U) - n.b; }
+
+QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const PositionLimits& pos, Plan& out) {
+  const int H = h.H;
+  const int n = 9 * H;
+  QpStats stats;
+  dare_.solve(h, out);
+  ensure_capacity(H);
+  n_active_ = 0;
+
+  double* x = work_.data();         // U, stacked time-major like Plan::u
+  double* z = x + n;                // primal step
+  double* wp = nullptr;             // G^-1 n_p, the slot after the active ones
+  double* r = z + n;                // dual step of the active multipliers
+  double* q = r + n;                // N_A' G^-1 n_p
+  for (int k = 0; k < H; ++k) std::copy_n(out.u[static_cast<std::size_t>(k)].data(), 9, x + 9 * k);
+
+  // Every constraint with a finite right-hand side, as a normal.
+  auto make = [&](QpConstraint::Kind kind, int i, int k) {
+    Normal nm{kind, i, k, is_lower(kind) ? 1.0 : -1.0, 0.0, pos.tau};
+    switch (kind) {
+      case QpConstraint::Kind::input_lower: nm.b = in.lower(i); break;
+      case QpConstraint::Kind::input_upper: nm.b = -in.upper(i); break;
+      case QpConstraint::Kind::position_lower: nm.b = pos.lower(i) - pos.position(i); break;
+      case QpConstraint::Kind::position_upper: nm.b = pos.position(i) - pos.upper(i); break;
+    }
+    return nm;
+  };
+  auto is_active = [&](const Normal& nm) {
+    for (int j = 0; j < n_active_; ++j) {
+      const auto& a = active_[static_cast<std::size_t>(j)];
+      if (a.kind == nm.kind && a.input == nm.input && a.step == nm.step) return true;
+    }
+    return false;
+  };
+  auto normal_of = [&](const QpConstraint& c) { return make(c.kind, c.input, c.step); };
+
+  // The most violated constraint (slack scaled by |n|_2) not in the active set.
+  auto most_violated = [&](Normal& best) {
+    double umax = 0.0;
+    for (int j = 0; j < n; ++j) umax = std::max(umax, std::abs(x[j]));
+    double worst = 0.0;
+    bool found = false;
+    auto consider = [&](const Normal& nm, double s) {
+      if (!(s < -kFeasibilityTolerance * (std::abs(nm.b) + nm.norm1() * umax))) return;
+      const double scaled = s / nm.norm2();
+      if (scaled < worst && !is_active(nm)) {
+        worst = scaled;
+        best = nm;
+        found = true;
+      }
+    };
+    for (int i = 0; i < 9; ++i) {
+      const bool lo = in.lower(i) > -kInf, hi = in.upper(i) < kInf;
+      if (lo || hi) {
+        for (int k = 0; k < H; ++k) {
+          const double u = x[9 * k + i];
+          if (lo) consider(make(QpConstraint::Kind::input_lower, i, k), u - in.lower(i));
+          if (hi) consider(make(QpConstraint::Kind::input_upper, i, k), in.upper(i) - u);
+        }
+      }
+      if (pos.limited[static_cast<std::size_t>(i)]) {
+        double sum = 0.0;
+        for (int k = 1; k <= H; ++k) {
+          sum += x[9 * (k - 1) + i];
+          const Normal lo_n = make(QpConstraint::Kind::position_lower, i, k);
+          const Normal hi_n = make(QpConstraint::Kind::position_upper, i, k);
+          consider(lo_n, pos.tau * sum - lo_n.b);
+          consider(hi_n, -pos.tau * sum - hi_n.b);
+        }
+      }
+    }
+    return found;
+  };
+
+  // Cholesky factor L (lower, row stride ld) of N_A' G^-1 N_A, rebuilt after a drop.
+  const int ld = n + 1;
+  double* L = L_.data();
+  auto w_slot = [&](int j) { return W_.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(n); };
+  auto solve_lower = [&](double* v) {  // v <- L^-1 v
+    for (int a = 0; a < n_active_; ++a) {
+      double t = v[a];
+      for (int b = 0; b < a; ++b) t -= L[a * ld + b] * v[b];
+      v[a] = t / L[a * ld + a];
+    }
+  };
+  auto solve_upper = [&](double* v) {  // v <- L^-T v
+    for (int a = n_active_ - 1; a >= 0; --a) {
+      double t = v[a];
+      for (int b = a + 1; b < n_active_; ++b) t -= L[b * ld + a] * v[b];
+      v[a] = t / L[a * ld + a];
+    }
+  };
+  auto append_row = [&](const double* col, double diag) {  // col = N_A' G^-1 n_new
+    const int m = n_active_;
+    double sq = diag;
+    for (int a = 0; a < m; ++a) {
+      double t = col[a];
+      for (int b = 0; b < a; ++b) t -= L[m * ld + b] * L[a * ld + b];
+      L[m * ld + a] = t / L[a * ld + a];
+      sq -= L[m * ld + a] * L[m * ld + a];
+    }
+    L[m * ld + m] = std::sqrt(std::max(sq, 0.0));
+  };
+  auto drop = [&](int k) {
+    for (int j = k; j + 1 < n_active_; ++j) {
+      active_[static_cast<std::size_t>(j)] = active_[static_cast<std::size_t>(j + 1)];
+      std::copy_n(w_slot(j + 1), n, w_slot(j));
+    }
+    --n_active_;
+    const int m = n_active_;
+    n_active_ = 0;
+    for (int j = 0; j < m; ++j) {
+      const Normal nj = normal_of(active_[static_cast<std::size_t>(j)]);
+      for (int a = 0; a < j; ++a) q[a] = dot_normal(normal_of(active_[static_cast<std::size_t>(a)]), w_slot(j));
+      append_row(q, dot_normal(nj, w_slot(j)));
+      ++n_active_;
+    }
+  };
+
+  const int max_iterations = 10 * (4 * n + 8);
+  Normal p{};
+  bool factors_ready = false;
+  while (most_violated(p)) {
+    stats.constrained = true;
+    if (!factors_ready) {
+      set_horizon(H);
+      prepare_factors(h);
+      factors_ready = true;
+    }
+    double mu_p = 0.0;  // multiplier of p (in the 1/2 U'GU + g'U convention)
+    wp = w_slot(n_active_);
+    apply_inverse(p, wp);
+    const double npwp = dot_normal(p, wp);
+    for (;;) {
+      if (++stats.iterations > max_iterations) {
+        throw run_error("box_qp: no convergence after {} active-set steps (H = {})", max_iterations, H);
+      }
+      wp = w_slot(n_active_);
+      // r = (N_A' G^-1 N_A)^-1 N_A' G^-1 n_p, z = G^-1 (n_p - N_A r)
+      for (int a = 0; a < n_active_; ++a) q[a] = dot_normal(normal_of(active_[static_cast<std::size_t>(a)]), wp);
+      std::copy_n(q, n_active_, r);
+      solve_lower(r);
+      solve_upper(r);
+      std::copy_n(wp, n, z);
+      for (int a = 0; a < n_active_; ++a) {
+        const double* wa = w_slot(a);
+        for (int j = 0; j < n; ++j) z[j] -= r[a] * wa[j];
+      }
+      const double nz = dot_normal(p, z);
+      const bool dependent = !(nz > kDependenceTolerance * npwp);
+      double t1 = kInf;
+      int k_drop = -1;
+      for (int a = 0; a < n_active_; ++a) {
+        if (r[a] > 0.0) {
+          const double t = active_[static_cast<std::size_t>(a)].multiplier / r[a];
+          if (t < t1) {
+            t1 = t;
+            k_drop = a;
+          }
+        }
+      }
+      const double sp = slack(p, x);
+      const double t2 = dependent ? kInf : std::max(-sp, 0.0) / nz;
+      const double t = std::min(t1, t2);
+      if (t == kInf) {
+        throw run_error(
+            "box_qp: the constraints are infeasible (input {}, step {}); validate_limits with the "
+            "horizon names the conflict",
+            p.input, p.step);
+      }
+      if (!dependent) {
+        for (int j = 0; j < n; ++j) x[j] += t * z[j];
+      }
+      for (int a = 0; a < n_active_; ++a) active_[static_cast<std::size_t>(a)].multiplier -= t * r[a];
+      mu_p += t;
+      if (t2 <= t1) {
+        // Full step: p joins the active set.
+        append_row(q, npwp);
+        auto& c = active_[static_cast<std::size_t>(n_active_)];
+        c.kind = p.kind;
+        c.input = p.input;
+        c.step = p.step;
+        c.multiplier = mu_p;
+        ++n_active_;
+        break;
+      }
+      // Partial step: the blocking constraint leaves; p stays pending. Its G^-1 column
+      // moves with the slots, so keep a copy past the end.
+      active_[static_cast<std::size_t>(k_drop)].multiplier = 0.0;
+      std::copy_n(wp, n, z);
+      drop(k_drop);
+      std::copy_n(z, n, w_slot(n_active_));
+    }
+  }
+
+  // Results: the plan, its multipliers for J (twice those of 1/2 U'GU + g'U) and cost.
+  if (stats.constrained) {
+    for (int k = 0; k < H; ++k) std::copy_n(x + 9 * k, 9, out.u[static_cast<std::size_t>(k)].data());
+  }
+  for (int a = 0; a < n_active_; ++a) active_[static_cast<std::size_t>(a)].multiplier *= 2.0;
+  stats.active = n_active_;
+
+  // Mean trajectory, cost, and the half gradient G U + g = R u(m) + B' sum_{k>m} Q e(k),
+  // with the same sums in absolute values (|e| bounded by |e0| + sum |B||u| + |d|) as the
+  // scale of what cancels in it.
+  std::array<Vec6, kMaxHorizon + 1> Qe, Qe_abs;
+  Vec6 e = h.e0;
+  Vec6 e_abs = h.e0.cwiseAbs();
+  const Mat69 B_abs = h.B.cwiseAbs();
+  const Mat6 Q_abs = Q_.cwiseAbs();
+  double J = e.dot(Q_ * e);
+  for (int k = 0; k < H; ++k) {
+    const auto K = static_cast<std::size_t>(k);
+    Vec6 d = reference_step(h, k);
+    d.head<3>() -= h.human.mu;
+    e += h.B * out.u[K] + d;
+    e_abs += B_abs * out.u[K].cwiseAbs() + d.cwiseAbs();
+    Qe[K + 1] = Q_ * e;
+    Qe_abs[K + 1] = Q_abs * e_abs;
+    J += e.dot(Qe[K + 1]) + out.u[K].dot(R_ * out.u[K]);
+  }
+  stats.sigma_constant = 0.5 * H * (H + 1) * h.human.sigma.cwiseProduct(Q_.topLeftCorner<3, 3>()).sum();
+  out.cost = J + stats.sigma_constant;
+
+  if (stats.constrained) {
+    Vec6 tail = Vec6::Zero(), tail_abs = Vec6::Zero();
+    const Mat9 R_abs = R_.cwiseAbs();
+    double res = 0.0, scale = 0.0;
+    for (int m = H - 1; m >= 0; --m) {
+      const auto M = static_cast<std::size_t>(m);
+      tail += Qe[M + 1];
+      tail_abs += Qe_abs[M + 1];
+      Vec9 g = R_ * out.u[M] + h.B.transpose() * tail;
+      const Vec9 g_abs = R_abs * out.u[M].cwiseAbs() + B_abs.transpose() * tail_abs;
+      scale = std::max(scale, g_abs.maxCoeff());
+      for (int j = 0; j < n_active_; ++j) {
+        const auto& c = active_[static_cast<std::size_t>(j)];
+        const bool touches = is_position(c.kind) ? m < c.step : m == c.step;
+        if (touches) {
+          g(c.input) -= 0.5 * c.multiplier * (is_lower(c.kind) ? 1.0 : -1.0) * (is_position(c.kind) ? pos.tau : 1.0);
+        }
+      }
+      res = std::max(res, g.cwiseAbs().maxCoeff());
+    }
+    stats.kkt_residual = scale > 0.0 ? res / scale : res;
+  }
+  return stats;
+}
+
+void validate_limits(const InputLimits& in, const PositionLimits& pos, int H) {
+  if (!(std::isfinite(pos.tau) && pos.tau > 0.0)) {
+    throw usage_error("limits: tau must be a finite number > 0, got {}", pos.tau);
+  }
+  for (int i = 0; i < 9; ++i) {
+    const double lo = in.lower(i), hi = in.upper(i);
+    if (std::isnan(lo) || std::isnan(hi)) {
+      throw usage_error("input {}: velocity bounds must be numbers or +-infinity, got [{}, {}]", i, lo, hi);
+    }
+    if (lo == kInf || hi == -kInf) {
+      throw usage_error("input {}: velocity range [{}, {}] is empty; the lower bound must be < +inf "
+                        "and the upper > -inf",
+                        i, lo, hi);
+    }
+    if (lo > hi) {
+      throw usage_error("input {}: velocity lower bound {} exceeds the upper bound {}", i, lo, hi);
+    }
+    if (lo == hi) {
+      throw usage_error("input {}: velocity range [{}, {}] has zero width; lower must be < upper", i, lo, hi);
+    }
+  }
+  for (int i = 0; i < 9; ++i) {
+    if (!pos.limited[static_cast<std::size_t>(i)]) continue;
+    const double p = pos.position(i), lo = pos.lower(i), hi = pos.upper(i);
+    if (!std::isfinite(p) || !std::isfinite(lo) || !std::isfinite(hi)) {
+      throw usage_error("input {}: position {} and its range [{}, {}] must be finite for a limited joint",
+                        i, p, lo, hi);
+    }
+    if (lo > hi) {
+      throw usage_error("input {}: position lower limit {} exceeds the upper limit {}", i, lo, hi);
+    }
+    if (lo == hi) {
+      throw usage_error("input {}: position range [{}, {}] has zero width; lower must be < upper", i, lo, hi);
+    }
+    const double vlo = pos.tau * in.lower(i), vhi = pos.tau * in.upper(i);
+    if (p + vhi < lo) {
+      throw usage_error(
+          "input {}: position {} is below its range [{}, {}] and cannot be brought back in one step "
+          "(position + tau * upper = {})",
+          i, p, lo, hi, p + vhi);
+    }
+    if (p + vlo > hi) {
+      throw usage_error(
+          "input {}: position {} is above its range [{}, {}] and cannot be brought back in one step "
+          "(position + tau * lower = {})",
+          i, p, lo, hi, p + vlo);
+    }
+    // Reachable positions after k steps: an interval, intersected with the range each step.
+    double a = p, b = p;
+    for (int k = 1; k <= H; ++k) {
+      a = std::max(a + vlo, lo);
+      b = std::min(b + vhi, hi);
+      if (a > b) {
+        throw usage_error(
+            "input {}: velocity bounds [{}, {}] force the position out of its range [{}, {}] by step {} "
+            "of {}",
+            i, in.lower(i), in.upper(i), lo, hi, k, H);
+      }
+    }
+  }
+}
+
+}  // namespace uampc
