@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev
   liburdfdom-dev liburdfdom-headers-dev
   catch2 liborocos-kdl-dev libbenchmark-dev
-  python3 python3-matplotlib python3-numpy python3-mpmath parallel time
+  python3 python3-matplotlib python3-numpy python3-mpmath python3-cvxopt parallel time
 )
 
 missing=()
