@@ -1,6 +1,8 @@
 // Speed of one ua-DARE solve: the 6x6 fast form at H = 1, 5, 10, 20 (the cost should
 // grow linearly in H), and beside it at H = 5 the textbook 9x9 recursion and the dense
-// stacked least-squares solve of the same horizon. A table of ratios closes the run.
+// stacked least-squares solve of the same horizon. Then the constrained solver (box_qp) at
+// H = 5 with every limit present: none, 1, 2 or 3 of them active at the optimum. A table
+// of ratios closes the run.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -13,6 +15,7 @@
 #include <Eigen/Dense>
 
 #include "world/random.hpp"
+#include "solvers/box_qp.hpp"
 #include "solvers/ua_dare.hpp"
 
 namespace {
@@ -135,6 +138,123 @@ void BM_DenseStacked(benchmark::State& state) {
 }
 BENCHMARK(BM_DenseStacked)->Arg(5);
 
+// Limits on every input of a horizon, loose around its unconstrained plan: velocity bounds
+// and position limits at twice the plan's extremes.
+struct Limits {
+  Horizon h;
+  InputLimits in;
+  PositionLimits pos;
+};
+Limits loose_limits(const Horizon& h, const Plan& plan) {
+  Limits l{h, {}, {}};
+  for (int i = 0; i < 9; ++i) {
+    double umax = 0.0, s = 0.0, smax = 0.0;
+    for (int k = 0; k < h.H; ++k) {
+      umax = std::max(umax, std::abs(plan.u[k](i)));
+      s += l.pos.tau * plan.u[k](i);
+      smax = std::max(smax, std::abs(s));
+    }
+    l.in.lower(i) = -2.0 * umax - 1e-3;
+    l.in.upper(i) = 2.0 * umax + 1e-3;
+    l.pos.limited[static_cast<std::size_t>(i)] = true;
+    l.pos.upper(i) = 2.0 * smax + 1e-3;
+    l.pos.lower(i) = -2.0 * smax - 1e-3;
+  }
+  return l;
+}
+
+// Instances whose optimum has exactly `active` active constraints: from loose limits, the
+// velocity bound of `active` inputs moved between the largest and the second largest
+// |u_i(k)| of the plan (so each cuts one entry); combinations of inputs are tried in order
+// until the solver confirms the count. Mixed kinds: the third constraint, when there is
+// one, is a position limit placed inside the plan's largest excursion of its input.
+std::vector<Limits> constrained_instances(int active) {
+  const Weights w = paper_weights();
+  const UaDareSolver dare(w);
+  BoxQpSolver qp(w);
+  std::vector<Limits> out;
+  for (const Horizon& h : make_instances(5)) {
+    Plan plan;
+    dare.solve(h, plan);
+    bool found = false;
+    for (int first = 0; first < 9 && !found; ++first) {
+      for (int step = 1; step < 9 && !found; ++step) {
+        Limits l = loose_limits(h, plan);
+        for (int j = 0; j < active; ++j) {
+          const int i = (first + j * step) % 9;
+          if (j == 2) {
+            double s = 0.0, smax = 0.0;
+            for (int k = 0; k < h.H; ++k) {
+              s += l.pos.tau * plan.u[k](i);
+              if (std::abs(s) > std::abs(smax)) smax = s;
+            }
+            if (smax > 0) l.pos.upper(i) = 0.9 * smax;
+            else l.pos.lower(i) = 0.9 * smax;
+            continue;
+          }
+          double top = 0.0, second = 0.0;
+          int sign = 1;
+          for (int k = 0; k < h.H; ++k) {
+            const double a = std::abs(plan.u[k](i));
+            if (a > top) {
+              second = top;
+              top = a;
+              sign = plan.u[k](i) > 0 ? 1 : -1;
+            } else if (a > second) {
+              second = a;
+            }
+          }
+          const double bound = 0.5 * (top + second);
+          if (sign > 0) l.in.upper(i) = bound;
+          else l.in.lower(i) = -bound;
+        }
+        Plan p;
+        if (qp.solve(l.h, l.in, l.pos, p).active == active) {
+          out.push_back(l);
+          found = true;
+        }
+      }
+    }
+  }
+  if (out.empty()) std::fprintf(stderr, "bench: no instance with %d active constraints\n", active);
+  return out;
+}
+
+// The constrained solver with every limit present; `active` of them bind at the optimum
+// (0: the ua-DARE's plan is feasible, the cost of checking it and of the open-loop cost).
+void BM_BoxQp(benchmark::State& state) {
+  const int active = static_cast<int>(state.range(0));
+  std::vector<Limits> inst;
+  if (active == 0) {
+    const UaDareSolver dare(paper_weights());
+    for (const Horizon& h : make_instances(5)) {
+      Plan plan;
+      dare.solve(h, plan);
+      inst.push_back(loose_limits(h, plan));
+    }
+  } else {
+    inst = constrained_instances(active);
+  }
+  if (inst.empty()) {
+    state.SkipWithError("no instance with that many active constraints");
+    return;
+  }
+  BoxQpSolver qp(paper_weights());
+  Plan plan;
+  std::size_t i = 0;
+  int iterations = 0;
+  for (auto _ : state) {
+    const QpStats s = qp.solve(inst[i].h, inst[i].in, inst[i].pos, plan);
+    iterations += s.iterations;
+    benchmark::DoNotOptimize(plan.u[0].data());
+    benchmark::ClobberMemory();
+    i = (i + 1) % inst.size();
+  }
+  state.counters["instances"] = static_cast<double>(inst.size());
+  state.counters["steps"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_BoxQp)->Arg(0)->Arg(1)->Arg(2)->Arg(3);
+
 // Keeps the median (or the single run) of each benchmark for the closing table.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
@@ -158,6 +278,11 @@ class RatioReporter : public benchmark::ConsoleReporter {
     std::printf("At H = 5: textbook 9x9 %.1f ns (%.2fx the fast form), dense stacked %.1f ns (%.2fx)\n",
                 get("BM_Textbook/5"), get("BM_Textbook/5") / fast5, get("BM_DenseStacked/5"),
                 get("BM_DenseStacked/5") / fast5);
+    std::printf("Constrained (box_qp, H = 5, every limit present), by active constraints at the optimum:\n");
+    for (int a : {0, 1, 2, 3}) {
+      const double t = get("BM_BoxQp/" + std::to_string(a));
+      std::printf("  %d active: %8.1f ns   %5.2fx the unconstrained ua-DARE\n", a, t, t / fast5);
+    }
   }
 
  private:

@@ -35,8 +35,6 @@ struct BoxQpSolver::Normal {
   double sign;
   double b;
   double tau;
-  double norm1() const { return is_position(kind) ? tau * step : 1.0; }
-  double norm2() const { return is_position(kind) ? tau * std::sqrt(static_cast<double>(step)) : 1.0; }
 };
 
 BoxQpSolver::BoxQpSolver(const Weights& w) : dare_(w), R_(w.R), Q_(w.Q) {}
@@ -74,44 +72,90 @@ void BoxQpSolver::ensure_capacity(int H) {
   rhs_.assign(nn + 1, 0.0);
 }
 
+// S_a = L_a L_a' for every block at once, in place (lower triangles; the strict upper parts
+// are left alone and never read), right-looking so that every update is a column operation,
+// with the blocks innermost: their dependency chains (a square root and a division per
+// pivot) are independent, so interleaving them keeps the pipeline full. Written out because
+// Eigen's general LLT and triangular solves cost several times the arithmetic at 9x9. Every
+// S_a is SPD (R > 0, lambda_a > 0, B'QB >= 0), so every pivot is positive.
 void BoxQpSolver::prepare_factors(const Horizon& h) {
-  const Mat69 QB = Q_ * h.B;
-  Mat9 M = h.B.transpose() * QB;
-  M = (0.5 * (M + M.transpose())).eval();
-  for (int a = 0; a < h.H; ++a) {
+  const int H = h.H;
+  Mat69 QB;
+  QB.noalias() = Q_.lazyProduct(h.B);
+  Mat9 M;
+  M.noalias() = h.B.transpose().lazyProduct(QB);
+  for (int a = 0; a < H; ++a) {
     const auto A = static_cast<std::size_t>(a);
-    block_llt_[A] = R_ + lambda_(a) * M;  // SPD: R > 0, lambda_a > 0, M >= 0
-    const Eigen::LLT<Eigen::Ref<Mat9>> llt(block_llt_[A]);  // in place: the lower factor
+    block_llt_[A].noalias() = R_ + lambda_(a) * M;
+  }
+  for (int j = 0; j < 9; ++j) {
+    for (int a = 0; a < H; ++a) {
+      const auto A = static_cast<std::size_t>(a);
+      Mat9& S = block_llt_[A];
+      const double inv = 1.0 / std::sqrt(S(j, j));
+      inv_diag_[A](j) = inv;
+      S(j, j) *= inv;
+      for (int m = j + 1; m < 9; ++m) S(m, j) *= inv;
+      for (int c = j + 1; c < 9; ++c) {
+        const double l = S(c, j);
+        for (int m = c; m < 9; ++m) S(m, c) -= l * S(m, j);
+      }
+    }
   }
   col_ready_.fill(false);
 }
 
-// Column i of every block inverse S_a^-1, solved on first use in a solve.
+// Column i of every block inverse, S_a^-1 e_i = L_a^-T L_a^-1 e_i, on first use in a
+// solve; the forward solve starts at row i, and the blocks are interleaved as above.
 void BoxQpSolver::ensure_column(int i) {
   const auto I = static_cast<std::size_t>(i);
   if (col_ready_[I]) return;
-  for (int a = 0; a < cached_H_; ++a) {
+  const int H = cached_H_;
+  std::array<Vec9, kMaxHorizon> x;
+  for (int a = 0; a < H; ++a) {
     const auto A = static_cast<std::size_t>(a);
-    Vec9 x = Vec9::Unit(i);
-    block_llt_[A].triangularView<Eigen::Lower>().solveInPlace(x);
-    block_llt_[A].transpose().triangularView<Eigen::Upper>().solveInPlace(x);
-    block_col_[A].col(i) = x;
+    x[A].setZero();
+    x[A](i) = inv_diag_[A](i);
   }
+  for (int j = i; j < 9; ++j) {
+    for (int a = 0; a < H; ++a) {
+      const auto A = static_cast<std::size_t>(a);
+      const Mat9& L = block_llt_[A];
+      if (j > i) x[A](j) *= inv_diag_[A](j);
+      const double xj = x[A](j);
+      for (int m = j + 1; m < 9; ++m) x[A](m) -= L(m, j) * xj;
+    }
+  }
+  for (int j = 8; j >= 0; --j) {
+    for (int a = 0; a < H; ++a) {
+      const auto A = static_cast<std::size_t>(a);
+      const Mat9& L = block_llt_[A];
+      double t = x[A](j);
+      for (int m = j + 1; m < 9; ++m) t -= L(m, j) * x[A](m);
+      x[A](j) = t * inv_diag_[A](j);
+    }
+  }
+  for (int a = 0; a < H; ++a) block_col_[static_cast<std::size_t>(a)].col(i) = x[static_cast<std::size_t>(a)];
   col_ready_[I] = true;
 }
 
-// w = G^-1 n = (V (x) I) blockdiag(S_a^-1) (V'v (x) e_i).
+// w = G^-1 n = (V (x) I) blockdiag(S_a^-1) (V'v (x) e_i): block m of w is
+// sum_a V(m, a) (V'v)_a S_a^-1 e_i.
 void BoxQpSolver::apply_inverse(const Normal& n, double* w) {
   const int H = cached_H_;
   ensure_column(n.input);
-  Eigen::Map<Eigen::Matrix<double, 9, Eigen::Dynamic>> Wm(w, 9, H);
-  Eigen::Matrix<double, 9, Eigen::Dynamic, 0, 9, kMaxHorizon> T(9, H);
-  const double s = is_position(n.kind) ? n.sign * n.tau : n.sign;
+  std::array<Vec9, kMaxHorizon> t;
+  const bool position = is_position(n.kind);
+  const double s = position ? n.sign * n.tau : n.sign;
   for (int a = 0; a < H; ++a) {
-    const double c = is_position(n.kind) ? Vsum_(n.step - 1, a) : V_(n.step, a);
-    T.col(a) = (s * c) * block_col_[static_cast<std::size_t>(a)].col(n.input);
+    const double c = position ? Vsum_(n.step - 1, a) : V_(n.step, a);
+    t[static_cast<std::size_t>(a)] = (s * c) * block_col_[static_cast<std::size_t>(a)].col(n.input);
   }
-  Wm.noalias() = T * V_.transpose();
+  for (int m = 0; m < H; ++m) {
+    Vec9 acc = V_(m, 0) * t[0];
+    for (int a = 1; a < H; ++a) acc += V_(m, a) * t[static_cast<std::size_t>(a)];
+    Eigen::Map<Vec9>(w + 9 * m) = acc;
+  }
 }
 
 double BoxQpSolver::dot_normal(const Normal& n, const double* x) const {
@@ -158,38 +202,54 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   };
   auto normal_of = [&](const QpConstraint& c) { return make(c.kind, c.input, c.step); };
 
-  // The most violated constraint (slack scaled by |n|_2) not in the active set.
+  // The most violated constraint (slack scaled by |n|_2) not in the active set. Slacks are
+  // formed inline; a Normal is built only for a violated constraint.
   auto most_violated = [&](Normal& best) {
     double umax = 0.0;
     for (int j = 0; j < n; ++j) umax = std::max(umax, std::abs(x[j]));
+    const double tol = kFeasibilityTolerance;
     double worst = 0.0;
     bool found = false;
-    auto consider = [&](const Normal& nm, double s) {
-      if (!(s < -kFeasibilityTolerance * (std::abs(nm.b) + nm.norm1() * umax))) return;
-      const double scaled = s / nm.norm2();
-      if (scaled < worst && !is_active(nm)) {
-        worst = scaled;
-        best = nm;
-        found = true;
-      }
+    auto consider = [&](QpConstraint::Kind kind, int i, int k, double s, double inv_norm) {
+      const double scaled = s * inv_norm;
+      if (!(scaled < worst)) return;
+      const Normal nm = make(kind, i, k);
+      if (is_active(nm)) return;
+      worst = scaled;
+      best = nm;
+      found = true;
     };
+    using K = QpConstraint::Kind;
     for (int i = 0; i < 9; ++i) {
-      const bool lo = in.lower(i) > -kInf, hi = in.upper(i) < kInf;
-      if (lo || hi) {
+      const double lo = in.lower(i), hi = in.upper(i);
+      if (lo > -kInf) {
+        const double thr = -tol * (std::abs(lo) + umax);
         for (int k = 0; k < H; ++k) {
-          const double u = x[9 * k + i];
-          if (lo) consider(make(QpConstraint::Kind::input_lower, i, k), u - in.lower(i));
-          if (hi) consider(make(QpConstraint::Kind::input_upper, i, k), in.upper(i) - u);
+          const double s = x[9 * k + i] - lo;
+          if (s < thr) consider(K::input_lower, i, k, s, 1.0);
+        }
+      }
+      if (hi < kInf) {
+        const double thr = -tol * (std::abs(hi) + umax);
+        for (int k = 0; k < H; ++k) {
+          const double s = hi - x[9 * k + i];
+          if (s < thr) consider(K::input_upper, i, k, s, 1.0);
         }
       }
       if (pos.limited[static_cast<std::size_t>(i)]) {
+        const double blo = pos.lower(i) - pos.position(i), bhi = pos.position(i) - pos.upper(i);
         double sum = 0.0;
         for (int k = 1; k <= H; ++k) {
           sum += x[9 * (k - 1) + i];
-          const Normal lo_n = make(QpConstraint::Kind::position_lower, i, k);
-          const Normal hi_n = make(QpConstraint::Kind::position_upper, i, k);
-          consider(lo_n, pos.tau * sum - lo_n.b);
-          consider(hi_n, -pos.tau * sum - hi_n.b);
+          const double moved = pos.tau * sum;
+          const double n1 = pos.tau * k * umax;
+          const double s_lo = moved - blo, s_hi = -moved - bhi;
+          const bool v_lo = s_lo < -tol * (std::abs(blo) + n1), v_hi = s_hi < -tol * (std::abs(bhi) + n1);
+          if (v_lo || v_hi) {
+            const double inv = 1.0 / (pos.tau * std::sqrt(static_cast<double>(k)));
+            if (v_lo) consider(K::position_lower, i, k, s_lo, inv);
+            if (v_hi) consider(K::position_upper, i, k, s_hi, inv);
+          }
         }
       }
     }
@@ -332,16 +392,18 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   Vec6 e_abs = h.e0.cwiseAbs();
   const Mat69 B_abs = h.B.cwiseAbs();
   const Mat6 Q_abs = Q_.cwiseAbs();
-  double J = e.dot(Q_ * e);
+  std::array<Vec9, kMaxHorizon> Ru;
+  double J = e.dot(Q_.lazyProduct(e));
   for (int k = 0; k < H; ++k) {
     const auto K = static_cast<std::size_t>(k);
     Vec6 d = reference_step(h, k);
     d.head<3>() -= h.human.mu;
-    e += h.B * out.u[K] + d;
-    e_abs += B_abs * out.u[K].cwiseAbs() + d.cwiseAbs();
-    Qe[K + 1] = Q_ * e;
-    Qe_abs[K + 1] = Q_abs * e_abs;
-    J += e.dot(Qe[K + 1]) + out.u[K].dot(R_ * out.u[K]);
+    e += h.B.lazyProduct(out.u[K]) + d;
+    e_abs += B_abs.lazyProduct(out.u[K].cwiseAbs()) + d.cwiseAbs();
+    Qe[K + 1].noalias() = Q_.lazyProduct(e);
+    Qe_abs[K + 1].noalias() = Q_abs.lazyProduct(e_abs);
+    Ru[K].noalias() = R_.lazyProduct(out.u[K]);
+    J += e.dot(Qe[K + 1]) + out.u[K].dot(Ru[K]);
   }
   stats.sigma_constant = 0.5 * H * (H + 1) * h.human.sigma.cwiseProduct(Q_.topLeftCorner<3, 3>()).sum();
   out.cost = J + stats.sigma_constant;
@@ -354,8 +416,8 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
       const auto M = static_cast<std::size_t>(m);
       tail += Qe[M + 1];
       tail_abs += Qe_abs[M + 1];
-      Vec9 g = R_ * out.u[M] + h.B.transpose() * tail;
-      const Vec9 g_abs = R_abs * out.u[M].cwiseAbs() + B_abs.transpose() * tail_abs;
+      Vec9 g = Ru[M] + h.B.transpose().lazyProduct(tail);
+      const Vec9 g_abs = R_abs.lazyProduct(out.u[M].cwiseAbs()) + B_abs.transpose().lazyProduct(tail_abs);
       scale = std::max(scale, g_abs.maxCoeff());
       for (int j = 0; j < n_active_; ++j) {
         const auto& c = active_[static_cast<std::size_t>(j)];

@@ -130,6 +130,7 @@ class BoxQpSolver {
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxHorizon, 1> lambda_;
   // Per solve: Cholesky factors of R + lambda_a B'QB, and the columns S_a^-1 e_i asked for.
   std::array<Mat9, kMaxHorizon> block_llt_{};
+  std::array<Vec9, kMaxHorizon> inv_diag_{};  // 1 / L_a(j, j)
   std::array<Mat9, kMaxHorizon> block_col_{};
   std::array<bool, 9> col_ready_{};
   // Active-set buffers, capacity 9 H_max: normals' G^-1 columns, Cholesky of N'G^-1 N.
