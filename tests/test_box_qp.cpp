@@ -476,6 +476,102 @@ TEST_CASE("active constraints: KKT in long double and the dense solve on the act
   CHECK(with_active >= count * 3 / 4);
 }
 
+TEST_CASE("Fetch limits: the URDF's joint ranges and speeds, wheels at +-1 m/s, joints near their limits",
+          "[box_qp][kkt]") {
+  const int count = std::max(100, instance_count() / 4);
+  Worst worst;
+  int with_active = 0;
+  for (int i = 0; i < count; ++i) {
+    Instance in = random_problem(instance_seed(8, i), true);
+    Random r(derive_seed(in.seed, 9));
+    // The reference runs away fast, so that the speed limits (scaled down) and the ranges bind.
+    for (int k = 1; k <= in.h.H; ++k) {
+      in.h.ref[static_cast<std::size_t>(k)] = in.h.ref[0] + 0.05 * k * Vec6::Unit(r.integer(0, 2));
+    }
+    const double speed_scale = r.uniform(0.05, 1.0);
+    in.in.lower.head<2>().setConstant(-1.0 * speed_scale);
+    in.in.upper.head<2>().setConstant(1.0 * speed_scale);
+    for (int j = 0; j < kArm; ++j) {
+      const JointInfo& ji = fetch().joints()[static_cast<std::size_t>(j)];
+      in.in.lower(2 + j) = -ji.max_velocity * speed_scale;
+      in.in.upper(2 + j) = ji.max_velocity * speed_scale;
+      if (ji.continuous) continue;
+      in.pos.limited[static_cast<std::size_t>(2 + j)] = true;
+      in.pos.lower(2 + j) = ji.lower;
+      in.pos.upper(2 + j) = ji.upper;
+      // within a few steps of a limit, on either side of the range
+      const double reach = in.pos.tau * ji.max_velocity * speed_scale * r.uniform(0.0, 3.0);
+      in.pos.position(2 + j) = r.uniform() < 0.5 ? ji.lower + reach : ji.upper - reach;
+    }
+    INFO(describe(in));
+    validate_limits(in.in, in.pos, in.h.H);
+    BoxQpSolver qp(in.w);
+    Plan plan;
+    const QpStats s = qp.solve(in.h, in.in, in.pos, plan);
+    if (s.active > 0) ++with_active;
+    check_kkt_and_dense(in, plan, s, qp.active_constraints(), worst);
+  }
+  print_worst("Fetch limits", worst);
+  CHECK(with_active >= count / 2);
+}
+
+TEST_CASE("degenerate active sets: a position limit met exactly by the velocity bounds", "[box_qp][kkt]") {
+  // With u_i(k) <= upper for every k and lo <= p + tau sum u_i <= p + tau H upper = hi, the
+  // normal of the last position bound is a combination of the velocity bounds' normals: the
+  // dual step has to handle a dependent constraint.
+  Worst worst;
+  int dependent = 0;
+  for (int i = 0; i < 200; ++i) {
+    Instance in = random_problem(instance_seed(9, i), i % 2 == 1);
+    Random r(derive_seed(in.seed, 3));
+    const UaDareSolver dare(in.w);
+    Plan ref;
+    dare.solve(in.h, ref);
+    const int input = r.integer(0, 8);
+    double umax = -kInf;
+    for (int k = 0; k < in.h.H; ++k) umax = std::max(umax, ref.u[static_cast<std::size_t>(k)](input));
+    if (!(umax > 1e-6)) continue;
+    const double upper = 0.5 * umax;
+    in.in.upper(input) = upper;
+    in.in.lower(input) = -10.0 * umax;
+    in.pos.limited[static_cast<std::size_t>(input)] = true;
+    in.pos.upper(input) = in.pos.position(input) + in.pos.tau * in.h.H * upper;
+    in.pos.lower(input) = in.pos.position(input) - 1.0;
+    INFO(describe(in));
+    BoxQpSolver qp(in.w);
+    Plan plan;
+    const QpStats s = qp.solve(in.h, in.in, in.pos, plan);
+    bool all_upper = true;
+    for (int k = 0; k < in.h.H; ++k) all_upper = all_upper && plan.u[static_cast<std::size_t>(k)](input) >= upper * (1 - 1e-9);
+    if (all_upper) ++dependent;
+    check_kkt_and_dense(in, plan, s, qp.active_constraints(), worst);
+  }
+  print_worst("degenerate", worst);
+  std::printf("  %d instances with every velocity bound of the input at its upper limit\n", dependent);
+  CHECK(dependent > 0);
+}
+
+TEST_CASE("long horizons up to kMaxHorizon: KKT in long double", "[box_qp][kkt]") {
+  Worst worst;
+  for (int H : {12, 24, kMaxHorizon}) {
+    for (int i = 0; i < 3; ++i) {
+      Instance in = random_problem(instance_seed(10, 10 * H + i), i == 2);
+      in.h.H = H;
+      Random r(derive_seed(in.seed, 4));
+      for (int k = 1; k <= H; ++k) {
+        in.h.ref[static_cast<std::size_t>(k)] = in.h.ref[static_cast<std::size_t>(k - 1)] + 0.02 * r.gaussian<6, 1>();
+      }
+      tight_limits(in, r);
+      BoxQpSolver qp(in.w);
+      Plan plan;
+      const QpStats s = qp.solve(in.h, in.in, in.pos, plan);
+      CHECK(s.active > 0);
+      check_kkt_and_dense(in, plan, s, qp.active_constraints(), worst);
+    }
+  }
+  print_worst("long horizons", worst);
+}
+
 TEST_CASE("agrees with cvxopt on the raw problem data", "[box_qp][cvxopt]") {
   const char* python = "/usr/bin/python3";
   const std::string script = UAMPC_SOURCE_DIR "/tests/support/qp_reference.py";

@@ -399,9 +399,11 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
     Vec6 d = reference_step(h, k);
     d.head<3>() -= h.human.mu;
     e += h.B.lazyProduct(out.u[K]) + d;
-    e_abs += B_abs.lazyProduct(out.u[K].cwiseAbs()) + d.cwiseAbs();
     Qe[K + 1].noalias() = Q_.lazyProduct(e);
-    Qe_abs[K + 1].noalias() = Q_abs.lazyProduct(e_abs);
+    if (stats.constrained) {
+      e_abs += B_abs.lazyProduct(out.u[K].cwiseAbs()) + d.cwiseAbs();
+      Qe_abs[K + 1].noalias() = Q_abs.lazyProduct(e_abs);
+    }
     Ru[K].noalias() = R_.lazyProduct(out.u[K]);
     J += e.dot(Qe[K + 1]) + out.u[K].dot(Ru[K]);
   }
