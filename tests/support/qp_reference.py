@@ -101,23 +101,31 @@ def solve(inst):
 
 def polish(P, q, G, h, x, z):
     """An interior point stops at a tolerance, and in a strictly convex QP the error in x is
-    of the order of the square root of the error in the objective. The set cvxopt finds
-    active (multiplier above slack) gives the exact optimum by one equality-constrained KKT
-    solve, accepted only when it is primal and dual feasible; None otherwise."""
-    slack = h - G @ x
-    act = z > slack
-    A = G[act]
-    n, m = P.shape[0], A.shape[0]
-    K = np.zeros((n + m, n + m))
-    K[:n, :n] = P
-    K[:n, n:] = A.T
-    K[n:, :n] = A
-    sol = np.linalg.lstsq(K, np.concatenate([-q, h[act]]), rcond=None)[0]
-    xp, nu = sol[:n], sol[n:]
-    scale = np.abs(h).max() + np.abs(G).sum(axis=1).max() * np.abs(xp).max()
+    of the order of the square root of the error in the objective. Starting from the set
+    cvxopt finds active (multiplier above slack), equality-constrained KKT solves give the
+    exact optimum once the set is right; a constraint the solve violates is added, one with
+    a negative multiplier dropped, for a few rounds. Returns None if no round is primal and
+    dual feasible."""
+    act = z > (h - G @ x)
+    n = P.shape[0]
     zscale = max(np.abs(z).max(), 1e-300)
-    if np.all(G @ xp <= h + 1e-9 * scale) and np.all(nu >= -1e-9 * zscale):
-        return xp
+    for _ in range(20):
+        A = G[act]
+        m = A.shape[0]
+        K = np.zeros((n + m, n + m))
+        K[:n, :n] = P
+        K[:n, n:] = A.T
+        K[n:, :n] = A
+        sol = np.linalg.lstsq(K, np.concatenate([-q, h[act]]), rcond=None)[0]
+        xp, nu = sol[:n], sol[n:]
+        scale = np.abs(h).max() + np.abs(G).sum(axis=1).max() * np.abs(xp).max()
+        viol = G @ xp - h
+        if viol.max() > 1e-9 * scale:
+            act[np.argmax(viol)] = True
+        elif m and nu.min() < -1e-9 * zscale:
+            act[np.flatnonzero(act)[np.argmin(nu)]] = False
+        else:
+            return xp
     return None
 
 
