@@ -37,7 +37,22 @@ struct BoxQpSolver::Normal {
   double tau;
 };
 
-BoxQpSolver::BoxQpSolver(const Weights& w) : dare_(w), R_(w.R), Q_(w.Q) {}
+BoxQpSolver::BoxQpSolver(const Weights& w)
+    : dare_(w), R_(w.R), Q_(w.Q), r_diagonal_(w.R.isDiagonal(0.0)), q_diagonal_(w.Q.isDiagonal(0.0)) {}
+
+// Q x and R x, as diagonal scalings for the paper's weights (Q = c I, R = I).
+Vec6 BoxQpSolver::q_times(const Vec6& x) const {
+  if (q_diagonal_) return Q_.diagonal().cwiseProduct(x);
+  Vec6 y;
+  y.noalias() = Q_.lazyProduct(x);
+  return y;
+}
+Vec9 BoxQpSolver::r_times(const Vec9& x) const {
+  if (r_diagonal_) return R_.diagonal().cwiseProduct(x);
+  Vec9 y;
+  y.noalias() = R_.lazyProduct(x);
+  return y;
+}
 
 // C = Gamma'Gamma with Gamma lower triangular of ones, so C^-1 = Gamma^-1 Gamma^-T is the
 // tridiagonal (1, 2, .., 2 on the diagonal, -1 beside it). Its eigenvectors are
@@ -81,7 +96,11 @@ void BoxQpSolver::ensure_capacity(int H) {
 void BoxQpSolver::prepare_factors(const Horizon& h) {
   const int H = h.H;
   Mat69 QB;
-  QB.noalias() = Q_.lazyProduct(h.B);
+  if (q_diagonal_) {
+    QB.noalias() = Q_.diagonal().asDiagonal() * h.B;
+  } else {
+    QB.noalias() = Q_.lazyProduct(h.B);
+  }
   Mat9 M;
   M.noalias() = h.B.transpose().lazyProduct(QB);
   for (int a = 0; a < H; ++a) {
@@ -393,18 +412,18 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   const Mat69 B_abs = h.B.cwiseAbs();
   const Mat6 Q_abs = Q_.cwiseAbs();
   std::array<Vec9, kMaxHorizon> Ru;
-  double J = e.dot(Q_.lazyProduct(e));
+  double J = e.dot(q_times(e));
   for (int k = 0; k < H; ++k) {
     const auto K = static_cast<std::size_t>(k);
     Vec6 d = reference_step(h, k);
     d.head<3>() -= h.human.mu;
     e += h.B.lazyProduct(out.u[K]) + d;
-    Qe[K + 1].noalias() = Q_.lazyProduct(e);
+    Qe[K + 1] = q_times(e);
     if (stats.constrained) {
       e_abs += B_abs.lazyProduct(out.u[K].cwiseAbs()) + d.cwiseAbs();
       Qe_abs[K + 1].noalias() = Q_abs.lazyProduct(e_abs);
     }
-    Ru[K].noalias() = R_.lazyProduct(out.u[K]);
+    Ru[K] = r_times(out.u[K]);
     J += e.dot(Qe[K + 1]) + out.u[K].dot(Ru[K]);
   }
   stats.sigma_constant = 0.5 * H * (H + 1) * h.human.sigma.cwiseProduct(Q_.topLeftCorner<3, 3>()).sum();

@@ -120,9 +120,13 @@ class BoxQpSolver {
   double slack(const Normal& n, const double* U) const;
   double dot_normal(const Normal& n, const double* x) const;
 
+  Vec6 q_times(const Vec6& x) const;
+  Vec9 r_times(const Vec9& x) const;
+
   UaDareSolver dare_;
   Mat9 R_;
   Mat6 Q_;
+  bool r_diagonal_ = false, q_diagonal_ = false;
   // Eigen decomposition of C for the cached horizon, and prefix sums of the rows of V.
   using MatH = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxHorizon, kMaxHorizon>;
   int cached_H_ = 0;
