@@ -5,15 +5,15 @@
 // Instances are random (seeded) or built from the Fetch Jacobian; a failure prints the seed.
 //
 // UAMPC_TEST_SEED and UAMPC_TEST_INSTANCES override the base seed and the count.
-#include <catch2/catch.hpp>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Dense>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -21,8 +21,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Dense>
 
 #include "error.hpp"
 #include "robot/robot.hpp"
@@ -70,7 +68,9 @@ class Random {
   int integer(int lo, int hi) {
     return lo + static_cast<int>(engine_.next() % static_cast<std::uint64_t>(hi - lo + 1));
   }
-  double log_uniform(double lo_exp, double hi_exp) { return std::pow(10.0, uniform(lo_exp, hi_exp)); }
+  double log_uniform(double lo_exp, double hi_exp) {
+    return std::pow(10.0, uniform(lo_exp, hi_exp));
+  }
   template <int R, int C>
   Eigen::Matrix<double, R, C> gaussian() {
     Eigen::Matrix<double, R, C> m;
@@ -168,7 +168,8 @@ Instance random_problem(std::uint64_t seed, bool use_fetch, int max_H = 8) {
   }
   in.h.ref[0] = 0.05 * r.gaussian<6, 1>();
   for (int k = 1; k <= in.h.H; ++k) {
-    in.h.ref[static_cast<std::size_t>(k)] = in.h.ref[static_cast<std::size_t>(k - 1)] + 0.02 * r.gaussian<6, 1>();
+    in.h.ref[static_cast<std::size_t>(k)] =
+        in.h.ref[static_cast<std::size_t>(k - 1)] + 0.02 * r.gaussian<6, 1>();
   }
   in.h.human.mu = 0.005 * r.gaussian<3, 1>();
   const Mat3 S = 0.02 * r.gaussian<3, 3>();
@@ -283,7 +284,8 @@ Dense dense_problem(const Instance& in) {
       VecL e = VecL::Zero(d.n);
       e(9 * k + i) = 1;
       if (in.in.lower(i) > -kInf) d.rows.push_back({K::input_lower, i, k, e, in.in.lower(i)});
-      if (in.in.upper(i) < kInf) d.rows.push_back({K::input_upper, i, k, -e, -static_cast<LD>(in.in.upper(i))});
+      if (in.in.upper(i) < kInf)
+        d.rows.push_back({K::input_upper, i, k, -e, -static_cast<LD>(in.in.upper(i))});
     }
     if (!in.pos.limited[static_cast<std::size_t>(i)]) continue;
     for (int k = 1; k <= H; ++k) {
@@ -299,15 +301,19 @@ Dense dense_problem(const Instance& in) {
 
 VecL stacked(const Plan& plan) {
   VecL U(9 * plan.H);
-  for (int k = 0; k < plan.H; ++k) U.segment<9>(9 * k) = plan.u[static_cast<std::size_t>(k)].cast<LD>();
+  for (int k = 0; k < plan.H; ++k)
+    U.segment<9>(9 * k) = plan.u[static_cast<std::size_t>(k)].cast<LD>();
   return U;
 }
 
-double max_abs(const VecL& v) { return v.size() ? static_cast<double>(v.cwiseAbs().maxCoeff()) : 0.0; }
+double max_abs(const VecL& v) {
+  return v.size() ? static_cast<double>(v.cwiseAbs().maxCoeff()) : 0.0;
+}
 
 // Worst figures over a test, printed at the end so the stated tolerances can be judged.
 struct Worst {
-  double stationarity = 0, feasibility = 0, complementarity = 0, dense_u = 0, dense_cost = 0, multiplier = 0;
+  double stationarity = 0, feasibility = 0, complementarity = 0, dense_u = 0, dense_cost = 0,
+         multiplier = 0;
 };
 
 // KKT conditions in long double and the dense equality-constrained solve on the active set.
@@ -318,7 +324,8 @@ void check_kkt_and_dense(const Instance& in, const Plan& plan, const QpStats& st
   const VecL U = stacked(plan);
   // Stationarity: grad J = 2 (G U + g) = sum_j mu_j n_j
   VecL grad = 2 * (d.G * U + d.g);
-  const LD scale = 2 * ((d.G.cwiseAbs() * U.cwiseAbs()).cwiseMax(d.g.cwiseAbs())).maxCoeff() + 1e-300L;
+  const LD scale =
+      2 * ((d.G.cwiseAbs() * U.cwiseAbs()).cwiseMax(d.g.cwiseAbs())).maxCoeff() + 1e-300L;
   MatL NA(d.n, static_cast<Eigen::Index>(active.size()));
   VecL bA(static_cast<Eigen::Index>(active.size())), muA(NA.cols());
   for (std::size_t j = 0; j < active.size(); ++j) {
@@ -382,7 +389,8 @@ void print_worst(const char* what, const Worst& w) {
   std::printf(
       "%s: worst stationarity %.2e, infeasibility %.2e, complementarity %.2e, dense u %.2e, "
       "dense cost %.2e, multipliers %.2e\n",
-      what, w.stationarity, w.feasibility, w.complementarity, w.dense_u, w.dense_cost, w.multiplier);
+      what, w.stationarity, w.feasibility, w.complementarity, w.dense_u, w.dense_cost,
+      w.multiplier);
 }
 
 bool same_bits(const Plan& a, const Plan& b) {
@@ -420,7 +428,8 @@ TEST_CASE("no constraint binding: the ua-DARE's plan, bit for bit", "[box_qp]") 
     CHECK(same_bits(plan, ref));
     double num = 0.0, den = 0.0;
     for (int k = 0; k < in.h.H; ++k) {
-      num += (plan.u[static_cast<std::size_t>(k)] - ref.u[static_cast<std::size_t>(k)]).squaredNorm();
+      num +=
+          (plan.u[static_cast<std::size_t>(k)] - ref.u[static_cast<std::size_t>(k)]).squaredNorm();
       den += ref.u[static_cast<std::size_t>(k)].squaredNorm();
     }
     CHECK(std::sqrt(num) <= 1e-10 * std::sqrt(den));
@@ -429,8 +438,9 @@ TEST_CASE("no constraint binding: the ua-DARE's plan, bit for bit", "[box_qp]") 
   CHECK(loose_checked == count);
 }
 
-TEST_CASE("the cost is the open-loop expected cost: the ua-DARE's J* with the open-loop Sigma constant",
-          "[box_qp]") {
+TEST_CASE(
+    "the cost is the open-loop expected cost: the ua-DARE's J* with the open-loop Sigma constant",
+    "[box_qp]") {
   for (int i = 0; i < 200; ++i) {
     const Instance in = random_problem(instance_seed(2, i), i % 2 == 1);
     INFO(describe(in));
@@ -444,7 +454,9 @@ TEST_CASE("the cost is the open-loop expected cost: the ua-DARE's J* with the op
     // expected cost replaces that constant by sum_k k Tr(Sigma D'Q D).
     double feedback = 0.0;
     for (int k = 0; k < in.h.H; ++k) {
-      feedback += in.h.human.sigma.cwiseProduct(trace.P[static_cast<std::size_t>(k + 1)].topLeftCorner<3, 3>()).sum();
+      feedback += in.h.human.sigma
+                      .cwiseProduct(trace.P[static_cast<std::size_t>(k + 1)].topLeftCorner<3, 3>())
+                      .sum();
     }
     const double open_loop = 0.5 * in.h.H * (in.h.H + 1) *
                              in.h.human.sigma.cwiseProduct(in.w.Q.topLeftCorner<3, 3>()).sum();
@@ -456,7 +468,8 @@ TEST_CASE("the cost is the open-loop expected cost: the ua-DARE's J* with the op
   }
 }
 
-TEST_CASE("active constraints: KKT in long double and the dense solve on the active set", "[box_qp][kkt]") {
+TEST_CASE("active constraints: KKT in long double and the dense solve on the active set",
+          "[box_qp][kkt]") {
   const int count = instance_count();
   Worst worst;
   int with_active = 0, max_active = 0;
@@ -472,12 +485,14 @@ TEST_CASE("active constraints: KKT in long double and the dense solve on the act
     CHECK(s.kkt_residual < 1e-10);
   }
   print_worst("active constraints", worst);
-  std::printf("  %d of %d instances with active constraints, at most %d active\n", with_active, count, max_active);
+  std::printf("  %d of %d instances with active constraints, at most %d active\n", with_active,
+              count, max_active);
   CHECK(with_active >= count * 3 / 4);
 }
 
-TEST_CASE("Fetch limits: the URDF's joint ranges and speeds, wheels at +-1 m/s, joints near their limits",
-          "[box_qp][kkt]") {
+TEST_CASE(
+    "Fetch limits: the URDF's joint ranges and speeds, wheels at +-1 m/s, joints near their limits",
+    "[box_qp][kkt]") {
   const int count = std::max(100, instance_count() / 4);
   Worst worst;
   int with_active = 0;
@@ -515,7 +530,8 @@ TEST_CASE("Fetch limits: the URDF's joint ranges and speeds, wheels at +-1 m/s, 
   CHECK(with_active >= count / 2);
 }
 
-TEST_CASE("degenerate active sets: a position limit met exactly by the velocity bounds", "[box_qp][kkt]") {
+TEST_CASE("degenerate active sets: a position limit met exactly by the velocity bounds",
+          "[box_qp][kkt]") {
   // With u_i(k) <= upper for every k and lo <= p + tau sum u_i <= p + tau H upper = hi, the
   // normal of the last position bound is a combination of the velocity bounds' normals: the
   // dual step has to handle a dependent constraint.
@@ -529,7 +545,8 @@ TEST_CASE("degenerate active sets: a position limit met exactly by the velocity 
     dare.solve(in.h, ref);
     const int input = r.integer(0, 8);
     double umax = -kInf;
-    for (int k = 0; k < in.h.H; ++k) umax = std::max(umax, ref.u[static_cast<std::size_t>(k)](input));
+    for (int k = 0; k < in.h.H; ++k)
+      umax = std::max(umax, ref.u[static_cast<std::size_t>(k)](input));
     if (!(umax > 1e-6)) continue;
     const double upper = 0.5 * umax;
     in.in.upper(input) = upper;
@@ -542,12 +559,14 @@ TEST_CASE("degenerate active sets: a position limit met exactly by the velocity 
     Plan plan;
     const QpStats s = qp.solve(in.h, in.in, in.pos, plan);
     bool all_upper = true;
-    for (int k = 0; k < in.h.H; ++k) all_upper = all_upper && plan.u[static_cast<std::size_t>(k)](input) >= upper * (1 - 1e-9);
+    for (int k = 0; k < in.h.H; ++k)
+      all_upper = all_upper && plan.u[static_cast<std::size_t>(k)](input) >= upper * (1 - 1e-9);
     if (all_upper) ++dependent;
     check_kkt_and_dense(in, plan, s, qp.active_constraints(), worst);
   }
   print_worst("degenerate", worst);
-  std::printf("  %d instances with every velocity bound of the input at its upper limit\n", dependent);
+  std::printf("  %d instances with every velocity bound of the input at its upper limit\n",
+              dependent);
   CHECK(dependent > 0);
 }
 
@@ -559,7 +578,8 @@ TEST_CASE("long horizons up to kMaxHorizon: KKT in long double", "[box_qp][kkt]"
       in.h.H = H;
       Random r(derive_seed(in.seed, 4));
       for (int k = 1; k <= H; ++k) {
-        in.h.ref[static_cast<std::size_t>(k)] = in.h.ref[static_cast<std::size_t>(k - 1)] + 0.02 * r.gaussian<6, 1>();
+        in.h.ref[static_cast<std::size_t>(k)] =
+            in.h.ref[static_cast<std::size_t>(k - 1)] + 0.02 * r.gaussian<6, 1>();
       }
       tight_limits(in, r);
       BoxQpSolver qp(in.w);
@@ -576,21 +596,27 @@ TEST_CASE("agrees with cvxopt on the raw problem data", "[box_qp][cvxopt]") {
   const char* python = "/usr/bin/python3";
   const std::string script = UAMPC_SOURCE_DIR "/tests/support/qp_reference.py";
   if (std::system("/usr/bin/python3 -c 'import cvxopt' >/dev/null 2>&1") != 0) {
-    FAIL("python3-cvxopt is not importable by /usr/bin/python3: install it (scripts/setup.sh lists it)");
+    FAIL(
+        "python3-cvxopt is not importable by /usr/bin/python3: install it (scripts/setup.sh lists "
+        "it)");
   }
   const int count = std::max(200, instance_count() / 4);
   std::vector<Instance> inst;
-  for (int i = 0; i < count; ++i) inst.push_back(constrained_instance(instance_seed(4, i), i % 3 == 2));
+  for (int i = 0; i < count; ++i)
+    inst.push_back(constrained_instance(instance_seed(4, i), i % 3 == 2));
   const std::filesystem::path dir = std::filesystem::temp_directory_path();
   const std::filesystem::path file = dir / ("uampc_box_qp_" + std::to_string(::getpid()) + ".txt");
-  const std::filesystem::path result = dir / ("uampc_box_qp_" + std::to_string(::getpid()) + ".out");
+  const std::filesystem::path result =
+      dir / ("uampc_box_qp_" + std::to_string(::getpid()) + ".out");
   {
     std::ofstream f(file);
     f.precision(17);
     f << inst.size() << "\n";
     auto put = [&](double v) {
-      if (std::isinf(v)) f << (v > 0 ? "inf" : "-inf") << ' ';
-      else f << v << ' ';
+      if (std::isinf(v))
+        f << (v > 0 ? "inf" : "-inf") << ' ';
+      else
+        f << v << ' ';
     };
     for (const auto& in : inst) {
       f << in.h.H << ' ';
@@ -617,7 +643,8 @@ TEST_CASE("agrees with cvxopt on the raw problem data", "[box_qp][cvxopt]") {
       f << "\n";
     }
   }
-  const std::string cmd = std::string(python) + " " + script + " " + file.string() + " > " + result.string();
+  const std::string cmd =
+      std::string(python) + " " + script + " " + file.string() + " > " + result.string();
   const int rc = std::system(cmd.c_str());
   std::filesystem::remove(file);
   REQUIRE(rc == 0);
@@ -658,7 +685,8 @@ TEST_CASE("agrees with cvxopt on the raw problem data", "[box_qp][cvxopt]") {
   }
   std::filesystem::remove(result);
   std::printf(
-      "cvxopt: %zu instances (%d optimal, %d polished on cvxopt's active set), worst u %.2e (raw interior "
+      "cvxopt: %zu instances (%d optimal, %d polished on cvxopt's active set), worst u %.2e (raw "
+      "interior "
       "point %.2e), worst cost %.2e\n",
       inst.size(), optimal, polished, worst_u, worst_raw, worst_cost);
   CHECK(optimal >= static_cast<int>(inst.size()) * 9 / 10);
@@ -677,7 +705,8 @@ TEST_CASE("the control does not depend on Sigma, only the cost does", "[box_qp]"
     const QpStats s0 = qp.solve(in.h, in.in, in.pos, without);
     CHECK(same_bits(with, without));
     CHECK(s0.sigma_constant == 0.0);
-    const double constant = 0.5 * in.h.H * (in.h.H + 1) * sigma.cwiseProduct(in.w.Q.topLeftCorner<3, 3>()).sum();
+    const double constant =
+        0.5 * in.h.H * (in.h.H + 1) * sigma.cwiseProduct(in.w.Q.topLeftCorner<3, 3>()).sum();
     CHECK(with.cost - without.cost == Approx(constant).epsilon(1e-9));
     CHECK(s1.sigma_constant == Approx(constant).epsilon(1e-14));
   }
@@ -709,7 +738,8 @@ std::string usage_message(const InputLimits& in, const PositionLimits& pos, int 
   return "(no error)";
 }
 
-TEST_CASE("infeasible or ill-posed limits throw with a message naming the input", "[box_qp][validation]") {
+TEST_CASE("infeasible or ill-posed limits throw with a message naming the input",
+          "[box_qp][validation]") {
   InputLimits in;
   PositionLimits pos;
   CHECK(usage_message(in, pos) == "(no error)");
@@ -723,12 +753,14 @@ TEST_CASE("infeasible or ill-posed limits throw with a message naming the input"
     InputLimits a = in;
     a.lower(4) = 0.25;
     a.upper(4) = 0.25;
-    CHECK(usage_message(a, pos) == "input 4: velocity range [0.25, 0.25] has zero width; lower must be < upper");
+    CHECK(usage_message(a, pos) ==
+          "input 4: velocity range [0.25, 0.25] has zero width; lower must be < upper");
   }
   {
     InputLimits a = in;
     a.lower(0) = std::nan("");
-    CHECK(usage_message(a, pos) == "input 0: velocity bounds must be numbers or +-infinity, got [nan, inf]");
+    CHECK(usage_message(a, pos) ==
+          "input 0: velocity bounds must be numbers or +-infinity, got [nan, inf]");
   }
   {
     InputLimits a = in;
@@ -747,7 +779,8 @@ TEST_CASE("infeasible or ill-posed limits throw with a message naming the input"
     p.upper(5) = -1.0;
     CHECK(usage_message(in, p) == "input 5: position lower limit 1 exceeds the upper limit -1");
     p.upper(5) = 1.0;
-    CHECK(usage_message(in, p) == "input 5: position range [1, 1] has zero width; lower must be < upper");
+    CHECK(usage_message(in, p) ==
+          "input 5: position range [1, 1] has zero width; lower must be < upper");
   }
   {
     InputLimits a = in;
@@ -759,11 +792,13 @@ TEST_CASE("infeasible or ill-posed limits throw with a message naming the input"
     p.upper(6) = 0.5;
     p.position(6) = 0.75;  // one step of 0.1 s at -1 rad/s reaches 0.65 > 0.5
     CHECK(usage_message(a, p) ==
-          "input 6: position 0.75 is above its range [-0.5, 0.5] and cannot be brought back in one step "
+          "input 6: position 0.75 is above its range [-0.5, 0.5] and cannot be brought back in one "
+          "step "
           "(position + tau * lower = 0.65)");
     p.position(6) = -0.62;
     CHECK(usage_message(a, p) ==
-          "input 6: position -0.62 is below its range [-0.5, 0.5] and cannot be brought back in one step "
+          "input 6: position -0.62 is below its range [-0.5, 0.5] and cannot be brought back in "
+          "one step "
           "(position + tau * upper = -0.52)");
     p.position(6) = 0.58;  // back in range in one step: feasible
     CHECK(usage_message(a, p) == "(no error)");
@@ -772,13 +807,16 @@ TEST_CASE("infeasible or ill-posed limits throw with a message naming the input"
     p.position(6) = 0.3;
     CHECK(usage_message(a, p, 2) == "(no error)");
     CHECK(usage_message(a, p, 5) ==
-          "input 6: velocity bounds [0.5, 1] force the position out of its range [-0.5, 0.5] by step 5 of 5");
+          "input 6: velocity bounds [0.5, 1] force the position out of its range [-0.5, 0.5] by "
+          "step 5 of 5");
     p.position(6) = std::nan("");
-    CHECK(usage_message(a, p).starts_with("input 6: position nan and its range [-0.5, 0.5] must be finite"));
+    CHECK(usage_message(a, p).starts_with(
+        "input 6: position nan and its range [-0.5, 0.5] must be finite"));
   }
 }
 
-TEST_CASE("an infeasible horizon that skipped validation throws a run error", "[box_qp][validation]") {
+TEST_CASE("an infeasible horizon that skipped validation throws a run error",
+          "[box_qp][validation]") {
   Instance in = random_problem(instance_seed(7, 0), false);
   in.in.lower(2) = 0.5;
   in.in.upper(2) = 1.0;

@@ -1,10 +1,9 @@
 #include "solvers/box_qp.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-
-#include <Eigen/Cholesky>
 
 #include "error.hpp"
 
@@ -24,6 +23,13 @@ bool is_position(QpConstraint::Kind k) {
   return k == QpConstraint::Kind::position_lower || k == QpConstraint::Kind::position_upper;
 }
 
+// The blocks are processed in lanes of kLanes, a compile-time trip count that the compiler
+// unrolls and vectorises; lanes beyond H hold S = R (lambda = 0), a valid SPD block, and
+// are never read back.
+constexpr int kLanes = 2;
+static_assert(kMaxHorizon % kLanes == 0);
+int padded(int H) { return (H + kLanes - 1) / kLanes * kLanes; }
+
 }  // namespace
 
 // n'U >= b with n = sign * (v (x) e_i): v = e_k for a velocity bound at step k, v = tau
@@ -38,7 +44,11 @@ struct BoxQpSolver::Normal {
 };
 
 BoxQpSolver::BoxQpSolver(const Weights& w)
-    : dare_(w), R_(w.R), Q_(w.Q), r_diagonal_(w.R.isDiagonal(0.0)), q_diagonal_(w.Q.isDiagonal(0.0)) {}
+    : dare_(w),
+      R_(w.R),
+      Q_(w.Q),
+      r_diagonal_(w.R.isDiagonal(0.0)),
+      q_diagonal_(w.Q.isDiagonal(0.0)) {}
 
 // Q x and R x, as diagonal scalings for the paper's weights (Q = c I, R = I).
 Vec6 BoxQpSolver::q_times(const Vec6& x) const {
@@ -60,6 +70,8 @@ Vec9 BoxQpSolver::r_times(const Vec9& x) const {
 // 2 - 2 cos theta_j; so C has eigenvalues 1 / (4 sin^2(theta_j / 2)), in closed form.
 void BoxQpSolver::set_horizon(int H) {
   if (H == cached_H_) return;
+  lambda_pad_.fill(0.0);
+  for (auto& row : vrow_) row.fill(0.0);
   V_.resize(H, H);
   lambda_.resize(H);
   for (int j = 0; j < H; ++j) {
@@ -68,7 +80,11 @@ void BoxQpSolver::set_horizon(int H) {
     V_.col(j).normalize();
     const double s = std::sin(0.5 * theta);
     lambda_(j) = 1.0 / (4.0 * s * s);
+    lambda_pad_[static_cast<std::size_t>(j)] = lambda_(j);
   }
+  for (int m = 0; m < H; ++m)
+    for (int a = 0; a < H; ++a)
+      vrow_[static_cast<std::size_t>(m)][static_cast<std::size_t>(a)] = V_(m, a);
   Vsum_.resize(H, H);
   Vsum_.row(0) = V_.row(0);
   for (int m = 1; m < H; ++m) Vsum_.row(m) = Vsum_.row(m - 1) + V_.row(m);
@@ -87,14 +103,15 @@ void BoxQpSolver::ensure_capacity(int H) {
   rhs_.assign(nn + 1, 0.0);
 }
 
-// S_a = L_a L_a' for every block at once, in place (lower triangles; the strict upper parts
-// are left alone and never read), right-looking so that every update is a column operation,
-// with the blocks innermost: their dependency chains (a square root and a division per
-// pivot) are independent, so interleaving them keeps the pipeline full. Written out because
-// Eigen's general LLT and triangular solves cost several times the arithmetic at 9x9. Every
-// S_a is SPD (R > 0, lambda_a > 0, B'QB >= 0), so every pivot is positive.
+// S_a = L_a L_a' for every block at once, in place, right-looking. The blocks are stored
+// entry by entry with the block index a innermost and contiguous, so every operation of the
+// factorisation is one elementwise loop over a: the blocks' dependency chains (a square
+// root and a division per pivot) run side by side and the loops vectorise. Written out
+// because Eigen's general LLT and triangular solves cost several times the arithmetic at
+// 9x9. Every S_a is SPD (R > 0, lambda_a > 0, B'QB >= 0), so every pivot is positive.
 void BoxQpSolver::prepare_factors(const Horizon& h) {
   const int H = h.H;
+  const int Hp = padded(H);
   Mat69 QB;
   if (q_diagonal_) {
     QB.noalias() = Q_.diagonal().asDiagonal() * h.B;
@@ -103,21 +120,35 @@ void BoxQpSolver::prepare_factors(const Horizon& h) {
   }
   Mat9 M;
   M.noalias() = h.B.transpose().lazyProduct(QB);
-  for (int a = 0; a < H; ++a) {
-    const auto A = static_cast<std::size_t>(a);
-    block_llt_[A].noalias() = R_ + lambda_(a) * M;
+  const double* lam = lambda_pad_.data();
+  for (int c = 0; c < 9; ++c) {
+    for (int m = c; m < 9; ++m) {
+      double* f = factor_[static_cast<std::size_t>(9 * m + c)].data();
+      const double r = R_(m, c), mm = M(m, c);
+      for (int a0 = 0; a0 < Hp; a0 += kLanes)
+        for (int a = a0; a < a0 + kLanes; ++a) f[a] = r + lam[a] * mm;
+    }
   }
   for (int j = 0; j < 9; ++j) {
-    for (int a = 0; a < H; ++a) {
-      const auto A = static_cast<std::size_t>(a);
-      Mat9& S = block_llt_[A];
-      const double inv = 1.0 / std::sqrt(S(j, j));
-      inv_diag_[A](j) = inv;
-      S(j, j) *= inv;
-      for (int m = j + 1; m < 9; ++m) S(m, j) *= inv;
-      for (int c = j + 1; c < 9; ++c) {
-        const double l = S(c, j);
-        for (int m = c; m < 9; ++m) S(m, c) -= l * S(m, j);
+    double* fjj = factor_[static_cast<std::size_t>(10 * j)].data();
+    double* inv = inv_diag_[static_cast<std::size_t>(j)].data();
+    for (int a0 = 0; a0 < Hp; a0 += kLanes)
+      for (int a = a0; a < a0 + kLanes; ++a) {
+        fjj[a] = std::sqrt(fjj[a]);
+        inv[a] = 1.0 / fjj[a];
+      }
+    for (int m = j + 1; m < 9; ++m) {
+      double* fmj = factor_[static_cast<std::size_t>(9 * m + j)].data();
+      for (int a0 = 0; a0 < Hp; a0 += kLanes)
+        for (int a = a0; a < a0 + kLanes; ++a) fmj[a] *= inv[a];
+    }
+    for (int c = j + 1; c < 9; ++c) {
+      const double* fcj = factor_[static_cast<std::size_t>(9 * c + j)].data();
+      for (int m = c; m < 9; ++m) {
+        double* fmc = factor_[static_cast<std::size_t>(9 * m + c)].data();
+        const double* fmj = factor_[static_cast<std::size_t>(9 * m + j)].data();
+        for (int a0 = 0; a0 < Hp; a0 += kLanes)
+          for (int a = a0; a < a0 + kLanes; ++a) fmc[a] -= fcj[a] * fmj[a];
       }
     }
   }
@@ -125,55 +156,64 @@ void BoxQpSolver::prepare_factors(const Horizon& h) {
 }
 
 // Column i of every block inverse, S_a^-1 e_i = L_a^-T L_a^-1 e_i, on first use in a
-// solve; the forward solve starts at row i, and the blocks are interleaved as above.
+// solve; the forward solve starts at row i. Same layout as the factors.
 void BoxQpSolver::ensure_column(int i) {
   const auto I = static_cast<std::size_t>(i);
   if (col_ready_[I]) return;
-  const int H = cached_H_;
-  std::array<Vec9, kMaxHorizon> x;
-  for (int a = 0; a < H; ++a) {
-    const auto A = static_cast<std::size_t>(a);
-    x[A].setZero();
-    x[A](i) = inv_diag_[A](i);
-  }
+  const int Hp = padded(cached_H_);
+  auto& x = column_[I];  // x[m][a]
+  for (int m = 0; m < 9; ++m) std::fill_n(x[static_cast<std::size_t>(m)].data(), Hp, 0.0);
+  std::copy_n(inv_diag_[I].data(), Hp, x[I].data());
   for (int j = i; j < 9; ++j) {
-    for (int a = 0; a < H; ++a) {
-      const auto A = static_cast<std::size_t>(a);
-      const Mat9& L = block_llt_[A];
-      if (j > i) x[A](j) *= inv_diag_[A](j);
-      const double xj = x[A](j);
-      for (int m = j + 1; m < 9; ++m) x[A](m) -= L(m, j) * xj;
+    double* xj = x[static_cast<std::size_t>(j)].data();
+    if (j > i) {
+      const double* inv = inv_diag_[static_cast<std::size_t>(j)].data();
+      for (int a0 = 0; a0 < Hp; a0 += kLanes)
+        for (int a = a0; a < a0 + kLanes; ++a) xj[a] *= inv[a];
+    }
+    for (int m = j + 1; m < 9; ++m) {
+      double* xm = x[static_cast<std::size_t>(m)].data();
+      const double* fmj = factor_[static_cast<std::size_t>(9 * m + j)].data();
+      for (int a0 = 0; a0 < Hp; a0 += kLanes)
+        for (int a = a0; a < a0 + kLanes; ++a) xm[a] -= fmj[a] * xj[a];
     }
   }
   for (int j = 8; j >= 0; --j) {
-    for (int a = 0; a < H; ++a) {
-      const auto A = static_cast<std::size_t>(a);
-      const Mat9& L = block_llt_[A];
-      double t = x[A](j);
-      for (int m = j + 1; m < 9; ++m) t -= L(m, j) * x[A](m);
-      x[A](j) = t * inv_diag_[A](j);
+    double* xj = x[static_cast<std::size_t>(j)].data();
+    for (int m = j + 1; m < 9; ++m) {
+      const double* xm = x[static_cast<std::size_t>(m)].data();
+      const double* fmj = factor_[static_cast<std::size_t>(9 * m + j)].data();
+      for (int a0 = 0; a0 < Hp; a0 += kLanes)
+        for (int a = a0; a < a0 + kLanes; ++a) xj[a] -= fmj[a] * xm[a];
     }
+    const double* inv = inv_diag_[static_cast<std::size_t>(j)].data();
+    for (int a0 = 0; a0 < Hp; a0 += kLanes)
+      for (int a = a0; a < a0 + kLanes; ++a) xj[a] *= inv[a];
   }
-  for (int a = 0; a < H; ++a) block_col_[static_cast<std::size_t>(a)].col(i) = x[static_cast<std::size_t>(a)];
   col_ready_[I] = true;
 }
 
-// w = G^-1 n = (V (x) I) blockdiag(S_a^-1) (V'v (x) e_i): block m of w is
-// sum_a V(m, a) (V'v)_a S_a^-1 e_i.
+// w = G^-1 n = (V (x) I) blockdiag(S_a^-1) (V'v (x) e_i): entry m of block k of w is
+// sum_a V(k, a) (V'v)_a (S_a^-1 e_i)_m.
 void BoxQpSolver::apply_inverse(const Normal& n, double* w) {
   const int H = cached_H_;
   ensure_column(n.input);
-  std::array<Vec9, kMaxHorizon> t;
   const bool position = is_position(n.kind);
   const double s = position ? n.sign * n.tau : n.sign;
+  std::array<double, kMaxHorizon> c{};  // zero in the padding lanes
+  for (int a = 0; a < H; ++a)
+    c[static_cast<std::size_t>(a)] = s * (position ? Vsum_(n.step - 1, a) : V_(n.step, a));
+  const auto& x = column_[static_cast<std::size_t>(n.input)];
+  std::array<Vec9, kMaxHorizon> t;  // t_a = (V'v)_a S_a^-1 e_i
   for (int a = 0; a < H; ++a) {
-    const double c = position ? Vsum_(n.step - 1, a) : V_(n.step, a);
-    t[static_cast<std::size_t>(a)] = (s * c) * block_col_[static_cast<std::size_t>(a)].col(n.input);
+    const auto A = static_cast<std::size_t>(a);
+    for (int m = 0; m < 9; ++m) t[A](m) = c[A] * x[static_cast<std::size_t>(m)][A];
   }
-  for (int m = 0; m < H; ++m) {
-    Vec9 acc = V_(m, 0) * t[0];
-    for (int a = 1; a < H; ++a) acc += V_(m, a) * t[static_cast<std::size_t>(a)];
-    Eigen::Map<Vec9>(w + 9 * m) = acc;
+  for (int k = 0; k < H; ++k) {
+    const double* v = vrow_[static_cast<std::size_t>(k)].data();
+    Vec9 acc = v[0] * t[0];
+    for (int a = 1; a < H; ++a) acc += v[a] * t[static_cast<std::size_t>(a)];
+    Eigen::Map<Vec9>(w + 9 * k) = acc;
   }
 }
 
@@ -186,7 +226,8 @@ double BoxQpSolver::dot_normal(const Normal& n, const double* x) const {
 
 double BoxQpSolver::slack(const Normal& n, const double* U) const { return dot_normal(n, U) - n.b; }
 
-QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const PositionLimits& pos, Plan& out) {
+QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const PositionLimits& pos,
+                           Plan& out) {
   const int H = h.H;
   const int n = 9 * H;
   QpStats stats;
@@ -194,21 +235,29 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   ensure_capacity(H);
   n_active_ = 0;
 
-  double* x = work_.data();         // U, stacked time-major like Plan::u
-  double* z = x + n;                // primal step
-  double* wp = nullptr;             // G^-1 n_p, the slot after the active ones
-  double* r = z + n;                // dual step of the active multipliers
-  double* q = r + n;                // N_A' G^-1 n_p
+  double* x = work_.data();  // U, stacked time-major like Plan::u
+  double* z = x + n;         // primal step
+  double* wp = nullptr;      // G^-1 n_p, the slot after the active ones
+  double* r = z + n;         // dual step of the active multipliers
+  double* q = r + n;         // N_A' G^-1 n_p
   for (int k = 0; k < H; ++k) std::copy_n(out.u[static_cast<std::size_t>(k)].data(), 9, x + 9 * k);
 
   // Every constraint with a finite right-hand side, as a normal.
   auto make = [&](QpConstraint::Kind kind, int i, int k) {
     Normal nm{kind, i, k, is_lower(kind) ? 1.0 : -1.0, 0.0, pos.tau};
     switch (kind) {
-      case QpConstraint::Kind::input_lower: nm.b = in.lower(i); break;
-      case QpConstraint::Kind::input_upper: nm.b = -in.upper(i); break;
-      case QpConstraint::Kind::position_lower: nm.b = pos.lower(i) - pos.position(i); break;
-      case QpConstraint::Kind::position_upper: nm.b = pos.position(i) - pos.upper(i); break;
+      case QpConstraint::Kind::input_lower:
+        nm.b = in.lower(i);
+        break;
+      case QpConstraint::Kind::input_upper:
+        nm.b = -in.upper(i);
+        break;
+      case QpConstraint::Kind::position_lower:
+        nm.b = pos.lower(i) - pos.position(i);
+        break;
+      case QpConstraint::Kind::position_upper:
+        nm.b = pos.position(i) - pos.upper(i);
+        break;
     }
     return nm;
   };
@@ -263,7 +312,8 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
           const double moved = pos.tau * sum;
           const double n1 = pos.tau * k * umax;
           const double s_lo = moved - blo, s_hi = -moved - bhi;
-          const bool v_lo = s_lo < -tol * (std::abs(blo) + n1), v_hi = s_hi < -tol * (std::abs(bhi) + n1);
+          const bool v_lo = s_lo < -tol * (std::abs(blo) + n1),
+                     v_hi = s_hi < -tol * (std::abs(bhi) + n1);
           if (v_lo || v_hi) {
             const double inv = 1.0 / (pos.tau * std::sqrt(static_cast<double>(k)));
             if (v_lo) consider(K::position_lower, i, k, s_lo, inv);
@@ -278,7 +328,9 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   // Cholesky factor L (lower, row stride ld) of N_A' G^-1 N_A, rebuilt after a drop.
   const int ld = n + 1;
   double* L = L_.data();
-  auto w_slot = [&](int j) { return W_.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(n); };
+  auto w_slot = [&](int j) {
+    return W_.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(n);
+  };
   auto solve_lower = [&](double* v) {  // v <- L^-1 v
     for (int a = 0; a < n_active_; ++a) {
       double t = v[a];
@@ -314,7 +366,8 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
     n_active_ = 0;
     for (int j = 0; j < m; ++j) {
       const Normal nj = normal_of(active_[static_cast<std::size_t>(j)]);
-      for (int a = 0; a < j; ++a) q[a] = dot_normal(normal_of(active_[static_cast<std::size_t>(a)]), w_slot(j));
+      for (int a = 0; a < j; ++a)
+        q[a] = dot_normal(normal_of(active_[static_cast<std::size_t>(a)]), w_slot(j));
       append_row(q, dot_normal(nj, w_slot(j)));
       ++n_active_;
     }
@@ -336,11 +389,13 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
     const double npwp = dot_normal(p, wp);
     for (;;) {
       if (++stats.iterations > max_iterations) {
-        throw run_error("box_qp: no convergence after {} active-set steps (H = {})", max_iterations, H);
+        throw run_error("box_qp: no convergence after {} active-set steps (H = {})", max_iterations,
+                        H);
       }
       wp = w_slot(n_active_);
       // r = (N_A' G^-1 N_A)^-1 N_A' G^-1 n_p, z = G^-1 (n_p - N_A r)
-      for (int a = 0; a < n_active_; ++a) q[a] = dot_normal(normal_of(active_[static_cast<std::size_t>(a)]), wp);
+      for (int a = 0; a < n_active_; ++a)
+        q[a] = dot_normal(normal_of(active_[static_cast<std::size_t>(a)]), wp);
       std::copy_n(q, n_active_, r);
       solve_lower(r);
       solve_upper(r);
@@ -374,7 +429,8 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
       if (!dependent) {
         for (int j = 0; j < n; ++j) x[j] += t * z[j];
       }
-      for (int a = 0; a < n_active_; ++a) active_[static_cast<std::size_t>(a)].multiplier -= t * r[a];
+      for (int a = 0; a < n_active_; ++a)
+        active_[static_cast<std::size_t>(a)].multiplier -= t * r[a];
       mu_p += t;
       if (t2 <= t1) {
         // Full step: p joins the active set.
@@ -398,7 +454,8 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
 
   // Results: the plan, its multipliers for J (twice those of 1/2 U'GU + g'U) and cost.
   if (stats.constrained) {
-    for (int k = 0; k < H; ++k) std::copy_n(x + 9 * k, 9, out.u[static_cast<std::size_t>(k)].data());
+    for (int k = 0; k < H; ++k)
+      std::copy_n(x + 9 * k, 9, out.u[static_cast<std::size_t>(k)].data());
   }
   for (int a = 0; a < n_active_; ++a) active_[static_cast<std::size_t>(a)].multiplier *= 2.0;
   stats.active = n_active_;
@@ -426,7 +483,8 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
     Ru[K] = r_times(out.u[K]);
     J += e.dot(Qe[K + 1]) + out.u[K].dot(Ru[K]);
   }
-  stats.sigma_constant = 0.5 * H * (H + 1) * h.human.sigma.cwiseProduct(Q_.topLeftCorner<3, 3>()).sum();
+  stats.sigma_constant =
+      0.5 * H * (H + 1) * h.human.sigma.cwiseProduct(Q_.topLeftCorner<3, 3>()).sum();
   out.cost = J + stats.sigma_constant;
 
   if (stats.constrained) {
@@ -438,13 +496,20 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
       tail += Qe[M + 1];
       tail_abs += Qe_abs[M + 1];
       Vec9 g = Ru[M] + h.B.transpose().lazyProduct(tail);
-      const Vec9 g_abs = R_abs.lazyProduct(out.u[M].cwiseAbs()) + B_abs.transpose().lazyProduct(tail_abs);
+      Vec9 g_abs;
+      if (r_diagonal_) {
+        g_abs = R_abs.diagonal().cwiseProduct(out.u[M].cwiseAbs());
+      } else {
+        g_abs.noalias() = R_abs.lazyProduct(out.u[M].cwiseAbs());
+      }
+      g_abs.noalias() += B_abs.transpose().lazyProduct(tail_abs);
       scale = std::max(scale, g_abs.maxCoeff());
       for (int j = 0; j < n_active_; ++j) {
         const auto& c = active_[static_cast<std::size_t>(j)];
         const bool touches = is_position(c.kind) ? m < c.step : m == c.step;
         if (touches) {
-          g(c.input) -= 0.5 * c.multiplier * (is_lower(c.kind) ? 1.0 : -1.0) * (is_position(c.kind) ? pos.tau : 1.0);
+          g(c.input) -= 0.5 * c.multiplier * (is_lower(c.kind) ? 1.0 : -1.0) *
+                        (is_position(c.kind) ? pos.tau : 1.0);
         }
       }
       res = std::max(res, g.cwiseAbs().maxCoeff());
@@ -461,43 +526,50 @@ void validate_limits(const InputLimits& in, const PositionLimits& pos, int H) {
   for (int i = 0; i < 9; ++i) {
     const double lo = in.lower(i), hi = in.upper(i);
     if (std::isnan(lo) || std::isnan(hi)) {
-      throw usage_error("input {}: velocity bounds must be numbers or +-infinity, got [{}, {}]", i, lo, hi);
+      throw usage_error("input {}: velocity bounds must be numbers or +-infinity, got [{}, {}]", i,
+                        lo, hi);
     }
     if (lo == kInf || hi == -kInf) {
-      throw usage_error("input {}: velocity range [{}, {}] is empty; the lower bound must be < +inf "
-                        "and the upper > -inf",
-                        i, lo, hi);
+      throw usage_error(
+          "input {}: velocity range [{}, {}] is empty; the lower bound must be < +inf "
+          "and the upper > -inf",
+          i, lo, hi);
     }
     if (lo > hi) {
       throw usage_error("input {}: velocity lower bound {} exceeds the upper bound {}", i, lo, hi);
     }
     if (lo == hi) {
-      throw usage_error("input {}: velocity range [{}, {}] has zero width; lower must be < upper", i, lo, hi);
+      throw usage_error("input {}: velocity range [{}, {}] has zero width; lower must be < upper",
+                        i, lo, hi);
     }
   }
   for (int i = 0; i < 9; ++i) {
     if (!pos.limited[static_cast<std::size_t>(i)]) continue;
     const double p = pos.position(i), lo = pos.lower(i), hi = pos.upper(i);
     if (!std::isfinite(p) || !std::isfinite(lo) || !std::isfinite(hi)) {
-      throw usage_error("input {}: position {} and its range [{}, {}] must be finite for a limited joint",
-                        i, p, lo, hi);
+      throw usage_error(
+          "input {}: position {} and its range [{}, {}] must be finite for a limited joint", i, p,
+          lo, hi);
     }
     if (lo > hi) {
       throw usage_error("input {}: position lower limit {} exceeds the upper limit {}", i, lo, hi);
     }
     if (lo == hi) {
-      throw usage_error("input {}: position range [{}, {}] has zero width; lower must be < upper", i, lo, hi);
+      throw usage_error("input {}: position range [{}, {}] has zero width; lower must be < upper",
+                        i, lo, hi);
     }
     const double vlo = pos.tau * in.lower(i), vhi = pos.tau * in.upper(i);
     if (p + vhi < lo) {
       throw usage_error(
-          "input {}: position {} is below its range [{}, {}] and cannot be brought back in one step "
+          "input {}: position {} is below its range [{}, {}] and cannot be brought back in one "
+          "step "
           "(position + tau * upper = {})",
           i, p, lo, hi, p + vhi);
     }
     if (p + vlo > hi) {
       throw usage_error(
-          "input {}: position {} is above its range [{}, {}] and cannot be brought back in one step "
+          "input {}: position {} is above its range [{}, {}] and cannot be brought back in one "
+          "step "
           "(position + tau * lower = {})",
           i, p, lo, hi, p + vlo);
     }
@@ -508,7 +580,8 @@ void validate_limits(const InputLimits& in, const PositionLimits& pos, int H) {
       b = std::min(b + vhi, hi);
       if (a > b) {
         throw usage_error(
-            "input {}: velocity bounds [{}, {}] force the position out of its range [{}, {}] by step {} "
+            "input {}: velocity bounds [{}, {}] force the position out of its range [{}, {}] by "
+            "step {} "
             "of {}",
             i, in.lower(i), in.upper(i), lo, hi, k, H);
       }

@@ -34,13 +34,12 @@
 // complementarity hold to rounding of the 9x9 solves (tests/test_box_qp.cpp).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <limits>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "solvers/horizon.hpp"
 #include "solvers/ua_dare.hpp"
@@ -56,16 +55,16 @@ struct InputLimits {
 
 // Inputs that integrate a limited joint position: lo_i <= p_i + tau sum_{m<k} u_i(m) <= hi_i.
 struct PositionLimits {
-  std::array<bool, 9> limited{};  // false: no position constraint on input i
-  Vec9 position = Vec9::Zero();   // p_i now
+  std::array<bool, 9> limited{};                    // false: no position constraint on input i
+  Vec9 position = Vec9::Zero();                     // p_i now
   Vec9 lower = Vec9::Zero(), upper = Vec9::Zero();  // lo_i, hi_i
   double tau = 0.1;
 };
 
 struct QpStats {
-  int iterations = 0;          // constraints added plus constraints dropped
-  int active = 0;              // size of the final active set
-  bool constrained = false;    // false: the unconstrained ua-DARE plan was feasible
+  int iterations = 0;        // constraints added plus constraints dropped
+  int active = 0;            // size of the final active set
+  bool constrained = false;  // false: the unconstrained ua-DARE plan was feasible
   // max |G U + g - N_A lambda| in double, relative to the same sums in absolute values
   // (0 when unconstrained)
   double kkt_residual = 0.0;
@@ -132,10 +131,15 @@ class BoxQpSolver {
   int cached_H_ = 0;
   MatH V_, Vsum_;
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxHorizon, 1> lambda_;
-  // Per solve: Cholesky factors of R + lambda_a B'QB, and the columns S_a^-1 e_i asked for.
-  std::array<Mat9, kMaxHorizon> block_llt_{};
-  std::array<Vec9, kMaxHorizon> inv_diag_{};  // 1 / L_a(j, j)
-  std::array<Mat9, kMaxHorizon> block_col_{};
+  // Per solve: Cholesky factors L_a of S_a = R + lambda_a B'QB, entry (m, c) of every block
+  // in factor_[9 m + c][a] (the block index contiguous), 1 / L_a(j, j), and the columns
+  // S_a^-1 e_i asked for, column_[i][m][a].
+  using PerBlock = std::array<double, kMaxHorizon>;
+  std::array<PerBlock, kMaxHorizon> vrow_{};  // vrow_[m][a] = V(m, a), zero for a >= H
+  PerBlock lambda_pad_{};                     // lambda_a, zero for a >= H
+  std::array<PerBlock, 81> factor_{};
+  std::array<PerBlock, 9> inv_diag_{};
+  std::array<std::array<PerBlock, 9>, 9> column_{};
   std::array<bool, 9> col_ready_{};
   // Active-set buffers, capacity 9 H_max: normals' G^-1 columns, Cholesky of N'G^-1 N.
   int capacity_ = 0;
