@@ -118,13 +118,13 @@ void BoxQpSolver::prepare_factors(const Horizon& h) {
   } else {
     QB.noalias() = Q_.lazyProduct(h.B);
   }
-  Mat9 M;
-  M.noalias() = h.B.transpose().lazyProduct(QB);
+  // Lower triangle of S_a = R + lambda_a B'QB (cholesky reads no more): entry (m, c) of
+  // B'QB is column m of B against column c of QB.
   const double* lam = lambda_pad_.data();
   for (int c = 0; c < 9; ++c) {
     for (int m = c; m < 9; ++m) {
       double* f = factor_[static_cast<std::size_t>(9 * m + c)].data();
-      const double r = R_(m, c), mm = M(m, c);
+      const double r = R_(m, c), mm = h.B.col(m).dot(QB.col(c));
       for (int a0 = 0; a0 < Hp; a0 += kLanes)
         for (int a = a0; a < a0 + kLanes; ++a) f[a] = r + lam[a] * mm;
     }
@@ -271,7 +271,18 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   auto normal_of = [&](const QpConstraint& c) { return make(c.kind, c.input, c.step); };
 
   // The most violated constraint (slack scaled by |n|_2) not in the active set. Slacks are
-  // formed inline; a Normal is built only for a violated constraint.
+  // formed inline; a Normal is built only for a violated constraint. Position bounds as
+  // moved >= blo and -moved >= bhi, moved = tau sum_{m<k} u(m); -inf where not limited.
+  const Vec9 lo_abs = in.lower.cwiseAbs(), hi_abs = in.upper.cwiseAbs();
+  Vec9 blo = Vec9::Constant(-kInf), bhi = Vec9::Constant(-kInf);
+  bool any_position = false;
+  for (int i = 0; i < 9; ++i) {
+    if (!pos.limited[static_cast<std::size_t>(i)]) continue;
+    blo(i) = pos.lower(i) - pos.position(i);
+    bhi(i) = pos.position(i) - pos.upper(i);
+    any_position = true;
+  }
+  const Vec9 blo_abs = blo.cwiseAbs(), bhi_abs = bhi.cwiseAbs();
   auto most_violated = [&](Normal& best) {
     double umax = 0.0;
     for (int j = 0; j < n; ++j) umax = std::max(umax, std::abs(x[j]));
@@ -287,38 +298,33 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
       best = nm;
       found = true;
     };
+    // Whole 9-vectors per step: an absent bound is +-inf, whose slack is +inf and whose
+    // threshold is -inf, so it never counts, with no branch.
     using K = QpConstraint::Kind;
-    for (int i = 0; i < 9; ++i) {
-      const double lo = in.lower(i), hi = in.upper(i);
-      if (lo > -kInf) {
-        const double thr = -tol * (std::abs(lo) + umax);
-        for (int k = 0; k < H; ++k) {
-          const double s = x[9 * k + i] - lo;
-          if (s < thr) consider(K::input_lower, i, k, s, 1.0);
+    const Vec9 thr_lo = -tol * (lo_abs + Vec9::Constant(umax));
+    const Vec9 thr_hi = -tol * (hi_abs + Vec9::Constant(umax));
+    Vec9 sum = Vec9::Zero();
+    for (int k = 0; k < H; ++k) {
+      const Eigen::Map<const Vec9> u(x + 9 * k);
+      const Vec9 s_lo = u - in.lower, s_hi = in.upper - u;
+      if ((s_lo.array() < thr_lo.array()).any() || (s_hi.array() < thr_hi.array()).any()) {
+        for (int i = 0; i < 9; ++i) {
+          if (s_lo(i) < thr_lo(i)) consider(K::input_lower, i, k, s_lo(i), 1.0);
+          if (s_hi(i) < thr_hi(i)) consider(K::input_upper, i, k, s_hi(i), 1.0);
         }
       }
-      if (hi < kInf) {
-        const double thr = -tol * (std::abs(hi) + umax);
-        for (int k = 0; k < H; ++k) {
-          const double s = hi - x[9 * k + i];
-          if (s < thr) consider(K::input_upper, i, k, s, 1.0);
-        }
-      }
-      if (pos.limited[static_cast<std::size_t>(i)]) {
-        const double blo = pos.lower(i) - pos.position(i), bhi = pos.position(i) - pos.upper(i);
-        double sum = 0.0;
-        for (int k = 1; k <= H; ++k) {
-          sum += x[9 * (k - 1) + i];
-          const double moved = pos.tau * sum;
-          const double n1 = pos.tau * k * umax;
-          const double s_lo = moved - blo, s_hi = -moved - bhi;
-          const bool v_lo = s_lo < -tol * (std::abs(blo) + n1),
-                     v_hi = s_hi < -tol * (std::abs(bhi) + n1);
-          if (v_lo || v_hi) {
-            const double inv = 1.0 / (pos.tau * std::sqrt(static_cast<double>(k)));
-            if (v_lo) consider(K::position_lower, i, k, s_lo, inv);
-            if (v_hi) consider(K::position_upper, i, k, s_hi, inv);
-          }
+      if (!any_position) continue;
+      sum += u;
+      const Vec9 moved = pos.tau * sum;
+      const double n1 = pos.tau * (k + 1) * umax;
+      const Vec9 p_lo = moved - blo, p_hi = -moved - bhi;
+      const Vec9 tp_lo = -tol * (blo_abs + Vec9::Constant(n1));
+      const Vec9 tp_hi = -tol * (bhi_abs + Vec9::Constant(n1));
+      if ((p_lo.array() < tp_lo.array()).any() || (p_hi.array() < tp_hi.array()).any()) {
+        const double inv = 1.0 / (pos.tau * std::sqrt(static_cast<double>(k + 1)));
+        for (int i = 0; i < 9; ++i) {
+          if (p_lo(i) < tp_lo(i)) consider(K::position_lower, i, k + 1, p_lo(i), inv);
+          if (p_hi(i) < tp_hi(i)) consider(K::position_upper, i, k + 1, p_hi(i), inv);
         }
       }
     }

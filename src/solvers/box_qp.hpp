@@ -20,7 +20,7 @@
 // primal-dual interior point would stop at a tolerance, need a fresh factorisation of a
 // 9H x 9H system every iteration and could not return the ua-DARE's plan bitwise.
 //
-// Why it is cheap. C = V Lambda V' (H x H, fixed by H, cached), so
+// Why it is cheap. C = V Lambda V' (H x H, in closed form, cached per H), so
 //   G = (V (x) I9) blockdiag(R + lambda_a B'QB) (V (x) I9)':
 // a solve with G is H independent 9x9 Cholesky solves, and a constraint normal v (x) e_i
 // (every normal here has that form) needs only column i of each block inverse. Each step
