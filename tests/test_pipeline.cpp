@@ -615,3 +615,96 @@ TEST_CASE("CSV cells with a comma, quote or line break are quoted as RFC 4180 sa
   CHECK(row.rfind("\"A,1\",\"say \"\"x\"\"\",\"[0, 0, 0]\",2,", 0) == 0);
   CHECK(format_trial_row(t, TrialCosts{0, 1, {1.0, 2.0, 3.0}, {}}).rfind("0,\"A,1\",", 0) == 0);
 }
+
+// ---------------------------------------------------------------------------------------
+// ua_mpc_box in the closed loop
+
+namespace {
+
+ControllerSpec box_spec(const std::string& name, bool model_belief, double margin = 0.02) {
+  ControllerSpec spec = spec_with_defaults(*find_controller_kind("ua_mpc_box"), name);
+  for (auto& [k, v] : spec.params) {
+    if (k == "belief" && !model_belief) v = BeliefSpec{BeliefSpec::Source::none, {}};
+    if (k == "margin") v = margin;
+  }
+  return spec;
+}
+
+ControllerContext fetch_context(const World& w) {
+  ControllerContext c;
+  c.weights = w.loop.score;
+  c.model.mu = Vec3(0.0052, 0.0047, 0.0021);
+  c.model.sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, 0.01 * 0.01).asDiagonal();
+  c.limits = w.robot.limits();
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("ua_mpc_box is the ua-DARE when no limit binds, and Sigma never moves its control", "[controllers]") {
+  const World w = world(60);
+  ControllerContext c = fetch_context(w);
+  // Without limits the constrained MPC is the ua-DARE bit for bit, trace and cost.
+  ControllerContext free = c;
+  free.limits = PlantLimits{};
+  ControllerSpec dare = spec_with_defaults(*find_controller_kind("ua_dare"), "d");
+  std::vector<StepRecord> a, b;
+  const double cd = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+                             *make_controller(dare, free), &a);
+  const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+                             *make_controller(box_spec("b", true), free), &b);
+  CHECK(cd == cb);
+  for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].u == b[i].u);
+  // With the Fetch's limits, under a plant that enforces them: a belief with another Sigma
+  // (same mu) gives the same inputs bit for bit.
+  LoopSettings loop = w.loop;
+  loop.enforce_limits = true;
+  ControllerContext other = c;
+  other.model.sigma *= 9.0;
+  std::vector<StepRecord> s1, s9;
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), c), &s1);
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), other), &s9);
+  for (std::size_t i = 0; i < s1.size(); ++i) CHECK(s1[i].u == s9[i].u);
+}
+
+TEST_CASE("ua_mpc_box keeps every input and joint within the limits it plans for", "[controllers]") {
+  World w = world(200);
+  // A human drifting fast enough upwards that the arm runs into its limits.
+  w.human = sample_human(HumanProcess::random_walk, Vec3(0.004, 0.0, 0.02), Mat3::Identity() * 1e-6, 200, 9);
+  const ControllerContext c = fetch_context(w);
+  LoopSettings loop = w.loop;
+  loop.enforce_limits = true;
+  const double margin = 0.05;
+  auto box = make_controller(box_spec("b", true, margin), c);
+  std::vector<StepRecord> trace;
+  TrialOutcome outcome;
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *box, &trace, &outcome);
+  // Its own plan never asks for more than the plant can do: the plant clips nothing.
+  CHECK(outcome.limited_steps == 0);
+  const PlantLimits& l = w.robot.limits();
+  RobotState x = default_initial_state();
+  bool some_joint_near_limit = false;
+  for (const auto& r : trace) {
+    for (int i = 0; i < kInput; ++i) CHECK(std::abs(r.u[i]) <= l.max_input[i] * (1 + 1e-12));
+    x = w.robot.step(x, r.u, w.loop.tau);
+    for (int j = 0; j < kArm; ++j) {
+      if (!l.limited[static_cast<std::size_t>(j)]) continue;
+      CHECK(x.theta[1 + j] >= l.lower[j] + margin - 1e-9);
+      CHECK(x.theta[1 + j] <= l.upper[j] - margin + 1e-9);
+      some_joint_near_limit |= x.theta[1 + j] > l.upper[j] - margin - 1e-3 || x.theta[1 + j] < l.lower[j] + margin + 1e-3;
+    }
+  }
+  CHECK(some_joint_near_limit);  // the case does exercise a position constraint
+  // The same human with the unconstrained ua-DARE under the enforcing plant hits the limits.
+  auto dare = make_controller(spec_with_defaults(*find_controller_kind("ua_dare"), "d"), c);
+  TrialOutcome clipped;
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *dare, nullptr, &clipped);
+  CHECK(clipped.limited_steps > 0);
+}
+
+TEST_CASE("a margin that leaves a joint no range is refused with the key named", "[controllers]") {
+  const World w = world(1);
+  CHECK_THROWS_WITH(make_controller(box_spec("box", true, 1.5), fetch_context(w)),
+                    Contains("controllers.box.margin: 1.5 leaves no range for arm joint") &&
+                        Contains("less than half the joint's range"));
+}

@@ -49,6 +49,9 @@ class UaMpcBoxController final : public Controller {
       positions_.upper[2 + j] = std::max(upper_[j], q);
     }
     solver_.solve(horizon_, inputs_, positions_, out);
+    // The QP meets its bounds to 1e-12 of their scale; the input sent to the plant meets
+    // them exactly, so that the plant never reports a clip of rounding size.
+    out.u[0] = out.u[0].cwiseMax(inputs_.lower).cwiseMin(inputs_.upper);
   }
 
  private:
@@ -93,8 +96,8 @@ ControllerKind ua_mpc_box_kind() {
                 "(zero), or {mu: [...], stddev: [...] | covariance: [[...]]}"},
       ParamSpec{"preview", ParamType::choice, std::string("nominal"), {"nominal", "none"}, 0, 0,
                 "nominal: the window holds r(t+k) + D h(t); none: r(t) + D h(t) for every k"},
-      ParamSpec{"margin", ParamType::real, 0.02, {}, 0.0, 1.0,
-                "rad kept clear of each joint's position limits over the horizon, in [0, 1]"},
+      ParamSpec{"margin", ParamType::real, 0.02, {}, 0.0, 3.2,
+                "rad kept clear of each joint's position limits over the horizon, in [0, 3.2] and less than half of every limited joint's range"},
   };
   k.make = &make;
   return k;
