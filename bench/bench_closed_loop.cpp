@@ -52,6 +52,23 @@ void BM_ClosedLoopBhu(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopBhu)->Unit(benchmark::kMillisecond);
 
+// The constrained MPC (ua_mpc_box, BHU's belief) with the plant enforcing the Fetch's limits.
+void BM_ClosedLoopBoxBhu(benchmark::State& state) {
+  const Setup& s = setup();
+  ControllerContext c = s.context;
+  c.limits = s.robot.limits();
+  ControllerSpec spec = spec_with_defaults(*find_controller_kind("ua_mpc_box"), "bhu");
+  const auto box = make_controller(spec, c);
+  LoopSettings loop = s.loop;
+  loop.enforce_limits = true;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, s.human, loop, *box));
+  }
+  state.counters["steps_per_second"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * s.loop.steps), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ClosedLoopBoxBhu)->Unit(benchmark::kMillisecond);
+
 // One trial of one grid point as `uampc run` does it: the library's run_trial with the
 // controllers of configs/table1.yaml (the default pair) on one human draw.
 void BM_TrialBothControllers(benchmark::State& state) {

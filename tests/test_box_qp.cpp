@@ -10,6 +10,8 @@
 
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
+
+#include "randomizer.hpp"
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -49,51 +51,17 @@ using VecL = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = std::numbers::pi;
 
-std::uint64_t env_or(const char* name, std::uint64_t fallback) {
-  const char* v = std::getenv(name);
-  return v ? std::strtoull(v, nullptr, 0) : fallback;
-}
+using uampc::testing::env_or;
+using uampc::testing::instance_count;
+using uampc::testing::Random;
 std::uint64_t base_seed() { return env_or("UAMPC_TEST_SEED", 20251216); }
-int instance_count() { return static_cast<int>(env_or("UAMPC_TEST_INSTANCES", 1000)); }
 std::uint64_t instance_seed(std::uint64_t test, int i) {
   return derive_seed(base_seed(), test, static_cast<std::uint64_t>(i));
 }
 
-class Random {
- public:
-  explicit Random(std::uint64_t seed) : engine_(seed), normal_(derive_seed(seed, 1)) {}
-  double normal() { return normal_(); }
-  double uniform() { return engine_.uniform(); }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  int integer(int lo, int hi) {
-    return lo + static_cast<int>(engine_.next() % static_cast<std::uint64_t>(hi - lo + 1));
-  }
-  double log_uniform(double lo_exp, double hi_exp) {
-    return std::pow(10.0, uniform(lo_exp, hi_exp));
-  }
-  template <int R, int C>
-  Eigen::Matrix<double, R, C> gaussian() {
-    Eigen::Matrix<double, R, C> m;
-    for (int j = 0; j < C; ++j)
-      for (int i = 0; i < R; ++i) m(i, j) = normal();
-    return m;
-  }
-  template <int N>
-  Eigen::Matrix<double, N, N> orthogonal() {
-    const Eigen::HouseholderQR<Eigen::Matrix<double, N, N>> qr(gaussian<N, N>());
-    return qr.householderQ();
-  }
-
- private:
-  Engine engine_;
-  NormalSampler normal_;
-};
 
 // The test's own wrap to (-pi, pi], by another route than the solver's.
-double wrap(double a) {
-  const double w = std::atan2(std::sin(a), std::cos(a));
-  return w == -kPi ? kPi : w;
-}
+double wrap(double a) { return uampc::testing::independent_wrap(a); }
 Vec6 mean_step(const Horizon& h, int k) {
   const auto i = static_cast<std::size_t>(k);
   Vec6 d = h.ref[i] - h.ref[i + 1];

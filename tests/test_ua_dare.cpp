@@ -7,6 +7,8 @@
 // UAMPC_TEST_SEED and UAMPC_TEST_INSTANCES override the base seed and the count.
 #include <catch2/catch.hpp>
 
+#include "randomizer.hpp"
+
 #include <cmath>
 #include <iomanip>
 #include <cstdlib>
@@ -45,53 +47,14 @@ using MatL = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
 using VecL = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
 constexpr double kPi = std::numbers::pi;
 
-std::uint64_t env_or(const char* name, std::uint64_t fallback) {
-  const char* v = std::getenv(name);
-  return v ? std::strtoull(v, nullptr, 0) : fallback;
-}
+using uampc::testing::env_or;
+using uampc::testing::instance_count;
+using uampc::testing::Random;
 std::uint64_t base_seed() { return env_or("UAMPC_TEST_SEED", 20240611); }
-int instance_count() { return static_cast<int>(env_or("UAMPC_TEST_INSTANCES", 1000)); }
 
-class Random {
- public:
-  explicit Random(std::uint64_t seed) : engine_(seed), normal_(derive_seed(seed, 1)) {}
-  double normal() { return normal_(); }
-  double uniform() { return engine_.uniform(); }
-  int integer(int lo, int hi) {
-    return lo + static_cast<int>(engine_.next() % static_cast<std::uint64_t>(hi - lo + 1));
-  }
-  double log_uniform(double lo_exp, double hi_exp) {
-    return std::pow(10.0, lo_exp + (hi_exp - lo_exp) * uniform());
-  }
-  template <int R, int C>
-  Eigen::Matrix<double, R, C> gaussian() {
-    Eigen::Matrix<double, R, C> m;
-    for (int j = 0; j < C; ++j)
-      for (int i = 0; i < R; ++i) m(i, j) = normal();
-    return m;
-  }
-  Eigen::MatrixXd gaussian(int rows, int cols) {
-    Eigen::MatrixXd m(rows, cols);
-    for (int j = 0; j < cols; ++j)
-      for (int i = 0; i < rows; ++i) m(i, j) = normal();
-    return m;
-  }
-  template <int N>
-  Eigen::Matrix<double, N, N> orthogonal() {
-    const Eigen::HouseholderQR<Eigen::Matrix<double, N, N>> qr(gaussian<N, N>());
-    return qr.householderQ();
-  }
 
- private:
-  Engine engine_;
-  NormalSampler normal_;
-};
-
-// The test's own wrap to (-pi, pi], by a different route than the solver's.
-double wrap(double a) {
-  const double w = std::atan2(std::sin(a), std::cos(a));
-  return w == -kPi ? kPi : w;
-}
+// The test's own wrap to (-pi, pi], by another route than the solver's.
+double wrap(double a) { return uampc::testing::independent_wrap(a); }
 
 struct Instance {
   std::uint64_t seed = 0;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "controllers/controller.hpp"
+#include "controllers/registry.hpp"
 #include "solvers/horizon.hpp"
 
 namespace uampc {
@@ -27,6 +28,18 @@ inline void fill_horizon(const Observation& o, Preview preview, Horizon& h) {
     for (int k = 0; k <= h.H; ++k) h.ref[static_cast<std::size_t>(k)] = o.nominal.at(o.t);
   }
   h.e0 = o.error;
+}
+
+// The parameters every kind built on the ua-DARE's problem takes.
+inline ParamSpec belief_param() {
+  return ParamSpec{"belief", ParamType::belief, BeliefSpec{}, {}, 0, 0,
+                   "the human as the controller sees it: model (the human section's mu and q Sigma), none "
+                   "(zero), or {mu: [...], stddev: [...] | covariance: [[...]]}"};
+}
+inline ParamSpec preview_param() {
+  return ParamSpec{"preview", ParamType::choice, std::string("nominal"), {"nominal", "none"}, 0, 0,
+                   "nominal: the window holds r(t+k) + D h(t); none: r(t) + D h(t) for every k (no "
+                   "feed-forward of the nominal trajectory)"};
 }
 
 }  // namespace uampc

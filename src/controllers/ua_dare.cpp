@@ -46,12 +46,8 @@ ControllerKind ua_dare_kind() {
   k.kind = "ua_dare";
   k.summary = "the paper's uncertainty-aware MPC: the ua-DARE solved over the horizon every step";
   k.params = {
-      ParamSpec{"belief", ParamType::belief, BeliefSpec{}, {}, 0, 0,
-                "the human as the controller sees it: model (the human section's mu and q Sigma), none "
-                "(zero), or {mu: [...], stddev: [...] | covariance: [[...]]}"},
-      ParamSpec{"preview", ParamType::choice, std::string("nominal"), {"nominal", "none"}, 0, 0,
-                "nominal: the window holds r(t+k) + D h(t); none: r(t) + D h(t) for every k (no "
-                "feed-forward of the nominal trajectory)"},
+      belief_param(),
+      preview_param(),
   };
   k.make = &make;
   return k;

@@ -91,11 +91,8 @@ ControllerKind ua_mpc_box_kind() {
   k.kind = "ua_mpc_box";
   k.summary = "the uncertainty-aware MPC under the plant's input and joint-position limits, solved exactly";
   k.params = {
-      ParamSpec{"belief", ParamType::belief, BeliefSpec{}, {}, 0, 0,
-                "the human as the controller sees it: model (the human section's mu and q Sigma), none "
-                "(zero), or {mu: [...], stddev: [...] | covariance: [[...]]}"},
-      ParamSpec{"preview", ParamType::choice, std::string("nominal"), {"nominal", "none"}, 0, 0,
-                "nominal: the window holds r(t+k) + D h(t); none: r(t) + D h(t) for every k"},
+      belief_param(),
+      preview_param(),
       ParamSpec{"margin", ParamType::real, 0.02, {}, 0.0, 3.2,
                 "rad kept clear of each joint's position limits over the horizon, in [0, 3.2] and less than half of every limited joint's range"},
   };
