@@ -472,7 +472,7 @@ TEST_CASE("active constraints: KKT in long double and the dense solve on the act
           "[box_qp][kkt]") {
   const int count = instance_count();
   Worst worst;
-  int with_active = 0, max_active = 0;
+  int with_active = 0, with_drops = 0, max_active = 0;
   for (int i = 0; i < count; ++i) {
     const Instance in = constrained_instance(instance_seed(3, i), i % 4 == 3);
     validate_limits(in.in, in.pos, in.h.H);
@@ -480,14 +480,16 @@ TEST_CASE("active constraints: KKT in long double and the dense solve on the act
     Plan plan;
     const QpStats s = qp.solve(in.h, in.in, in.pos, plan);
     if (s.active > 0) ++with_active;
+    if (s.dropped > 0) ++with_drops;
     max_active = std::max(max_active, s.active);
     check_kkt_and_dense(in, plan, s, qp.active_constraints(), worst);
     CHECK(s.kkt_residual < 1e-10);
   }
   print_worst("active constraints", worst);
-  std::printf("  %d of %d instances with active constraints, at most %d active\n", with_active,
-              count, max_active);
+  std::printf("  %d of %d instances with active constraints, at most %d active, %d with drops\n",
+              with_active, count, max_active, with_drops);
   CHECK(with_active >= count * 3 / 4);
+  CHECK(with_drops > 0);  // the partial step is exercised
 }
 
 TEST_CASE(
@@ -536,7 +538,7 @@ TEST_CASE("degenerate active sets: a position limit met exactly by the velocity 
   // normal of the last position bound is a combination of the velocity bounds' normals: the
   // dual step has to handle a dependent constraint.
   Worst worst;
-  int dependent = 0;
+  int dependent = 0, dependent_steps = 0;
   for (int i = 0; i < 200; ++i) {
     Instance in = random_problem(instance_seed(9, i), i % 2 == 1);
     Random r(derive_seed(in.seed, 3));
@@ -562,12 +564,47 @@ TEST_CASE("degenerate active sets: a position limit met exactly by the velocity 
     for (int k = 0; k < in.h.H; ++k)
       all_upper = all_upper && plan.u[static_cast<std::size_t>(k)](input) >= upper * (1 - 1e-9);
     if (all_upper) ++dependent;
+    dependent_steps += s.dependent;
     check_kkt_and_dense(in, plan, s, qp.active_constraints(), worst);
   }
   print_worst("degenerate", worst);
-  std::printf("  %d instances with every velocity bound of the input at its upper limit\n",
-              dependent);
+  std::printf(
+      "  %d instances with every velocity bound of the input at its upper limit, %d dependent "
+      "steps\n",
+      dependent, dependent_steps);
   CHECK(dependent > 0);
+
+  // H = 2, both inputs above 3 U: the position bound tau (u0 + u1) <= 2.5 tau U is the most
+  // violated and enters first, then u(0) <= U; u(1) <= U is then a combination of those
+  // two, and the dual step must drop the position bound (the optimum is u0 = u1 = U).
+  int forced = 0;
+  for (int i = 0; i < 400 && forced < 20; ++i) {
+    Instance in = random_problem(instance_seed(11, i), i % 2 == 1);
+    in.h.H = 2;
+    const UaDareSolver dare(in.w);
+    Plan ref;
+    dare.solve(in.h, ref);
+    int input = -1;
+    for (int j = 0; j < 9 && input < 0; ++j) {
+      const double a = ref.u[0](j), b = ref.u[1](j);
+      if (a > 0 && b > 0 && std::max(a, b) < 1.3 * std::min(a, b)) input = j;
+    }
+    if (input < 0) continue;
+    const double U = std::min(ref.u[0](input), ref.u[1](input)) / 3.0;
+    in.in.upper(input) = U;
+    in.pos.limited[static_cast<std::size_t>(input)] = true;
+    in.pos.upper(input) = in.pos.position(input) + 2.5 * in.pos.tau * U;
+    in.pos.lower(input) = in.pos.position(input) - 1.0;
+    INFO(describe(in) << ", input " << input);
+    BoxQpSolver qp(in.w);
+    Plan plan;
+    const QpStats s = qp.solve(in.h, in.in, in.pos, plan);
+    if (s.dependent > 0) ++forced;
+    check_kkt_and_dense(in, plan, s, qp.active_constraints(), worst);
+  }
+  print_worst("dependent steps", worst);
+  std::printf("  %d instances took a dependent step\n", forced);
+  CHECK(forced > 0);
 }
 
 TEST_CASE("long horizons up to kMaxHorizon: KKT in long double", "[box_qp][kkt]") {

@@ -454,6 +454,8 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
       active_[static_cast<std::size_t>(k_drop)].multiplier = 0.0;
       std::copy_n(wp, n, z);
       drop(k_drop);
+      ++stats.dropped;
+      if (dependent) ++stats.dependent;
       std::copy_n(z, n, w_slot(n_active_));
     }
   }

@@ -63,6 +63,8 @@ struct PositionLimits {
 
 struct QpStats {
   int iterations = 0;        // constraints added plus constraints dropped
+  int dropped = 0;           // constraints dropped (partial steps)
+  int dependent = 0;         // of those, drops for a candidate dependent on the active set
   int active = 0;            // size of the final active set
   bool constrained = false;  // false: the unconstrained ua-DARE plan was feasible
   // max |G U + g - N_A lambda| in double, relative to the same sums in absolute values
