@@ -1,6 +1,5 @@
 #include "solvers/box_qp.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
