@@ -1,6 +1,5 @@
 #include "solvers/box_qp.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -454,6 +453,8 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
       active_[static_cast<std::size_t>(k_drop)].multiplier = 0.0;
       std::copy_n(wp, n, z);
       drop(k_drop);
+      ++stats.dropped;
+      if (dependent) ++stats.dependent;
       std::copy_n(z, n, w_slot(n_active_));
     }
   }
