@@ -1151,3 +1151,194 @@ sweep: {controllers.other.preview: [none, nominal]}
   CHECK_THAT(e.resolved, Contains("    preview: none  # swept\n"));
   CHECK_THAT(e.resolved, Contains("baseline: plain\n"));
 }
+
+TEST_CASE("a dotted key in a file is an error naming the nested spelling", "[config][errors]") {
+  Fixture f;
+  struct Case {
+    std::string yaml, needle, message;
+  };
+  const std::vector<Case> cases = {
+      {"controller.horizon: 3", "controller.horizon",
+       "key 'controller.horizon' is written with a '.' in one key; a file nests keys: write controller: {horizon: 3}"},
+      {"human.scale: 7", "human.scale",
+       "key 'human.scale' is written with a '.' in one key; a file nests keys: write human: {scale: 7}"},
+      {"robot:\n  initial.heading: 1", "initial.heading",
+       "key 'robot.initial.heading' is written with a '.' in one key; a file nests keys: write robot: {initial: "
+       "{heading: 1}}"},
+      {"simulation.stepz: 3", "simulation.stepz",
+       "key 'simulation.stepz' is written with a '.' in one key; a file nests keys: write simulation: {stepz: 3}"},
+  };
+  for (const auto& c : cases) {
+    const std::string text = f.base() + "trajectory: A\n" + c.yaml + "\n";
+    INFO(c.yaml);
+    CHECK(error_of(f.config(text)) == f.file() + ":" + pos(text, c.needle, text.find(c.yaml)) + ": " + c.message);
+  }
+  // A sweep axis is a key path and keeps its dots.
+  CHECK_NOTHROW(load_experiment(f.config(f.base() + "trajectory: A\nsweep: {human.scale: [1, 2]}\n")));
+}
+
+TEST_CASE("a second YAML document in a file is an error at its line", "[config][errors]") {
+  Fixture f;
+  const std::string text = f.base() + "trajectory: A\n---\nseed: 3\n";
+  CHECK(error_of(f.config(text)) ==
+        f.file() + ":" + pos(text, "---") +
+            ": a second YAML document begins here; an experiment file holds one document (remove the '---' line "
+            "and what follows, or merge it into the first)");
+  const std::string empty_second = f.base() + "trajectory: A\n---\n";
+  CHECK_THAT(error_of(f.config(empty_second)), StartsWith(f.file() + ":" + pos(empty_second, "---") + ": a second YAML document"));
+  // A '---' that opens the only document is fine.
+  CHECK_NOTHROW(load_experiment(f.config("---\n" + f.base() + "trajectory: A\n")));
+}
+
+TEST_CASE("quoted numbers and tags are rejected with what is accepted", "[config][errors]") {
+  Fixture f;
+  struct Case {
+    std::string yaml, needle, message;
+  };
+  const std::vector<Case> cases = {
+      {"controller: {horizon: \"3\"}", "\"3\"",
+       "controller.horizon must be an integer between 1 and 64 (steps of the MPC horizon H), got '3' (a quoted "
+       "string; write the number without quotes)"},
+      {"human: {scale: '2'}", "'2'",
+       "human.scale must be a number >= 0 (q, multiplies the covariance), got '2' (a quoted string; write the "
+       "number without quotes)"},
+      {"seed: \"5\"", "\"5\"",
+       "seed must be an unsigned 64-bit integer (0 to 18446744073709551615), got '5' (a quoted string; write "
+       "the number without quotes)"},
+      {"output: {per_step: \"true\"}", "\"true\"",
+       "output.per_step must be true or false, got 'true' (a quoted string; write true or false without quotes)"},
+      {"controller: {horizon: !foo 3}", "!foo",
+       "controller.horizon: the tag '!foo' is not accepted; write the value without a tag"},
+      {"human: {mu: !!str [0, 0, 0]}", "!!str",
+       "human.mu: the tag '!!str' is not accepted; write the value without a tag"},
+      {"controller: {Q: [1, 1, 1, 1, 1, '1']}", "'1'",
+       "controller.Q[5] must be a number, got '1' (a quoted string; write the number without quotes)"},
+      {"controllers: {a: {kind: ua_mpc_box, margin: \"0.1\"}}", "\"0.1\"",
+       "controllers.a.margin must be"},
+  };
+  for (const auto& c : cases) {
+    const std::string text = f.base() + "trajectory: A\n" + c.yaml + "\n";
+    INFO(c.yaml);
+    CHECK_THAT(error_of(f.config(text)), StartsWith(f.file() + ":" + pos(text, c.needle, text.find(c.yaml)) + ": " + c.message));
+  }
+  const auto p = f.config(f.base() + "trajectory: A\n");
+  CHECK_THAT(error_of(p, {set("simulation.steps=\"20\"")}),
+             StartsWith("--set simulation.steps=\"20\": simulation.steps must be an integer >= 1 (control steps T), "
+                        "got '20' (a quoted string"));
+  // Quoted names are fine.
+  CHECK(load_experiment(f.config(f.base() + "trajectory: \"A\"\nrobot: {root: 'base_link'}\n")).grid.size() == 1);
+}
+
+TEST_CASE("an invisible character in a key or value is shown", "[config][errors]") {
+  Fixture f;
+  const std::string bom = "\xEF\xBB\xBF";
+  const std::string zwsp = "\xE2\x80\x8B";
+  const std::string key = f.base() + "trajectory: A\nhuman:\n  " + bom + "scale: 2\n";
+  CHECK(error_of(f.config(key)) ==
+        f.file() + ":" + pos(key, bom + "scale") +
+            ": unknown key 'human.<U+FEFF>scale' (it holds an invisible character, U+FEFF); did you mean 'human.scale'?");
+  const std::string value = f.base() + "trajectory: A" + zwsp + "\n";
+  CHECK_THAT(error_of(f.config(value)), Contains("'A<U+200B>'"));
+  const std::string number = f.base() + "trajectory: A\nseed: 3" + "\xC2\xA0" + "\n";
+  CHECK_THAT(error_of(f.config(number)), Contains("got 3<U+00A0>"));
+}
+
+TEST_CASE("a directory or device where a file is expected says so", "[config][errors]") {
+  Fixture f;
+  fs::create_directories(f.dir / "adir");
+  const std::string base = f.base();
+  struct Case {
+    std::string yaml, key;
+  };
+  const std::vector<Case> cases = {
+      {"trajectory: A\nrobot: {urdf: adir}\n", "robot.urdf"},
+      {"  C: adir\ntrajectory: A\n", "trajectories.C"},
+      {"trajectory: A\nhuman: {replay: adir}\n", "human.replay"},
+      {"trajectory: A\noutput: {reference: adir}\n", "output.reference"},
+  };
+  for (const auto& c : cases) {
+    INFO(c.yaml);
+    const std::string text = base + c.yaml;
+    CHECK_THAT(error_of(f.config(text)),
+               StartsWith(f.file() + ":" + pos(text, "adir") + ": " + c.key + ": " + (f.dir / "adir").string() +
+                          " is a directory, not a file"));
+  }
+  if (fs::exists("/dev/null")) {
+    const std::string text = base + "trajectory: A\nhuman: {replay: /dev/null}\n";
+    CHECK_THAT(error_of(f.config(text)),
+               StartsWith(f.file() + ":" + pos(text, "/dev/null") + ": human.replay: /dev/null is not a regular file"));
+  }
+}
+
+TEST_CASE("a key and its sweep axis on the command line: the later --set wins", "[config][set][sweep]") {
+  Fixture f;
+  const auto p = f.config(f.base() + "trajectory: A\n");
+  const auto later_axis = load_experiment(p, {set("human.scale=4"), set("sweep.human.scale=[1,8]")});
+  REQUIRE(later_axis.grid.size() == 2);
+  CHECK(later_axis.grid[0].settings.human.scale == 1.0);
+  CHECK(later_axis.grid[1].settings.human.scale == 8.0);
+  const auto later_value = load_experiment(p, {set("sweep.human.scale=[1,8]"), set("human.scale=4")});
+  REQUIRE(later_value.grid.size() == 1);
+  CHECK(later_value.grid[0].settings.human.scale == 4.0);
+  REQUIRE(later_value.axes.size() == 1);
+  CHECK(later_value.axes[0].values == std::vector<std::string>{"4"});
+  // The same through a whole sweep map.
+  const auto later_map = load_experiment(p, {set("human.scale=4"), set("sweep={human.scale: [2, 3]}")});
+  REQUIRE(later_map.grid.size() == 2);
+  CHECK(later_map.grid[1].settings.human.scale == 3.0);
+}
+
+TEST_CASE("every ranged key accepts its edge and rejects one past it", "[config][errors]") {
+  Fixture f;
+  struct Case {
+    std::string key, edge, past, message;  // message: the start of the range error
+  };
+  const std::string u64max = std::to_string(std::numeric_limits<std::uint64_t>::max());
+  const std::string intmax = std::to_string(std::numeric_limits<int>::max());
+  const std::vector<Case> cases = {
+      {"controller.horizon", "64", "65", "controller.horizon must be an integer between 1 and 64"},
+      {"controller.horizon", "1", "0", "controller.horizon must be an integer between 1 and 64"},
+      {"simulation.steps", "1", "0", "simulation.steps must be an integer >= 1"},
+      {"simulation.steps", "100000000", "100000001", "simulation.steps must be an integer"},
+      {"simulation.tau", "5e-324", "0", "simulation.tau must be a number > 0"},
+      {"simulation.unreachable_error", "5e-324", "0", "simulation.unreachable_error must be a number > 0"},
+      {"simulation.unreachable_steps", "0", "-1", "simulation.unreachable_steps must be an integer >= 0"},
+      {"simulation.unreachable_steps", "100000000", "100000001", "simulation.unreachable_steps must be an integer"},
+      {"robot.track_width", "5e-324", "0", "robot.track_width must be a number > 0"},
+      {"robot.max_wheel_speed", "5e-324", "0", "robot.max_wheel_speed must be a number > 0"},
+      {"human.scale", "0", "-5e-324", "human.scale must be a number >= 0"},
+      {"human.stddev", "[0, 0, 0]", "[0, -5e-324, 0]", "human.stddev[1] must be a number >= 0"},
+      {"trials", "1", "0", "trials must be an integer >= 1"},
+      {"trials", intmax, std::to_string(std::numeric_limits<int>::max() + 1LL), "trials must be an integer"},
+      {"seed", "0", "-1", "seed must be an unsigned 64-bit integer"},
+      {"seed", u64max, "18446744073709551616", "seed must be an unsigned 64-bit integer"},
+      {"controllers.a.margin", "0", "-5e-324", "controllers.a.margin must be"},
+      {"controllers.a.margin", "3.2", "3.2000000000000006", "controllers.a.margin must be"},
+  };
+  const std::string text = f.base() + "trajectory: A\n";
+  const auto p = f.config(text);
+  for (const auto& c : cases) {
+    INFO(c.key << " edge " << c.edge << " past " << c.past);
+    std::vector<Override> extra;
+    if (c.key.rfind("controllers.a.", 0) == 0) extra.push_back(set("controllers={a: {kind: ua_mpc_box}}"));
+    // Steps other than the trajectories' length fail later, at the trajectory; never at the range.
+    auto edge = extra;
+    edge.push_back(set(c.key + "=" + c.edge));
+    if (c.key == "simulation.steps" && c.edge != "1") {
+      CHECK_THAT(error_of(p, edge), !Contains("must be an integer"));
+    } else if (c.key == "simulation.steps" || c.key.rfind("controllers.a.margin", 0) == 0) {
+      // steps 1 needs 2-row trajectories; a margin is checked against the robot at run time.
+      if (c.key == "simulation.steps") {
+        write_trajectory(f.dir / "traj/two.csv", 1);
+        edge.push_back(set("trajectories={A: " + (f.dir / "traj/two.csv").string() + "}"));
+      }
+      CHECK_NOTHROW(load_experiment(p, edge));
+    } else {
+      CHECK_NOTHROW(load_experiment(p, edge));
+    }
+    auto past = extra;
+    past.push_back(set(c.key + "=" + c.past));
+    CHECK_THAT(error_of(p, past), StartsWith("--set " + c.key + "=" + c.past + ": " + c.message));
+  }
+  CHECK(load_experiment(p, {set("seed=" + u64max)}).seed == std::numeric_limits<std::uint64_t>::max());
+}

@@ -12,6 +12,7 @@
 #include <system_error>
 
 #include <fmt/format.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include "config/expand.hpp"
@@ -43,14 +44,56 @@ std::string read_text(const fs::path& file) {
   return s.str();
 }
 
+// Where each YAML document of a stream starts; nothing else.
+struct DocumentStarts : YAML::EventHandler {
+  std::vector<YAML::Mark> starts;
+  void OnDocumentStart(const YAML::Mark& mark) override { starts.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+// The line (0-based) of the '---' that opens the document starting at `start`: the last
+// such line at or before it, else the start's own line.
+int marker_line(const std::string& text, const YAML::Mark& start) {
+  int line = 0, found = -1;
+  for (std::size_t bol = 0; bol < text.size() && line <= start.line; ++line) {
+    const auto eol = text.find('\n', bol);
+    const std::string_view l(text.data() + bol, (eol == std::string::npos ? text.size() : eol) - bol);
+    if (l.substr(0, 3) == "---" && (l.size() == 3 || l[3] == ' ' || l[3] == '\t' || l[3] == '\r')) found = line;
+    if (eol == std::string::npos) break;
+    bol = eol + 1;
+  }
+  return found >= 0 ? found : start.line;
+}
+
 Tree parse(const std::string& name, const std::string& text) {
   Tree t;
   try {
     t.root = YAML::Load(text);
+    // YAML::Load reads the first document only: a second one would be ignored silently.
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    DocumentStarts docs;
+    while (docs.starts.size() < 2 && parser.HandleNextDocument(docs)) {
+    }
+    if (docs.starts.size() > 1)
+      throw usage_error("{}:{}:1: a second YAML document begins here; an experiment file holds one document "
+                        "(remove the '---' line and what follows, or merge it into the first)",
+                        name, marker_line(text, docs.starts[1]) + 1);
   } catch (const YAML::Exception& ex) {
     throw usage_error("{}: not valid YAML: {}", config::mark_text(name, ex.mark), ex.msg);
   }
   if (!t.root.IsDefined() || t.root.IsNull()) t.root = YAML::Node(YAML::NodeType::Map);
+  if (const auto bad = config::find_tag(t.root, ""))
+    throw usage_error("{}: {}: the tag '{}' is not accepted; write the value without a tag",
+                      config::mark_text(name, bad->node.Mark()), bad->path.empty() ? "the file" : bad->path,
+                      bad->tag);
   return t;
 }
 

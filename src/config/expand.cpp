@@ -5,12 +5,26 @@ namespace uampc::config {
 std::string override_text(const Override& o) { return fmt::format("--set {}={}", o.key, o.value); }
 
 YAML::Node load_override_value(const Override& o) {
+  YAML::Node v;
   try {
-    return YAML::Load(o.value);
+    v = YAML::Load(o.value);
   } catch (const YAML::Exception& e) {
     throw usage_error("{}: the value is not valid YAML: {}", override_text(o), e.msg);
   }
+  if (const auto bad = find_tag(v, o.key))
+    throw usage_error("{}: {}: the tag '{}' is not accepted; write the value without a tag", override_text(o),
+                      bad->path, bad->tag);
+  return v;
 }
+
+namespace {
+// "a: {b: {c: value}}" for the path a.b.c.
+std::string nested_spelling(const std::vector<std::string>& parts, const std::string& value) {
+  std::string s = value;
+  for (std::size_t i = parts.size(); i-- > 0;) s = i + 1 == parts.size() ? parts[i] + ": " + s : parts[i] + ": {" + s + "}";
+  return s;
+}
+}  // namespace
 
 // Sets `key` (dot-separated) to `value`, creating the maps on the way. `origin` is
 // recorded for the key and `created` for the maps made here.
@@ -56,11 +70,26 @@ void check_section(const Reader& r, const YAML::Node& node, const std::string& p
     const std::string name = key.Scalar();
     const std::string full = path.empty() ? name : path + "." + name;
     if (auto [pos, fresh] = seen.emplace(name, key.Mark().line + 1); !fresh)
-      r.fail(full, key, "duplicate key '{}' (first given at line {})", full, pos->second);
+      r.fail(full, key, "duplicate key '{}' (first given at line {})", visible_text(full), pos->second);
     if (path == "sweep") continue;  // axes are checked with the sweep
+    // A dotted key would pass the schema (its path is a key) yet never be looked up, since a
+    // lookup follows nested maps: reject it rather than use the default.
+    if (name.find('.') != std::string::npos) {
+      const auto* section = config::find_key(path);
+      if (section && section->kind == KeyKind::names)
+        r.fail(full, key, "a name in {} cannot contain '.', got '{}'", path, visible_text(name));
+      r.fail(full, key, "key '{}' is written with a '.' in one key; a file nests keys: write {}", visible_text(full),
+             nested_spelling(config::split_path(full), value_text(it->second)));
+    }
     if (config::named_entry_parent(full)) continue;
     const auto* info = config::find_key(full);
-    if (!info) r.fail(full, key, "unknown key '{}'{}", full, config::unknown_key_hint(full));
+    if (!info) {
+      const std::string invisible = invisible_names(full);
+      if (invisible.empty()) r.fail(full, key, "unknown key '{}'{}", full, config::unknown_key_hint(full));
+      const std::string plain = without_invisible(full);
+      r.fail(full, key, "unknown key '{}' (it holds an invisible character, {}){}", visible_text(full), invisible,
+             config::find_key(plain) ? did_you_mean(plain) : config::unknown_key_hint(plain));
+    }
     if (info->kind == KeyKind::section || info->kind == KeyKind::names) check_section(r, it->second, full);
   }
 }
@@ -123,13 +152,23 @@ void set_path_copying(Tree& t, const std::string& key, const YAML::Node& value, 
 Expansion::Expansion(std::string name, fs::path dir, Tree file, const std::vector<Override>& overrides,
                      const std::vector<TreeDefault>& defaults)
     : name_(std::move(name)), dir_(std::move(dir)) {
-  for (const auto& o : overrides) {
+  for (std::size_t i = 0; i < overrides.size(); ++i) {
+    const auto& o = overrides[i];
     if (!config::is_settable(o.key)) {
       const bool axis = o.key.substr(0, 6) == "sweep.";
       throw usage_error("{}: unknown key '{}'{}", override_text(o), o.key,
                         config::unknown_path_hint(axis ? o.key.substr(6) : o.key, axis));
     }
-    (o.key == "sweep" || o.key.substr(0, 6) == "sweep." ? sweep_overrides_ : plain_).push_back(o);
+    if (o.key == "sweep") {
+      sweep_overrides_.push_back(o);
+      sweep_set_at_ = i;
+    } else if (o.key.substr(0, 6) == "sweep.") {
+      sweep_overrides_.push_back(o);
+      axis_set_at_[o.key.substr(6)] = i;
+    } else {
+      plain_.push_back(o);
+      plain_at_.push_back(i);
+    }
   }
 
   base_ = std::move(file);
@@ -266,9 +305,19 @@ void Expansion::read_axes(const Tree& t) {
 // the table keeps its columns).
 void Expansion::check_plain_against_axes() {
   std::vector<Override> rest;
-  for (const auto& o : plain_) {
+  std::vector<std::size_t> rest_at;
+  for (std::size_t k = 0; k < plain_.size(); ++k) {
+    const auto& o = plain_[k];
     bool taken = false;
     for (auto& a : axes_) {
+      // An axis set on the command line after this --set replaces it: later ones win.
+      std::optional<std::size_t> axis_at = sweep_set_at_;
+      if (auto it = axis_set_at_.find(a.key); it != axis_set_at_.end())
+        axis_at = std::max(it->second, axis_at.value_or(0));
+      if ((o.key == a.key || is_under(o.key, a.key)) && axis_at && *axis_at > plain_at_[k]) {
+        taken = true;
+        continue;
+      }
       if (o.key == a.key) {
         a.single = o;
         a.origin = override_text(o);
@@ -279,9 +328,13 @@ void Expansion::check_plain_against_axes() {
                           o.key, a.key, a.key);
       }
     }
-    if (!taken) rest.push_back(o);
+    if (!taken) {
+      rest.push_back(o);
+      rest_at.push_back(plain_at_[k]);
+    }
   }
   plain_ = std::move(rest);
+  plain_at_ = std::move(rest_at);
 }
 
 }  // namespace uampc::config

@@ -70,7 +70,13 @@ class Expansion {
   std::string name_;
   fs::path dir_;
   std::vector<Override> sweep_overrides_, plain_;
+  std::vector<std::size_t> plain_at_;  // the position of each of plain_ on the command line
   std::map<std::string, std::string> axis_origin_;
+  // The position on the command line of the last --set sweep.KEY=... of each axis, and of
+  // the last --set sweep=...: a plain --set of a swept key replaces the axis only when given
+  // after it.
+  std::map<std::string, std::size_t> axis_set_at_;
+  std::optional<std::size_t> sweep_set_at_;
   std::vector<Axis> axes_;
   std::size_t points_ = 1;
   Tree base_;  // the file with the defaults and the command line, before the axes

@@ -37,7 +37,24 @@ using uampc::parse_real;
 std::optional<bool> parse_bool(std::string_view s);
 
 // The value as the user wrote it, for messages: scalars verbatim, lists and maps in flow style.
+// Invisible characters (a byte-order mark, a zero-width or no-break space, a control
+// character) are spelt out as <U+FEFF>, bytes that are not UTF-8 as <byte 0xNN>.
 std::string value_text(const YAML::Node& node);
+std::string visible_text(std::string_view s);
+// `s` without its invisible characters; and their names ("U+FEFF, U+200B"), "" for none.
+std::string without_invisible(std::string_view s);
+std::string invisible_names(std::string_view s);
+
+// " (a quoted string; write <what> without quotes)" for a quoted scalar, else "".
+std::string quoted_note(const YAML::Node& node, std::string_view what);
+
+// The first node in `node` (at `path`) with an explicit tag (!foo, !!str): no key takes one.
+struct BadTag {
+  std::string path;
+  YAML::Node node;
+  std::string tag;  // as written, !!str for the core schema's
+};
+std::optional<BadTag> find_tag(const YAML::Node& node, const std::string& path);
 
 // A string as a YAML scalar, quoted only when it must be.
 std::string yaml_string(const std::string& s);
@@ -161,8 +178,8 @@ class Reader {
   double real(std::string_view path, const YAML::Node& n, const std::string& shown,
               std::string_view accepted) const {
     if (!n.IsScalar()) fail(path, n, "{} must be {}, got {}", shown, accepted, value_text(n));
-    const auto v = parse_real(n.Scalar());
-    if (!v) fail(path, n, "{} must be {}, got {}", shown, accepted, value_text(n));
+    const auto v = n.Tag() != "!" ? parse_real(n.Scalar()) : std::nullopt;
+    if (!v) fail(path, n, "{} must be {}, got {}{}", shown, accepted, value_text(n), quoted_note(n, "the number"));
     if (!std::isfinite(*v))
       fail(path, n, "{} must be {}, got {} (NaN and infinity are not accepted)", shown, accepted,
            value_text(n));
@@ -184,8 +201,9 @@ class Reader {
     const auto n = get(path);
     if (!n.IsDefined()) return fallback;
     std::optional<long long> v;
-    if (n.IsScalar()) v = parse_integer<long long>(n.Scalar());
-    if (!v || *v < lo || *v > hi) fail(path, n, "{} must be {}, got {}", path, accepted, value_text(n));
+    if (n.IsScalar() && n.Tag() != "!") v = parse_integer<long long>(n.Scalar());
+    if (!v || *v < lo || *v > hi)
+      fail(path, n, "{} must be {}, got {}{}", path, accepted, value_text(n), quoted_note(n, "the number"));
     return *v;
   }
 
@@ -193,8 +211,8 @@ class Reader {
     const auto n = get(path);
     if (!n.IsDefined()) return fallback;
     std::optional<bool> v;
-    if (n.IsScalar()) v = parse_bool(n.Scalar());
-    if (!v) fail(path, n, "{} must be true or false, got {}", path, value_text(n));
+    if (n.IsScalar() && n.Tag() != "!") v = parse_bool(n.Scalar());
+    if (!v) fail(path, n, "{} must be true or false, got {}{}", path, value_text(n), quoted_note(n, "true or false"));
     return *v;
   }
 
@@ -242,7 +260,11 @@ class Reader {
   void require_file(std::string_view key, const YAML::Node& n, const std::string& shown,
                     const fs::path& p) const {
     std::error_code ec;
-    if (!fs::is_regular_file(p, ec))
+    const auto st = fs::status(p, ec);
+    if (fs::is_directory(st)) fail(key, n, "{}: {} is a directory, not a file", shown, p.string());
+    if (fs::exists(st) && !fs::is_regular_file(st))
+      fail(key, n, "{}: {} is not a regular file (a file is expected)", shown, p.string());
+    if (!fs::is_regular_file(st))
       fail(key, n, "{}: file not found: {}{}", shown, p.string(),
            command_line_origin(key) ? " (relative to the current directory)"
                                     : " (relative paths are relative to the config file)");

@@ -113,15 +113,15 @@ ParamValue read_param(const Reader& r, const std::string& key, const YAML::Node&
     }
     case ParamType::integer: {
       std::optional<long long> v;
-      if (n.IsScalar()) v = parse_integer<long long>(n.Scalar());
+      if (n.IsScalar() && n.Tag() != "!") v = parse_integer<long long>(n.Scalar());
       if (!v || static_cast<double>(*v) < p.min || static_cast<double>(*v) > p.max)
-        r.fail(key, n, "{} must be {}, got {}", key, acc, value_text(n));
+        r.fail(key, n, "{} must be {}, got {}{}", key, acc, value_text(n), quoted_note(n, "the number"));
       return *v;
     }
     case ParamType::boolean: {
       std::optional<bool> v;
-      if (n.IsScalar()) v = parse_bool(n.Scalar());
-      if (!v) r.fail(key, n, "{} must be true or false, got {}", key, value_text(n));
+      if (n.IsScalar() && n.Tag() != "!") v = parse_bool(n.Scalar());
+      if (!v) r.fail(key, n, "{} must be true or false, got {}{}", key, value_text(n), quoted_note(n, "true or false"));
       return *v;
     }
     case ParamType::choice: return r.choice(key, n, p.choices);

@@ -9,9 +9,9 @@ void read_runs(const Reader& r, Experiment& e) {
   const auto seed = r.get("seed");
   if (seed.IsDefined()) {
     std::optional<std::uint64_t> v;
-    if (seed.IsScalar()) v = parse_integer<std::uint64_t>(seed.Scalar());
-    if (!v) r.fail("seed", seed, "seed must be an unsigned 64-bit integer (0 to {}), got {}",
-                   std::numeric_limits<std::uint64_t>::max(), value_text(seed));
+    if (seed.IsScalar() && seed.Tag() != "!") v = parse_integer<std::uint64_t>(seed.Scalar());
+    if (!v) r.fail("seed", seed, "seed must be an unsigned 64-bit integer (0 to {}), got {}{}",
+                   std::numeric_limits<std::uint64_t>::max(), value_text(seed), quoted_note(seed, "the number"));
     e.seed = *v;
   }
 }

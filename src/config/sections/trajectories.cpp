@@ -31,7 +31,7 @@ void read_trajectories(const Reader& r, Caches& c, RunSettings& s) {
     s.trajectory = r.text("trajectory", n, "trajectory");
     if (std::find(names.begin(), names.end(), s.trajectory) == names.end()) {
       const auto near = nearest(s.trajectory, names);
-      r.fail("trajectory", n, "unknown trajectory '{}'{} (defined in trajectories: {})", s.trajectory,
+      r.fail("trajectory", n, "unknown trajectory '{}'{} (defined in trajectories: {})", visible_text(s.trajectory),
              near ? fmt::format("; did you mean '{}'?", *near) : "", list);
     }
   }
