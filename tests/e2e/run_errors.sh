@@ -39,6 +39,12 @@ expect_error 2 "seed" "$UAMPC" run "$TMP/cfg/typo.yaml" --out "$out"
 expect_error 2 "typo.yaml:13:1" "$UAMPC" validate "$TMP/cfg/typo.yaml"
 [ ! -e "$out" ] || fail "output written for a config with a typo"
 
+# A dotted key in the file is an error, not a silent default; so is a quoted number.
+{ cat "$cfg"; echo "human.scale: 7"; } >"$TMP/cfg/dotted.yaml"
+expect_error 2 "write human: {scale: 7}" "$UAMPC" run "$TMP/cfg/dotted.yaml" --out "$out"
+bad "got '50' (a quoted string; write the number without quotes)" --set 'simulation.steps="50"'
+[ ! -e "$out" ] || fail "output written for a dotted key"
+
 # A malformed trajectory file names the file and the line.
 { head -n 10 "$SRC/data/trajectories/A.csv"; echo "9,1,2"; } >"$TMP/short.csv"
 bad "short.csv:11" --set "trajectories={A: $TMP/short.csv}"
