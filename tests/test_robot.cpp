@@ -6,11 +6,13 @@
 // failure and UAMPC_TEST_CONFIGS to change how many are drawn (default 1000).
 #include <catch2/catch.hpp>
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -880,4 +882,234 @@ TEST_CASE("the plant within its limits clips inputs and stops joints exactly at 
     CHECK(uni.limits().max_input[0] == 1.0);
     CHECK(uni.limits().max_input[1] == Approx(2.0 / 0.37476));
   }
+}
+
+// ---- Hostile URDFs: every one loads or is refused with a one-line usage error naming the
+// file, in a child process so that a crash or a hang fails the case instead of the program.
+namespace {
+
+struct Outcome {
+  enum Kind { loaded, usage_error, other_error, crashed, timed_out } kind;
+  std::string message;  // what() of the error, or the signal
+};
+
+Outcome load_in_child(const RobotSpec& spec, unsigned seconds = 10) {
+  int fds[2];
+  REQUIRE(::pipe(fds) == 0);
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    ::close(fds[0]);
+    ::alarm(seconds);
+    rlimit as{};  // unbounded growth ends as bad_alloc rather than swapping
+    as.rlim_cur = as.rlim_max = 2UL << 30;
+    ::setrlimit(RLIMIT_AS, &as);
+    int code = 0;
+    std::string message;
+    try {
+      Robot::load(spec);
+    } catch (const Error& e) {
+      code = e.kind() == Error::Kind::usage ? 1 : 2;
+      message = e.what();
+    } catch (const std::exception& e) {
+      code = 2;
+      message = e.what();
+    }
+    for (std::size_t at = 0; at < message.size();) {
+      const ssize_t w = ::write(fds[1], message.data() + at, message.size() - at);
+      if (w <= 0) break;
+      at += static_cast<std::size_t>(w);
+    }
+    ::_exit(code);
+  }
+  ::close(fds[1]);
+  Outcome o{Outcome::loaded, {}};
+  char buf[4096];
+  for (ssize_t r; (r = ::read(fds[0], buf, sizeof buf)) > 0;) o.message.append(buf, static_cast<std::size_t>(r));
+  ::close(fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  if (WIFSIGNALED(status)) {
+    o.kind = WTERMSIG(status) == SIGALRM ? Outcome::timed_out : Outcome::crashed;
+    o.message = fmt::format("signal {}", WTERMSIG(status));
+  } else {
+    const int code = WEXITSTATUS(status);
+    o.kind = code == 0 ? Outcome::loaded : code == 1 ? Outcome::usage_error : Outcome::other_error;
+  }
+  return o;
+}
+
+// Loads or refuses with one line naming the file; returns the message ("" when it loaded).
+std::string check_loads_or_refuses(const std::string& name, const std::string& text) {
+  RobotSpec spec;
+  spec.urdf = write_file(name, text);
+  const Outcome o = load_in_child(spec);
+  INFO(name << ": " << o.message);
+  REQUIRE((o.kind == Outcome::loaded || o.kind == Outcome::usage_error));
+  if (o.kind == Outcome::loaded) return {};
+  CHECK(o.message.find('\n') == std::string::npos);
+  CHECK_THAT(o.message, Catch::StartsWith(spec.urdf.string() + ": "));
+  return o.message;
+}
+
+// The text with the `nth` occurrence of `from` (counting from 0) replaced by `to`.
+std::string replace_nth(std::string text, const std::string& from, const std::string& to, int nth = 0) {
+  std::size_t at = text.find(from);
+  for (int i = 0; i < nth && at != std::string::npos; ++i) at = text.find(from, at + 1);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
+std::string nested(int depth, const std::string& open = "<a>", const std::string& close = "</a>") {
+  std::string s;
+  for (int i = 0; i < depth; ++i) s += open;
+  for (int i = 0; i < depth; ++i) s += close;
+  return s;
+}
+
+const std::vector<std::string> kChainLinks = {
+    "base_link",       "torso_lift_link", "shoulder_pan_link", "shoulder_lift_link", "upperarm_roll_link",
+    "elbow_flex_link", "forearm_roll_link", "wrist_flex_link", "wrist_roll_link",   "gripper_link"};
+
+}  // namespace
+
+TEST_CASE("a URDF with a kinematic cycle is refused naming the file and the joint", "[robot][errors][fuzz]") {
+  const std::string text = slurp(kShipped);
+  SECTION("a cycle below the root, which urdfdom lets through") {
+    // shoulder_pan_link hangs from wrist_roll_link: the walk up from the tip never ends.
+    const auto msg = check_loads_or_refuses(
+        "cycle.urdf", replace_nth(text, "<parent link=\"torso_lift_link\"/>", "<parent link=\"wrist_roll_link\"/>"));
+    CHECK_THAT(msg, Catch::Contains("malformed URDF: link '"));
+    CHECK_THAT(msg, Catch::Contains("is its own ancestor: joint '"));
+  }
+  SECTION("base_link below gripper_link, with another root") {
+    const auto msg = check_loads_or_refuses(
+        "cycle_root.urdf", replace_nth(text, "</robot>",
+                                       "<link name='world'/><link name='w2'/>"
+                                       "<joint name='loop' type='fixed'><parent link='gripper_link'/>"
+                                       "<child link='base_link'/></joint>"
+                                       "<joint name='w' type='fixed'><parent link='world'/>"
+                                       "<child link='w2'/></joint></robot>"));
+    CHECK_THAT(msg, Catch::Contains("malformed URDF: link '"));
+    CHECK_THAT(msg, Catch::Contains("is its own ancestor: joint '"));
+  }
+  SECTION("a link that is the child of two joints") {
+    const auto msg = check_loads_or_refuses(
+        "two_parents.urdf", replace_nth(text, "</robot>",
+                                        "<joint name='extra' type='fixed'>"
+                                        "<parent link='gripper_link'/><child link='torso_lift_link'/></joint></robot>"));
+    CHECK_THAT(msg, Catch::Contains("malformed URDF: link 'torso_lift_link' is the child of two joints, "
+                                    "'extra' and 'torso_lift_joint'"));
+  }
+  SECTION("through the command line too, with exit status 2") {
+    const auto file = write_file(
+        "cycle_cli.urdf", replace_nth(text, "<parent link=\"torso_lift_link\"/>", "<parent link=\"wrist_roll_link\"/>"));
+    const Run r = run_uampc("kinematics --robot '" + file.string() + "' --joints 0,0,0,0,0,0,0,0");
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Catch::StartsWith("uampc: error: " + file.string() + ": malformed URDF"));
+  }
+}
+
+TEST_CASE("a URDF nested deeper than 1000 elements is refused before it reaches the parser",
+          "[robot][errors][fuzz]") {
+  const std::string text = slurp(kShipped);
+  const std::string limit_message = "malformed URDF: elements are nested more than 1000 deep";
+  // <robot> is one level, so 999 more is the limit.
+  CHECK(check_loads_or_refuses("deep999.urdf", replace_nth(text, "</robot>", nested(999) + "</robot>")).empty());
+  for (int depth : {1000, 5000, 100000}) {
+    CAPTURE(depth);
+    CHECK_THAT(check_loads_or_refuses("deep.urdf", replace_nth(text, "</robot>", nested(depth) + "</robot>")),
+               Catch::Contains(limit_message));
+  }
+  // Self-closing elements, comments, CDATA, declarations and quoted '>' and '/' open nothing.
+  std::string flat;
+  for (int i = 0; i < 5000; ++i) flat += "<a b='/>x>'/><!-- <c> --><![CDATA[<d>]]><?pi <e>?>";
+  CHECK(check_loads_or_refuses("flat.urdf", replace_nth(text, "</robot>", flat + "</robot>")).empty());
+  // Deep nesting inside a comment is text, not elements.
+  CHECK(check_loads_or_refuses("comment.urdf", replace_nth(text, "</robot>", "<!--" + nested(5000) + "--></robot>"))
+            .empty());
+  // Unclosed tags count too: a file that only opens.
+  std::string opens(100000 * 3, ' ');
+  for (std::size_t i = 0; i < opens.size(); i += 3) opens.replace(i, 3, "<a>");
+  CHECK_THAT(check_loads_or_refuses("opens.urdf", opens), Catch::Contains(limit_message));
+  const Run r = run_uampc("kinematics --robot '" + write_file("deep_cli.urdf", "<robot name='r'>" + nested(100000) +
+                                                                                "</robot>").string() +
+                          "' --joints 0,0,0,0,0,0,0,0");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, Catch::Contains(limit_message));
+}
+
+TEST_CASE("fuzzed URDFs load or give a usage error, never crash or hang", "[robot][errors][fuzz]") {
+  const std::string text = slurp(kShipped);
+  std::vector<std::pair<std::string, std::string>> cases;  // name, text
+  // Cycles: each chain link's parent joint re-parented to a link at or below it.
+  for (std::size_t j = 1; j < kChainLinks.size(); ++j) {
+    const std::string parent = "<parent link=\"" + kChainLinks[j - 1] + "\"/>";
+    for (std::size_t below = j; below < kChainLinks.size(); ++below) {
+      cases.emplace_back(fmt::format("cycle {} under {}", kChainLinks[j], kChainLinks[below]),
+                         replace_nth(text, parent, "<parent link=\"" + kChainLinks[below] + "\"/>"));
+    }
+  }
+  // Missing links: each declaration dropped, or a reference to a link that is not there.
+  for (const auto& link : kChainLinks) {
+    cases.emplace_back("no link " + link, replace_nth(text, "<link name=\"" + link + "\"/>", ""));
+    cases.emplace_back("dangling child " + link, replace_nth(text, "link=\"" + link + "\"", "link=\"ghost\""));
+  }
+  // Duplicate names: a link declared twice, a joint block twice, two joints with one name.
+  for (const auto& link : kChainLinks) {
+    cases.emplace_back("duplicate link " + link,
+                       replace_nth(text, "</robot>", "<link name=\"" + link + "\"/></robot>"));
+  }
+  for (int k = 0; k < 9; ++k) {
+    const std::size_t start = [&] {
+      std::size_t at = text.find("<joint ");
+      for (int i = 0; i < k; ++i) at = text.find("<joint ", at + 1);
+      return at;
+    }();
+    const std::size_t end = text.find("</joint>", start) + 8;
+    const std::string block = text.substr(start, end - start);
+    cases.emplace_back(fmt::format("joint block {} twice", k), replace_nth(text, "</robot>", block + "</robot>"));
+    if (k > 0) {
+      cases.emplace_back(fmt::format("joint {} named like joint 0", k),
+                         replace_nth(text, block, std::regex_replace(block, std::regex("name=\"[^\"]*\""),
+                                                                     "name=\"torso_lift_joint\"",
+                                                                     std::regex_constants::format_first_only)));
+    }
+  }
+  // Deep nesting at the limit and past it, inside a link and at the top.
+  for (int depth : {998, 1001, 3000}) {
+    cases.emplace_back(fmt::format("nested {} in a link", depth),
+                       replace_nth(text, "<link name=\"base_link\"/>",
+                                   "<link name=\"base_link\">" + nested(depth) + "</link>"));
+    cases.emplace_back(fmt::format("nested {} before robot", depth), nested(depth) + text);
+  }
+  // Truncations, every 1/60 of the file.
+  for (int k = 0; k < 60; ++k) {
+    const std::size_t at = text.size() * static_cast<std::size_t>(k) / 60;
+    cases.emplace_back(fmt::format("truncated at {}", at), text.substr(0, at));
+  }
+  // Random byte changes, from a fixed seed: one to four bytes, anywhere.
+  Engine e(derive_seed(base_seed(), 4242));
+  for (int k = 0; k < 300; ++k) {
+    std::string t = text;
+    const int flips = 1 + static_cast<int>(e.next() % 4);
+    std::string what;
+    for (int f = 0; f < flips; ++f) {
+      const std::size_t at = e.next() % t.size();
+      const char ch = static_cast<char>(e.next() % 256);
+      what += fmt::format(" {}:{:02x}", at, static_cast<unsigned char>(ch));
+      t[at] = ch;
+    }
+    cases.emplace_back("bytes" + what, t);
+  }
+  REQUIRE(cases.size() > 400);
+  int loaded = 0, refused = 0;
+  for (const auto& [name, t] : cases) {
+    CAPTURE(name);
+    (check_loads_or_refuses("fuzz.urdf", t).empty() ? loaded : refused)++;
+  }
+  // Both outcomes occur: the cases are neither all harmless nor all rejected outright.
+  CHECK(loaded > 10);
+  CHECK(refused > 100);
 }

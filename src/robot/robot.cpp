@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <numbers>
@@ -87,6 +88,62 @@ Mat3 axis_rotation(const Vec3& a, double c, double s) {
 // |(a, b)| for entries of a rotation: no overflow to guard against, so no std::hypot.
 inline double norm2(double a, double b) { return std::sqrt(a * a + b * b); }
 
+// The deepest element nesting a URDF may have. urdfdom's XML parser recurses once per
+// nested element and overflows the stack on deep enough input (100,000 levels crash it);
+// a real URDF nests a handful of levels, so the text is refused beyond this depth before
+// it reaches the parser.
+constexpr int kMaxUrdfDepth = 1000;
+
+// The deepest nesting of elements in an XML text, by a scan of its tags: comments,
+// CDATA sections, processing instructions and declarations (<!DOCTYPE ...>) open nothing,
+// quoted attribute values are skipped (they may hold '>' or '/'), and <a/> opens and
+// closes at once. Stops counting once past `limit`. Malformed text gets some depth; the
+// parser rejects it afterwards.
+int xml_nesting_depth(const std::string& text, int limit) {
+  int depth = 0, deepest = 0;
+  const std::size_t n = text.size();
+  auto skip_past = [&](std::size_t from, const char* end) {
+    const std::size_t at = text.find(end, from);
+    return at == std::string::npos ? n : at + std::char_traits<char>::length(end);
+  };
+  for (std::size_t i = text.find('<'); i < n; i = text.find('<', i)) {
+    if (text.compare(i, 4, "<!--") == 0) {
+      i = skip_past(i + 4, "-->");
+    } else if (text.compare(i, 9, "<![CDATA[") == 0) {
+      i = skip_past(i + 9, "]]>");
+    } else if (text.compare(i, 2, "<?") == 0) {
+      i = skip_past(i + 2, "?>");
+    } else if (text.compare(i, 2, "<!") == 0) {
+      i = skip_past(i + 2, ">");
+    } else if (text.compare(i, 2, "</") == 0) {
+      if (depth > 0) --depth;
+      i = skip_past(i + 2, ">");
+    } else {
+      // An opening tag: to its '>' outside quotes; "/>" closes it again.
+      std::size_t j = i + 1;
+      char quote = 0;
+      bool self_closing = false;
+      for (; j < n; ++j) {
+        const char ch = text[j];
+        if (quote) {
+          if (ch == quote) quote = 0;
+        } else if (ch == '"' || ch == '\'') {
+          quote = ch;
+        } else if (ch == '>') {
+          self_closing = text[j - 1] == '/';
+          break;
+        }
+      }
+      if (!self_closing && ++depth > deepest) {
+        deepest = depth;
+        if (deepest > limit) return deepest;
+      }
+      i = j < n ? j + 1 : n;
+    }
+  }
+  return deepest;
+}
+
 }  // namespace
 
 const char* to_string(BaseModel m) {
@@ -139,6 +196,10 @@ Robot Robot::load(const RobotSpec& spec) {
   text << in.rdbuf();
   if (!in) throw usage_error("{}: cannot read the robot URDF", file);
 
+  if (xml_nesting_depth(text.str(), kMaxUrdfDepth) > kMaxUrdfDepth) {
+    throw usage_error("{}: malformed URDF: elements are nested more than {} deep", file, kMaxUrdfDepth);
+  }
+
   urdf::ModelInterfaceSharedPtr model;
   {
     // console_bridge's handler is global state: one parse at a time.
@@ -168,6 +229,38 @@ Robot Robot::load(const RobotSpec& spec) {
   std::vector<std::string> link_names, joint_names;
   for (const auto& [name, link] : model->links_) link_names.push_back(name);
   for (const auto& [name, joint] : model->joints_) joint_names.push_back(name);
+  // A tree: no link is the child of two joints (urdfdom keeps one of them silently), and
+  // no link is its own ancestor (urdfdom only finds the one root, and a cycle elsewhere
+  // leaves a root to find).
+  {
+    std::map<std::string, const urdf::Joint*> parent_joint;  // child link -> the joint above it
+    for (const auto& [name, joint] : model->joints_) {
+      const auto [it, first] = parent_joint.emplace(joint->child_link_name, joint.get());
+      if (!first) {
+        throw usage_error("{}: malformed URDF: link '{}' is the child of two joints, '{}' and '{}'", file,
+                          joint->child_link_name, std::min(it->second->name, name),
+                          std::max(it->second->name, name));
+      }
+    }
+    std::map<std::string, int> state;  // 1: on the walk now, 2: known to reach a root
+    for (const auto& [start, joint] : parent_joint) {
+      std::vector<std::string> walk;
+      for (std::string link = start;;) {
+        int& s = state[link];
+        if (s == 2) break;
+        if (s == 1) {
+          throw usage_error("{}: malformed URDF: link '{}' is its own ancestor: joint '{}' makes a cycle", file,
+                            link, parent_joint.at(link)->name);
+        }
+        s = 1;
+        walk.push_back(link);
+        const auto up = parent_joint.find(link);
+        if (up == parent_joint.end()) break;
+        link = up->second->parent_link_name;
+      }
+      for (const auto& link : walk) state[link] = 2;
+    }
+  }
   if (!model->getLink(spec.root)) {
     throw InputError::about(
         "root", fmt::format("'{}' is not a link of the URDF{}", spec.root, suggestion(spec.root, link_names)), file);
@@ -178,6 +271,8 @@ Robot Robot::load(const RobotSpec& spec) {
   }
 
   // The chain, walked up from the tip and then reversed into root -> tip order.
+  // A walk through more joints than the URDF has has met one twice: a cycle, which
+  // urdfdom does not reject when a link outside it is the root.
   std::vector<urdf::JointConstSharedPtr> chain;
   for (auto link = model->getLink(spec.tip); link->name != spec.root;) {
     const auto joint = link->parent_joint;
@@ -185,8 +280,16 @@ Robot Robot::load(const RobotSpec& spec) {
       throw InputError::about(
           "tip", fmt::format("'{}' is not below the root '{}' in the URDF tree", spec.tip, spec.root), file);
     }
+    if (chain.size() >= model->joints_.size()) {
+      throw usage_error("{}: malformed URDF: the links above '{}' form a cycle through joint '{}' (parent '{}')",
+                        file, spec.tip, joint->name, joint->parent_link_name);
+    }
     chain.push_back(joint);
     link = model->getLink(joint->parent_link_name);
+    if (!link) {
+      throw usage_error("{}: malformed URDF: joint '{}' has the parent link '{}', which does not exist", file,
+                        joint->name, joint->parent_link_name);
+    }
   }
   std::reverse(chain.begin(), chain.end());
 

@@ -30,4 +30,13 @@ expect_error "robot URDF file does not exist" --robot "$src/data/absent.urdf" --
 expect_error "needs 8 comma-separated values" --joints 0,0
 expect_error "is nan; values must be finite" --joints 0,0,0,0,nan,0,0,0
 expect_error "tip 'nowhere' is not a link" --tip nowhere --joints 0,0,0,0,0,0,0,0
+# A URDF with a cycle below the root, and one nested 100,000 elements deep: refused, not a
+# hang or a crash.
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+sed '/shoulder_pan_joint/,/<parent/s/torso_lift_link/wrist_roll_link/' "$src/data/fetch.urdf" >"$tmp/cycle.urdf"
+expect_error "$tmp/cycle.urdf: malformed URDF: link '" --robot "$tmp/cycle.urdf" --joints 0,0,0,0,0,0,0,0
+{ printf '<robot name="r">'; for _ in $(seq 100000); do printf '<a>'; done; printf '</robot>'; } >"$tmp/deep.urdf"
+expect_error "$tmp/deep.urdf: malformed URDF: elements are nested more than 1000 deep" \
+  --robot "$tmp/deep.urdf" --joints 0,0,0,0,0,0,0,0
 exit $fail
