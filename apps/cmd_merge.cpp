@@ -1,4 +1,5 @@
-// uampc merge DIR...: fold shard results into the table an unsharded run writes.
+// uampc merge DIR|FILE...: fold shard results into the table an unsharded run writes.
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 
@@ -17,8 +18,30 @@ struct MergeArgs {
   std::string out;
 };
 
+// Where the table goes by default: the first input directory (OUT or OUT/shards), or
+// OUT for a shard file OUT/shards/shard-*.txt.
+std::filesystem::path default_out(const std::string& first) {
+  std::filesystem::path p = std::filesystem::path(first).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  if (!std::filesystem::is_directory(p)) {
+    p = p.parent_path();
+    if (p.filename() != "shards")
+      throw usage_error("merge: {} is a shard file outside a shards/ directory; name where the table goes "
+                        "with --out DIR",
+                        first);
+  }
+  if (p.filename() == "shards") p = p.parent_path();
+  return p.empty() ? std::filesystem::path(".") : p;
+}
+
 int merge(const MergeArgs& a) {
   const auto start = std::chrono::steady_clock::now();
+  for (const auto& in : a.inputs)
+    if (!std::filesystem::exists(in))
+      throw usage_error("merge: {} does not exist (give output directories or shard-*.txt files)", in);
+  const std::filesystem::path out = a.out.empty() ? default_out(a.inputs.front()) : std::filesystem::path(a.out);
+  // The merged outputs replace OUT as one unit (its shards/ stay), under OUT's lock.
+  OutputDirectory unit(out, OutputDirectory::Mode::replace);
   std::vector<ShardResult> shards;
   for (const auto& in : a.inputs) {
     std::filesystem::path p(in);
@@ -36,13 +59,12 @@ int merge(const MergeArgs& a) {
     }
   }
   MergedShards m = merge_shards(std::move(shards));
-  std::filesystem::path out = a.out.empty() ? std::filesystem::path(a.inputs.front()) : std::filesystem::path(a.out);
-  if (out.filename() == "shards") out = out.parent_path();
-  if (m.has_trials) write_file_atomic(out / "trials.csv", trials_csv_header(m.table) + m.trial_rows);
+  if (m.has_trials) write_file_atomic(unit.dir() / "trials.csv", trials_csv_header(m.table) + m.trial_rows);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   RunInfo info{"merge", m.first.config_file, m.first.resolved, m.first.reference, 0, wall, 0,
-               fmt::format("{} shards merged", m.first.shard.count)};
-  publish(out, m.table, info, std::cout);
+               fmt::format("{} shards merged", m.first.shard.count), command_line(), out.string()};
+  publish(unit.dir(), m.table, info, std::cout, out);
+  unit.publish();
   return 0;
 }
 

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <csignal>
 #include <iostream>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -35,6 +36,7 @@ struct RunArgs {
   std::string out;
   bool out_given = false;
   bool quiet = false;
+  bool force = false;
 };
 
 int run(const RunArgs& a) {
@@ -54,9 +56,15 @@ int run(const RunArgs& a) {
   const Experiment e = load_experiment(a.config, overrides);
   const std::filesystem::path out_dir = a.out_given ? std::filesystem::path(a.out) : e.output.directory;
   // What the outputs need is checked before computing: the published table to compare
-  // with, and a directory that can be written.
+  // with, the size of the work and of the outputs, and a directory that can be written
+  // and that no other run is writing.
   if (e.output.reference && !sharded) read_reference_table(*e.output.reference);
-  check_writable_directory(out_dir);
+  std::optional<JobRange> range;
+  if (sharded) range = shard_range(expand_jobs(e).size(), shard);
+  if (!a.force) check_output_limits(estimate_outputs(e, range, sharded));
+  // Unsharded: every file goes into a staging directory, published at the end as a whole.
+  // Sharded: parallel shards share OUT and each adds its own files there.
+  OutputDirectory unit(out_dir, sharded ? OutputDirectory::Mode::shared : OutputDirectory::Mode::replace);
 
   // Ctrl-C, SIGTERM, SIGHUP or SIGQUIT: stop handing out jobs; nothing half-written stays.
   g_stop = false;
@@ -68,14 +76,23 @@ int run(const RunArgs& a) {
   opts.traces = e.output.per_step;
   opts.keep_blocks = sharded;
   opts.stop = &g_stop;
-  if (sharded) opts.range = shard_range(expand_jobs(e).size(), shard);
+  opts.range = range;
   Progress progress(!a.quiet);
   opts.progress = [&progress](std::size_t done, std::size_t total) { progress.update(done, total); };
 
   const Table layout = make_table(e);
   if (sharded) {
     ShardSink sink(out_dir, layout, e.output.per_step);
-    const Results r = run_experiment(e, opts, &sink);
+    Results r;
+    try {
+      r = run_experiment(e, opts, &sink);
+    } catch (const Error& err) {
+      // The per-step files of the jobs that ran are already in OUT/steps.
+      if (!e.output.per_step) throw;
+      throw Error(err.kind(), fmt::format("{} (no shard result was written; the per-step files of the jobs "
+                                          "that ran stay in {})",
+                                          err.what(), (out_dir / "steps").string()));
+    }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const auto file = shard_file_name(out_dir, shard);
     write_file_atomic(file, format_shard(make_shard_result(e, r, shard, sink.take_rows())));
@@ -83,13 +100,24 @@ int run(const RunArgs& a) {
                              r.total_jobs, wall);
     return 0;
   }
-  FileSink sink(out_dir, layout, e.output.trials, e.output.per_step);
-  const Results r = run_experiment(e, opts, &sink);
+  Results r;
+  {
+    FileSink sink(unit.dir(), layout, e.output.trials, e.output.per_step);
+    try {
+      r = run_experiment(e, opts, &sink);
+    } catch (const Error& err) {
+      const std::string what = err.what();
+      if (what.find("nothing was written") != std::string::npos) throw;
+      throw Error(err.kind(), fmt::format("{} (nothing was written; {} is as it was)", what, out_dir.string()));
+    }
+    sink.commit();
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  sink.commit();
   const std::string reference = e.output.reference ? e.output.reference->string() : std::string();
-  RunInfo info{"run", e.config_file.string(), e.resolved, reference, e.seed, wall, r.threads, ""};
-  publish(out_dir, r.table, info, std::cout);
+  RunInfo info{"run", e.config_file.string(), e.resolved, reference, e.seed, wall, r.threads, "",
+               command_line(), out_dir.string()};
+  publish(unit.dir(), r.table, info, std::cout, out_dir);
+  unit.publish();
   return 0;
 }
 
@@ -105,6 +133,7 @@ Command add_run(CLI::App& root) {
   sub->add_option("--shard", args->shard, "Run only part i of n of the job list: i/n, 1 <= i <= n");
   sub->add_option("--out", args->out, "Output directory (overrides output.directory)");
   sub->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
+  sub->add_flag("--force", args->force, "Run even when the work or the outputs exceed the limits (docs/outputs.md)");
   return {sub, [args, trials, out = sub->get_option("--out")] {
             args->trials_given = trials->count() > 0;
             args->out_given = out->count() > 0;

@@ -3,7 +3,9 @@
 // report's columns, the publish stage and shard results.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 
 #include <Eigen/Cholesky>
@@ -13,6 +15,7 @@
 #include "error.hpp"
 #include "experiment/fingerprint.hpp"
 #include "experiment/runner.hpp"
+#include "output/compare.hpp"
 #include "output/output.hpp"
 #include "output/publish.hpp"
 #include "output/report.hpp"
@@ -411,7 +414,7 @@ TEST_CASE("the publish stage writes the table, trials, traces and manifest of a 
   sink.commit();
   CHECK(read_text(dir / "out" / "trials.csv") == trials_csv_header(t) + "0,A,10,1,0,1,2,3,1,-1\n");
 
-  RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, ""};
+  RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, "", {}, ""};
   std::ostringstream console;
   publish(dir / "out", t, info, console);
   CHECK(read_text(dir / "out" / "table.csv") == format_table_csv(t));
@@ -707,4 +710,146 @@ TEST_CASE("a margin that leaves a joint no range is refused with the key named",
   CHECK_THROWS_WITH(make_controller(box_spec("box", true, 1.5), fetch_context(w)),
                     Contains("controllers.box.margin: 1.5 leaves no range for arm joint") &&
                         Contains("less than half the joint's range"));
+}
+
+// ---------------------------------------------------------------------------------------
+// The output directory as one unit
+
+namespace {
+
+int usage_status(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.exit_status();
+  }
+  return 0;
+}
+
+std::vector<std::string> names_in(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
+    names.push_back(std::filesystem::relative(entry.path(), dir).string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+}  // namespace
+
+TEST_CASE("a run into a used output directory replaces it, keeping only its shards", "[unit]") {
+  const auto dir = fresh_dir("unit_replace");
+  const auto out = dir / "out";
+  std::filesystem::create_directories(out / "steps");
+  std::filesystem::create_directories(out / "shards");
+  write_text(out / "manifest.yaml", "command: run\n");
+  write_text(out / "table.csv", "old\n");
+  write_text(out / "trials.csv", "old\n");
+  write_text(out / "steps" / "point000_trial00000_bhu.csv", "old\n");
+  write_text(out / "shards" / "shard-0001-of-0002.txt", "shard\n");
+  {
+    OutputDirectory unit(out, OutputDirectory::Mode::replace);
+    CHECK(unit.dir() != out);
+    CHECK(unit.dir().parent_path() == std::filesystem::absolute(dir).lexically_normal());
+    write_file_atomic(unit.dir() / "table.csv", "new\n");
+    write_file_atomic(unit.dir() / "manifest.yaml", "command: run\n");
+    CHECK(read_text(out / "table.csv") == "old\n");  // nothing visible before publish()
+    unit.publish();
+  }
+  CHECK(read_text(out / "table.csv") == "new\n");
+  CHECK(names_in(out) ==
+        std::vector<std::string>{"manifest.yaml", "shards", "shards/shard-0001-of-0002.txt", "table.csv"});
+  CHECK(names_in(dir) == std::vector<std::string>{"out", "out/manifest.yaml", "out/shards",
+                                                  "out/shards/shard-0001-of-0002.txt", "out/table.csv"});
+}
+
+TEST_CASE("an output directory that is not a uampc output is never replaced", "[unit]") {
+  const auto dir = fresh_dir("unit_foreign");
+  std::filesystem::create_directories(dir / "mine");
+  write_text(dir / "mine" / "thesis.tex", "keep\n");
+  CHECK(usage_status([&] { OutputDirectory unit(dir / "mine", OutputDirectory::Mode::replace); }) == 2);
+  CHECK_THROWS_WITH(OutputDirectory(dir / "mine", OutputDirectory::Mode::replace),
+                    Contains("mine") && Contains("not a uampc output"));
+  CHECK(names_in(dir) == std::vector<std::string>{"mine", "mine/thesis.tex"});
+  // An empty directory, or none, is fine.
+  std::filesystem::create_directories(dir / "empty");
+  { OutputDirectory unit(dir / "empty", OutputDirectory::Mode::replace); unit.publish(); }
+  { OutputDirectory unit(dir / "new", OutputDirectory::Mode::replace); unit.publish(); }
+  CHECK(std::filesystem::is_directory(dir / "new"));
+}
+
+TEST_CASE("an unpublished output leaves nothing; a second run is locked out", "[unit]") {
+  const auto dir = fresh_dir("unit_lock");
+  {
+    OutputDirectory unit(dir / "out", OutputDirectory::Mode::replace);
+    write_file_atomic(unit.dir() / "steps" / "x.csv", "x\n");
+    CHECK(usage_status([&] { OutputDirectory other(dir / "out", OutputDirectory::Mode::replace); }) == 1);
+    CHECK_THROWS_WITH(OutputDirectory(dir / "out", OutputDirectory::Mode::shared),
+                      Contains("out") && Contains("in use by another uampc run"));
+    // Not published (a failure, an interrupt): the staging directory goes.
+  }
+  CHECK(names_in(dir).empty());
+  {
+    OutputDirectory a(dir / "out", OutputDirectory::Mode::shared);
+    OutputDirectory b(dir / "out", OutputDirectory::Mode::shared);  // parallel shards
+    CHECK(usage_status([&] { OutputDirectory c(dir / "out", OutputDirectory::Mode::replace); }) == 1);
+  }
+  CHECK(names_in(dir) == std::vector<std::string>{"out"});
+}
+
+TEST_CASE("the temporaries of dead processes are removed by the next run", "[unit]") {
+  const auto dir = fresh_dir("unit_stale");
+  const auto out = dir / "out";
+  std::filesystem::create_directories(out / "shards");
+  write_text(out / "manifest.yaml", "command: run\n");
+  write_text(out / ".table.csv.tmp.99999999.0", "dead\n");
+  write_text(out / "shards" / ".shard-0001-of-0002.txt.tmp.99999999.4", "dead\n");
+  const std::string alive = fmt::format(".trials.csv.tmp.{}.0", ::getpid());
+  write_text(out / alive, "alive\n");
+  std::filesystem::create_directories(dir / ".out.staging.99999999.2" / "steps");
+  write_text(dir / ".out.staging.99999999.2" / "steps" / "a.csv", "dead\n");
+  std::filesystem::create_directories(dir / ".other.staging.99999999.2");
+  CHECK_FALSE(process_alive(99999999));
+  CHECK(process_alive(::getpid()));
+  CHECK(remove_stale_temporaries(out) == 3);
+  CHECK(names_in(dir) == std::vector<std::string>{".other.staging.99999999.2", "out", "out/" + alive,
+                                                  "out/manifest.yaml", "out/shards"});
+}
+
+TEST_CASE("runs beyond the output limits are refused with their estimate", "[unit]") {
+  const auto dir = fresh_dir("unit_limits");
+  const Experiment small = load_experiment(small_config(dir, 20), {{"trials", "10"}});
+  const OutputEstimate est = estimate_outputs(small, std::nullopt, false);
+  CHECK(est.closed_loop_steps == 10 * 2 * 20);
+  CHECK(est.files == 2);
+  CHECK_NOTHROW(check_output_limits(est));
+  const Experiment big =
+      load_experiment(small_config(dir, 20), {{"trials", "40000"}, {"output.per_step", "true"}});
+  const OutputEstimate many = estimate_outputs(big, std::nullopt, false);
+  CHECK(many.files == 40000 * 3 + 2);
+  CHECK(many.bytes == 40000 * 3 * 21 * kStepFileBytesPerStep);
+  CHECK(usage_status([&] { check_output_limits(many); }) == 2);
+  CHECK_THROWS_WITH(check_output_limits(many), Contains("120002 files") && Contains("--force"));
+  // A shard estimates its own part.
+  const auto jobs = expand_jobs(big).size();
+  CHECK(estimate_outputs(big, shard_range(jobs, {1, 2}), true).files < many.files);
+}
+
+TEST_CASE("the manifest records the command line and the output directory", "[publish]") {
+  const Table t = three_controller_table();
+  RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, "", {"uampc", "run", "x.yaml", "--out", "o"}, "o"};
+  const std::string manifest = format_manifest(t, info);
+  CHECK_THAT(manifest, Contains("argv: [uampc, run, x.yaml, --out, o]"));
+  CHECK_THAT(manifest, Contains("output_directory: o"));
+  CHECK_FALSE(command_line().empty());
+}
+
+TEST_CASE("the console summary shows every grid axis", "[report]") {
+  Table t = three_controller_table();
+  t.label_header.push_back("human.scale");
+  t.rows[0].labels.push_back("4");
+  const std::string summary = format_summary(t);
+  const std::string header = summary.substr(0, summary.find('\n'));
+  CHECK(header.rfind("trajectory            Q      q human.scale", 0) == 0);
+  const std::string row = summary.substr(summary.find('\n') + 1);
+  CHECK(row.rfind("A                    10      1           4", 0) == 0);
 }

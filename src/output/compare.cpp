@@ -1,5 +1,6 @@
 #include "output/compare.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -263,13 +264,22 @@ std::string format_comparison_md(const Comparison& c) {
 
 std::string format_summary(const Table& table) {
   // Every controller's mean cost, then the ratio baseline / controller of each compared one.
-  std::string out = fmt::format("{:<12} {:>10} {:>6}", "trajectory", "Q", "q");
+  // Every label: trajectory, Q, q, then any other sweep axis, each as wide as its key.
+  auto label_cell = [](std::size_t i, const std::string& text, const std::string& key) {
+    if (i == 0) return fmt::format("{:<12}", text);
+    const std::size_t width = i == 1 ? 10 : i == 2 ? 6 : std::max<std::size_t>(10, key.size());
+    return fmt::format(" {:>{}}", text, width);
+  };
+  std::string out;
+  for (std::size_t i = 0; i < table.label_header.size(); ++i)
+    out += label_cell(i, table.label_header[i], table.label_header[i]);
   for (const auto& c : table.controllers) out += fmt::format(" {:>14}", c);
   for (std::size_t j = 0; j < table.controllers.size() - 1; ++j) out += fmt::format(" {:>8}", ratio_column(table, j));
   out += "\n";
   for (const auto& row : table.rows) {
     const PointStats& s = row.stats;
-    out += fmt::format("{:<12} {:>10} {:>6}", row.labels[0], row.labels[1], row.labels[2]);
+    for (std::size_t i = 0; i < row.labels.size(); ++i)
+      out += label_cell(i, row.labels[i], i < table.label_header.size() ? table.label_header[i] : std::string());
     for (const auto& c : s.cost) out += fmt::format(" {:>14}", num(c.mean, 3));
     for (std::size_t j = 0; j < s.others.size(); ++j)
       out += fmt::format(" {:>8}", num(s.cost[s.baseline].mean / s.cost[s.others[j]].mean, 4));

@@ -4,7 +4,16 @@
 #include <cmath>
 #include <system_error>
 
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <optional>
+
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "error.hpp"
@@ -27,7 +36,173 @@ void make_parent(const std::filesystem::path& file) {
   if (ec) throw run_error("cannot create directory {}: {}", parent.string(), ec.message());
 }
 
+std::atomic<unsigned> g_staging_counter{0};
+
+// The PID of a name `<prefix><PID>.<N>`, or nothing when the name is not of that form.
+std::optional<long> pid_after(const std::string& name, const std::string& prefix) {
+  if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
+  const std::string rest = name.substr(prefix.size());
+  const auto dot = rest.find('.');
+  if (dot == 0 || dot == std::string::npos || dot + 1 == rest.size()) return std::nullopt;
+  for (std::size_t i = 0; i < rest.size(); ++i)
+    if (i != dot && (rest[i] < '0' || rest[i] > '9')) return std::nullopt;
+  return std::stol(rest.substr(0, dot));
+}
+
+// `.X.tmp.PID.N` (AtomicFile's temporaries): the PID.
+std::optional<long> temp_pid(const std::string& name) {
+  if (name.empty() || name[0] != '.') return std::nullopt;
+  const auto at = name.rfind(".tmp.");
+  if (at == std::string::npos || at == 0) return std::nullopt;
+  return pid_after(name.substr(at), ".tmp.");
+}
+
+std::filesystem::path absolute_dir(const std::filesystem::path& p) {
+  std::error_code ec;
+  auto a = std::filesystem::absolute(p, ec).lexically_normal();
+  if (ec) a = p.lexically_normal();
+  if (a.filename().empty()) a = a.parent_path();
+  return a;
+}
+
 }  // namespace
+
+bool process_alive(long pid) {
+  if (pid <= 0) return true;  // never take a name we cannot read for a dead process's
+  if (pid == static_cast<long>(::getpid())) return true;
+  return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
+}
+
+int remove_stale_temporaries(const std::filesystem::path& dir) {
+  int removed = 0;
+  std::error_code ec;
+  const auto abs = absolute_dir(dir);
+  for (const auto& sub : {abs, abs / "steps", abs / "shards"}) {
+    if (!std::filesystem::is_directory(sub, ec)) continue;
+    for (const auto& entry : std::filesystem::directory_iterator(sub, ec)) {
+      const auto pid = temp_pid(entry.path().filename().string());
+      if (pid && !process_alive(*pid) && std::filesystem::remove(entry.path(), ec)) ++removed;
+    }
+  }
+  const std::string prefix = fmt::format(".{}.staging.", abs.filename().string());
+  if (std::filesystem::is_directory(abs.parent_path(), ec)) {
+    for (const auto& entry : std::filesystem::directory_iterator(abs.parent_path(), ec)) {
+      const auto pid = pid_after(entry.path().filename().string(), prefix);
+      if (pid && !process_alive(*pid) && std::filesystem::remove_all(entry.path(), ec) > 0) ++removed;
+    }
+  }
+  return removed;
+}
+
+std::vector<std::string> command_line() {
+  std::vector<std::string> args;
+  std::ifstream f("/proc/self/cmdline", std::ios::binary);
+  std::string arg;
+  while (std::getline(f, arg, '\0')) args.push_back(arg);
+  return args;
+}
+
+OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : target_(std::move(target)), mode_(mode) {
+  const auto abs = absolute_dir(target_);
+  parent_ = abs.parent_path();
+  const std::string name = abs.filename().string();
+  std::error_code ec;
+  std::filesystem::create_directories(parent_, ec);
+  if (ec || !std::filesystem::is_directory(parent_))
+    throw usage_error("output directory {}: cannot create {}: {}", target_.string(), parent_.string(),
+                      ec ? ec.message() : std::string("a file of that name exists"));
+  if (std::filesystem::exists(abs, ec) && !std::filesystem::is_directory(abs, ec))
+    throw usage_error("output directory {}: cannot create it: a file of that name exists", target_.string());
+
+  // The lock: a file beside the directory, so that it outlives the swap of the directory.
+  // A lock taken on a file another run has just removed is taken again on the new file.
+  lock_ = parent_ / fmt::format(".{}.lock", name);
+  for (int attempt = 0;; ++attempt) {
+    lock_fd_ = ::open(lock_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock_fd_ < 0)
+      throw usage_error("output directory {}: cannot write in {} ({})", target_.string(), parent_.string(),
+                        std::strerror(errno));
+    if (::flock(lock_fd_, (mode == Mode::replace ? LOCK_EX : LOCK_SH) | LOCK_NB) != 0) {
+      const int err = errno;
+      ::close(lock_fd_);
+      lock_fd_ = -1;
+      if (err == EWOULDBLOCK)
+        throw run_error("output directory {} is in use by another uampc run (lock {}); wait for it to finish "
+                        "or choose another --out",
+                        target_.string(), lock_.string());
+      throw run_error("output directory {}: cannot lock {}: {}", target_.string(), lock_.string(),
+                      std::strerror(err));
+    }
+    struct stat held {}, named {};
+    if (::fstat(lock_fd_, &held) == 0 && ::stat(lock_.c_str(), &named) == 0 && held.st_ino == named.st_ino &&
+        held.st_dev == named.st_dev)
+      break;
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    if (attempt > 100) throw run_error("output directory {}: cannot lock {}", target_.string(), lock_.string());
+  }
+
+  try {
+    remove_stale_temporaries(abs);
+    if (mode == Mode::shared) {
+      check_writable_directory(target_);
+      return;
+    }
+    if (std::filesystem::is_directory(abs) && !std::filesystem::is_empty(abs) &&
+        !std::filesystem::exists(abs / "manifest.yaml") && !std::filesystem::is_directory(abs / "shards"))
+      throw usage_error("output directory {} exists and is not a uampc output (no manifest.yaml, no shards/); "
+                        "refusing to replace it: choose another --out or empty it",
+                        target_.string());
+    staging_ = parent_ / fmt::format(".{}.staging.{}.{}", name, ::getpid(), g_staging_counter++);
+    std::filesystem::create_directory(staging_, ec);
+    if (ec)
+      throw usage_error("output directory {}: cannot write in {}: {}", target_.string(), parent_.string(),
+                        ec.message());
+  } catch (...) {
+    release_lock();
+    throw;
+  }
+}
+
+void OutputDirectory::release_lock() {
+  if (lock_fd_ < 0) return;
+  // Remove the lock file when no other run holds it: a run that opened it meanwhile sees
+  // that the name no longer leads to its file and takes the lock again on a new one.
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) == 0) ::unlink(lock_.c_str());
+  ::close(lock_fd_);
+  lock_fd_ = -1;
+}
+
+OutputDirectory::~OutputDirectory() {
+  std::error_code ec;
+  if (mode_ == Mode::replace && !published_ && !staging_.empty()) std::filesystem::remove_all(staging_, ec);
+  release_lock();
+}
+
+void OutputDirectory::publish() {
+  if (mode_ == Mode::shared || published_) return;
+  const auto abs = parent_ / absolute_dir(target_).filename();
+  std::error_code ec;
+  if (!std::filesystem::exists(abs, ec)) {
+    std::filesystem::rename(staging_, abs, ec);
+    if (ec) throw run_error("cannot rename {} to {}: {}", staging_.string(), target_.string(), ec.message());
+    published_ = true;
+    return;
+  }
+  // Shard results other runs wrote there stay with the directory (`uampc merge` reads them).
+  const bool carry = std::filesystem::is_directory(abs / "shards") && !std::filesystem::exists(staging_ / "shards");
+  if (carry) {
+    std::filesystem::rename(abs / "shards", staging_ / "shards", ec);
+    if (ec) throw run_error("cannot move {} into the new output: {}", (abs / "shards").string(), ec.message());
+  }
+  if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, abs.c_str(), RENAME_EXCHANGE) != 0) {
+    const int err = errno;
+    if (carry) std::filesystem::rename(staging_ / "shards", abs / "shards", ec);
+    throw run_error("cannot replace {} with the new output: {}", target_.string(), std::strerror(err));
+  }
+  published_ = true;
+  std::filesystem::remove_all(staging_, ec);  // now the old contents
+}
 
 AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)) {
   make_parent(target_);

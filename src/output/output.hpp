@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace uampc {
 
@@ -33,6 +34,47 @@ class AtomicFile {
 // Creates `dir` if needed and checks that a file can be created in it; throws a usage
 // Error naming the directory otherwise (before a run computes anything).
 void check_writable_directory(const std::filesystem::path& dir);
+
+// A run's output directory as one unit. Holds a lock on `<parent>/.<name>.lock` for its
+// lifetime (exclusive for `replace`, shared for `shared` so that parallel shards share
+// the directory) and removes the stale temporaries of dead processes.
+//  - replace: every file is written into dir(), a fresh staging directory beside the
+//    target (`<parent>/.<name>.staging.<pid>.<n>`); publish() makes it the target in one
+//    rename, or one atomic exchange when the target exists (its `shards/` carried over,
+//    the old contents removed). Without publish() the staging directory is removed and
+//    the target is left as it was. An existing non-empty directory that is not a uampc
+//    output (no manifest.yaml, no shards/) is refused with a usage Error.
+//  - shared: dir() is the target itself (created if needed); files go in one at a time.
+// A second run that cannot take the lock gets a run Error naming the directory.
+class OutputDirectory {
+ public:
+  enum class Mode { replace, shared };
+  OutputDirectory(std::filesystem::path target, Mode mode);
+  ~OutputDirectory();
+  OutputDirectory(const OutputDirectory&) = delete;
+  OutputDirectory& operator=(const OutputDirectory&) = delete;
+  const std::filesystem::path& target() const { return target_; }
+  const std::filesystem::path& dir() const { return mode_ == Mode::replace ? staging_ : target_; }
+  void publish();
+
+ private:
+  void release_lock();
+  std::filesystem::path target_, parent_, lock_, staging_;
+  Mode mode_;
+  int lock_fd_ = -1;
+  bool published_ = false;
+};
+
+// True when `pid` names a live process (or one we may not signal).
+bool process_alive(long pid);
+
+// Removes, in `dir`, `dir/steps` and `dir/shards`, the temporaries `.X.tmp.PID.N` of
+// processes that are no longer alive, and beside `dir` its staging directories
+// `.<name>.staging.PID.N` of dead processes. Returns how many entries were removed.
+int remove_stale_temporaries(const std::filesystem::path& dir);
+
+// This process's command line, argument by argument (from /proc/self/cmdline).
+std::vector<std::string> command_line();
 
 // Shortest text that reads back to the same double ("nan" never appears: callers write
 // an empty cell for undefined values through format_cell).

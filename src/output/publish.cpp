@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "error.hpp"
 #include "output/compare.hpp"
 #include "output/output.hpp"
 #include "uampc/version.hpp"
@@ -19,7 +20,9 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
   y << YAML::Key << "git_revision" << YAML::Value << kGitRevision;
   y << YAML::EndMap;
   y << YAML::Key << "command" << YAML::Value << info.command;
+  if (!info.argv.empty()) y << YAML::Key << "argv" << YAML::Value << YAML::Flow << info.argv;
   y << YAML::Key << "config" << YAML::Value << info.config_file;
+  if (!info.output_directory.empty()) y << YAML::Key << "output_directory" << YAML::Value << info.output_directory;
   y << YAML::Key << "seed" << YAML::Value << info.seed;
   y << YAML::Key << "seed_rule" << YAML::Value
     << "trial k draws its human from derive_seed(seed, k), the same for every grid point";
@@ -36,7 +39,7 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
 }
 
 void publish(const std::filesystem::path& dir, const Table& table, const RunInfo& info,
-             std::ostream& console) {
+             std::ostream& console, const std::filesystem::path& shown) {
   // Build every text first, then write: a failure in one never leaves the others stale.
   const std::string table_csv = format_table_csv(table);
   const std::string manifest = format_manifest(table, info);
@@ -55,8 +58,41 @@ void publish(const std::filesystem::path& dir, const Table& table, const RunInfo
   } else {
     console << format_summary(table);
   }
-  console << fmt::format("\nwrote {} ({} grid points) in {:.2f} s\n", (dir / "table.csv").string(),
+  console << fmt::format("\nwrote {} ({} grid points) in {:.2f} s\n", ((shown.empty() ? dir : shown) / "table.csv").string(),
                          table.rows.size(), info.wall_seconds);
+}
+
+OutputEstimate estimate_outputs(const Experiment& e, std::optional<JobRange> range, bool sharded) {
+  OutputEstimate est;
+  const auto jobs = expand_jobs(e);
+  const JobRange r = range ? *range : JobRange{0, jobs.size()};
+  const double controllers = static_cast<double>(e.controller_names.size());
+  for (std::size_t j = r.begin; j < r.end && j < jobs.size(); ++j) {
+    const double trials = jobs[j].trials;
+    const double steps = e.grid[static_cast<std::size_t>(jobs[j].point)].settings.simulation.steps;
+    est.trials += trials;
+    est.closed_loop_steps += trials * controllers * steps;
+    if (e.output.per_step) {
+      est.files += trials * (controllers + 1);
+      est.bytes += trials * (controllers + 1) * (steps + 1) * kStepFileBytesPerStep;
+    }
+  }
+  if (e.output.trials) est.bytes += est.trials * 40 * (2 * controllers + 4);
+  est.files += sharded ? 1 : (2 + (e.output.trials ? 1 : 0) + (e.output.reference ? 2 : 0));
+  return est;
+}
+
+void check_output_limits(const OutputEstimate& est) {
+  std::string over;
+  if (est.files > kMaxOutputFiles) over += fmt::format("; more than {:.0f} files", kMaxOutputFiles);
+  if (est.bytes > kMaxOutputBytes) over += fmt::format("; more than {:.0f} GB", kMaxOutputBytes / 1e9);
+  if (est.closed_loop_steps > kMaxClosedLoopSteps)
+    over += fmt::format("; more than {:.0e} closed-loop steps", kMaxClosedLoopSteps);
+  if (over.empty()) return;
+  throw usage_error("the run would compute {:.0f} closed-loop steps ({:.0f} trials) and write {:.0f} files of "
+                    "about {:.3g} GB{}; reduce trials, the grid or output.per_step, or pass --force "
+                    "(limits: docs/outputs.md)",
+                    est.closed_loop_steps, est.trials, est.files, est.bytes / 1e9, over);
 }
 
 FileSink::FileSink(const std::filesystem::path& dir, const Table& table, bool trials, bool steps) : table_(table) {

@@ -8,8 +8,10 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "experiment/results.hpp"
+#include "experiment/runner.hpp"
 #include "output/output.hpp"
 #include "output/report.hpp"
 
@@ -24,13 +26,33 @@ struct RunInfo {
   double wall_seconds = 0.0;
   int threads = 0;
   std::string shards;       // e.g. "3 shards merged", or empty
+  std::vector<std::string> argv;  // the full command line, or empty
+  std::string output_directory;   // where the outputs were published, or empty
 };
+
+// What a run (or the part `range` of its job list) will compute and write, estimated
+// before computing. Per-step files are counted at kStepFileBytesPerStep bytes per step.
+struct OutputEstimate {
+  double closed_loop_steps = 0;  // grid points x trials x controllers x steps
+  double trials = 0;             // trials run, over all grid points
+  double files = 0;              // files written
+  double bytes = 0;              // their size
+};
+inline constexpr double kStepFileBytesPerStep = 300;
+inline constexpr double kMaxOutputFiles = 100'000;
+inline constexpr double kMaxOutputBytes = 10e9;
+inline constexpr double kMaxClosedLoopSteps = 1e9;
+OutputEstimate estimate_outputs(const Experiment& e, std::optional<JobRange> range, bool sharded);
+// Throws a usage Error with the estimate when it exceeds a limit above.
+void check_output_limits(const OutputEstimate& est);
 
 // Writes OUT/table.csv, OUT/manifest.yaml and, when a reference is named,
 // OUT/comparison.csv and OUT/comparison.md; prints a summary (and the comparison) to
-// `console`. Throws a run Error when a file cannot be written.
+// `console`, naming the files under `shown` (default: `dir`; a run writes into its
+// staging directory and names the directory it publishes). Throws a run Error when a
+// file cannot be written.
 void publish(const std::filesystem::path& dir, const Table& table, const RunInfo& info,
-             std::ostream& console);
+             std::ostream& console, const std::filesystem::path& shown = {});
 
 std::string format_manifest(const Table& table, const RunInfo& info);
 

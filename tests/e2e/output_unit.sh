@@ -1,0 +1,87 @@
+# A run's outputs are one unit: a reused directory holds only the last run's files, a
+# concurrent run is locked out, an interrupted or killed run leaves nothing visible and
+# its temporaries are removed by the next run, oversized runs are refused.
+source "$(dirname "$0")/lib/common.bash" "$@"
+cfg=$(small_config)
+head -n 52 "$SRC/data/trajectories/A.csv" >"$TMP/A50.csv"
+short=(--set simulation.steps=50 --set "trajectories={A: $TMP/A50.csv}")
+stale() { find "$TMP" -name '.*.tmp.*' -o -name '.*.staging.*' -o -name '.*.lock'; }
+
+# A second run into the same directory replaces the first run's files.
+"$UAMPC" run "$cfg" "${short[@]}" --trials 3 --set output.trials=true --set output.per_step=true \
+  --out "$TMP/reuse" --quiet >/dev/null
+[ -f "$TMP/reuse/trials.csv" ] && [ -d "$TMP/reuse/steps" ] || fail "first run lacks trials.csv or steps/"
+"$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/fresh" --quiet >/dev/null
+"$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/reuse" --quiet >/dev/null
+[ "$(cd "$TMP/reuse" && ls -A | tr '\n' ' ')" = "manifest.yaml table.csv " ] ||
+  fail "the reused directory mixes runs: $(ls -A "$TMP/reuse")"
+cmp -s "$TMP/fresh/table.csv" "$TMP/reuse/table.csv" || fail "table in a reused directory differs"
+grep -q "output_directory: $TMP/reuse" "$TMP/reuse/manifest.yaml" || fail "manifest lacks the output directory"
+grep -q "^argv: \[.*run, .*--out, $TMP/reuse, --quiet\]" "$TMP/reuse/manifest.yaml" ||
+  fail "manifest lacks the command line: $(grep argv "$TMP/reuse/manifest.yaml")"
+
+# A directory that is not a uampc output is never replaced.
+mkdir -p "$TMP/mine" && echo keep >"$TMP/mine/notes.txt"
+expect_error 2 "$TMP/mine exists and is not a uampc output" "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/mine" --quiet
+[ "$(cat "$TMP/mine/notes.txt")" = keep ] && [ "$(ls -A "$TMP/mine")" = notes.txt ] || fail "a user's directory was touched"
+
+# A second run while the first is writing: refused, naming the directory.
+slow=(--set 'sweep={trajectory: [A, B, C], controller.Q: [10000, 5000]}' --trials 2000 --threads 1)
+"$UAMPC" run "$cfg" "${slow[@]}" --set output.per_step=true --out "$TMP/busy" --quiet >/dev/null 2>"$TMP/busy.err" &
+pid=$!
+for _ in $(seq 100); do [ -n "$(ls -d "$TMP"/.busy.staging.* 2>/dev/null)" ] && break; sleep 0.1; done
+expect_error 1 "output directory $TMP/busy is in use by another uampc run" \
+  "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/busy" --quiet
+expect_error 1 "in use by another uampc run" "$UAMPC" run "$cfg" "${short[@]}" --shard 1/2 --out "$TMP/busy" --quiet
+# Interrupted (per-step files already written in staging): nothing visible, the message says so.
+sleep 0.5
+kill -TERM $pid
+status=0
+wait $pid || status=$?
+[ $status -eq 1 ] || fail "interrupted run exited $status, wanted 1"
+grep -q "interrupted.*nothing was written" "$TMP/busy.err" || fail "interrupt message: $(cat "$TMP/busy.err")"
+[ ! -e "$TMP/busy" ] || fail "an interrupted run left $(find "$TMP/busy")"
+[ -z "$(stale)" ] || fail "an interrupted run left $(stale)"
+
+# A failing run into an existing output leaves it as it was.
+"$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/keep" --quiet >/dev/null
+cp "$TMP/keep/table.csv" "$TMP/keep.before"
+expect_error 2 "no_such_file.csv" "$UAMPC" run "$cfg" --set "trajectories={A: $TMP/no_such_file.csv}" --out "$TMP/keep" --quiet
+cmp -s "$TMP/keep.before" "$TMP/keep/table.csv" || fail "a failed run changed the table"
+
+# kill -9: the next run removes the dead run's staging directory and succeeds.
+"$UAMPC" run "$cfg" "${slow[@]}" --set output.per_step=true --out "$TMP/killed" --quiet >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 100); do [ -n "$(find "$TMP" -path '*/.killed.staging.*/steps/*' 2>/dev/null | head -n 1)" ] && break; sleep 0.1; done
+kill -KILL $pid
+wait $pid 2>/dev/null || true
+[ -n "$(ls -d "$TMP"/.killed.staging.* 2>/dev/null)" ] || fail "the killed run left no staging directory to test with"
+"$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/killed" --quiet >/dev/null || fail "rerun after kill -9 failed"
+cmp -s "$TMP/fresh/table.csv" "$TMP/killed/table.csv" || fail "rerun after kill -9: table differs"
+[ -z "$(stale)" ] || fail "stale files after a rerun: $(stale)"
+# The same for a shard killed while writing its result: a dead process's temporary goes.
+mkdir -p "$TMP/killed/shards" && echo partial >"$TMP/killed/shards/.shard-0001-of-0002.txt.tmp.99999999.0"
+"$UAMPC" run "$cfg" "${short[@]}" --shard 1/2 --out "$TMP/killed" --quiet >/dev/null || fail "shard rerun failed"
+[ -z "$(stale)" ] || fail "stale files after a shard run: $(stale)"
+
+# Resource limits: refused with the estimate before computing, unless --force.
+expect_error 2 "--force" "$UAMPC" run "$cfg" "${short[@]}" --trials 40000 --set output.per_step=true --out "$TMP/big" --quiet
+expect_error 2 "closed-loop steps" "$UAMPC" run "$cfg" --trials 2000000 --out "$TMP/big" --quiet
+[ ! -e "$TMP/big" ] || fail "a refused run wrote $TMP/big"
+
+# merge FILE...: shard files given directly.
+"$UAMPC" run "$cfg" "${short[@]}" --shard 1/2 --out "$TMP/sh" --quiet >/dev/null
+"$UAMPC" run "$cfg" "${short[@]}" --shard 2/2 --out "$TMP/sh" --quiet >/dev/null
+"$UAMPC" merge "$TMP/sh/shards/shard-0001-of-0002.txt" "$TMP/sh/shards/shard-0002-of-0002.txt" >/dev/null ||
+  fail "merge of shard files failed"
+cmp -s "$TMP/fresh/table.csv" "$TMP/sh/table.csv" || fail "merged shard files differ from the single run"
+cp "$TMP/sh/shards/"*.txt "$TMP/"
+expect_error 2 "--out DIR" "$UAMPC" merge "$TMP/shard-0001-of-0002.txt" "$TMP/shard-0002-of-0002.txt"
+"$UAMPC" merge "$TMP/shard-0001-of-0002.txt" "$TMP/shard-0002-of-0002.txt" --out "$TMP/m" >/dev/null ||
+  fail "merge --out of shard files failed"
+cmp -s "$TMP/fresh/table.csv" "$TMP/m/table.csv" || fail "merge --out table differs"
+# The console summary shows every grid axis.
+"$UAMPC" run "$cfg" "${short[@]}" --set 'sweep={controller.R: [1, 2]}' --out "$TMP/axes" --quiet >"$TMP/axes.out"
+head -n 1 "$TMP/axes.out" | grep -q "controller.R" || fail "summary lacks the controller.R axis: $(head -n 1 "$TMP/axes.out")"
+[ -z "$(stale)" ] || fail "stale files: $(stale)"
+finish
