@@ -189,15 +189,18 @@ void OutputDirectory::publish() {
     published_ = true;
     return;
   }
-  // Shard results other runs wrote there stay with the directory (`uampc merge` reads them).
-  const bool carry = std::filesystem::is_directory(abs / "shards") && !std::filesystem::exists(staging_ / "shards");
-  if (carry) {
-    std::filesystem::rename(abs / "shards", staging_ / "shards", ec);
-    if (ec) throw run_error("cannot move {} into the new output: {}", (abs / "shards").string(), ec.message());
+  // Shard results other runs wrote there stay with the directory (`uampc merge` reads
+  // them), and so do the job logs the scheduler scripts write there (scripts/slurm).
+  std::vector<std::string> carried;
+  for (const char* keep : {"shards", "logs"}) {
+    if (!std::filesystem::is_directory(abs / keep) || std::filesystem::exists(staging_ / keep)) continue;
+    std::filesystem::rename(abs / keep, staging_ / keep, ec);
+    if (ec) throw run_error("cannot move {} into the new output: {}", (abs / keep).string(), ec.message());
+    carried.push_back(keep);
   }
   if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, abs.c_str(), RENAME_EXCHANGE) != 0) {
     const int err = errno;
-    if (carry) std::filesystem::rename(staging_ / "shards", abs / "shards", ec);
+    for (const auto& keep : carried) std::filesystem::rename(staging_ / keep, abs / keep, ec);
     throw run_error("cannot replace {} with the new output: {}", target_.string(), std::strerror(err));
   }
   published_ = true;
