@@ -453,7 +453,8 @@ ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp
     s.blocks.push_back(b);
   }
   s.has_trials = true;
-  s.trial_rows = fmt::format("0,A,10000,1,{},1.5,2.5,3,1,-0.5\n", index);
+  for (std::size_t j = s.range.begin; j < s.range.end; ++j)
+    for (int i = 0; i < 5; ++i) s.trial_rows += fmt::format("0,A,10000,1,{},1.5,2.5,3,1,-0.5\n", index);
   return s;
 }
 
@@ -530,10 +531,37 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   write_file_atomic(file, text);
   CHECK_THROWS_WITH(parse_shard_file(file), Contains("bad.txt") && Contains("not a valid uampc shard"));
   CHECK_THROWS_WITH(parse_shard_file(dir / "none.txt"), Contains("cannot read shard result"));
-  std::string sketch = format_shard(make_shard(1, 2, 4));
-  sketch.replace(sketch.find("qsketch1"), 8, "qsketch9");
-  write_file_atomic(file, sketch);
+  // Any edit is caught by the checksum, and what a correct run cannot write is refused
+  // even with a matching checksum.
+  const auto with_checksum = [](std::string text) {
+    text.resize(text.rfind("checksum "));
+    return text + fmt::format("checksum {:016x}\n", fingerprint(text));
+  };
+  std::string edited = format_shard(make_shard(1, 2, 4));
+  edited.replace(edited.find("qsketch1"), 8, "qsketch9");
+  write_file_atomic(file, edited);
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("bad.txt") && Contains("checksum does not match"));
+  write_file_atomic(file, with_checksum(edited));
   CHECK_THROWS_WITH(parse_shard_file(file), Contains("bad.txt:") && Contains("qsketch"));
+  // A relabelled shard: its job range is not its part of the job list.
+  std::string relabelled = format_shard(make_shard(1, 2, 4));
+  relabelled.replace(relabelled.find("shard 1 2"), 9, "shard 2 2");
+  write_file_atomic(file, with_checksum(relabelled));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("are not part 2/2 of 4 jobs"));
+  // A negative count, a NaN mean, a dropped trial row.
+  ShardResult s = make_shard(1, 2, 4);
+  s.blocks[0].stats.cost[0].n = -3;
+  write_file_atomic(file, format_shard(s));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("inconsistent"));
+  s = make_shard(1, 2, 4);
+  s.blocks[0].stats.diff[1].mean = std::numeric_limits<double>::quiet_NaN();
+  write_file_atomic(file, format_shard(s));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("inconsistent"));
+  s = make_shard(1, 2, 4);
+  s.trial_rows.erase(s.trial_rows.rfind('0'));
+  s.trial_rows.resize(s.trial_rows.rfind('\n') + 1);
+  write_file_atomic(file, format_shard(s));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("trial rows for 10 trials"));
 }
 
 TEST_CASE("the experiment fingerprint follows what decides the numbers, not the output", "[shard]") {

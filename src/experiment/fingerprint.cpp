@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "uampc/version.hpp"
+
 namespace uampc {
 
 namespace {
@@ -66,6 +68,7 @@ std::uint64_t fingerprint(std::string_view text) {
 
 std::string canonical_experiment(const Experiment& e) {
   Canon c;
+  c.put("uampc", kVersion);  // another version may compute other numbers
   c.put("seed", fmt::format("{}", e.seed));
   c.put("trials", fmt::format("{}", e.trials));
   for (const auto& a : e.axes) c.put("axis " + a.key, fmt::format("{}", fmt::join(a.values, "\x1f")));

@@ -1,6 +1,7 @@
 #include "output/shard.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cerrno>
 #include <cstdlib>
 #include <fstream>
@@ -143,6 +144,8 @@ std::string format_shard(const ShardResult& s) {
   fmt::format_to(std::back_inserter(out), "trials {}\n", s.has_trials ? 1 : 0);
   put_text(out, "rows", s.trial_rows);
   out += "end\n";
+  // The checksum of everything above it: an edited shard is refused, not merged.
+  fmt::format_to(std::back_inserter(out), "checksum {:016x}\n", fingerprint(out));
   return out;
 }
 
@@ -151,7 +154,20 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
   if (!f) throw usage_error("{}: cannot read shard result (missing file?)", file.string());
   std::stringstream buf;
   buf << f.rdbuf();
-  Reader r{file, std::istringstream(buf.str())};
+  std::string text = buf.str();
+  {
+    // The last line is "checksum H" over every byte before it.
+    const auto at = text.rfind("checksum ");
+    std::uint64_t want = 0;
+    const bool has = at != std::string::npos && (at == 0 || text[at - 1] == '\n') && text.back() == '\n';
+    if (has) want = std::strtoull(text.c_str() + at + 9, nullptr, 16);
+    if (!has || fingerprint(std::string_view(text).substr(0, at)) != want)
+      throw usage_error("{}: not a valid uampc shard result: its checksum does not match its content (edited, "
+                        "truncated or damaged); rerun that shard",
+                        file.string());
+    text.resize(at);
+  }
+  Reader r{file, std::istringstream(text)};
   ShardResult s;
   if (r.next_line() != kMagic) r.fail(fmt::format("the first line must be '{}'", kMagic));
   {
@@ -209,6 +225,31 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
   s.has_trials = trials != 0;
   s.trial_rows = r.text("rows");
   if (r.next_line() != "end") r.fail("expected 'end'");
+  // What a correct run writes, and nothing else: its range is its part of the job list,
+  // counts are consistent, means finite, and it holds one trial row per trial.
+  if (s.shard.count < 1 || s.shard.index < 1 || s.shard.index > s.shard.count)
+    r.fail(fmt::format("bad shard {}/{}", s.shard.index, s.shard.count));
+  const JobRange expected = shard_range(s.total_jobs, s.shard);
+  if (s.range.begin != expected.begin || s.range.end != expected.end)
+    r.fail(fmt::format("jobs {}..{} are not part {}/{} of {} jobs ({}..{})", s.range.begin, s.range.end, s.shard.index,
+                       s.shard.count, s.total_jobs, expected.begin, expected.end));
+  std::int64_t trials_total = 0;
+  for (const auto& b : s.blocks) {
+    const std::int64_t n = b.stats.trials();
+    auto bad = [&](const RunningStats& x) { return x.n != n || !std::isfinite(x.mean) || !(x.m2 >= 0.0); };
+    bool inconsistent = n < 1;
+    for (std::size_t c = 0; c < b.stats.cost.size(); ++c)
+      inconsistent = inconsistent || bad(b.stats.cost[c]) || b.stats.cost_q[c].count() != n ||
+                     b.stats.unreachable[c] < 0 || b.stats.unreachable[c] > n;
+    for (std::size_t j = 0; j < b.stats.diff.size(); ++j)
+      inconsistent = inconsistent || bad(b.stats.diff[j]) || b.stats.diff_q[j].count() != n || b.stats.wins[j] < 0 ||
+                     b.stats.wins[j] > n;
+    if (inconsistent) r.fail(fmt::format("the statistics of a block of point {} are inconsistent", b.point));
+    trials_total += n;
+  }
+  if (s.has_trials && static_cast<std::int64_t>(std::count(s.trial_rows.begin(), s.trial_rows.end(), '\n')) != trials_total)
+    r.fail(fmt::format("it holds {} trial rows for {} trials", std::count(s.trial_rows.begin(), s.trial_rows.end(), '\n'),
+                       trials_total));
   return s;
 }
 
