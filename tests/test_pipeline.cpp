@@ -533,9 +533,9 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   CHECK_THROWS_WITH(parse_shard_file(dir / "none.txt"), Contains("cannot read shard result"));
   // Any edit is caught by the checksum, and what a correct run cannot write is refused
   // even with a matching checksum.
-  const auto with_checksum = [](std::string text) {
-    text.resize(text.rfind("checksum "));
-    return text + fmt::format("checksum {:016x}\n", fingerprint(text));
+  const auto with_checksum = [](std::string content) {
+    content.resize(content.rfind("checksum "));
+    return content + fmt::format("checksum {:016x}\n", fingerprint(content));
   };
   std::string edited = format_shard(make_shard(1, 2, 4));
   edited.replace(edited.find("qsketch1"), 8, "qsketch9");
@@ -880,4 +880,15 @@ TEST_CASE("the console summary shows every grid axis", "[report]") {
   CHECK(header.rfind("trajectory            Q      q human.scale", 0) == 0);
   const std::string row = summary.substr(summary.find('\n') + 1);
   CHECK(row.rfind("A                    10      1           4", 0) == 0);
+}
+
+TEST_CASE("a statistic beyond double precision is a failed run, not a blank cell", "[results]") {
+  Table t = three_controller_table();
+  CHECK_NOTHROW(require_finite_statistics(t));
+  const double huge[] = {1e300, 2e300, 1e300};
+  const double other[] = {-1e300, 3e300, 1e300};
+  t.rows[0].stats.add(huge);
+  t.rows[0].stats.add(other);
+  CHECK_THROWS_WITH(require_finite_statistics(t),
+                    Contains("grid point 0 (A, 10, 1): the mean or variance of controller 'a' is not finite"));
 }

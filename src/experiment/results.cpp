@@ -1,6 +1,9 @@
 #include "experiment/results.hpp"
 
+#include <cmath>
 #include <limits>
+
+#include "error.hpp"
 
 #include <fmt/format.h>
 
@@ -86,6 +89,23 @@ std::string format_weight(const Mat6& Q) {
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j) cells.push_back(real_label(Q(i, j)));
   return fmt::format("[{}]", fmt::join(cells, " "));
+}
+
+void require_finite_statistics(const Table& t) {
+  for (std::size_t p = 0; p < t.rows.size(); ++p) {
+    const PointStats& s = t.rows[p].stats;
+    if (s.trials() == 0) continue;
+    auto fail = [&](const std::string& what) {
+      throw run_error("grid point {} ({}): the {} is not finite (costs beyond double precision); nothing was written",
+                      p, fmt::join(t.rows[p].labels, ", "), what);
+    };
+    for (std::size_t i = 0; i < s.cost.size(); ++i)
+      if (!std::isfinite(s.cost[i].mean) || !std::isfinite(s.cost[i].m2))
+        fail(fmt::format("mean or variance of controller '{}'", t.controllers[i]));
+    for (std::size_t j = 0; j < s.diff.size(); ++j)
+      if (!std::isfinite(s.diff[j].mean) || !std::isfinite(s.diff[j].m2))
+        fail(fmt::format("paired difference {} - {}", t.controllers[s.baseline], t.controllers[s.others[j]]));
+  }
 }
 
 Table make_table(const Experiment& e) {

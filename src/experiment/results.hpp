@@ -55,6 +55,11 @@ struct Table {
   std::vector<TableRow> rows;
 };
 
+// A statistic that is not finite (costs beyond double precision: the variance of costs of
+// 1e300 overflows) is a failed run, not a blank cell: throws a run Error naming the grid
+// point and the controller. Blank cells mean only "undefined for one trial".
+void require_finite_statistics(const Table& t);
+
 // The rows of an experiment's table with labels filled in and empty statistics.
 Table make_table(const Experiment& e);
 // Q as the scalar when it is a multiple of the identity, else its diagonal or full matrix.

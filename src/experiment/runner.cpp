@@ -215,6 +215,7 @@ Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* 
   if (failure) std::rethrow_exception(failure);
   if (emitted < range.end)
     throw run_error("interrupted after {} of {} jobs; nothing was written", emitted - range.begin, total);
+  require_finite_statistics(results.table);
   return results;
 }
 

@@ -300,6 +300,7 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
     for (const auto& b : s.blocks) m.table.rows[static_cast<std::size_t>(b.point)].stats.merge(b.stats);
     m.trial_rows += s.trial_rows;
   }
+  require_finite_statistics(m.table);
   m.first = std::move(shards.front());
   return m;
 }
