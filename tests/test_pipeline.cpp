@@ -786,7 +786,8 @@ TEST_CASE("a run into a used output directory replaces it, keeping only its shar
   CHECK(read_text(out / "table.csv") == "new\n");
   CHECK(names_in(out) ==
         std::vector<std::string>{"manifest.yaml", "shards", "shards/shard-0001-of-0002.txt", "table.csv"});
-  CHECK(names_in(dir) == std::vector<std::string>{"out", "out/manifest.yaml", "out/shards",
+  // Beside it only its lock file, which stays.
+  CHECK(names_in(dir) == std::vector<std::string>{".out.lock", "out", "out/manifest.yaml", "out/shards",
                                                   "out/shards/shard-0001-of-0002.txt", "out/table.csv"});
 }
 

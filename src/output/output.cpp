@@ -114,6 +114,15 @@ OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : targ
   if (std::filesystem::exists(abs, ec) && !std::filesystem::is_directory(abs, ec))
     throw usage_error("output directory {}: cannot create it: a file of that name exists", target_.string());
 
+  // A user's directory is refused before anything is created beside it.
+  if (mode == Mode::replace) {
+    if (std::filesystem::is_directory(abs) && !std::filesystem::is_empty(abs) &&
+        !std::filesystem::exists(abs / "manifest.yaml") && !std::filesystem::is_directory(abs / "shards"))
+      throw usage_error("output directory {} exists and is not a uampc output (no manifest.yaml, no shards/); "
+                        "refusing to replace it: choose another --out or empty it",
+                        target_.string());
+  }
+
   // The lock: a file beside the directory, so that it outlives the swap of the directory.
   // A lock taken on a file another run has just removed is taken again on the new file.
   lock_ = parent_ / fmt::format(".{}.lock", name);
@@ -148,11 +157,6 @@ OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : targ
       check_writable_directory(target_);
       return;
     }
-    if (std::filesystem::is_directory(abs) && !std::filesystem::is_empty(abs) &&
-        !std::filesystem::exists(abs / "manifest.yaml") && !std::filesystem::is_directory(abs / "shards"))
-      throw usage_error("output directory {} exists and is not a uampc output (no manifest.yaml, no shards/); "
-                        "refusing to replace it: choose another --out or empty it",
-                        target_.string());
     staging_ = parent_ / fmt::format(".{}.staging.{}.{}", name, ::getpid(), g_staging_counter++);
     std::filesystem::create_directory(staging_, ec);
     if (ec)
@@ -166,9 +170,8 @@ OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : targ
 
 void OutputDirectory::release_lock() {
   if (lock_fd_ < 0) return;
-  // Remove the lock file when no other run holds it: a run that opened it meanwhile sees
-  // that the name no longer leads to its file and takes the lock again on a new one.
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) == 0) ::unlink(lock_.c_str());
+  // The lock file stays: removing it would need a moment of exclusive hold, in which a
+  // shard starting beside the others (a shared hold) would be refused as if a run held it.
   ::close(lock_fd_);
   lock_fd_ = -1;
 }

@@ -97,7 +97,6 @@ class Robot {
   // mean rate over the step: the clipped input, or (limit - q) / tau for a stopped joint);
   // returns true when any limit acted. Exactly step() when none does.
   RobotState step_within_limits(const RobotState& x, const Vec9& u, double tau, Vec9& applied) const;
-  bool step_hit_limit(const Vec9& commanded, const Vec9& applied) const { return commanded != applied; }
   const PlantLimits& limits() const { return limits_; }
 
  private:

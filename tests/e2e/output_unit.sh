@@ -5,7 +5,7 @@ source "$(dirname "$0")/lib/common.bash" "$@"
 cfg=$(small_config)
 head -n 52 "$SRC/data/trajectories/A.csv" >"$TMP/A50.csv"
 short=(--set simulation.steps=50 --set "trajectories={A: $TMP/A50.csv}")
-stale() { find "$TMP" -name '.*.tmp.*' -o -name '.*.staging.*' -o -name '.*.lock'; }
+stale() { find "$TMP" -name '.*.tmp.*' -o -name '.*.staging.*'; }
 
 # A second run into the same directory replaces the first run's files.
 "$UAMPC" run "$cfg" "${short[@]}" --trials 3 --set output.trials=true --set output.per_step=true \
