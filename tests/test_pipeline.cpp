@@ -893,3 +893,112 @@ TEST_CASE("a statistic beyond double precision is a failed run, not a blank cell
   CHECK_THROWS_WITH(require_finite_statistics(t),
                     Contains("grid point 0 (A, 10, 1): the mean or variance of controller 'a' is not finite"));
 }
+
+// ---------------------------------------------------------------------------------------
+// The comparison with a published table: error figures on a synthetic pair with known answers
+
+TEST_CASE("the comparison's error figures have the values a synthetic pair is built for", "[compare]") {
+  // Paper: bhu = s (100 + 50 q), nbhu = s (200 + 80 q) with s = Q / 10000, for trajectories
+  // X, Y and Q in {10000, 5000}, q in {1, 2, 4}. Ours, per point, three trials whose median
+  // is paper_bhu e^0.1 and paper_nbhu e^-0.2 and whose mean is d = 3 above that median.
+  Table t;
+  t.label_header = {"trajectory", "Q", "q"};
+  t.controllers = {"bhu", "nbhu"};
+  t.baseline = 1;
+  std::vector<ReferenceRow> paper;
+  const double d = 3.0;
+  for (const char* traj : {"X", "Y"})
+    for (double Q : {10000.0, 5000.0})
+      for (double q : {1.0, 2.0, 4.0}) {
+        const double s = Q / 10000.0;
+        ReferenceRow p{traj, Q, q, s * (100 + 50 * q), s * (200 + 80 * q)};
+        paper.push_back(p);
+        TableRow row;
+        row.labels = {traj, fmt::format("{}", Q), fmt::format("{}", q)};
+        row.stats = PointStats(2, 1);
+        const double b = p.bhu * std::exp(0.1), n = p.nbhu * std::exp(-0.2);
+        for (double off : {0.0, 0.0, 3 * d}) {
+          const double costs[] = {b + off, n + off};
+          row.stats.add(costs);
+        }
+        t.rows.push_back(row);
+      }
+  const Comparison c = compare_with_reference(t, paper);
+  auto fig = [&](const std::string& stat, const std::string& name, const std::string& controller = "",
+                 const std::string& traj = "", const std::string& Q = "", const std::string& q = "") {
+    const Figure* f = find_figure(c, stat, name, controller, traj, Q, q);
+    REQUIRE(f != nullptr);
+    return *f;
+  };
+  // Medians: every log error is exactly 0.1 (BHU) or -0.2 (N-BHU), every ratio e^-0.3.
+  CHECK(fig("median", "E_BHU", "bhu").ours == Approx(0.1).epsilon(1e-12));
+  CHECK(fig("median", "E_NBHU", "nbhu").ours == Approx(0.2).epsilon(1e-12));
+  CHECK(fig("median", "E36").ours == Approx(std::sqrt((0.01 + 0.04) / 2)).epsilon(1e-12));
+  CHECK(fig("median", "E36").n == 24);
+  CHECK(fig("median", "E18").ours == Approx(0.3).epsilon(1e-12));
+  CHECK(fig("median", "E18").n == 12);
+  // Slopes in q: linear costs give their coefficients, per series and pooled per Q.
+  CHECK(fig("median", "q_slope", "bhu", "X", "10000").ours == Approx(50 * std::exp(0.1)).epsilon(1e-12));
+  CHECK(fig("median", "q_slope", "bhu", "X", "10000").paper == Approx(50).epsilon(1e-12));
+  CHECK(fig("median", "q_slope", "nbhu", "", "5000").ours == Approx(40 * std::exp(-0.2)).epsilon(1e-12));
+  CHECK(fig("median", "q_slope", "nbhu", "", "5000").paper == Approx(40).epsilon(1e-12));
+  CHECK(fig("median", "q_slope", "nbhu", "", "5000").n == 2);
+  // Gaps: ours nbhu - bhu by q, averaged over the four (trajectory, Q) rows at that q.
+  auto gap = [](double q, double s, double eb, double en) {
+    return s * (200 + 80 * q) * std::exp(en) - s * (100 + 50 * q) * std::exp(eb);
+  };
+  for (double q : {1.0, 2.0, 4.0}) {
+    const Figure f = fig("median", "gap_by_q", "", "", "", fmt::format("{}", q));
+    CHECK(f.ours == Approx((gap(q, 1.0, 0.1, -0.2) + gap(q, 0.5, 0.1, -0.2)) / 2).epsilon(1e-12));
+    CHECK(f.paper == Approx((gap(q, 1.0, 0, 0) + gap(q, 0.5, 0, 0)) / 2).epsilon(1e-12));
+    CHECK(f.n == 4);
+  }
+  CHECK(fig("median", "gap_by_Q", "", "", "5000").paper ==
+        Approx((gap(1, 0.5, 0, 0) + gap(2, 0.5, 0, 0) + gap(4, 0.5, 0, 0)) / 3).epsilon(1e-12));
+  // The gap rises with q in every series, ours and the paper's.
+  CHECK(fig("median", "gap_grows_with_q").ours == 4);
+  CHECK(fig("median", "gap_grows_with_q").paper == 4);
+  CHECK(fig("median", "gap_grows_with_q", "", "Y", "5000").ours == 1);
+  // Means: each cost is d above its median, and the figures follow the means.
+  double sum = 0;
+  for (const auto& p : paper) sum += std::pow(std::log((p.bhu * std::exp(0.1) + d) / p.bhu), 2);
+  CHECK(fig("mean", "E_BHU", "bhu").ours == Approx(std::sqrt(sum / 12)).epsilon(1e-12));
+  CHECK(fig("mean", "E_BHU", "bhu").ours != Approx(0.1).epsilon(1e-6));
+  CHECK(fig("mean", "q_slope", "bhu", "X", "10000").ours == Approx(50 * std::exp(0.1)).epsilon(1e-12));
+  // The verdicts as figures: claim (1) holds on both statistics (BHU cheaper in every row).
+  CHECK(fig("median", "claim_1").ours == 1);
+  CHECK(fig("mean", "claim_1").ours == 1);
+  // The CSV holds every figure, one per line, under its header.
+  const std::string csv = format_figures_csv(c);
+  CHECK(csv.rfind("statistic,figure,controller,trajectory,Q,q,n,ours,paper\n", 0) == 0);
+  CHECK(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')) == c.figures.size() + 1);
+  CHECK_THAT(format_comparison_md(c), Contains("from the per-point medians") && Contains("from the per-point means"));
+}
+
+TEST_CASE("a gap that shrinks with q and a missing paper row are reported as such", "[compare]") {
+  Table t;
+  t.label_header = {"trajectory", "Q", "q"};
+  t.controllers = {"bhu", "nbhu"};
+  t.baseline = 1;
+  std::vector<ReferenceRow> paper;
+  for (double q : {1.0, 2.0, 4.0}) {
+    TableRow row;
+    row.labels = {"Z", "10000", fmt::format("{}", q)};
+    row.stats = PointStats(2, 1);
+    const double costs[] = {100 * q, 100 * q + 50 / q};  // the gap 50 / q falls with q
+    row.stats.add(costs);
+    t.rows.push_back(row);
+    if (q != 4.0) paper.push_back(ReferenceRow{"Z", 10000, q, 100 * q, 200 * q});
+  }
+  const Comparison c = compare_with_reference(t, paper);
+  const Figure* g = find_figure(c, "median", "gap_grows_with_q", "", "Z", "10000");
+  REQUIRE(g != nullptr);
+  CHECK(g->ours == 0);
+  CHECK(std::isnan(g->paper));  // q = 4 has no paper row
+  const Figure* e = find_figure(c, "median", "E36");
+  REQUIRE(e != nullptr);
+  CHECK(e->n == 4);  // two matched rows, two costs each
+  // q = 1: bhu 100 vs 100, nbhu 150 vs 200; q = 2: bhu 200 vs 200, nbhu 225 vs 400.
+  const double l1 = std::log(150.0 / 200.0), l2 = std::log(225.0 / 400.0);
+  CHECK(e->ours == Approx(std::sqrt((l1 * l1 + l2 * l2) / 4)).epsilon(1e-12));
+}

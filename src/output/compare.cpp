@@ -5,6 +5,8 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
+#include <array>
 #include <set>
 #include <sstream>
 
@@ -19,6 +21,9 @@ namespace uampc {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The figures of one statistic as Markdown (below format_comparison_md).
+std::string figures_md(const Comparison& c, const std::string& stat, bool one_trial);
 
 double to_number(const std::string& s) {
   const auto v = parse_real(s);
@@ -156,7 +161,197 @@ Verdict verdict_gap(const std::vector<ComparisonRow>& rows) {
                  grows(byq) && grows(byQ), grows(pq) && grows(pQ)};
 }
 
+// ---- Error figures --------------------------------------------------------------------
+
+// A row's two costs under one statistic, ours and the paper's.
+struct Pair {
+  double bhu, nbhu;
+};
+Pair ours_of(const ComparisonRow& r, bool median) {
+  return median ? Pair{r.bhu_median, r.nbhu_median} : Pair{r.bhu, r.nbhu};
+}
+
+double rms(const std::vector<double>& v) {
+  if (v.empty()) return kNaN;
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
+// ln(a / b) when both are positive and finite, else nothing.
+std::optional<double> log_ratio(double a, double b) {
+  if (!(a > 0.0) || !(b > 0.0) || !std::isfinite(a) || !std::isfinite(b)) return std::nullopt;
+  return std::log(a / b);
+}
+
+// Least-squares slope of y in x with one intercept per series: sum (x - xbar_s)(y - ybar_s)
+// / sum (x - xbar_s)^2 over the series s. NaN without spread in x.
+double pooled_slope(const std::vector<std::vector<std::pair<double, double>>>& series) {
+  double sxy = 0.0, sxx = 0.0;
+  for (const auto& s : series) {
+    if (s.size() < 2) continue;
+    double xb = 0.0, yb = 0.0;
+    for (const auto& [x, y] : s) xb += x, yb += y;
+    xb /= static_cast<double>(s.size());
+    yb /= static_cast<double>(s.size());
+    for (const auto& [x, y] : s) sxy += (x - xb) * (y - yb), sxx += (x - xb) * (x - xb);
+  }
+  return sxx > 0.0 ? sxy / sxx : kNaN;
+}
+
+void add_figures(Comparison& c, bool median) {
+  const std::string stat = median ? "median" : "mean";
+  auto push = [&](std::string figure, std::string controller, std::string trajectory, std::string Q,
+                  std::string q, double ours, double paper, int n) {
+    c.figures.push_back(Figure{stat, std::move(figure), std::move(controller), std::move(trajectory),
+                               std::move(Q), std::move(q), ours, paper, n});
+  };
+
+  // E36, E_BHU, E_NBHU, E18 over the rows matched with the paper.
+  std::vector<double> eb, en, er;
+  for (const auto& r : c.rows) {
+    if (!r.paper) continue;
+    const Pair o = ours_of(r, median);
+    if (auto l = log_ratio(o.bhu, r.paper->bhu)) eb.push_back(*l);
+    if (auto l = log_ratio(o.nbhu, r.paper->nbhu)) en.push_back(*l);
+    if (auto l = log_ratio(o.nbhu / o.bhu, r.paper->nbhu / r.paper->bhu)) er.push_back(*l);
+  }
+  std::vector<double> all = eb;
+  all.insert(all.end(), en.begin(), en.end());
+  push("E36", "", "", "", "", rms(all), kNaN, static_cast<int>(all.size()));
+  push("E_BHU", "bhu", "", "", "", rms(eb), kNaN, static_cast<int>(eb.size()));
+  push("E_NBHU", "nbhu", "", "", "", rms(en), kNaN, static_cast<int>(en.size()));
+  push("E18", "", "", "", "", rms(er), kNaN, static_cast<int>(er.size()));
+
+  // Series along q: one per (trajectory, Q), in row order of first appearance.
+  struct Series {
+    std::string trajectory, Q;
+    double Qv;
+    std::vector<const ComparisonRow*> rows;  // ascending q
+  };
+  std::vector<Series> series;
+  for (const auto& r : c.rows) {
+    if (!std::isfinite(r.qv)) continue;
+    auto it = std::find_if(series.begin(), series.end(),
+                           [&](const Series& s) { return s.trajectory == r.trajectory && s.Q == r.Q; });
+    if (it == series.end()) it = series.insert(series.end(), Series{r.trajectory, r.Q, r.Qv, {}});
+    it->rows.push_back(&r);
+  }
+  for (auto& s : series)
+    std::stable_sort(s.rows.begin(), s.rows.end(),
+                     [](const ComparisonRow* a, const ComparisonRow* b) { return a->qv < b->qv; });
+
+  // q-slopes per series, then pooled per (controller, Q).
+  for (const char* controller : {"bhu", "nbhu"}) {
+    const bool b = controller == std::string("bhu");
+    std::map<std::string, std::pair<std::vector<std::vector<std::pair<double, double>>>,
+                                    std::vector<std::vector<std::pair<double, double>>>>>
+        byQ;  // Q -> (ours, paper) series
+    std::vector<std::string> Q_order;
+    for (const auto& s : series) {
+      std::vector<std::pair<double, double>> ours, paper;
+      bool have_paper = true;
+      for (const ComparisonRow* r : s.rows) {
+        const Pair o = ours_of(*r, median);
+        ours.emplace_back(r->qv, b ? o.bhu : o.nbhu);
+        if (r->paper)
+          paper.emplace_back(r->qv, b ? r->paper->bhu : r->paper->nbhu);
+        else
+          have_paper = false;
+      }
+      if (ours.size() < 2) continue;
+      if (!have_paper) paper.clear();
+      push("q_slope", controller, s.trajectory, s.Q, "", pooled_slope({ours}),
+           paper.empty() ? kNaN : pooled_slope({paper}), static_cast<int>(ours.size()));
+      if (!byQ.count(s.Q)) Q_order.push_back(s.Q);
+      auto& e = byQ[s.Q];
+      e.first.push_back(ours);
+      if (!paper.empty()) e.second.push_back(paper);
+    }
+    for (const auto& Q : Q_order) {
+      const auto& e = byQ[Q];
+      const bool paper_complete = e.second.size() == e.first.size();
+      push("q_slope", controller, "", Q, "", pooled_slope(e.first), paper_complete ? pooled_slope(e.second) : kNaN,
+           static_cast<int>(e.first.size()));
+    }
+  }
+
+  // The gap N-BHU - BHU averaged over rows by q and by Q.
+  auto gap_by = [&](const char* figure, auto key_of, auto value_of) {
+    std::vector<std::string> order;
+    std::map<std::string, std::array<double, 4>> acc;  // ours sum, n, paper sum, paper n
+    for (const auto& r : c.rows) {
+      const std::string k = key_of(r);
+      if (!acc.count(k)) order.push_back(k), acc[k] = {0, 0, 0, 0};
+      const Pair o = ours_of(r, median);
+      auto& a = acc[k];
+      a[0] += o.nbhu - o.bhu, a[1] += 1;
+      if (r.paper) a[2] += r.paper->nbhu - r.paper->bhu, a[3] += 1;
+    }
+    std::sort(order.begin(), order.end(), [&](const std::string& a, const std::string& b) {
+      return value_of(a) < value_of(b);
+    });
+    for (const auto& k : order) {
+      const auto& a = acc[k];
+      const bool q_axis = figure == std::string("gap_by_q");
+      push(figure, "", "", q_axis ? "" : k, q_axis ? k : "", a[0] / a[1], a[3] == a[1] ? a[2] / a[3] : kNaN,
+           static_cast<int>(a[1]));
+    }
+  };
+  gap_by("gap_by_q", [](const ComparisonRow& r) { return r.q; }, [](const std::string& k) { return to_number(k); });
+  gap_by("gap_by_Q", [](const ComparisonRow& r) { return r.Q; }, [](const std::string& k) { return to_number(k); });
+
+  // Does the gap rise with q within each (trajectory, Q) series?
+  int grows = 0, grows_paper = 0, counted = 0;
+  bool paper_all = true;
+  for (const auto& s : series) {
+    if (s.rows.size() < 2) continue;
+    bool ok = true, ok_paper = true, have_paper = true;
+    for (std::size_t i = 1; i < s.rows.size(); ++i) {
+      const Pair a = ours_of(*s.rows[i - 1], median), b = ours_of(*s.rows[i], median);
+      ok = ok && (b.nbhu - b.bhu > a.nbhu - a.bhu);
+      const auto& pa = s.rows[i - 1]->paper;
+      const auto& pb = s.rows[i]->paper;
+      if (pa && pb)
+        ok_paper = ok_paper && (pb->nbhu - pb->bhu > pa->nbhu - pa->bhu);
+      else
+        have_paper = false;
+    }
+    ++counted;
+    grows += ok;
+    grows_paper += have_paper && ok_paper;
+    paper_all = paper_all && have_paper;
+    push("gap_grows_with_q", "", s.trajectory, s.Q, "", ok ? 1.0 : 0.0,
+         have_paper ? (ok_paper ? 1.0 : 0.0) : kNaN, static_cast<int>(s.rows.size()));
+  }
+  push("gap_grows_with_q", "", "", "", "", grows, paper_all ? grows_paper : kNaN, counted);
+}
+
+// The paper's claims judged on the rows' bhu / nbhu fields.
+std::vector<Verdict> verdicts(const std::vector<ComparisonRow>& rows) {
+  std::vector<Verdict> v;
+  v.push_back(verdict_every_row(rows));
+  v.push_back(verdict_monotone(
+      rows, "(2) the cost rises with q for both controllers",
+      [](const ComparisonRow& r) { return std::pair{r.trajectory + "|" + r.Q, r.qv}; }, true));
+  v.push_back(verdict_monotone(
+      rows, "(3) Q = 5000 costs less than Q = 10000",
+      [](const ComparisonRow& r) { return std::pair{r.trajectory + "|" + r.q, r.Qv}; }, true));
+  v.push_back(verdict_gap(rows));
+  return v;
+}
+
 }  // namespace
+
+const Figure* find_figure(const Comparison& c, const std::string& statistic, const std::string& figure,
+                          const std::string& controller, const std::string& trajectory, const std::string& Q,
+                          const std::string& q) {
+  for (const auto& f : c.figures)
+    if (f.statistic == statistic && f.figure == figure && f.controller == controller &&
+        f.trajectory == trajectory && f.Q == Q && f.q == q)
+      return &f;
+  return nullptr;
+}
 
 std::vector<ReferenceRow> read_reference_table(const std::filesystem::path& file) {
   std::ifstream in(file);
@@ -208,6 +403,8 @@ Comparison compare_with_reference(const Table& table, const std::vector<Referenc
     const PointStats& st = row.stats;
     r.bhu = st.cost[st.others.front()].mean;
     r.nbhu = st.cost[st.baseline].mean;
+    r.bhu_median = st.cost_q[st.others.front()].quantile(0.5);
+    r.nbhu_median = st.cost_q[st.baseline].quantile(0.5);
     r.trials = st.trials();
     const Interval ci = confidence95(st.diff.front());
     r.gap_ci_lo = ci.lo;
@@ -216,27 +413,31 @@ Comparison compare_with_reference(const Table& table, const std::vector<Referenc
       if (p.trajectory == r.trajectory && p.Q == r.Qv && p.q == r.qv) r.paper = p;
     c.rows.push_back(r);
   }
-  c.verdicts.push_back(verdict_every_row(c.rows));
-  c.verdicts.push_back(verdict_monotone(
-      c.rows, "(2) the cost rises with q for both controllers",
-      [](const ComparisonRow& r) { return std::pair{r.trajectory + "|" + r.Q, r.qv}; }, true));
-  c.verdicts.push_back(verdict_monotone(
-      c.rows, "(3) Q = 5000 costs less than Q = 10000",
-      [](const ComparisonRow& r) { return std::pair{r.trajectory + "|" + r.q, r.Qv}; }, true));
-  c.verdicts.push_back(verdict_gap(c.rows));
+  c.verdicts = verdicts(c.rows);
+  add_figures(c, true);
+  add_figures(c, false);
+  // The verdicts as figures too (1 holds, 0 does not), so a script reads every result of a
+  // comparison from one file: on the means (those of comparison.md) and on the medians.
+  std::vector<ComparisonRow> medians = c.rows;
+  for (auto& r : medians) r.bhu = r.bhu_median, r.nbhu = r.nbhu_median;
+  for (const auto& [stat, vs] : {std::pair{"median", verdicts(medians)}, std::pair{"mean", c.verdicts}})
+    for (std::size_t i = 0; i < vs.size(); ++i)
+      c.figures.push_back(Figure{stat, fmt::format("claim_{}", i + 1), "", "", "", "", vs[i].holds_ours ? 1.0 : 0.0,
+                                 vs[i].holds_paper ? 1.0 : 0.0, 1});
   return c;
 }
 
 std::string format_comparison_csv(const Comparison& c) {
   std::string out =
       "trajectory,Q,q,trials,bhu,nbhu,ratio,gap,gap_ci95_lo,gap_ci95_hi,paper_bhu,paper_nbhu,paper_ratio,"
-      "paper_gap\n";
+      "paper_gap,bhu_median,nbhu_median\n";
   for (const auto& r : c.rows) {
     const double pb = r.paper ? r.paper->bhu : kNaN, pn = r.paper ? r.paper->nbhu : kNaN;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.trajectory, r.Q, r.q, r.trials,
-                       format_cell(r.bhu), format_cell(r.nbhu), format_cell(r.nbhu / r.bhu),
-                       format_cell(r.nbhu - r.bhu), format_cell(r.gap_ci_lo), format_cell(r.gap_ci_hi),
-                       format_cell(pb), format_cell(pn), format_cell(pn / pb), format_cell(pn - pb));
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.trajectory),
+                       csv_field(r.Q), csv_field(r.q), r.trials, format_cell(r.bhu), format_cell(r.nbhu),
+                       format_cell(r.nbhu / r.bhu), format_cell(r.nbhu - r.bhu), format_cell(r.gap_ci_lo),
+                       format_cell(r.gap_ci_hi), format_cell(pb), format_cell(pn), format_cell(pn / pb),
+                       format_cell(pn - pb), format_cell(r.bhu_median), format_cell(r.nbhu_median));
   }
   return out;
 }
@@ -259,8 +460,60 @@ std::string format_comparison_md(const Comparison& c) {
     out += fmt::format("| {} | {} | {} | {} / {} |\n", v.claim, v.ours, v.paper, v.holds_ours ? "yes" : "no",
                        v.holds_paper ? "yes" : "no");
   }
+  // One trial per point: the median is the mean, so the figures are shown once.
+  const bool one_trial =
+      std::all_of(c.rows.begin(), c.rows.end(), [](const ComparisonRow& r) { return r.trials <= 1; });
+  out += figures_md(c, "median", one_trial);
+  if (!one_trial) out += figures_md(c, "mean", false);
   return out;
 }
+
+std::string format_figures_csv(const Comparison& c) {
+  std::string out = "statistic,figure,controller,trajectory,Q,q,n,ours,paper\n";
+  for (const auto& f : c.figures)
+    out += fmt::format("{},{},{},{},{},{},{},{},{}\n", f.statistic, f.figure, f.controller, csv_field(f.trajectory),
+                       csv_field(f.Q), csv_field(f.q), f.n, format_cell(f.ours), format_cell(f.paper));
+  return out;
+}
+
+namespace {
+
+std::string figures_md(const Comparison& c, const std::string& stat, bool one_trial) {
+  auto get = [&](const std::string& figure, const std::string& controller = "", const std::string& trajectory = "",
+                 const std::string& Q = "", const std::string& q = "") {
+    return find_figure(c, stat, figure, controller, trajectory, Q, q);
+  };
+  std::string out = one_trial ? std::string("\nAgainst the paper (one trial per point, so medians and means coincide):\n\n")
+                              : fmt::format("\nAgainst the paper, from the per-point {}s:\n\n", stat);
+  out += "| E36 | E_BHU | E_NBHU | E18 |\n|---:|---:|---:|---:|\n";
+  auto e = [&](const char* name) {
+    const Figure* f = get(name, name == std::string("E_BHU") ? "bhu" : name == std::string("E_NBHU") ? "nbhu" : "");
+    return f ? num(f->ours, 3) : std::string("-");
+  };
+  out += fmt::format("| {} | {} | {} | {} |\n\n", e("E36"), e("E_BHU"), e("E_NBHU"), e("E18"));
+  std::vector<std::string> parts;
+  for (const auto& f : c.figures)
+    if (f.statistic == stat && f.figure == "q_slope" && f.trajectory.empty())
+      parts.push_back(fmt::format("{} Q={}: {} (paper {})", f.controller == "bhu" ? "BHU" : "N-BHU", f.Q,
+                                  num(f.ours), num(f.paper)));
+  if (!parts.empty()) out += fmt::format("- slope of the cost in q: {}\n", fmt::join(parts, "; "));
+  for (const char* figure : {"gap_by_q", "gap_by_Q"}) {
+    parts.clear();
+    for (const auto& f : c.figures)
+      if (f.statistic == stat && f.figure == figure)
+        parts.push_back(fmt::format("{}={}: {} (paper {})", f.q.empty() ? "Q" : "q", f.q.empty() ? f.Q : f.q,
+                                    num(f.ours), num(f.paper)));
+    if (!parts.empty())
+      out += fmt::format("- gap N-BHU - BHU by {}: {}\n", figure == std::string("gap_by_q") ? "q" : "Q",
+                         fmt::join(parts, "; "));
+  }
+  if (const Figure* g = get("gap_grows_with_q"))
+    out += fmt::format("- the gap rises with q in {} of {} (trajectory, Q) series (paper {})\n", num(g->ours, 0), g->n,
+                       num(g->paper, 0));
+  return out;
+}
+
+}  // namespace
 
 std::string format_summary(const Table& table) {
   // Every controller's mean cost, then the ratio baseline / controller of each compared one.

@@ -23,7 +23,8 @@ struct ComparisonRow {
   std::string trajectory;
   std::string Q, q;
   double Qv = 0.0, qv = 0.0;  // numeric values, NaN when not scalar
-  double bhu = 0.0, nbhu = 0.0;
+  double bhu = 0.0, nbhu = 0.0;            // per-point means
+  double bhu_median = 0.0, nbhu_median = 0.0;  // per-point medians (the mean of one trial)
   double gap_ci_lo = 0.0, gap_ci_hi = 0.0;  // of the gap nbhu - bhu (NaN for one trial)
   std::int64_t trials = 0;
   std::optional<ReferenceRow> paper;
@@ -37,17 +38,48 @@ struct Verdict {
   bool holds_paper = false;
 };
 
+// One summary figure of our table against the published one, computed from either the
+// per-point medians or the per-point means (`statistic`). Figures:
+//   E36, E_BHU, E_NBHU  root mean square of ln(ours / paper) over the matched costs (both
+//                       controllers, BHU only, N-BHU only);
+//   E18                 the same over the ratios N-BHU / BHU;
+//   q_slope             least-squares slope of the total cost in q, per (controller,
+//                       trajectory, Q) series, and per (controller, Q) pooled over the
+//                       trajectories (one intercept per trajectory);
+//   gap_by_q, gap_by_Q  the mean over rows of the gap N-BHU - BHU at each q / each Q;
+//   gap_grows_with_q    per (trajectory, Q) series 1 when the gap rises strictly with q,
+//                       else 0; pooled: the number of series in which it does;
+//   claim_1 .. claim_N  the verdicts on the paper's claims, judged on the per-point means
+//                       (as comparison.md) or medians: 1 when the claim holds, else 0.
+// `n` is the number of values (rows, series) behind the figure; a figure without paper
+// values has paper = NaN.
+struct Figure {
+  std::string statistic;  // median | mean
+  std::string figure;
+  std::string controller;           // bhu | nbhu, or empty
+  std::string trajectory, Q, q;     // the group; empty where pooled
+  double ours = 0.0, paper = 0.0;
+  int n = 0;
+};
+
 // Our `bhu` / `nbhu` fields hold the controller compared with the paper's BHU column and
 // the baseline (compared with its N-BHU column), whatever their names.
 struct Comparison {
   std::string controller, baseline;  // names of the two controllers compared
   std::vector<ComparisonRow> rows;
   std::vector<Verdict> verdicts;
+  std::vector<Figure> figures;  // the median figures, then the mean figures
 };
 
 Comparison compare_with_reference(const Table& table, const std::vector<ReferenceRow>& reference);
 std::string format_comparison_csv(const Comparison& c);
 std::string format_comparison_md(const Comparison& c);
+// comparison_figures.csv: statistic,figure,controller,trajectory,Q,q,n,ours,paper
+std::string format_figures_csv(const Comparison& c);
+// The figure with that statistic, name and group, or nullptr.
+const Figure* find_figure(const Comparison& c, const std::string& statistic, const std::string& figure,
+                          const std::string& controller = "", const std::string& trajectory = "",
+                          const std::string& Q = "", const std::string& q = "");
 // A plain-text summary of a table (when there is nothing to compare with).
 std::string format_summary(const Table& table);
 

@@ -50,6 +50,7 @@ void publish(const std::filesystem::path& dir, const Table& table, const RunInfo
   if (comparison) {
     write_file_atomic(dir / "comparison.csv", format_comparison_csv(*comparison));
     write_file_atomic(dir / "comparison.md", format_comparison_md(*comparison));
+    write_file_atomic(dir / "comparison_figures.csv", format_figures_csv(*comparison));
   }
   write_file_atomic(dir / "manifest.yaml", manifest);
 

@@ -155,4 +155,6 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
   return out;
 }
 
+std::string csv_field(const std::string& cell) { return csv_cell(cell); }
+
 }  // namespace uampc

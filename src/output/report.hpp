@@ -32,6 +32,10 @@ std::string format_table_csv(const Table& t);
 std::string trials_csv_header(const Table& t);
 std::string format_trial_row(const Table& t, const TrialCosts& r);
 
+// One CSV cell as RFC 4180 writes it: quoted (quotes doubled) when it holds a comma, a
+// quote or a line break, else as it is.
+std::string csv_field(const std::string& cell);
+
 // Per-step CSV of one run (header names every column).
 std::string format_steps_csv(const std::vector<StepRecord>& trace);
 // OUT/steps/<stem>_<controller>.csv and <stem>_human.csv for one trial.

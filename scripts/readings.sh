@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Runs every reading of the paper in configs/readings/ (200 trials per grid point, the
+# same human draws in each) and writes docs/readings.md and docs/figures/readings.png.
+# About 45 s of CPU (two threads).
+#
+# usage: scripts/readings.sh [--check] [UAMPC_BINARY]
+#   --check  regenerate into a temporary file and compare it with docs/readings.md
+#            (exit 1 on any difference); the figure is not drawn. CI runs this.
+# Environment: UAMPC_READINGS_OUT (default out/readings) keeps the runs' outputs.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+check=0
+if [ "${1:-}" = "--check" ]; then check=1; shift; fi
+uampc=${1:-$root/build/uampc}
+# Debian's python3 (scripts/setup.sh installs its matplotlib), not one earlier on PATH.
+py=/usr/bin/python3
+[ -x "$uampc" ] || { echo "readings: no uampc binary at $uampc (build first: bash scripts/build.sh)" >&2; exit 2; }
+out=${UAMPC_READINGS_OUT:-$root/out/readings}
+mkdir -p "$out"
+
+for config in "$root"/configs/readings/*.yaml; do
+  name=$(basename "$config" .yaml)
+  "$uampc" run "$config" --threads 2 --quiet --out "$out/$name" >/dev/null
+done
+# Per-step traces for the correlation of the gap with the nominal's speed: Q = 10000,
+# q = 1, 10 trials per trajectory.
+for name in literal regulator_baseline fitted_noise regulator_fitted; do
+  "$uampc" run "$root/configs/readings/$name.yaml" --threads 2 --quiet --out "$out/steps_$name" \
+    --trials 10 --set 'sweep.controller.Q=[10000]' --set 'sweep.human.scale=[1]' \
+    --set output.per_step=true >/dev/null
+done
+
+if [ $check -eq 1 ]; then
+  tmp=$(mktemp)
+  trap 'rm -f "$tmp"' EXIT
+  /usr/bin/python3 "$root/scripts/readings.py" "$out" "$tmp"
+  if ! diff -u "$root/docs/readings.md" "$tmp"; then
+    echo "readings: docs/readings.md differs from the runs (bash scripts/readings.sh rewrites it on purpose)" >&2
+    exit 1
+  fi
+  echo "readings: docs/readings.md matches"
+else
+  /usr/bin/python3 "$root/scripts/readings.py" "$out" "$root/docs/readings.md" "$root/docs/figures/readings.png"
+  echo "readings: wrote docs/readings.md and docs/figures/readings.png"
+fi
