@@ -106,6 +106,12 @@ if(UAMPC_BUILD_TESTS)
   file(GLOB UAMPC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
   foreach(src ${UAMPC_TEST_SOURCES})
     get_filename_component(name ${src} NAME_WE)
+    # CTest splits names at ';' (a CMake list), and the halves match no test case: such a
+    # test would never run. Refuse the name here rather than lose the test.
+    file(STRINGS ${src} bad_names REGEX "TEST_CASE\\(\"[^\"]*;")
+    if(bad_names)
+      message(FATAL_ERROR "${src}: a TEST_CASE name contains ';', which CTest cannot run: ${bad_names}")
+    endif()
     add_executable(${name} ${src} $<TARGET_OBJECTS:uampc_catch_main>)
     target_link_libraries(${name} PRIVATE uampc_kdl Catch2::Catch2)
     target_compile_options(${name} PRIVATE ${UAMPC_WARNINGS})
@@ -113,7 +119,8 @@ if(UAMPC_BUILD_TESTS)
       UAMPC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
       UAMPC_BINARY="$<TARGET_FILE:uampc>")
     add_dependencies(${name} uampc)
-    catch_discover_tests(${name} TEST_PREFIX "${name}:")
+    # -w NoTests: a CTest entry whose name matches no test case fails instead of passing.
+    catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS -w NoTests)
   endforeach()
   # End-to-end shell tests: tests/e2e/*.sh, each run with the uampc binary and the source dir.
   file(GLOB UAMPC_E2E CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/e2e/*.sh)

@@ -359,7 +359,7 @@ Table three_controller_table() {
   return t;
 }
 
-TEST_CASE("the default pair keeps its column names; more controllers name theirs", "[report]") {
+TEST_CASE("the default pair keeps its column names, and more controllers name theirs", "[report]") {
   Table pair = three_controller_table();
   pair.controllers = {"bhu", "nbhu"};
   pair.rows[0].stats = PointStats(2, 1);
@@ -791,6 +791,21 @@ TEST_CASE("a run into a used output directory replaces it, keeping only its shar
                                                   "out/shards/shard-0001-of-0002.txt", "out/table.csv"});
 }
 
+TEST_CASE("without an atomic exchange the output is replaced by two renames, or left as it was", "[unit]") {
+  const auto dir = fresh_dir("unit_renames");
+  std::filesystem::create_directories(dir / "out");
+  std::filesystem::create_directories(dir / "fresh");
+  write_text(dir / "out" / "table.csv", "old\n");
+  write_text(dir / "fresh" / "table.csv", "new\n");
+  replace_by_renames(dir / "fresh", dir / "out", "out");
+  CHECK(read_text(dir / "out" / "table.csv") == "new\n");
+  CHECK(names_in(dir) == std::vector<std::string>{"out", "out/table.csv"});  // the old one is gone
+  // When the new directory cannot be moved in, the old one stays where it was.
+  CHECK_THROWS_WITH(replace_by_renames(dir / "missing", dir / "out", "out"), Contains("cannot replace out"));
+  CHECK(read_text(dir / "out" / "table.csv") == "new\n");
+  CHECK(names_in(dir) == std::vector<std::string>{"out", "out/table.csv"});
+}
+
 TEST_CASE("an output directory that is not a uampc output is never replaced", "[unit]") {
   const auto dir = fresh_dir("unit_foreign");
   std::filesystem::create_directories(dir / "mine");
@@ -806,7 +821,7 @@ TEST_CASE("an output directory that is not a uampc output is never replaced", "[
   CHECK(std::filesystem::is_directory(dir / "new"));
 }
 
-TEST_CASE("an unpublished output leaves nothing; a second run is locked out", "[unit]") {
+TEST_CASE("an unpublished output leaves only its lock file, and a second run is locked out", "[unit]") {
   const auto dir = fresh_dir("unit_lock");
   {
     OutputDirectory unit(dir / "out", OutputDirectory::Mode::replace);
@@ -814,15 +829,16 @@ TEST_CASE("an unpublished output leaves nothing; a second run is locked out", "[
     CHECK(usage_status([&] { OutputDirectory other(dir / "out", OutputDirectory::Mode::replace); }) == 1);
     CHECK_THROWS_WITH(OutputDirectory(dir / "out", OutputDirectory::Mode::shared),
                       Contains("out") && Contains("in use by another uampc run"));
-    // Not published (a failure, an interrupt): the staging directory goes.
+    // Not published (a failure, an interrupt): the staging directory goes; the lock file
+    // beside the directory stays (see OutputDirectory::release_lock).
   }
-  CHECK(names_in(dir).empty());
+  CHECK(names_in(dir) == std::vector<std::string>{".out.lock"});
   {
     OutputDirectory a(dir / "out", OutputDirectory::Mode::shared);
     OutputDirectory b(dir / "out", OutputDirectory::Mode::shared);  // parallel shards
     CHECK(usage_status([&] { OutputDirectory c(dir / "out", OutputDirectory::Mode::replace); }) == 1);
   }
-  CHECK(names_in(dir) == std::vector<std::string>{"out"});
+  CHECK(names_in(dir) == std::vector<std::string>{".out.lock", "out"});
 }
 
 TEST_CASE("the temporaries of dead processes are removed by the next run", "[unit]") {

@@ -995,7 +995,7 @@ TEST_CASE("both paths: transformed S = F'PF and general, each against textbook a
   CHECK(general_runs > 0);
 }
 
-TEST_CASE("transformed path, forced, on well-conditioned B; rank-deficient B falls back", "[ua_dare][paths]") {
+TEST_CASE("transformed path, forced, on well-conditioned B, and rank-deficient B falls back", "[ua_dare][paths]") {
   using Access = UaDareSolverTestAccess;
   for (int i = 0; i < instance_count(); ++i) {
     InstanceOptions opt;

@@ -201,13 +201,40 @@ void OutputDirectory::publish() {
     if (ec) throw run_error("cannot move {} into the new output: {}", (abs / keep).string(), ec.message());
     carried.push_back(keep);
   }
-  if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, abs.c_str(), RENAME_EXCHANGE) != 0) {
-    const int err = errno;
+  try {
+    exchange_directories(staging_, abs, target_);
+  } catch (const Error&) {
     for (const auto& keep : carried) std::filesystem::rename(staging_ / keep, abs / keep, ec);
-    throw run_error("cannot replace {} with the new output: {}", target_.string(), std::strerror(err));
+    throw;
   }
   published_ = true;
   std::filesystem::remove_all(staging_, ec);  // now the old contents
+}
+
+void exchange_directories(const std::filesystem::path& fresh, const std::filesystem::path& target,
+                          const std::filesystem::path& shown) {
+  if (::renameat2(AT_FDCWD, fresh.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) return;
+  const int err = errno;
+  if (err == EINVAL || err == ENOSYS || err == EOPNOTSUPP) return replace_by_renames(fresh, target, shown);
+  throw run_error("cannot replace {} with the new output: {}", shown.string(), std::strerror(err));
+}
+
+void replace_by_renames(const std::filesystem::path& fresh, const std::filesystem::path& target,
+                        const std::filesystem::path& shown) {
+  // Named like a staging directory, so that if this process dies between the renames the
+  // next run removes it (remove_stale_temporaries).
+  const auto aside = target.parent_path() / fmt::format(".{}.staging.{}.{}", target.filename().string(), ::getpid(),
+                                                        g_staging_counter++);
+  std::error_code ec;
+  std::filesystem::rename(target, aside, ec);
+  if (ec) throw run_error("cannot replace {} with the new output: {}", shown.string(), ec.message());
+  std::filesystem::rename(fresh, target, ec);
+  if (ec) {
+    std::error_code back;
+    std::filesystem::rename(aside, target, back);
+    throw run_error("cannot replace {} with the new output: {}", shown.string(), ec.message());
+  }
+  std::filesystem::remove_all(aside, ec);  // the old contents; a leftover is removed by the next run
 }
 
 AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)) {

@@ -65,6 +65,19 @@ class OutputDirectory {
   bool published_ = false;
 };
 
+// Puts the directory `fresh` in the place of the existing directory `target` (same
+// parent) in one atomic step (renameat2 RENAME_EXCHANGE; `fresh` then holds the old
+// contents, for the caller to remove). Where the filesystem cannot exchange (EINVAL,
+// ENOSYS, EOPNOTSUPP) it falls back to replace_by_renames. Throws a run Error naming
+// `shown` on failure, leaving `target` as it was.
+void exchange_directories(const std::filesystem::path& fresh, const std::filesystem::path& target,
+                          const std::filesystem::path& shown);
+// The fallback: renames `target` to a staging name beside it, `fresh` to `target` (putting
+// the old directory back if that fails), and removes the old directory. For a moment
+// `target` does not exist; the caller holds the output lock, so no other uampc run sees it.
+void replace_by_renames(const std::filesystem::path& fresh, const std::filesystem::path& target,
+                        const std::filesystem::path& shown);
+
 // True when `pid` names a live process (or one we may not signal).
 bool process_alive(long pid);
 
