@@ -614,3 +614,101 @@ TEST_CASE("the exact and the expansion branches of the t quantile agree around 2
     }
   }
 }
+
+// ---------------------------------------------------------------------------------------
+// The confidence interval of the median
+
+namespace {
+
+// Row n of Pascal's triangle halved at every step, from row n - 1: P(B = k) for
+// B ~ Binomial(n, 1/2), an independent computation of what median_interval_rank relies on.
+std::vector<double> next_binomial_half_row(const std::vector<double>& row) {
+  std::vector<double> next(row.size() + 1, 0.0);
+  for (std::size_t k = 0; k < next.size(); ++k)
+    next[k] = 0.5 * ((k > 0 ? row[k - 1] : 0.0) + (k < row.size() ? row[k] : 0.0));
+  return next;
+}
+
+// The coverage of [x_(l), x_(n+1-l)]: P(l <= B <= n - l).
+double coverage(const std::vector<double>& pmf, std::int64_t l) {
+  double c = 0.0;
+  for (std::int64_t k = l; k <= static_cast<std::int64_t>(pmf.size()) - 1 - l; ++k) c += pmf[static_cast<std::size_t>(k)];
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("the median interval's ranks cover the median with at least 95% and are the narrowest", "[stats][median]") {
+  for (int n = 1; n < 6; ++n) {
+    CAPTURE(n);
+    CHECK(median_interval_rank(n) == 0);
+    QuantileSketch s;
+    for (int i = 0; i < n; ++i) s.add(i);
+    const Interval ci = median_confidence95(s);
+    CHECK(std::isnan(ci.lo));
+    CHECK(std::isnan(ci.hi));
+  }
+  std::vector<double> pmf{1.0};  // n = 0
+  for (int n = 1; n <= 600; ++n) {
+    pmf = next_binomial_half_row(pmf);
+    if (n < 6) continue;
+    CAPTURE(n);
+    const std::int64_t l = median_interval_rank(n);
+    REQUIRE(l >= 1);
+    CHECK(coverage(pmf, l) >= 0.95);
+    CHECK(coverage(pmf, l + 1) < 0.95);  // one rank further in would miss
+    double cdf = 0.0;
+    for (std::int64_t k = 0; k < l; ++k) cdf += pmf[static_cast<std::size_t>(k)];
+    CHECK(binomial_half_cdf(n, l - 1) == Approx(cdf).epsilon(1e-10));
+  }
+  // Large n: the rank follows the normal approximation n/2 - 1.96 sqrt(n)/2 within a rank or
+  // two, and its coverage (by the function itself) brackets 0.95.
+  for (std::int64_t n : {10000LL, 123457LL, 10000000LL}) {
+    CAPTURE(n);
+    const std::int64_t l = median_interval_rank(n);
+    const double normal = 0.5 * static_cast<double>(n) - 0.5 * 1.959963984540054 * std::sqrt(static_cast<double>(n));
+    CHECK(std::abs(static_cast<double>(l) - normal) < 2.0);
+    CHECK(2.0 * binomial_half_cdf(n, l - 1) <= 0.05);
+    CHECK(2.0 * binomial_half_cdf(n, l) > 0.05);
+  }
+}
+
+TEST_CASE("the median interval of ten values by hand", "[stats][median]") {
+  // n = 10: P(B <= 1) = 11/1024, P(B <= 2) = 56/1024, so l = 2 (2 * 11/1024 = 0.0215 <= 0.05,
+  // 2 * 56/1024 = 0.109 > 0.05): [x_(2), x_(9)], coverage 1 - 22/1024 = 0.9785.
+  CHECK(binomial_half_cdf(10, 1) == Approx(11.0 / 1024.0).epsilon(1e-14));
+  CHECK(binomial_half_cdf(10, 2) == Approx(56.0 / 1024.0).epsilon(1e-14));
+  CHECK(median_interval_rank(10) == 2);
+  QuantileSketch s;
+  for (double v : {7.5, -1.0, 3.0, 9.0, 2.0, 4.0, 8.0, 5.0, 0.5, 6.0}) s.add(v);
+  const Interval ci = median_confidence95(s);
+  CHECK(ci.lo == 0.5);  // sorted: -1, 0.5, 2, 3, 4, 5, 6, 7.5, 8, 9
+  CHECK(ci.hi == 8.0);
+  // n = 6 is the smallest with an interval: [min, max], coverage 1 - 2/64.
+  QuantileSketch six;
+  for (double v : {3.0, 1.0, 2.0, 6.0, 5.0, 4.0}) six.add(v);
+  CHECK(median_confidence95(six).lo == 1.0);
+  CHECK(median_confidence95(six).hi == 6.0);
+  CHECK(six.order_statistic(2) == 3.0);
+  CHECK_THROWS_AS(six.order_statistic(6), std::invalid_argument);
+  CHECK_THROWS_AS(six.order_statistic(-1), std::invalid_argument);
+}
+
+TEST_CASE("the binned median interval is within the relative accuracy of the exact one", "[stats][median]") {
+  NormalSampler z(17);
+  std::vector<double> x;
+  QuantileSketch s;
+  for (int i = 0; i < 20000; ++i) {
+    x.push_back(std::exp(7.0 + 0.5 * z()));
+    s.add(x.back());
+  }
+  REQUIRE_FALSE(s.exact());
+  std::sort(x.begin(), x.end());
+  const std::int64_t l = median_interval_rank(20000);
+  const Interval ci = median_confidence95(s);
+  CHECK(std::abs(ci.lo - x[static_cast<std::size_t>(l - 1)]) <= QuantileSketch::kRelativeAccuracy * x[static_cast<std::size_t>(l - 1)]);
+  CHECK(std::abs(ci.hi - x[static_cast<std::size_t>(20000 - l)]) <=
+        QuantileSketch::kRelativeAccuracy * x[static_cast<std::size_t>(20000 - l)]);
+  CHECK(ci.lo < s.quantile(0.5));
+  CHECK(s.quantile(0.5) < ci.hi);
+}

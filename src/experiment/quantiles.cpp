@@ -7,6 +7,7 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 #include "error.hpp"
@@ -176,18 +177,26 @@ double QuantileSketch::quantile(double p) const {
     const std::size_t k1 = std::min(k + 1, values_.size() - 1);
     return lerp(values_[k], values_[k1], h - lo);
   }
-  std::int64_t rank = static_cast<std::int64_t>(std::floor(h + 0.5));
-  rank = std::min(rank, count_ - 1);
+  const auto rank = static_cast<std::int64_t>(std::floor(h + 0.5));
+  return order_statistic(std::min(rank, count_ - 1));
+}
+
+double QuantileSketch::order_statistic(std::int64_t rank) const {
+  if (rank < 0 || rank >= count_)
+    throw std::invalid_argument(fmt::format(
+        "QuantileSketch::order_statistic: rank {} is not in [0, {})", rank, count_));
+  if (exact()) return values_[static_cast<std::size_t>(rank)];
+  std::int64_t r = rank;
   // Ascending order: negative bins by decreasing |x|, the zeros, positive bins.
   for (auto it = neg_.rbegin(); it != neg_.rend(); ++it) {
-    if (rank < it->second) return -bin_value(it->first);
-    rank -= it->second;
+    if (r < it->second) return -bin_value(it->first);
+    r -= it->second;
   }
-  if (rank < zero_) return 0.0;
-  rank -= zero_;
+  if (r < zero_) return 0.0;
+  r -= zero_;
   for (const auto& [i, c] : pos_) {
-    if (rank < c) return bin_value(i);
-    rank -= c;
+    if (r < c) return bin_value(i);
+    r -= c;
   }
   return bin_value(pos_.rbegin()->first);  // unreachable while the counts add up
 }
@@ -293,6 +302,44 @@ QuantileSketch QuantileSketch::parse(std::string_view text) {
   }
   t.expect_end();
   return s;
+}
+
+double binomial_half_cdf(std::int64_t n, std::int64_t k) {
+  if (k < 0) return 0.0;
+  if (k >= n) return 1.0;
+  const double nd = static_cast<double>(n), kd = static_cast<double>(k);
+  // pmf(k) = C(n, k) / 2^n, then pmf(i - 1) = pmf(i) i / (n - i + 1) down to i = 0. Past
+  // the mode the terms shrink at least geometrically, so the sum stops once they no longer
+  // change it.
+  double term = std::exp(std::lgamma(nd + 1.0) - std::lgamma(kd + 1.0) - std::lgamma(nd - kd + 1.0) -
+                         nd * std::numbers::ln2);
+  double sum = 0.0;
+  for (std::int64_t i = k; i >= 0; --i) {
+    sum += term;
+    if (term < 1e-18 * sum && 2 * i < n) break;
+    term *= static_cast<double>(i) / static_cast<double>(n - i + 1);
+  }
+  return std::min(sum, 1.0);
+}
+
+std::int64_t median_interval_rank(std::int64_t n) {
+  if (n < 6) return 0;
+  auto covers = [n](std::int64_t l) { return 2.0 * binomial_half_cdf(n, l - 1) <= 0.05; };
+  // Start at the normal approximation n/2 - 1.96 sqrt(n)/2 and walk to the exact rank.
+  const double nd = static_cast<double>(n);
+  std::int64_t l = std::max<std::int64_t>(1, static_cast<std::int64_t>(0.5 * nd - 0.98 * std::sqrt(nd)));
+  while (l > 1 && !covers(l)) --l;
+  while (covers(l + 1)) ++l;
+  return l;
+}
+
+Interval median_confidence95(const QuantileSketch& s) {
+  const std::int64_t n = s.count(), l = median_interval_rank(n);
+  if (l == 0) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    return {nan, nan};
+  }
+  return {s.order_statistic(l - 1), s.order_statistic(n - l)};
 }
 
 }  // namespace uampc

@@ -21,6 +21,8 @@
 #include <string_view>
 #include <vector>
 
+#include "experiment/stats.hpp"
+
 namespace uampc {
 
 class QuantileSketch {
@@ -43,6 +45,10 @@ class QuantileSketch {
   // Binned mode: the representative of the bin holding x_(r) with r = floor(p (n - 1) + 1/2),
   // the nearest rank with halves rounded up; 0 when x_(r) is in the zero count.
   double quantile(double p) const;
+  // The order statistic x_(rank), rank 0-based in [0, count()) (else std::invalid_argument):
+  // exact in exact mode; in binned mode the representative of its bin (within
+  // kRelativeAccuracy of it, or 0 when it is in the zero count).
+  double order_statistic(std::int64_t rank) const;
   // One line of text (no newline), exact (hexadecimal doubles via fmt "{:a}" for values),
   // that parse() reads back to an equal sketch; for shard files.
   std::string serialize() const;
@@ -63,5 +69,24 @@ class QuantileSketch {
   std::map<int, std::int64_t> pos_, neg_;
   std::int64_t zero_ = 0;
 };
+
+// The distribution-free confidence interval of the median from order statistics. With n
+// values sorted ascending, x_(1) <= ... <= x_(n), and B ~ Binomial(n, 1/2) the number of
+// values below the population median m, P(x_(l) <= m <= x_(n+1-l)) >= P(l <= B <= n - l)
+// = 1 - 2 P(B <= l - 1) for any distribution (equality for a continuous one). The rank is
+// the largest l with 2 P(B <= l - 1) <= 0.05, so the interval is the narrowest symmetric
+// one of at least 95% coverage; no l >= 1 qualifies below n = 6 (2 / 2^5 > 0.05).
+// Returns that l (1-based), or 0 when n < 6. P(B <= k) is summed from its largest term
+// (from lgamma) down; lgamma's rounding makes it about n log(n) 1e-16 relative (1e-11 at
+// n = 1e4, 1e-5 at n = 1e9), which moves the rank only when a rank's coverage lies that
+// close to 0.95.
+std::int64_t median_interval_rank(std::int64_t n);
+// P(B <= k) for B ~ Binomial(n, 1/2), as median_interval_rank evaluates it.
+double binomial_half_cdf(std::int64_t n, std::int64_t k);
+// [x_(l), x_(n+1-l)] with l = median_interval_rank(n): exact order statistics while the
+// sketch is exact, bin representatives once binned (each bound within kRelativeAccuracy of
+// its order statistic, so the coverage holds up to that relative widening or narrowing).
+// NaN bounds when n < 6.
+Interval median_confidence95(const QuantileSketch& s);
 
 }  // namespace uampc
