@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "error.hpp"
 
@@ -9,14 +10,26 @@
 
 namespace uampc {
 
+double part_value(const TrialOutcome& o, Part p) {
+  switch (p) {
+    case Part::tracking: return o.tracking;
+    case Part::effort: return o.effort;
+    case Part::rms_position_error: return o.rms_position_error;
+    case Part::max_position_error: return o.max_position_error;
+    case Part::rms_orientation_error: return o.rms_orientation_error;
+  }
+  throw std::invalid_argument("part_value: not a Part");
+}
+
 PointStats::PointStats(std::size_t controllers, std::size_t baseline_index)
     : baseline(baseline_index), cost(controllers), cost_q(controllers), limited(controllers),
-      unreachable(controllers, 0) {
+      unreachable(controllers, 0), parts(controllers) {
   for (std::size_t i = 0; i < controllers; ++i)
     if (i != baseline) others.push_back(i);
   diff.resize(others.size());
   diff_q.resize(others.size());
   wins.assign(others.size(), 0);
+  part_diff.resize(others.size());
 }
 
 void PointStats::add(std::span<const double> costs, std::span<const TrialOutcome> outcomes) {
@@ -24,10 +37,23 @@ void PointStats::add(std::span<const double> costs, std::span<const TrialOutcome
     cost[i].add(costs[i]);
     cost_q[i].add(costs[i]);
   }
+  if (!outcomes.empty() && outcomes.size() != cost.size())
+    throw std::invalid_argument(fmt::format("PointStats::add: {} outcomes for {} controllers", outcomes.size(),
+                                            cost.size()));
   for (std::size_t i = 0; i < outcomes.size(); ++i) {
     limited[i].add(outcomes[i].limited_steps);
     unreachable[i] += outcomes[i].unreachable;
+    for (std::size_t p = 0; p < kPartCount; ++p) {
+      const double v = part_value(outcomes[i], static_cast<Part>(p));
+      parts[i][p].stats.add(v);
+      parts[i][p].quantiles.add(v);
+    }
   }
+  if (!outcomes.empty())
+    for (std::size_t j = 0; j < others.size(); ++j)
+      for (std::size_t p = 0; p < kPartCount; ++p)
+        part_diff[j][p].add(part_value(outcomes[baseline], static_cast<Part>(p)) -
+                            part_value(outcomes[others[j]], static_cast<Part>(p)));
   const double b = costs[baseline];
   for (std::size_t j = 0; j < others.size(); ++j) {
     const double c = costs[others[j]];
@@ -47,11 +73,16 @@ void PointStats::merge(const PointStats& o) {
     cost_q[i].merge(o.cost_q[i]);
     limited[i].merge(o.limited[i]);
     unreachable[i] += o.unreachable[i];
+    for (std::size_t p = 0; p < kPartCount; ++p) {
+      parts[i][p].stats.merge(o.parts[i][p].stats);
+      parts[i][p].quantiles.merge(o.parts[i][p].quantiles);
+    }
   }
   for (std::size_t j = 0; j < others.size(); ++j) {
     diff[j].merge(o.diff[j]);
     diff_q[j].merge(o.diff_q[j]);
     wins[j] += o.wins[j];
+    for (std::size_t p = 0; p < kPartCount; ++p) part_diff[j][p].merge(o.part_diff[j][p]);
   }
 }
 
@@ -105,6 +136,17 @@ void require_finite_statistics(const Table& t) {
     for (std::size_t j = 0; j < s.diff.size(); ++j)
       if (!std::isfinite(s.diff[j].mean) || !std::isfinite(s.diff[j].m2))
         fail(fmt::format("paired difference {} - {}", t.controllers[s.baseline], t.controllers[s.others[j]]));
+    // The parts are bounded by the cost, but their variances can overflow on their own.
+    auto part_ok = [](const RunningStats& r) { return r.n == 0 || (std::isfinite(r.mean) && std::isfinite(r.m2)); };
+    for (std::size_t i = 0; i < s.parts.size(); ++i)
+      for (std::size_t k = 0; k < kPartCount; ++k)
+        if (!part_ok(s.parts[i][k].stats))
+          fail(fmt::format("mean or variance of the {} of controller '{}'", kPartNames[k], t.controllers[i]));
+    for (std::size_t j = 0; j < s.part_diff.size(); ++j)
+      for (std::size_t k = 0; k < kPartCount; ++k)
+        if (!part_ok(s.part_diff[j][k]))
+          fail(fmt::format("paired difference of the {} {} - {}", kPartNames[k], t.controllers[s.baseline],
+                           t.controllers[s.others[j]]));
   }
 }
 

@@ -4,6 +4,7 @@
 // runner. The output layer formats these; nothing here writes a file.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -16,6 +17,19 @@
 #include "world/human.hpp"
 
 namespace uampc {
+
+// The parts of a trial's outcome that the tables break the total cost into: tracking and
+// effort (which add up to the cost), and the error sizes in metres and radians.
+enum class Part : std::size_t { tracking, effort, rms_position_error, max_position_error, rms_orientation_error };
+inline constexpr std::size_t kPartCount = 5;
+inline constexpr std::array<const char*, kPartCount> kPartNames = {
+    "tracking", "effort", "rms_position_error", "max_position_error", "rms_orientation_error"};
+double part_value(const TrialOutcome& o, Part p);
+
+struct PartStats {
+  RunningStats stats;
+  QuantileSketch quantiles;
+};
 
 // The statistics of one grid point (or of one block of its trials). Controllers are
 // indexed in file order; the paired vectors are indexed by the non-baseline controllers
@@ -31,10 +45,16 @@ struct PointStats {
   std::vector<std::int64_t> wins;       // per other controller: trials with controller < baseline
   std::vector<RunningStats> limited;    // per controller: steps in which a plant limit acted
   std::vector<std::int64_t> unreachable;  // per controller: trials flagged unreachable
+  // From the trials' outcomes, indexed by Part: per controller (file order) each part's
+  // statistics and quantiles, and per other controller the paired baseline - controller.
+  // Trials added without outcomes leave them out (so they stay empty when no trial has one).
+  std::vector<std::array<PartStats, kPartCount>> parts;
+  std::vector<std::array<RunningStats, kPartCount>> part_diff;
 
   PointStats() = default;
   PointStats(std::size_t controllers, std::size_t baseline_index);
-  // One trial: a cost per controller, and (when given) each controller's run outcome.
+  // One trial: a cost per controller, and (when given) each controller's run outcome, one
+  // per controller (another count: std::invalid_argument).
   void add(std::span<const double> costs, std::span<const TrialOutcome> outcomes = {});
   void merge(const PointStats& other);      // other's trials after this one's
   std::int64_t trials() const { return cost.empty() ? 0 : cost.front().n; }
