@@ -4,8 +4,12 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
+#include <sstream>
 #include <fstream>
 
 #include <Eigen/Cholesky>
@@ -25,6 +29,7 @@
 
 using namespace uampc;
 using Catch::Contains;
+using Catch::EndsWith;
 using uampc::testing::fresh_dir;
 using uampc::testing::read_text;
 using uampc::testing::write_text;
@@ -140,6 +145,9 @@ TEST_CASE("the closed loop shows each controller the observed world at every ste
     if (i + 1 < rec.errors.size()) CHECK(e == rec.errors[i + 1]);  // what the next step observes
     sum += e.dot(w.loop.score.Q * e) + Vec9::Constant(0.01).squaredNorm();
     CHECK(trace[i].cumulative_cost == Approx(sum).epsilon(1e-14));
+    CHECK(trace[i].stage_tracking == e.dot(w.loop.score.Q * e));
+    CHECK(trace[i].stage_effort == Vec9::Constant(0.01).dot(w.loop.score.R * Vec9::Constant(0.01)));
+    CHECK(trace[i].stage_tracking + trace[i].stage_effort == trace[i].stage_cost);
   }
   CHECK(total == trace.back().cumulative_cost);
   simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec);
@@ -274,6 +282,112 @@ TEST_CASE("point statistics pair every controller with the baseline", "[results]
   CHECK(a.diff_q[1] == p.diff_q[1]);
 }
 
+namespace {
+
+// An outcome whose parts are distinct functions of (trial, controller).
+TrialOutcome outcome_of(double tracking, double effort, double scale) {
+  TrialOutcome o;
+  o.tracking = tracking;
+  o.effort = effort;
+  o.cost = tracking + effort;
+  o.rms_position_error = 0.01 * scale;
+  o.max_position_error = 0.03 * scale;
+  o.rms_orientation_error = 0.002 * scale;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("point statistics break every controller's cost into its parts, paired with the baseline", "[results]") {
+  REQUIRE(kPartNames[static_cast<std::size_t>(Part::effort)] == std::string("effort"));
+  REQUIRE(kPartNames[static_cast<std::size_t>(Part::max_position_error)] == std::string("max_position_error"));
+  NormalSampler z(21);
+  constexpr int kTrials = 150;  // three blocks' worth, with a remainder
+  std::vector<std::vector<TrialOutcome>> outcomes;
+  for (int t = 0; t < kTrials; ++t) {
+    std::vector<TrialOutcome> o;
+    for (int c = 0; c < 3; ++c) o.push_back(outcome_of(1000 + 50 * z() + 10 * c, 200 + 20 * z(), 1 + 0.1 * z()));
+    outcomes.push_back(std::move(o));
+  }
+  auto costs = [](const std::vector<TrialOutcome>& o) {
+    std::vector<double> c;
+    for (const auto& x : o) c.push_back(x.cost);
+    return c;
+  };
+  PointStats all(3, 1);
+  for (const auto& o : outcomes) all.add(costs(o), o);
+  CHECK(all.trials() == kTrials);
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (std::size_t p = 0; p < kPartCount; ++p) {
+      INFO("controller " << c << ", part " << kPartNames[p]);
+      // The parts are the outcomes' values, each one once.
+      RunningStats direct;
+      std::vector<double> values;
+      for (const auto& o : outcomes) {
+        direct.add(part_value(o[c], static_cast<Part>(p)));
+        values.push_back(part_value(o[c], static_cast<Part>(p)));
+      }
+      CHECK(all.parts[c][p].stats.n == kTrials);
+      CHECK(all.parts[c][p].stats.mean == direct.mean);
+      CHECK(all.parts[c][p].quantiles.count() == kTrials);
+      std::sort(values.begin(), values.end());
+      CHECK(all.parts[c][p].quantiles.order_statistic(7) == values[7]);
+    }
+    // Tracking and effort add up to the cost.
+    CHECK(all.parts[c][0].stats.mean + all.parts[c][1].stats.mean == Approx(all.cost[c].mean).epsilon(1e-12));
+  }
+  CHECK(part_value(outcomes[3][2], Part::rms_orientation_error) == outcomes[3][2].rms_orientation_error);
+  // Paired differences: baseline - controller, whose mean is the difference of the means.
+  for (std::size_t j = 0; j < 2; ++j)
+    for (std::size_t p = 0; p < kPartCount; ++p) {
+      const std::size_t c = all.others[j];
+      CHECK(all.part_diff[j][p].n == kTrials);
+      CHECK(all.part_diff[j][p].mean ==
+            Approx(all.parts[1][p].stats.mean - all.parts[c][p].stats.mean).epsilon(1e-12).margin(1e-15));
+    }
+  // The other controller's difference is not the first one's: each pairs with its own.
+  CHECK(all.part_diff[0][0].mean != all.part_diff[1][0].mean);
+
+  // Two blocks merged: the sketches are bitwise those of adding all; the statistics are
+  // bitwise the merge of each half's own, so results depend on the block order only.
+  PointStats first(3, 1), second(3, 1), merged(3, 1);
+  for (int t = 0; t < kTrials; ++t) (t < 64 ? first : second).add(costs(outcomes[t]), outcomes[t]);
+  merged.merge(first);
+  merged.merge(second);
+  const auto same_bits = [](const RunningStats& a, const RunningStats& b) {
+    return a.n == b.n && std::bit_cast<std::uint64_t>(a.mean) == std::bit_cast<std::uint64_t>(b.mean) &&
+           std::bit_cast<std::uint64_t>(a.m2) == std::bit_cast<std::uint64_t>(b.m2);
+  };
+  for (std::size_t c = 0; c < 3; ++c)
+    for (std::size_t p = 0; p < kPartCount; ++p) {
+      RunningStats a, b;
+      for (int t = 0; t < kTrials; ++t) (t < 64 ? a : b).add(part_value(outcomes[t][c], static_cast<Part>(p)));
+      a.merge(b);
+      CHECK(same_bits(merged.parts[c][p].stats, a));
+      CHECK(merged.parts[c][p].quantiles == all.parts[c][p].quantiles);
+      CHECK(merged.parts[c][p].stats.mean == Approx(all.parts[c][p].stats.mean).epsilon(1e-14));
+    }
+  for (std::size_t j = 0; j < 2; ++j)
+    for (std::size_t p = 0; p < kPartCount; ++p) {
+      RunningStats a, b;
+      for (int t = 0; t < kTrials; ++t)
+        (t < 64 ? a : b).add(part_value(outcomes[t][1], static_cast<Part>(p)) -
+                             part_value(outcomes[t][all.others[j]], static_cast<Part>(p)));
+      a.merge(b);
+      CHECK(same_bits(merged.part_diff[j][p], a));
+    }
+
+  // Without outcomes the parts stay empty; with the wrong number of them add refuses.
+  PointStats bare(3, 1);
+  const double c3[] = {1.0, 2.0, 3.0};
+  bare.add(c3);
+  CHECK(bare.trials() == 1);
+  CHECK(bare.parts[0][0].stats.n == 0);
+  CHECK(bare.parts[2][4].quantiles.count() == 0);
+  CHECK(bare.part_diff[1][1].n == 0);
+  CHECK_THROWS_AS(bare.add(c3, std::span<const TrialOutcome>(outcomes[0].data(), 2)), std::invalid_argument);
+}
+
 // ---------------------------------------------------------------------------------------
 // The runner
 
@@ -370,8 +484,16 @@ TEST_CASE("the default pair keeps its column names; more controllers name theirs
                   "nbhu_sd,nbhu_se,nbhu_ci95_lo,nbhu_ci95_hi,diff_sd,diff_se,diff_ci95_lo,diff_ci95_hi,"
                   "bhu_win_fraction,bhu_median,bhu_q25,bhu_q75,bhu_q05,bhu_q95,nbhu_median,nbhu_q25,nbhu_q75,"
                   "nbhu_q05,nbhu_q95,diff_median,bhu_limited_steps,bhu_unreachable_fraction,nbhu_limited_steps,"
-                  "nbhu_unreachable_fraction\n",
+                  "nbhu_unreachable_fraction,bhu_tracking_mean,bhu_tracking_ci95_lo,bhu_tracking_ci95_hi,"
+                  "bhu_tracking_median,bhu_tracking_median_ci95_lo,bhu_tracking_median_ci95_hi,bhu_effort_mean,",
                   0) == 0);
+  const std::string pair_header = csv.substr(0, csv.find('\n'));
+  CHECK(std::count(pair_header.begin(), pair_header.end(), ',') + 1 == 36 + 2 * 5 * 6 + 2 * 3);
+  CHECK_THAT(pair_header, Contains(",nbhu_max_position_error_median_ci95_lo,"));
+  CHECK_THAT(pair_header, Contains(",bhu_rms_orientation_error_median_ci95_hi,nbhu_tracking_mean,"));
+  CHECK_THAT(pair_header, EndsWith(",nbhu_rms_orientation_error_median_ci95_hi,diff_tracking_mean,"
+                                   "diff_tracking_ci95_lo,diff_tracking_ci95_hi,diff_effort_mean,diff_effort_ci95_lo,"
+                                   "diff_effort_ci95_hi"));
   CHECK(trials_csv_header(pair).rfind("point,trajectory,Q,q,trial,bhu,nbhu,diff,bhu_tracking,bhu_effort,", 0) == 0);
 
   const Table t = three_controller_table();
@@ -381,12 +503,97 @@ TEST_CASE("the default pair keeps its column names; more controllers name theirs
   CHECK_THAT(header, Contains(",diff_a_sd,diff_a_se,diff_a_ci95_lo,diff_a_ci95_hi,diff_c_sd,"));
   CHECK_THAT(header, Contains(",a_win_fraction,c_win_fraction,a_median,"));
   CHECK_THAT(header, Contains(",c_q95,diff_a_median,diff_c_median"));
+  CHECK_THAT(header, Contains(",c_rms_orientation_error_median_ci95_hi,diff_a_tracking_mean,"));
+  CHECK_THAT(header, EndsWith(",diff_a_effort_ci95_hi,diff_c_tracking_mean,diff_c_tracking_ci95_lo,"
+                              "diff_c_tracking_ci95_hi,diff_c_effort_mean,diff_c_effort_ci95_lo,diff_c_effort_ci95_hi"));
   // values: a's mean 2, b's 2.25, c's 2; ratio_a = 2.25 / 2; a wins 1 of 2
   const std::string row = three.substr(three.find('\n') + 1);
   CHECK(row.rfind("A,10,1,2,2,2.25,2,1.125,0.25,1.125,0.25,", 0) == 0);
   CHECK(trials_csv_header(t).rfind("point,trajectory,Q,q,trial,a,b,c,diff_a,diff_c,a_tracking,", 0) == 0);
   CHECK_THAT(trials_csv_header(t), Contains(",c_limited_steps,c_unreachable\n"));
   CHECK(format_trial_row(t, TrialCosts{0, 4, {1.0, 2.0, 3.5}, {}}) == "0,A,10,1,4,1,2,3.5,1,-1.5\n");
+}
+
+namespace {
+
+// The cells of data row `row` (1-based) of a CSV without quoted cells, by column name.
+std::map<std::string, std::string> csv_row(const std::string& csv, int row) {
+  auto split = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::size_t start = 0;
+    for (;;) {
+      const auto comma = line.find(',', start);
+      out.push_back(line.substr(start, comma - start));
+      if (comma == std::string::npos) return out;
+      start = comma + 1;
+    }
+  };
+  std::istringstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  for (int i = 0; i < row; ++i) std::getline(in, line);
+  const auto names = split(header), cells = split(line);
+  REQUIRE(names.size() == cells.size());
+  std::map<std::string, std::string> out;
+  for (std::size_t i = 0; i < names.size(); ++i) out[names[i]] = cells[i];
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the table carries each part's mean and median with intervals, blank only where undefined", "[report]") {
+  Table t;
+  t.label_header = {"trajectory", "Q", "q"};
+  t.controllers = {"bhu", "nbhu"};
+  t.baseline = 1;
+  // Row 1: 7 trials; bhu tracks 10..16 with effort 1 + k/2, nbhu 20 + 2k with effort 1.
+  TableRow seven{{"A", "10", "1"}, PointStats(2, 1)};
+  for (int k = 0; k < 7; ++k) {
+    const TrialOutcome o[] = {outcome_of(10 + k, 1 + 0.5 * k, 1 + k), outcome_of(20 + 2 * k, 1, 2)};
+    const double c[] = {o[0].cost, o[1].cost};
+    seven.stats.add(c, o);
+  }
+  // Row 2: one trial; row 3: statistics without outcomes (parts empty).
+  TableRow one{{"A", "10", "2"}, PointStats(2, 1)};
+  const TrialOutcome o1[] = {outcome_of(5, 2, 1), outcome_of(6, 3, 1)};
+  const double c1[] = {o1[0].cost, o1[1].cost};
+  one.stats.add(c1, o1);
+  TableRow bare{{"A", "10", "4"}, PointStats(2, 1)};
+  bare.stats.add(c1);
+  t.rows = {seven, one, bare};
+  const std::string csv = format_table_csv(t);
+
+  const auto r = csv_row(csv, 1);
+  CHECK(r.at("bhu_tracking_mean") == "13");
+  CHECK(r.at("bhu_tracking_median") == "13");
+  // n = 7: l = 1 (2 P(B <= 0) = 1/64 <= 0.05 < 2 P(B <= 1) = 1/8), so [x_(1), x_(7)].
+  CHECK(r.at("bhu_tracking_median_ci95_lo") == "10");
+  CHECK(r.at("bhu_tracking_median_ci95_hi") == "16");
+  CHECK(r.at("bhu_effort_mean") == "2.5");
+  CHECK(r.at("nbhu_effort_mean") == "1");
+  CHECK(r.at("nbhu_effort_ci95_lo") == "1");  // no spread, no width
+  CHECK(r.at("bhu_max_position_error_median") == format_cell(0.03 * 4));
+  CHECK(r.at("nbhu_rms_orientation_error_mean") == format_cell(0.002 * 2));
+  // Paired: nbhu - bhu tracks 10 + k, mean 13, t interval 13 -+ t(0.975, 6) sd / sqrt(7).
+  CHECK(r.at("diff_tracking_mean") == "13");
+  const double half = 2.446911851144969 * std::sqrt(28.0 / 6.0) / std::sqrt(7.0);
+  CHECK(std::stod(r.at("diff_tracking_ci95_lo")) == Approx(13 - half).epsilon(1e-12));
+  CHECK(std::stod(r.at("diff_tracking_ci95_hi")) == Approx(13 + half).epsilon(1e-12));
+  CHECK(std::stod(r.at("diff_effort_mean")) == Approx(-1.5).epsilon(1e-14));
+  CHECK(std::stod(r.at("bhu_effort_ci95_hi")) - std::stod(r.at("bhu_effort_ci95_lo")) == Approx(half));
+
+  // One trial: the means and medians are that trial's; no interval is defined.
+  const auto r1 = csv_row(csv, 2);
+  CHECK(r1.at("bhu_tracking_mean") == "5");
+  CHECK(r1.at("nbhu_effort_median") == "3");
+  CHECK(r1.at("diff_effort_mean") == "1");
+  for (const char* blank : {"bhu_tracking_ci95_lo", "bhu_tracking_median_ci95_hi", "diff_tracking_ci95_hi"})
+    CHECK(r1.at(blank).empty());
+  // No outcomes: every part cell blank, the cost columns as before.
+  const auto r2 = csv_row(csv, 3);
+  CHECK(r2.at("bhu") == "7");
+  for (const char* blank : {"bhu_tracking_mean", "nbhu_effort_median", "diff_tracking_mean", "diff_effort_ci95_lo"})
+    CHECK(r2.at(blank).empty());
 }
 
 // ---------------------------------------------------------------------------------------
@@ -447,8 +654,10 @@ ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp
   for (std::size_t j = s.range.begin; j < s.range.end; ++j) {
     JobBlock b{static_cast<int>(j % 2), PointStats(3, 1)};
     for (int i = 0; i < 5; ++i) {
-      const double x[] = {100 + z(), 101 + z(), 102 + z()};
-      b.stats.add(x);
+      const TrialOutcome o[] = {outcome_of(90 + z(), 10 + z(), 1 + 0.1 * z()), outcome_of(91 + z(), 10 + z(), 1),
+                                outcome_of(92 + z(), 10, 1 + 0.1 * z())};
+      const double x[] = {o[0].cost, o[1].cost, o[2].cost};
+      b.stats.add(x, o);
     }
     s.blocks.push_back(b);
   }
@@ -481,6 +690,18 @@ TEST_CASE("a shard result reads back bitwise", "[shard]") {
     CHECK(r.blocks[i].stats.wins == s.blocks[i].stats.wins);
     CHECK(r.blocks[i].stats.cost_q[0] == s.blocks[i].stats.cost_q[0]);
     CHECK(r.blocks[i].stats.diff_q[1] == s.blocks[i].stats.diff_q[1]);
+    for (std::size_t c = 0; c < 3; ++c)
+      for (std::size_t p = 0; p < kPartCount; ++p) {
+        CHECK(r.blocks[i].stats.parts[c][p].stats.n == 5);
+        CHECK(r.blocks[i].stats.parts[c][p].stats.mean == s.blocks[i].stats.parts[c][p].stats.mean);
+        CHECK(r.blocks[i].stats.parts[c][p].stats.m2 == s.blocks[i].stats.parts[c][p].stats.m2);
+        CHECK(r.blocks[i].stats.parts[c][p].quantiles == s.blocks[i].stats.parts[c][p].quantiles);
+      }
+    for (std::size_t j = 0; j < 2; ++j)
+      for (std::size_t p = 0; p < kPartCount; ++p) {
+        CHECK(r.blocks[i].stats.part_diff[j][p].mean == s.blocks[i].stats.part_diff[j][p].mean);
+        CHECK(r.blocks[i].stats.part_diff[j][p].m2 == s.blocks[i].stats.part_diff[j][p].m2);
+      }
   }
   CHECK(format_shard(r) == format_shard(s));
 }
@@ -515,6 +736,15 @@ TEST_CASE("merge folds shards in job order and refuses mismatches", "[shard]") {
   CHECK(m.table.rows[0].stats.cost[0].mean == expect0.cost[0].mean);
   CHECK(m.table.rows[0].stats.cost[2].n == expect0.cost[2].n);
   CHECK(m.table.rows[0].stats.diff_q[1] == expect0.diff_q[1]);
+  CHECK(m.table.rows[0].stats.parts[2][1].stats.mean == expect0.parts[2][1].stats.mean);
+  CHECK(m.table.rows[0].stats.parts[0][3].quantiles == expect0.parts[0][3].quantiles);
+  CHECK(m.table.rows[0].stats.part_diff[1][0].m2 == expect0.part_diff[1][0].m2);
+  CHECK(format_table_csv(m.table) == [&] {
+    Table t = m.table;
+    t.rows[0].stats = expect0;
+    t.rows[1].stats = m.table.rows[1].stats;
+    return format_table_csv(t);
+  }());
   CHECK(m.trial_rows.find("0,A,10000,1,1,") == 0);  // shard 1's rows first
 
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 3, 10), make_shard(3, 3, 10)}), Contains("missing shard(s) 2 of 3"));
@@ -562,6 +792,42 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   s.trial_rows.resize(s.trial_rows.rfind('\n') + 1);
   write_file_atomic(file, format_shard(s));
   CHECK_THROWS_WITH(parse_shard_file(file), Contains("trial rows for 10 trials"));
+  // The parts: a count that is not the block's trial count, a sketch that disagrees with it,
+  // a NaN mean of a paired difference, a missing or misnamed part line.
+  s = make_shard(1, 2, 4);
+  s.blocks[1].stats.parts[2][3].stats.n = 4;
+  write_file_atomic(file, format_shard(s));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("bad.txt") && Contains("inconsistent"));
+  s = make_shard(1, 2, 4);
+  s.blocks[0].stats.parts[0][1].quantiles.add(3.0);
+  write_file_atomic(file, format_shard(s));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("inconsistent"));
+  s = make_shard(1, 2, 4);
+  s.blocks[0].stats.part_diff[1][4].mean = std::numeric_limits<double>::quiet_NaN();
+  write_file_atomic(file, format_shard(s));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("inconsistent"));
+  std::string renamed = format_shard(make_shard(1, 2, 4));
+  renamed.replace(renamed.find("part effort"), 11, "part efforT");
+  write_file_atomic(file, with_checksum(renamed));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("expected part 'effort', got 'efforT'"));
+  std::string dropped = format_shard(make_shard(1, 2, 4));
+  const auto diff_line = dropped.find("part_diff");
+  dropped.erase(diff_line, dropped.find('\n', diff_line) + 1 - diff_line);
+  write_file_atomic(file, with_checksum(dropped));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("expected 'part_diff'"));
+  // A shard of the previous format (without the parts) is refused with what to do, whatever
+  // its checksum says.
+  std::string old_format = format_shard(make_shard(1, 2, 4));
+  old_format.replace(0, old_format.find('\n'), "uampc-shard 2");
+  write_file_atomic(file, with_checksum(old_format));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("bad.txt") && Contains("format 'uampc-shard 2'") &&
+                                                Contains("rerun that shard"));
+  try {
+    parse_shard_file(file);
+    FAIL("an old-format shard was read");
+  } catch (const Error& ex) {
+    CHECK(ex.exit_status() == 2);
+  }
 }
 
 TEST_CASE("the experiment fingerprint follows what decides the numbers, not the output", "[shard]") {

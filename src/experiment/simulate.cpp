@@ -77,7 +77,7 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     far_run = position > loop.unreachable_error * loop.unreachable_error ? far_run + 1 : 0;
     o.unreachable = o.unreachable || far_run > loop.unreachable_steps;
     if (trace) {
-      trace->push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total});
+      trace->push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total, tracking, effort});
     }
   }
   if (!std::isfinite(total)) {

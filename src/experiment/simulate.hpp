@@ -21,8 +21,10 @@ struct StepRecord {
   Vec6 reference;  // r(t) + D h(t): where the human holds the board
   Vec6 error;      // e(t) = s(t) - reference, orientation wrapped
   Vec9 u;          // u(t-1)
-  double stage_cost = 0.0;
+  double stage_cost = 0.0;       // stage_tracking + stage_effort
   double cumulative_cost = 0.0;
+  double stage_tracking = 0.0;   // e(t)' Q e(t)
+  double stage_effort = 0.0;     // u(t-1)' R u(t-1)
 };
 
 struct LoopSettings {

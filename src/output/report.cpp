@@ -1,5 +1,7 @@
 #include "output/report.hpp"
 
+#include <limits>
+
 #include <fmt/format.h>
 
 #include "output/output.hpp"
@@ -32,6 +34,9 @@ std::vector<std::size_t> compared(const Table& t) {
 }
 
 constexpr double kQuantiles[] = {0.5, 0.25, 0.75, 0.05, 0.95};
+// The parts whose paired difference has columns: the two that add up to the cost.
+constexpr Part kDiffParts[] = {Part::tracking, Part::effort};
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr const char* kQuantileNames[] = {"median", "q25", "q75", "q05", "q95"};
 
 }  // namespace
@@ -68,6 +73,15 @@ std::string format_table_csv(const Table& t) {
     header.push_back(c + "_limited_steps");
     header.push_back(c + "_unreachable_fraction");
   }
+  // The parts of the cost (TrialOutcome), after every cost column so those keep their places.
+  for (const auto& c : t.controllers)
+    for (const char* p : kPartNames)
+      for (const char* f : {"mean", "ci95_lo", "ci95_hi", "median", "median_ci95_lo", "median_ci95_hi"})
+        header.push_back(fmt::format("{}_{}_{}", c, p, f));
+  for (std::size_t j = 0; j < m; ++j)
+    for (Part p : kDiffParts)
+      for (const char* f : {"mean", "ci95_lo", "ci95_hi"})
+        header.push_back(fmt::format("{}_{}_{}", diff_column(t, j), kPartNames[static_cast<std::size_t>(p)], f));
 
   std::string out = join(header) + "\n";
   for (const auto& row : t.rows) {
@@ -96,6 +110,23 @@ std::string format_table_csv(const Table& t) {
       cells.push_back(format_cell(s.limited[i].mean));
       cells.push_back(format_cell(s.unreachable_fraction(i)));
     }
+    auto mean_cells = [&cells](const RunningStats& r) {
+      const Interval ci = confidence95(r);
+      cells.push_back(format_cell(r.n > 0 ? r.mean : kNaN));
+      cells.push_back(format_cell(ci.lo));
+      cells.push_back(format_cell(ci.hi));
+    };
+    // Parts are empty only for statistics added without outcomes: blank, like a row of no trials.
+    for (std::size_t i = 0; i < n; ++i)
+      for (const PartStats& p : s.parts[i]) {
+        mean_cells(p.stats);
+        const Interval ci = median_confidence95(p.quantiles);
+        cells.push_back(format_cell(p.quantiles.quantile(0.5)));
+        cells.push_back(format_cell(ci.lo));
+        cells.push_back(format_cell(ci.hi));
+      }
+    for (std::size_t j = 0; j < m; ++j)
+      for (Part p : kDiffParts) mean_cells(s.part_diff[j][static_cast<std::size_t>(p)]);
     out += join(cells) + "\n";
   }
   return out;
@@ -139,7 +170,7 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
       "nominal_x,nominal_y,nominal_z,nominal_roll,nominal_pitch,nominal_yaw,"
       "ref_x,ref_y,ref_z,ref_roll,ref_pitch,ref_yaw,"
       "e_x,e_y,e_z,e_roll,e_pitch,e_yaw,"
-      "u1,u2,u3,u4,u5,u6,u7,u8,u9,stage_cost,cumulative_cost\n";
+      "u1,u2,u3,u4,u5,u6,u7,u8,u9,stage_cost,cumulative_cost,stage_tracking,stage_effort\n";
   auto append = [&out](const auto& v) {
     for (int i = 0; i < v.size(); ++i) fmt::format_to(std::back_inserter(out), ",{}", v(i));
   };
@@ -150,7 +181,8 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
     append(r.reference);
     append(r.error);
     append(r.u);
-    fmt::format_to(std::back_inserter(out), ",{},{}\n", r.stage_cost, r.cumulative_cost);
+    fmt::format_to(std::back_inserter(out), ",{},{},{},{}\n", r.stage_cost, r.cumulative_cost, r.stage_tracking,
+                   r.stage_effort);
   }
   return out;
 }

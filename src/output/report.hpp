@@ -25,7 +25,9 @@ std::string ratio_column(const Table& t, std::size_t other);
 // OUT/table.csv: labels, trials; per controller its mean; per compared controller the
 // ratio and mean difference; per controller sd, se and 95% CI; the same for each
 // difference; win fractions; then (appended) per controller median, quartiles and the 5% and
-// 95% quantiles, and per compared controller the median difference.
+// 95% quantiles, and per compared controller the median difference; then per controller each
+// part of the cost (Part) with its mean and median and their 95% CIs, and per compared
+// controller the paired tracking and effort differences with their 95% CIs.
 std::string format_table_csv(const Table& t);
 
 // OUT/trials.csv: point, labels, trial, every controller's cost, every difference.

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -18,7 +19,10 @@ namespace uampc {
 
 namespace {
 
-constexpr const char* kMagic = "uampc-shard 2";
+// The first line; the number is the format, raised whenever the content changes (3: the
+// parts of the cost per controller and their paired differences).
+constexpr std::string_view kMagicPrefix = "uampc-shard ";
+constexpr const char* kMagic = "uampc-shard 3";
 
 std::string hex(double x) { return fmt::format("{:a}", x); }
 
@@ -140,6 +144,19 @@ std::string format_shard(const ShardResult& s) {
       put_stats(out, b.stats.diff[j]);
       fmt::format_to(std::back_inserter(out), " {} {}\n", b.stats.wins[j], b.stats.diff_q[j].serialize());
     }
+    // Then per controller one line per part (its statistics and sketch), and per compared
+    // controller one line of every part's paired difference.
+    for (const auto& parts : b.stats.parts)
+      for (std::size_t p = 0; p < kPartCount; ++p) {
+        fmt::format_to(std::back_inserter(out), "part {}", kPartNames[p]);
+        put_stats(out, parts[p].stats);
+        fmt::format_to(std::back_inserter(out), " {}\n", parts[p].quantiles.serialize());
+      }
+    for (const auto& diffs : b.stats.part_diff) {
+      out += "part_diff";
+      for (const auto& d : diffs) put_stats(out, d);
+      out += "\n";
+    }
   }
   fmt::format_to(std::back_inserter(out), "trials {}\n", s.has_trials ? 1 : 0);
   put_text(out, "rows", s.trial_rows);
@@ -155,6 +172,14 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
   std::stringstream buf;
   buf << f.rdbuf();
   std::string text = buf.str();
+  {
+    // Another format is refused before anything else, with what to do about it.
+    const std::string_view first = std::string_view(text).substr(0, text.find('\n'));
+    if (first.starts_with(kMagicPrefix) && first != kMagic)
+      throw usage_error("{}: shard result format '{}' is not '{}', the one this uampc reads (it was written by "
+                        "another version); rerun that shard with this version",
+                        file.string(), first, kMagic);
+  }
   {
     // The last line is "checksum H" over every byte before it.
     const auto at = text.rfind("checksum ");
@@ -218,6 +243,21 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
       if (!(in >> b.stats.wins[j])) r.fail("missing win count");
       b.stats.diff_q[j] = sketch(in);
     }
+    for (auto& parts : b.stats.parts)
+      for (std::size_t p = 0; p < kPartCount; ++p) {
+        auto in = r.expect("part");
+        std::string name;
+        if (!(in >> name) || name != kPartNames[p])
+          r.fail(fmt::format("expected part '{}', got '{}'", kPartNames[p], name));
+        read_stats(in, r, parts[p].stats);
+        parts[p].quantiles = sketch(in);
+      }
+    for (auto& diffs : b.stats.part_diff) {
+      auto in = r.expect("part_diff");
+      for (auto& d : diffs) read_stats(in, r, d);
+      std::string rest;
+      if (in >> rest) r.fail(fmt::format("unexpected text after the part differences: '{}'", rest));
+    }
     s.blocks.push_back(std::move(b));
   }
   int trials = 0;
@@ -244,6 +284,10 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
     for (std::size_t j = 0; j < b.stats.diff.size(); ++j)
       inconsistent = inconsistent || bad(b.stats.diff[j]) || b.stats.diff_q[j].count() != n || b.stats.wins[j] < 0 ||
                      b.stats.wins[j] > n;
+    for (const auto& parts : b.stats.parts)
+      for (const auto& p : parts) inconsistent = inconsistent || bad(p.stats) || p.quantiles.count() != n;
+    for (const auto& diffs : b.stats.part_diff)
+      for (const auto& d : diffs) inconsistent = inconsistent || bad(d);
     if (inconsistent) r.fail(fmt::format("the statistics of a block of point {} are inconsistent", b.point));
     trials_total += n;
   }

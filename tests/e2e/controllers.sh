@@ -72,6 +72,6 @@ cmp -s <(column nbhu "$TMP/pair/table.csv") <(column nbhu "$TMP/reg/table.csv") 
 for c in bhu nbhu wrong human; do
   [ -s "$TMP/steps/steps/point000_trial00000_$c.csv" ] || fail "no per-step file for $c"
 done
-last=$(tail -n 1 "$TMP/steps/steps/point000_trial00000_wrong.csv" | awk -F, '{ print $NF }')
+last=$(tail -n 1 "$TMP/steps/steps/point000_trial00000_wrong.csv" | awk -F, '{ print $(NF-2) }')  # cumulative_cost
 [ "$last" = "$(column wrong "$TMP/steps/table.csv" | sed -n 2p)" ] || fail "wrong's cumulative cost != its table total"
 finish

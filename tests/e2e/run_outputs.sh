@@ -44,6 +44,38 @@ table_mean=$(awk -F, 'NR==2 { printf "%.6f", $5 }' "$TMP/mc/table.csv")
 [ "$mean" = "$table_mean" ] || fail "mean of trials.csv ($mean) != table bhu ($table_mean)"
 "$UAMPC" run "$cfg" --trials 70 --set output.trials=true --set simulation.steps=50 \
   --set "trajectories={A: $TMP/A50.csv}" --out "$TMP/mc1" --threads 1 --quiet >/dev/null
+# The parts of the cost: the table's means are the means of trials.csv's columns (to
+# 1e-12 relative: Welford folded in blocks against a plain sum), paired ones included.
+/usr/bin/python3 - "$TMP/mc/table.csv" "$TMP/mc/trials.csv" <<'PY' || fail "part means of table.csv and trials.csv disagree"
+import csv, math, sys
+table = list(csv.DictReader(open(sys.argv[1], newline="")))
+trials = list(csv.DictReader(open(sys.argv[2], newline="")))
+assert len(table) == 1 and len(trials) == 70, (len(table), len(trials))
+row = table[0]
+def mean(values):
+    values = list(values)
+    return math.fsum(values) / len(values)
+checked = 0
+for part in ("tracking", "effort", "max_position_error", "rms_position_error", "rms_orientation_error"):
+    for c in ("bhu", "nbhu"):
+        want = mean(float(t[f"{c}_{part}"]) for t in trials)
+        got = float(row[f"{c}_{part}_mean"])
+        assert math.isclose(got, want, rel_tol=1e-12), (c, part, got, want)
+        lo, hi = float(row[f"{c}_{part}_median_ci95_lo"]), float(row[f"{c}_{part}_median_ci95_hi"])
+        assert lo <= float(row[f"{c}_{part}_median"]) <= hi, (c, part, lo, hi)
+        checked += 1
+    if part in ("tracking", "effort"):
+        want = mean(float(t[f"nbhu_{part}"]) - float(t[f"bhu_{part}"]) for t in trials)
+        got = float(row[f"diff_{part}_mean"])
+        assert math.isclose(got, want, rel_tol=1e-12), (part, got, want)
+        checked += 1
+    else:
+        assert f"diff_{part}_mean" not in row, part
+# tracking + effort is the cost
+for c in ("bhu", "nbhu"):
+    assert math.isclose(float(row[f"{c}_tracking_mean"]) + float(row[f"{c}_effort_mean"]), float(row[c]), rel_tol=1e-12)
+assert checked == 12, checked
+PY
 cmp -s "$TMP/mc/table.csv" "$TMP/mc1/table.csv" || fail "Monte Carlo table differs with 1 thread"
 cmp -s "$TMP/mc/trials.csv" "$TMP/mc1/trials.csv" || fail "trials.csv differs with 1 thread"
 
@@ -51,8 +83,16 @@ cmp -s "$TMP/mc/trials.csv" "$TMP/mc1/trials.csv" || fail "trials.csv differs wi
 f=$TMP/steps/steps/point000_trial00000_bhu.csv
 [ -f "$f" ] || fail "no per-step file $f"
 [ "$(wc -l <"$f")" -eq 401 ] || fail "per-step file should have 400 rows"
-head -n 1 "$f" | grep -q '^t,x,y,z,roll,pitch,yaw,.*,stage_cost,cumulative_cost$' || fail "per-step header"
-last=$(tail -n 1 "$f" | awk -F, '{ print $NF }')
+head -n 1 "$f" | grep -q '^t,x,y,z,roll,pitch,yaw,.*,stage_cost,cumulative_cost,stage_tracking,stage_effort$' ||
+  fail "per-step header"
+# Per step, tracking + effort is the stage cost; over the run, they are the table's parts.
+awk -F, -v table="$(sed -n 2p "$TMP/steps/table.csv")" -v header="$(head -n 1 "$TMP/steps/table.csv")" '
+  BEGIN { n = split(header, h, ","); split(table, v, ",")
+          for (i = 1; i <= n; i++) { if (h[i] == "bhu_tracking_mean") tm = v[i]; if (h[i] == "bhu_effort_mean") em = v[i] } }
+  NR > 1 { d = $(NF-1) + $NF - $(NF-3); if (d > 1e-9 * $(NF-3) || -d > 1e-9 * $(NF-3)) bad = 1; t += $(NF-1); e += $NF }
+  END { if (bad || tm == "" || (t - tm) > 1e-9 * tm || (tm - t) > 1e-9 * tm || (e - em) > 1e-9 * em || (em - e) > 1e-9 * em) exit 1 }
+' "$f" || fail "per-step stage_tracking/stage_effort disagree with stage_cost or the table"
+last=$(tail -n 1 "$f" | awk -F, '{ print $(NF-2) }')  # cumulative_cost
 total=$(sed -n 2p "$TMP/steps/table.csv" | cut -d, -f5)
 [ "$last" = "$total" ] || fail "cumulative cost $last != table total $total"
 # no temporary files left behind

@@ -39,6 +39,14 @@ expect_error 2 "missing shard(s) 2 of 3" "$UAMPC" merge "$TMP/partial"
 "$UAMPC" run "$cfg" "${mc[@]}" --set seed=99 --shard 2/3 --out "$TMP/other" --quiet >/dev/null
 cp "$TMP/other/shards/shard-0002-of-0003.txt" "$TMP/partial/shards/"
 expect_error 2 "different experiment" "$UAMPC" merge "$TMP/partial"
+# A shard of the previous format (without the cost's parts) is refused, naming the file.
+mkdir -p "$TMP/old/shards"
+for i in 1 2 3; do
+  cp "$TMP/sharded/shards/shard-000$i-of-0003.txt" "$TMP/old/shards/"
+done
+sed -i '1s/^uampc-shard 3$/uampc-shard 2/' "$TMP/old/shards/shard-0002-of-0003.txt"
+expect_error 2 "shard-0002-of-0003.txt: shard result format 'uampc-shard 2'" "$UAMPC" merge "$TMP/old"
+expect_error 2 "rerun that shard" "$UAMPC" merge "$TMP/old"
 
 # SIGINT: the run stops with status 1, and leaves neither a table nor temporary files.
 "$UAMPC" run "$cfg" --set "$grid" --trials 5000 --out "$TMP/int" --quiet >/dev/null 2>"$TMP/int.err" &
