@@ -327,7 +327,38 @@ void add_figures(Comparison& c, bool median) {
   push("gap_grows_with_q", "", "", "", "", grows, paper_all ? grows_paper : kNaN, counted);
 }
 
-// The paper's claims judged on the rows' bhu / nbhu fields.
+// Claim (5), from the conclusion (section V): BHU tracks better and spends less energy
+// than N-BHU. Per row and in total (the sums over rows), on the rows' tracking and effort
+// fields. Table I has no breakdown, so the paper's side cannot be checked.
+Verdict verdict_parts(const std::vector<ComparisonRow>& rows) {
+  Tally tracking, effort, sure_t, sure_u;
+  double tb = 0, tn = 0, ub = 0, un = 0;
+  for (const auto& r : rows) {
+    if (!std::isfinite(r.bhu_tracking) || !std::isfinite(r.nbhu_tracking)) continue;
+    ++tracking.total, ++effort.total;
+    tracking.holds += r.bhu_tracking < r.nbhu_tracking;
+    effort.holds += r.bhu_effort < r.nbhu_effort;
+    tb += r.bhu_tracking, tn += r.nbhu_tracking, ub += r.bhu_effort, un += r.nbhu_effort;
+    if (r.trials > 1) {
+      ++sure_t.total, ++sure_u.total;
+      sure_t.holds += r.tracking_gap_ci.lo > 0.0;  // of nbhu - bhu
+      sure_u.holds += r.effort_gap_ci.lo > 0.0;
+    }
+  }
+  Verdict v{"(5) BHU has lower tracking cost and lower effort than N-BHU",
+            "not applicable (no outcomes)", "claimed in section V; Table I does not break the cost down", false, false,
+            false};
+  if (tracking.total == 0) return v;
+  v.ours = fmt::format("tracking lower in {}, effort lower in {}; in total tracking {} vs {}, effort {} vs {}",
+                       tracking.text("rows"), effort.text("rows"), num(tb), num(tn), num(ub), num(un));
+  if (sure_t.total > 0)
+    v.ours += fmt::format("; the 95% CI of the paired difference is above 0 in {} of {} rows (tracking), {} of {} (effort)",
+                          sure_t.holds, sure_t.total, sure_u.holds, sure_u.total);
+  v.holds_ours = tracking.all() && effort.all() && tb < tn && ub < un;
+  return v;
+}
+
+// The paper's claims judged on the rows' bhu / nbhu (and part) fields.
 std::vector<Verdict> verdicts(const std::vector<ComparisonRow>& rows) {
   std::vector<Verdict> v;
   v.push_back(verdict_every_row(rows));
@@ -338,6 +369,7 @@ std::vector<Verdict> verdicts(const std::vector<ComparisonRow>& rows) {
       rows, "(3) Q = 5000 costs less than Q = 10000",
       [](const ComparisonRow& r) { return std::pair{r.trajectory + "|" + r.q, r.Qv}; }, true));
   v.push_back(verdict_gap(rows));
+  v.push_back(verdict_parts(rows));
   return v;
 }
 
@@ -406,6 +438,21 @@ Comparison compare_with_reference(const Table& table, const std::vector<Referenc
     r.bhu_median = st.cost_q[st.others.front()].quantile(0.5);
     r.nbhu_median = st.cost_q[st.baseline].quantile(0.5);
     r.trials = st.trials();
+    if (!st.parts.empty()) {
+      const auto& b = st.parts[st.others.front()];
+      const auto& n = st.parts[st.baseline];
+      const auto t = static_cast<std::size_t>(Part::tracking), u = static_cast<std::size_t>(Part::effort);
+      r.bhu_tracking = b[t].stats.mean, r.nbhu_tracking = n[t].stats.mean;
+      r.bhu_effort = b[u].stats.mean, r.nbhu_effort = n[u].stats.mean;
+      r.bhu_tracking_median = b[t].quantiles.quantile(0.5), r.nbhu_tracking_median = n[t].quantiles.quantile(0.5);
+      r.bhu_effort_median = b[u].quantiles.quantile(0.5), r.nbhu_effort_median = n[u].quantiles.quantile(0.5);
+      r.tracking_gap_ci = confidence95(st.part_diff.front()[t]);
+      r.effort_gap_ci = confidence95(st.part_diff.front()[u]);
+    } else {
+      r.bhu_tracking = r.nbhu_tracking = r.bhu_effort = r.nbhu_effort = kNaN;
+      r.bhu_tracking_median = r.nbhu_tracking_median = r.bhu_effort_median = r.nbhu_effort_median = kNaN;
+      r.tracking_gap_ci = r.effort_gap_ci = Interval{kNaN, kNaN};
+    }
     const Interval ci = confidence95(st.diff.front());
     r.gap_ci_lo = ci.lo;
     r.gap_ci_hi = ci.hi;
@@ -419,25 +466,34 @@ Comparison compare_with_reference(const Table& table, const std::vector<Referenc
   // The verdicts as figures too (1 holds, 0 does not), so a script reads every result of a
   // comparison from one file: on the means (those of comparison.md) and on the medians.
   std::vector<ComparisonRow> medians = c.rows;
-  for (auto& r : medians) r.bhu = r.bhu_median, r.nbhu = r.nbhu_median;
+  for (auto& r : medians) {
+    r.bhu = r.bhu_median, r.nbhu = r.nbhu_median;
+    r.bhu_tracking = r.bhu_tracking_median, r.nbhu_tracking = r.nbhu_tracking_median;
+    r.bhu_effort = r.bhu_effort_median, r.nbhu_effort = r.nbhu_effort_median;
+  }
   for (const auto& [stat, vs] : {std::pair{"median", verdicts(medians)}, std::pair{"mean", c.verdicts}})
     for (std::size_t i = 0; i < vs.size(); ++i)
       c.figures.push_back(Figure{stat, fmt::format("claim_{}", i + 1), "", "", "", "", vs[i].holds_ours ? 1.0 : 0.0,
-                                 vs[i].holds_paper ? 1.0 : 0.0, 1});
+                                 !vs[i].paper_checkable ? kNaN : vs[i].holds_paper ? 1.0 : 0.0, 1});
   return c;
 }
 
 std::string format_comparison_csv(const Comparison& c) {
   std::string out =
       "trajectory,Q,q,trials,bhu,nbhu,ratio,gap,gap_ci95_lo,gap_ci95_hi,paper_bhu,paper_nbhu,paper_ratio,"
-      "paper_gap,bhu_median,nbhu_median\n";
+      "paper_gap,bhu_median,nbhu_median,bhu_tracking,nbhu_tracking,bhu_effort,nbhu_effort,bhu_tracking_median,"
+      "nbhu_tracking_median,bhu_effort_median,nbhu_effort_median\n";
   for (const auto& r : c.rows) {
     const double pb = r.paper ? r.paper->bhu : kNaN, pn = r.paper ? r.paper->nbhu : kNaN;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.trajectory),
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", csv_field(r.trajectory),
                        csv_field(r.Q), csv_field(r.q), r.trials, format_cell(r.bhu), format_cell(r.nbhu),
                        format_cell(r.nbhu / r.bhu), format_cell(r.nbhu - r.bhu), format_cell(r.gap_ci_lo),
                        format_cell(r.gap_ci_hi), format_cell(pb), format_cell(pn), format_cell(pn / pb),
                        format_cell(pn - pb), format_cell(r.bhu_median), format_cell(r.nbhu_median));
+    out += fmt::format("{},{},{},{},{},{},{},{}\n", format_cell(r.bhu_tracking), format_cell(r.nbhu_tracking),
+                       format_cell(r.bhu_effort), format_cell(r.nbhu_effort), format_cell(r.bhu_tracking_median),
+                       format_cell(r.nbhu_tracking_median), format_cell(r.bhu_effort_median),
+                       format_cell(r.nbhu_effort_median));
   }
   return out;
 }
@@ -458,7 +514,7 @@ std::string format_comparison_md(const Comparison& c) {
   out += "\n| claim | ours | paper | holds (ours / paper) |\n|---|---|---|---|\n";
   for (const auto& v : c.verdicts) {
     out += fmt::format("| {} | {} | {} | {} / {} |\n", v.claim, v.ours, v.paper, v.holds_ours ? "yes" : "no",
-                       v.holds_paper ? "yes" : "no");
+                       !v.paper_checkable ? "-" : v.holds_paper ? "yes" : "no");
   }
   // One trial per point: the median is the mean, so the figures are shown once.
   const bool one_trial =

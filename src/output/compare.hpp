@@ -26,6 +26,11 @@ struct ComparisonRow {
   double bhu = 0.0, nbhu = 0.0;            // per-point means
   double bhu_median = 0.0, nbhu_median = 0.0;  // per-point medians (the mean of one trial)
   double gap_ci_lo = 0.0, gap_ci_hi = 0.0;  // of the gap nbhu - bhu (NaN for one trial)
+  // The two parts of the total cost, sum e'Qe and sum u'Ru, as per-point means and medians,
+  // and the 95% CI of their paired differences nbhu - bhu (NaN without outcomes).
+  double bhu_tracking = 0.0, nbhu_tracking = 0.0, bhu_effort = 0.0, nbhu_effort = 0.0;
+  double bhu_tracking_median = 0.0, nbhu_tracking_median = 0.0, bhu_effort_median = 0.0, nbhu_effort_median = 0.0;
+  Interval tracking_gap_ci{0.0, 0.0}, effort_gap_ci{0.0, 0.0};
   std::int64_t trials = 0;
   std::optional<ReferenceRow> paper;
 };
@@ -36,6 +41,7 @@ struct Verdict {
   std::string paper;
   bool holds_ours = false;
   bool holds_paper = false;
+  bool paper_checkable = true;  // false: the published table cannot show it
 };
 
 // One summary figure of our table against the published one, computed from either the
