@@ -1,7 +1,8 @@
 # The law behind BHU's advantage (docs/gap_law.md): the paired gap N-BHU - BHU measured
 # over mu scaled by {0, 0.5, 1, 2, 4} x Q in {1000, 5000, 10000, 50000} I6 x H in
-# {1, 5, 10} x q in {1, 4}, 200 human realisations per point, trajectory A, against the
-# gap the linear (B fixed) analysis predicts. Otherwise the literal Table I setting of
+# {1, 5, 10} x q in {1, 4} x trajectories A, B, C, 200 human realisations per point
+# (360 points, about 90 s of CPU: 46 s on two idle cores), against the gap the linear
+# (B fixed) analysis predicts. Otherwise the literal Table I setting of
 # configs/table1.yaml: no limits, differential-drive base, random-walk human, R = I9.
 # Regenerate the run, the comparison CSV and docs/figures/gap_law.png with
 #   bash scripts/gap_law.sh
@@ -30,7 +31,7 @@ trajectory: A
 seed: 1
 trials: 200
 sweep:
-  trajectory: [A]
+  trajectory: [A, B, C]
   human.mu:    # the paper's mu times 0, 0.5, 1, 2, 4
     - [0, 0, 0]
     - [0.0026, 0.00235, 0.00105]

@@ -10,11 +10,11 @@ out=$("$PY" "$GAP" --self-test 2>&1) || fail "gap_law.py --self-test failed: $ou
 grep -q "^all checks passed$" <<<"$out" || fail "self-test did not pass: $out"
 [ "$(grep -c '^ok ' <<<"$out")" -ge 10 ] || fail "self-test ran fewer than 10 checks: $out"
 
-# 2. One point of the sweep: mu x 1, Q = 10000, H = 5, q = 1, 40 trials. Over the full sweep
+# 2. One point of the sweep: trajectory A, mu x 1, Q = 10000, H = 5, q = 1, 40 trials. Over the full sweep
 # (docs/gap_law.md) the 95% CI of the points with q = 1 misses the prediction by at most
 # 0.17 x the prediction (the measured gap runs about 15% above the linear law); the check
 # allows 0.25 x the prediction beyond the CI.
-small=(--set 'human.mu=[0.0052, 0.0047, 0.0021]' --set controller.Q=10000 --set controller.horizon=5
+small=(--set trajectory=A --set 'human.mu=[0.0052, 0.0047, 0.0021]' --set controller.Q=10000 --set controller.horizon=5
   --set human.scale=1 --trials 40 --quiet)
 run=$TMP/run
 "$UAMPC" run "$SRC/configs/gap_law.yaml" "${small[@]}" --out "$run" >/dev/null || fail "uampc run failed"
