@@ -285,6 +285,19 @@ def weight_matrix(value, n, what):
     raise InputError(f"{what}: cannot read {value!r} as a {n}x{n} weight")
 
 
+def weight_label(text):
+    """Q as table.csv labels it: a number (times I6), diag(a b ...) or [36 numbers]."""
+    t = text.strip()
+    if t.startswith("diag(") and t.endswith(")"):
+        return np.diag([float(v) for v in t[5:-1].split()])
+    if t.startswith("[") and t.endswith("]"):
+        return np.array([float(v) for v in t[1:-1].split()]).reshape(6, 6)
+    return float(t) * np.eye(6)
+
+
+SWEEP_READ = {"trajectory", "controller.Q", "controller.horizon", "human.mu", "human.scale"}
+
+
 def read_trajectory(path, T):
     with open(path) as f:
         rows = list(csv.reader(f))
@@ -399,6 +412,11 @@ def compare(out_dir, uampc):
     robot, sim, ctl, human = cfg["robot"], cfg["simulation"], cfg["controller"], cfg["human"]
     if robot.get("limits", "enforce") != "ignore":
         print("gap_law: note: robot.limits is not 'ignore'; the prediction assumes no limits", file=sys.stderr)
+    other = sorted(set(cfg.get("sweep") or {}) - SWEEP_READ)
+    if other:
+        raise InputError(f"{out_dir}/manifest.yaml: sweep axis(es) {', '.join(other)}: the prediction takes "
+                         f"only {', '.join(sorted(SWEEP_READ))} per grid point, everything else from the "
+                         "resolved experiment")
     T, tau = int(sim["steps"]), float(sim["tau"])
     pose0, J = kinematics(uampc, robot)
     B = tau * J
@@ -409,7 +427,7 @@ def compare(out_dir, uampc):
     paper = np.array(PAPER_MU)
     for n, row in enumerate(rows, 2):
         try:
-            Qv = weight_matrix(json.loads(row["Q"]) if row["Q"].startswith("[") else float(row["Q"]), 6, "Q")
+            Qv = weight_label(row["Q"])
             H = int(row.get("controller.horizon") or ctl["horizon"])
             mu = np.array(json.loads(row["human.mu"]) if "human.mu" in row else human["mu"], dtype=float)
             meas, lo, hi = float(row["diff"]), float(row["diff_ci95_lo"] or "nan"), float(row["diff_ci95_hi"] or "nan")
@@ -489,8 +507,14 @@ def summary(results):
         print(f"  {label:<16}{len(sel):>7}{rel:>+15.3f}{inside:>8}{mrel:>+17.3f}{minside:>8}")
 
     line("all, mu > 0", live)
-    for key, label in (("H", "H"), ("mu_scale", "mu scale"), ("Q", "Q"), ("q", "q")):
-        for v in sorted({r[key] for r in live}, key=float):
+    def order(v):
+        try:
+            return (0, float(v), "")
+        except ValueError:
+            return (1, 0.0, v)
+
+    for key, label in (("trajectory", "trajectory"), ("H", "H"), ("mu_scale", "mu scale"), ("Q", "Q"), ("q", "q")):
+        for v in sorted({r[key] for r in live}, key=order):
             line(f"{label} = {v:g}" if isinstance(v, float) else f"{label} = {v}",
                  [r for r in live if r[key] == v])
 
