@@ -8,15 +8,21 @@ gap a `uampc run` measured.
 
 OUT_DIR is the output of a run of the bhu/nbhu pair (configs/gap_law.yaml). From its
 manifest.yaml the script takes the robot, tau, T, R, the trajectory files and, for axes
-that are not swept, Q, H and mu; from table.csv one row per grid point (Q, H from the
-column controller.horizon, mu from the column human.mu, and the measured paired gap
-`diff` with its 95% confidence interval). B = tau J at the initial configuration comes
-from `uampc kinematics`. For every point it predicts the expected gap of the two linear
-(B fixed) closed loops, writes OUT_DIR/gap_law.csv (or --csv) and the figure
-docs/figures/gap_law.png (or --figure), and prints a summary.
+that are not swept, H and mu (only trajectory, controller.Q, controller.horizon, human.mu
+and human.scale may be swept); from table.csv one row per grid point (the measured paired
+gap `diff` with its 95% CI, over all trials). With OUT_DIR/trials.csv (output.trials) it
+also measures over the trials in which neither controller lost the board (the
+`unreachable` flags): their mean with a Student-t 95% CI and their median with an
+order-statistic 95% CI; those are what the summary, the figure and --check-tolerance use,
+and a point where fewer than half the trials kept tracking is outside the law's domain.
+B = tau J at the initial configuration comes from `uampc kinematics`. For every point it
+predicts the expected gap of the two linear (B fixed) closed loops, writes
+OUT_DIR/gap_law.csv (or --csv) and the figure docs/figures/gap_law.png (or --figure), and
+prints a summary.
 
---check-tolerance X: exit 1 unless, at every point, the prediction lies within the
-measured 95% CI widened by X times the prediction on each side (the e2e test's check).
+--check-tolerance X: exit 1 unless every point is in the law's domain and its prediction
+lies within the measured 95% CI widened by X times the prediction on each side (the e2e
+test's check).
 --self-test: checks the predictor against the closed forms for H = 1 with B B' = b^2 I
 (to 1e-10) and against the deadbeat limit; exits 1 on failure.
 

@@ -2,8 +2,9 @@
 # prediction against a small real run of configs/gap_law.yaml.
 source "$(dirname "$0")/lib/common.bash" "$@"
 GAP=$SRC/scripts/gap_law.py
+# python3 as a user types it; the script re-runs itself under Debian's python3 when the
+# first one found lacks numpy or matplotlib.
 PY=python3
-[ -x /usr/bin/python3 ] && PY=/usr/bin/python3
 
 # 1. Self-test: H = 1 closed form (B B' = b^2 I) to 1e-10, deadbeat limit, the recursion.
 out=$("$PY" "$GAP" --self-test 2>&1) || fail "gap_law.py --self-test failed: $out"
