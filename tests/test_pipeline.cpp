@@ -1284,3 +1284,57 @@ TEST_CASE("a gap that shrinks with q and a missing paper row are reported as suc
   const double l1 = std::log(150.0 / 200.0), l2 = std::log(225.0 / 400.0);
   CHECK(e->ours == Approx(std::sqrt((l1 * l1 + l2 * l2) / 4)).epsilon(1e-12));
 }
+
+TEST_CASE("claim (5) compares tracking and effort row by row and in total", "[compare]") {
+  // Two rows, two trials each; BHU tracks better in both, and spends less effort in the
+  // first row only unless `effort2` says otherwise.
+  auto comparison = [](double effort2) {
+    Table t;
+    t.label_header = {"trajectory", "Q", "q"};
+    t.controllers = {"bhu", "nbhu"};
+    t.baseline = 1;
+    for (int row = 0; row < 2; ++row) {
+      TableRow r;
+      r.labels = {"A", "10000", row == 0 ? "1" : "2"};
+      r.stats = PointStats(2, 1);
+      for (int trial = 0; trial < 2; ++trial) {
+        TrialOutcome b, n;
+        b.tracking = 10 + trial, n.tracking = 12 + trial;
+        b.effort = row == 0 ? 5 : effort2, n.effort = 6;
+        b.cost = b.tracking + b.effort, n.cost = n.tracking + n.effort;
+        const double costs[] = {b.cost, n.cost};
+        const TrialOutcome outcomes[] = {b, n};
+        r.stats.add(costs, outcomes);
+      }
+      t.rows.push_back(r);
+    }
+    return compare_with_reference(t, {});
+  };
+  const Comparison worse = comparison(7.0), better = comparison(5.5);
+  REQUIRE(worse.verdicts.size() == 5);
+  CHECK_THAT(worse.verdicts[4].ours, Contains("tracking lower in 2 of 2 rows") && Contains("effort lower in 1 of 2 rows"));
+  CHECK_FALSE(worse.verdicts[4].holds_ours);
+  CHECK(better.verdicts[4].holds_ours);
+  CHECK_FALSE(better.verdicts[4].paper_checkable);
+  CHECK(worse.rows[1].bhu_effort == 7.0);
+  CHECK(worse.rows[0].bhu_tracking == 10.5);
+  CHECK(worse.rows[0].nbhu_tracking_median == 12.5);
+  const Figure* f = find_figure(better, "median", "claim_5");
+  REQUIRE(f != nullptr);
+  CHECK(f->ours == 1);
+  CHECK(std::isnan(f->paper));
+  // Without outcomes there is nothing to judge.
+  Table t;
+  t.label_header = {"trajectory", "Q", "q"};
+  t.controllers = {"bhu", "nbhu"};
+  t.baseline = 1;
+  TableRow r;
+  r.labels = {"A", "10000", "1"};
+  r.stats = PointStats(2, 1);
+  const double costs[] = {1.0, 2.0};
+  r.stats.add(costs);
+  t.rows.push_back(r);
+  const Comparison none = compare_with_reference(t, {});
+  CHECK_THAT(none.verdicts[4].ours, Contains("not applicable"));
+  CHECK_FALSE(none.verdicts[4].holds_ours);
+}

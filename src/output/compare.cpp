@@ -438,7 +438,8 @@ Comparison compare_with_reference(const Table& table, const std::vector<Referenc
     r.bhu_median = st.cost_q[st.others.front()].quantile(0.5);
     r.nbhu_median = st.cost_q[st.baseline].quantile(0.5);
     r.trials = st.trials();
-    if (!st.parts.empty()) {
+    // Parts exist only for trials added with their outcomes.
+    if (!st.parts.empty() && st.parts[st.baseline][0].stats.n == st.trials() && st.trials() > 0) {
       const auto& b = st.parts[st.others.front()];
       const auto& n = st.parts[st.baseline];
       const auto t = static_cast<std::size_t>(Part::tracking), u = static_cast<std::size_t>(Part::effort);
