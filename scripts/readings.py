@@ -66,7 +66,7 @@ class Figures:
         for r in self.rows:
             m = re.match(r"claim_(\d+)$", r["figure"])
             if m and r["statistic"] == stat:
-                out[int(m.group(1))] = (r["ours"] == "1", r["paper"] == "1")
+                out[int(m.group(1))] = (r["ours"] == "1", None if r["paper"] == "" else r["paper"] == "1")
         return out
 
 
@@ -184,7 +184,7 @@ def main():
           f"{slopes(f, 'median', 'nbhu')} | {cl} |")
     f = first["fig"]
     prow = [dict(bhu_median=r["paper_bhu"], nbhu_median=r["paper_nbhu"]) for r in first["rows"]]
-    pcl = " ".join("yes" if paper_claims[k] else "no" for k in sorted(paper_claims))
+    pcl = " ".join("-" if paper_claims[k] is None else "yes" if paper_claims[k] else "no" for k in sorted(paper_claims))
     w(f"| the paper | | | | | | {ratio_range(prow, True)} | {gaps(f, 'median', 'q', 'paper')} | "
       f"{gaps(f, 'median', 'Q', 'paper')} | {slopes(f, 'median', 'bhu', 'paper')} | {slopes(f, 'median', 'nbhu', 'paper')} | {pcl} |")
     w("")
@@ -210,6 +210,26 @@ def main():
     reached = [n for n in names if score(n) <= TARGET]
     w(f"- Readings with both E36 and E18 at most {TARGET:.2f}: "
       + (", ".join(f"`{n}`" for n in reached) if reached else "none") + ".")
+    w("")
+
+    w("## Claim (5): tracking accuracy and energy")
+    w("")
+    w("The conclusion (section V) says BHU beats N-BHU \"in tracking accuracy and energy")
+    w("consumption\"; Table I only gives the total. Per reading, on the per-point medians of the")
+    w("tracking part sum e'Qe and the effort part sum u'Ru: the rows in which BHU's is lower, and")
+    w("the sums over the 18 rows (BHU / N-BHU). A \"-\" in the paper's row: the table cannot show it.")
+    w("")
+    w("| reading | tracking lower | effort lower | total tracking BHU / N-BHU | total effort BHU / N-BHU |")
+    w("|---|---|---|---|---|")
+    for n in names:
+        rows = data[n]["rows"]
+        vals = {k: [float(r[k]) for r in rows] for k in (
+            "bhu_tracking_median", "nbhu_tracking_median", "bhu_effort_median", "nbhu_effort_median")}
+        lower_t = sum(b < a for b, a in zip(vals["bhu_tracking_median"], vals["nbhu_tracking_median"]))
+        lower_u = sum(b < a for b, a in zip(vals["bhu_effort_median"], vals["nbhu_effort_median"]))
+        w(f"| `{n}` | {lower_t} of {len(rows)} | {lower_u} of {len(rows)} | "
+          f"{sum(vals['bhu_tracking_median']):.0f} / {sum(vals['nbhu_tracking_median']):.0f} | "
+          f"{sum(vals['bhu_effort_median']):.0f} / {sum(vals['nbhu_effort_median']):.0f} |")
     w("")
 
     w("## The same figures from the per-point means")
