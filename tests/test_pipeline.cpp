@@ -562,6 +562,22 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   s.trial_rows.resize(s.trial_rows.rfind('\n') + 1);
   write_file_atomic(file, format_shard(s));
   CHECK_THROWS_WITH(parse_shard_file(file), Contains("trial rows for 10 trials"));
+  // A range that starts right but runs into the next part (its blocks counted to match).
+  s = make_shard(1, 2, 4);
+  s.range.end += 1;
+  s.blocks.push_back(s.blocks.back());
+  write_file_atomic(file, format_shard(s));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("jobs 0..3 are not part 1/2 of 4 jobs (0..2)"));
+  // A quoted label may hold a line break: a trial row is a CSV record, not a line.
+  s = make_shard(1, 2, 4);
+  std::string rows;
+  for (int i = 0; i < 10; ++i) rows += fmt::format("0,\"x,\"\"y\"\"\nz\",10000,1,{},1.5,2.5,3,1,-0.5\n", i);
+  s.trial_rows = rows;
+  write_file_atomic(file, format_shard(s));
+  CHECK(parse_shard_file(file).trial_rows == rows);
+  s.trial_rows = rows.substr(0, rows.rfind("0,\"x"));  // the last record dropped
+  write_file_atomic(file, format_shard(s));
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("it holds 9 trial rows for 10 trials"));
 }
 
 TEST_CASE("the experiment fingerprint follows what decides the numbers, not the output", "[shard]") {

@@ -233,7 +233,8 @@ std::string format_comparison_csv(const Comparison& c) {
       "paper_gap\n";
   for (const auto& r : c.rows) {
     const double pb = r.paper ? r.paper->bhu : kNaN, pn = r.paper ? r.paper->nbhu : kNaN;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.trajectory, r.Q, r.q, r.trials,
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_cell(r.trajectory), csv_cell(r.Q),
+                       csv_cell(r.q), r.trials,
                        format_cell(r.bhu), format_cell(r.nbhu), format_cell(r.nbhu / r.bhu),
                        format_cell(r.nbhu - r.bhu), format_cell(r.gap_ci_lo), format_cell(r.gap_ci_hi),
                        format_cell(pb), format_cell(pn), format_cell(pn / pb), format_cell(pn - pb));

@@ -6,8 +6,6 @@
 
 namespace uampc {
 
-namespace {
-
 // RFC 4180: a cell holding a comma, a quote or a line break is quoted, quotes doubled (a
 // list-valued sweep axis gives labels like "[0, 0, 0]").
 std::string csv_cell(const std::string& c) {
@@ -16,6 +14,8 @@ std::string csv_cell(const std::string& c) {
   for (char ch : c) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
   return q + "\"";
 }
+
+namespace {
 
 std::string join(const std::vector<std::string>& cells) {
   std::string out;

@@ -22,6 +22,10 @@ namespace uampc {
 std::string diff_column(const Table& t, std::size_t other);
 std::string ratio_column(const Table& t, std::size_t other);
 
+// One CSV cell as RFC 4180 writes it: quoted, quotes doubled, when it holds a comma, a
+// quote or a line break (labels: list-valued sweep axes, trajectory names).
+std::string csv_cell(const std::string& c);
+
 // OUT/table.csv: labels, trials; per controller its mean; per compared controller the
 // ratio and mean difference; per controller sd, se and 95% CI; the same for each
 // difference; win fractions; then (appended) per controller median, quartiles and the 5% and

@@ -87,6 +87,17 @@ std::vector<std::string> split_tabs(const std::string& s) {
   }
 }
 
+// The records of CSV text: line breaks outside quoted cells (a quoted label may hold one).
+std::int64_t csv_records(const std::string& text) {
+  std::int64_t n = 0;
+  bool quoted = false;
+  for (char ch : text) {
+    if (ch == '"') quoted = !quoted;  // a doubled quote toggles twice
+    else if (ch == '\n' && !quoted) ++n;
+  }
+  return n;
+}
+
 }  // namespace
 
 ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows) {
@@ -247,9 +258,8 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
     if (inconsistent) r.fail(fmt::format("the statistics of a block of point {} are inconsistent", b.point));
     trials_total += n;
   }
-  if (s.has_trials && static_cast<std::int64_t>(std::count(s.trial_rows.begin(), s.trial_rows.end(), '\n')) != trials_total)
-    r.fail(fmt::format("it holds {} trial rows for {} trials", std::count(s.trial_rows.begin(), s.trial_rows.end(), '\n'),
-                       trials_total));
+  if (s.has_trials && csv_records(s.trial_rows) != trials_total)
+    r.fail(fmt::format("it holds {} trial rows for {} trials", csv_records(s.trial_rows), trials_total));
   return s;
 }
 
