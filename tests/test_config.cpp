@@ -538,6 +538,14 @@ TEST_CASE("files, trajectories, joints and replays are checked", "[config][error
               fmt::format("trajectory 'S' ({}) holds r(0..19), 20 rows, but simulation.steps is 20: it must hold "
                           "r(0..T), 21 rows",
                           (f.dir / "traj/short.csv").string()));
+    // One row too many is refused as well: the rows past T would be silently unused.
+    write_trajectory(f.dir / "traj/long.csv", Fixture::T + 1);
+    const std::string longer = base + "  L: traj/long.csv\ntrajectory: L\n";
+    CHECK(error_of(f.config(longer)) ==
+          at(longer, "traj/long.csv") +
+              fmt::format("trajectory 'L' ({}) holds r(0..21), 22 rows, but simulation.steps is 20: it must hold "
+                          "r(0..T), 21 rows",
+                          (f.dir / "traj/long.csv").string()));
   }
   SECTION("a missing trajectory file") {
     const std::string text = base + "  C: traj/none.csv\ntrajectory: A\n";
@@ -637,6 +645,10 @@ TEST_CASE("sweep axes are checked", "[config][errors][sweep]") {
   check("  robot.initial.joints: [[0, 0, 0, 0, 0, 0, 0]]\n  robot.initial.joints.elbow_flex_joint: [0]\n",
         "robot.initial.joints.elbow", "sweep axes robot.initial.joints and robot.initial.joints.elbow_flex_joint "
                                       "overlap; sweep one of them");
+  // The same pair the other way round: the key inside the other comes first.
+  check("  robot.initial.joints.elbow_flex_joint: [0]\n  robot.initial.joints: [[0, 0, 0, 0, 0, 0, 0]]\n",
+        "robot.initial.joints: [[", "sweep axes robot.initial.joints.elbow_flex_joint and robot.initial.joints "
+                                    "overlap; sweep one of them");
 }
 
 TEST_CASE("the resolved dump loads back to the same experiment", "[config]") {

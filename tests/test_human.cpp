@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -99,6 +100,22 @@ TEST_CASE("the engine and the normal sampler are reproducible from the seed", "[
     differs += x != n3();
   }
   CHECK(differs > 990);
+}
+
+TEST_CASE("derive_seed gives every (base, a, b) its own stream", "[human][random]") {
+  // Trials are seeded by derive_seed(seed, trial): each argument must reach the result, or
+  // trials (or runs with different seeds) would replay one human.
+  std::set<std::uint64_t> seeds;
+  for (std::uint64_t base : {0ULL, 1ULL, 7ULL})
+    for (std::uint64_t a = 0; a < 40; ++a)
+      for (std::uint64_t b : {0ULL, 1ULL, 2ULL}) seeds.insert(derive_seed(base, a, b));
+  CHECK(seeds.size() == 3 * 40 * 3);
+  CHECK(derive_seed(7, 3) == derive_seed(7, 3, 0));
+  // Distinct streams: the first draws of neighbouring trials differ.
+  NormalSampler t0(derive_seed(7, 0)), t1(derive_seed(7, 1));
+  int differs = 0;
+  for (int i = 0; i < 100; ++i) differs += t0() != t1();
+  CHECK(differs == 100);
 }
 
 TEST_CASE("the normal sampler has zero mean, unit variance and no skew", "[human][random]") {
