@@ -486,8 +486,8 @@ std::string format_comparison_csv(const Comparison& c) {
       "nbhu_tracking_median,bhu_effort_median,nbhu_effort_median\n";
   for (const auto& r : c.rows) {
     const double pb = r.paper ? r.paper->bhu : kNaN, pn = r.paper ? r.paper->nbhu : kNaN;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", csv_field(r.trajectory),
-                       csv_field(r.Q), csv_field(r.q), r.trials, format_cell(r.bhu), format_cell(r.nbhu),
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", csv_cell(r.trajectory),
+                       csv_cell(r.Q), csv_cell(r.q), r.trials, format_cell(r.bhu), format_cell(r.nbhu),
                        format_cell(r.nbhu / r.bhu), format_cell(r.nbhu - r.bhu), format_cell(r.gap_ci_lo),
                        format_cell(r.gap_ci_hi), format_cell(pb), format_cell(pn), format_cell(pn / pb),
                        format_cell(pn - pb), format_cell(r.bhu_median), format_cell(r.nbhu_median));
@@ -528,8 +528,8 @@ std::string format_comparison_md(const Comparison& c) {
 std::string format_figures_csv(const Comparison& c) {
   std::string out = "statistic,figure,controller,trajectory,Q,q,n,ours,paper\n";
   for (const auto& f : c.figures)
-    out += fmt::format("{},{},{},{},{},{},{},{},{}\n", f.statistic, f.figure, f.controller, csv_field(f.trajectory),
-                       csv_field(f.Q), csv_field(f.q), f.n, format_cell(f.ours), format_cell(f.paper));
+    out += fmt::format("{},{},{},{},{},{},{},{},{}\n", f.statistic, f.figure, f.controller, csv_cell(f.trajectory),
+                       csv_cell(f.Q), csv_cell(f.q), f.n, format_cell(f.ours), format_cell(f.paper));
   return out;
 }
 

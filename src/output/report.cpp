@@ -8,8 +8,6 @@
 
 namespace uampc {
 
-namespace {
-
 // RFC 4180: a cell holding a comma, a quote or a line break is quoted, quotes doubled (a
 // list-valued sweep axis gives labels like "[0, 0, 0]").
 std::string csv_cell(const std::string& c) {
@@ -18,6 +16,8 @@ std::string csv_cell(const std::string& c) {
   for (char ch : c) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
   return q + "\"";
 }
+
+namespace {
 
 std::string join(const std::vector<std::string>& cells) {
   std::string out;
@@ -186,7 +186,5 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
   }
   return out;
 }
-
-std::string csv_field(const std::string& cell) { return csv_cell(cell); }
 
 }  // namespace uampc

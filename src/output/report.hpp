@@ -22,6 +22,10 @@ namespace uampc {
 std::string diff_column(const Table& t, std::size_t other);
 std::string ratio_column(const Table& t, std::size_t other);
 
+// One CSV cell as RFC 4180 writes it: quoted, quotes doubled, when it holds a comma, a
+// quote or a line break (labels: list-valued sweep axes, trajectory names).
+std::string csv_cell(const std::string& c);
+
 // OUT/table.csv: labels, trials; per controller its mean; per compared controller the
 // ratio and mean difference; per controller sd, se and 95% CI; the same for each
 // difference; win fractions; then (appended) per controller median, quartiles and the 5% and
@@ -33,10 +37,6 @@ std::string format_table_csv(const Table& t);
 // OUT/trials.csv: point, labels, trial, every controller's cost, every difference.
 std::string trials_csv_header(const Table& t);
 std::string format_trial_row(const Table& t, const TrialCosts& r);
-
-// One CSV cell as RFC 4180 writes it: quoted (quotes doubled) when it holds a comma, a
-// quote or a line break, else as it is.
-std::string csv_field(const std::string& cell);
 
 // Per-step CSV of one run (header names every column).
 std::string format_steps_csv(const std::vector<StepRecord>& trace);
