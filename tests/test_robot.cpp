@@ -994,6 +994,14 @@ TEST_CASE("a URDF with a kinematic cycle is refused naming the file and the join
     CHECK_THAT(msg, Catch::Contains("malformed URDF: link '"));
     CHECK_THAT(msg, Catch::Contains("is its own ancestor: joint '"));
   }
+  SECTION("a cycle through the root, which leaves no root at all") {
+    const auto msg = check_loads_or_refuses(
+        "no_root.urdf", replace_nth(text, "</robot>",
+                                    "<joint name='loop' type='fixed'><parent link='gripper_link'/>"
+                                    "<child link='base_link'/></joint></robot>"));
+    CHECK_THAT(msg, Catch::Contains("no_root.urdf: malformed URDF"));
+    CHECK_THAT(msg, Catch::Contains("the joints form a cycle through the root"));
+  }
   SECTION("a link that is the child of two joints") {
     const auto msg = check_loads_or_refuses(
         "two_parents.urdf", replace_nth(text, "</robot>",

@@ -216,7 +216,11 @@ Robot Robot::load(const RobotSpec& spec) {
     }
     console_bridge::useOutputHandler(previous);
     if (!model) {
-      const std::string why = one_line(log.first_error);
+      std::string why = one_line(log.first_error);
+      // urdfdom's words when every link is some joint's child: say what that means.
+      if (why.find("No root link found") != std::string::npos)
+        why += " (every link is the child of some joint, so the joints form a cycle through the root: one link, "
+               "the base, must be no joint's child)";
       throw usage_error("{}: malformed URDF: {}", file, why.empty() ? "the parser rejected it" : why);
     }
   }
