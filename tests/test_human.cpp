@@ -384,3 +384,42 @@ TEST_CASE("uampc estimate writes a YAML fragment that recovers mu and Sigma", "[
   CHECK(read_text(err).find("brownian") != std::string::npos);
   fs::remove_all(dir);
 }
+
+TEST_CASE("segments change the human's law at their steps and keep one segment's path", "[human][segments]") {
+  // A single segment from step 0 is the plain process, bit for bit.
+  for (auto process : {HumanProcess::random_walk, HumanProcess::offset}) {
+    const HumanPath plain = sample_human(process, test_mu(), test_sigma(), 300, 17);
+    const HumanPath one = sample_human(process, {HumanSegment{0, test_mu(), test_sigma()}}, 300, 17);
+    CHECK(plain.h == one.h);
+  }
+  // A human who lifts for 20000 steps, then lowers with a smaller spread: each stretch's
+  // increments have its own mean within 4 standard errors.
+  const int half = 20000, T = 2 * half;
+  const Vec3 lift = test_mu(), lower(0.003, -0.002, -0.004);
+  const Mat3 narrow = 0.25 * test_sigma();
+  const HumanPath p = sample_human(HumanProcess::random_walk,
+                                   {HumanSegment{0, lift, test_sigma()}, HumanSegment{half + 1, lower, narrow}}, T, 23);
+  const std::vector<Vec3> w = increments(p);  // w[t - 1] = h(t) - h(t-1) = w(t)
+  const std::vector<Vec3> first(w.begin(), w.begin() + half), second(w.begin() + half, w.end());
+  const Moments a = moments(first), b = moments(second);
+  check_within_sampling_error(a.mean, a.cov, lift, test_sigma(), half, 4.0);
+  check_within_sampling_error(b.mean, b.cov, lower, narrow, half, 4.0);
+  // Up to the change the path is the one of the first segment alone.
+  const HumanPath before = sample_human(HumanProcess::random_walk, lift, test_sigma(), T, 23);
+  CHECK(std::equal(p.h.begin(), p.h.begin() + half + 1, before.h.begin()));
+  CHECK(p.h[half + 1] != before.h[half + 1]);
+
+  // The offset process: h(t) itself follows the segment that holds at t.
+  const HumanPath o = sample_human(HumanProcess::offset,
+                                   {HumanSegment{0, lift, test_sigma()}, HumanSegment{half, lower, narrow}}, T - 1, 5);
+  const Moments oa = moments({o.h.begin(), o.h.begin() + half}), ob = moments({o.h.begin() + half, o.h.end()});
+  check_within_sampling_error(oa.mean, oa.cov, lift, test_sigma(), half, 4.0);
+  check_within_sampling_error(ob.mean, ob.cov, lower, narrow, half, 4.0);
+
+  CHECK_THROWS_WITH(sample_human(HumanProcess::random_walk, {HumanSegment{3, lift, narrow}}, 10, 1),
+                    Catch::Contains("must start at step 0"));
+  CHECK_THROWS_WITH(sample_human(HumanProcess::random_walk,
+                                 {HumanSegment{0, lift, narrow}, HumanSegment{5, lift, narrow}, HumanSegment{5, lift, narrow}},
+                                 10, 1),
+                    Catch::Contains("strictly increasing steps, got 5 after 5"));
+}

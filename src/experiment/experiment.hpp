@@ -38,7 +38,16 @@ struct HumanSettings {
   Mat3 covariance = Mat3::Zero();     // covariance of one step before scaling, m^2
   double scale = 1.0;                 // q: the process and BHU use scale * covariance
   std::optional<std::filesystem::path> replay;  // recorded h(0..T) replacing the generator
+  // human.segments: later stretches with their own mu and covariance (before scaling),
+  // from_step >= 1 strictly increasing; mu and covariance above hold before the first.
+  std::vector<HumanSegment> segments;
   Mat3 sigma() const { return scale * covariance; }
+  // The whole run: mu, q Sigma from step 0, then each segment's mu and q covariance.
+  std::vector<HumanSegment> schedule() const {
+    std::vector<HumanSegment> out{HumanSegment{0, mu, sigma()}};
+    for (const auto& s : segments) out.push_back(HumanSegment{s.from_step, s.mu, scale * s.sigma});
+    return out;
+  }
 };
 
 // One fully resolved run configuration: one grid point of the sweep.

@@ -77,7 +77,7 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
 HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial) {
   if (p.replay) return *p.replay;
   const HumanSettings& hs = p.point->settings.human;
-  return sample_human(hs.process, hs.mu, hs.sigma(), p.loop.steps,
+  return sample_human(hs.process, hs.schedule(), p.loop.steps,
                       derive_seed(e.seed, static_cast<std::uint64_t>(trial)));
 }
 

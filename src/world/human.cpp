@@ -56,25 +56,42 @@ Mat3 covariance_factor(const Mat3& sigma) {
 
 HumanPath sample_human(HumanProcess process, const Vec3& mu, const Mat3& sigma, int T,
                        std::uint64_t seed) {
+  return sample_human(process, std::vector<HumanSegment>{HumanSegment{0, mu, sigma}}, T, seed);
+}
+
+HumanPath sample_human(HumanProcess process, const std::vector<HumanSegment>& segments, int T,
+                       std::uint64_t seed) {
   if (T < 0) throw usage_error("human path needs T >= 0 steps, got {}", T);
-  if (!mu.allFinite()) throw usage_error("human mean must be finite");
-  const Mat3 factor = covariance_factor(sigma);
+  if (segments.empty() || segments.front().from_step != 0)
+    throw usage_error("the human's segments must start at step 0");
+  std::vector<Mat3> factors;
+  factors.reserve(segments.size());
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    if (i > 0 && segments[i].from_step <= segments[i - 1].from_step)
+      throw usage_error("the human's segments must start at strictly increasing steps, got {} after {}",
+                        segments[i].from_step, segments[i - 1].from_step);
+    if (!segments[i].mu.allFinite()) throw usage_error("human mean must be finite");
+    factors.push_back(covariance_factor(segments[i].sigma));
+  }
   NormalSampler normal(seed);
-  // One step w = mu + F z, the three normals drawn in axis order x, y, z.
-  auto draw = [&] {
+  std::size_t active = 0;
+  // One step w(t) = mu + F z under the segment that holds at t, the three normals drawn in
+  // axis order x, y, z.
+  auto draw = [&](std::size_t t) {
+    while (active + 1 < segments.size() && static_cast<std::size_t>(segments[active + 1].from_step) <= t) ++active;
     Vec3 z;
     z(0) = normal();
     z(1) = normal();
     z(2) = normal();
-    return Vec3(mu + factor * z);
+    return Vec3(segments[active].mu + factors[active] * z);
   };
   HumanPath path;
   path.h.resize(static_cast<std::size_t>(T) + 1);
   if (process == HumanProcess::random_walk) {
     path.h[0].setZero();
-    for (std::size_t t = 1; t < path.h.size(); ++t) path.h[t] = path.h[t - 1] + draw();
+    for (std::size_t t = 1; t < path.h.size(); ++t) path.h[t] = path.h[t - 1] + draw(t);
   } else {
-    for (auto& h : path.h) h = draw();
+    for (std::size_t t = 0; t < path.h.size(); ++t) path.h[t] = draw(t);
   }
   return path;
 }

@@ -32,6 +32,22 @@ Mat3 covariance_factor(const Mat3& sigma);
 HumanPath sample_human(HumanProcess process, const Vec3& mu, const Mat3& sigma, int T,
                        std::uint64_t seed);
 
+// A stretch of the run over which the human's step has one law: w(t) ~ N(mu, sigma) for
+// from_step <= t < the next segment's from_step. w(t) is the step that ends at h(t) for
+// the random walk (h(t) = h(t-1) + w(t), t >= 1) and h(t) itself for the offset process.
+struct HumanSegment {
+  int from_step = 0;
+  Vec3 mu = Vec3::Zero();
+  Mat3 sigma = Mat3::Zero();
+  bool operator==(const HumanSegment&) const = default;
+};
+
+// The same with a mean and covariance that change: `segments` starts at from_step 0, steps
+// strictly increasing. The normals are drawn as for one segment (three per step, in step
+// order), so a single segment gives the path of the overload above bit for bit.
+HumanPath sample_human(HumanProcess process, const std::vector<HumanSegment>& segments, int T,
+                       std::uint64_t seed);
+
 // Replay file: header t,hx,hy,hz, t = 0..T, offsets in metres. Throws a usage Error.
 HumanPath read_human_path(const std::filesystem::path& file);
 std::string format_human_path(const HumanPath& path);
