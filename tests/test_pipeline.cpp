@@ -15,6 +15,7 @@
 #include <Eigen/Cholesky>
 
 #include "config/config.hpp"
+#include "controllers/online_belief.hpp"
 #include "controllers/registry.hpp"
 #include "error.hpp"
 #include "experiment/fingerprint.hpp"
@@ -1337,4 +1338,221 @@ TEST_CASE("claim (5) compares tracking and effort row by row and in total", "[co
   const Comparison none = compare_with_reference(t, {});
   CHECK_THAT(none.verdicts[4].ours, Contains("not applicable"));
   CHECK_FALSE(none.verdicts[4].holds_ours);
+}
+
+// ---------------------------------------------------------------------------------------
+// The online belief
+
+namespace {
+
+// Feeds h(0..t) to a tracker one step at a time, as the closed loop does, and returns the
+// belief it plans step t with, for t = 0..T.
+std::vector<HumanBelief> track(BeliefTracker& tracker, const std::vector<Vec3>& h) {
+  const RobotState state = default_initial_state();
+  const Vec6 pose = Vec6::Zero(), error = Vec6::Zero();
+  const Mat69 jacobian = Mat69::Zero();
+  Trajectory nominal;
+  nominal.poses.assign(2, Vec6::Zero());
+  std::vector<HumanBelief> out;
+  tracker.reset();
+  for (std::size_t t = 0; t < h.size(); ++t) {
+    const Observation o{static_cast<int>(t), 0.1, state, pose, jacobian, h[t],
+                        std::span<const Vec3>(h).first(t + 1), nominal, error};
+    out.push_back(tracker.update(o));
+  }
+  return out;
+}
+
+BeliefSpec online(OnlineBeliefSpec::Prior prior, double strength, double forgetting) {
+  BeliefSpec b{BeliefSpec::Source::online, {}};
+  b.online.prior = prior;
+  b.online.strength = strength;
+  b.online.forgetting = forgetting;
+  return b;
+}
+
+Mat3 paper_sigma() { return Vec3(0.014 * 0.014, 0.025 * 0.025, 0.01 * 0.01).asDiagonal(); }
+
+}  // namespace
+
+TEST_CASE("the online belief at lambda = 1 with a flat prior is eq. 3-4 on h(0..t) at every step", "[online]") {
+  ControllerContext c;
+  c.model.mu = Vec3(1, 2, 3);  // a flat prior ignores it once there are samples
+  c.model.sigma = Mat3::Identity();
+  for (auto process : {HumanProcess::random_walk, HumanProcess::offset}) {
+    INFO("process " << to_string(process));
+    c.process = process;
+    const std::vector<Vec3> h = sample_human(process, Vec3(0.0052, -0.0047, 0.0021), paper_sigma(), 400, 8).h;
+    BeliefTracker tracker(online(OnlineBeliefSpec::Prior::model, 0.0, 1.0), c);
+    const auto beliefs = track(tracker, h);
+    const std::size_t first = process == HumanProcess::random_walk ? 2 : 1;  // two samples
+    if (process == HumanProcess::random_walk) {
+      CHECK(beliefs[0].mu == c.model.mu);  // before any increment: the prior
+      CHECK(beliefs[0].sigma == c.model.sigma);
+    } else {
+      CHECK(beliefs[0].mu == h[0]);  // one offset: its own mean, the prior's Sigma
+      CHECK(beliefs[0].sigma == c.model.sigma);
+    }
+    int compared = 0;
+    for (std::size_t t = first; t < h.size(); ++t) {
+      const Estimate batch = estimate_from_offsets({h.begin(), h.begin() + static_cast<long>(t) + 1}, process);
+      INFO("t = " << t);
+      // To rounding: Welford's running mean against the two-pass sums.
+      CHECK((beliefs[t].mu - batch.mu).cwiseAbs().maxCoeff() <= 1e-14 * std::max(1.0, batch.mu.cwiseAbs().maxCoeff()));
+      CHECK((beliefs[t].sigma - batch.sigma).cwiseAbs().maxCoeff() <= 1e-12 * batch.sigma.cwiseAbs().maxCoeff());
+      ++compared;
+    }
+    CHECK(compared == static_cast<int>(h.size() - first));
+    CHECK(tracker.estimate().samples() == (process == HumanProcess::random_walk ? 400 : 401));
+  }
+}
+
+TEST_CASE("the online posterior matches its closed form for a known prior and lambda", "[online]") {
+  // mu_hat = (k mu0 + sum_i l^(t-i) x_i) / (k + sum_i l^(t-i)) and Sigma_hat =
+  // (k Sigma0 + sum_i l^(t-i) (x_i - mu_hat)(x_i - mu_hat)' + k (mu0 - mu_hat)(mu0 - mu_hat)')
+  // / (k + sum_i l^(t-i) - 1), written out here sum by sum.
+  HumanBelief prior;
+  prior.mu = Vec3(0.004, -0.001, 0.002);
+  Mat3 a;
+  a << 0.02, 0, 0, 0.005, 0.03, 0, -0.004, 0.002, 0.01;
+  prior.sigma = a * a.transpose();
+  const std::vector<Vec3> x = sample_human(HumanProcess::offset, Vec3(0.01, 0.0, -0.003), paper_sigma(), 120, 3).h;
+  for (const double k : {0.5, 4.0, 25.0}) {
+    for (const double lambda : {1.0, 0.97, 0.8}) {
+      INFO("k = " << k << ", lambda = " << lambda);
+      OnlineHumanEstimate e(prior, k, lambda);
+      for (std::size_t t = 0; t < x.size(); ++t) {
+        e.add(x[t]);
+        double n = 0.0;
+        Vec3 sum = Vec3::Zero();
+        for (std::size_t i = 0; i <= t; ++i) {
+          const double w = std::pow(lambda, static_cast<double>(t - i));
+          n += w;
+          sum += w * x[i];
+        }
+        const Vec3 mu = (k * prior.mu + sum) / (k + n);
+        Mat3 psi = k * prior.sigma + k * (prior.mu - mu) * (prior.mu - mu).transpose();
+        for (std::size_t i = 0; i <= t; ++i)
+          psi += std::pow(lambda, static_cast<double>(t - i)) * (x[i] - mu) * (x[i] - mu).transpose();
+        const HumanBelief b = e.belief();
+        CHECK(e.weight() == Approx(n).epsilon(1e-12));
+        CHECK((b.mu - mu).cwiseAbs().maxCoeff() <= 1e-12 * mu.cwiseAbs().maxCoeff());
+        if (k + n > 1.0) {
+          CHECK((b.sigma - psi / (k + n - 1.0)).cwiseAbs().maxCoeff() <= 1e-11 * psi.cwiseAbs().maxCoeff() / (k + n - 1.0));
+        } else {
+          CHECK(b.sigma == prior.sigma);  // no posterior mean of Sigma yet
+        }
+      }
+      e.reset();
+      CHECK(e.belief().mu == prior.mu);  // reset: the prior again
+      CHECK(e.belief().sigma == prior.sigma);
+    }
+  }
+  CHECK_THROWS_AS(OnlineHumanEstimate(prior, -1.0, 1.0), std::invalid_argument);
+  CHECK_THROWS_AS(OnlineHumanEstimate(prior, 1.0, 0.0), std::invalid_argument);
+  CHECK_THROWS_AS(OnlineHumanEstimate(prior, 1.0, 1.5), std::invalid_argument);
+}
+
+TEST_CASE("on a long stationary run the online mu converges to the truth within its sampling error", "[online]") {
+  // 40000 increments: the standard error of each axis is sqrt(Sigma_ii / n), 4 of them
+  // allowed (a weak prior of strength 1 at zero moves the estimate by |mu| / n, far less).
+  const Vec3 mu(0.0052, 0.0047, 0.0021);
+  const int T = 40000;
+  ControllerContext c;
+  const std::vector<Vec3> h = sample_human(HumanProcess::random_walk, mu, paper_sigma(), T, 77).h;
+  BeliefTracker tracker(BeliefSpec{BeliefSpec::Source::online, {}}, c);  // the defaults: prior none, k = 1
+  const auto beliefs = track(tracker, h);
+  for (int i = 0; i < 3; ++i) {
+    const double se = std::sqrt(paper_sigma()(i, i) / T);
+    INFO("axis " << i << ": " << beliefs.back().mu(i) << " vs " << mu(i) << " (se " << se << ")");
+    CHECK(std::abs(beliefs.back().mu(i) - mu(i)) <= 4.0 * se);
+    CHECK(std::abs(beliefs.back().sigma(i, i) - paper_sigma()(i, i)) <= 4.0 * std::sqrt(2.0 / T) * paper_sigma()(i, i));
+  }
+  // Its error shrinks: after 400 steps it is within 4 standard errors of 400 samples.
+  for (int i = 0; i < 3; ++i) CHECK(std::abs(beliefs[400].mu(i) - mu(i)) <= 4.0 * std::sqrt(paper_sigma()(i, i) / 400));
+
+  // A human who changes his mean: with lambda = 0.98 (about 99 effective samples at rest)
+  // the estimate follows, with lambda = 1 it stays between the two means.
+  const Vec3 after(-0.004, 0.006, -0.003);
+  const int half = 2000;
+  const std::vector<Vec3> changed =
+      sample_human(HumanProcess::random_walk, {HumanSegment{0, mu, paper_sigma()}, HumanSegment{half + 1, after, paper_sigma()}},
+                   2 * half, 78)
+          .h;
+  BeliefTracker forgetting(online(OnlineBeliefSpec::Prior::none, 1.0, 0.98), c);
+  BeliefTracker keeping(online(OnlineBeliefSpec::Prior::none, 1.0, 1.0), c);
+  const HumanBelief f = track(forgetting, changed).back(), k = track(keeping, changed).back();
+  for (int i = 0; i < 3; ++i) {
+    // Steady-state spread of an exponentially weighted mean: Sigma_ii (1 - l) / (1 + l).
+    const double se = std::sqrt(paper_sigma()(i, i) * 0.02 / 1.98);
+    CHECK(std::abs(f.mu(i) - after(i)) <= 4.0 * se);
+    CHECK(std::abs(k.mu(i) - 0.5 * (mu(i) + after(i))) <= 4.0 * std::sqrt(paper_sigma()(i, i) / (2 * half)));
+  }
+}
+
+TEST_CASE("an online controller plans with the prior first, learns within a trial and forgets between trials", "[online]") {
+  const World w = world(60);
+  ControllerContext c;
+  c.weights = w.loop.score;
+  c.model.mu = Vec3(0.0052, 0.0047, 0.0021);
+  c.model.sigma = paper_sigma();
+  for (const auto& kind : controller_kinds()) {
+    INFO("kind " << kind.kind);
+    ControllerSpec spec = spec_with_defaults(kind, "learner");
+    ControllerSpec fixed = spec_with_defaults(kind, "fixed");
+    for (auto& [key, value] : spec.params)
+      if (key == "belief") value = online(OnlineBeliefSpec::Prior::model, 1e300, 1.0);
+    // An overwhelming prior at the model is the model belief (to rounding in mu).
+    const auto learner = make_controller(spec, c);
+    const auto bhu = make_controller(fixed, c);
+    const double a = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *learner);
+    const double b = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *bhu);
+    CHECK(a == Approx(b).epsilon(1e-9));
+    // A flat prior learns: another total, and the same again after reset().
+    for (auto& [key, value] : spec.params)
+      if (key == "belief") value = online(OnlineBeliefSpec::Prior::model, 0.0, 0.9);
+    const auto flat = make_controller(spec, c);
+    const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *flat);
+    const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *flat);
+    CHECK(first != b);
+    CHECK(first == again);
+  }
+  // A belief that changes every step cannot be resolved once.
+  CHECK_THROWS_WITH(resolve_belief(online(OnlineBeliefSpec::Prior::none, 1.0, 1.0), c.model),
+                    Contains("belief: online is not supported"));
+  CHECK(online_prior(online(OnlineBeliefSpec::Prior::model, 1, 1).online, c.model).mu == c.model.mu);
+  CHECK(online_prior(online(OnlineBeliefSpec::Prior::none, 1, 1).online, c.model).mu == Vec3::Zero());
+}
+
+TEST_CASE("an experiment with online beliefs and a changing human is the same on 1 and 2 threads", "[online][runner]") {
+  const auto dir = fresh_dir("online_runner");
+  const Experiment e = load_experiment(
+      small_config(dir, 20, R"(controllers:
+  nbhu: {kind: ua_dare, belief: none}
+  learner: {kind: ua_dare, belief: online}
+  forgets: {kind: ua_mpc_box, belief: {online: {prior: model, strength: 5, forgetting: 0.9}}}
+baseline: nbhu
+)"),
+      {{"trials", "70"}, {"human.segments", "[{from_step: 10, mu: [-0.005, 0.0, -0.002]}]"}});
+  REQUIRE(e.grid[0].settings.human.segments.size() == 1);
+  RunOptions one;
+  one.threads = 1;
+  one.trials = true;
+  struct Rows final : RunSink {
+    std::vector<TrialCosts> rows;
+    void trials(std::span<const TrialCosts> r) override { rows.insert(rows.end(), r.begin(), r.end()); }
+  } rows1, rows2;
+  const Results r1 = run_experiment(e, one, &rows1);
+  RunOptions two = one;
+  two.threads = 2;
+  const Results r2 = run_experiment(e, two, &rows2);
+  CHECK(format_table_csv(r1.table) == format_table_csv(r2.table));
+  REQUIRE(rows1.rows.size() == 70);
+  for (std::size_t i = 0; i < rows1.rows.size(); ++i) CHECK(rows1.rows[i].cost == rows2.rows[i].cost);
+  // The trial's human is the segmented one.
+  const auto points = prepare_points(e);
+  const HumanSettings& hs = e.grid[0].settings.human;
+  CHECK(human_for_trial(e, points[0], 3).h ==
+        sample_human(hs.process, hs.schedule(), 20, derive_seed(e.seed, 3)).h);
+  CHECK(human_for_trial(e, points[0], 3).h != sample_human(hs.process, hs.mu, hs.sigma(), 20, derive_seed(e.seed, 3)).h);
 }

@@ -34,7 +34,8 @@ inline void fill_horizon(const Observation& o, Preview preview, Horizon& h) {
 inline ParamSpec belief_param() {
   return ParamSpec{"belief", ParamType::belief, BeliefSpec{}, {}, 0, 0,
                    "the human as the controller sees it: model (the human section's mu and q Sigma), none "
-                   "(zero), or {mu: [...], stddev: [...] | covariance: [[...]]}"};
+                   "(zero), {mu: [...], stddev: [...] | covariance: [[...]]}, or online (learnt from the "
+                   "observed offsets: online or {online: {prior, strength, forgetting}})"};
 }
 inline ParamSpec preview_param() {
   return ParamSpec{"preview", ParamType::choice, std::string("nominal"), {"nominal", "none"}, 0, 0,

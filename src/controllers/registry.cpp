@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "error.hpp"
+
 namespace uampc {
 
 // One line per kind: its file defines the function.
@@ -27,6 +29,8 @@ HumanBelief resolve_belief(const BeliefSpec& spec, const HumanBelief& model) {
     case BeliefSpec::Source::model: return model;
     case BeliefSpec::Source::none: return HumanBelief{};
     case BeliefSpec::Source::given: return spec.given;
+    case BeliefSpec::Source::online:
+      throw usage_error("belief: online is not supported by this controller kind (it plans with one fixed belief)");
   }
   return HumanBelief{};
 }

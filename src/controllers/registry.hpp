@@ -14,6 +14,7 @@
 #include "controllers/spec.hpp"
 #include "robot/robot.hpp"
 #include "solvers/horizon.hpp"
+#include "world/human.hpp"
 
 namespace uampc {
 
@@ -22,7 +23,7 @@ enum class ParamType {
   integer,  // an integer in [min, max]
   boolean,  // true | false
   choice,   // one of `choices`
-  belief,   // model | none | {mu: [3 numbers], stddev: [3 numbers] | covariance: 3x3}
+  belief,   // model | none | online | {mu: [3 numbers], stddev: [3 numbers] | covariance: 3x3} | {online: {...}}
 };
 
 struct ParamSpec {
@@ -41,7 +42,8 @@ struct ControllerContext {
   Weights weights;     // controller.Q, controller.R
   int horizon = 5;     // controller.horizon, H
   double tau = 0.1;    // simulation.tau
-  HumanBelief model;   // the human section's mu and q Sigma
+  HumanBelief model;   // the human section's mu and q Sigma (at step 0, before any segment)
+  HumanProcess process = HumanProcess::random_walk;  // what an online belief takes its samples from
   PlantLimits limits;  // the robot's input and joint-position limits (whether or not enforced)
 };
 
@@ -58,7 +60,9 @@ struct ControllerKind {
 const std::vector<ControllerKind>& controller_kinds();
 const ControllerKind* find_controller_kind(std::string_view kind);
 
-// The belief a controller holds at a grid point whose human model is `model`.
+// The belief a controller holds at a grid point whose human model is `model`. An online
+// belief changes every step: kinds hold it in a BeliefTracker (controllers/online_belief.hpp),
+// and resolve_belief refuses it.
 HumanBelief resolve_belief(const BeliefSpec& spec, const HumanBelief& model);
 
 // The default pair when an experiment names no controllers: the paper's BHU and N-BHU,

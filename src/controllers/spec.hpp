@@ -15,15 +15,33 @@
 
 namespace uampc {
 
+// A belief learnt while the run goes on (controllers/online_belief.hpp,
+// docs/online_belief.md): a Normal-inverse-Wishart posterior over mu and Sigma, updated
+// from the offsets observed so far, with exponential forgetting of the data.
+struct OnlineBeliefSpec {
+  enum class Prior {
+    model,  // the human section's mu and q Sigma at step 0
+    none,   // zero mean, zero covariance
+    given,  // the explicit mu and Sigma below
+  };
+  Prior prior = Prior::none;
+  HumanBelief given;        // only for Prior::given
+  double strength = 1.0;    // kappa_0: the prior counts as this many observations, >= 0
+  double forgetting = 1.0;  // lambda in (0, 1]: each step's data weigh lambda times the next's
+  bool is_default() const { return prior == Prior::none && strength == 1.0 && forgetting == 1.0; }
+};
+
 // Where a controller's view of the human comes from.
 struct BeliefSpec {
   enum class Source {
-    model,  // the human section's mu and q Sigma (the paper's BHU)
-    none,   // zero mean, zero covariance (the paper's N-BHU)
-    given,  // the explicit mu and Sigma below, used as written (not scaled by q)
+    model,   // the human section's mu and q Sigma (the paper's BHU)
+    none,    // zero mean, zero covariance (the paper's N-BHU)
+    given,   // the explicit mu and Sigma below, used as written (not scaled by q)
+    online,  // learnt from the observed offsets, starting from `online`'s prior
   };
   Source source = Source::model;
-  HumanBelief given;  // only for Source::given
+  HumanBelief given;        // only for Source::given
+  OnlineBeliefSpec online{};  // only for Source::online
   bool operator==(const BeliefSpec&) const = default;
 };
 

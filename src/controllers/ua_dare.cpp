@@ -4,6 +4,7 @@
 // N-BHU belief: none; one code path for both.
 #include <memory>
 
+#include "controllers/online_belief.hpp"
 #include "controllers/preview.hpp"
 #include "controllers/registry.hpp"
 #include "solvers/ua_dare.hpp"
@@ -14,15 +15,16 @@ namespace {
 
 class UaDareController final : public Controller {
  public:
-  UaDareController(std::string name, const ControllerContext& c, const HumanBelief& belief, Preview preview)
-      : name_(std::move(name)), solver_(c.weights), preview_(preview) {
+  UaDareController(std::string name, const ControllerContext& c, const BeliefSpec& belief, Preview preview)
+      : name_(std::move(name)), solver_(c.weights), preview_(preview), belief_(belief, c) {
     horizon_.H = c.horizon;
-    horizon_.human = belief;
   }
   const std::string& name() const override { return name_; }
+  void reset() override { belief_.reset(); }
 
   void plan(const Observation& o, Plan& out) override {
     fill_horizon(o, preview_, horizon_);
+    horizon_.human = belief_.update(o);
     solver_.solve(horizon_, out);
   }
 
@@ -30,12 +32,13 @@ class UaDareController final : public Controller {
   std::string name_;
   UaDareSolver solver_;
   Preview preview_;
+  BeliefTracker belief_;
   Horizon horizon_;
 };
 
 std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
   const Preview preview = parse_preview(spec.get<std::string>("preview"));
-  return std::make_unique<UaDareController>(spec.name, c, resolve_belief(spec.get<BeliefSpec>("belief"), c.model),
+  return std::make_unique<UaDareController>(spec.name, c, spec.get<BeliefSpec>("belief"),
                                             preview);
 }
 

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <memory>
 
+#include "controllers/online_belief.hpp"
 #include "controllers/preview.hpp"
 #include "controllers/registry.hpp"
 #include "error.hpp"
@@ -19,11 +20,10 @@ namespace {
 
 class UaMpcBoxController final : public Controller {
  public:
-  UaMpcBoxController(std::string name, const ControllerContext& c, const HumanBelief& belief, Preview preview,
+  UaMpcBoxController(std::string name, const ControllerContext& c, const BeliefSpec& belief, Preview preview,
                      double margin)
-      : name_(std::move(name)), solver_(c.weights), preview_(preview) {
+      : name_(std::move(name)), solver_(c.weights), preview_(preview), belief_(belief, c) {
     horizon_.H = c.horizon;
-    horizon_.human = belief;
     inputs_.lower = -c.limits.max_input;
     inputs_.upper = c.limits.max_input;
     positions_.tau = c.tau;
@@ -36,9 +36,11 @@ class UaMpcBoxController final : public Controller {
     }
   }
   const std::string& name() const override { return name_; }
+  void reset() override { belief_.reset(); }
 
   void plan(const Observation& o, Plan& out) override {
     fill_horizon(o, preview_, horizon_);
+    horizon_.human = belief_.update(o);
     for (int j = 0; j < kArm; ++j) {
       if (!positions_.limited[static_cast<std::size_t>(j + 2)]) continue;
       // A joint inside the margin (it started there, or the plant stopped it at its limit)
@@ -58,6 +60,7 @@ class UaMpcBoxController final : public Controller {
   std::string name_;
   BoxQpSolver solver_;
   Preview preview_;
+  BeliefTracker belief_;
   Horizon horizon_;
   InputLimits inputs_;
   PositionLimits positions_;
@@ -80,7 +83,7 @@ std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerCon
                         "input limit > 0 (robot.max_wheel_speed, the URDF's joint velocities)",
                         spec.name, i);
   }
-  return std::make_unique<UaMpcBoxController>(spec.name, c, resolve_belief(spec.get<BeliefSpec>("belief"), c.model),
+  return std::make_unique<UaMpcBoxController>(spec.name, c, spec.get<BeliefSpec>("belief"),
                                               parse_preview(spec.get<std::string>("preview")), margin);
 }
 

@@ -53,6 +53,14 @@ void put_param(Canon& c, const std::string& key, const ParamValue& v) {
           c.put(key, fmt::format("belief {}", static_cast<int>(x.source)));
           c.matrix(key + ".mu", x.given.mu);
           c.matrix(key + ".sigma", x.given.sigma);
+          if (x.source == BeliefSpec::Source::online) {
+            const OnlineBeliefSpec& o = x.online;
+            c.put(key + ".online.prior", fmt::format("{}", static_cast<int>(o.prior)));
+            c.matrix(key + ".online.mu", o.given.mu);
+            c.matrix(key + ".online.sigma", o.given.sigma);
+            c.real(key + ".online.strength", o.strength);
+            c.real(key + ".online.forgetting", o.forgetting);
+          }
         }
       },
       v);
@@ -102,6 +110,11 @@ std::string canonical_experiment(const Experiment& e) {
     c.matrix("human.mu", s.human.mu);
     c.matrix("human.covariance", s.human.covariance);
     c.real("human.scale", s.human.scale);
+    for (const auto& seg : s.human.segments) {  // none: the text of a run without segments
+      const std::string key = fmt::format("human.segments.{}", seg.from_step);
+      c.matrix(key + ".mu", seg.mu);
+      c.matrix(key + ".covariance", seg.sigma);
+    }
     if (s.human.replay) c.file("human.replay", *s.human.replay);
     c.put("trajectory", s.trajectory);
     c.file("trajectory.file", s.trajectory_file);

@@ -65,6 +65,7 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     p.context.tau = rs.simulation.tau;
     p.context.model.mu = rs.human.mu;
     p.context.model.sigma = rs.human.sigma();
+    p.context.process = rs.human.process;
     p.context.limits = p.robot.limits();
     points.push_back(std::move(p));
     // Every controller is built once here, so that a kind's own checks (a margin wider

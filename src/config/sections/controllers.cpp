@@ -40,8 +40,13 @@ bool valid_name(const std::string& s) {
 }
 
 constexpr std::string_view kBeliefForms =
-    "model, none, {mu: [3 numbers], stddev: [3 numbers >= 0]} or {mu: [3 numbers], covariance: a 3x3 "
-    "list of lists} (mu defaults to zero)";
+    "model, none, online, {mu: [3 numbers], stddev: [3 numbers >= 0]}, {mu: [3 numbers], covariance: a 3x3 "
+    "list of lists} (mu defaults to zero) or {online: {prior: model | none | {mu, stddev | covariance}, "
+    "strength: a number >= 0, forgetting: a number in (0, 1]}}";
+
+constexpr std::string_view kPriorForms =
+    "model, none, {mu: [3 numbers], stddev: [3 numbers >= 0]} or {mu: [3 numbers], covariance: a 3x3 list of "
+    "lists} (mu defaults to zero)";
 
 std::string accepted(const ParamSpec& p) {
   const bool lo = std::isfinite(p.min), hi = std::isfinite(p.max);
@@ -61,45 +66,100 @@ std::string accepted(const ParamSpec& p) {
   return {};
 }
 
-BeliefSpec read_belief(const Reader& r, const std::string& key, const YAML::Node& n) {
-  if (n.IsScalar()) {
-    if (n.Scalar() == "model") return {BeliefSpec::Source::model, {}};
-    if (n.Scalar() == "none") return {BeliefSpec::Source::none, {}};
-    r.fail(key, n, "{} must be {}, got {}{}", key, kBeliefForms, value_text(n),
-           did_you_mean(n.Scalar(), {"model", "none"}));
-  }
-  if (!n.IsMap()) r.fail(key, n, "{} must be {}, got {}", key, kBeliefForms, value_text(n));
-  const std::vector<std::string> keys = {"mu", "stddev", "covariance"};
+// The keys of a map at `key`, each once and each one of `keys`; returns which were given.
+std::map<std::string, int> map_keys(const Reader& r, const std::string& key, const YAML::Node& n,
+                                    const std::vector<std::string>& keys, std::string_view what) {
   std::map<std::string, int> seen;
+  std::string list;
+  for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
   for (auto it = n.begin(); it != n.end(); ++it) {
     const std::string name = r.text(key, it->first, fmt::format("a key of {}", key));
     const std::string full = key + "." + name;
     if (auto [pos, fresh] = seen.emplace(name, it->first.Mark().line + 1); !fresh)
       r.fail(full, it->first, "duplicate key '{}' (first given at line {})", full, pos->second);
     if (std::find(keys.begin(), keys.end(), name) == keys.end())
-      r.fail(full, it->first, "unknown key '{}'{} (keys of a belief: mu, stddev, covariance)", full,
-             did_you_mean(name, keys, key + "."));
+      r.fail(full, it->first, "unknown key '{}'{} (keys of {}: {})", full, did_you_mean(name, keys, key + "."), what,
+             list);
   }
+  return seen;
+}
+
+// {mu, stddev | covariance} at `key`: a belief or a prior given by its numbers.
+HumanBelief read_given(const Reader& r, const std::string& key, const YAML::Node& n, std::string_view what) {
+  const auto seen = map_keys(r, key, n, {"mu", "stddev", "covariance"}, what);
   const bool has_sd = seen.count("stddev") > 0, has_cov = seen.count("covariance") > 0;
   if (has_sd && has_cov)
     r.fail(key + ".covariance", r.get(key + ".covariance"), "give either {0}.stddev or {0}.covariance, not both", key);
   if (!has_sd && !has_cov)
     r.fail(key, n, "{0} must give {0}.stddev or {0}.covariance (and {0}.mu, zero when left out), got {1}", key,
            value_text(n));
-  BeliefSpec b{BeliefSpec::Source::given, {}};
-  b.given.mu = r.vector_at<3>(key + ".mu", Vec3::Zero(), "metres per step");
+  HumanBelief b;
+  b.mu = r.vector_at<3>(key + ".mu", Vec3::Zero(), "metres per step");
   if (has_sd) {
     const Vec3 sd = r.vector_at<3>(key + ".stddev", Vec3::Zero(), "standard deviations in metres", true);
-    b.given.sigma = sd.array().square().matrix().asDiagonal();
+    b.sigma = sd.array().square().matrix().asDiagonal();
   } else {
-    b.given.sigma = r.weight_at<3>(key + ".covariance", false);
+    b.sigma = r.weight_at<3>(key + ".covariance", false);
   }
   try {
-    validate_belief(b.given);
+    validate_belief(b);
   } catch (const InputError& ex) {
     const std::string at = key + (ex.subject() == "mu" ? ".mu" : has_sd ? ".stddev" : ".covariance");
     r.fail(at, r.get(at), "{}: {} {}", at, ex.subject(), ex.problem());
   }
+  return b;
+}
+
+// {online: {prior, strength, forgetting}} at `key`; `n` is the value of `online` (null or
+// an empty map: every default).
+OnlineBeliefSpec read_online(const Reader& r, const std::string& key, const YAML::Node& n) {
+  OnlineBeliefSpec o;
+  if (!n.IsDefined() || n.IsNull()) return o;
+  if (!n.IsMap())
+    r.fail(key, n, "{} must be a map {{prior: ..., strength: ..., forgetting: ...}} (each may be left out), got {}", key,
+           value_text(n));
+  const auto seen = map_keys(r, key, n, {"prior", "strength", "forgetting"}, "an online belief");
+  if (seen.count("prior")) {
+    const std::string at = key + ".prior";
+    const auto p = r.get(at);
+    if (p.IsScalar() && p.Scalar() == "model") {
+      o.prior = OnlineBeliefSpec::Prior::model;
+    } else if (p.IsScalar() && p.Scalar() == "none") {
+      o.prior = OnlineBeliefSpec::Prior::none;
+    } else if (p.IsMap()) {
+      o.prior = OnlineBeliefSpec::Prior::given;
+      o.given = read_given(r, at, p, "a prior");
+    } else {
+      r.fail(at, p, "{} must be {}, got {}{}", at, kPriorForms, value_text(p),
+             p.IsScalar() ? did_you_mean(p.Scalar(), {"model", "none"}) : std::string());
+    }
+  }
+  o.strength = r.real_at(key + ".strength", o.strength, "a number >= 0 (the prior's weight in observations)",
+                         [](double v) { return v >= 0.0; });
+  o.forgetting = r.real_at(key + ".forgetting", o.forgetting,
+                           "a number in (0, 1] (lambda: 1 keeps every observation, smaller forgets faster)",
+                           [](double v) { return v > 0.0 && v <= 1.0; });
+  return o;
+}
+
+BeliefSpec read_belief(const Reader& r, const std::string& key, const YAML::Node& n) {
+  if (n.IsScalar()) {
+    if (n.Scalar() == "model") return {BeliefSpec::Source::model, {}};
+    if (n.Scalar() == "none") return {BeliefSpec::Source::none, {}};
+    if (n.Scalar() == "online") return {BeliefSpec::Source::online, {}};
+    r.fail(key, n, "{} must be {}, got {}{}", key, kBeliefForms, value_text(n),
+           did_you_mean(n.Scalar(), {"model", "none", "online"}));
+  }
+  if (!n.IsMap()) r.fail(key, n, "{} must be {}, got {}", key, kBeliefForms, value_text(n));
+  if (n["online"]) {
+    const auto seen = map_keys(r, key, n, {"online"}, "an online belief (online alone)");
+    (void)seen;
+    BeliefSpec b{BeliefSpec::Source::online, {}};
+    b.online = read_online(r, key + ".online", r.get(key + ".online"));
+    return b;
+  }
+  BeliefSpec b{BeliefSpec::Source::given, {}};
+  b.given = read_given(r, key, n, "a belief");
   return b;
 }
 
@@ -142,6 +202,17 @@ std::string param_text(const ParamValue& v) {
         case BeliefSpec::Source::model: return "model";
         case BeliefSpec::Source::none: return "none";
         case BeliefSpec::Source::given: break;
+        case BeliefSpec::Source::online: {
+          const OnlineBeliefSpec& o = b.online;
+          if (o.is_default()) return "online";
+          const std::string prior =
+              o.prior == OnlineBeliefSpec::Prior::model  ? "model"
+              : o.prior == OnlineBeliefSpec::Prior::none ? "none"
+                                                         : fmt::format("{{mu: {}, covariance: {}}}", list_text(o.given.mu),
+                                                                       matrix_text(o.given.sigma, false));
+          return fmt::format("{{online: {{prior: {}, strength: {}, forgetting: {}}}}}", prior, real_text(o.strength),
+                             real_text(o.forgetting));
+        }
       }
       return fmt::format("{{mu: {}, covariance: {}}}", list_text(b.given.mu), matrix_text(b.given.sigma, false));
     }
