@@ -18,6 +18,7 @@
 
 #include "angles.hpp"
 #include "config/config.hpp"
+#include "experiment/fingerprint.hpp"
 #include "error.hpp"
 #include "numbers.hpp"
 #include "suggest.hpp"
@@ -987,8 +988,10 @@ TEST_CASE("controllers errors name the place, the key and what is accepted", "[c
   check("controllers: {a: {kind: ua_dare, preview: nomnal}}\n", "nomnal",
         "controllers.a.preview must be one of nominal | none, got nomnal; did you mean 'nominal'?");
   check("controllers: {a: {kind: ua_dare, belief: mdel}}\n", "mdel",
-        "controllers.a.belief must be model, none, {mu: [3 numbers], stddev: [3 numbers >= 0]} or {mu: [3 numbers], "
-        "covariance: a 3x3 list of lists} (mu defaults to zero), got mdel; did you mean 'model'?");
+        "controllers.a.belief must be model, none, online, {mu: [3 numbers], stddev: [3 numbers >= 0]}, {mu: [3 "
+        "numbers], covariance: a 3x3 list of lists} (mu defaults to zero) or {online: {prior: model | none | {mu, "
+        "stddev | covariance}, strength: a number >= 0, forgetting: a number in (0, 1]}}, got mdel; did you mean "
+        "'model'?");
   check("controllers: {a: {kind: ua_dare, belief: {stdev: [1, 1, 1]}}}\n", "stdev",
         "unknown key 'controllers.a.belief.stdev'; did you mean 'controllers.a.belief.stddev'? (keys of a belief: mu, "
         "stddev, covariance)");
@@ -1341,4 +1344,147 @@ TEST_CASE("every ranged key accepts its edge and rejects one past it", "[config]
     CHECK_THAT(error_of(p, past), StartsWith("--set " + c.key + "=" + c.past + ": " + c.message));
   }
   CHECK(load_experiment(p, {set("seed=" + u64max)}).seed == std::numeric_limits<std::uint64_t>::max());
+}
+
+// ---------------------------------------------------------------------------------------
+// Online beliefs and human segments
+
+TEST_CASE("online beliefs are read with their defaults and dumped so that they load back", "[config][online]") {
+  Fixture f;
+  const std::string text = f.base() + R"(trajectory: A
+human:
+  mu: [0.001, 0.002, 0.003]
+  stddev: [0.01, 0.02, 0.03]
+  segments:
+    - {from_step: 5, mu: [-0.001, 0, 0]}
+    - {from_step: 12, stddev: [0.02, 0.02, 0.02]}
+controllers:
+  plain: {kind: ua_dare, belief: online}
+  model: {kind: ua_dare, belief: {online: {prior: model, forgetting: 0.95}}}
+  given: {kind: ua_mpc_box, belief: {online: {prior: {mu: [0, 0, 0.01], stddev: [1, 2, 3]}, strength: 0}}}
+  none: {kind: ua_dare, belief: none}
+baseline: none
+)";
+  const auto e = load_experiment(f.config(text));
+  const auto& cs = e.grid[0].settings.controllers;
+  const auto& plain = belief_of(cs[0]);
+  CHECK(plain.source == BeliefSpec::Source::online);
+  CHECK(plain.online.prior == OnlineBeliefSpec::Prior::none);
+  CHECK(plain.online.strength == 1.0);
+  CHECK(plain.online.forgetting == 1.0);
+  CHECK(belief_of(cs[1]).online.prior == OnlineBeliefSpec::Prior::model);
+  CHECK(belief_of(cs[1]).online.forgetting == 0.95);
+  const auto& given = belief_of(cs[2]).online;
+  CHECK(given.prior == OnlineBeliefSpec::Prior::given);
+  CHECK(given.strength == 0.0);
+  CHECK(given.given.mu == Vec3(0, 0, 0.01));
+  CHECK(given.given.sigma == Mat3(Vec3(1, 4, 9).asDiagonal()));
+  // Segments: what one leaves out carries over from the stretch before it.
+  const auto& segs = e.grid[0].settings.human.segments;
+  REQUIRE(segs.size() == 2);
+  CHECK(segs[0].from_step == 5);
+  CHECK(segs[0].mu == Vec3(-0.001, 0, 0));
+  CHECK(segs[0].sigma == Mat3(Vec3(1e-4, 4e-4, 9e-4).asDiagonal()));
+  CHECK(segs[1].mu == Vec3(-0.001, 0, 0));
+  CHECK(segs[1].sigma == Mat3(Vec3(4e-4, 4e-4, 4e-4).asDiagonal()));
+  // human.scale multiplies every segment's covariance, not its mean.
+  const auto scaled = load_experiment(f.config(text), {set("human.scale=4")});
+  const auto schedule = scaled.grid[0].settings.human.schedule();
+  REQUIRE(schedule.size() == 3);
+  CHECK(schedule[2].sigma == 4.0 * segs[1].sigma);
+  CHECK(schedule[1].mu == segs[0].mu);
+  CHECK(schedule[0].from_step == 0);
+
+  CHECK_THAT(e.resolved, Contains("    belief: online\n"));
+  CHECK_THAT(e.resolved, Contains("    belief: {online: {prior: model, strength: 1, forgetting: 0.95}}\n"));
+  const auto again_file = f.dir / "elsewhere/resolved.yaml";
+  write_file(again_file, describe_experiment(e));
+  const auto again = load_experiment(again_file);
+  for (std::size_t k = 0; k < cs.size(); ++k) {
+    INFO(cs[k].name);
+    const auto& a = belief_of(cs[k]);
+    const auto& b = belief_of(again.grid[0].settings.controllers[k]);
+    CHECK(a.source == b.source);
+    CHECK(a.online.prior == b.online.prior);
+    CHECK(a.online.given.mu == b.online.given.mu);
+    CHECK(a.online.given.sigma == b.online.given.sigma);
+    CHECK(a.online.strength == b.online.strength);
+    CHECK(a.online.forgetting == b.online.forgetting);
+  }
+  CHECK(again.grid[0].settings.human.segments == segs);
+  CHECK(experiment_fingerprint(again) == experiment_fingerprint(e));
+  // The fingerprint follows the online parameters and the segments.
+  CHECK(experiment_fingerprint(load_experiment(f.config(text), {set("controllers.model.belief={online: {forgetting: 0.9}}")})) !=
+        experiment_fingerprint(e));
+  CHECK(experiment_fingerprint(load_experiment(f.config(text), {set("human.segments=[{from_step: 6, mu: [-0.001, 0, 0]}]")})) !=
+        experiment_fingerprint(e));
+  // No segments: the dump has no segments line, as before they existed.
+  CHECK_THAT(load_experiment(f.config(text), {set("human.segments=null")}).resolved, !Contains("segments"));
+}
+
+TEST_CASE("online beliefs and segments errors name the place, the key and what is accepted", "[config][online][errors]") {
+  Fixture f;
+  const auto check = [&](const std::string& yaml, const std::string& needle, const std::string& message) {
+    const std::string text = f.base() + "trajectory: A\n" + yaml;
+    INFO(yaml);
+    CHECK(error_of(f.config(text)) == f.file() + ":" + pos(text, needle, f.base().size()) + ": " + message);
+  };
+  const std::string c = "controllers: {n: {kind: ua_dare, belief: none}, a: {kind: ua_dare, belief: ";
+  const std::string end = "}}\nbaseline: n\n";
+  check(c + "onlin" + end, "onlin", "controllers.a.belief must be model, none, online, {mu: [3 numbers], stddev: [3 numbers >= 0]}, "
+        "{mu: [3 numbers], covariance: a 3x3 list of lists} (mu defaults to zero) or {online: {prior: model | none | {mu, "
+        "stddev | covariance}, strength: a number >= 0, forgetting: a number in (0, 1]}}, got onlin; did you mean 'online'?");
+  check(c + "{online: {forgetting: 0}}" + end, "0}",
+        "controllers.a.belief.online.forgetting must be a number in (0, 1] (lambda: 1 keeps every observation, smaller "
+        "forgets faster), got 0");
+  check(c + "{online: {forgetting: 1.01}}" + end, "1.01",
+        "controllers.a.belief.online.forgetting must be a number in (0, 1] (lambda: 1 keeps every observation, smaller "
+        "forgets faster), got 1.01");
+  check(c + "{online: {strength: -1}}" + end, "-1",
+        "controllers.a.belief.online.strength must be a number >= 0 (the prior's weight in observations), got -1");
+  check(c + "{online: {prior: modle}}" + end, "modle",
+        "controllers.a.belief.online.prior must be model, none, {mu: [3 numbers], stddev: [3 numbers >= 0]} or {mu: [3 "
+        "numbers], covariance: a 3x3 list of lists} (mu defaults to zero), got modle; did you mean 'model'?");
+  check(c + "{online: {prio: model}}" + end, "prio",
+        "unknown key 'controllers.a.belief.online.prio'; did you mean 'controllers.a.belief.online.prior'? (keys of an "
+        "online belief: prior, strength, forgetting)");
+  check(c + "{online: {prior: {mu: [0, 0, 0], stddev: [1, -1, 1]}}}" + end, "-1",
+        "controllers.a.belief.online.prior.stddev[1] must be a number >= 0, got -1");
+  check(c + "{online: 3}" + end, "3}", "controllers.a.belief.online must be a map {prior: ..., strength: ..., forgetting: "
+        "...} (each may be left out), got 3");
+  check(c + "{mu: [0, 0, 0], online: {}}" + end, "mu",
+        "unknown key 'controllers.a.belief.mu' (keys of an online belief (online alone): online)");
+
+  check("human:\n  segments: [{from_step: 0, mu: [0, 0, 0]}]\n", "0,",
+        "human.segments[0].from_step must be an integer in [1, 20] (simulation.steps; steps before the first segment use "
+        "human.mu and human.stddev/covariance), got 0");
+  check("human:\n  segments: [{from_step: 21, mu: [0, 0, 0]}]\n", "21",
+        "human.segments[0].from_step must be an integer in [1, 20] (simulation.steps; steps before the first segment use "
+        "human.mu and human.stddev/covariance), got 21");
+  check("human:\n  segments: [{from_step: 9, mu: [0, 0, 0]}, {from_step: 9, mu: [1, 0, 0]}]\n", "9, mu: [1",
+        "human.segments[1].from_step must be greater than the segment before it (9), got 9");
+  check("human:\n  segments: [{from_step: 9, mus: [0, 0, 0]}]\n", "mus",
+        "unknown key 'human.segments[0].mus'; did you mean 'human.segments[0].mu'? (keys of a segment: from_step, mu, "
+        "stddev, covariance)");
+  check("human:\n  segments: [{mu: [0, 0, 0]}]\n", "{mu",
+        "human.segments[0].from_step is required: the first step of the segment, an integer in [1, 20]");
+  check("human:\n  segments: [{from_step: 3}]\n", "{from",
+        "human.segments[0] must change something: give human.segments[0].mu, human.segments[0].stddev or "
+        "human.segments[0].covariance");
+  check("human:\n  segments: [{from_step: 3, mu: [0, 0]}]\n", "[0, 0]",
+        "human.segments[0].mu must be a list of 3 numbers, got [0, 0]");
+  check("human:\n  segments: [{from_step: 3, stddev: [1, 1, 1], covariance: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}]\n", "[[",
+        "give either human.segments[0].stddev or human.segments[0].covariance, not both");
+  check("human:\n  segments: [{from_step: 3, covariance: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]}]\n", "[[",
+        "human.segments[0].covariance: Sigma must be symmetric positive semidefinite, but its smallest eigenvalue is -1 "
+        "(largest 3)");
+  check("human:\n  segments: {from_step: 3}\n", "{from",
+        "human.segments must be a list of {from_step: an integer in [1, simulation.steps], mu: [3 numbers], stddev: [3 "
+        "numbers >= 0] | covariance: a 3x3 list of lists}, from_step strictly increasing; what a segment leaves out "
+        "carries over from the stretch before it, got {from_step: 3}");
+  write_replay(f.dir / "h.csv", Fixture::T);
+  check("human:\n  replay: h.csv\n  segments: [{from_step: 3, mu: [0, 0, 0]}]\n", "[{",
+        "human.segments cannot be combined with human.replay (at " + f.file() + ":" +
+            pos(f.base() + "trajectory: A\nhuman:\n  replay: h.csv\n", "h.csv", f.base().size()) +
+            "): a replayed human has no law to change");
 }

@@ -25,6 +25,7 @@
 #include "error.hpp"
 #include "world/random.hpp"
 #include "solvers/ua_dare.hpp"
+#include "controllers/online_belief.hpp"
 
 // Heap allocations are counted while `g_count_allocations` is set: every allocation of
 // the process (operator new, Eigen's aligned_malloc) ends in malloc, which this test
@@ -762,6 +763,39 @@ TEST_CASE("a solve does not allocate", "[ua_dare]") {
   g_count_allocations = false;
   std::free(block);
   CHECK(after == before + 1);
+}
+
+TEST_CASE("an online belief's update does not allocate", "[ua_dare][online]") {
+  // The whole history exists before the loop (as in the closed loop); each step the
+  // tracker takes in one more offset and plans with the new posterior.
+  std::vector<Vec3> h(401, Vec3::Zero());
+  NormalSampler normal(4);
+  for (std::size_t t = 1; t < h.size(); ++t) h[t] = h[t - 1] + Vec3(0.005 + 0.01 * normal(), 0.02 * normal(), 0.001);
+  const RobotState state;
+  const Vec6 pose = Vec6::Zero();
+  const Mat69 jacobian = Mat69::Zero();
+  Trajectory nominal;
+  nominal.poses.assign(2, Vec6::Zero());
+  ControllerContext c;
+  BeliefSpec spec{BeliefSpec::Source::online, {}};
+  spec.online.forgetting = 0.99;
+  for (auto process : {HumanProcess::random_walk, HumanProcess::offset}) {
+    c.process = process;
+    BeliefTracker tracker(spec, c);
+    tracker.reset();
+    double sum = 0.0;
+    g_allocations = 0;
+    g_count_allocations = true;
+    for (std::size_t t = 0; t < h.size(); ++t) {
+      const Observation o{static_cast<int>(t), 0.1, state, pose, jacobian, h[t], std::span<const Vec3>(h).first(t + 1),
+                          nominal, pose};
+      sum += tracker.update(o).mu(0);
+    }
+    g_count_allocations = false;
+    CHECK(g_allocations == 0);
+    CHECK(std::isfinite(sum));
+    CHECK(tracker.estimate().samples() == (process == HumanProcess::random_walk ? 400 : 401));
+  }
 }
 
 namespace {

@@ -142,7 +142,7 @@ const std::vector<KeyInfo> kKeys = {
     {"human.scale", K::value, true, false,
      run_real("a number >= 0 (q, multiplies the covariance)", kNonNegative,
               [](auto& s) -> auto& { return s.human.scale; })},
-    {"human.segments", K::value, false, false, {}},
+    {"human.segments", K::value, true, false, {}},
     {"human.replay", K::value, true, true, {}},
     {"trajectories", K::names, false, true, {}},
     {"trajectory", K::value, true, false, {}},

@@ -176,7 +176,9 @@ void dump_human(Dump& d, std::string_view key, const Experiment& e) {
   } else if (key == "human.covariance" && !by_stddev) {
     d.line("human.covariance", matrix_text(s.human.covariance, false));
   } else if (key == "human.segments") {
-    if (!s.human.segments.empty()) d.line("human.segments", segments_text(s.human.segments));
+    // Left out when there are none, so that the dump of a run without segments is unchanged.
+    if (!s.human.segments.empty() || r.given("human.segments") || d.mark("human.segments").find("swept") != std::string::npos)
+      d.line("human.segments", segments_text(s.human.segments));
   } else if (key == "human.replay") {
     d.line("human.replay", s.human.replay ? yaml_string(s.human.replay->string()) : "null");
   }
