@@ -136,16 +136,24 @@ def summary(run_dir):
         reached = [t for t in point_trials if all(t[f"{n}_unreachable"] in ("0", "false") for n in names)]
         label = "stationary" if not segments_of(row["human.segments"]) else f"changed {row['human.segments']}"
         lines.append(f"\n**{label}**, {row['trials']} trials ({len(reached)} in which no controller lost the board)\n")
-        lines.append("| controller | belief | mean | median | wins vs " + baseline + " | unreachable | mean, all reached |")
-        lines.append("|---|---|---:|---:|---:|---:|---:|")
+        model = next((n for n in names if beliefs.get(n) == "model"), None)  # the fixed "true" belief
+        head = "| controller | belief | mean | median | wins vs " + baseline
+        head += f" | wins vs {model}" if model else ""
+        lines.append(head + " | unreachable | mean, all reached |")
+        lines.append("|---|---|---:|---:|---:|" + ("---:|" if model else "") + "---:|---:|")
         for n in names:
             win = "" if n == baseline else f"{float(row[n + '_win_fraction']):.3f}"
             reached_mean = sum(float(t[n]) for t in reached) / len(reached) if reached else math.nan
             belief = beliefs.get(n, "?")
             if belief.startswith("{mu:"):  # the mean is what moves the control
                 belief = belief[: belief.index("]") + 1] + ", ...}"
+            # Paired on the same human, as table.csv's win fraction: the lower total cost wins.
+            vs_model = ""
+            if model:
+                share = sum(float(t[n]) < float(t[model]) for t in point_trials) / len(point_trials)
+                vs_model = " |" if n == model else f" {share:.3f} |"
             lines.append(
-                f"| {n} | `{belief}` | {float(row[n]):.0f} | {float(row[n + '_median']):.0f} | {win} | "
+                f"| {n} | `{belief}` | {float(row[n]):.0f} | {float(row[n + '_median']):.0f} | {win} |{vs_model} "
                 f"{float(row[n + '_unreachable_fraction']):.3f} | {reached_mean:.0f} |"
             )
     return "\n".join(lines), names, base_mu, beliefs, table
