@@ -65,6 +65,7 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     p.context.tau = rs.simulation.tau;
     p.context.model.mu = rs.human.mu;
     p.context.model.sigma = rs.human.sigma();
+    p.context.process = rs.human.process;
     p.context.limits = p.robot.limits();
     points.push_back(std::move(p));
     // Every controller is built once here, so that a kind's own checks (a margin wider
@@ -77,7 +78,7 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
 HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial) {
   if (p.replay) return *p.replay;
   const HumanSettings& hs = p.point->settings.human;
-  return sample_human(hs.process, hs.mu, hs.sigma(), p.loop.steps,
+  return sample_human(hs.process, hs.schedule(), p.loop.steps,
                       derive_seed(e.seed, static_cast<std::uint64_t>(trial)));
 }
 
