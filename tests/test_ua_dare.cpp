@@ -9,6 +9,7 @@
 
 #include "randomizer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <cstdlib>
@@ -24,7 +25,9 @@
 
 #include "error.hpp"
 #include "world/random.hpp"
+#include "solvers/leqg.hpp"
 #include "solvers/ua_dare.hpp"
+#include "controllers/registry.hpp"
 
 // Heap allocations are counted while `g_count_allocations` is set: every allocation of
 // the process (operator new, Eigen's aligned_malloc) ends in malloc, which this test
@@ -1038,4 +1041,409 @@ TEST_CASE("transformed path, forced, on well-conditioned B; rank-deficient B fal
     CHECK_FALSE(Access::automatic(solver, in.h, plan, &trace));
     check_against_truths(in, plan, trace);
   }
+}
+
+// ---------------------------------------------------------------------------------------
+// The risk-sensitive (LEQG) solver: its theta -> 0 limit is the ua-DARE, its first-order
+// change is the tangent of the recursion, H = 1 has a closed form, and the predicted
+// criterion (2/theta) log E exp((theta/2) C) is checked against Monte Carlo.
+
+namespace uampc {
+struct LeqgSolverTestAccess {
+  // The LEQG recursion itself, also at theta = 0 (solve() hands theta = 0 to the ua-DARE).
+  static bool recurse(const LeqgSolver& s, const Horizon& h, double theta, Plan& out, LeqgTrace* t) {
+    return s.recurse(h, theta, out, t, nullptr);
+  }
+};
+}  // namespace uampc
+
+namespace {
+
+// Fewer instances than the ua-DARE's properties: each LEQG property needs a breakdown
+// search and several solves per instance.
+int leqg_instances() { return std::max(1, instance_count() / 5); }
+
+// An instance whose covariance reaches the cost: Sigma of full rank, scaled like the
+// paper's (standard deviations of a few centimetres, q up to 4).
+Instance leqg_instance(std::uint64_t seed, const InstanceOptions& opt = {}) {
+  Instance in = random_instance(seed, opt);
+  Random r(derive_seed(seed, 11));
+  const Mat3 A = r.gaussian<3, 3>();
+  in.h.human.sigma = r.log_uniform(-4, -2.5) * (A * A.transpose() + 0.1 * Mat3::Identity());
+  return in;
+}
+
+// The policy the solver plans with at stage k, from its P~ and p~:
+// u = -M~ (P~ (e + d_k) + p~), M~ = (R + B'P~B)^-1 B'.
+StagePolicy leqg_policy(const Weights& w, const Horizon& h, const LeqgTrace& t, int k) {
+  const auto i = static_cast<std::size_t>(k);
+  return stage_policy(w, h, t.Pt[i], t.pt[i], t.d[i]);
+}
+
+}  // namespace
+
+TEST_CASE("leqg: theta = 0 is the ua-DARE, bit for bit; its own recursion at 0 agrees to rounding", "[leqg]") {
+  for (int i = 0; i < leqg_instances(); ++i) {
+    const Instance in = random_instance(instance_seed(40, i));
+    INFO(describe(in));
+    const UaDareSolver ua(in.w);
+    const LeqgSolver leqg(in.w);
+    Plan a, b, c;
+    ua.solve(in.h, a);
+    REQUIRE(leqg.solve(in.h, 0.0, b));
+    bool same = a.cost == b.cost && a.P0 == b.P0 && a.p0 == b.p0 && a.c0 == b.c0;
+    for (int k = 0; k < in.h.H; ++k) same = same && a.u[static_cast<std::size_t>(k)] == b.u[static_cast<std::size_t>(k)];
+    CHECK(same);
+    // The recursion with theta = 0 in the risk step: the expected cost and the dense truth.
+    REQUIRE(LeqgSolverTestAccess::recurse(leqg, in.h, 0.0, c, nullptr));
+    check_dense(c, in.w, in.h, dense_controls(in.w, in.h));
+    CHECK(std::abs(c.cost - a.cost) <= 1e-10 * cost_scale(a, in.h));
+    CHECK((c.P0 - a.P0).norm() <= 1e-10 * (a.P0.norm() + in.w.Q.norm()));
+  }
+}
+
+TEST_CASE("leqg: the control is continuous in theta, its derivative at 0 the tangent of the recursion",
+          "[leqg]") {
+  const Mat63 D = human_map();
+  double worst = 0.0;
+  for (int i = 0; i < leqg_instances(); ++i) {
+    InstanceOptions opt;
+    opt.b_kind = 0;  // a Jacobian of full rank: P(k) stays bounded up to the breakdown
+    opt.max_H = 8;
+    const Instance in = leqg_instance(instance_seed(41, i), opt);
+    INFO(describe(in));
+    const LeqgSolver solver(in.w);
+    const double star = solver.breakdown(in.h);
+    if (!std::isfinite(star)) continue;  // Q weighs no position the noise moves
+    const Weights& w = in.w;
+    const Mat69& B = in.h.B;
+    const Mat6 DSD = D * in.h.human.sigma * D.transpose();
+    // Tangent of the recursion at theta = 0 (docs/leqg.md, "First order in theta"):
+    //   dP~ = dP + P DSD' P,  dp~ = dp + P DSD' p,  A = I - B M P,
+    //   dP(k) = A' dP~ A,     dp(k) = A' (dP~ d + dp~ - dP~ B M g),
+    //   du(0) = -M (dP~ e(1) + dp~),  e(1) = e0 + d_0 + B u(0).
+    LeqgTrace t;
+    Plan u0;
+    REQUIRE(solver.solve(in.h, 0.0, u0, &t));
+    Mat6 dP = Mat6::Zero();
+    Vec6 dp = Vec6::Zero();
+    Mat6 dPt;
+    Vec6 dpt;
+    Mat96 M0;
+    for (int k = in.h.H - 1; k >= 0; --k) {
+      const auto K = static_cast<std::size_t>(k);
+      const Mat6& P = t.P[K + 1];
+      const Vec6& p = t.p[K + 1];
+      dPt = dP + P * DSD * P;
+      dpt = dp + P * DSD * p;
+      const Mat96 M = (w.R + B.transpose() * P * B).ldlt().solve(B.transpose());
+      const Mat6 A = Mat6::Identity() - B * M * P;
+      const Vec6 g = P * t.d[K] + p;
+      dP = A.transpose() * dPt * A;
+      dp = A.transpose() * (dPt * t.d[K] + dpt - dPt * (B * (M * g)));
+      M0 = M;
+    }
+    const Vec6 e1 = in.h.e0 + t.d[0] + B * u0.first();
+    const Vec9 analytic = -M0 * (dPt * e1 + dpt);
+
+    // Richardson-extrapolated forward differences D(h) = (u(h) - u(0)) / h: with
+    // R(h) = 2 D(h) - D(2h), (4 R(h) - R(2h)) / 3 = u'(0) + O(h^3). The differences are taken
+    // along one code path: solve() hands theta = 0 to the ua-DARE, whose rounding differs
+    // from the recursion's by more than h u'(0) allows.
+    const double step = 1e-3 * star;
+    REQUIRE(LeqgSolverTestAccess::recurse(solver, in.h, 0.0, u0, nullptr));
+    Plan a, b, c4;
+    REQUIRE(solver.solve(in.h, step, a));
+    REQUIRE(solver.solve(in.h, 2.0 * step, b));
+    REQUIRE(solver.solve(in.h, 4.0 * step, c4));
+    const Vec9 d1 = (a.first() - u0.first()) / step, d2 = (b.first() - u0.first()) / (2.0 * step),
+               d4 = (c4.first() - u0.first()) / (4.0 * step);
+    const Vec9 r1 = 2.0 * d1 - d2, r2 = 2.0 * d2 - d4;
+    const Vec9 fd = (4.0 * r1 - r2) / 3.0;
+    // Rounding in u(theta) - u(0) is about eps |u| / step; the change it is measured
+    // against is |u'| theta*, here floored at 1e-3 |u(0)|.
+    // The rounding of u itself: the disagreement of the two code paths at theta = 0 (the
+    // recursion and the ua-DARE), or eps kappa |u| with kappa the condition number of the
+    // stacked problem, whichever is larger; the combination above amplifies it by up to
+    // 8 / step, and the solves at theta > 0 round as well: 32 / step is allowed.
+    Plan ua;
+    REQUIRE(solver.solve(in.h, 0.0, ua));
+    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                                   dense_problem(in.w, in.h).hess.cast<double>(), Eigen::EigenvaluesOnly)
+                                   .eigenvalues();
+    const double eps_kappa = std::numeric_limits<double>::epsilon() * ev(ev.size() - 1) / ev(0);
+    const double noise = std::max((ua.first() - u0.first()).norm(), eps_kappa * u0.first().norm());
+    const double scale = analytic.norm() + 1e-3 * u0.first().norm() / star;
+    const double err = (fd - analytic).norm() / (scale + 1e6 * 32.0 * noise / step);
+    worst = std::max(worst, err);
+    INFO("theta* " << star << ", |u'(0)| " << analytic.norm() << ", |u(0)| " << u0.first().norm()
+                   << ", rounding of u " << noise);
+    CHECK(err <= 1e-6);
+    // The one-sided difference is off by O(h): the derivative is not matched by accident.
+    CHECK((d1 - analytic).norm() <= 1e-2 * scale);
+    // Continuity: the change of the plan shrinks with theta.
+    CHECK((a.first() - u0.first()).norm() <= 1.5 * step * analytic.norm() + 1e-9 * u0.first().norm());
+  }
+  WARN("leqg: largest error of the finite-difference derivative at theta = 0: " << worst);
+}
+
+TEST_CASE("leqg: H = 1 matches the closed form", "[leqg]") {
+  // P~ = (Q^-1 - theta D Sigma D')^-1 (the inverse form, by another route than the solver's
+  // rank-3 update); u*(0) = -(R + B'P~B)^-1 B'P~ x with x = e0 + r(0) - r(1) - D mu;
+  // J = e0'Q e0 + x'(P~ - P~B (R + B'P~B)^-1 B'P~) x - (1/theta) log det(I - theta Sigma D'QD),
+  // in long double.
+  using M6 = Eigen::Matrix<LD, 6, 6>;
+  using M9 = Eigen::Matrix<LD, 9, 9>;
+  using M3 = Eigen::Matrix<LD, 3, 3>;
+  const Mat63 D = human_map();
+  double worst_u = 0.0, worst_cost = 0.0;
+  for (int i = 0; i < leqg_instances(); ++i) {
+    InstanceOptions opt;
+    opt.max_H = 1;
+    opt.q_kind = i % 2 == 0 ? 3 : 0;  // the paper's c I, or positive definite
+    opt.r_kind = 0;  // R = I: the double solve itself is then good to 1e-12 (a badly scaled
+                     // R alone amplifies rounding past it, see dense_bound)
+    opt.b_kind = 0;
+    const Instance in = leqg_instance(instance_seed(42, i), opt);
+    INFO(describe(in));
+    const LeqgSolver solver(in.w);
+    const double star = solver.breakdown(in.h);
+    REQUIRE(std::isfinite(star));
+    const double theta = (0.1 + 0.8 * (i % 5) / 4.0) * star;
+    const M6 Q = in.w.Q.cast<LD>();
+    const M6 Pt = (M6(Q.inverse()) - LD(theta) * (D * in.h.human.sigma * D.transpose()).cast<LD>()).inverse();
+    const Eigen::Matrix<LD, 6, 9> B = in.h.B.cast<LD>();
+    const M9 S = in.w.R.cast<LD>() + B.transpose() * Pt * B;
+    const Eigen::Matrix<LD, 6, 1> x = (in.h.e0 + mean_step(in.h, 0)).cast<LD>();
+    const Eigen::Matrix<LD, 9, 1> u = -S.ldlt().solve(B.transpose() * (Pt * x));
+    const M3 G = M3::Identity() - LD(theta) * in.h.human.sigma.cast<LD>() * Q.topLeftCorner<3, 3>();
+    const LD e0Qe0 = in.h.e0.cast<LD>().dot(Q * in.h.e0.cast<LD>());
+    const LD J = e0Qe0 + x.dot(Pt * x) + (B.transpose() * (Pt * x)).dot(u) - std::log(G.determinant()) / LD(theta);
+    Plan plan;
+    LeqgTrace trace;
+    REQUIRE(solver.solve(in.h, theta, plan, &trace));
+    const double eu = (plan.first() - u.cast<double>()).norm() / static_cast<double>(u.norm());
+    const double ec = std::abs(plan.cost - static_cast<double>(J)) / static_cast<double>(std::abs(J));
+    worst_u = std::max(worst_u, eu);
+    worst_cost = std::max(worst_cost, ec);
+    INFO("theta = " << theta / star << " theta*");
+    CHECK(eu <= 1e-12);
+    CHECK(ec <= 1e-12);
+    CHECK((trace.Pt[0] - Pt.cast<double>()).norm() <= 1e-12 * static_cast<double>(Pt.norm()));
+    // The last stage of a horizon breaks down where theta lambda_max(K'QK) = 1.
+    const Mat63 K = noise_factor(in.h.human.sigma);
+    const Mat3 A = K.transpose() * in.w.Q * K;
+    const double lambda = Eigen::SelfAdjointEigenSolver<Mat3>(A).eigenvalues()(2);
+    CHECK(std::abs(star * lambda - 1.0) <= 1e-12);
+  }
+  WARN("leqg H = 1: largest relative error of u " << worst_u << ", of the criterion " << worst_cost);
+}
+
+TEST_CASE("leqg: the breakdown value separates admissible from inadmissible theta", "[leqg]") {
+  for (int i = 0; i < leqg_instances(); ++i) {
+    const Instance in = leqg_instance(instance_seed(43, i));
+    INFO(describe(in));
+    const LeqgSolver solver(in.w);
+    const double star = solver.breakdown(in.h);
+    if (!std::isfinite(star)) {
+      // No position row of Q: the covariance never reaches the cost.
+      CHECK(in.w.Q.topLeftCorner<3, 3>().isZero(0.0));
+      continue;
+    }
+    Plan plan;
+    int stage = -2;
+    CHECK(solver.solve(in.h, star * (1.0 - 1e-9), plan));
+    CHECK(std::isfinite(plan.cost));
+    CHECK_FALSE(solver.solve(in.h, star * (1.0 + 1e-9), plan, nullptr, &stage));
+    CHECK((stage >= 0 && stage < in.h.H));
+    // The last H stages of a longer horizon are this horizon's: theta* can only fall with H.
+    if (in.h.H < kMaxHorizon) {
+      Horizon longer = in.h;
+      longer.H = in.h.H + 1;
+      longer.ref[static_cast<std::size_t>(longer.H)] = in.h.ref[static_cast<std::size_t>(in.h.H)];
+      CHECK(solver.breakdown(longer) <= star * (1.0 + 1e-12));
+    }
+    // Only theta Sigma enters: theta*(c Sigma) = theta*(Sigma) / c, the same plan.
+    Horizon scaled = in.h;
+    scaled.human.sigma *= 4.0;
+    CHECK(solver.breakdown(scaled) == Approx(star / 4.0).epsilon(1e-11));
+    // P~, p~ and so P, p and u* see theta Sigma only (the constant does not: its
+    // log-determinant is divided by theta).
+    Plan p1, p2;
+    REQUIRE(solver.solve(in.h, 0.5 * star, p1));
+    REQUIRE(solver.solve(scaled, 0.125 * star, p2));
+    CHECK((p1.first() - p2.first()).norm() <= 1e-9 * p1.first().norm());
+    CHECK((p1.P0 - p2.P0).norm() <= 1e-9 * p1.P0.norm());
+    // The criterion grows with theta (it is E C + theta Var C / 4 + ...).
+    Plan lo, hi;
+    REQUIRE(solver.solve(in.h, 0.2 * star, lo));
+    REQUIRE(solver.solve(in.h, 0.6 * star, hi));
+    CHECK(hi.cost >= lo.cost - 1e-12 * cost_scale(lo, in.h));
+  }
+  // No covariance: nothing breaks down, and any theta is the ua-DARE.
+  Instance in = random_instance(instance_seed(43, 0));
+  in.h.human.sigma.setZero();
+  const LeqgSolver solver(in.w);
+  CHECK(std::isinf(solver.breakdown(in.h)));
+}
+
+TEST_CASE("leqg: Sigma moves the gain (no certainty equivalence)", "[leqg]") {
+  // The ua-DARE's test "certainty equivalence" asserts that P, p and u ignore Sigma; here
+  // the same change of Sigma moves P~, the gain M~ P~ and u*(0).
+  int moved = 0, tried = 0;
+  for (int i = 0; i < leqg_instances(); ++i) {
+    InstanceOptions opt;
+    opt.q_kind = i % 2 == 0 ? 3 : 0;  // Q weighs the positions
+    opt.b_kind = 0;
+    Instance in = leqg_instance(instance_seed(44, i), opt);
+    INFO(describe(in));
+    const LeqgSolver solver(in.w);
+    const double star = solver.breakdown(in.h);
+    REQUIRE(std::isfinite(star));
+    const double theta = 0.5 * star;
+    Plan with, without;
+    LeqgTrace tw, to;
+    REQUIRE(solver.solve(in.h, theta, with, &tw));
+    const Mat3 sigma = in.h.human.sigma;
+    in.h.human.sigma = 0.5 * sigma;  // theta stays admissible: theta*(Sigma / 2) = 2 theta*
+    REQUIRE(solver.solve(in.h, theta, without, &to));
+    ++tried;
+    const StagePolicy a = leqg_policy(in.w, in.h, tw, 0), b = leqg_policy(in.w, in.h, to, 0);
+    const double gain_change = (a.gain - b.gain).norm() / a.gain.norm();
+    const double p_change = (with.P0 - without.P0).norm() / with.P0.norm();
+    const double u_change = (with.first() - without.first()).norm() / with.first().norm();
+    INFO("relative change of the gain " << gain_change << ", of P0 " << p_change << ", of u*(0) " << u_change);
+    CHECK(p_change > 1e-9);
+    CHECK(gain_change > 1e-9);
+    CHECK(u_change > 1e-9);
+    moved += gain_change > 1e-9;
+  }
+  CHECK(moved == tried);
+}
+
+TEST_CASE("leqg: the predicted criterion equals Monte Carlo of (2/theta) log E exp((theta/2) C)",
+          "[leqg][monte_carlo]") {
+  constexpr int kSamples = 100000;
+  const Mat63 D = human_map();
+  const int kinds[4][3] = {{3, 0, 0}, {0, 1, 0}, {3, 2, 2}, {2, 2, 0}};
+  int rejected_mean = 0;
+  for (int i = 0; i < 4; ++i) {
+    InstanceOptions opt;
+    opt.max_H = 6;
+    opt.mu_scale = 0.05;
+    opt.q_kind = kinds[i][0];
+    opt.r_kind = kinds[i][1];
+    opt.b_kind = kinds[i][2];
+    Instance in = leqg_instance(instance_seed(45, i), opt);
+    Random r(derive_seed(in.seed, 7));
+    const Mat3 A = r.gaussian<3, 3>();
+    in.h.human.sigma = 2.5e-3 * (A * A.transpose() + 0.1 * Mat3::Identity());
+    INFO(describe(in));
+    const LeqgSolver solver(in.w);
+    const double star = solver.breakdown(in.h);
+    REQUIRE(std::isfinite(star));
+    // exp((theta/2) C) has a finite variance when E exp(theta C) is finite: theta well
+    // below theta* / 2 keeps the estimator's variance finite and moderate.
+    const double theta = 0.1 * star;
+    Plan plan, mean_plan;
+    LeqgTrace trace;
+    REQUIRE(solver.solve(in.h, theta, plan, &trace));
+    REQUIRE(solver.solve(in.h, 0.0, mean_plan));
+    const int H = in.h.H;
+    std::vector<StagePolicy> policy;
+    std::vector<Vec6> step;
+    for (int k = 0; k < H; ++k) {
+      policy.push_back(leqg_policy(in.w, in.h, trace, k));
+      step.push_back(trace.d[static_cast<std::size_t>(k)] + D * in.h.human.mu);
+    }
+    // The plan is this policy's first step (the solver computes it by another form, eq. L6).
+    const Vec9 u0 = -(policy[0].gain * in.h.e0 + policy[0].offset);
+    CHECK((plan.first() - u0).norm() <= 1e-9 * u0.norm());
+    const Mat3 L = Eigen::LLT<Mat3>(in.h.human.sigma).matrixL();
+    NormalSampler normal(derive_seed(in.seed, 8));
+    std::vector<double> costs(kSamples);
+    for (auto& cost : costs) {
+      Vec6 e = in.h.e0;
+      cost = e.dot(in.w.Q * e);
+      for (int k = 0; k < H; ++k) {
+        const auto& pk = policy[static_cast<std::size_t>(k)];
+        const Vec9 u = -(pk.gain * e + pk.offset);
+        const Vec3 n(normal(), normal(), normal());
+        e += in.h.B * u + step[static_cast<std::size_t>(k)] - D * (in.h.human.mu + L * n);
+        cost += u.dot(in.w.R * u) + e.dot(in.w.Q * e);
+      }
+    }
+    // log-sum-exp: z = exp((theta/2)(C - C_max)) <= 1.
+    const double cmax = *std::max_element(costs.begin(), costs.end());
+    double mz = 0.0, m2 = 0.0;
+    int s = 0;
+    for (const double c : costs) {
+      const double z = std::exp(0.5 * theta * (c - cmax));
+      ++s;
+      const double delta = z - mz;
+      mz += delta / s;
+      m2 += delta * (z - mz);
+    }
+    const double sd = std::sqrt(m2 / (kSamples - 1));
+    const double estimate = cmax + 2.0 / theta * std::log(mz);
+    const double se = 2.0 / theta * sd / (mz * std::sqrt(double(kSamples)));  // delta method
+    INFO("theta = " << theta << ": predicted " << plan.cost << ", Monte Carlo " << estimate << " +- " << se
+                    << "; the expected cost " << mean_plan.cost);
+    CHECK(std::abs(plan.cost - estimate) <= 4.0 * se + 1e-12 * std::abs(plan.cost));
+    CHECK(se > 0.0);
+    // Power: the risk-neutral cost is rejected by the same samples where the risk term is
+    // visible.
+    rejected_mean += std::abs(mean_plan.cost - estimate) > 4.0 * se;
+  }
+  CHECK(rejected_mean >= 2);
+}
+
+TEST_CASE("leqg: a solve and a breakdown search do not allocate", "[leqg]") {
+  const Instance in = leqg_instance(instance_seed(46, 0));
+  const LeqgSolver solver(in.w);
+  Plan plan;
+  LeqgTrace trace;
+  Horizon h = in.h;
+  for (int H : {1, 5, kMaxHorizon}) {
+    h.H = H;
+    const double star = solver.breakdown(h);
+    g_allocations = 0;
+    g_count_allocations = true;
+    const double again = solver.breakdown(h);
+    const bool ok = solver.solve(h, 0.5 * star, plan) && solver.solve(h, 0.5 * star, plan, &trace) &&
+                    solver.solve(h, 0.0, plan, &trace);
+    g_count_allocations = false;
+    INFO("H = " << H);
+    CHECK(ok);
+    CHECK(again == star);
+    CHECK(g_allocations == 0);
+  }
+}
+
+TEST_CASE("leqg kind: parameters are checked before a run, with the bound named", "[leqg][validation]") {
+  const ControllerKind* kind = find_controller_kind("leqg");
+  REQUIRE(kind != nullptr);
+  ControllerContext c;
+  c.weights.Q = 1e4 * Mat6::Identity();
+  c.model.sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, 0.010 * 0.010).asDiagonal();
+  ControllerSpec spec = spec_with_defaults(*kind, "risky");
+  auto set = [&](const std::string& key, double v) {
+    for (auto& [k, value] : spec.params)
+      if (k == key) value = v;
+  };
+  CHECK(make_controller(spec, c) != nullptr);  // theta = 0
+  // Last stage: 1 / lambda_max(Sigma^1/2 Q_pos Sigma^1/2) = 1 / (1e4 * 0.025^2) = 0.16.
+  set("theta", 0.2);
+  const std::string past = usage_message([&] { make_controller(spec, c); });
+  CHECK_THAT(past, Catch::Matchers::Contains("controllers.risky.theta: 0.2 is past the breakdown value 0.16 "));
+  set("theta", 0.1);
+  CHECK(make_controller(spec, c) != nullptr);
+  set("auto_fraction", 0.5);
+  CHECK_THAT(usage_message([&] { make_controller(spec, c); }),
+             Catch::Matchers::Contains("controllers.risky: give theta (0.1) or auto_fraction (0.5), not both"));
+  set("theta", 0.0);
+  CHECK(make_controller(spec, c) != nullptr);
+  set("auto_fraction", 1.0);
+  CHECK_THAT(usage_message([&] { make_controller(spec, c); }),
+             Catch::Matchers::Contains("controllers.risky.auto_fraction must be less than 1"));
 }
