@@ -7,11 +7,13 @@ namespace uampc {
 // One line per kind: its file defines the function.
 ControllerKind ua_dare_kind();     // controllers/ua_dare.cpp
 ControllerKind ua_mpc_box_kind();  // controllers/ua_mpc_box.cpp
+ControllerKind leqg_kind();        // controllers/leqg.cpp
 
 const std::vector<ControllerKind>& controller_kinds() {
   static const std::vector<ControllerKind> kinds = {
       ua_dare_kind(),
       ua_mpc_box_kind(),
+      leqg_kind(),
   };
   return kinds;
 }

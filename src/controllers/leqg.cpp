@@ -1,0 +1,116 @@
+// kind: leqg. The risk-sensitive uncertainty-aware MPC: the ua-DARE's horizon (B = tau
+// J(theta(t)), the controller's belief about the human), with the expected cost replaced
+// by (2/theta) log E exp((theta/2) C) (solvers/leqg.hpp, docs/leqg.md). theta = 0 is the
+// ua_dare kind, bit for bit. Unlike the ua-DARE, Sigma moves the control: a theta > 0
+// weighs the directions the human jitters more.
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <Eigen/Eigenvalues>
+
+#include "controllers/preview.hpp"
+#include "controllers/registry.hpp"
+#include "error.hpp"
+#include "solvers/leqg.hpp"
+
+namespace uampc {
+
+namespace {
+
+class LeqgController final : public Controller {
+ public:
+  LeqgController(std::string name, const ControllerContext& c, const HumanBelief& belief, Preview preview,
+                 double theta, double fraction)
+      : name_(std::move(name)), solver_(c.weights), preview_(preview), theta_(theta), fraction_(fraction) {
+    horizon_.H = c.horizon;
+    horizon_.human = belief;
+  }
+  const std::string& name() const override { return name_; }
+
+  void plan(const Observation& o, Plan& out) override {
+    fill_horizon(o, preview_, horizon_);
+    double theta = theta_;
+    if (fraction_ > 0.0) {
+      // auto_fraction: a fixed share of this step's breakdown value (infinite when the
+      // covariance never reaches the cost; the criterion is then the expected cost).
+      const double b = solver_.breakdown(horizon_);
+      theta = std::isfinite(b) ? fraction_ * b : 0.0;
+    }
+    int stage = -1;
+    if (solver_.solve(horizon_, theta, out, nullptr, &stage)) return;
+    const double b = solver_.breakdown(horizon_);
+    if (fraction_ > 0.0) {
+      throw run_error("controllers.{}: theta = {:.17g} ({} of the breakdown value {:.17g}) broke down at step {}, "
+                      "stage {} of the horizon",
+                      name_, theta, fraction_, b, o.t, stage);
+    }
+    throw usage_error("controllers.{}.theta: {} is past the breakdown of the risk-sensitive criterion at step {}: "
+                      "I - theta P(k+1) D Sigma D' is not positive definite at stage k = {} of the horizon; theta "
+                      "must be less than {:.6g} at this step (the largest admissible value there), or give "
+                      "auto_fraction instead",
+                      name_, theta_, o.t, stage, b);
+  }
+
+ private:
+  std::string name_;
+  LeqgSolver solver_;
+  Preview preview_;
+  double theta_;
+  double fraction_;
+  Horizon horizon_;
+};
+
+std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
+  const double theta = spec.get<double>("theta");
+  const double fraction = spec.get<double>("auto_fraction");
+  const HumanBelief belief = resolve_belief(spec.get<BeliefSpec>("belief"), c.model);
+  if (theta > 0.0 && fraction > 0.0) {
+    throw usage_error("controllers.{}: give theta ({}) or auto_fraction ({}), not both: auto_fraction sets theta "
+                      "at every step",
+                      spec.name, theta, fraction);
+  }
+  if (!(fraction < 1.0)) {
+    throw usage_error("controllers.{}.auto_fraction must be less than 1 (1 is the breakdown value itself), got {}",
+                      spec.name, fraction);
+  }
+  if (theta > 0.0) {
+    // The last stage of every horizon sees P(H) = Q whatever the pose: theta must be below
+    // 1 / lambda_max(K'QK) at every step, so a larger theta fails before any job runs.
+    const Mat63 K = noise_factor(belief.sigma);
+    const Mat3 A = K.topRows<3>().transpose() * c.weights.Q.topLeftCorner<3, 3>() * K.topRows<3>();
+    Eigen::SelfAdjointEigenSolver<Mat3> es;
+    es.computeDirect(A, Eigen::EigenvaluesOnly);
+    const double lambda = es.eigenvalues()(2);
+    if (lambda > 0.0 && !(theta * lambda < 1.0)) {
+      throw usage_error("controllers.{}.theta: {} is past the breakdown value {:.6g} of the last stage of every "
+                        "horizon at this grid point (1 / the largest eigenvalue of Sigma^1/2 Q_pos Sigma^1/2, "
+                        "with the controller's Sigma); theta must be less than that, and less still for the whole "
+                        "horizon, or give auto_fraction instead",
+                        spec.name, theta, 1.0 / lambda);
+    }
+  }
+  return std::make_unique<LeqgController>(spec.name, c, belief, parse_preview(spec.get<std::string>("preview")),
+                                          theta, fraction);
+}
+
+}  // namespace
+
+ControllerKind leqg_kind() {
+  ControllerKind k;
+  k.kind = "leqg";
+  k.summary = "the risk-sensitive uncertainty-aware MPC: (2/theta) log E exp((theta/2) C) minimised over the horizon";
+  k.params = {
+      belief_param(),
+      preview_param(),
+      ParamSpec{"theta", ParamType::real, 0.0, {}, 0.0, std::numeric_limits<double>::infinity(),
+                "risk sensitivity (1 per unit of cost), >= 0 and below the breakdown value; 0 is the ua-DARE"},
+      ParamSpec{"auto_fraction", ParamType::real, 0.0, {}, 0.0, 1.0,
+                "when > 0, theta is this fraction of the breakdown value computed at the start of each plan; "
+                "in [0, 1), not with theta"},
+  };
+  k.make = &make;
+  return k;
+}
+
+}  // namespace uampc
