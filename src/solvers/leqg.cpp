@@ -7,6 +7,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+
 #include "solvers/kernels6.hpp"
 
 namespace uampc {
@@ -17,30 +18,22 @@ using namespace kernels6;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// -(1/theta) log(1 - theta s), written with log1p so that it keeps its relative accuracy
-// as theta s -> 0, where it tends to s (the ua-DARE's trace term).
-double log_term(double theta, double s) {
-  const double x = theta * s;
-  if (x == 0.0) return s;
-  return -std::log1p(-x) / theta;
-}
-
 // Gamma = I3 - theta A = L diag(dg) L' (A = K'PK symmetric 3x3), written with pivots
 // dg_j = 1 - theta s_j, s_j the pivots of A's theta-scaled Schur complements, so that
-// log det Gamma = sum log1p(-theta s_j) stays accurate as theta -> 0; *logterm gets
-// -(1/theta) log det Gamma (-> Tr A). Returns the smallest pivot: positive iff Gamma is
+// log det Gamma stays accurate as theta -> 0; *logterm gets -(1/theta) log det Gamma
+// (-> Tr A). Returns the smallest pivot: positive iff Gamma is
 // positive definite (the factorisation stops at the first pivot that is not; a NaN pivot
 // counts as -1).
 double gamma_ldl(Mat3 W, double theta, Mat3& L, Vec3& dg, double* logterm) {
   L.setIdentity();
   double smallest = kInf;
-  double lt = 0.0;
+  Vec3 x;  // -theta s_j
   for (int j = 0; j < 3; ++j) {
     const double s = W(j, j);
-    dg(j) = 1.0 - theta * s;
+    x(j) = -theta * s;
+    dg(j) = 1.0 + x(j);
     if (!(dg(j) > 0.0)) return std::isnan(dg(j)) ? -1.0 : std::min(smallest, dg(j));
     smallest = std::min(smallest, dg(j));
-    if (logterm) lt += log_term(theta, s);
     const double f = theta / dg(j);
     for (int i = j + 1; i < 3; ++i) {
       L(i, j) = -theta * W(i, j) / dg(j);
@@ -49,7 +42,12 @@ double gamma_ldl(Mat3 W, double theta, Mat3& L, Vec3& dg, double* logterm) {
     for (int i = j + 1; i < 3; ++i)
       for (int m = i + 1; m < 3; ++m) W(i, m) = W(m, i);
   }
-  if (logterm) *logterm = lt;
+  if (logterm) {
+    // det Gamma - 1 = prod (1 + x_j) - 1, expanded so that no 1 is subtracted: one log1p
+    // per stage, accurate as theta -> 0 (every x_j <= 0: A is positive semidefinite).
+    const double y = x(0) + x(1) + x(2) + x(0) * x(1) + x(0) * x(2) + x(1) * x(2) + x(0) * x(1) * x(2);
+    *logterm = theta == 0.0 ? W.trace() : -std::log1p(y) / theta;  // -> Tr A as theta -> 0
+  }
   return smallest;
 }
 
@@ -144,6 +142,7 @@ struct StageWork {
   Mat63 PK, PKc;
   Mat3 L, Lc;
   Vec3 dg, dgc;
+  Mat3 A;  // K'P(k+1)K
   Mat6 Pc;
   Vec6 pc;
   double logterm = 0.0;
@@ -151,10 +150,10 @@ struct StageWork {
 double p_stage(const Mat6& Q, const Mat6& P, const Mat63& K, const Factors& f, double theta, Mat86& X, Mat6& W,
                Vec6& dinv, StageWork& s, Mat6& Pk, const Vec6* g = nullptr, Vec6* pk = nullptr,
                double* quad = nullptr) {
-  Mat3 A;
-  noise_gram(P, K, s.PK, A);
-  const double smallest = gamma_ldl(A, theta, s.L, s.dg, g ? &s.logterm : nullptr);
+  noise_gram(P, K, s.PK, s.A);
+  const double smallest = gamma_ldl(s.A, theta, s.L, s.dg, g ? &s.logterm : nullptr);
   riccati_stage(P, f, X, W, dinv, s.Pc);
+  Mat3 A;
   noise_gram(s.Pc, K, s.PKc, A);
   if (!(gamma_ldl(A, theta, s.Lc, s.dgc, nullptr) > 0.0)) return -1.0;
   if (g) {
@@ -165,14 +164,22 @@ double p_stage(const Mat6& Q, const Mat6& P, const Mat63& K, const Factors& f, d
   return smallest;
 }
 
-Factors factors(const Horizon& h, const Mat9& Linv) {
+Factors factors(const Horizon& h, const Mat9& Linv, bool r_diagonal) {
   Mat69 C;
-  C.noalias() = h.B * Linv.transpose();
-  Factors f;
   Mat96 E;
+  Factors f;
+  if (r_diagonal) {
+    C.noalias() = h.B * Linv.diagonal().asDiagonal();
+  } else {
+    C.noalias() = h.B.lazyProduct(Linv.transpose());
+  }
   gram_factor(C, f.F, E);
   f.Ft = f.F.transpose();
-  f.N.noalias() = Linv.transpose() * E;
+  if (r_diagonal) {
+    f.N.noalias() = Linv.diagonal().asDiagonal() * E;
+  } else {
+    f.N.noalias() = Linv.transpose().lazyProduct(E);
+  }
   return f;
 }
 
@@ -185,27 +192,28 @@ Vec6 mean_step(const Horizon& h, int k) {
 
 // The smallest pivot of the Gammas over every stage (the P half of recurse(), through the
 // same p_stage, so that margin > 0 exactly when solve(theta) succeeds). Past a stage that
-// breaks down the recursion goes on through Pc, which stays bounded, so the margin is a
-// continuous function of theta for the root search. With lambda_bound, also the largest
-// eigenvalue of the A_k = K'P(k+1)K.
-double margin(const Mat6& Q, int H, double theta, const Mat63& K, const Factors& f, double* lambda_bound) {
+// breaks down the recursion goes on through Pc, which stays bounded. With `phi`, also
+// phi(theta) = min_k 1 / lambda_max(A_k(theta)), A_k = K'P(k+1)K: theta is admissible
+// iff theta < phi(theta), and phi(theta) >= theta* for every admissible theta (each A_k
+// grows with theta). -1 when the continuation itself fails.
+double margin(const Mat6& Q, int H, double theta, const Mat63& K, const Factors& f, double* phi) {
   Mat6 P = Q, W, Pk;
   Vec6 dinv;
   Mat86 X;
   X.bottomRows<2>().setZero();
   StageWork s;
   double smallest = kInf;
+  if (phi) *phi = kInf;
   for (int k = H - 1; k >= 0; --k) {
-    if (lambda_bound) {
-      Mat3 A;
-      noise_gram(P, K, s.PK, A);
-      Eigen::SelfAdjointEigenSolver<Mat3> es;
-      es.computeDirect(A, Eigen::EigenvaluesOnly);
-      *lambda_bound = std::max(*lambda_bound, es.eigenvalues()(2));
-    }
     const double m = p_stage(Q, P, K, f, theta, X, W, dinv, s, Pk);
     if (m == -1.0) return -1.0;
     smallest = std::min(smallest, m);
+    if (phi) {
+      Eigen::SelfAdjointEigenSolver<Mat3> es;
+      es.computeDirect(s.A, Eigen::EigenvaluesOnly);
+      const double lambda = es.eigenvalues()(2);
+      if (lambda > 0.0) *phi = std::min(*phi, 1.0 / lambda);
+    }
     P = Pk;
   }
   return smallest;
@@ -214,18 +222,44 @@ double margin(const Mat6& Q, int H, double theta, const Mat63& K, const Factors&
 }  // namespace
 
 Mat63 noise_factor(const Mat3& sigma) {
-  const Eigen::LDLT<Mat3> ldlt(sigma);
-  const Vec3 dv = ldlt.vectorD().cwiseMax(0.0).cwiseSqrt();
-  Mat3 LD = ldlt.matrixL();
-  LD = LD * dv.asDiagonal();
+  // Cholesky with diagonal pivoting, written out (Eigen's LDLT costs several times this at
+  // 3x3): a pivot at rounding level of the trace ends the factor (Sigma of lower rank).
+  Mat3 S = sigma;
   Mat63 K = Mat63::Zero();
-  K.topRows<3>() = ldlt.transpositionsP().transpose() * LD;  // Sigma = P' L D L' P
+  std::array<int, 3> order{0, 1, 2};
+  const double tol = 1e-14 * std::max(sigma.trace(), 0.0);
+  for (int j = 0; j < 3; ++j) {
+    int best = j;
+    for (int i = j + 1; i < 3; ++i)
+      if (S(order[static_cast<std::size_t>(i)], order[static_cast<std::size_t>(i)]) >
+          S(order[static_cast<std::size_t>(best)], order[static_cast<std::size_t>(best)]))
+        best = i;
+    std::swap(order[static_cast<std::size_t>(j)], order[static_cast<std::size_t>(best)]);
+    const int pj = order[static_cast<std::size_t>(j)];
+    const double piv = S(pj, pj);
+    if (!(piv > tol)) break;
+    const double l = std::sqrt(piv);
+    K(pj, j) = l;
+    for (int i = j + 1; i < 3; ++i) {
+      const int pi = order[static_cast<std::size_t>(i)];
+      K(pi, j) = S(pi, pj) / l;
+    }
+    for (int i = j + 1; i < 3; ++i) {
+      const int pi = order[static_cast<std::size_t>(i)];
+      for (int m = j + 1; m < 3; ++m) {
+        const int pm = order[static_cast<std::size_t>(m)];
+        S(pi, pm) -= K(pi, j) * K(pm, j);
+      }
+    }
+  }
   return K;
 }
 
 LeqgSolver::LeqgSolver(const Weights& w) : ua_(w) {
   const Eigen::LLT<Mat9> llt(ua_.weights().R);
   Linv_ = llt.matrixL().solve(Mat9::Identity());
+  r_diagonal_ = ua_.weights().R.isDiagonal(0.0);
+  if (r_diagonal_) Linv_ = Mat9(Linv_.diagonal().asDiagonal());
 }
 
 bool LeqgSolver::solve(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage) const {
@@ -259,7 +293,7 @@ bool LeqgSolver::solve(const Horizon& h, double theta, Plan& out, LeqgTrace* tra
 bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage) const {
   const int H = h.H;
   const Mat6& Q = ua_.weights().Q;
-  const Factors f = factors(h, Linv_);
+  const Factors f = factors(h, Linv_, r_diagonal_);
   const Mat63 K = noise_factor(h.human.sigma);
 
   std::array<Mat6, kMaxHorizon + 1> P;  // P(0..H)
@@ -356,37 +390,41 @@ bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* t
 double LeqgSolver::breakdown(const Horizon& h) const {
   if (h.human.sigma.isZero(0.0)) return kInf;
   const Mat6& Q = ua_.weights().Q;
-  const Factors f = factors(h, Linv_);
+  const Factors f = factors(h, Linv_, r_diagonal_);
   const Mat63 K = noise_factor(h.human.sigma);
-  double lambda = 0.0;
-  margin(Q, h.H, 0.0, K, f, &lambda);
-  if (!(lambda > 0.0)) return kInf;
-  // Bracket: theta* <= min_k 1 / lambda_max(A_k(0)), since each A_k grows with theta.
-  double lo = 0.0, glo = 1.0;
-  double hi = 1.0 / lambda;
-  double ghi = margin(Q, h.H, hi, K, f, nullptr);
-  if (ghi > 0.0) return hi;  // rounding at the bound itself
-  // Illinois regula falsi on the smallest pivot, with a bisection whenever the bracket
-  // failed to halve over two steps (the smallest pivot is only piecewise smooth).
+  // theta* solves theta = phi(theta) (docs/leqg.md, "Breakdown"), and psi = phi - theta
+  // falls with slope about -1 (phi moves slowly): regula falsi (Illinois) on psi, each
+  // point classified by the solver's own test (margin > 0), with a bisection whenever the
+  // bracket fails to halve over two steps. Bracket: [0, phi(0)], since phi(0) >= theta*.
+  double phi = kInf;
+  margin(Q, h.H, 0.0, K, f, &phi);
+  if (!std::isfinite(phi)) return kInf;  // no stage sees the noise
+  double lo = 0.0, psi_lo = phi;
+  double hi = phi;
+  double phi_hi = kInf;
+  if (margin(Q, h.H, hi, K, f, &phi_hi) > 0.0) return hi;  // rounding at the bound itself
+  double psi_hi = std::isfinite(phi_hi) ? std::min(phi_hi - hi, -0.0) : -hi;
   int side = 0;
   double width = hi - lo;
-  for (int it = 0; it < 200 && hi - lo > 1e-13 * hi; ++it) {
-    double t = hi - ghi * (hi - lo) / (ghi - glo);
+  for (int it = 0; it < 100 && hi - lo > 1e-12 * hi; ++it) {
+    double t = (psi_lo - psi_hi) > 0.0 ? lo + psi_lo * (hi - lo) / (psi_lo - psi_hi) : 0.5 * (lo + hi);
     if (it % 2 == 1) {
       if (hi - lo > 0.5 * width) t = 0.5 * (lo + hi);
       width = hi - lo;
     }
     if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
-    const double gt = margin(Q, h.H, t, K, f, nullptr);
-    if (gt > 0.0) {
+    double phi_t = kInf;
+    const double m = margin(Q, h.H, t, K, f, &phi_t);
+    if (m > 0.0) {
       lo = t;
-      glo = gt;
-      if (side == -1) ghi *= 0.5;
+      psi_lo = std::max(phi_t - t, 0.0);
+      hi = std::min(hi, phi_t);  // an upper bound from every admissible point
+      if (side == -1) psi_hi *= 0.5;
       side = -1;
     } else {
       hi = t;
-      ghi = gt;
-      if (side == 1) glo *= 0.5;
+      psi_hi = (m == -1.0 || !std::isfinite(phi_t)) ? -(t - lo) : std::min(phi_t - t, -0.0);
+      if (side == 1) psi_lo *= 0.5;
       side = 1;
     }
   }

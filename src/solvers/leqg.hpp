@@ -59,11 +59,13 @@ class LeqgSolver {
   friend struct LeqgSolverTestAccess;
 
   UaDareSolver ua_;
-  Mat9 Linv_;  // L^-1 (lower triangular) with R = L L'
+  Mat9 Linv_;                // L^-1 (lower triangular) with R = L L'
+  bool r_diagonal_ = false;  // R diagonal (the paper's R = I): B L^-T is a column scaling
 };
 
-// Sigma = K3 K3' for a symmetric positive semidefinite Sigma (pivoted LDL', negative
-// rounding pivots dropped); K = D K3 (6x3).
+// Sigma = K3 K3' for a symmetric positive semidefinite Sigma (Cholesky with diagonal
+// pivoting; pivots at rounding level end it, so a singular Sigma gives zero columns);
+// returns K = D K3 (6x3).
 Mat63 noise_factor(const Mat3& sigma);
 
 }  // namespace uampc
