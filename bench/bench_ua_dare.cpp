@@ -1,6 +1,7 @@
 // Speed of one ua-DARE solve: the 6x6 fast form at H = 1, 5, 10, 20 (the cost should
-// grow linearly in H), and beside it at H = 5 the textbook 9x9 recursion and the dense
-// stacked least-squares solve of the same horizon. Then the constrained solver (box_qp) at
+// grow linearly in H), and beside it at H = 5 the textbook 9x9 recursion, the dense
+// stacked least-squares solve of the same horizon, the risk-sensitive (LEQG) solve at half
+// its breakdown value and the breakdown search itself. Then the constrained solver (box_qp) at
 // H = 5 with every limit present: none, 1, 2 or 3 of them active at the optimum. A table
 // of ratios closes the run.
 #include <benchmark/benchmark.h>
@@ -16,6 +17,7 @@
 
 #include "world/random.hpp"
 #include "solvers/box_qp.hpp"
+#include "solvers/leqg.hpp"
 #include "solvers/ua_dare.hpp"
 
 namespace {
@@ -122,6 +124,40 @@ void BM_Textbook(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Textbook)->Arg(5);
+
+// The LEQG solve at theta = theta* / 2 of each instance (the paper's Sigma and Q: the risk
+// step is active at every stage).
+void BM_Leqg(benchmark::State& state) {
+  const int H = static_cast<int>(state.range(0));
+  const LeqgSolver solver(paper_weights());
+  const auto inst = make_instances(H);
+  std::vector<double> theta;
+  for (const auto& h : inst) theta.push_back(0.5 * solver.breakdown(h));
+  Plan plan;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const bool ok = solver.solve(inst[i], theta[i], plan);
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(plan.u[0].data());
+    benchmark::ClobberMemory();
+    i = (i + 1) % inst.size();
+  }
+}
+BENCHMARK(BM_Leqg)->Arg(5);
+
+// What auto_fraction adds to every plan: the breakdown value of the horizon.
+void BM_LeqgBreakdown(benchmark::State& state) {
+  const int H = static_cast<int>(state.range(0));
+  const LeqgSolver solver(paper_weights());
+  const auto inst = make_instances(H);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    double b = solver.breakdown(inst[i]);
+    benchmark::DoNotOptimize(b);
+    i = (i + 1) % inst.size();
+  }
+}
+BENCHMARK(BM_LeqgBreakdown)->Arg(5);
 
 void BM_DenseStacked(benchmark::State& state) {
   const int H = static_cast<int>(state.range(0));
@@ -278,6 +314,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
     std::printf("At H = 5: textbook 9x9 %.1f ns (%.2fx the fast form), dense stacked %.1f ns (%.2fx)\n",
                 get("BM_Textbook/5"), get("BM_Textbook/5") / fast5, get("BM_DenseStacked/5"),
                 get("BM_DenseStacked/5") / fast5);
+    std::printf("At H = 5: LEQG solve %.1f ns (%.2fx the ua-DARE), its breakdown search %.1f ns (%.2fx)\n",
+                get("BM_Leqg/5"), get("BM_Leqg/5") / fast5, get("BM_LeqgBreakdown/5"),
+                get("BM_LeqgBreakdown/5") / fast5);
     std::printf("Constrained (box_qp, H = 5, every limit present), by active constraints at the optimum:\n");
     for (int a : {0, 1, 2, 3}) {
       const double t = get("BM_BoxQp/" + std::to_string(a));
