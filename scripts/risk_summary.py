@@ -114,14 +114,16 @@ def figure(path, names, cost, q, nbhu):
     except ImportError:
         fail("--figure needs matplotlib (Debian's python3-matplotlib; scripts/setup.sh installs it)")
     levels = np.array([0.5, 0.75, 0.9, 0.95, 0.99, 0.999])
+    colour = {n: f"C{i}" for i, n in enumerate(names)}  # the same colour in both panels
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
     base = np.quantile(cost[nbhu], levels)
     for n in names:
-        left.plot(range(len(levels)), np.quantile(cost[n], levels) / base, marker="o", label=n)
+        left.plot(range(len(levels)), np.quantile(cost[n], levels) / base, marker="o", label=n, color=colour[n])
     left.set_xticks(range(len(levels)))
     left.set_xticklabels([f"{100 * p:g}%" for p in levels])
     left.set_xlabel("quantile of the total cost (all grid points)")
     left.set_ylabel(f"quantile / {nbhu}'s quantile")
+    left.set_yscale("log")
     left.axhline(1.0, color="grey", lw=0.8)
     left.legend(fontsize=8)
     left.set_title("Tail of the total cost, relative to " + nbhu)
@@ -130,10 +132,11 @@ def figure(path, names, cost, q, nbhu):
         if n == nbhu:
             continue
         med = [np.median((cost[nbhu] - cost[n])[q == v]) for v in qs]
-        right.plot(qs, med, marker="o", label=n)
+        right.plot(qs, med, marker="o", label=n, color=colour[n])
     right.set_xlabel("q (covariance scale)")
     right.set_ylabel(f"median paired gap {nbhu} - controller")
     right.set_xticks(qs)
+    right.axhline(0.0, color="grey", lw=0.8)
     right.legend(fontsize=8)
     right.set_title("Gap to " + nbhu + " against q")
     fig.tight_layout()
