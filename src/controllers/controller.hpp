@@ -27,6 +27,7 @@ struct Observation {
   std::span<const Vec3> history;    // h(0..t), the human so far
   const Trajectory& nominal;        // r(0..T), the last sample held beyond the end
   const Vec6& error;                // e(t) = s(t) - (r(t) + D h(t)), orientation wrapped
+  const Robot* robot = nullptr;     // the plant's kinematics, for controllers that evaluate other configurations
 };
 
 class Controller {

@@ -47,7 +47,7 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
   for (int t = 0; t < T; ++t) {
     // 1. observe s(t), h(t) and e(t); 2. plan.
     const auto ti = static_cast<std::size_t>(t);
-    const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e};
+    const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e, &robot};
     controller.plan(obs, plan);
     Vec9 u = plan.first();
 
@@ -77,7 +77,8 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     far_run = position > loop.unreachable_error * loop.unreachable_error ? far_run + 1 : 0;
     o.unreachable = o.unreachable || far_run > loop.unreachable_steps;
     if (trace) {
-      trace->push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total, tracking, effort});
+      trace->push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total, tracking, effort,
+                                   plan.pose_candidate, plan.pose_score});
     }
   }
   if (!std::isfinite(total)) {

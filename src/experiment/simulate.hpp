@@ -3,6 +3,7 @@
 // move, score. Knows nothing about files, YAML or threads.
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include "controllers/controller.hpp"
@@ -25,6 +26,8 @@ struct StepRecord {
   double cumulative_cost = 0.0;
   double stage_tracking = 0.0;   // e(t)' Q e(t)
   double stage_effort = 0.0;     // u(t-1)' R u(t-1)
+  int pose_candidate = -1;       // the pose choice in force at step t-1 (Plan::pose_candidate)
+  double pose_score = std::numeric_limits<double>::quiet_NaN();  // its score (Plan::pose_score)
 };
 
 struct LoopSettings {

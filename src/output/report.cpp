@@ -1,5 +1,6 @@
 #include "output/report.hpp"
 
+#include <algorithm>
 #include <limits>
 
 #include <fmt/format.h>
@@ -170,7 +171,11 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
       "nominal_x,nominal_y,nominal_z,nominal_roll,nominal_pitch,nominal_yaw,"
       "ref_x,ref_y,ref_z,ref_roll,ref_pitch,ref_yaw,"
       "e_x,e_y,e_z,e_roll,e_pitch,e_yaw,"
-      "u1,u2,u3,u4,u5,u6,u7,u8,u9,stage_cost,cumulative_cost,stage_tracking,stage_effort\n";
+      "u1,u2,u3,u4,u5,u6,u7,u8,u9,stage_cost,cumulative_cost,stage_tracking,stage_effort";
+  // A pose-choosing controller's files carry its choice in two more columns; every other
+  // controller's files stay as they were.
+  const bool pose = std::any_of(trace.begin(), trace.end(), [](const StepRecord& r) { return r.pose_candidate >= 0; });
+  out += pose ? ",pose_candidate,pose_score\n" : "\n";
   auto append = [&out](const auto& v) {
     for (int i = 0; i < v.size(); ++i) fmt::format_to(std::back_inserter(out), ",{}", v(i));
   };
@@ -181,8 +186,10 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
     append(r.reference);
     append(r.error);
     append(r.u);
-    fmt::format_to(std::back_inserter(out), ",{},{},{},{}\n", r.stage_cost, r.cumulative_cost, r.stage_tracking,
+    fmt::format_to(std::back_inserter(out), ",{},{},{},{}", r.stage_cost, r.cumulative_cost, r.stage_tracking,
                    r.stage_effort);
+    if (pose) fmt::format_to(std::back_inserter(out), ",{},{}", r.pose_candidate, r.pose_score);
+    out += '\n';
   }
   return out;
 }

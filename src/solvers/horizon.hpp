@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 
 #include "types.hpp"
 
@@ -43,6 +44,10 @@ struct Plan {
   Mat6 P0 = Mat6::Zero();
   Vec6 p0 = Vec6::Zero();
   double c0 = 0.0;
+  // A pose-choosing controller's choice in force (controllers/pose.hpp): the candidate's
+  // index (0: the configuration held at the decision) and its score; -1 and NaN otherwise.
+  int pose_candidate = -1;
+  double pose_score = std::numeric_limits<double>::quiet_NaN();
   const Vec9& first() const { return u[0]; }
 };
 
