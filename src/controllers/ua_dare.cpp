@@ -4,6 +4,7 @@
 // N-BHU belief: none; one code path for both.
 #include <memory>
 
+#include "controllers/pose.hpp"
 #include "controllers/preview.hpp"
 #include "controllers/registry.hpp"
 #include "solvers/ua_dare.hpp"
@@ -14,16 +15,20 @@ namespace {
 
 class UaDareController final : public Controller {
  public:
-  UaDareController(std::string name, const ControllerContext& c, const HumanBelief& belief, Preview preview)
-      : name_(std::move(name)), solver_(c.weights), preview_(preview) {
+  UaDareController(std::string name, const ControllerContext& c, const HumanBelief& belief, Preview preview,
+                   const PoseSettings& pose)
+      : name_(std::move(name)), solver_(c.weights), preview_(preview), pose_(pose, c.weights, c.tau) {
     horizon_.H = c.horizon;
     horizon_.human = belief;
   }
   const std::string& name() const override { return name_; }
+  void reset() override { pose_.reset(); }
 
   void plan(const Observation& o, Plan& out) override {
     fill_horizon(o, preview_, horizon_);
     solver_.solve(horizon_, out);
+    // The controller's own J* is the current configuration's score: no extra solve.
+    if (pose_.active()) out.u[0] += pose_.step(o, horizon_, out.cost, out);
   }
 
  private:
@@ -31,12 +36,13 @@ class UaDareController final : public Controller {
   UaDareSolver solver_;
   Preview preview_;
   Horizon horizon_;
+  PoseSelector pose_;
 };
 
 std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
   const Preview preview = parse_preview(spec.get<std::string>("preview"));
   return std::make_unique<UaDareController>(spec.name, c, resolve_belief(spec.get<BeliefSpec>("belief"), c.model),
-                                            preview);
+                                            preview, read_pose_settings(spec));
 }
 
 }  // namespace
@@ -49,6 +55,7 @@ ControllerKind ua_dare_kind() {
       belief_param(),
       preview_param(),
   };
+  for (auto& p : pose_params()) k.params.push_back(std::move(p));
   k.make = &make;
   return k;
 }

@@ -6,8 +6,10 @@
 // ua-DARE's, bit for bit. As in the ua-DARE, Sigma changes only the predicted cost, never
 // the control.
 #include <algorithm>
+#include <limits>
 #include <memory>
 
+#include "controllers/pose.hpp"
 #include "controllers/preview.hpp"
 #include "controllers/registry.hpp"
 #include "error.hpp"
@@ -20,8 +22,8 @@ namespace {
 class UaMpcBoxController final : public Controller {
  public:
   UaMpcBoxController(std::string name, const ControllerContext& c, const HumanBelief& belief, Preview preview,
-                     double margin)
-      : name_(std::move(name)), solver_(c.weights), preview_(preview) {
+                     double margin, const PoseSettings& pose)
+      : name_(std::move(name)), solver_(c.weights), preview_(preview), pose_(pose, c.weights, c.tau) {
     horizon_.H = c.horizon;
     horizon_.human = belief;
     inputs_.lower = -c.limits.max_input;
@@ -36,6 +38,7 @@ class UaMpcBoxController final : public Controller {
     }
   }
   const std::string& name() const override { return name_; }
+  void reset() override { pose_.reset(); }
 
   void plan(const Observation& o, Plan& out) override {
     fill_horizon(o, preview_, horizon_);
@@ -49,6 +52,9 @@ class UaMpcBoxController final : public Controller {
       positions_.upper[2 + j] = std::max(upper_[j], q);
     }
     solver_.solve(horizon_, inputs_, positions_, out);
+    // The QP's cost is not the ua-DARE's J*, so the selector scores the current pose itself;
+    // the null-space input goes through the same clip as the QP's.
+    if (pose_.active()) out.u[0] += pose_.step(o, horizon_, std::numeric_limits<double>::quiet_NaN(), out);
     // The QP meets its bounds to 1e-12 of their scale; the input sent to the plant meets
     // them exactly, so that the plant never reports a clip of rounding size.
     out.u[0] = out.u[0].cwiseMax(inputs_.lower).cwiseMin(inputs_.upper);
@@ -62,6 +68,7 @@ class UaMpcBoxController final : public Controller {
   InputLimits inputs_;
   PositionLimits positions_;
   Vec7 lower_ = Vec7::Zero(), upper_ = Vec7::Zero();
+  PoseSelector pose_;
 };
 
 std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
@@ -81,7 +88,8 @@ std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerCon
                         spec.name, i);
   }
   return std::make_unique<UaMpcBoxController>(spec.name, c, resolve_belief(spec.get<BeliefSpec>("belief"), c.model),
-                                              parse_preview(spec.get<std::string>("preview")), margin);
+                                              parse_preview(spec.get<std::string>("preview")), margin,
+                                              read_pose_settings(spec));
 }
 
 }  // namespace
@@ -96,6 +104,7 @@ ControllerKind ua_mpc_box_kind() {
       ParamSpec{"margin", ParamType::real, 0.02, {}, 0.0, 3.2,
                 "rad kept clear of each joint's position limits over the horizon, in [0, 3.2] and less than half of every limited joint's range"},
   };
+  for (auto& p : pose_params()) k.params.push_back(std::move(p));
   k.make = &make;
   return k;
 }

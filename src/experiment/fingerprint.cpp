@@ -96,7 +96,14 @@ std::string canonical_experiment(const Experiment& e) {
     c.matrix("controller.R", s.controller.weights.R);
     for (const auto& spec : s.controllers) {
       c.put("controllers." + spec.name + ".kind", spec.kind);
-      for (const auto& [k, v] : spec.params) put_param(c, "controllers." + spec.name + "." + k, v);
+      // The pose parameters decide nothing while no pose is chosen: leaving them out keeps
+      // the fingerprints of experiments written before they existed.
+      const ParamValue* score = spec.find("pose.score");
+      const bool pose = score && std::get<std::string>(*score) != "none";
+      for (const auto& [k, v] : spec.params) {
+        if (!pose && k.rfind("pose.", 0) == 0) continue;
+        put_param(c, "controllers." + spec.name + "." + k, v);
+      }
     }
     c.put("human.process", to_string(s.human.process));
     c.matrix("human.mu", s.human.mu);

@@ -1,0 +1,200 @@
+#include "controllers/pose.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+
+#include "error.hpp"
+
+namespace uampc {
+
+namespace {
+
+constexpr double kPoseTolerance = 1e-9;  // m and rad, each row of the pose error
+constexpr double kGoldenAngle = 2.399963229728653;  // pi (3 - sqrt 5)
+
+// J^+ v = J'(J J')^-1 v, the least-norm u with J u = v.
+Vec9 least_norm(const Mat69& J, const Vec6& v) {
+  const Mat6 JJt = J * J.transpose();
+  return J.transpose() * JJt.ldlt().solve(v);
+}
+
+// Design point k of K in the unit ball: directions on a Fibonacci sphere, radii cbrt of a
+// Weyl sequence (uniform in volume), the two decorrelated so that small and large steps
+// are spread over all directions.
+Vec3 ball_point(int k, int K) {
+  const double z = 1.0 - 2.0 * (k + 0.5) / K;
+  const double rho = std::sqrt(std::max(0.0, 1.0 - z * z));
+  const double phi = kGoldenAngle * k;
+  const double w = (k + 0.5) * 0.7071067811865476;  // Weyl sequence with step 1/sqrt 2
+  const double radius = std::cbrt(w - std::floor(w));
+  return radius * Vec3(rho * std::cos(phi), rho * std::sin(phi), z);
+}
+
+bool within_limits(const Robot& robot, const RobotState& x) {
+  if (!robot.spec().enforce_limits) return true;
+  const PlantLimits& l = robot.limits();
+  for (int j = 0; j < kArm; ++j) {
+    if (!l.limited[static_cast<std::size_t>(j)]) continue;
+    const double q = x.theta[1 + j];
+    if (q < l.lower[j] || q > l.upper[j]) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<ParamSpec> pose_params() {
+  return {
+      ParamSpec{"pose.score", ParamType::choice, std::string("none"), {"none", "predicted_cost", "manipulability"},
+                0, 0,
+                "how the arm's redundant pose is chosen: none (never), predicted_cost (the ua-DARE's J* at each "
+                "candidate plus the move's effort), manipulability (sqrt(det(Jp Jp')))"},
+      ParamSpec{"pose.every", ParamType::integer, 5LL, {}, 1, 100000, "steps between pose decisions, >= 1"},
+      ParamSpec{"pose.candidates", ParamType::integer, 16LL, {}, 1, kMaxPoseCandidates,
+                "candidate configurations per decision besides the current one, 1 to 64"},
+      ParamSpec{"pose.reach", ParamType::real, 0.2, {}, 0.0, 2.0,
+                "largest null-space displacement of a candidate, u-space norm (rad, m of wheel travel), 0 to 2"},
+      ParamSpec{"pose.transition", ParamType::real, 1.0, {}, 0.0, 1e9,
+                "weight of the move's effort in the predicted-cost score, >= 0"},
+      ParamSpec{"pose.gain", ParamType::real, 1.0, {}, 0.0, 100.0,
+                "rate (1/s) of the null-space drive toward the chosen pose, 0 to 100 (0: choose, never move)"},
+  };
+}
+
+PoseSettings read_pose_settings(const ControllerSpec& spec) {
+  PoseSettings s;
+  const std::string& score = spec.get<std::string>("pose.score");
+  s.score = score == "predicted_cost"   ? PoseScore::predicted_cost
+            : score == "manipulability" ? PoseScore::manipulability
+                                        : PoseScore::none;
+  s.every = static_cast<int>(spec.get<long long>("pose.every"));
+  s.candidates = static_cast<int>(spec.get<long long>("pose.candidates"));
+  s.reach = spec.get<double>("pose.reach");
+  s.transition = spec.get<double>("pose.transition");
+  s.gain = spec.get<double>("pose.gain");
+  return s;
+}
+
+Eigen::Matrix<double, kInput, 3> null_space_basis(const Mat69& J) {
+  const Eigen::JacobiSVD<Mat69> svd(J, Eigen::ComputeFullV);
+  Eigen::Matrix<double, kInput, 3> n = svd.matrixV().rightCols<3>();
+  for (int c = 0; c < 3; ++c) {
+    Eigen::Index i = 0;
+    n.col(c).cwiseAbs().maxCoeff(&i);
+    if (n(i, c) < 0.0) n.col(c) = -n.col(c);
+  }
+  return n;
+}
+
+Mat9 null_space_projector(const Mat69& J) {
+  const Mat6 JJt = J * J.transpose();
+  return Mat9::Identity() - J.transpose() * JJt.ldlt().solve(J);
+}
+
+double manipulability(const Mat69& J) {
+  const Eigen::Matrix<double, 3, kInput> Jp = J.topRows<3>();
+  return std::sqrt(std::max(0.0, (Jp * Jp.transpose()).determinant()));
+}
+
+bool project_to_pose(const Robot& robot, const Vec6& target, RobotState& x, Vec6& s, Mat69& J, Vec9& displacement,
+                     int iterations) {
+  robot.pose_and_jacobian(x, s, J);
+  for (int i = 0;; ++i) {
+    const Vec6 r = pose_difference(s, target);
+    if (!r.allFinite()) return false;
+    if (r.cwiseAbs().maxCoeff() < 0.1 * kPoseTolerance) return true;
+    if (i == iterations) return r.cwiseAbs().maxCoeff() < kPoseTolerance;
+    const Vec9 delta = -least_norm(J, r);
+    if (!delta.allFinite()) return false;
+    x = robot.step(x, delta, 1.0);
+    displacement += delta;
+    robot.pose_and_jacobian(x, s, J);
+  }
+}
+
+int pose_candidates(const Robot& robot, const RobotState& x, const Vec6& s, const Mat69& J, int K, double reach,
+                    std::span<PoseCandidate> out) {
+  if (out.empty()) return 0;
+  PoseCandidate& current = out[0];
+  current = PoseCandidate{};
+  current.state = x;
+  current.pose = s;
+  current.jacobian = J;
+  int count = 1;
+  const Eigen::Matrix<double, kInput, 3> basis = null_space_basis(J);
+  for (int k = 0; k < K && static_cast<std::size_t>(count) < out.size(); ++k) {
+    PoseCandidate& c = out[static_cast<std::size_t>(count)];
+    c = PoseCandidate{};
+    c.index = k + 1;
+    c.displacement = reach * (basis * ball_point(k, K));
+    c.state = robot.step(x, c.displacement, 1.0);
+    if (!project_to_pose(robot, s, c.state, c.pose, c.jacobian, c.displacement)) continue;
+    if (!within_limits(robot, c.state)) continue;
+    ++count;
+  }
+  return count;
+}
+
+double predicted_cost(const UaDareSolver& solver, Horizon& h, const Mat69& J, double tau, Plan& scratch) {
+  const Mat69 B = h.B;
+  h.B = tau * J;
+  solver.solve(h, scratch);
+  h.B = B;
+  return scratch.cost;
+}
+
+double transition_effort(const Vec9& delta, const Mat9& R, double gain, double tau) {
+  return gain * delta.dot(R * delta) / (2.0 * tau);
+}
+
+PoseSelector::PoseSelector(const PoseSettings& settings, const Weights& weights, double tau)
+    : settings_(settings), weights_(weights), tau_(tau), solver_(weights) {}
+
+void PoseSelector::reset() {
+  count_ = 0;
+  has_target_ = false;
+  chosen_ = -1;
+  chosen_score_ = std::numeric_limits<double>::quiet_NaN();
+}
+
+void PoseSelector::decide(const Observation& o, Horizon& h, double current_cost) {
+  if (!o.robot) throw run_error("pose selection needs the robot model in the observation");
+  const auto n = static_cast<std::size_t>(std::min(settings_.candidates, kMaxPoseCandidates) + 1);
+  count_ = pose_candidates(*o.robot, o.state, o.pose, o.jacobian, settings_.candidates, settings_.reach,
+                           std::span<PoseCandidate>(candidates_.data(), n));
+  int best = 0;
+  for (int i = 0; i < count_; ++i) {
+    PoseCandidate& c = candidates_[static_cast<std::size_t>(i)];
+    if (settings_.score == PoseScore::manipulability) {
+      c.score = manipulability(c.jacobian);
+      if (c.score > candidates_[static_cast<std::size_t>(best)].score) best = i;
+    } else {
+      const double cost = i == 0 && std::isfinite(current_cost) ? current_cost
+                                                                : predicted_cost(solver_, h, c.jacobian, tau_, scratch_);
+      c.score = cost + settings_.transition * transition_effort(c.displacement, weights_.R, settings_.gain, tau_);
+      if (c.score < candidates_[static_cast<std::size_t>(best)].score) best = i;
+    }
+  }
+  const PoseCandidate& b = candidates_[static_cast<std::size_t>(best)];
+  target_ = b.state.theta.tail<kArm>();
+  has_target_ = true;
+  chosen_ = b.index;
+  chosen_score_ = b.score;
+}
+
+Vec9 PoseSelector::step(const Observation& o, Horizon& h, double current_cost, Plan& out) {
+  if (o.t % settings_.every == 0) decide(o, h, current_cost);
+  out.pose_candidate = chosen_;
+  out.pose_score = chosen_score_;
+  if (!has_target_ || settings_.gain == 0.0) return Vec9::Zero();
+  // Gradient descent on V = |q_target - q|^2 / 2 within J's null space: u = -k N grad_u V,
+  // and grad_u V is zero in the two base rows, (q - q_target) in the arm rows.
+  Vec9 g = Vec9::Zero();
+  g.tail<kArm>() = target_ - o.state.theta.tail<kArm>();
+  return settings_.gain * (g - least_norm(o.jacobian, o.jacobian * g));
+}
+
+}  // namespace uampc
