@@ -149,6 +149,54 @@ std::string param_text(const ParamValue& v) {
   return std::visit(Text{}, v);
 }
 
+// The keys of a kind's table directly under `group` ("" or "pose."): the plain ones and
+// the names of the nested groups (a parameter "pose.every" makes "pose" a group).
+std::vector<std::string> group_keys(const ControllerKind& kind, const std::string& group) {
+  std::vector<std::string> keys;
+  for (const auto& p : kind.params) {
+    if (p.name.compare(0, group.size(), group) != 0) continue;
+    const std::string rest = p.name.substr(group.size());
+    const std::string key = rest.substr(0, rest.find('.'));
+    if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
+  }
+  return keys;
+}
+
+// Reads the map `node` at `path` (a controller, or one of its groups) into spec.
+void read_params(const Reader& r, const std::string& path, const YAML::Node& node, const ControllerKind& kind,
+                 const std::string& group, ControllerSpec& spec) {
+  std::vector<std::string> keys = group_keys(kind, group);
+  if (group.empty()) keys.insert(keys.begin(), "kind");
+  std::map<std::string, int> seen;
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string name = r.text(path, it->first, fmt::format("a key of {}", path));
+    const std::string full = path + "." + name;
+    if (auto [pos, fresh] = seen.emplace(name, it->first.Mark().line + 1); !fresh)
+      r.fail(full, it->first, "duplicate key '{}' (first given at line {})", full, pos->second);
+    if (group.empty() && name == "kind") continue;
+    const std::string param = group + name;
+    const auto p = std::find_if(kind.params.begin(), kind.params.end(), [&](const auto& x) { return x.name == param; });
+    if (p != kind.params.end()) {
+      spec.params[static_cast<std::size_t>(p - kind.params.begin())].second = read_param(r, full, it->second, *p);
+      continue;
+    }
+    const std::string sub = param + ".";
+    const bool is_group = std::any_of(kind.params.begin(), kind.params.end(),
+                                      [&](const auto& x) { return x.name.compare(0, sub.size(), sub) == 0; });
+    if (!is_group) {
+      if (group.empty())
+        r.fail(full, it->first, "unknown key '{}'{} (keys of a {} controller: {})", full,
+               did_you_mean(name, keys, path + "."), kind.kind, join(keys));
+      r.fail(full, it->first, "unknown key '{}'{} (keys of {}: {})", full, did_you_mean(name, keys, path + "."), path,
+             join(keys));
+    }
+    if (!it->second.IsMap())
+      r.fail(full, it->second, "{} must be a map {{{}}}, got {}", full, join(group_keys(kind, sub)),
+             value_text(it->second));
+    read_params(r, full, it->second, kind, sub, spec);
+  }
+}
+
 }  // namespace
 
 void read_controllers(const Reader& r, Caches&, RunSettings& s) {
@@ -178,21 +226,7 @@ void read_controllers(const Reader& r, Caches&, RunSettings& s) {
              did_you_mean(kind_name, kinds), join(kinds));
 
     ControllerSpec spec = spec_with_defaults(*kind, e.name);
-    std::vector<std::string> keys = {"kind"};
-    for (const auto& p : kind->params) keys.push_back(p.name);
-    std::map<std::string, int> seen;
-    for (auto it = e.value.begin(); it != e.value.end(); ++it) {
-      const std::string name = r.text(path, it->first, fmt::format("a key of {}", path));
-      const std::string full = path + "." + name;
-      if (auto [pos, fresh] = seen.emplace(name, it->first.Mark().line + 1); !fresh)
-        r.fail(full, it->first, "duplicate key '{}' (first given at line {})", full, pos->second);
-      if (name == "kind") continue;
-      const auto p = std::find_if(kind->params.begin(), kind->params.end(), [&](const auto& x) { return x.name == name; });
-      if (p == kind->params.end())
-        r.fail(full, it->first, "unknown key '{}'{} (keys of a {} controller: {})", full,
-               did_you_mean(name, keys, path + "."), kind->kind, join(keys));
-      spec.params[static_cast<std::size_t>(p - kind->params.begin())].second = read_param(r, full, it->second, *p);
-    }
+    read_params(r, path, e.value, *kind, "", spec);
     s.controllers.push_back(std::move(spec));
   }
 }
@@ -241,7 +275,14 @@ void dump_controllers(Dump& d, std::string_view key, const Experiment& e) {
     const std::string path = "controllers." + spec.name;
     d.head(path);
     d.line(path + ".kind", yaml_string(spec.kind));
-    for (const auto& [name, value] : spec.params) d.line(path + "." + name, param_text(value));
+    std::string group;  // the nested group whose head was written last
+    for (const auto& [name, value] : spec.params) {
+      const auto dot = name.rfind('.');
+      const std::string g = dot == std::string::npos ? "" : name.substr(0, dot);
+      if (!g.empty() && g != group) d.head(path + "." + g);
+      group = g;
+      d.line(path + "." + name, param_text(value));
+    }
   }
 }
 
