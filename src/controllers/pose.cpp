@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include <Eigen/Cholesky>
-#include <Eigen/SVD>
+#include <Eigen/QR>
 
 #include "error.hpp"
 
@@ -18,7 +18,9 @@ constexpr double kGoldenAngle = 2.399963229728653;  // pi (3 - sqrt 5)
 // J^+ v = J'(J J')^-1 v, the least-norm u with J u = v.
 Vec9 least_norm(const Mat69& J, const Vec6& v) {
   const Mat6 JJt = J * J.transpose();
-  return J.transpose() * JJt.ldlt().solve(v);
+  const Eigen::LLT<Mat6> llt(JJt);
+  if (llt.info() == Eigen::Success) return J.transpose() * llt.solve(v);
+  return J.transpose() * JJt.ldlt().solve(v);  // J (nearly) singular
 }
 
 // Design point k of K in the unit ball: directions on a Fibonacci sphere, radii cbrt of a
@@ -79,8 +81,13 @@ PoseSettings read_pose_settings(const ControllerSpec& spec) {
 }
 
 Eigen::Matrix<double, kInput, 3> null_space_basis(const Mat69& J) {
-  const Eigen::JacobiSVD<Mat69> svd(J, Eigen::ComputeFullV);
-  Eigen::Matrix<double, kInput, 3> n = svd.matrixV().rightCols<3>();
+  // J' = Q R with Q orthogonal 9x9: the last three columns of Q are orthogonal to the
+  // range of J', that is, they span J's null space when J has rank 6 (and lie in it
+  // always). A Householder QR is several times cheaper than an SVD here.
+  const Eigen::HouseholderQR<Mat96> qr(J.transpose());
+  Eigen::Matrix<double, kInput, 3> last = Eigen::Matrix<double, kInput, 3>::Zero();
+  last.bottomRows<3>().setIdentity();
+  Eigen::Matrix<double, kInput, 3> n = qr.householderQ() * last;
   for (int c = 0; c < 3; ++c) {
     Eigen::Index i = 0;
     n.col(c).cwiseAbs().maxCoeff(&i);
@@ -105,8 +112,9 @@ bool project_to_pose(const Robot& robot, const Vec6& target, RobotState& x, Vec6
   for (int i = 0;; ++i) {
     const Vec6 r = pose_difference(s, target);
     if (!r.allFinite()) return false;
-    if (r.cwiseAbs().maxCoeff() < 0.1 * kPoseTolerance) return true;
-    if (i == iterations) return r.cwiseAbs().maxCoeff() < kPoseTolerance;
+    // s is the exact FK of the state returned, so the tolerance holds for the candidate itself.
+    if (r.cwiseAbs().maxCoeff() < kPoseTolerance) return true;
+    if (i == iterations) return false;
     const Vec9 delta = -least_norm(J, r);
     if (!delta.allFinite()) return false;
     x = robot.step(x, delta, 1.0);

@@ -61,8 +61,8 @@ struct PoseCandidate {
 };
 
 // Orthonormal basis of a 3-D subspace of J's null space (the whole of it when J has rank 6),
-// from the right singular vectors of the smallest singular values, each signed so that its
-// largest entry is positive (deterministic for a given J).
+// the last three columns of Q in a Householder QR of J', each signed so that its largest
+// entry is positive (deterministic for a given J).
 Eigen::Matrix<double, kInput, 3> null_space_basis(const Mat69& J);
 // N = I - J^+ J with J^+ = J'(J J')^-1: the projector onto J's null space (J N = 0).
 Mat9 null_space_projector(const Mat69& J);
