@@ -1,6 +1,8 @@
 // Closed-loop throughput on one core: FK + Jacobian + ua-DARE + plant + cost per step.
 #include <benchmark/benchmark.h>
 
+#include "controllers/pose.hpp"
+#include "controllers/preview.hpp"
 #include "controllers/registry.hpp"
 #include "config/config.hpp"
 #include "experiment/experiment.hpp"
@@ -68,6 +70,62 @@ void BM_ClosedLoopBoxBhu(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations() * s.loop.steps), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ClosedLoopBoxBhu)->Unit(benchmark::kMillisecond);
+
+// BHU choosing its arm pose by predicted cost: K candidates every N steps (default K = 16,
+// N = 5), each generated on the self-motion manifold and scored by a ua-DARE solve, and
+// the null-space drive every step. Arg: 0 predicted_cost, 1 manipulability.
+void BM_ClosedLoopBhuPose(benchmark::State& state) {
+  const Setup& s = setup();
+  ControllerSpec spec = default_controllers()[0];
+  for (auto& [k, v] : spec.params)
+    if (k == "pose.score") v = std::string(state.range(0) == 0 ? "predicted_cost" : "manipulability");
+  const auto bhu = make_controller(spec, s.context);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, s.human, s.loop, *bhu));
+  }
+  state.counters["steps_per_second"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * s.loop.steps), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ClosedLoopBhuPose)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// One decision alone, K = 16, H = 5: candidate generation (null space, Gauss-Newton on the
+// FK) and K ua-DARE solves; compare with 16 x BM_UaDare/5 of bench_ua_dare and with
+// BM_PoseCandidatesOnly below.
+void BM_PoseDecision(benchmark::State& state) {
+  const Setup& s = setup();
+  PoseSettings settings;
+  settings.score = PoseScore::predicted_cost;
+  settings.candidates = static_cast<int>(state.range(0));
+  PoseSelector selector(settings, s.context.weights, 0.1);
+  const RobotState x = default_initial_state();
+  Vec6 pose;
+  Mat69 J;
+  s.robot.pose_and_jacobian(x, pose, J);
+  const Vec6 e = pose_difference(pose, s.nominal.at(0));
+  const Vec3 h = Vec3::Zero();
+  const std::vector<Vec3> history = {h};
+  const Observation o{0, 0.1, x, pose, J, h, std::span<const Vec3>(history), s.nominal, e, &s.robot};
+  Horizon hz;
+  hz.H = 5;
+  hz.human = s.belief;
+  fill_horizon(o, Preview::nominal, hz);
+  Plan plan;
+  for (auto _ : state) benchmark::DoNotOptimize(selector.step(o, hz, 1.0, plan));
+  state.counters["candidates"] = static_cast<double>(selector.candidates().size() - 1);
+}
+BENCHMARK(BM_PoseDecision)->Arg(16)->Unit(benchmark::kMicrosecond);
+
+void BM_PoseCandidatesOnly(benchmark::State& state) {
+  const Setup& s = setup();
+  const RobotState x = default_initial_state();
+  Vec6 pose;
+  Mat69 J;
+  s.robot.pose_and_jacobian(x, pose, J);
+  std::array<PoseCandidate, kMaxPoseCandidates + 1> out;
+  const int K = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(pose_candidates(s.robot, x, pose, J, K, 0.2, out));
+}
+BENCHMARK(BM_PoseCandidatesOnly)->Arg(16)->Unit(benchmark::kMicrosecond);
 
 // One trial of one grid point as `uampc run` does it: the library's run_trial with the
 // controllers of configs/table1.yaml (the default pair) on one human draw.
