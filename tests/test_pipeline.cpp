@@ -1007,6 +1007,150 @@ TEST_CASE("a margin that leaves a joint no range is refused with the key named",
 }
 
 // ---------------------------------------------------------------------------------------
+// Choosing the arm's pose (controllers/pose.hpp)
+
+namespace {
+
+ControllerSpec with_params(ControllerSpec spec, const std::vector<std::pair<std::string, ParamValue>>& values) {
+  for (const auto& [key, value] : values) {
+    bool found = false;
+    for (auto& [k, v] : spec.params)
+      if (k == key) v = value, found = true;
+    REQUIRE(found);
+  }
+  return spec;
+}
+
+}  // namespace
+
+TEST_CASE("pose score none is today's controller bit for bit, and its files keep their columns", "[controllers][pose]") {
+  const World w = world(60);
+  const ControllerContext c = fetch_context(w);
+  LoopSettings loop = w.loop;
+  loop.enforce_limits = true;
+  for (const char* kind : {"ua_dare", "ua_mpc_box"}) {
+    INFO("kind " << kind);
+    const ControllerSpec plain = spec_with_defaults(*find_controller_kind(kind), "p");
+    const ControllerSpec none = with_params(plain, {{"pose.score", std::string("none")},
+                                                    {"pose.every", 3LL},
+                                                    {"pose.candidates", 7LL},
+                                                    {"pose.reach", 0.9},
+                                                    {"pose.gain", 5.0}});
+    std::vector<StepRecord> a, b;
+    TrialOutcome oa, ob;
+    const double ca = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(plain, c), &a, &oa);
+    const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(none, c), &b, &ob);
+    CHECK(ca == cb);
+    CHECK(oa.tracking == ob.tracking);
+    CHECK(oa.effort == ob.effort);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      CHECK(a[i].u == b[i].u);
+      CHECK(b[i].pose_candidate == -1);
+    }
+    CHECK(format_steps_csv(a) == format_steps_csv(b));
+    CHECK_THAT(format_steps_csv(b).substr(0, format_steps_csv(b).find('\n')), EndsWith(",stage_effort"));
+  }
+}
+
+TEST_CASE("a pose-choosing MPC records its choice, moves through the null space and repeats bit for bit",
+          "[controllers][pose]") {
+  const World w = world(40);
+  const ControllerContext c = fetch_context(w);
+  for (const char* kind : {"ua_dare", "ua_mpc_box"}) {
+    for (const char* score : {"predicted_cost", "manipulability"}) {
+      INFO("kind " << kind << ", score " << score);
+      const ControllerSpec plain = spec_with_defaults(*find_controller_kind(kind), "p");
+      const ControllerSpec pose = with_params(plain, {{"pose.score", std::string(score)}, {"pose.transition", 0.0}});
+      const auto ctrl = make_controller(pose, c);
+      std::vector<StepRecord> a, b, p;
+      const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
+      const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
+      const double today = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+                                    *make_controller(plain, c), &p);
+      CHECK(first == again);
+      for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].u == b[i].u);
+      // Every row carries the choice in force; a new choice only every 5 steps.
+      bool moved = false;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        CHECK(a[i].pose_candidate >= 0);
+        CHECK(a[i].pose_candidate <= 16);
+        CHECK(std::isfinite(a[i].pose_score));
+        if (i % 5 != 0) {
+          CHECK(a[i].pose_candidate == a[i - 1].pose_candidate);
+          CHECK(a[i].pose_score == a[i - 1].pose_score);
+        }
+        moved |= a[i].pose_candidate > 0;
+      }
+      CHECK(moved);
+      // The arm took another route than today's while the end effector kept tracking.
+      CHECK(a.back().u != p.back().u);
+      CHECK(first < 1.5 * today);
+      const std::string csv = format_steps_csv(a);
+      CHECK_THAT(csv.substr(0, csv.find('\n')), EndsWith(",stage_effort,pose_candidate,pose_score"));
+    }
+  }
+}
+
+TEST_CASE("the null-space drive leaves the end effector unmoved to first order", "[controllers][pose]") {
+  const World w = world(10);
+  const ControllerContext c = fetch_context(w);
+  const ControllerSpec plain = spec_with_defaults(*find_controller_kind("ua_dare"), "p");
+  const ControllerSpec pose = with_params(plain, {{"pose.score", std::string("manipulability")}, {"pose.reach", 0.4}});
+  const RobotState x = default_initial_state();
+  Vec6 s;
+  Mat69 J;
+  w.robot.pose_and_jacobian(x, s, J);
+  const Vec6 e = pose_difference(s, held(w, 0));
+  const std::vector<Vec3> history = {w.human.h[0]};
+  const Observation o{0, 0.1, x, s, J, w.human.h[0], std::span<const Vec3>(history), w.nominal, e, &w.robot};
+  Plan with, without;
+  make_controller(pose, c)->plan(o, with);
+  make_controller(plain, c)->plan(o, without);
+  REQUIRE(with.pose_candidate > 0);
+  const Vec9 drive = with.first() - without.first();
+  REQUIRE(drive.norm() > 1e-3);
+  CHECK((J * drive).norm() < 1e-12 * drive.norm());
+  // Scaling the step by eps: the end effector with and without the drive differs by
+  // O(eps^2), so halving eps quarters the difference.
+  auto gap = [&](double eps) {
+    return pose_difference(w.robot.pose(w.robot.step(x, eps * with.first(), 0.1)),
+                           w.robot.pose(w.robot.step(x, eps * without.first(), 0.1)))
+        .norm();
+  };
+  CHECK(gap(0.02) / gap(0.01) == Approx(4.0).epsilon(0.1));
+  CHECK(gap(0.01) / gap(0.005) == Approx(4.0).epsilon(0.05));
+}
+
+TEST_CASE("the pose parameter is a map whose keys and values are checked, with the key named", "[controllers][pose]") {
+  const auto dir = fresh_dir("pose_config");
+  auto load = [&](const std::string& pose) {
+    return load_experiment(small_config(dir, 5, "controllers: {b: {kind: ua_dare, pose: " + pose + "}}"));
+  };
+  const Experiment e = load("{score: predicted_cost, every: 4, candidates: 8, reach: 0.1, transition: 2, gain: 0.5}");
+  const ControllerSpec& spec = e.grid.front().settings.controllers.front();
+  CHECK(spec.get<std::string>("pose.score") == "predicted_cost");
+  CHECK(spec.get<long long>("pose.every") == 4);
+  CHECK(spec.get<long long>("pose.candidates") == 8);
+  CHECK(spec.get<double>("pose.reach") == 0.1);
+  CHECK(spec.get<double>("pose.transition") == 2.0);
+  CHECK(spec.get<double>("pose.gain") == 0.5);
+  CHECK_THROWS_WITH(load("{evrey: 5}"), Contains("unknown key 'controllers.b.pose.evrey'") &&
+                                           Contains("did you mean 'controllers.b.pose.every'"));
+  CHECK_THROWS_WITH(load("5"), Contains("controllers.b.pose must be a map {score, every, candidates, reach, "
+                                        "transition, gain}, got 5"));
+  CHECK_THROWS_WITH(load("{every: 0}"), Contains("controllers.b.pose.every must be an integer between 1 and 100000"));
+  CHECK_THROWS_WITH(load("{candidates: 65}"), Contains("controllers.b.pose.candidates must be an integer between 1 and 64"));
+  CHECK_THROWS_WITH(load("{score: best}"), Contains("controllers.b.pose.score") && Contains("predicted_cost"));
+  try {
+    load("{reach: -1}");
+    FAIL("a negative reach was accepted");
+  } catch (const Error& ex) {
+    CHECK(ex.exit_status() == 2);
+    CHECK_THAT(std::string(ex.what()), Contains("controllers.b.pose.reach must be a number between 0 and 2"));
+  }
+}
+
+// ---------------------------------------------------------------------------------------
 // The output directory as one unit
 
 namespace {

@@ -26,6 +26,7 @@
 #include <string>
 #include <unistd.h>
 
+#include <Eigen/SVD>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/frames.hpp>
@@ -37,6 +38,7 @@
 #include "kdl_chain.hpp"
 #include "world/random.hpp"
 #include "experiment/experiment.hpp"
+#include "controllers/pose.hpp"
 #include "robot/robot.hpp"
 
 // Counts heap allocations, to show that FK and the Jacobian never allocate.
@@ -1112,4 +1114,150 @@ TEST_CASE("fuzzed URDFs load or give a usage error, never crash or hang", "[robo
   // Both outcomes occur: the cases are neither all harmless nor all rejected outright.
   CHECK(loaded > 10);
   CHECK(refused > 100);
+}
+
+// ---- Pose candidates (controllers/pose.hpp): configurations on the self-motion manifold.
+
+TEST_CASE("pose candidates hold the end-effector pose to 1e-9 and stay within enforced limits",
+          "[robot][pose]") {
+  const char* model_name = GENERATE(from_range(std::begin(kModels), std::end(kModels)));
+  const Robot robot = load(parse_base_model(model_name));
+  REQUIRE(robot.spec().enforce_limits);
+  const PlantLimits& l = robot.limits();
+  const int K = 16;
+  const double reach = 0.3;
+  std::array<PoseCandidate, K + 1> out;
+  long generated = 0, moved = 0;
+  const int count = std::min(config_count(), 100);
+  for_random_states(robot, 300, count, [&](const RobotState& x, std::uint64_t seed) {
+    CAPTURE(seed, model_name);
+    Vec6 s;
+    Mat69 J;
+    robot.pose_and_jacobian(x, s, J);
+    const int n = pose_candidates(robot, x, s, J, K, reach, out);
+    REQUIRE(n >= 1);
+    CHECK(out[0].index == 0);
+    CHECK(out[0].state.theta == x.theta);
+    for (int i = 0; i < n; ++i) {
+      const PoseCandidate& c = out[static_cast<std::size_t>(i)];
+      CAPTURE(i, c.index);
+      // The pose is held: by fresh forward kinematics, not only by the candidate's own record.
+      CHECK(max_abs(pose_difference(robot.pose(c.state), s)) < 1e-9);
+      Vec6 sc;
+      Mat69 Jc;
+      robot.pose_and_jacobian(c.state, sc, Jc);
+      CHECK(sc == c.pose);
+      CHECK(Jc == c.jacobian);
+      for (int j = 0; j < kArm; ++j) {
+        if (!l.limited[static_cast<std::size_t>(j)]) continue;
+        CHECK(c.state.theta[1 + j] >= l.lower[j]);
+        CHECK(c.state.theta[1 + j] <= l.upper[j]);
+      }
+      if (i > 0) {
+        CHECK(c.index > out[static_cast<std::size_t>(i - 1)].index);
+        // A real self-motion: the configuration moved while the pose stayed.
+        const double arm = (c.state.theta - x.theta).tail<kArm>().norm();
+        moved += arm > 1e-3;
+        CHECK(arm < 3 * reach);
+      }
+    }
+    generated += n - 1;
+  });
+  // Most design points converge onto the pose within the limits.
+  CHECK(generated > count * K / 2);
+  CHECK(moved > generated / 2);
+}
+
+TEST_CASE("pose candidates are the same for the same configuration, and those past a limit are dropped",
+          "[robot][pose]") {
+  const Robot robot = load();
+  Engine e(derive_seed(base_seed(), 301));
+  const RobotState x = random_state(robot, e);
+  Vec6 s;
+  Mat69 J;
+  robot.pose_and_jacobian(x, s, J);
+  std::array<PoseCandidate, 17> a, b;
+  const int na = pose_candidates(robot, x, s, J, 16, 0.25, a);
+  const int nb = pose_candidates(robot, x, s, J, 16, 0.25, b);
+  REQUIRE(na == nb);
+  for (int i = 0; i < na; ++i) {
+    const auto I = static_cast<std::size_t>(i);
+    CHECK(a[I].index == b[I].index);
+    CHECK(a[I].state.theta == b[I].state.theta);
+    CHECK(a[I].state.base == b[I].state.base);
+  }
+  // Storage for the current pose only: nothing else is written.
+  std::array<PoseCandidate, 1> one;
+  CHECK(pose_candidates(robot, x, s, J, 16, 0.25, one) == 1);
+  // A configuration at a joint limit with a huge reach: candidates that break a limit are dropped.
+  RobotState edge = x;
+  const PlantLimits& l = robot.limits();
+  for (int j = 0; j < kArm; ++j)
+    if (l.limited[static_cast<std::size_t>(j)]) edge.theta[1 + j] = l.upper[j];
+  robot.pose_and_jacobian(edge, s, J);
+  std::array<PoseCandidate, 17> c;
+  const int nc = pose_candidates(robot, edge, s, J, 16, 1.0, c);
+  CHECK(nc < 17);
+  for (int i = 1; i < nc; ++i)
+    for (int j = 0; j < kArm; ++j)
+      if (l.limited[static_cast<std::size_t>(j)]) CHECK(c[static_cast<std::size_t>(i)].state.theta[1 + j] <= l.upper[j]);
+}
+
+TEST_CASE("a step through the null space moves the end effector only to second order", "[robot][pose]") {
+  const Robot robot = load();
+  const double tau = 0.1;
+  for_random_states(robot, 302, std::min(config_count(), 200), [&](const RobotState& x, std::uint64_t seed) {
+    CAPTURE(seed);
+    Vec6 s;
+    Mat69 J;
+    robot.pose_and_jacobian(x, s, J);
+    Engine e(seed ^ 0x5eed);
+    Vec9 u, g;  // an MPC input, and a joint-space pull toward some target
+    for (int i = 0; i < kInput; ++i) {
+      u[i] = uniform(e, -0.3, 0.3);
+      g[i] = i < 2 ? 0.0 : uniform(e, -0.3, 0.3);
+    }
+    const Mat9 N = null_space_projector(J);
+    const Vec9 n = N * g;
+    CHECK(max_abs(J * n) < 1e-12 * (1 + n.norm()));
+    CHECK(max_abs(N * N - N) < 1e-12);
+    // The end effector with and without the null-space input, for a step scaled by eps: the
+    // difference quarters when eps halves (second order), where any other input of the same
+    // size halves it (first order).
+    Vec9 m = Vec9::Zero();
+    m[2] = n.norm();  // the first arm joint alone: not in the null space
+    auto gap = [&](const Vec9& extra, double eps) {
+      const RobotState with = robot.step(x, eps * (u + extra), tau);
+      const RobotState without = robot.step(x, eps * u, tau);
+      return pose_difference(robot.pose(with), robot.pose(without)).norm();
+    };
+    const double r_null = gap(n, 0.02) / gap(n, 0.01);
+    const double r_other = gap(m, 0.02) / gap(m, 0.01);
+    CHECK(r_null == Approx(4.0).epsilon(0.1));
+    CHECK(r_other == Approx(2.0).epsilon(0.1));
+  });
+}
+
+TEST_CASE("manipulability is Yoshikawa's measure of the position rows", "[robot][pose]") {
+  Mat69 J = Mat69::Zero();
+  J(0, 2) = 2.0;
+  J(1, 3) = 3.0;
+  J(2, 4) = 0.5;
+  J(3, 5) = 100.0;  // orientation rows do not count
+  CHECK(manipulability(J) == Approx(3.0).epsilon(1e-14));
+  J(2, 4) = 0.0;  // a position direction lost: singular
+  CHECK(manipulability(J) == 0.0);
+  const Robot robot = load();
+  for_random_states(robot, 303, 50, [&](const RobotState& x, std::uint64_t seed) {
+    CAPTURE(seed);
+    Vec6 s;
+    Mat69 Jx;
+    robot.pose_and_jacobian(x, s, Jx);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jx.topRows<3>());
+    const auto sv = svd.singularValues();
+    CHECK(manipulability(Jx) == Approx(sv[0] * sv[1] * sv[2]).epsilon(1e-10));
+    const auto basis = null_space_basis(Jx);
+    CHECK(max_abs(Jx * basis) < 1e-12);
+    CHECK(max_abs(basis.transpose() * basis - Eigen::Matrix3d::Identity()) < 1e-12);
+  });
 }
