@@ -24,7 +24,11 @@
 
 #include "error.hpp"
 #include "world/random.hpp"
+#include "controllers/pose.hpp"
+#include "controllers/preview.hpp"
+#include "experiment/experiment.hpp"
 #include "solvers/ua_dare.hpp"
+#include <Eigen/SVD>
 
 // Heap allocations are counted while `g_count_allocations` is set: every allocation of
 // the process (operator new, Eigen's aligned_malloc) ends in malloc, which this test
@@ -1037,5 +1041,152 @@ TEST_CASE("transformed path, forced, on well-conditioned B, and rank-deficient B
     RiccatiTrace trace;
     CHECK_FALSE(Access::automatic(solver, in.h, plan, &trace));
     check_against_truths(in, plan, trace);
+  }
+}
+
+// ---- Pose selection by predicted cost (controllers/pose.hpp)
+
+namespace {
+
+// The Fetch at the default start with its arm joints moved by up to `spread` rad, a
+// nominal window that runs away from the tip, and the paper's weights and human.
+struct PoseCase {
+  Robot robot = Robot::load([] {
+    RobotSpec spec;
+    spec.urdf = UAMPC_SOURCE_DIR "/data/fetch.urdf";
+    return spec;
+  }());
+  RobotState x = default_initial_state();
+  Vec6 s = Vec6::Zero();
+  Mat69 J = Mat69::Zero();
+  Trajectory nominal;
+  std::vector<Vec3> history;
+  Vec3 h = Vec3::Zero();
+  Vec6 e = Vec6::Zero();
+  Weights w;
+
+  PoseCase(std::uint64_t seed, double spread) {
+    Random r(seed);
+    for (int j = 0; j < kArm; ++j) x.theta[1 + j] += spread * (2 * r.uniform() - 1);
+    robot.pose_and_jacobian(x, s, J);
+    const Vec6 drift = 0.01 * r.gaussian<6, 1>();
+    for (int t = 0; t <= 10; ++t) nominal.poses.push_back(s + 0.02 * drift + t * drift);
+    h = 0.01 * r.gaussian<3, 1>();
+    history.push_back(h);
+    Vec6 ref = nominal.at(0);
+    ref.head<3>() += h;
+    e = pose_difference(s, ref);
+    w.Q = 10000.0 * Mat6::Identity();
+  }
+  Observation observation() const {
+    return Observation{0, 0.1, x, s, J, h, std::span<const Vec3>(history), nominal, e, &robot};
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a pose candidate's predicted cost is the ua-DARE's J* computed directly at its configuration",
+          "[ua_dare][pose]") {
+  for (int i = 0; i < std::min(instance_count(), 20); ++i) {
+    const std::uint64_t seed = instance_seed(40, i);
+    INFO("seed " << seed);
+    const PoseCase pc(seed, 0.5);
+    PoseSettings settings;
+    settings.score = PoseScore::predicted_cost;
+    settings.candidates = 16;
+    settings.reach = 0.3;
+    settings.transition = 0.5;
+    settings.gain = 2.0;
+    PoseSelector selector(settings, pc.w, 0.1);
+    const Observation o = pc.observation();
+    Horizon h;
+    h.H = 5;
+    fill_horizon(o, Preview::nominal, h);
+    h.human.mu = Vec3(0.0052, 0.0047, 0.0021);
+    h.human.sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, 0.01 * 0.01).asDiagonal();
+    const Horizon before = h;
+    Plan plan;
+    selector.step(o, h, std::numeric_limits<double>::quiet_NaN(), plan);
+    CHECK(h.B == before.B);  // the controller's own horizon is left as it was
+    const auto cands = selector.candidates();
+    REQUIRE(cands.size() > 8);
+    double best = std::numeric_limits<double>::infinity();
+    int best_index = -1;
+    for (const PoseCandidate& c : cands) {
+      INFO("candidate " << c.index);
+      Vec6 s;
+      Mat69 J;
+      pc.robot.pose_and_jacobian(c.state, s, J);
+      Horizon direct = before;
+      direct.B = 0.1 * J;
+      Plan truth;
+      solve_textbook(pc.w, direct, truth);
+      const double effort = settings.gain * c.displacement.dot(pc.w.R * c.displacement) / (2 * 0.1);
+      CHECK(c.score - settings.transition * effort == Approx(truth.cost).epsilon(1e-9));
+      if (c.score < best) best = c.score, best_index = c.index;
+    }
+    CHECK(plan.pose_candidate == best_index);
+    CHECK(plan.pose_score == best);
+    // The controller's own J* for the current pose gives the same decision without a solve.
+    PoseSelector reuse(settings, pc.w, 0.1);
+    Plan own, plan2;
+    UaDareSolver(pc.w).solve(h, own);
+    reuse.step(o, h, own.cost, plan2);
+    CHECK(plan2.pose_candidate == plan.pose_candidate);
+    CHECK(reuse.candidates()[0].score == Approx(cands[0].score).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("with mu = 0 and Sigma = 0 the predicted cost depends only on B: less authority costs more",
+          "[ua_dare][pose]") {
+  int strict = 0;
+  const int n = instance_count();
+  for (int i = 0; i < n; ++i) {
+    InstanceOptions opt;
+    opt.mu_scale = 0.0;
+    Instance in = random_instance(instance_seed(41, i), opt);
+    INFO(describe(in));
+    in.h.human = HumanBelief{};
+    Plan a, b;
+    // B' = B with its smallest nonzero singular direction weakened ten times (toward a
+    // singularity): B'R^-1B' <= BR^-1B' when R = I, so every input sequence of B' is
+    // matched by B with no more effort, and J* can only rise.
+    in.w.R = Mat9::Identity();
+    const UaDareSolver unit(in.w);
+    unit.solve(in.h, a);
+    const Eigen::JacobiSVD<Mat69> svd(in.h.B, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Vec6 sv = svd.singularValues();
+    int last = 5;
+    while (last > 0 && sv[last] <= 1e-9 * sv[0]) --last;
+    sv[last] *= 0.1;
+    Eigen::Matrix<double, 6, 9> S = Eigen::Matrix<double, 6, 9>::Zero();
+    S.leftCols<6>() = sv.asDiagonal();
+    Horizon weak = in.h;
+    weak.B = svd.matrixU() * S * svd.matrixV().transpose();
+    unit.solve(weak, b);
+    CHECK(b.cost >= a.cost * (1 - 1e-9) - 1e-12);
+    strict += b.cost > a.cost * (1 + 1e-9);
+  }
+  CHECK(strict > n / 2);
+  // The Fetch's own B at random arm poses, scored as the selector scores it: moving B
+  // toward a singularity (its weakest direction shrunk) always raises the zero-belief score.
+  for (int i = 0; i < 50; ++i) {
+    const PoseCase pc(instance_seed(42, i), 0.8);
+    INFO("seed " << instance_seed(42, i));
+    Horizon h;
+    h.H = 5;
+    fill_horizon(pc.observation(), Preview::nominal, h);
+    const Eigen::JacobiSVD<Mat69> svd(pc.J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Vec6 sv = svd.singularValues();
+    sv[5] *= 0.1;
+    Eigen::Matrix<double, 6, 9> S = Eigen::Matrix<double, 6, 9>::Zero();
+    S.leftCols<6>() = sv.asDiagonal();
+    const Mat69 weak = svd.matrixU() * S * svd.matrixV().transpose();
+    const UaDareSolver solver(pc.w);
+    Plan scratch;
+    const double full = predicted_cost(solver, h, pc.J, 0.1, scratch);
+    const double near = predicted_cost(solver, h, weak, 0.1, scratch);
+    CHECK(manipulability(weak) <= manipulability(pc.J) * (1 + 1e-12));
+    CHECK(near > full);
   }
 }
