@@ -917,9 +917,14 @@ TEST_CASE("without a controllers section the default pair is BHU and N-BHU with 
   CHECK(cs[1].kind == "ua_dare");
   CHECK(belief_of(cs[1]).source == BeliefSpec::Source::none);
   CHECK(preview_of(cs[1]) == "nominal");
+  // Every parameter is dumped, the pose group under its own head.
   CHECK_THAT(e.resolved, Contains("controllers:\n  bhu:\n    kind: ua_dare  # default\n    belief: model  # default\n"
-                                  "    preview: nominal  # default\n  nbhu:\n    kind: ua_dare  # default\n"
-                                  "    belief: none  # default\n    preview: nominal  # default\nbaseline: nbhu  # default\n"));
+                                  "    preview: nominal  # default\n    pose:\n      score: none  # default\n      every: 5  # default\n      candidates: 16  # default\n"
+                                  "      reach: 0.2  # default\n      transition: 1  # default\n      gain: 1  # default\n"
+                                  "  nbhu:\n    kind: ua_dare  # default\n"
+                                  "    belief: none  # default\n    preview: nominal  # default\n    pose:\n      score: none  # default\n      every: 5  # default\n      candidates: 16  # default\n"
+                                  "      reach: 0.2  # default\n      transition: 1  # default\n      gain: 1  # default\n"
+                                  "baseline: nbhu  # default\n"));
   // The file may name the baseline of the default pair.
   CHECK(load_experiment(f.config(f.base() + "trajectory: A\nbaseline: bhu\n")).baseline == 0);
 }
@@ -950,9 +955,10 @@ baseline: regulator
   CHECK(c.given.mu == Vec3::Zero());
   CHECK(c.given.sigma(0, 1) == 1e-4);
   // Parameters come in the order of the kind's table, whatever the file's order.
-  REQUIRE(cs[1].params.size() == 2);
+  REQUIRE(cs[1].params.size() == 8);
   CHECK(cs[1].params[0].first == "belief");
   CHECK(cs[1].params[1].first == "preview");
+  CHECK(cs[1].params[2].first == "pose.score");
 
   // One controller needs no baseline.
   const auto one = load_experiment(f.config(f.base() + "trajectory: A\ncontrollers: {solo: {kind: ua_dare}}\n"));
@@ -980,10 +986,10 @@ TEST_CASE("controllers errors name the place, the key and what is accepted", "[c
         "unknown controller kind 'ua_dar'; did you mean 'ua_dare'? (kinds: ua_dare, ua_mpc_box)");
   check("controllers: {a: {kind: ua_dare, previw: none}}\n", "previw",
         "unknown key 'controllers.a.previw'; did you mean 'controllers.a.preview'? (keys of a ua_dare controller: "
-        "kind, belief, preview)");
+        "kind, belief, preview, pose)");
   check("controllers: {a: {kind: ua_dare, Kind: ua_dare}}\n", "Kind",
         "unknown key 'controllers.a.Kind'; did you mean 'controllers.a.kind'? (keys of a ua_dare controller: "
-        "kind, belief, preview)");
+        "kind, belief, preview, pose)");
   check("controllers: {a: {kind: ua_dare, preview: nomnal}}\n", "nomnal",
         "controllers.a.preview must be one of nominal | none, got nomnal; did you mean 'nominal'?");
   check("controllers: {a: {kind: ua_dare, belief: mdel}}\n", "mdel",
@@ -1052,7 +1058,7 @@ TEST_CASE("the command line modifies or replaces the default pair", "[config][co
         "--set controllers.nbhu.preview=x: controllers.nbhu.preview must be one of nominal | none, got x");
   CHECK(error_of(p, {set("controllers.nbhu.previw=none")}) ==
         "--set controllers.nbhu.previw=none: unknown key 'controllers.nbhu.previw'; did you mean "
-        "'controllers.nbhu.preview'? (keys of a ua_dare controller: kind, belief, preview)");
+        "'controllers.nbhu.preview'? (keys of a ua_dare controller: kind, belief, preview, pose)");
   CHECK(error_of(p, {set("controllers.c.belief=none")}) ==
         "--set controllers.c.belief=none: controllers.c.kind is required: the kind of controller (kinds: ua_dare, ua_mpc_box)");
   CHECK(error_of(p, {set("baseline=nbh")}) ==

@@ -1134,6 +1134,13 @@ TEST_CASE("the pose parameter is a map whose keys and values are checked, with t
   CHECK(spec.get<double>("pose.reach") == 0.1);
   CHECK(spec.get<double>("pose.transition") == 2.0);
   CHECK(spec.get<double>("pose.gain") == 0.5);
+  // A key of the group is a sweep axis like any parameter.
+  const Experiment swept = load_experiment(small_config(
+      dir, 5, "controllers: {b: {kind: ua_dare, pose: {score: manipulability}}}\nsweep: {controllers.b.pose.every: [3, 7]}"));
+  REQUIRE(swept.grid.size() == 2);
+  CHECK(swept.grid[0].settings.controllers.front().get<long long>("pose.every") == 3);
+  CHECK(swept.grid[1].settings.controllers.front().get<long long>("pose.every") == 7);
+  CHECK(swept.grid[1].settings.controllers.front().get<std::string>("pose.score") == "manipulability");
   CHECK_THROWS_WITH(load("{evrey: 5}"), Contains("unknown key 'controllers.b.pose.evrey'") &&
                                            Contains("did you mean 'controllers.b.pose.every'"));
   CHECK_THROWS_WITH(load("5"), Contains("controllers.b.pose must be a map {score, every, candidates, reach, "

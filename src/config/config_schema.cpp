@@ -232,7 +232,10 @@ std::optional<std::string_view> named_entry_parent(std::string_view path) {
 
 std::optional<std::string_view> controller_parameter(std::string_view path) {
   const auto parts = split_path(path);
-  if (parts.size() != 3 || parts[0] != "controllers" || parts[1].empty() || parts[2].empty()) return std::nullopt;
+  // controllers.NAME.KEY, or controllers.NAME.GROUP.KEY for a grouped parameter (pose.every).
+  if (parts.size() != 3 && parts.size() != 4) return std::nullopt;
+  if (parts[0] != "controllers" || parts[1].empty() || parts[2].empty()) return std::nullopt;
+  if (parts.size() == 4 && parts[3].empty()) return std::nullopt;
   return leaf_of(path);
 }
 

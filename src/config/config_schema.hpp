@@ -55,7 +55,7 @@ std::vector<std::string> split_path(std::string_view path);
 // trajectories.<name>, controllers.<name> (whose keys the controllers section checks). Returns the fixed prefix when `path` is one of them.
 std::optional<std::string_view> named_entry_parent(std::string_view path);
 
-// "controllers.<name>.<key>": the key, else nullopt.
+// "controllers.<name>.<key>" or "controllers.<name>.<group>.<key>" (pose.every): the key, else nullopt.
 std::optional<std::string_view> controller_parameter(std::string_view path);
 
 // May `path` be a sweep axis? (A sweepable key from the table or a named joint entry.)
