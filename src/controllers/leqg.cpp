@@ -13,6 +13,7 @@
 #include "controllers/registry.hpp"
 #include "error.hpp"
 #include "controllers/online_belief.hpp"
+#include "controllers/pose.hpp"
 #include "solvers/leqg.hpp"
 
 namespace uampc {
@@ -22,17 +23,21 @@ namespace {
 class LeqgController final : public Controller {
  public:
   LeqgController(std::string name, const ControllerContext& c, const BeliefSpec& belief, Preview preview,
-                 double theta, double fraction)
+                 double theta, double fraction, const PoseSettings& pose)
       : name_(std::move(name)),
         solver_(c.weights),
         preview_(preview),
         theta_(theta),
         fraction_(fraction),
-        belief_(belief, c) {
+        belief_(belief, c),
+        pose_(pose, c.weights, c.tau) {
     horizon_.H = c.horizon;
   }
   const std::string& name() const override { return name_; }
-  void reset() override { belief_.reset(); }
+  void reset() override {
+    belief_.reset();
+    pose_.reset();
+  }
 
   void plan(const Observation& o, Plan& out) override {
     fill_horizon(o, preview_, horizon_);
@@ -45,7 +50,12 @@ class LeqgController final : public Controller {
       theta = std::isfinite(b) ? fraction_ * b : 0.0;
     }
     int stage = -1;
-    if (solver_.solve(horizon_, theta, out, nullptr, &stage)) return;
+    if (solver_.solve(horizon_, theta, out, nullptr, &stage)) {
+      // Poses are scored by the ua-DARE's J* (the risk criterion is not what pose.md
+      // scores), so the selector solves for the current configuration itself.
+      if (pose_.active()) out.u[0] += pose_.step(o, horizon_, std::numeric_limits<double>::quiet_NaN(), out);
+      return;
+    }
     const double b = solver_.breakdown(horizon_);
     if (fraction_ > 0.0) {
       throw run_error("controllers.{}: theta = {:.17g} ({} of the breakdown value {:.17g}) broke down at step {}, "
@@ -67,6 +77,7 @@ class LeqgController final : public Controller {
   double fraction_;
   BeliefTracker belief_;
   Horizon horizon_;
+  PoseSelector pose_;
 };
 
 std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
@@ -103,7 +114,7 @@ std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerCon
     }
   }
   return std::make_unique<LeqgController>(spec.name, c, belief_spec, parse_preview(spec.get<std::string>("preview")),
-                                          theta, fraction);
+                                          theta, fraction, read_pose_settings(spec));
 }
 
 }  // namespace
@@ -121,6 +132,7 @@ ControllerKind leqg_kind() {
                 "when > 0, theta is this fraction of the breakdown value computed at the start of each plan; "
                 "in [0, 1), not with theta"},
   };
+  for (auto& p : pose_params()) k.params.push_back(std::move(p));
   k.make = &make;
   return k;
 }
