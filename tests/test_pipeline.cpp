@@ -285,6 +285,28 @@ TEST_CASE("point statistics pair every controller with the baseline", "[results]
 
 namespace {
 
+// Every trial row a run hands its sink, in job order.
+struct TrialRows final : RunSink {
+  std::vector<TrialCosts> rows;
+  void trials(std::span<const TrialCosts> r) override { rows.insert(rows.end(), r.begin(), r.end()); }
+};
+
+// The same experiment on one thread and on two, each with its trial rows.
+struct OneAndTwoThreads {
+  Results one, two;
+  TrialRows rows1, rows2;
+};
+OneAndTwoThreads run_on_one_and_two_threads(const Experiment& e) {
+  OneAndTwoThreads r;
+  RunOptions o;
+  o.threads = 1;
+  o.trials = true;
+  r.one = run_experiment(e, o, &r.rows1);
+  o.threads = 2;
+  r.two = run_experiment(e, o, &r.rows2);
+  return r;
+}
+
 // An outcome whose parts are distinct functions of (trial, controller).
 TrialOutcome outcome_of(double tracking, double effort, double scale) {
   TrialOutcome o;
@@ -395,17 +417,9 @@ TEST_CASE("point statistics break every controller's cost into its parts, paired
 TEST_CASE("run_experiment is independent of threads and equals the trials it runs", "[runner]") {
   const auto dir = fresh_dir("runner");
   const Experiment e = load_experiment(small_config(dir, 20), {{"trials", "70"}});
-  RunOptions one;
-  one.threads = 1;
-  one.trials = true;
-  struct Rows final : RunSink {
-    std::vector<TrialCosts> rows;
-    void trials(std::span<const TrialCosts> r) override { rows.insert(rows.end(), r.begin(), r.end()); }
-  } rows1, rows2;
-  const Results r1 = run_experiment(e, one, &rows1);
-  RunOptions two = one;
-  two.threads = 2;
-  const Results r2 = run_experiment(e, two, &rows2);
+  const OneAndTwoThreads runs = run_on_one_and_two_threads(e);
+  const Results &r1 = runs.one, &r2 = runs.two;
+  const TrialRows &rows1 = runs.rows1, &rows2 = runs.rows2;
   CHECK(format_table_csv(r1.table) == format_table_csv(r2.table));
   REQUIRE(rows1.rows.size() == 70);
   CHECK(rows1.rows[69].trial == 69);
@@ -424,7 +438,9 @@ TEST_CASE("run_experiment is independent of threads and equals the trials it run
   CHECK(t5.cost == rows1.rows[5].cost);
 
   // A range runs only its jobs and keeps their blocks.
-  RunOptions part = one;
+  RunOptions part;
+  part.threads = 1;
+  part.trials = true;
   part.range = JobRange{1, 2};
   part.keep_blocks = true;
   const Results r3 = run_experiment(e, part);
@@ -901,10 +917,7 @@ TEST_CASE("trial t of every point replays the human drawn from derive_seed(seed,
   const Experiment e = load_experiment(small_config(dir, 15), {{"trials", "70"}});
   RunOptions o;
   o.trials = true;
-  struct Rows final : RunSink {
-    std::vector<TrialCosts> rows;
-    void trials(std::span<const TrialCosts> r) override { rows.insert(rows.end(), r.begin(), r.end()); }
-  } rows;
+  TrialRows rows;
   run_experiment(e, o, &rows);
   REQUIRE(rows.rows.size() == 70);
   const auto points = prepare_points(e);
@@ -1702,17 +1715,9 @@ baseline: nbhu
 )"),
       {{"trials", "70"}, {"human.segments", "[{from_step: 10, mu: [-0.005, 0.0, -0.002]}]"}});
   REQUIRE(e.grid[0].settings.human.segments.size() == 1);
-  RunOptions one;
-  one.threads = 1;
-  one.trials = true;
-  struct Rows final : RunSink {
-    std::vector<TrialCosts> rows;
-    void trials(std::span<const TrialCosts> r) override { rows.insert(rows.end(), r.begin(), r.end()); }
-  } rows1, rows2;
-  const Results r1 = run_experiment(e, one, &rows1);
-  RunOptions two = one;
-  two.threads = 2;
-  const Results r2 = run_experiment(e, two, &rows2);
+  const OneAndTwoThreads runs = run_on_one_and_two_threads(e);
+  const Results &r1 = runs.one, &r2 = runs.two;
+  const TrialRows &rows1 = runs.rows1, &rows2 = runs.rows2;
   CHECK(format_table_csv(r1.table) == format_table_csv(r2.table));
   REQUIRE(rows1.rows.size() == 70);
   for (std::size_t i = 0; i < rows1.rows.size(); ++i) CHECK(rows1.rows[i].cost == rows2.rows[i].cost);
