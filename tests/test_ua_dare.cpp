@@ -960,13 +960,13 @@ namespace uampc {
 // Reaches the solver's forced paths, so that both recursions are tested on purpose.
 struct UaDareSolverTestAccess {
   static bool general(const UaDareSolver& s, const Horizon& h, Plan& out, RiccatiTrace* t) {
-    return s.solve_path(h, out, t, UaDareSolver::Path::general);
+    return s.solve_path(h, out, t, FormChoice::general);
   }
   static bool transformed(const UaDareSolver& s, const Horizon& h, Plan& out, RiccatiTrace* t) {
-    return s.solve_path(h, out, t, UaDareSolver::Path::transformed);
+    return s.solve_path(h, out, t, FormChoice::transformed);
   }
   static bool automatic(const UaDareSolver& s, const Horizon& h, Plan& out, RiccatiTrace* t) {
-    return s.solve_path(h, out, t, UaDareSolver::Path::automatic);
+    return s.solve_path(h, out, t, FormChoice::automatic);
   }
 };
 }  // namespace uampc
@@ -1092,6 +1092,10 @@ struct LeqgSolverTestAccess {
   static bool recurse(const LeqgSolver& s, const Horizon& h, double theta, Plan& out, LeqgTrace* t) {
     return s.recurse(h, theta, out, t, nullptr);
   }
+  static bool recurse(const LeqgSolver& s, const Horizon& h, double theta, Plan& out, LeqgTrace* t,
+                      FormChoice choice) {
+    return s.recurse(h, theta, out, t, nullptr, choice);
+  }
 };
 }  // namespace uampc
 
@@ -1138,6 +1142,64 @@ TEST_CASE("leqg: theta = 0 is the ua-DARE, bit for bit, and its own recursion at
     CHECK(std::abs(c.cost - a.cost) <= 1e-10 * cost_scale(a, in.h));
     CHECK((c.P0 - a.P0).norm() <= 1e-10 * (a.P0.norm() + in.w.Q.norm()));
   }
+}
+
+TEST_CASE("leqg: the transformed form and the general form agree, and the automatic choice takes both",
+          "[leqg][paths]") {
+  // The LEQG stage runs in the ua-DARE's two forms (docs/leqg.md, "Computing it"); where the
+  // transformed one is admissible (definite Q, well-conditioned F) both must give the same
+  // plan, criterion and trace to rounding, from well inside the admissible interval to
+  // close to its end.
+  int transformed_runs = 0, general_runs = 0;
+  double worst = 0.0;
+  for (int i = 0; i < leqg_instances(); ++i) {
+    InstanceOptions opt;
+    opt.q_kind = i % 2 == 0 ? 3 : 0;  // definite Q
+    opt.r_kind = i % 3 == 0 ? -1 : 0;
+    opt.b_kind = 0;
+    opt.max_H = 12;
+    const Instance in = leqg_instance(instance_seed(46, i), opt);
+    INFO(describe(in));
+    const LeqgSolver solver(in.w);
+    const double star = solver.breakdown(in.h);
+    REQUIRE(std::isfinite(star));
+    for (const double f : {0.1, 0.5, 0.9}) {
+      INFO("theta = " << f << " theta*");
+      const double theta = f * star;
+      Plan t, g, a;
+      LeqgTrace tt, tg;
+      REQUIRE(LeqgSolverTestAccess::recurse(solver, in.h, theta, t, &tt, FormChoice::transformed));
+      REQUIRE(LeqgSolverTestAccess::recurse(solver, in.h, theta, g, &tg, FormChoice::general));
+      REQUIRE(solver.solve(in.h, theta, a));
+      const UaDareSolver ua(in.w);
+      FastForm form;
+      ua.fast_form(in.h.B, form);
+      (form.transformed ? transformed_runs : general_runs) += 1;
+      const Plan& same = form.transformed ? t : g;  // what solve() must have run, bit for bit
+      CHECK(a.cost == same.cost);
+      CHECK(a.P0 == same.P0);
+      CHECK(a.first() == same.first());
+      if (!form.transformed) continue;  // forced onto a badly conditioned F: not a fair comparison
+      // Rounding of the transformed form grows with kappa(F)^2 (ua_dare.cpp,
+      // kMaxFactorCondition) and with the distance to breakdown, 1 / (1 - theta / theta*).
+      const double tol = 1e-10 / (1.0 - f);
+      double e = 0.0;
+      for (int k = 0; k < in.h.H; ++k) {
+        const auto K = static_cast<std::size_t>(k);
+        e = std::max(e, (t.u[K] - g.u[K]).norm() / (g.u[K].norm() + 1e-300));
+        e = std::max(e, (tt.Pt[K] - tg.Pt[K]).norm() / tg.Pt[K].norm());
+        e = std::max(e, (tt.P[K] - tg.P[K]).norm() / tg.P[K].norm());
+      }
+      e = std::max(e, std::abs(t.cost - g.cost) / cost_scale(g, in.h));
+      e = std::max(e, (t.P0 - g.P0).norm() / g.P0.norm());
+      worst = std::max(worst, e / tol);
+      CHECK(e <= tol);
+    }
+  }
+  WARN("leqg forms: automatic choice " << transformed_runs << " transformed, " << general_runs
+                                       << " general; largest difference / bound " << worst);
+  CHECK(transformed_runs > 0);
+  CHECK(general_runs > 0);
 }
 
 TEST_CASE("leqg: the control is continuous in theta, its derivative at 0 the tangent of the recursion",

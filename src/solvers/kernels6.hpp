@@ -123,6 +123,55 @@ inline void lower_inverse6(const Mat6& F, Mat6& Finv) {
   }
 }
 
+// The general form's stage on P = P(k+1) (model.md, "A cheaper, equivalent form"): with
+// T = P F and W = I + F'T = L D L', X <- [T; g'F] L^-T (row 6 of X carries g'F on entry,
+// row 7 is zero padding), dinv <- D^-1 and Ys <- Y D^-1 with Y the top six rows of X. Then
+//   (I + P G)^-1 P = P - Ys Y',  (I + P G)^-1 g = g - Ys y,  g'G(I + P G)^-1 g = y'D^-1 y,
+// with y row 6 of X, and W keeps its factors for ldlt_apply6. W >= I for any PSD P and G.
+inline void general_stage(const Mat6& P, const Mat6& F, const Mat6& Ft, Mat86& X, Mat6& W, Vec6& dinv, Mat6& Ys) {
+  // T = P F, F lower triangular: column j needs columns j.. of P.
+  for (int j = 0; j < 6; ++j) {
+    Vec6 t = F(j, j) * P.col(j);
+    for (int m = j + 1; m < 6; ++m) t += F(m, j) * P.col(m);
+    X.col(j).head<6>() = t;
+  }
+  // Lower part of W = I + F' T: column j (rows j..) needs rows j.. of T only.
+  for (int j = 0; j < 6; ++j) {
+    Vec6 wj = X(j, j) * Ft.col(j);
+    for (int m = j + 1; m < 6; ++m) wj += X(m, j) * Ft.col(m);
+    W.col(j) = wj;
+    W(j, j) += 1.0;
+  }
+  ldlt_solve6(W, X, dinv);
+  Ys.noalias() = X.topRows<6>() * dinv.asDiagonal();
+}
+
+// The transformed form's stage on S = S(k+1) = F'P(k+1)F and gt = S dt + pt: with
+// W = I + S = L D L',
+//   Z = S - S W^-1 S = S W^-1 (exactly symmetric),  zt = gt - S W^-1 gt = W^-1 gt,
+// and the return value gt'W^-1 gt. X and Xs are scratch whose row 7 is zero.
+inline double transformed_stage(const Mat6& S, const Vec6& gt, Mat86& X, Mat86& Xs, Mat6& Z, Vec6& zt) {
+  X.topRows<6>() = S;
+  X.row(6) = gt.transpose();
+  Mat6 W = S;
+  W.diagonal().array() += 1.0;
+  Vec6 dinv;
+  ldlt_solve6(W, X, dinv);
+  for (int m = 0; m < 6; ++m) Xs.col(m) = dinv(m) * X.col(m);
+  // Column j of [S; gt'] W^-1 [S; gt']' = X D^-1 X': S W^-1 S for j < 6, then
+  // [S W^-1 gt; gt' W^-1 gt] for j = 6.
+  for (int j = 0; j < 6; ++j) {
+    Vec8 t = X(j, 0) * Xs.col(0);
+    for (int m = 1; m < 6; ++m) t += X(j, m) * Xs.col(m);
+    Z.col(j) = S.col(j) - t.head<6>();
+  }
+  Z.triangularView<Eigen::StrictlyUpper>() = Z.transpose();  // exactly symmetric
+  Vec8 t = X(6, 0) * Xs.col(0);
+  for (int m = 1; m < 6; ++m) t += X(6, m) * Xs.col(m);
+  zt = gt - t.head<6>();
+  return t(6);
+}
+
 // A' S A for A lower triangular and S symmetric, exactly symmetric. Column j of S A needs
 // columns j.. of S; entry (i, j) of A'(S A), i >= j, needs rows i.. of S A.
 inline void congruence_lower(const Mat6& A, const Mat6& S, Mat6& out) {

@@ -51,23 +51,36 @@ double gamma_ldl(Mat3 W, double theta, Mat3& L, Vec3& dg, double* logterm) {
   return smallest;
 }
 
-// A = K'PK from P K = P.leftCols<3>() K3.
+// PK = P K and A = K'PK. K is D K3 (zero below row 3) in the general form, so only P's
+// first three columns are read; in the transformed form K = F^-1 D K3 is full (Full).
+template <bool Full>
 void noise_gram(const Mat6& P, const Mat63& K, Mat63& PK, Mat3& A) {
-  PK.noalias() = P.leftCols<3>().lazyProduct(K.topRows<3>());
-  A.noalias() = K.topRows<3>().transpose().lazyProduct(PK.topRows<3>());
+  if constexpr (Full) {
+    PK.noalias() = P.lazyProduct(K);
+    A.noalias() = K.transpose().lazyProduct(PK);
+  } else {
+    PK.noalias() = P.leftCols<3>().lazyProduct(K.topRows<3>());
+    A.noalias() = K.topRows<3>().transpose().lazyProduct(PK.topRows<3>());
+  }
 }
 
 // The risk update (docs/leqg.md, eq. L2-L3) of a quadratic x'Px + 2x'p with Gamma = L
 // diag(dg) L' = I - theta K'PK already factored:
 //   Pout = base + P + theta P K Gamma^-1 K'P = base + P + sum_j (theta / dg_j) Y_j Y_j',  Y = P K L^-T,
+// (without base when it is null; Full as for noise_gram)
 //   pout = p + theta P K Gamma^-1 K'p = p + sum_j (theta / dg_j) z_j Y_j,                z = L^-1 K'p,
 //   *quad = theta p'K Gamma^-1 K'p.
-void risk_update(const Mat6& base, const Mat6& P, const Mat63& PK, const Mat63& K, const Mat3& L, const Vec3& dg,
+template <bool Full>
+void risk_update(const Mat6* base, const Mat6& P, const Mat63& PK, const Mat63& K, const Mat3& L, const Vec3& dg,
                  double theta, Mat6& Pout, const Vec6* p, Vec6* pout, double* quad) {
   Mat63 Y = PK;  // Y L' = P K, column by column
   for (int j = 1; j < 3; ++j)
     for (int m = 0; m < j; ++m) Y.col(j) -= L(j, m) * Y.col(m);
-  Pout = base + P;
+  if (base) {
+    Pout = *base + P;
+  } else {
+    Pout = P;
+  }
   for (int j = 0; j < 3; ++j) {
     const Vec6 yj = (theta / dg(j)) * Y.col(j);
     for (int c = 0; c < 6; ++c) Pout.col(c) += Y(c, j) * yj;
@@ -75,7 +88,11 @@ void risk_update(const Mat6& base, const Mat6& P, const Mat63& PK, const Mat63& 
   Pout.triangularView<Eigen::StrictlyUpper>() = Pout.transpose();  // exactly symmetric
   if (!p) return;
   Vec3 z;
-  z.noalias() = K.topRows<3>().transpose() * p->head<3>();
+  if constexpr (Full) {
+    z.noalias() = K.transpose() * *p;
+  } else {
+    z.noalias() = K.topRows<3>().transpose() * p->head<3>();
+  }
   for (int j = 1; j < 3; ++j)
     for (int m = 0; m < j; ++m) z(j) -= L(j, m) * z(m);
   *pout = *p;
@@ -98,46 +115,7 @@ Vec3 gamma_solve(const Mat3& L, const Vec3& dg, Vec3 b) {
   return b;
 }
 
-// What one solve shares between its stages: R^-1 B' = N F', F F' = B R^-1 B' (model.md,
-// "A cheaper, equivalent form", through the LQ factor of C = B L^-T as the ua-DARE's
-// general form).
-struct Factors {
-  Mat6 F, Ft;
-  Mat96 N;
-};
-
-// The ua-DARE's general-form stage on P = P(k+1) without its Q: Pc = P - Y D^-1 Y' =
-// (I + P G)^-1 P with [Y; y'] = [P F; g'F] L^-T and W = I + F'PF = L D L'. Row 6 of X
-// carries g'F on entry (zero when only P is wanted) and y' on return.
-void riccati_stage(const Mat6& P, const Factors& f, Mat86& X, Mat6& W, Vec6& dinv, Mat6& Pc) {
-  for (int j = 0; j < 6; ++j) {
-    Vec6 t = f.F(j, j) * P.col(j);
-    for (int m = j + 1; m < 6; ++m) t += f.F(m, j) * P.col(m);
-    X.col(j).head<6>() = t;
-  }
-  for (int j = 0; j < 6; ++j) {
-    Vec6 wj = X(j, j) * f.Ft.col(j);
-    for (int m = j + 1; m < 6; ++m) wj += X(m, j) * f.Ft.col(m);
-    W.col(j) = wj;
-    W(j, j) += 1.0;
-  }
-  ldlt_solve6(W, X, dinv);
-  const auto Y = X.topRows<6>();
-  Mat6 Ys;
-  Ys.noalias() = Y * dinv.asDiagonal();
-  Pc = P;
-  Pc.noalias() -= Ys.lazyProduct(Y.transpose());
-  Pc.triangularView<Eigen::StrictlyUpper>() = Pc.transpose();  // exactly symmetric
-}
-
-// One stage of the P recursion, shared by recurse() and margin() so that both compute the
-// same bits: the breakdown check on Gamma = I - theta K'P(k+1)K (its smallest pivot is
-// returned), then P(k) = Q + Pc + theta Pc K Gamma_c^-1 K'Pc with Pc the ua-DARE's
-// (I + P G)^-1 P and Gamma_c = I - theta K'Pc K >= Gamma (docs/leqg.md, "Computing it").
-// Unlike P~, Pc and Gamma_c stay bounded as Gamma becomes singular. Returns -1 when
-// Gamma_c is not positive definite (rounding only: Gamma_c >= Gamma).
-// With `g` (= P(k+1) d_k + p(k+1), and g'F in row 6 of X) it also forms
-// pc = (I + P G)^-1 g, p(k) = pc + theta Pc K Gamma_c^-1 K'pc and *quad = theta pc'K Gamma_c^-1 K'pc.
+// What a stage leaves for the caller (and the trace).
 struct StageWork {
   Mat63 PK, PKc;
   Mat3 L, Lc;
@@ -147,40 +125,56 @@ struct StageWork {
   Vec6 pc;
   double logterm = 0.0;
 };
-double p_stage(const Mat6& Q, const Mat6& P, const Mat63& K, const Factors& f, double theta, Mat86& X, Mat6& W,
+
+// One stage of the P recursion in the general form, shared by recurse() and margin() so
+// that both compute the same bits: the breakdown check on Gamma = I - theta K'P(k+1)K (its
+// smallest pivot is returned), then P(k) = Q + Pc + theta Pc K Gamma_c^-1 K'Pc with Pc the
+// ua-DARE's (I + P G)^-1 P and Gamma_c = I - theta K'Pc K >= Gamma (docs/leqg.md,
+// "Computing it"). Unlike P~, Pc and Gamma_c stay bounded as Gamma becomes singular.
+// Returns -1 when Gamma_c is not positive definite (rounding only: Gamma_c >= Gamma).
+// With `g` (= P(k+1) d_k + p(k+1), and g'F in row 6 of X) it also forms
+// pc = (I + P G)^-1 g, p(k) = pc + theta Pc K Gamma_c^-1 K'pc and *quad = theta pc'K Gamma_c^-1 K'pc.
+double p_stage(const Mat6& Q, const Mat6& P, const Mat63& K, const FastForm& f, double theta, Mat86& X, Mat6& W,
                Vec6& dinv, StageWork& s, Mat6& Pk, const Vec6* g = nullptr, Vec6* pk = nullptr,
                double* quad = nullptr) {
-  noise_gram(P, K, s.PK, s.A);
+  noise_gram<false>(P, K, s.PK, s.A);
   const double smallest = gamma_ldl(s.A, theta, s.L, s.dg, g ? &s.logterm : nullptr);
-  riccati_stage(P, f, X, W, dinv, s.Pc);
+  Mat6 Ys;
+  general_stage(P, f.F, f.Ft, X, W, dinv, Ys);
+  s.Pc = P;
+  s.Pc.noalias() -= Ys.lazyProduct(X.topRows<6>().transpose());
+  s.Pc.triangularView<Eigen::StrictlyUpper>() = s.Pc.transpose();  // exactly symmetric
   Mat3 A;
-  noise_gram(s.Pc, K, s.PKc, A);
+  noise_gram<false>(s.Pc, K, s.PKc, A);
   if (!(gamma_ldl(A, theta, s.Lc, s.dgc, nullptr) > 0.0)) return -1.0;
   if (g) {
     s.pc = *g;
     s.pc.noalias() -= X.topRows<6>() * dinv.cwiseProduct(X.row(6).transpose());
   }
-  risk_update(Q, s.Pc, s.PKc, K, s.Lc, s.dgc, theta, Pk, g ? &s.pc : nullptr, pk, quad);
+  risk_update<false>(&Q, s.Pc, s.PKc, K, s.Lc, s.dgc, theta, Pk, g ? &s.pc : nullptr, pk, quad);
   return smallest;
 }
 
-Factors factors(const Horizon& h, const Mat9& Linv, bool r_diagonal) {
-  Mat69 C;
-  Mat96 E;
-  Factors f;
-  if (r_diagonal) {
-    C.noalias() = h.B * Linv.diagonal().asDiagonal();
-  } else {
-    C.noalias() = h.B.lazyProduct(Linv.transpose());
-  }
-  gram_factor(C, f.F, E);
-  f.Ft = f.F.transpose();
-  if (r_diagonal) {
-    f.N.noalias() = Linv.diagonal().asDiagonal() * E;
-  } else {
-    f.N.noalias() = Linv.transpose().lazyProduct(E);
-  }
-  return f;
+// The same stage in the transformed form (S = F'PF, pt = F'p, Kt = F^-1 K; the ua-DARE's
+// kernels6::transformed_stage): Z = S W^-1 is the transformed Pc, Gamma = I - theta Kt'S Kt
+// and Gamma_c = I - theta Kt'Z Kt are the general form's Gammas (Kt'S Kt = K'PK), and
+//   Zc = Z + theta Z Kt Gamma_c^-1 Kt'Z = S(k) - Qt,
+//   pt(k) = zt + theta Z Kt Gamma_c^-1 Kt'zt,  zt = W^-1 gt,
+// *gWg = gt'W^-1 gt and *quad = theta zt'Kt Gamma_c^-1 Kt'zt. Zc is also what the forward
+// pass needs: u*(k) = -N (Zc et + pt(k)), as in the ua-DARE (docs/leqg.md, "Computing it").
+// Zc does not depend on gt, so margin() (gt = 0) and recurse() compute the same S(k).
+double p_stage_transformed(const Mat6& S, const Vec6& gt, const Mat63& Kt, double theta, Mat86& X, Mat86& Xs,
+                           StageWork& s, Mat6& Zc, Vec6* ptk = nullptr, double* gWg = nullptr,
+                           double* quad = nullptr) {
+  noise_gram<true>(S, Kt, s.PK, s.A);
+  const double smallest = gamma_ldl(s.A, theta, s.L, s.dg, ptk ? &s.logterm : nullptr);
+  const double gw = transformed_stage(S, gt, X, Xs, s.Pc, s.pc);
+  Mat3 A;
+  noise_gram<true>(s.Pc, Kt, s.PKc, A);
+  if (!(gamma_ldl(A, theta, s.Lc, s.dgc, nullptr) > 0.0)) return -1.0;
+  risk_update<true>(nullptr, s.Pc, s.PKc, Kt, s.Lc, s.dgc, theta, Zc, ptk ? &s.pc : nullptr, ptk, quad);
+  if (gWg) *gWg = gw;
+  return smallest;
 }
 
 // d_k = r(k) - r(k+1) - D mu.
@@ -190,22 +184,48 @@ Vec6 mean_step(const Horizon& h, int k) {
   return d;
 }
 
+// The noise factor in the coordinates of the form: K = D K3 (general) or F^-1 D K3
+// (transformed); and the terminal matrix there, Q or Qt = F'QF.
+struct NoiseForm {
+  Mat63 K;
+  Mat6 Qf;
+};
+NoiseForm noise_form(const Mat6& Q, const Mat3& sigma, const FastForm& f) {
+  NoiseForm n;
+  n.K = noise_factor(sigma);
+  if (f.transformed) {
+    const Mat63 K = n.K;
+    n.K.noalias() = f.Finv.leftCols<3>().lazyProduct(K.topRows<3>());
+    congruence_lower(f.F, Q, n.Qf);
+  } else {
+    n.Qf = Q;
+  }
+  return n;
+}
+
 // The smallest pivot of the Gammas over every stage (the P half of recurse(), through the
-// same p_stage, so that margin > 0 exactly when solve(theta) succeeds). Past a stage that
-// breaks down the recursion goes on through Pc, which stays bounded. With `phi`, also
-// phi(theta) = min_k 1 / lambda_max(A_k(theta)), A_k = K'P(k+1)K: theta is admissible
+// same stage functions, so that margin > 0 exactly when solve(theta) succeeds). Past a
+// stage that breaks down the recursion goes on through Pc, which stays bounded. With `phi`,
+// also phi(theta) = min_k 1 / lambda_max(A_k(theta)), A_k = K'P(k+1)K: theta is admissible
 // iff theta < phi(theta), and phi(theta) >= theta* for every admissible theta (each A_k
 // grows with theta). -1 when the continuation itself fails.
-double margin(const Mat6& Q, int H, double theta, const Mat63& K, const Factors& f, double* phi) {
-  Mat6 P = Q, W, Pk;
+double margin(const NoiseForm& n, int H, double theta, const FastForm& f, double* phi) {
+  Mat6 P = n.Qf, W, Pk;
   Vec6 dinv;
-  Mat86 X;
+  Mat86 X, Xs;
   X.bottomRows<2>().setZero();
+  const Vec6 zero = Vec6::Zero();
   StageWork s;
   double smallest = kInf;
   if (phi) *phi = kInf;
   for (int k = H - 1; k >= 0; --k) {
-    const double m = p_stage(Q, P, K, f, theta, X, W, dinv, s, Pk);
+    double m;
+    if (f.transformed) {
+      m = p_stage_transformed(P, zero, n.K, theta, X, Xs, s, Pk);
+      Pk += n.Qf;
+    } else {
+      m = p_stage(n.Qf, P, n.K, f, theta, X, W, dinv, s, Pk);
+    }
     if (m == -1.0) return -1.0;
     smallest = std::min(smallest, m);
     if (phi) {
@@ -217,6 +237,35 @@ double margin(const Mat6& Q, int H, double theta, const Mat63& K, const Factors&
     P = Pk;
   }
   return smallest;
+}
+
+// Terminal conditions of a trace: P(H) = Q, p(H) = 0, c(H) = 0.
+void start_trace(LeqgTrace& t, int H, double theta, const Mat6& Q) {
+  const auto last = static_cast<std::size_t>(H);
+  t.H = H;
+  t.theta = theta;
+  t.P[last] = Q;
+  t.p[last].setZero();
+  t.c[last] = 0.0;
+}
+
+// Stage k of a trace, in the general coordinates whatever form ran: P(k), p(k), c(k), d_k,
+// and P~, p~ of the criterion's own form (eq. L2, L3) from P(k+1), p(k+1), for the tests'
+// policy. K = D K3.
+void trace_stage(LeqgTrace& t, int k, const Mat63& K, const Mat6& Pn, const Vec6& pn, const Mat6& Pk, const Vec6& pk,
+                 double c, const Vec6& d) {
+  const auto i = static_cast<std::size_t>(k);
+  Mat63 PK;
+  Mat3 A, L;
+  Vec3 dg;
+  noise_gram<false>(Pn, K, PK, A);
+  gamma_ldl(A, t.theta, L, dg, nullptr);
+  double unused = 0.0;
+  risk_update<false>(nullptr, Pn, PK, K, L, dg, t.theta, t.Pt[i], &pn, &t.pt[i], &unused);
+  t.P[i] = Pk;
+  t.p[i] = pk;
+  t.c[i] = c;
+  t.d[i] = d;
 }
 
 }  // namespace
@@ -255,12 +304,7 @@ Mat63 noise_factor(const Mat3& sigma) {
   return K;
 }
 
-LeqgSolver::LeqgSolver(const Weights& w) : ua_(w) {
-  const Eigen::LLT<Mat9> llt(ua_.weights().R);
-  Linv_ = llt.matrixL().solve(Mat9::Identity());
-  r_diagonal_ = ua_.weights().R.isDiagonal(0.0);
-  if (r_diagonal_) Linv_ = Mat9(Linv_.diagonal().asDiagonal());
-}
+LeqgSolver::LeqgSolver(const Weights& w) : ua_(w) {}
 
 bool LeqgSolver::solve(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage) const {
   if (theta == 0.0 || h.human.sigma.isZero(0.0)) {
@@ -290,10 +334,13 @@ bool LeqgSolver::solve(const Horizon& h, double theta, Plan& out, LeqgTrace* tra
   return recurse(h, theta, out, trace, broken_stage);
 }
 
-bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage) const {
+bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage,
+                         FormChoice choice) const {
+  FastForm f;
+  ua_.fast_form(h.B, f, choice);
+  if (f.transformed) return recurse_transformed(h, theta, f, out, trace, broken_stage);
   const int H = h.H;
   const Mat6& Q = ua_.weights().Q;
-  const Factors f = factors(h, Linv_, r_diagonal_);
   const Mat63 K = noise_factor(h.human.sigma);
 
   std::array<Mat6, kMaxHorizon + 1> P;  // P(0..H)
@@ -308,13 +355,7 @@ bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* t
   P[last] = Q;
   Vec6 p = Vec6::Zero();
   double c = 0.0;
-  if (trace) {
-    trace->H = H;
-    trace->theta = theta;
-    trace->P[last] = Q;
-    trace->p[last].setZero();
-    trace->c[last] = 0.0;
-  }
+  if (trace) start_trace(*trace, H, theta, Q);
   Mat86 X;
   X.row(7).setZero();
   StageWork s;
@@ -336,21 +377,11 @@ bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* t
     // The ua-DARE's constant without its trace term (eq. 11 corrected), then the risk
     // terms: theta pc'K Gamma_c^-1 K'pc - (1/theta) log det Gamma (docs/leqg.md, eq. L5).
     c += d[i].dot(Pd + 2.0 * p) - y.dot(Dinv[i].cwiseProduct(y)) + quad + s.logterm;
-    if (trace) {
-      // P~, p~ of the criterion's own form (eq. L2, L3), for the tests' policy.
-      double unused = 0.0;
-      risk_update(Mat6::Zero(), Pn, s.PK, K, s.L, s.dg, theta, trace->Pt[i], &p, &trace->pt[i], &unused);
-    }
+    if (trace) trace_stage(*trace, k, K, Pn, p, P[i], pk, c, d[i]);
     p = pk;
     PK[i] = s.PK;
     Lc[i] = s.Lc;
     dgc[i] = s.dgc;
-    if (trace) {
-      trace->P[i] = P[i];
-      trace->p[i] = p;
-      trace->c[i] = c;
-      trace->d[i] = d[i];
-    }
   }
 
   out.H = H;
@@ -387,22 +418,95 @@ bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* t
   return true;
 }
 
+bool LeqgSolver::recurse_transformed(const Horizon& h, double theta, const FastForm& f, Plan& out, LeqgTrace* trace,
+                                     int* broken_stage) const {
+  const int H = h.H;
+  const Mat6& Q = ua_.weights().Q;
+  const Mat6& Finv = f.Finv;
+  const NoiseForm n = noise_form(Q, h.human.sigma, f);
+  const Mat6& Qt = n.Qf;
+  const Mat63 K = trace ? noise_factor(h.human.sigma) : Mat63::Zero();  // D K3, for the trace
+
+  std::array<Mat6, kMaxHorizon + 1> S;  // S(0..H) = F'P(k)F
+  std::array<Mat6, kMaxHorizon> Zc;     // S(k) - Qt
+  std::array<Vec6, kMaxHorizon> ptk;    // pt(k) = F'p(k)
+  std::array<Vec6, kMaxHorizon> dt;     // F^-1 d_k
+  const auto last = static_cast<std::size_t>(H);
+  S[last] = Qt;
+  Vec6 pt = Vec6::Zero();
+  double c = 0.0;
+  if (trace) start_trace(*trace, H, theta, Q);
+  Mat86 X, Xs;
+  X.row(7).setZero();
+  StageWork s;
+  for (int k = H - 1; k >= 0; --k) {
+    const auto i = static_cast<std::size_t>(k);
+    const Mat6& Sn = S[i + 1];
+    const Vec6 d = mean_step(h, k);
+    dt[i].noalias() = Finv.lazyProduct(d);
+    Vec6 Sd;
+    Sd.noalias() = Sn.lazyProduct(dt[i]);
+    const Vec6 gt = Sd + pt;
+    double gWg = 0.0, quad = 0.0;
+    if (!(p_stage_transformed(Sn, gt, n.K, theta, X, Xs, s, Zc[i], &ptk[i], &gWg, &quad) > 0.0)) {
+      if (broken_stage) *broken_stage = k;
+      return false;
+    }
+    // As the general form's constant: dt'S dt + 2 dt'pt = d'P d + 2 d'p.
+    c += dt[i].dot(Sd + 2.0 * pt) - gWg + quad + s.logterm;
+    S[i] = Qt + Zc[i];
+    if (trace) {
+      Mat6 Pk;
+      congruence_lower(Finv, S[i], Pk);
+      const Vec6 pk = Finv.transpose() * ptk[i];
+      trace_stage(*trace, k, K, trace->P[i + 1], trace->p[i + 1], Pk, pk, c, d);
+    }
+    pt = ptk[i];
+  }
+
+  out.H = H;
+  if (trace) {
+    out.P0 = trace->P[0];
+    out.p0 = trace->p[0];
+  } else {
+    congruence_lower(Finv, S[0], out.P0);
+    out.p0.noalias() = Finv.transpose() * pt;
+  }
+  out.c0 = c;
+  out.cost = h.e0.dot(out.P0 * h.e0) + 2.0 * h.e0.dot(out.p0) + c;
+  // Forward in transformed coordinates, et = F^-1 e: s = Zc_k et + pt(k) is
+  // W~^-1 F'(P~ (e + d_k) + p~) with W~ = I + F'P~F, so u*(k) = -N s and et(k+1) = et + dt_k - s
+  // (the ua-DARE's forward pass with its Z replaced by Zc).
+  Vec6 et;
+  et.noalias() = Finv.lazyProduct(h.e0);
+  if (trace) trace->e[0] = h.e0;
+  for (int k = 0; k < H; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    Vec6 v = ptk[i];
+    v.noalias() += Zc[i].lazyProduct(et);
+    out.u[i].noalias() = -f.N.lazyProduct(v);
+    et += dt[i] - v;
+    if (trace) trace->e[i + 1].noalias() = f.F.lazyProduct(et);
+  }
+  return true;
+}
+
 double LeqgSolver::breakdown(const Horizon& h) const {
   if (h.human.sigma.isZero(0.0)) return kInf;
-  const Mat6& Q = ua_.weights().Q;
-  const Factors f = factors(h, Linv_, r_diagonal_);
-  const Mat63 K = noise_factor(h.human.sigma);
+  FastForm f;
+  ua_.fast_form(h.B, f);
+  const NoiseForm n = noise_form(ua_.weights().Q, h.human.sigma, f);
   // theta* solves theta = phi(theta) (docs/leqg.md, "Breakdown"), and psi = phi - theta
   // falls with slope about -1 (phi moves slowly): regula falsi (Illinois) on psi, each
   // point classified by the solver's own test (margin > 0), with a bisection whenever the
   // bracket fails to halve over two steps. Bracket: [0, phi(0)], since phi(0) >= theta*.
   double phi = kInf;
-  margin(Q, h.H, 0.0, K, f, &phi);
+  margin(n, h.H, 0.0, f, &phi);
   if (!std::isfinite(phi)) return kInf;  // no stage sees the noise
   double lo = 0.0, psi_lo = phi;
   double hi = phi;
   double phi_hi = kInf;
-  if (margin(Q, h.H, hi, K, f, &phi_hi) > 0.0) return hi;  // rounding at the bound itself
+  if (margin(n, h.H, hi, f, &phi_hi) > 0.0) return hi;  // rounding at the bound itself
   double psi_hi = std::isfinite(phi_hi) ? std::min(phi_hi - hi, -0.0) : -hi;
   int side = 0;
   double width = hi - lo;
@@ -414,7 +518,7 @@ double LeqgSolver::breakdown(const Horizon& h) const {
     }
     if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
     double phi_t = kInf;
-    const double m = margin(Q, h.H, t, K, f, &phi_t);
+    const double m = margin(n, h.H, t, f, &phi_t);
     if (m > 0.0) {
       lo = t;
       psi_lo = std::max(phi_t - t, 0.0);

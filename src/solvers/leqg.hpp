@@ -55,12 +55,16 @@ class LeqgSolver {
  private:
   // The general-form recursion for theta > 0 (the tests also run it at theta = 0, against
   // the ua-DARE).
-  bool recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage) const;
+  // Runs the form the ua-DARE would run for this B (UaDareSolver::fast_form): the
+  // transformed one (recurse_transformed) when it is well conditioned, the general one here.
+  // The forced choices exist for tests.
+  bool recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage,
+               FormChoice choice = FormChoice::automatic) const;
+  bool recurse_transformed(const Horizon& h, double theta, const FastForm& f, Plan& out, LeqgTrace* trace,
+                           int* broken_stage) const;
   friend struct LeqgSolverTestAccess;
 
   UaDareSolver ua_;
-  Mat9 Linv_;                // L^-1 (lower triangular) with R = L L'
-  bool r_diagonal_ = false;  // R diagonal (the paper's R = I): B L^-T is a column scaling
 };
 
 // Sigma = K3 K3' for a symmetric positive semidefinite Sigma (Cholesky with diagonal

@@ -167,70 +167,84 @@ UaDareSolver::UaDareSolver(const Weights& w) : w_(w) {
 }
 
 void UaDareSolver::solve(const Horizon& h, Plan& out, RiccatiTrace* trace) const {
-  solve_path(h, out, trace, Path::automatic);
+  solve_path(h, out, trace, FormChoice::automatic);
 }
 
-bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, Path path) const {
-  const int H = h.H;
-  const Mat6& Q = w_.Q;
-  const Mat3& sigma = h.human.sigma;
+double UaDareSolver::predicted_cost(const Horizon& h, Plan& scratch) const {
+  solve_path(h, scratch, nullptr, FormChoice::automatic, true);
+  return scratch.cost;
+}
 
+void UaDareSolver::fast_form(const Mat69& B, FastForm& f, FormChoice choice) const {
   // Once per solve: C = B L^-T.
   Mat69 C;
   if (r_diagonal_) {
-    C.noalias() = h.B * Linv_.diagonal().asDiagonal();
+    C.noalias() = B * Linv_.diagonal().asDiagonal();
   } else {
-    C.noalias() = h.B.lazyProduct(Linv_.transpose());
+    C.noalias() = B.lazyProduct(Linv_.transpose());
   }
 
-  // Transformed form, when F is invertible and well conditioned: with S = F' P F,
-  // pt = F' p, dt_k = F^-1 d_k and Qt = F' Q F the stage reads (W = I + S = L D L')
-  //   S(k) = Qt + S - S W^-1 S,  pt(k) = W^-1 (S dt + pt) = gt - S W^-1 gt,
-  //   c(k) = c + dt'S dt + 2 dt'pt - gt'W^-1 gt + Tr(Sigma K'S K),  K = F^-1 D,
-  // the general stage below without its two 6x6 products with F. Here F is the Cholesky
-  // factor of G = C C' (any F with F F' = G serves), accurate because kappa(F) is small,
-  // and R^-1 B' = N F' with N = L^-T C' F^-T.
-  if (path == Path::transformed || (path == Path::automatic && q_definite_)) {
-    Mat6 Fc;  // G = C C', lower part
+  // Transformed form, when F is invertible and well conditioned: F is the Cholesky factor
+  // of G = C C' (any F with F F' = G serves), accurate because kappa(F) is small, and
+  // R^-1 B' = N F' with N = L^-T C' F^-T.
+  if (choice == FormChoice::transformed || (choice == FormChoice::automatic && q_definite_)) {
+    Mat6& Fc = f.F;  // G = C C', lower part
     for (int j = 0; j < 6; ++j) {
       Vec6 t = C(j, 0) * C.col(0);
       for (int m = 1; m < 9; ++m) t += C(j, m) * C.col(m);
       Fc.col(j) = t;
     }
     if (cholesky6(Fc)) {
-      Mat6 Finv;
-      lower_inverse6(Fc, Finv);
-      const double kappa = Fc.norm() * Finv.norm();
-      if (std::isfinite(kappa) && (path == Path::transformed || kappa <= kMaxFactorCondition)) {
+      lower_inverse6(Fc, f.Finv);
+      const double kappa = Fc.norm() * f.Finv.norm();
+      if (std::isfinite(kappa) && (choice == FormChoice::transformed || kappa <= kMaxFactorCondition)) {
         Eigen::Matrix<double, 6, 9> FC;  // F^-1 C
-        FC.noalias() = Finv.lazyProduct(C);
-        Mat96 Nt;
+        FC.noalias() = f.Finv.lazyProduct(C);
         if (r_diagonal_) {
-          Nt.noalias() = Linv_.diagonal().asDiagonal() * FC.transpose();
+          f.N.noalias() = Linv_.diagonal().asDiagonal() * FC.transpose();
         } else {
-          Nt.noalias() = Linv_.transpose().lazyProduct(FC.transpose());
+          f.N.noalias() = Linv_.transpose().lazyProduct(FC.transpose());
         }
-        solve_transformed(h, Fc, Finv, Nt, out, trace);
-        return true;
+        f.transformed = true;
+        return;
       }
     }
   }
 
-  // General form: C = [F 0] H', G = B R^-1 B' = F F', R^-1 B' = N F'.
-  Mat6 F;
+  // General form: C = [F 0] H', G = B R^-1 B' = F F', R^-1 B' = N F' with N = L^-T E.
+  f.transformed = false;
   Mat96 E;
-  gram_factor(C, F, E);
-  const Mat6 Ft = F.transpose();
-  Mat96 N;  // L^-T E
+  gram_factor(C, f.F, E);
+  f.Ft = f.F.transpose();
   if (r_diagonal_) {
-    N.noalias() = Linv_.diagonal().asDiagonal() * E;
+    f.N.noalias() = Linv_.diagonal().asDiagonal() * E;
   } else {
-    N.noalias() = Linv_.transpose().lazyProduct(E);
+    f.N.noalias() = Linv_.transpose().lazyProduct(E);
   }
+}
+
+bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, FormChoice choice,
+                              bool cost_only) const {
+  FastForm f;
+  fast_form(h.B, f, choice);
+  if (f.transformed) {
+    solve_transformed(h, f, out, trace, cost_only);
+  } else {
+    solve_general(h, f, out, trace, cost_only);
+  }
+  return f.transformed;
+}
+
+void UaDareSolver::solve_general(const Horizon& h, const FastForm& f, Plan& out, RiccatiTrace* trace,
+                                 bool cost_only) const {
+  const int H = h.H;
+  const Mat6& Q = w_.Q;
+  const Mat3& sigma = h.human.sigma;
+  const Mat6& F = f.F;
 
   // Per stage the recursion needs (I + P G)^-1 applied to P and to g. With T = P F and
   // W = I + F' P F = L D L', Woodbury gives (I + P G)^-1 = I - T W^-1 F'; so with
-  // [Y; y'] = [T; g'F] L^-T:
+  // [Y; y'] = [T; g'F] L^-T (kernels6::general_stage):
   //   P(k) = Q + P - Y D^-1 Y'                         (eq. 9: Q + P - P B M P)
   //   p(k) = (I + P G)^-1 g = g - Y D^-1 y             (eq. 10, corrected)
   //   g' B M g = g' G (I + P G)^-1 g = y' D^-1 y       (eq. 11, corrected)
@@ -255,25 +269,10 @@ bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, 
     Vec6 Pd;
     Pd.noalias() = Pn.lazyProduct(d[i]);
     g[i] = Pd + p;
-    // T = P F, F lower triangular: column j needs columns j.. of P.
-    for (int j = 0; j < 6; ++j) {
-      Vec6 t = F(j, j) * Pn.col(j);
-      for (int m = j + 1; m < 6; ++m) t += F(m, j) * Pn.col(m);
-      X.col(j).head<6>() = t;
-    }
     X.row(6).noalias() = g[i].transpose().lazyProduct(F);
-    // Lower part of W = I + F' T: column j (rows j..) needs rows j.. of T only.
-    Mat6& W = Wf[i];
-    for (int j = 0; j < 6; ++j) {
-      Vec6 wj = X(j, j) * Ft.col(j);
-      for (int m = j + 1; m < 6; ++m) wj += X(m, j) * Ft.col(m);
-      W.col(j) = wj;
-      W(j, j) += 1.0;
-    }
-    ldlt_solve6(W, X, Dinv[i]);
+    general_stage(Pn, F, f.Ft, X, Wf[i], Dinv[i], Ys);
     const auto Y = X.topRows<6>();
     const auto y = X.row(6).transpose();
-    Ys.noalias() = Y * Dinv[i].asDiagonal();
     // eq. 11 corrected: d'P d + 2 d'p - g'BMg + Tr(Sigma D'P D)
     c += d[i].dot(Pd + 2.0 * p) - y.dot(Dinv[i].cwiseProduct(y)) + trace_sigma(sigma, Pn);
     p = g[i];
@@ -290,15 +289,17 @@ bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, 
     }
   }
 
-  // Forward along the mean trajectory (eq. 13): u*(k) = -M v with v = P(k+1) e(k) + g_k.
-  // By push-through M = R^-1 B' (I + P G)^-1 = N F' (I + P F F')^-1 = N W^-1 F', and
-  // B u*(k) = -G (I + P G)^-1 v = -F W^-1 F' v. No difference of large terms is formed, so
-  // u keeps its relative accuracy when cheap inputs make P G large.
   out.H = H;
   out.P0 = P[0];
   out.p0 = p;
   out.c0 = c;
   out.cost = plan_cost(h.e0, out);
+  if (cost_only) return;
+
+  // Forward along the mean trajectory (eq. 13): u*(k) = -M v with v = P(k+1) e(k) + g_k.
+  // By push-through M = R^-1 B' (I + P G)^-1 = N F' (I + P F F')^-1 = N W^-1 F', and
+  // B u*(k) = -G (I + P G)^-1 v = -F W^-1 F' v. No difference of large terms is formed, so
+  // u keeps its relative accuracy when cheap inputs make P G large.
   Vec6 e = h.e0;
   if (trace) trace->e[0] = e;
   for (int k = 0; k < H; ++k) {
@@ -306,23 +307,29 @@ bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, 
     Vec6 v = g[i];
     v.noalias() += P[i + 1].lazyProduct(e);
     Vec6 s;
-    s.noalias() = Ft.lazyProduct(v);
+    s.noalias() = f.Ft.lazyProduct(v);
     ldlt_apply6(Wf[i], Dinv[i], s);
-    out.u[i].noalias() = -N.lazyProduct(s);
+    out.u[i].noalias() = -f.N.lazyProduct(s);
     e += d[i];
     e.noalias() -= F.lazyProduct(s);
     if (trace) trace->e[i + 1] = e;
   }
-  return false;
 }
 
-void UaDareSolver::solve_transformed(const Horizon& h, const Mat6& F, const Mat6& Finv,
-                                     const Mat96& N, Plan& out, RiccatiTrace* trace) const {
+void UaDareSolver::solve_transformed(const Horizon& h, const FastForm& f, Plan& out, RiccatiTrace* trace,
+                                     bool cost_only) const {
   const int H = h.H;
   const Mat6& Q = w_.Q;
   const Mat3& sigma = h.human.sigma;
+  const Mat6& F = f.F;
+  const Mat6& Finv = f.Finv;
   const auto last = static_cast<std::size_t>(H);
 
+  // With S = F' P F, pt = F' p, dt_k = F^-1 d_k and Qt = F' Q F the stage reads
+  // (W = I + S = L D L'; kernels6::transformed_stage)
+  //   S(k) = Qt + S - S W^-1 S,  pt(k) = W^-1 (S dt + pt) = gt - S W^-1 gt,
+  //   c(k) = c + dt'S dt + 2 dt'pt - gt'W^-1 gt + Tr(Sigma K'S K),  K = F^-1 D,
+  // the general stage without its two 6x6 products with F.
   // Once per solve: Qt = F' Q F, and Tr(Sigma D'P D) = <K Sigma K', S> with K = F^-1 D.
   std::array<Mat6, kMaxHorizon + 1> S;  // S(0..H)
   congruence_lower(F, Q, S[last]);
@@ -343,8 +350,6 @@ void UaDareSolver::solve_transformed(const Horizon& h, const Mat6& F, const Mat6
   Mat86 X;  // [S; gt'] L^-T, padded to whole packets
   Mat86 Xs;  // X D^-1
   X.row(7).setZero();
-  Mat6 W;
-  Vec6 dinv;
   for (int k = H - 1; k >= 0; --k) {
     const auto i = static_cast<std::size_t>(k);
     const Mat6& Sn = S[i + 1];
@@ -353,27 +358,13 @@ void UaDareSolver::solve_transformed(const Horizon& h, const Mat6& F, const Mat6
     Vec6 Sd;
     Sd.noalias() = Sn.lazyProduct(dt[i]);
     const Vec6 gt = Sd + pt;
-    X.topRows<6>() = Sn;
-    X.row(6) = gt.transpose();
-    W = Sn;
-    W.diagonal().array() += 1.0;
-    ldlt_solve6(W, X, dinv);
-    for (int m = 0; m < 6; ++m) Xs.col(m) = dinv(m) * X.col(m);
-    // Column j of [S; gt'] W^-1 [S; gt']' = X D^-1 X': S W^-1 S for j < 6, then
-    // [S W^-1 gt; gt' W^-1 gt] for j = 6. Z = S - S W^-1 S, pt(k) = gt - S W^-1 gt.
     Mat6& Zk = Z[i];
-    for (int j = 0; j < 6; ++j) {
-      Vec8 t = X(j, 0) * Xs.col(0);
-      for (int m = 1; m < 6; ++m) t += X(j, m) * Xs.col(m);
-      Zk.col(j) = Sn.col(j) - t.head<6>();
-    }
-    Zk.triangularView<Eigen::StrictlyUpper>() = Zk.transpose();  // exactly symmetric
-    Vec8 t = X(6, 0) * Xs.col(0);
-    for (int m = 1; m < 6; ++m) t += X(6, m) * Xs.col(m);
+    Vec6 zt;
+    const double gWg = transformed_stage(Sn, gt, X, Xs, Zk, zt);
     // eq. 11 corrected: dt'S dt + 2 dt'pt - gt'W^-1 gt + Tr(Sigma K'S K)
-    c += dt[i].dot(Sd + 2.0 * pt) - t(6);
+    c += dt[i].dot(Sd + 2.0 * pt) - gWg;
     if (has_sigma) c += Ms.cwiseProduct(Sn).sum();
-    pt = gt - t.head<6>();
+    pt = zt;
     ptk[i] = pt;
     Mat6& Sk = S[i];
     Sk = Qt + Zk;
@@ -396,6 +387,7 @@ void UaDareSolver::solve_transformed(const Horizon& h, const Mat6& F, const Mat6
   }
   out.c0 = c;
   out.cost = plan_cost(h.e0, out);
+  if (cost_only) return;
 
   // Forward in transformed coordinates, et = F^-1 e: with s = W^-1 (S(k+1) et + gt_k)
   // = Z_k et + pt(k), u*(k) = -N s and et(k+1) = et + dt_k - s. No solve with W.
@@ -406,7 +398,7 @@ void UaDareSolver::solve_transformed(const Horizon& h, const Mat6& F, const Mat6
     const auto i = static_cast<std::size_t>(k);
     Vec6 v = ptk[i];
     v.noalias() += Z[i].lazyProduct(et);
-    out.u[i].noalias() = -N.lazyProduct(v);
+    out.u[i].noalias() = -f.N.lazyProduct(v);
     et += dt[i] - v;
     if (trace) trace->e[i + 1].noalias() = F.lazyProduct(et);
   }

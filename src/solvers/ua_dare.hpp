@@ -37,6 +37,25 @@ void validate_horizon(const Horizon& h, std::string_view where = "horizon");
 // that crosses +-pi in roll, pitch or yaw gives a small step, not a 2 pi jump.
 Vec6 reference_step(const Horizon& h, int k);
 
+// What every stage of one solve shares (model.md, "A cheaper, equivalent form"): a 6x6
+// factor F with F F' = G = B R^-1 B' and N with R^-1 B' = N F'.
+//   transformed: F is the Cholesky factor of G and Finv = F^-1; the stages run on
+//     S = F'PF, pt = F'p, dt = F^-1 d (chosen when F is invertible and well conditioned
+//     and Q is definite; see UaDareSolver::fast_form).
+//   general: F comes from the LQ factor of C = B L^-T, so it exists for a rank-deficient B;
+//     the stages run on P itself and Finv is not set. Ft = F' is set in this form only.
+// Filled by UaDareSolver::fast_form (left uninitialised before: it is built once per solve).
+struct FastForm {
+  bool transformed = false;
+  Mat6 F, Ft, Finv;  // Ft = F' in the general form only
+  Mat96 N;
+};
+
+// Which recursion a solve runs. automatic: the transformed form when F is well
+// conditioned (kappa_F(F) <= 1e2) and Q definite, the general form otherwise. The forced
+// choices exist for tests; transformed falls back to general when F is singular.
+enum class FormChoice { automatic, general, transformed };
+
 // The ua-DARE solver. Construction validates and factors the weights; solve() is
 // allocation free and does not re-validate (call validate_horizon at the edges).
 //
@@ -50,17 +69,21 @@ class UaDareSolver {
   void solve(const Horizon& h, Plan& out) const { solve(h, out, nullptr); }
   // As above; fills *trace as well when trace is not null.
   void solve(const Horizon& h, Plan& out, RiccatiTrace* trace) const;
+  // J* = e0'P(0)e0 + 2 e0'p(0) + c(0) alone: the backward half of solve(), without the
+  // controls, for callers that only rank horizons by their predicted cost (pose choice).
+  // The same bits as solve()'s Plan::cost; `scratch` receives P0, p0, c0 and cost only.
+  double predicted_cost(const Horizon& h, Plan& scratch) const;
+  // The factors a solve of a horizon with this B uses, and which form it runs (shared with
+  // the solvers built on the same stages, such as the LEQG solver).
+  void fast_form(const Mat69& B, FastForm& f, FormChoice choice = FormChoice::automatic) const;
   const Weights& weights() const { return w_; }
 
  private:
-  // Which recursion a solve runs. automatic: the transformed form S = F' P F when F is
-  // well conditioned (kappa_F(F) <= kMaxFactorCondition) and Q definite, the general form otherwise.
-  // The forced choices exist for tests; transformed falls back when F is singular.
-  enum class Path { automatic, general, transformed };
-  // Returns true when the transformed form ran.
-  bool solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, Path path) const;
-  void solve_transformed(const Horizon& h, const Mat6& F, const Mat6& Finv, const Mat96& N,
-                         Plan& out, RiccatiTrace* trace) const;
+  // Returns true when the transformed form ran. With cost_only, only out.P0, p0, c0 and
+  // cost are set.
+  bool solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, FormChoice choice, bool cost_only = false) const;
+  void solve_general(const Horizon& h, const FastForm& f, Plan& out, RiccatiTrace* trace, bool cost_only) const;
+  void solve_transformed(const Horizon& h, const FastForm& f, Plan& out, RiccatiTrace* trace, bool cost_only) const;
   friend struct UaDareSolverTestAccess;
 
   Weights w_;
