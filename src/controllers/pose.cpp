@@ -7,6 +7,7 @@
 #include <Eigen/QR>
 
 #include "error.hpp"
+#include "solvers/kernels6.hpp"
 
 namespace uampc {
 
@@ -15,12 +16,31 @@ namespace {
 constexpr double kPoseTolerance = 1e-9;  // m and rad, each row of the pose error
 constexpr double kGoldenAngle = 2.399963229728653;  // pi (3 - sqrt 5)
 
-// J^+ v = J'(J J')^-1 v, the least-norm u with J u = v.
+// J^+ v = J'(J J')^-1 v, the least-norm u with J u = v. The Gauss-Newton steps of every
+// candidate and the null-space drive of every step go through here: fixed-size lazy
+// products (a 6x9 by 9x6 product otherwise takes Eigen's blocked GEMM path) and the 6x6
+// Cholesky kernel of the solvers, with Eigen's LDLT as the fallback for a (nearly)
+// singular J.
 Vec9 least_norm(const Mat69& J, const Vec6& v) {
+  Mat6 L;
+  L.noalias() = J.lazyProduct(J.transpose());
+  if (kernels6::cholesky6(L)) {
+    Vec6 y = v;  // L L' y = v: forward, then backward substitution
+    for (int j = 0; j < 6; ++j) {
+      y(j) /= L(j, j);
+      for (int i = j + 1; i < 6; ++i) y(i) -= L(i, j) * y(j);
+    }
+    for (int j = 5; j >= 0; --j) {
+      double t = y(j);
+      for (int i = j + 1; i < 6; ++i) t -= L(i, j) * y(i);
+      y(j) = t / L(j, j);
+    }
+    Vec9 u;
+    u.noalias() = J.transpose().lazyProduct(y);
+    return u;
+  }
   const Mat6 JJt = J * J.transpose();
-  const Eigen::LLT<Mat6> llt(JJt);
-  if (llt.info() == Eigen::Success) return J.transpose() * llt.solve(v);
-  return J.transpose() * JJt.ldlt().solve(v);  // J (nearly) singular
+  return J.transpose() * JJt.ldlt().solve(v);
 }
 
 // Design point k of K in the unit ball: directions on a Fibonacci sphere, radii cbrt of a
@@ -149,9 +169,9 @@ int pose_candidates(const Robot& robot, const RobotState& x, const Vec6& s, cons
 double predicted_cost(const UaDareSolver& solver, Horizon& h, const Mat69& J, double tau, Plan& scratch) {
   const Mat69 B = h.B;
   h.B = tau * J;
-  solver.solve(h, scratch);
+  const double cost = solver.predicted_cost(h, scratch);  // the backward half only: J* needs no controls
   h.B = B;
-  return scratch.cost;
+  return cost;
 }
 
 double transition_effort(const Vec9& delta, const Mat9& R, double gain, double tau) {
