@@ -32,6 +32,25 @@ bad "trials" --trials -3
 bad "--trials must be an integer >= 1, got 0" --trials 0
 bad "shard" --shard 4/3
 
+# A fixed LEQG theta below the last-stage bound (0.16 here) that breaks down later in the
+# run: exit 2 at the step where it happens, naming the controller's theta, the step and the
+# largest admissible value there, and nothing written. The same theta on the first 100
+# steps alone runs, so the error is the step's, not a check before the run.
+risky='controllers={nbhu: {kind: ua_dare, belief: none}, risky: {kind: leqg, belief: model, theta: 0.15}}'
+bad "controllers.risky.theta: 0.15 is past the breakdown of the risk-sensitive criterion at step 107" \
+  --set "$risky" --set baseline=nbhu
+msg=$("$UAMPC" run "$cfg" --out "$out" --quiet --set "$risky" --set baseline=nbhu 2>&1 >/dev/null || true)
+limit=$(sed -n 's/.*theta must be less than \([0-9.e+-]*\) at this step.*/\1/p' <<<"$msg")
+if [ -z "$limit" ]; then
+  fail "no largest admissible theta in: $msg"
+else
+  awk -v l="$limit" 'BEGIN { exit !(l > 0.12 && l < 0.15) }' || fail "largest admissible theta $limit not in (0.12, 0.15)"
+fi
+rm -rf "$out"
+head -n 102 "$SRC/data/trajectories/A.csv" >"$TMP/A100.csv"
+expect_error 0 "" "$UAMPC" run "$cfg" --out "$TMP/risky100" --quiet --set "$risky" --set baseline=nbhu \
+  --set simulation.steps=100 --set "trajectories={A: $TMP/A100.csv}" --set output.per_step=false
+
 # An unknown key in the file itself: file, line and column, and the nearest valid key.
 sed 's/^seed: 7/seeed: 7/' "$cfg" >"$TMP/cfg/typo.yaml"
 expect_error 2 "typo.yaml:" "$UAMPC" run "$TMP/cfg/typo.yaml" --out "$out"
