@@ -13,6 +13,13 @@ true). Prints Markdown on stdout:
   less than B (Wilson 95% interval), the mean of B - A (t interval) and the median of the
   relative difference (B - A) / B; pooled and per grid point for the main question.
 
+Every trial index replays the same human draw at every grid point (common random numbers),
+so the pooled trials are not independent: pooled intervals are computed over the trial
+indices as clusters (the per-index average over the grid points, then a Student t
+interval over the indices). Within one grid point the trials are independent and the
+intervals are the usual ones (Wilson for the win fraction). The pooled median's interval
+is a cluster bootstrap over the trial indices (400 resamples, fixed seed).
+
 Costs differ by orders of magnitude between grid points, so the pooled mean is dominated
 by the costly points; the win fractions and relative differences weigh every trial alike.
 --figure writes one PNG: per grid point, the win fractions of the pairs with intervals.
@@ -98,12 +105,43 @@ def fmt(x, digits=1):
     return "" if x != x else f"{x:.{digits}f}"
 
 
+def cluster_means(rows, values):
+    # The average of `values` per trial index (one cluster per human draw).
+    sums, counts = {}, {}
+    for r, v in zip(rows, values):
+        t = int(r["trial"])
+        sums[t] = sums.get(t, 0.0) + v
+        counts[t] = counts.get(t, 0) + 1
+    return np.array([sums[t] / counts[t] for t in sorted(sums)])
+
+
+def cluster_median_ci(rows, values, resamples=400):
+    # Pooled median with a cluster bootstrap over the trial indices (percentile interval,
+    # fixed seed, so the summary is reproducible).
+    values = np.asarray(values, float)
+    trial = np.array([int(r["trial"]) for r in rows])
+    ids = np.unique(trial)
+    groups = [values[trial == t] for t in ids]
+    rng = np.random.default_rng(20240611)
+    meds = []
+    for _ in range(resamples):
+        pick = rng.integers(0, len(ids), len(ids))
+        meds.append(np.median(np.concatenate([groups[i] for i in pick])))
+    lo, hi = np.percentile(meds, [2.5, 97.5])
+    return float(np.median(values)), float(lo), float(hi)
+
+
 def pair_stats(rows, a, b):
     ca = np.array([float(r[a]) for r in rows])
     cb = np.array([float(r[b]) for r in rows])
     wins = int(np.sum(ca < cb))
-    p, lo, hi = wilson(wins, len(ca))
-    d, dlo, dhi = mean_ci(cb - ca)
+    if len({r["point"] for r in rows}) > 1:
+        # Pooled over grid points: clusters by trial index (see the module's docstring).
+        p, lo, hi = mean_ci(cluster_means(rows, (ca < cb).astype(float)))
+        d, dlo, dhi = mean_ci(cluster_means(rows, cb - ca))
+    else:
+        p, lo, hi = wilson(wins, len(ca))
+        d, dlo, dhi = mean_ci(cb - ca)
     rel = float(np.median((cb - ca) / cb))
     return dict(win=p, win_lo=lo, win_hi=hi, diff=d, diff_lo=dlo, diff_hi=dhi, rel=rel,
                 ties=int(np.sum(ca == cb)), n=len(ca))
@@ -135,8 +173,9 @@ def main(argv):
     print("|---|---|---|---|---|---|")
     for n in names:
         c = [float(r[n]) for r in rows]
-        m, mlo, mhi = mean_ci(c)
-        md, dlo, dhi = median_ci(c)
+        m, _, _ = mean_ci(c)
+        _, mlo, mhi = mean_ci(cluster_means(rows, c)) if len(points) > 1 else mean_ci(c)
+        md, dlo, dhi = cluster_median_ci(rows, c) if len(points) > 1 else median_ci(c)
         unr = np.mean([r.get(f"{n}_unreachable", "0") == "1" for r in rows])
         print(f"| {n} | {fmt(m)} [{fmt(mlo)}, {fmt(mhi)}] | {fmt(md)} [{fmt(dlo)}, {fmt(dhi)}] | "
               f"{fmt(np.percentile(c, 95))} | {fmt(np.percentile(c, 99))} | {unr:.3f} |")

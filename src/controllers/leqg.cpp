@@ -9,11 +9,9 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "controllers/preview.hpp"
+#include "controllers/horizon_parts.hpp"
 #include "controllers/registry.hpp"
 #include "error.hpp"
-#include "controllers/online_belief.hpp"
-#include "controllers/pose.hpp"
 #include "solvers/leqg.hpp"
 
 namespace uampc {
@@ -22,41 +20,28 @@ namespace {
 
 class LeqgController final : public Controller {
  public:
-  LeqgController(std::string name, const ControllerContext& c, const BeliefSpec& belief, Preview preview,
-                 double theta, double fraction, const PoseSettings& pose)
-      : name_(std::move(name)),
-        solver_(c.weights),
-        preview_(preview),
-        theta_(theta),
-        fraction_(fraction),
-        belief_(belief, c),
-        pose_(pose, c.weights, c.tau) {
-    horizon_.H = c.horizon;
-  }
+  LeqgController(const ControllerSpec& spec, const ControllerContext& c, double theta, double fraction)
+      : name_(spec.name), solver_(c.weights), theta_(theta), fraction_(fraction), parts_(spec, c) {}
   const std::string& name() const override { return name_; }
-  void reset() override {
-    belief_.reset();
-    pose_.reset();
-  }
+  void reset() override { parts_.reset(); }
 
   void plan(const Observation& o, Plan& out) override {
-    fill_horizon(o, preview_, horizon_);
-    horizon_.human = belief_.update(o);
+    const Horizon& horizon = parts_.prepare(o);
     double theta = theta_;
     if (fraction_ > 0.0) {
       // auto_fraction: a fixed share of this step's breakdown value (infinite when the
       // covariance never reaches the cost; the criterion is then the expected cost).
-      const double b = solver_.breakdown(horizon_);
+      const double b = solver_.breakdown(horizon);
       theta = std::isfinite(b) ? fraction_ * b : 0.0;
     }
     int stage = -1;
-    if (solver_.solve(horizon_, theta, out, nullptr, &stage)) {
+    if (solver_.solve(horizon, theta, out, nullptr, &stage)) {
       // Poses are scored by the ua-DARE's J* (the risk criterion is not what pose.md
       // scores), so the selector solves for the current configuration itself.
-      if (pose_.active()) out.u[0] += pose_.step(o, horizon_, std::numeric_limits<double>::quiet_NaN(), out);
+      parts_.add_pose(o, HorizonParts::kNoCost, out);
       return;
     }
-    const double b = solver_.breakdown(horizon_);
+    const double b = solver_.breakdown(horizon);
     if (fraction_ > 0.0) {
       throw run_error("controllers.{}: theta = {:.17g} ({} of the breakdown value {:.17g}) broke down at step {}, "
                       "stage {} of the horizon",
@@ -72,12 +57,9 @@ class LeqgController final : public Controller {
  private:
   std::string name_;
   LeqgSolver solver_;
-  Preview preview_;
   double theta_;
   double fraction_;
-  BeliefTracker belief_;
-  Horizon horizon_;
-  PoseSelector pose_;
+  HorizonParts parts_;
 };
 
 std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
@@ -113,8 +95,7 @@ std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerCon
                         spec.name, theta, 1.0 / lambda);
     }
   }
-  return std::make_unique<LeqgController>(spec.name, c, belief_spec, parse_preview(spec.get<std::string>("preview")),
-                                          theta, fraction, read_pose_settings(spec));
+  return std::make_unique<LeqgController>(spec, c, theta, fraction);
 }
 
 }  // namespace

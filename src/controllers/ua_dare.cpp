@@ -4,9 +4,7 @@
 // N-BHU belief: none; one code path for both.
 #include <memory>
 
-#include "controllers/online_belief.hpp"
-#include "controllers/pose.hpp"
-#include "controllers/preview.hpp"
+#include "controllers/horizon_parts.hpp"
 #include "controllers/registry.hpp"
 #include "solvers/ua_dare.hpp"
 
@@ -16,39 +14,25 @@ namespace {
 
 class UaDareController final : public Controller {
  public:
-  UaDareController(std::string name, const ControllerContext& c, const BeliefSpec& belief, Preview preview,
-                   const PoseSettings& pose)
-      : name_(std::move(name)), solver_(c.weights), preview_(preview), belief_(belief, c),
-        pose_(pose, c.weights, c.tau) {
-    horizon_.H = c.horizon;
-  }
+  UaDareController(const ControllerSpec& spec, const ControllerContext& c)
+      : name_(spec.name), solver_(c.weights), parts_(spec, c) {}
   const std::string& name() const override { return name_; }
-  void reset() override {
-    belief_.reset();
-    pose_.reset();
-  }
+  void reset() override { parts_.reset(); }
 
   void plan(const Observation& o, Plan& out) override {
-    fill_horizon(o, preview_, horizon_);
-    horizon_.human = belief_.update(o);
-    solver_.solve(horizon_, out);
+    solver_.solve(parts_.prepare(o), out);
     // The controller's own J* is the current configuration's score: no extra solve.
-    if (pose_.active()) out.u[0] += pose_.step(o, horizon_, out.cost, out);
+    parts_.add_pose(o, out.cost, out);
   }
 
  private:
   std::string name_;
   UaDareSolver solver_;
-  Preview preview_;
-  BeliefTracker belief_;
-  Horizon horizon_;
-  PoseSelector pose_;
+  HorizonParts parts_;
 };
 
 std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
-  const Preview preview = parse_preview(spec.get<std::string>("preview"));
-  return std::make_unique<UaDareController>(spec.name, c, spec.get<BeliefSpec>("belief"), preview,
-                                            read_pose_settings(spec));
+  return std::make_unique<UaDareController>(spec, c);
 }
 
 }  // namespace

@@ -9,9 +9,7 @@
 #include <limits>
 #include <memory>
 
-#include "controllers/online_belief.hpp"
-#include "controllers/pose.hpp"
-#include "controllers/preview.hpp"
+#include "controllers/horizon_parts.hpp"
 #include "controllers/registry.hpp"
 #include "error.hpp"
 #include "solvers/box_qp.hpp"
@@ -22,11 +20,8 @@ namespace {
 
 class UaMpcBoxController final : public Controller {
  public:
-  UaMpcBoxController(std::string name, const ControllerContext& c, const BeliefSpec& belief, Preview preview,
-                     double margin, const PoseSettings& pose)
-      : name_(std::move(name)), solver_(c.weights), preview_(preview), belief_(belief, c),
-        pose_(pose, c.weights, c.tau) {
-    horizon_.H = c.horizon;
+  UaMpcBoxController(const ControllerSpec& spec, const ControllerContext& c, double margin)
+      : name_(spec.name), solver_(c.weights), parts_(spec, c) {
     inputs_.lower = -c.limits.max_input;
     inputs_.upper = c.limits.max_input;
     positions_.tau = c.tau;
@@ -39,14 +34,10 @@ class UaMpcBoxController final : public Controller {
     }
   }
   const std::string& name() const override { return name_; }
-  void reset() override {
-    belief_.reset();
-    pose_.reset();
-  }
+  void reset() override { parts_.reset(); }
 
   void plan(const Observation& o, Plan& out) override {
-    fill_horizon(o, preview_, horizon_);
-    horizon_.human = belief_.update(o);
+    const Horizon& h = parts_.prepare(o);
     for (int j = 0; j < kArm; ++j) {
       if (!positions_.limited[static_cast<std::size_t>(j + 2)]) continue;
       // A joint inside the margin (it started there, or the plant stopped it at its limit)
@@ -56,10 +47,10 @@ class UaMpcBoxController final : public Controller {
       positions_.lower[2 + j] = std::min(lower_[j], q);
       positions_.upper[2 + j] = std::max(upper_[j], q);
     }
-    solver_.solve(horizon_, inputs_, positions_, out);
+    solver_.solve(h, inputs_, positions_, out);
     // The QP's cost is not the ua-DARE's J*, so the selector scores the current pose itself;
     // the null-space input goes through the same clip as the QP's.
-    if (pose_.active()) out.u[0] += pose_.step(o, horizon_, std::numeric_limits<double>::quiet_NaN(), out);
+    parts_.add_pose(o, HorizonParts::kNoCost, out);
     // The QP meets its bounds to 1e-12 of their scale; the input sent to the plant meets
     // them exactly, so that the plant never reports a clip of rounding size.
     out.u[0] = out.u[0].cwiseMax(inputs_.lower).cwiseMin(inputs_.upper);
@@ -68,13 +59,10 @@ class UaMpcBoxController final : public Controller {
  private:
   std::string name_;
   BoxQpSolver solver_;
-  Preview preview_;
-  BeliefTracker belief_;
-  Horizon horizon_;
+  HorizonParts parts_;
   InputLimits inputs_;
   PositionLimits positions_;
   Vec7 lower_ = Vec7::Zero(), upper_ = Vec7::Zero();
-  PoseSelector pose_;
 };
 
 std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
@@ -93,9 +81,7 @@ std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerCon
                         "input limit > 0 (robot.max_wheel_speed, the URDF's joint velocities)",
                         spec.name, i);
   }
-  return std::make_unique<UaMpcBoxController>(spec.name, c, spec.get<BeliefSpec>("belief"),
-                                              parse_preview(spec.get<std::string>("preview")), margin,
-                                              read_pose_settings(spec));
+  return std::make_unique<UaMpcBoxController>(spec, c, margin);
 }
 
 }  // namespace
