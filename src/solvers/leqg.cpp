@@ -9,6 +9,7 @@
 
 
 #include "solvers/kernels6.hpp"
+#include "solvers/transformed_form.hpp"
 
 namespace uampc {
 
@@ -465,29 +466,10 @@ bool LeqgSolver::recurse_transformed(const Horizon& h, double theta, const FastF
   }
 
   out.H = H;
-  if (trace) {
-    out.P0 = trace->P[0];
-    out.p0 = trace->p[0];
-  } else {
-    congruence_lower(Finv, S[0], out.P0);
-    out.p0.noalias() = Finv.transpose() * pt;
-  }
-  out.c0 = c;
-  out.cost = h.e0.dot(out.P0 * h.e0) + 2.0 * h.e0.dot(out.p0) + c;
-  // Forward in transformed coordinates, et = F^-1 e: s = Zc_k et + pt(k) is
-  // W~^-1 F'(P~ (e + d_k) + p~) with W~ = I + F'P~F, so u*(k) = -N s and et(k+1) = et + dt_k - s
-  // (the ua-DARE's forward pass with its Z replaced by Zc).
-  Vec6 et;
-  et.noalias() = Finv.lazyProduct(h.e0);
-  if (trace) trace->e[0] = h.e0;
-  for (int k = 0; k < H; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    Vec6 v = ptk[i];
-    v.noalias() += Zc[i].lazyProduct(et);
-    out.u[i].noalias() = -f.N.lazyProduct(v);
-    et += dt[i] - v;
-    if (trace) trace->e[i + 1].noalias() = f.F.lazyProduct(et);
-  }
+  transformed_form::finish(f, S[0], pt, c, h.e0, trace ? &trace->P[0] : nullptr, trace ? &trace->p[0] : nullptr, out);
+  // Zc_k et + pt(k) is W~^-1 F'(P~ (e + d_k) + p~) with W~ = I + F'P~F: the ua-DARE's
+  // forward pass with its Z replaced by Zc.
+  transformed_form::forward(f, H, h.e0, Zc, ptk, dt, out, trace ? &trace->e : nullptr);
   return true;
 }
 

@@ -9,6 +9,7 @@
 #include "angles.hpp"
 #include "error.hpp"
 #include "solvers/kernels6.hpp"
+#include "solvers/transformed_form.hpp"
 
 namespace uampc {
 
@@ -378,30 +379,9 @@ void UaDareSolver::solve_transformed(const Horizon& h, const FastForm& f, Plan& 
 
   // P0 = F^-T S(0) F^-1, p0 = F^-T pt(0): the trace (when filled) holds the same numbers.
   out.H = H;
-  if (trace) {
-    out.P0 = trace->P[0];
-    out.p0 = trace->p[0];
-  } else {
-    congruence_lower(Finv, S[0], out.P0);
-    out.p0.noalias() = Finv.transpose() * pt;
-  }
-  out.c0 = c;
-  out.cost = plan_cost(h.e0, out);
+  transformed_form::finish(f, S[0], pt, c, h.e0, trace ? &trace->P[0] : nullptr, trace ? &trace->p[0] : nullptr, out);
   if (cost_only) return;
-
-  // Forward in transformed coordinates, et = F^-1 e: with s = W^-1 (S(k+1) et + gt_k)
-  // = Z_k et + pt(k), u*(k) = -N s and et(k+1) = et + dt_k - s. No solve with W.
-  Vec6 et;
-  et.noalias() = Finv.lazyProduct(h.e0);
-  if (trace) trace->e[0] = h.e0;
-  for (int k = 0; k < H; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    Vec6 v = ptk[i];
-    v.noalias() += Z[i].lazyProduct(et);
-    out.u[i].noalias() = -f.N.lazyProduct(v);
-    et += dt[i] - v;
-    if (trace) trace->e[i + 1].noalias() = F.lazyProduct(et);
-  }
+  transformed_form::forward(f, H, h.e0, Z, ptk, dt, out, trace ? &trace->e : nullptr);
 }
 
 void solve_textbook(const Weights& w, const Horizon& h, Plan& out, RiccatiTrace* trace) {
