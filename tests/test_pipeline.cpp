@@ -1318,7 +1318,7 @@ TEST_CASE("runs beyond the output limits are refused with their estimate", "[uni
       load_experiment(small_config(dir, 20), {{"trials", "40000"}, {"output.per_step", "true"}});
   const OutputEstimate many = estimate_outputs(big, std::nullopt, false);
   CHECK(many.files == 40000 * 3 + 2);
-  CHECK(many.bytes == 40000 * 3 * 21 * kStepFileBytesPerStep);
+  CHECK(many.bytes == 40000 * 21 * (2 * kStepFileBytesPerStep + kHumanStepFileBytesPerStep));
   CHECK(usage_status([&] { check_output_limits(many); }) == 2);
   CHECK_THROWS_WITH(check_output_limits(many), Contains("120002 files") && Contains("--force"));
   // A shard estimates its own part.

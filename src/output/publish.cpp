@@ -75,7 +75,7 @@ OutputEstimate estimate_outputs(const Experiment& e, std::optional<JobRange> ran
     est.closed_loop_steps += trials * controllers * steps;
     if (e.output.per_step) {
       est.files += trials * (controllers + 1);
-      est.bytes += trials * (controllers + 1) * (steps + 1) * kStepFileBytesPerStep;
+      est.bytes += trials * (steps + 1) * (controllers * kStepFileBytesPerStep + kHumanStepFileBytesPerStep);
     }
   }
   if (e.output.trials) est.bytes += est.trials * 40 * (2 * controllers + 4);

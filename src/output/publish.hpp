@@ -31,14 +31,17 @@ struct RunInfo {
 };
 
 // What a run (or the part `range` of its job list) will compute and write, estimated
-// before computing. Per-step files are counted at kStepFileBytesPerStep bytes per step.
+// before computing. A controller's per-step file is counted at kStepFileBytesPerStep bytes
+// per step (625 measured for Table I's controllers; a pose-choosing one writes two more
+// columns), the human's at kHumanStepFileBytesPerStep (61 measured).
 struct OutputEstimate {
   double closed_loop_steps = 0;  // grid points x trials x controllers x steps
   double trials = 0;             // trials run, over all grid points
   double files = 0;              // files written
   double bytes = 0;              // their size
 };
-inline constexpr double kStepFileBytesPerStep = 300;
+inline constexpr double kStepFileBytesPerStep = 640;
+inline constexpr double kHumanStepFileBytesPerStep = 64;
 inline constexpr double kMaxOutputFiles = 100'000;
 inline constexpr double kMaxOutputBytes = 10e9;
 inline constexpr double kMaxClosedLoopSteps = 1e9;

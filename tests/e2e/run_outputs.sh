@@ -95,6 +95,20 @@ awk -F, -v table="$(sed -n 2p "$TMP/steps/table.csv")" -v header="$(head -n 1 "$
 last=$(tail -n 1 "$f" | awk -F, '{ print $(NF-2) }')  # cumulative_cost
 total=$(sed -n 2p "$TMP/steps/table.csv" | cut -d, -f5)
 [ "$last" = "$total" ] || fail "cumulative cost $last != table total $total"
+# The output-size estimate behind the limits (docs/outputs.md) against the files a run
+# writes: 40000 trials of this config are refused (more than 100 000 files) with their
+# estimated size, which must be 40000 times one trial's per-step files within 15%.
+actual=$(cat "$TMP/steps/steps/"*.csv | wc -c)
+msg=$("$UAMPC" run "$cfg" --set output.per_step=true --trials 40000 --out "$TMP/never" --quiet 2>&1 >/dev/null || true)
+gb=$(sed -n 's/.* files of about \([0-9.e+-]*\) GB.*/\1/p' <<<"$msg")
+if [ -z "$gb" ]; then
+  fail "no size estimate in: $msg"
+else
+  awk -v gb="$gb" -v a="$actual" 'BEGIN { r = gb * 1e9 / (40000 * a); exit !(r > 0.85 && r < 1.15) }' ||
+    fail "estimated $gb GB for 40000 trials, measured $actual bytes for one"
+fi
+[ ! -e "$TMP/never" ] || fail "output written for a refused run"
+
 # no temporary files left behind
 [ -z "$(find "$TMP" -name '.*.tmp.*')" ] || fail "temporary files left: $(find "$TMP" -name '.*.tmp.*')"
 finish
