@@ -12,7 +12,15 @@ their labels) and OUT_DIR/trials.csv (one row per trial). Prints Markdown on std
    trial, on the same human realisation; a tie counts one half);
 2. per Q and q: the gap to N-BHU (N-BHU's cost minus the controller's, paired), mean and
    median over the trials of those grid points (all trajectories);
-3. per controller and q: the same quantiles, so that a tail can be compared row by row.
+3. per q, both Q and every trajectory pooled: the median paired gap to N-BHU and the win
+   fraction against N-BHU with 95% intervals, and the fraction of trials flagged
+   unreachable;
+4. per controller and q: the same quantiles, so that a tail can be compared row by row.
+
+Every trial index replays the same human draw at every grid point (common random
+numbers), so pooled trials are not independent: the intervals treat the trial indices
+as clusters (a t interval over the per-index averages for a win fraction, a cluster
+bootstrap with a fixed seed for a median).
 
 With --figure, draws the tail quantiles relative to N-BHU and the median gap against q
 (needs matplotlib). Exit status 2 on a missing or malformed input.
@@ -66,7 +74,56 @@ def load(out):
     cost = {n: np.array([float(r[n]) for r in trials]) for n in names}
     Q = np.array([labels[p][0] for p in point])
     q = np.array([labels[p][1] for p in point])
-    return names, cost, Q, q
+    trial = np.array([int(r["trial"]) for r in trials])
+    unreachable = {n: np.array([r.get(f"{n}_unreachable", "0") == "1" for r in trials]) for n in names}
+    return names, cost, Q, q, trial, unreachable
+
+
+Z = 1.959963984540054
+
+
+def t_quantile(df):
+    # 97.5% point of Student's t: the normal's with the Cornish-Fisher terms (enough for
+    # df >= 10; the runs here have hundreds of trial indices).
+    return Z + (Z ** 3 + Z) / 4 / df + (5 * Z ** 5 + 16 * Z ** 3 + 3 * Z) / 96 / df ** 2
+
+
+def cluster_mean_ci(values, trial):
+    """Mean of `values` with a 95% t interval over the trial indices as clusters."""
+    ids, inverse = np.unique(trial, return_inverse=True)
+    sums = np.bincount(inverse, weights=values)
+    means = sums / np.bincount(inverse)
+    n = len(means)
+    h = t_quantile(n - 1) * means.std(ddof=1) / np.sqrt(n) if n > 1 else float("nan")
+    return float(values.mean()), float(values.mean() - h), float(values.mean() + h)
+
+
+def cluster_median_ci(values, trial, resamples=400):
+    """Median of `values` with a 95% cluster-bootstrap interval (fixed seed)."""
+    ids, inverse = np.unique(trial, return_inverse=True)
+    groups = [values[inverse == i] for i in range(len(ids))]
+    rng = np.random.default_rng(20240611)
+    meds = [np.median(np.concatenate([groups[i] for i in rng.integers(0, len(ids), len(ids))]))
+            for _ in range(resamples)]
+    lo, hi = np.percentile(meds, [2.5, 97.5])
+    return float(np.median(values)), float(lo), float(hi)
+
+
+def by_q(names, cost, q, trial, unreachable, nbhu):
+    others = [n for n in names if n != nbhu]
+    lines = ["| q | controller | median gap to " + nbhu + " [95% CI] | win vs " + nbhu + " [95% CI] | unreachable |",
+             "|---|---|---|---|---|"]
+    for qv in sorted(set(q)):
+        rows = q == qv
+        lines.append(f"| {qv:g} | {nbhu} | | | {unreachable[nbhu][rows].mean():.3f} |")
+        for n in others:
+            d = cost[nbhu][rows] - cost[n][rows]
+            m, mlo, mhi = cluster_median_ci(d, trial[rows])
+            w = (cost[n][rows] < cost[nbhu][rows]) + 0.5 * (cost[n][rows] == cost[nbhu][rows])
+            p, plo, phi = cluster_mean_ci(w.astype(float), trial[rows])
+            lines.append(f"| {qv:g} | {n} | {fmt(m)} [{fmt(mlo)}, {fmt(mhi)}] | {p:.3f} [{plo:.3f}, {phi:.3f}] | "
+                         f"{unreachable[n][rows].mean():.3f} |")
+    return lines
 
 
 def win(a, b):
@@ -150,7 +207,7 @@ def main():
     ap.add_argument("--bhu", default="bhu", help="the risk-neutral controller with the belief")
     ap.add_argument("--figure", help="write the figure to this PNG file")
     a = ap.parse_args()
-    names, cost, Q, q = load(a.out)
+    names, cost, Q, q, trial, unreachable = load(a.out)
     for n in (a.nbhu, a.bhu):
         if n not in names:
             fail(f"no controller {n} in {a.out} (controllers: {', '.join(names)})")
@@ -159,6 +216,8 @@ def main():
     print("\n".join(summary(names, cost, a.nbhu, a.bhu)))
     print(f"\n## Gap to {a.nbhu} ({a.nbhu} - controller, paired) by Q and q\n")
     print("\n".join(gaps(names, cost, Q, q, a.nbhu)))
+    print(f"\n## By q, both Q pooled: median gap and win fraction against {a.nbhu}\n")
+    print("\n".join(by_q(names, cost, q, trial, unreachable, a.nbhu)))
     for qv in sorted(set(q)):
         print(f"\n## Total cost at q = {qv:g} ({int(np.sum(q == qv))} trials)\n")
         print("\n".join(summary(names, cost, a.nbhu, a.bhu, q == qv)))
