@@ -11,11 +11,11 @@ human (table.csv's paired win fraction), the fraction of unreachable trials, and
 over the trials in which no controller lost the board (from trials.csv), as a Markdown
 table.
 
-STEPS_DIR is a run of the same file with output.per_step (a few trials suffice). From its
-human traces (steps/pointPPP_trialTTTTT_human.csv) the script recomputes, step by step,
-the mean each online controller plans with (docs/online_belief.md: mu_hat =
-xbar + k / (k + n) (mu0 - xbar), n and xbar with forgetting lambda; the estimate depends
-on the observed offsets only, not on the robot) and draws |mu_hat(t) - mu(t)| over t,
+STEPS_DIR is a run of the same file with output.per_step (a few trials suffice). The mean
+each online controller planned with is read from its per-step file (belief_mu_x..z); the
+script also recomputes it from the human traces (steps/pointPPP_trialTTTTT_human.csv;
+docs/online_belief.md: mu_hat = xbar + k / (k + n) (mu0 - xbar), n and xbar with
+forgetting lambda) and exits 1 if the two differ. It draws |mu_hat(t) - mu(t)| over t,
 median and interquartile range over the trials, beside the error of the fixed beliefs,
 into FILE (default docs/figures/adaptive.png; "none" for no figure).
 
@@ -126,6 +126,20 @@ def streaming_mu(h, prior_mu, strength, forgetting):
     return out
 
 
+def own_mu(path):
+    """The mu a controller with an online belief planned with at steps 0..T-1, from its
+    per-step file's belief_mu_* columns (rows t = 1..T); None without those columns."""
+    import numpy as np
+
+    if not os.path.isfile(path):
+        return None
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or "belief_mu_x" not in rows[0]:
+        return None
+    return np.array([[float(r[f"belief_mu_{a}"]) for a in "xyz"] for r in rows])
+
+
 def summary(run_dir):
     names, baseline, base_mu, beliefs = manifest_settings(run_dir)
     table = read_csv(os.path.join(run_dir, "table.csv"))
@@ -191,7 +205,17 @@ def figure(steps_dir, out_file, names, base_mu, beliefs, table):
         t = np.arange(steps + 1)
         for n, (prior, k, lam) in online.items():
             prior_mu = base_mu if prior == "model" else [0.0, 0.0, 0.0]
-            err = np.array([np.linalg.norm(streaming_mu(h, prior_mu, k, lam)[:-1] - mu[1:], axis=1) for h in hs])
+            planned = []
+            for path, h in zip(paths, hs):
+                mine = streaming_mu(h, prior_mu, k, lam)[:-1]
+                own = own_mu(path.replace("_human.csv", f"_{n}.csv"))
+                if own is not None:
+                    # The controller's own trace, checked against the recomputation.
+                    if own.shape != mine.shape or np.max(np.abs(own - mine)) > 1e-12 + 1e-9 * np.max(np.abs(mine)):
+                        fail(1, f"{path}: the belief {n} planned with differs from its recomputation")
+                    mine = own
+                planned.append(mine)
+            err = np.array([np.linalg.norm(m - mu[1:], axis=1) for m in planned])
             q25, q50, q75 = np.percentile(err, [25, 50, 75], axis=0)
             line = ax.plot(t[:-1], q50, label=f"{n} (lambda = {lam:g})")[0]
             ax.fill_between(t[:-1], q25, q75, color=line.get_color(), alpha=0.2)

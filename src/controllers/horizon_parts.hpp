@@ -1,7 +1,7 @@
 // What every MPC kind built on the ua-DARE's horizon (ua_dare, ua_mpc_box, leqg) holds
 // besides its solver: the window's preview, the belief about the human (fixed or learnt
 // online), the horizon it fills at each step, and the pose selector. A kind's plan() is
-//   Horizon& h = parts.prepare(o);  solve h into out;  parts.add_pose(o, J* or NaN, out);
+//   Horizon& h = parts.prepare(o);  solve h into out;  parts.finish(o, J* or NaN, out);
 // and its reset() forwards to parts.reset().
 #pragma once
 
@@ -40,11 +40,17 @@ class HorizonParts {
     return horizon_;
   }
 
-  // With a pose score: decides on the decision steps, records the choice in `out` and adds
-  // the null-space drive to u*(0). `current_cost` is the ua-DARE's J* at the current
-  // configuration when the kind's solve produced it (no extra solve), NaN otherwise.
-  void add_pose(const Observation& o, double current_cost, Plan& out) {
+  // After the kind's solve. With a pose score: decides on the decision steps, records the
+  // choice in `out` and adds the null-space drive to u*(0); `current_cost` is the
+  // ua-DARE's J* at the current configuration when the kind's solve produced it (no extra
+  // solve), NaN otherwise. With an online belief: records the belief planned with.
+  void finish(const Observation& o, double current_cost, Plan& out) {
     if (pose_.active()) out.u[0] += pose_.step(o, horizon_, current_cost, out);
+    if (belief_.online()) {
+      out.online_belief = true;
+      out.belief_mu = horizon_.human.mu;
+      out.belief_stddev = horizon_.human.sigma.diagonal().cwiseMax(0.0).cwiseSqrt();
+    }
   }
 
   static constexpr double kNoCost = std::numeric_limits<double>::quiet_NaN();

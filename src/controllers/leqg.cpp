@@ -38,7 +38,7 @@ class LeqgController final : public Controller {
     if (solver_.solve(horizon, theta, out, nullptr, &stage)) {
       // Poses are scored by the ua-DARE's J* (the risk criterion is not what pose.md
       // scores), so the selector solves for the current configuration itself.
-      parts_.add_pose(o, HorizonParts::kNoCost, out);
+      parts_.finish(o, HorizonParts::kNoCost, out);
       return;
     }
     const double b = solver_.breakdown(horizon);

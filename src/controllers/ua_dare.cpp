@@ -22,7 +22,7 @@ class UaDareController final : public Controller {
   void plan(const Observation& o, Plan& out) override {
     solver_.solve(parts_.prepare(o), out);
     // The controller's own J* is the current configuration's score: no extra solve.
-    parts_.add_pose(o, out.cost, out);
+    parts_.finish(o, out.cost, out);
   }
 
  private:

@@ -50,7 +50,7 @@ class UaMpcBoxController final : public Controller {
     solver_.solve(h, inputs_, positions_, out);
     // The QP's cost is not the ua-DARE's J*, so the selector scores the current pose itself;
     // the null-space input goes through the same clip as the QP's.
-    parts_.add_pose(o, HorizonParts::kNoCost, out);
+    parts_.finish(o, HorizonParts::kNoCost, out);
     // The QP meets its bounds to 1e-12 of their scale; the input sent to the plant meets
     // them exactly, so that the plant never reports a clip of rounding size.
     out.u[0] = out.u[0].cwiseMax(inputs_.lower).cwiseMin(inputs_.upper);

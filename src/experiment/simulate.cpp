@@ -78,7 +78,8 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     o.unreachable = o.unreachable || far_run > loop.unreachable_steps;
     if (trace) {
       trace->push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total, tracking, effort,
-                                   plan.pose_candidate, plan.pose_score});
+                                   plan.pose_candidate, plan.pose_score, plan.online_belief, plan.belief_mu,
+                                   plan.belief_stddev});
     }
   }
   if (!std::isfinite(total)) {

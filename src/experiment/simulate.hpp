@@ -28,6 +28,9 @@ struct StepRecord {
   double stage_effort = 0.0;     // u(t-1)' R u(t-1)
   int pose_candidate = -1;       // the pose choice in force at step t-1 (Plan::pose_candidate)
   double pose_score = std::numeric_limits<double>::quiet_NaN();  // its score (Plan::pose_score)
+  bool online_belief = false;    // the belief planned with at step t-1 (Plan::belief_mu, belief_stddev)
+  Vec3 belief_mu = Vec3::Zero();
+  Vec3 belief_stddev = Vec3::Zero();
 };
 
 struct LoopSettings {

@@ -175,7 +175,11 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
   // A pose-choosing controller's files carry its choice in two more columns; every other
   // controller's files stay as they were.
   const bool pose = std::any_of(trace.begin(), trace.end(), [](const StepRecord& r) { return r.pose_candidate >= 0; });
-  out += pose ? ",pose_candidate,pose_score\n" : "\n";
+  if (pose) out += ",pose_candidate,pose_score";
+  // So do a controller's with an online belief: the mu and standard deviations it planned with.
+  const bool belief = std::any_of(trace.begin(), trace.end(), [](const StepRecord& r) { return r.online_belief; });
+  if (belief) out += ",belief_mu_x,belief_mu_y,belief_mu_z,belief_sd_x,belief_sd_y,belief_sd_z";
+  out += '\n';
   auto append = [&out](const auto& v) {
     for (int i = 0; i < v.size(); ++i) fmt::format_to(std::back_inserter(out), ",{}", v(i));
   };
@@ -189,6 +193,10 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
     fmt::format_to(std::back_inserter(out), ",{},{},{},{}", r.stage_cost, r.cumulative_cost, r.stage_tracking,
                    r.stage_effort);
     if (pose) fmt::format_to(std::back_inserter(out), ",{},{}", r.pose_candidate, r.pose_score);
+    if (belief) {
+      append(r.belief_mu);
+      append(r.belief_stddev);
+    }
     out += '\n';
   }
   return out;

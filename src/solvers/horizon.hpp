@@ -48,6 +48,11 @@ struct Plan {
   // index (0: the configuration held at the decision) and its score; -1 and NaN otherwise.
   int pose_candidate = -1;
   double pose_score = std::numeric_limits<double>::quiet_NaN();
+  // A controller with an online belief (controllers/online_belief.hpp): the mu and the
+  // standard deviations sqrt(diag Sigma) it planned with; online_belief false otherwise.
+  bool online_belief = false;
+  Vec3 belief_mu = Vec3::Zero();
+  Vec3 belief_stddev = Vec3::Zero();
   const Vec9& first() const { return u[0]; }
 };
 
