@@ -193,9 +193,10 @@ void OutputDirectory::publish() {
     return;
   }
   // Shard results other runs wrote there stay with the directory (`uampc merge` reads
-  // them), and so do the job logs the scheduler scripts write there (scripts/slurm).
+  // them), and so do the job logs the scheduler scripts write there (scripts/slurm), and
+  // whatever else carry() named.
   std::vector<std::string> carried;
-  for (const char* keep : {"shards", "logs"}) {
+  for (const auto& keep : carried_) {
     if (!std::filesystem::is_directory(abs / keep) || std::filesystem::exists(staging_ / keep)) continue;
     std::filesystem::rename(abs / keep, staging_ / keep, ec);
     if (ec) throw run_error("cannot move {} into the new output: {}", (abs / keep).string(), ec.message());

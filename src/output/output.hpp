@@ -55,6 +55,10 @@ class OutputDirectory {
   OutputDirectory& operator=(const OutputDirectory&) = delete;
   const std::filesystem::path& target() const { return target_; }
   const std::filesystem::path& dir() const { return mode_ == Mode::replace ? staging_ : target_; }
+  // A subdirectory of the target that publish() carries into the new outputs when they
+  // hold none of their own; shards/ and logs/ always are, `merge` adds steps/ when its
+  // shards wrote per-step files there.
+  void carry(std::string subdirectory) { carried_.push_back(std::move(subdirectory)); }
   void publish();
 
  private:
@@ -63,6 +67,7 @@ class OutputDirectory {
   Mode mode_;
   int lock_fd_ = -1;
   bool published_ = false;
+  std::vector<std::string> carried_{"shards", "logs"};
 };
 
 // Puts the directory `fresh` in the place of the existing directory `target` (same

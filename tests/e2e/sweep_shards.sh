@@ -32,6 +32,24 @@ parallel --halt now,fail=1 -j 3 bash "$TMP/shard.sh" ::: 1 2 3 >/dev/null
 cmp "$TMP/mc/table.csv" "$TMP/sharded/table.csv" || fail "merged table differs from the single run"
 cmp "$TMP/mc/trials.csv" "$TMP/sharded/trials.csv" || fail "merged trials.csv differs from the single run"
 
+# Shards with per-step files: the merge keeps OUT/steps/ (they are the shards' only copy),
+# one file per point, trial and controller plus the human's, the same bytes as an
+# unsharded run writes. Without per-step files a merge keeps no earlier steps/.
+few=(--set "$grid" --set trials=3 --set simulation.steps=40 --set "trajectories={A: $TMP/A40.csv, C: $TMP/C40.csv}")
+"$UAMPC" run "$cfg" "${few[@]}" --set output.per_step=true --out "$TMP/steps1" --quiet >/dev/null
+for i in 1 2 3; do
+  "$UAMPC" run "$cfg" "${few[@]}" --set output.per_step=true --shard $i/3 --out "$TMP/stepsN" --quiet >/dev/null
+done
+"$UAMPC" merge "$TMP/stepsN" >/dev/null
+[ "$(ls "$TMP/stepsN/steps" | wc -l)" -eq $((8 * 3 * 3)) ] || fail "merge lost per-step files: $(ls "$TMP/stepsN/steps" | wc -l) left"
+diff -r "$TMP/steps1/steps" "$TMP/stepsN/steps" >/dev/null || fail "merged per-step files differ from an unsharded run's"
+cmp "$TMP/steps1/table.csv" "$TMP/stepsN/table.csv" || fail "per-step shards: merged table differs"
+for i in 1 2 3; do
+  "$UAMPC" run "$cfg" "${few[@]}" --shard $i/3 --out "$TMP/stepsN" --quiet >/dev/null
+done
+"$UAMPC" merge "$TMP/stepsN" >/dev/null
+[ ! -e "$TMP/stepsN/steps" ] || fail "a merge without per-step files kept an earlier run's steps/"
+
 # Missing and foreign shards are refused.
 mkdir -p "$TMP/partial/shards"
 cp "$TMP/sharded/shards/shard-0001-of-0003.txt" "$TMP/sharded/shards/shard-0003-of-0003.txt" "$TMP/partial/shards/"
