@@ -58,7 +58,10 @@ int run(const RunArgs& a) {
   // What the outputs need is checked before computing: the published table to compare
   // with, the size of the work and of the outputs, and a directory that can be written
   // and that no other run is writing.
-  if (e.output.reference && !sharded) read_reference_table(*e.output.reference);
+  if (e.output.reference) {
+    check_comparable(make_table(e));
+    if (!sharded) read_reference_table(*e.output.reference);
+  }
   std::optional<JobRange> range;
   if (sharded) range = shard_range(expand_jobs(e).size(), shard);
   if (!a.force) check_output_limits(estimate_outputs(e, range, sharded));

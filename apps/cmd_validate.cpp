@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "experiment/results.hpp"
+#include "output/compare.hpp"
 #include "config/config.hpp"
 
 namespace uampc::app {
@@ -27,6 +29,11 @@ Command add_validate(CLI::App& root) {
             std::vector<Override> overrides;
             for (const auto& s : args->sets) overrides.push_back(parse_override(s));
             const Experiment e = load_experiment(args->config, overrides);
+            // What `run` checks before computing, besides the output directory and the limits.
+            if (e.output.reference) {
+              check_comparable(make_table(e));
+              read_reference_table(*e.output.reference);
+            }
             const std::string text = describe_experiment(e);
             std::fwrite(text.data(), 1, text.size(), stdout);
             return 0;

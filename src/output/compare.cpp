@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include <fmt/ranges.h>
+
 #include <fmt/format.h>
 
 #include "error.hpp"
@@ -415,7 +417,22 @@ std::vector<ReferenceRow> read_reference_table(const std::filesystem::path& file
   return rows;
 }
 
+void check_comparable(const Table& table) {
+  for (std::size_t j = 3; j < table.label_header.size(); ++j) {
+    std::vector<std::string> values;
+    for (const auto& row : table.rows)
+      if (std::find(values.begin(), values.end(), row.labels[j]) == values.end()) values.push_back(row.labels[j]);
+    if (values.size() < 2) continue;
+    const std::string& key = table.label_header[j];
+    throw usage_error("output.reference: the comparison with a published table takes one row per trajectory, Q and "
+                      "q, but this grid also sweeps {} ({} values: {}), and its rows would be mixed; compare one "
+                      "value at a time (--set {}=VALUE) or leave output.reference out",
+                      key, values.size(), fmt::join(values, ", "), key);
+  }
+}
+
 Comparison compare_with_reference(const Table& table, const std::vector<ReferenceRow>& reference) {
+  check_comparable(table);
   Comparison c;
   // The paper's N-BHU column is our baseline; its BHU column the first controller compared
   // with it (file order). Tables without a compared controller have nothing to compare.

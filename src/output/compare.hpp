@@ -77,6 +77,10 @@ struct Comparison {
   std::vector<Figure> figures;  // the median figures, then the mean figures
 };
 
+// A usage Error when the table cannot be compared row by row with a published one: it
+// sweeps another axis besides trajectory, Q and q with more than one value, so several
+// rows would share the published row's labels and every figure would mix them.
+void check_comparable(const Table& table);
 Comparison compare_with_reference(const Table& table, const std::vector<ReferenceRow>& reference);
 std::string format_comparison_csv(const Comparison& c);
 std::string format_comparison_md(const Comparison& c);

@@ -1,6 +1,7 @@
 # Every CSV a run writes parses as RFC 4180 with Python's csv module: table.csv,
 # trials.csv, comparison.csv, the per-step files, and the same files merged from shards,
-# with labels that need quoting (a list-valued sweep axis; a trajectory named with a comma,
+# with labels that need quoting (a list-valued sweep axis, of one value since a comparison
+# with the published table allows no other axis to vary; a trajectory named with a comma,
 # a double quote and a line break). Every row has as many fields as its header, header
 # names are unique, and a field is empty only where docs/outputs.md says a cell is blank.
 source "$(dirname "$0")/lib/common.bash" "$@"
@@ -11,7 +12,7 @@ head -n 42 "$SRC/data/trajectories/C.csv" >"$TMP/C40.csv"
 hostile='"x,\"y\"\nz"'
 common=(--set simulation.steps=40
   --set "trajectories={A: $TMP/A40.csv, $hostile: $TMP/C40.csv}"
-  --set "sweep={trajectory: [A, $hostile], human.mu: [[0, 0, 0], [0.005, 0, 0.002]]}"
+  --set "sweep={trajectory: [A, $hostile], human.mu: [[0.005, 0, 0.002]]}"
   --set output.trials=true --set output.per_step=true
   --set "output.reference=$SRC/data/paper/table1.csv")
 
@@ -25,7 +26,7 @@ for i in 1 2; do
   "$UAMPC" run "$cfg" "${common[@]}" "${three[@]}" --set trials=3 --shard "$i/2" --out "$TMP/merged" --quiet \
     >/dev/null || fail "shard $i/2"
 done
-# The shards' per-step files, before the merge replaces steps/ (docs/outputs.md).
+# The shards' per-step files, as they wrote them (the merge keeps steps/).
 cp -r "$TMP/merged/steps" "$TMP/shard-steps" || fail "the shards wrote no steps/"
 "$UAMPC" merge "$TMP/merged" >/dev/null || fail "merge"
 
@@ -87,7 +88,7 @@ for out in map(pathlib.Path, sys.argv[1:]):
                 problems.append(f"{path}: trajectory labels {got}")
         if path.parent == out and "human.mu" in header:
             got = sorted({r[header.index("human.mu")] for r in body if len(r) == len(header)})
-            if got != ["[0, 0, 0]", "[0.005, 0, 0.002]"]:
+            if got != ["[0.005, 0, 0.002]"]:
                 problems.append(f"{path}: mu labels {got}")
     names = {p.name for p in files}
     if out.name == "shard-steps":

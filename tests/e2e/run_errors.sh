@@ -51,6 +51,17 @@ head -n 102 "$SRC/data/trajectories/A.csv" >"$TMP/A100.csv"
 expect_error 0 "" "$UAMPC" run "$cfg" --out "$TMP/risky100" --quiet --set "$risky" --set baseline=nbhu \
   --set simulation.steps=100 --set "trajectories={A: $TMP/A100.csv}" --set output.per_step=false
 
+# A comparison with the published table takes one row per trajectory, Q and q: another
+# swept axis is refused before the run (and for a shard), naming the axis and the remedy.
+bad "this grid also sweeps controller.horizon (2 values: 5, 10)" \
+  --set "output.reference=$SRC/data/paper/table1.csv" --set 'sweep.controller.horizon=[5, 10]'
+bad "--set controller.horizon=VALUE" --set "output.reference=$SRC/data/paper/table1.csv" \
+  --set 'sweep.controller.horizon=[5, 10]' --shard 1/2
+expect_error 2 "this grid also sweeps controller.horizon" "$UAMPC" validate "$cfg" \
+  --set "output.reference=$SRC/data/paper/table1.csv" --set 'sweep.controller.horizon=[5, 10]'
+"$UAMPC" run "$cfg" --out "$TMP/one_h" --quiet --set "output.reference=$SRC/data/paper/table1.csv" \
+  --set 'sweep.controller.horizon=[10]' >/dev/null || fail "a one-value axis beside the reference was refused"
+
 # An unknown key in the file itself: file, line and column, and the nearest valid key.
 sed 's/^seed: 7/seeed: 7/' "$cfg" >"$TMP/cfg/typo.yaml"
 expect_error 2 "typo.yaml:" "$UAMPC" run "$TMP/cfg/typo.yaml" --out "$out"
