@@ -616,6 +616,20 @@ TEST_CASE("the table carries each part's mean and median with intervals, blank o
 // ---------------------------------------------------------------------------------------
 // Publishing
 
+TEST_CASE("labels shown on the console and in Markdown stay on one line and in their cell", "[publish]") {
+  CHECK(display_label("A") == "A");
+  CHECK(display_label("x,\"y\"\nz") == "x,\"y\"\\nz");
+  CHECK(display_label("a\tb\rc\x01") == "a\\tb\\rc\\x01");
+  CHECK(display_label("p|q") == "p|q");
+  CHECK(display_label("p|q", true) == "p\\|q");
+  // The console summary of a table with such a label has one line per grid point.
+  Table t = three_controller_table();
+  t.rows.front().labels[0] = "two\nlines";
+  const std::string s = format_summary(t);
+  CHECK(std::count(s.begin(), s.end(), '\n') == static_cast<long>(t.rows.size()) + 1);
+  CHECK(s.find("two\\nlines") != std::string::npos);
+}
+
 TEST_CASE("the publish stage writes the table, trials, traces and manifest of a run", "[publish]") {
   const auto dir = fresh_dir("publish");
   const Table t = three_controller_table();

@@ -525,7 +525,8 @@ std::string format_comparison_md(const Comparison& c) {
       "|---|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : c.rows) {
     const double pb = r.paper ? r.paper->bhu : kNaN, pn = r.paper ? r.paper->nbhu : kNaN;
-    out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r.trajectory, r.Q, r.q,
+    out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", display_label(r.trajectory, true),
+                       display_label(r.Q, true), display_label(r.q, true),
                        num(r.bhu), num(r.nbhu), num(r.nbhu / r.bhu, 3), num(pb), num(pn),
                        num(pn / pb, 3));
   }
@@ -606,7 +607,8 @@ std::string format_summary(const Table& table) {
   for (const auto& row : table.rows) {
     const PointStats& s = row.stats;
     for (std::size_t i = 0; i < row.labels.size(); ++i)
-      out += label_cell(i, row.labels[i], i < table.label_header.size() ? table.label_header[i] : std::string());
+      out += label_cell(i, display_label(row.labels[i]),
+                        i < table.label_header.size() ? table.label_header[i] : std::string());
     for (const auto& c : s.cost) out += fmt::format(" {:>14}", num(c.mean, 3));
     for (std::size_t j = 0; j < s.others.size(); ++j)
       out += fmt::format(" {:>8}", num(s.cost[s.baseline].mean / s.cost[s.others[j]].mean, 4));

@@ -11,6 +11,27 @@ namespace uampc {
 
 // RFC 4180: a cell holding a comma, a quote or a line break is quoted, quotes doubled (a
 // list-valued sweep axis gives labels like "[0, 0, 0]").
+std::string display_label(const std::string& label, bool markdown) {
+  std::string out;
+  for (const char ch : label) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '\n') {
+      out += "\\n";
+    } else if (ch == '\r') {
+      out += "\\r";
+    } else if (ch == '\t') {
+      out += "\\t";
+    } else if (u < 0x20 || u == 0x7f) {
+      out += fmt::format("\\x{:02x}", u);
+    } else if (markdown && ch == '|') {
+      out += "\\|";
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
 std::string csv_cell(const std::string& c) {
   if (c.find_first_of(",\"\r\n") == std::string::npos) return c;
   std::string q = "\"";

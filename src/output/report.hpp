@@ -25,6 +25,10 @@ std::string ratio_column(const Table& t, std::size_t other);
 // One CSV cell as RFC 4180 writes it: quoted, quotes doubled, when it holds a comma, a
 // quote or a line break (labels: list-valued sweep axes, trajectory names).
 std::string csv_cell(const std::string& c);
+// A label as the console and Markdown tables show it, on one line: a line break, carriage
+// return or tab as \n, \r, \t, any other control character as \xHH, and (markdown) '|'
+// as '\|'. The CSV files keep the label as written (csv_cell).
+std::string display_label(const std::string& label, bool markdown = false);
 
 // OUT/table.csv: labels, trials; per controller its mean; per compared controller the
 // ratio and mean difference; per controller sd, se and 95% CI; the same for each
