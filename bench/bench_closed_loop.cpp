@@ -71,6 +71,27 @@ void BM_ClosedLoopBoxBhu(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopBoxBhu)->Unit(benchmark::kMillisecond);
 
+// The same constrained MPC choosing its arm pose by predicted cost (K = 16 every 5 steps),
+// as configs/pose.yaml runs it: the score is the ua-DARE's J*, so candidate 0 costs a solve
+// of its own, and the null-space drive goes through the QP's input clip.
+void BM_ClosedLoopBoxBhuPose(benchmark::State& state) {
+  const Setup& s = setup();
+  ControllerContext c = s.context;
+  c.limits = s.robot.limits();
+  ControllerSpec spec = spec_with_defaults(*find_controller_kind("ua_mpc_box"), "bhu_pred");
+  for (auto& [k, v] : spec.params)
+    if (k == "pose.score") v = std::string("predicted_cost");
+  const auto box = make_controller(spec, c);
+  LoopSettings loop = s.loop;
+  loop.enforce_limits = true;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, s.human, loop, *box));
+  }
+  state.counters["steps_per_second"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * s.loop.steps), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ClosedLoopBoxBhuPose)->Unit(benchmark::kMillisecond);
+
 // BHU choosing its arm pose by predicted cost: K candidates every N steps (default K = 16,
 // N = 5), each generated on the self-motion manifold and scored by a ua-DARE solve, and
 // the null-space drive every step. Arg: 0 predicted_cost, 1 manipulability.
