@@ -54,12 +54,15 @@ void BM_ClosedLoopBhu(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopBhu)->Unit(benchmark::kMillisecond);
 
-// The constrained MPC (ua_mpc_box, BHU's belief) with the plant enforcing the Fetch's limits.
-void BM_ClosedLoopBoxBhu(benchmark::State& state) {
+// The constrained MPC (ua_mpc_box, BHU's belief) with the plant enforcing the Fetch's limits,
+// with the pose score `score` (none: the plain kind).
+void closed_loop_box(benchmark::State& state, const std::string& score) {
   const Setup& s = setup();
   ControllerContext c = s.context;
   c.limits = s.robot.limits();
   ControllerSpec spec = spec_with_defaults(*find_controller_kind("ua_mpc_box"), "bhu");
+  for (auto& [k, v] : spec.params)
+    if (k == "pose.score") v = score;
   const auto box = make_controller(spec, c);
   LoopSettings loop = s.loop;
   loop.enforce_limits = true;
@@ -69,27 +72,13 @@ void BM_ClosedLoopBoxBhu(benchmark::State& state) {
   state.counters["steps_per_second"] =
       benchmark::Counter(static_cast<double>(state.iterations() * s.loop.steps), benchmark::Counter::kIsRate);
 }
+void BM_ClosedLoopBoxBhu(benchmark::State& state) { closed_loop_box(state, "none"); }
 BENCHMARK(BM_ClosedLoopBoxBhu)->Unit(benchmark::kMillisecond);
 
 // The same constrained MPC choosing its arm pose by predicted cost (K = 16 every 5 steps),
 // as configs/pose.yaml runs it: the score is the ua-DARE's J*, so candidate 0 costs a solve
 // of its own, and the null-space drive goes through the QP's input clip.
-void BM_ClosedLoopBoxBhuPose(benchmark::State& state) {
-  const Setup& s = setup();
-  ControllerContext c = s.context;
-  c.limits = s.robot.limits();
-  ControllerSpec spec = spec_with_defaults(*find_controller_kind("ua_mpc_box"), "bhu_pred");
-  for (auto& [k, v] : spec.params)
-    if (k == "pose.score") v = std::string("predicted_cost");
-  const auto box = make_controller(spec, c);
-  LoopSettings loop = s.loop;
-  loop.enforce_limits = true;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, s.human, loop, *box));
-  }
-  state.counters["steps_per_second"] =
-      benchmark::Counter(static_cast<double>(state.iterations() * s.loop.steps), benchmark::Counter::kIsRate);
-}
+void BM_ClosedLoopBoxBhuPose(benchmark::State& state) { closed_loop_box(state, "predicted_cost"); }
 BENCHMARK(BM_ClosedLoopBoxBhuPose)->Unit(benchmark::kMillisecond);
 
 // BHU choosing its arm pose by predicted cost: K candidates every N steps (default K = 16,

@@ -62,7 +62,7 @@ std::uint64_t instance_seed(std::uint64_t test, int i) {
 
 // The test's own wrap to (-pi, pi], by another route than the solver's.
 double wrap(double a) { return uampc::testing::independent_wrap(a); }
-Vec6 mean_step(const Horizon& h, int k) {
+Vec6 independent_mean_step(const Horizon& h, int k) {
   const auto i = static_cast<std::size_t>(k);
   Vec6 d = h.ref[i] - h.ref[i + 1];
   for (int j = 3; j < 6; ++j) d(j) = wrap(d(j));
@@ -237,7 +237,7 @@ Dense dense_problem(const Instance& in) {
   d.c = a.dot(Q * a);
   const LD trq = (in.h.human.sigma.cast<LD>().cwiseProduct(Q.topLeftCorner<3, 3>())).sum();
   for (int k = 1; k <= H; ++k) {
-    a += mean_step(in.h, k - 1).cast<LD>();
+    a += independent_mean_step(in.h, k - 1).cast<LD>();
     MatL Gam = MatL::Zero(6, d.n);
     for (int j = 0; j < k; ++j) Gam.block(0, 9 * j, 6, 9) = B;
     d.G += Gam.transpose() * Q * Gam;
@@ -634,7 +634,7 @@ TEST_CASE("agrees with cvxopt on the raw problem data", "[box_qp][cvxopt]") {
         for (int c = 0; c < 9; ++c) put(in.w.R(r, c));
       for (int r = 0; r < 6; ++r) put(in.h.e0(r));
       for (int k = 0; k < in.h.H; ++k) {
-        const Vec6 d = mean_step(in.h, k);
+        const Vec6 d = independent_mean_step(in.h, k);
         for (int r = 0; r < 6; ++r) put(d(r));
       }
       for (int r = 0; r < 3; ++r)

@@ -212,7 +212,7 @@ std::uint64_t instance_seed(std::uint64_t test, int i) {
 }
 
 // d_k = r(k) - r(k+1) - D mu, computed here with the test's own wrap.
-Vec6 mean_step(const Horizon& h, int k) {
+Vec6 independent_mean_step(const Horizon& h, int k) {
   const auto i = static_cast<std::size_t>(k);
   Vec6 d = h.ref[i] - h.ref[i + 1];
   for (int j = 3; j < 6; ++j) d(j) = wrap(d(j));
@@ -237,7 +237,7 @@ DenseProblem dense_problem(const Weights& w, const Horizon& h) {
   DenseProblem d{MatL::Zero(n, n), VecL::Zero(n), VecL::Zero(n)};
   Eigen::Matrix<LD, 6, 1> a = h.e0.cast<LD>(), a_abs = a.cwiseAbs();
   for (int k = 1; k <= H; ++k) {
-    const Eigen::Matrix<LD, 6, 1> step = mean_step(h, k - 1).cast<LD>();
+    const Eigen::Matrix<LD, 6, 1> step = independent_mean_step(h, k - 1).cast<LD>();
     a += step;  // a(k) = e0 + sum_{j<k} d_j
     a_abs += step.cwiseAbs();
     // Gamma_k = [B, .., B (k blocks), 0, ..]
@@ -370,7 +370,7 @@ TEST_CASE("J*(e0) equals the Monte Carlo mean cost of the feedback policy", "[ua
     std::vector<Vec6> step;  // r(k) - r(k+1), wrapped
     for (int k = 0; k < H; ++k) {
       const auto K = static_cast<std::size_t>(k);
-      const Vec6 d = mean_step(in.h, k);
+      const Vec6 d = independent_mean_step(in.h, k);
       policy.push_back(stage_policy(in.w, in.h, trace.P[K + 1], trace.p[K + 1], d));
       step.push_back(d + D * in.h.human.mu);
     }
@@ -518,7 +518,7 @@ TEST_CASE("H = 1 matches the closed form", "[ua_dare]") {
     const Mat69& B = in.h.B;
     // x = e0 + r(0) - r(1) - D mu; u*(0) = -(R + B'QB)^-1 B'Q x;
     // J* = e0'Q e0 + x'(Q - Q B (R + B'QB)^-1 B'Q) x + Tr(Sigma D'Q D).
-    const Vec6 x = in.h.e0 + mean_step(in.h, 0);
+    const Vec6 x = in.h.e0 + independent_mean_step(in.h, 0);
     const Mat9 S = in.w.R + B.transpose() * Q * B;
     const Eigen::LDLT<Mat9> ldlt(S);
     // u*(0) in long double: the closed form in double can itself be off by more than
@@ -1314,7 +1314,7 @@ TEST_CASE("leqg: H = 1 matches the closed form", "[leqg]") {
     const M6 Pt = (M6(Q.inverse()) - LD(theta) * (D * in.h.human.sigma * D.transpose()).cast<LD>()).inverse();
     const Eigen::Matrix<LD, 6, 9> B = in.h.B.cast<LD>();
     const M9 S = in.w.R.cast<LD>() + B.transpose() * Pt * B;
-    const Eigen::Matrix<LD, 6, 1> x = (in.h.e0 + mean_step(in.h, 0)).cast<LD>();
+    const Eigen::Matrix<LD, 6, 1> x = (in.h.e0 + independent_mean_step(in.h, 0)).cast<LD>();
     const Eigen::Matrix<LD, 9, 1> u = -S.ldlt().solve(B.transpose() * (Pt * x));
     const M3 G = M3::Identity() - LD(theta) * in.h.human.sigma.cast<LD>() * Q.topLeftCorner<3, 3>();
     const LD e0Qe0 = in.h.e0.cast<LD>().dot(Q * in.h.e0.cast<LD>());
