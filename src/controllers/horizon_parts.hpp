@@ -58,10 +58,12 @@ class HorizonParts {
   const BeliefTracker& belief() const { return belief_; }
 
  private:
+  // The horizon, read and written every step, sits before the pose selector's candidate
+  // storage (tens of kilobytes), next to the kind's solver, as it did in each kind before.
   Preview preview_;
   BeliefTracker belief_;
-  PoseSelector pose_;
   Horizon horizon_;
+  PoseSelector pose_;
 };
 
 }  // namespace uampc

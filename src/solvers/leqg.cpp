@@ -178,6 +178,13 @@ double p_stage_transformed(const Mat6& S, const Vec6& gt, const Mat63& Kt, doubl
   return smallest;
 }
 
+// d_k = r(k) - r(k+1) - D mu.
+Vec6 mean_step(const Horizon& h, int k) {
+  Vec6 d = reference_step(h, k);
+  d.head<3>() -= h.human.mu;
+  return d;
+}
+
 // The noise factor in the coordinates of the form: K = D K3 (general) or F^-1 D K3
 // (transformed); and the terminal matrix there, Q or Qt = F'QF.
 struct NoiseForm {
@@ -436,8 +443,11 @@ bool LeqgSolver::recurse_transformed(const Horizon& h, double theta, const FastF
   for (int k = H - 1; k >= 0; --k) {
     const auto i = static_cast<std::size_t>(k);
     const Mat6& Sn = S[i + 1];
-    Vec6 d, Sd;
-    const Vec6 gt = transformed_form::stage_input(h, k, f, Sn, pt, d, dt[i], Sd);
+    const Vec6 d = mean_step(h, k);
+    dt[i].noalias() = Finv.lazyProduct(d);
+    Vec6 Sd;
+    Sd.noalias() = Sn.lazyProduct(dt[i]);
+    const Vec6 gt = Sd + pt;
     double gWg = 0.0, quad = 0.0;
     if (!(p_stage_transformed(Sn, gt, n.K, theta, X, Xs, s, Zc[i], &ptk[i], &gWg, &quad) > 0.0)) {
       if (broken_stage) *broken_stage = k;

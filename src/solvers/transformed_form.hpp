@@ -12,16 +12,6 @@
 
 namespace uampc::transformed_form {
 
-// The data of stage k: dt_k = F^-1 d_k into `dt`, Sd = S(k+1) dt_k, and the return value
-// gt = Sd + pt(k+1).
-inline Vec6 stage_input(const Horizon& h, int k, const FastForm& f, const Mat6& S, const Vec6& pt, Vec6& d,
-                        Vec6& dt, Vec6& Sd) {
-  d = mean_step(h, k);
-  dt.noalias() = f.Finv.lazyProduct(d);
-  Sd.noalias() = S.lazyProduct(dt);
-  return Sd + pt;
-}
-
 // P0 = F^-T S(0) F^-1 and p0 = F^-T pt(0) (or the trace's copies of them when the trace
 // was filled, P0_trace and p0_trace, so that plan and trace hold the same numbers), c0 and
 // J* = e0'P0 e0 + 2 e0'p0 + c0.

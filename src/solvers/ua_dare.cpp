@@ -102,6 +102,13 @@ void require_pd(const Mat9& m, std::string_view name) {
   }
 }
 
+// d_k = r(k) - r(k+1) - D mu (model.md, "ua-DARE, corrected").
+Vec6 mean_step(const Horizon& h, int k) {
+  Vec6 d = reference_step(h, k);
+  d.head<3>() -= h.human.mu;
+  return d;
+}
+
 // Beyond this Frobenius condition number kappa_F(F) = ||F||_F ||F^-1||_F the transformed
 // form is not used: P(k) = F^-T S(k) F^-1 carries rounding of S amplified by up to
 // kappa(F)^2, and the tests hold P to 1e-12 of its size (null space of Q, agreement with
@@ -141,12 +148,6 @@ void validate_horizon(const Horizon& h, std::string_view where) {
     require_finite(h.ref[static_cast<std::size_t>(k)], fmt::format("{}.ref({})", where, k));
   }
   require_finite(h.e0, fmt::format("{}.e0", where));
-}
-
-Vec6 mean_step(const Horizon& h, int k) {
-  Vec6 d = reference_step(h, k);
-  d.head<3>() -= h.human.mu;
-  return d;
 }
 
 Vec6 reference_step(const Horizon& h, int k) {
@@ -353,8 +354,11 @@ void UaDareSolver::solve_transformed(const Horizon& h, const FastForm& f, Plan& 
   for (int k = H - 1; k >= 0; --k) {
     const auto i = static_cast<std::size_t>(k);
     const Mat6& Sn = S[i + 1];
-    Vec6 d, Sd;
-    const Vec6 gt = transformed_form::stage_input(h, k, f, Sn, pt, d, dt[i], Sd);
+    const Vec6 d = mean_step(h, k);
+    dt[i].noalias() = Finv.lazyProduct(d);
+    Vec6 Sd;
+    Sd.noalias() = Sn.lazyProduct(dt[i]);
+    const Vec6 gt = Sd + pt;
     Mat6& Zk = Z[i];
     Vec6 zt;
     const double gWg = transformed_stage(Sn, gt, X, Xs, Zk, zt);

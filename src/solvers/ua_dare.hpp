@@ -36,9 +36,6 @@ void validate_horizon(const Horizon& h, std::string_view where = "horizon");
 // r(k) - r(k+1) with the orientation rows (3..5) wrapped to (-pi, pi], so a reference
 // that crosses +-pi in roll, pitch or yaw gives a small step, not a 2 pi jump.
 Vec6 reference_step(const Horizon& h, int k);
-// d_k = r(k) - r(k+1) - D mu (model.md, "ua-DARE, corrected"): the mean step of the error
-// that no input answers.
-Vec6 mean_step(const Horizon& h, int k);
 
 // What every stage of one solve shares (model.md, "A cheaper, equivalent form"): a 6x6
 // factor F with F F' = G = B R^-1 B' and N with R^-1 B' = N F'.
