@@ -419,7 +419,7 @@ bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* t
   return true;
 }
 
-bool LeqgSolver::recurse_transformed(const Horizon& h, double theta, const FastForm& f, Plan& out, LeqgTrace* trace,
+[[gnu::flatten]] bool LeqgSolver::recurse_transformed(const Horizon& h, double theta, const FastForm& f, Plan& out, LeqgTrace* trace,
                                      int* broken_stage) const {
   const int H = h.H;
   const Mat6& Q = ua_.weights().Q;

@@ -224,7 +224,7 @@ void UaDareSolver::fast_form(const Mat69& B, FastForm& f, FormChoice choice) con
   }
 }
 
-bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, FormChoice choice,
+[[gnu::flatten]] bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, FormChoice choice,
                               bool cost_only) const {
   FastForm f;
   fast_form(h.B, f, choice);
