@@ -6,6 +6,7 @@
 #pragma once
 
 #include <limits>
+#include <vector>
 
 #include "controllers/controller.hpp"
 #include "controllers/online_belief.hpp"
@@ -16,6 +17,15 @@
 #include "solvers/horizon.hpp"
 
 namespace uampc {
+
+// The parameter table of such a kind: belief and preview, then the kind's own parameters,
+// then the pose.* group that HorizonParts reads.
+inline std::vector<ParamSpec> horizon_kind_params(std::vector<ParamSpec> own = {}) {
+  std::vector<ParamSpec> params{belief_param(), preview_param()};
+  for (auto& p : own) params.push_back(std::move(p));
+  for (auto& p : pose_params()) params.push_back(std::move(p));
+  return params;
+}
 
 class HorizonParts {
  public:
@@ -54,8 +64,6 @@ class HorizonParts {
   }
 
   static constexpr double kNoCost = std::numeric_limits<double>::quiet_NaN();
-
-  const BeliefTracker& belief() const { return belief_; }
 
  private:
   // The horizon, read and written every step, sits before the pose selector's candidate

@@ -104,16 +104,13 @@ ControllerKind leqg_kind() {
   ControllerKind k;
   k.kind = "leqg";
   k.summary = "the risk-sensitive uncertainty-aware MPC: (2/theta) log E exp((theta/2) C) minimised over the horizon";
-  k.params = {
-      belief_param(),
-      preview_param(),
+  k.params = horizon_kind_params({
       ParamSpec{"theta", ParamType::real, 0.0, {}, 0.0, std::numeric_limits<double>::infinity(),
                 "risk sensitivity (1 per unit of cost), >= 0 and below the breakdown value; 0 is the ua-DARE"},
       ParamSpec{"auto_fraction", ParamType::real, 0.0, {}, 0.0, 1.0,
                 "when > 0, theta is this fraction of the breakdown value computed at the start of each plan; "
                 "in [0, 1), not with theta"},
-  };
-  for (auto& p : pose_params()) k.params.push_back(std::move(p));
+  });
   k.make = &make;
   return k;
 }

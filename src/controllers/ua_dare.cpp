@@ -41,11 +41,7 @@ ControllerKind ua_dare_kind() {
   ControllerKind k;
   k.kind = "ua_dare";
   k.summary = "the paper's uncertainty-aware MPC: the ua-DARE solved over the horizon every step";
-  k.params = {
-      belief_param(),
-      preview_param(),
-  };
-  for (auto& p : pose_params()) k.params.push_back(std::move(p));
+  k.params = horizon_kind_params();
   k.make = &make;
   return k;
 }

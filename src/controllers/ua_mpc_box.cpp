@@ -90,13 +90,10 @@ ControllerKind ua_mpc_box_kind() {
   ControllerKind k;
   k.kind = "ua_mpc_box";
   k.summary = "the uncertainty-aware MPC under the plant's input and joint-position limits, solved exactly";
-  k.params = {
-      belief_param(),
-      preview_param(),
+  k.params = horizon_kind_params({
       ParamSpec{"margin", ParamType::real, 0.02, {}, 0.0, 3.2,
                 "rad kept clear of each joint's position limits over the horizon, in [0, 3.2] and less than half of every limited joint's range"},
-  };
-  for (auto& p : pose_params()) k.params.push_back(std::move(p));
+  });
   k.make = &make;
   return k;
 }
