@@ -119,8 +119,7 @@ void BM_PoseDecision(benchmark::State& state) {
   hz.H = 5;
   hz.human = s.belief;
   fill_horizon(o, Preview::nominal, hz);
-  Plan plan;
-  for (auto _ : state) benchmark::DoNotOptimize(selector.step(o, hz, 1.0, plan));
+  for (auto _ : state) benchmark::DoNotOptimize(selector.step(o, hz, 1.0));
   state.counters["candidates"] = static_cast<double>(selector.candidates().size() - 1);
 }
 BENCHMARK(BM_PoseDecision)->Arg(16)->Unit(benchmark::kMicrosecond);

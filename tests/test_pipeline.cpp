@@ -66,7 +66,7 @@ class Recorder final : public Controller {
  public:
   const std::string& name() const override { return name_; }
   void reset() override { ++resets; }
-  void plan(const Observation& o, Plan& out) override {
+  void plan(const Observation& o, Plan& out, std::span<double>) override {
     ts.push_back(o.t);
     history_sizes.push_back(o.history.size());
     hs.push_back(o.h);
@@ -121,8 +121,9 @@ Vec6 held(const World& w, int t) {
 TEST_CASE("the closed loop shows each controller the observed world at every step", "[loop]") {
   const World w = world(30);
   Recorder rec;
-  std::vector<StepRecord> trace;
-  const double total = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec, &trace);
+  Trace trace_t;
+  auto& trace = trace_t.steps;
+  const double total = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec, &trace_t);
   CHECK(rec.resets == 1);
   REQUIRE(rec.ts.size() == 30);
   double sum = 0.0;
@@ -164,7 +165,7 @@ TEST_CASE("the closed loop refuses a short human path and a diverging controller
   class Wild final : public Controller {
    public:
     const std::string& name() const override { return n_; }
-    void plan(const Observation&, Plan& out) override { out.u[0] = Vec9::Constant(1e300); }
+    void plan(const Observation&, Plan& out, std::span<double>) override { out.u[0] = Vec9::Constant(1e300); }
     std::string n_ = "wild";
   } wild;
   CHECK_THROWS_WITH(simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, wild),
@@ -238,9 +239,10 @@ TEST_CASE("preview none plans on the current error without the nominal feed-forw
       if (k == "belief" && std::string(belief) == "none") v = BeliefSpec{BeliefSpec::Source::none, {}};
     }
     const auto ctrl = make_controller(spec, c);
-    std::vector<StepRecord> trace;
+    Trace trace_t;
+    auto& trace = trace_t.steps;
     LoopSettings loop = w.loop;
-    simulate(w.robot, x0, w.nominal, w.human, loop, *ctrl, &trace);
+    simulate(w.robot, x0, w.nominal, w.human, loop, *ctrl, &trace_t);
     const Vec3 mu = std::string(belief) == "none" ? Vec3::Zero() : c.model.mu;
     const Vec9 truth = regulator_control(c.weights, c.tau * J, e0, mu, 5);
     INFO("belief " << belief);
@@ -250,7 +252,7 @@ TEST_CASE("preview none plans on the current error without the nominal feed-forw
     for (auto& [k, v] : nominal.params)
       if (k == "preview") v = std::string("nominal");
     const auto with_preview = make_controller(nominal, c);
-    simulate(w.robot, x0, w.nominal, w.human, loop, *with_preview, &trace);
+    simulate(w.robot, x0, w.nominal, w.human, loop, *with_preview, &trace_t);
     CHECK((trace[0].u - truth).norm() > 1e-6 * truth.norm());
   }
 }
@@ -463,7 +465,7 @@ TEST_CASE("a stopped run throws and a traced run hands every controller's steps 
       std::lock_guard lock(m);
       CHECK(h.h.size() == 11);
       for (const auto& c : t) {
-        CHECK(c.steps->size() == 10);
+        CHECK(c.steps->steps.size() == 10);
         seen.push_back(fmt::format("{}:{}:{}", point, trial, *c.name));
       }
     }
@@ -637,7 +639,8 @@ TEST_CASE("the publish stage writes the table, trials, traces and manifest of a 
     FileSink sink(dir / "out", t, true, true);
     const TrialCosts rows[] = {{0, 0, {1.0, 2.0, 3.0}, {}}};
     sink.trials(rows);
-    std::vector<StepRecord> steps(2);
+    Trace steps;
+    steps.steps.resize(2);
     const std::string names[] = {"a", "b", "c"};
     const ControllerTrace traces[] = {{&names[0], &steps}, {&names[1], &steps}, {&names[2], &steps}};
     sink.traces(0, 0, HumanPath{std::vector<Vec3>(3, Vec3::Zero())}, traces);
@@ -910,7 +913,7 @@ TEST_CASE("every controller kind with its defaults runs, resets and repeats bit 
     INFO("kind " << kind.kind);
     const auto ctrl = make_controller(spec_with_defaults(kind, "x"), c);
     CHECK(ctrl->name() == "x");
-    std::vector<StepRecord> a, b;
+    Trace a, b;
     const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
     const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
     CHECK(std::isfinite(first));
@@ -919,7 +922,7 @@ TEST_CASE("every controller kind with its defaults runs, resets and repeats bit 
     class Idle final : public Controller {
      public:
       const std::string& name() const override { return n_; }
-      void plan(const Observation&, Plan& out) override { out.u[0].setZero(); }
+      void plan(const Observation&, Plan& out, std::span<double>) override { out.u[0].setZero(); }
       std::string n_ = "idle";
     } idle;
     CHECK(first < 0.5 * simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, idle));
@@ -989,11 +992,13 @@ TEST_CASE("ua_mpc_box is the ua-DARE when no limit binds, and Sigma never moves 
   ControllerContext free = c;
   free.limits = PlantLimits{};
   ControllerSpec dare = spec_with_defaults(*find_controller_kind("ua_dare"), "d");
-  std::vector<StepRecord> a, b;
+  Trace a_t, b_t;
+  auto& a = a_t.steps;
+  auto& b = b_t.steps;
   const double cd = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
-                             *make_controller(dare, free), &a);
+                             *make_controller(dare, free), &a_t);
   const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
-                             *make_controller(box_spec("b", true), free), &b);
+                             *make_controller(box_spec("b", true), free), &b_t);
   CHECK(cd == cb);
   for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].u == b[i].u);
   // With the Fetch's limits, under a plant that enforces them: a belief with another Sigma
@@ -1002,9 +1007,11 @@ TEST_CASE("ua_mpc_box is the ua-DARE when no limit binds, and Sigma never moves 
   loop.enforce_limits = true;
   ControllerContext other = c;
   other.model.sigma *= 9.0;
-  std::vector<StepRecord> s1, s9;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), c), &s1);
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), other), &s9);
+  Trace s1_t, s9_t;
+  auto& s1 = s1_t.steps;
+  auto& s9 = s9_t.steps;
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), c), &s1_t);
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), other), &s9_t);
   for (std::size_t i = 0; i < s1.size(); ++i) CHECK(s1[i].u == s9[i].u);
 }
 
@@ -1017,9 +1024,10 @@ TEST_CASE("ua_mpc_box keeps every input and joint within the limits it plans for
   loop.enforce_limits = true;
   const double margin = 0.05;
   auto box = make_controller(box_spec("b", true, margin), c);
-  std::vector<StepRecord> trace;
+  Trace trace_t;
+  auto& trace = trace_t.steps;
   TrialOutcome outcome;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *box, &trace, &outcome);
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *box, &trace_t, &outcome);
   // Its own plan never asks for more than the plant can do: the plant clips nothing.
   CHECK(outcome.limited_steps == 0);
   const PlantLimits& l = w.robot.limits();
@@ -1080,19 +1088,19 @@ TEST_CASE("pose score none is today's controller bit for bit, and its files keep
                                                     {"pose.candidates", 7LL},
                                                     {"pose.reach", 0.9},
                                                     {"pose.gain", 5.0}});
-    std::vector<StepRecord> a, b;
+    Trace a_t, b_t;
+    auto& a = a_t.steps;
+    auto& b = b_t.steps;
     TrialOutcome oa, ob;
-    const double ca = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(plain, c), &a, &oa);
-    const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(none, c), &b, &ob);
+    const double ca = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(plain, c), &a_t, &oa);
+    const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(none, c), &b_t, &ob);
     CHECK(ca == cb);
     CHECK(oa.tracking == ob.tracking);
     CHECK(oa.effort == ob.effort);
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      CHECK(a[i].u == b[i].u);
-      CHECK(b[i].pose_candidate == -1);
-    }
-    CHECK(format_steps_csv(a) == format_steps_csv(b));
-    CHECK_THAT(format_steps_csv(b).substr(0, format_steps_csv(b).find('\n')), EndsWith(",stage_effort"));
+    for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].u == b[i].u);
+    CHECK(b_t.columns.empty());
+    CHECK(format_steps_csv(a_t) == format_steps_csv(b_t));
+    CHECK_THAT(format_steps_csv(b_t).substr(0, format_steps_csv(b_t).find('\n')), EndsWith(",stage_effort"));
   }
 }
 
@@ -1106,28 +1114,33 @@ TEST_CASE("a pose-choosing MPC records its choice, moves through the null space 
       const ControllerSpec plain = spec_with_defaults(*find_controller_kind(kind), "p");
       const ControllerSpec pose = with_params(plain, {{"pose.score", std::string(score)}, {"pose.transition", 0.0}});
       const auto ctrl = make_controller(pose, c);
-      std::vector<StepRecord> a, b, p;
+      Trace a, b, p;
       const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
       const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
       const double today = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
                                     *make_controller(plain, c), &p);
       CHECK(first == again);
-      for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].u == b[i].u);
+      for (std::size_t i = 0; i < a.steps.size(); ++i) CHECK(a.steps[i].u == b.steps[i].u);
+      CHECK(a.values == b.values);
       // Every row carries the choice in force; a new choice only every 5 steps.
+      REQUIRE(a.column("pose_candidate") == 0);
+      REQUIRE(a.column("pose_score") == 1);
       bool moved = false;
-      for (std::size_t i = 0; i < a.size(); ++i) {
-        CHECK(a[i].pose_candidate >= 0);
-        CHECK(a[i].pose_candidate <= 16);
-        CHECK(std::isfinite(a[i].pose_score));
+      for (std::size_t i = 0; i < a.steps.size(); ++i) {
+        const double candidate = a.value(i, "pose_candidate"), chosen_score = a.value(i, "pose_score");
+        CHECK(candidate >= 0);
+        CHECK(candidate <= 16);
+        CHECK(candidate == std::floor(candidate));
+        CHECK(std::isfinite(chosen_score));
         if (i % 5 != 0) {
-          CHECK(a[i].pose_candidate == a[i - 1].pose_candidate);
-          CHECK(a[i].pose_score == a[i - 1].pose_score);
+          CHECK(candidate == a.value(i - 1, "pose_candidate"));
+          CHECK(chosen_score == a.value(i - 1, "pose_score"));
         }
-        moved |= a[i].pose_candidate > 0;
+        moved |= candidate > 0;
       }
       CHECK(moved);
       // The arm took another route than today's while the end effector kept tracking.
-      CHECK(a.back().u != p.back().u);
+      CHECK(a.steps.back().u != p.steps.back().u);
       CHECK(first < 1.5 * today);
       const std::string csv = format_steps_csv(a);
       CHECK_THAT(csv.substr(0, csv.find('\n')), EndsWith(",stage_effort,pose_candidate,pose_score"));
@@ -1148,9 +1161,12 @@ TEST_CASE("the null-space drive leaves the end effector unmoved to first order",
   const std::vector<Vec3> history = {w.human.h[0]};
   const Observation o{0, 0.1, x, s, J, w.human.h[0], std::span<const Vec3>(history), w.nominal, e, &w.robot};
   Plan with, without;
-  make_controller(pose, c)->plan(o, with);
-  make_controller(plain, c)->plan(o, without);
-  REQUIRE(with.pose_candidate > 0);
+  std::array<double, 2> choice{};
+  const auto chooser = make_controller(pose, c);
+  REQUIRE(chooser->diagnostics().size() == 2);
+  chooser->plan(o, with, choice);
+  make_controller(plain, c)->plan(o, without, {});
+  REQUIRE(choice[0] > 0);
   const Vec9 drive = with.first() - without.first();
   REQUIRE(drive.norm() > 1e-3);
   CHECK((J * drive).norm() < 1e-12 * drive.norm());

@@ -1608,8 +1608,7 @@ TEST_CASE("a pose candidate's predicted cost is the ua-DARE's J* computed direct
     h.human.mu = Vec3(0.0052, 0.0047, 0.0021);
     h.human.sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, 0.01 * 0.01).asDiagonal();
     const Horizon before = h;
-    Plan plan;
-    selector.step(o, h, std::numeric_limits<double>::quiet_NaN(), plan);
+    selector.step(o, h, std::numeric_limits<double>::quiet_NaN());
     CHECK(h.B == before.B);  // the controller's own horizon is left as it was
     const auto cands = selector.candidates();
     REQUIRE(cands.size() > 8);
@@ -1628,14 +1627,14 @@ TEST_CASE("a pose candidate's predicted cost is the ua-DARE's J* computed direct
       CHECK(c.score - settings.transition * effort == Approx(truth.cost).epsilon(1e-9));
       if (c.score < best) best = c.score, best_index = c.index;
     }
-    CHECK(plan.pose_candidate == best_index);
-    CHECK(plan.pose_score == best);
+    CHECK(selector.chosen() == best_index);
+    CHECK(selector.chosen_score() == best);
     // The controller's own J* for the current pose gives the same decision without a solve.
     PoseSelector reuse(settings, pc.w, 0.1);
-    Plan own, plan2;
+    Plan own;
     UaDareSolver(pc.w).solve(h, own);
-    reuse.step(o, h, own.cost, plan2);
-    CHECK(plan2.pose_candidate == plan.pose_candidate);
+    reuse.step(o, h, own.cost);
+    CHECK(reuse.chosen() == selector.chosen());
     CHECK(reuse.candidates()[0].score == Approx(cands[0].score).epsilon(1e-12));
   }
 }

@@ -8,6 +8,7 @@
 #include <span>
 #include <string>
 
+#include "diagnostics.hpp"
 #include "robot/robot.hpp"
 #include "solvers/horizon.hpp"
 #include "types.hpp"
@@ -34,10 +35,17 @@ class Controller {
  public:
   virtual ~Controller() = default;
   virtual const std::string& name() const = 0;
+  // What plan() reports besides the input, one value per entry each step, in the order of
+  // the per-step files' columns (at most kMaxDiagnostics). Fixed for the controller's life.
+  virtual const DiagnosticList& diagnostics() const {
+    static const DiagnosticList none;
+    return none;
+  }
   // Called before each trial: stateful controllers forget what they learnt.
   virtual void reset() {}
-  // Fills `out`: at least u*(0) (out.u[0]); out.cost when the controller predicts one.
-  virtual void plan(const Observation& obs, Plan& out) = 0;
+  // Fills `out`: at least u*(0) (out.u[0]); out.cost when the controller predicts one; and
+  // `diagnostics`, which holds diagnostics().size() entries, with this step's values.
+  virtual void plan(const Observation& obs, Plan& out, std::span<double> diagnostics) = 0;
 };
 
 }  // namespace uampc

@@ -1,39 +1,54 @@
 // What every MPC kind built on the ua-DARE's horizon (ua_dare, ua_mpc_box, leqg) holds
 // besides its solver: the window's preview, the belief about the human (fixed or learnt
 // online), the horizon it fills at each step, and the pose selector. A kind's plan() is
-//   Horizon& h = parts.prepare(o);  solve h into out;  parts.finish(o, J* or NaN, out);
-// and its reset() forwards to parts.reset().
+//   Horizon& h = parts.prepare(o);  solve h into out;  parts.finish(o, J* or NaN, out, diagnostics);
+// its reset() forwards to parts.reset(), and its diagnostics begin with parts.declare()'s.
 #pragma once
 
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "controllers/controller.hpp"
 #include "controllers/online_belief.hpp"
+#include "controllers/params.hpp"
 #include "controllers/pose.hpp"
 #include "controllers/preview.hpp"
 #include "controllers/registry.hpp"
 #include "controllers/spec.hpp"
+#include "diagnostics.hpp"
 #include "solvers/horizon.hpp"
 
 namespace uampc {
 
-// The parameter table of such a kind: belief and preview, then the kind's own parameters,
-// then the pose.* group that HorizonParts reads.
-inline std::vector<ParamSpec> horizon_kind_params(std::vector<ParamSpec> own = {}) {
-  std::vector<ParamSpec> params{belief_param(), preview_param()};
-  for (auto& p : own) params.push_back(std::move(p));
-  for (auto& p : pose_params()) params.push_back(std::move(p));
-  return params;
+// The settings every such kind takes; a kind with parameters of its own derives from it.
+struct HorizonSettings {
+  BeliefSpec belief;                  // model: the paper's BHU
+  Preview preview = Preview::nominal;
+  PoseSettings pose;                  // score none: no pose choice
+};
+
+// The rows of a HorizonSettings kind's table: belief and preview first (horizon_head), then
+// the kind's own rows, then the pose.* group (horizon_tail), the order of `validate`'s dump.
+template <typename P>
+void horizon_head(ParamTable<P>& t) {
+  t.belief("belief", &P::belief,
+           "the human as the controller sees it: model (the human section's mu and q Sigma), none "
+           "(zero), {mu: [...], stddev: [...] | covariance: [[...]]}, or online (learnt from the "
+           "observed offsets: online or {online: {prior, strength, forgetting}})");
+  t.choice("preview", static_cast<Preview P::*>(&P::preview), {{"nominal", Preview::nominal}, {"none", Preview::none}},
+           "nominal: the window holds r(t+k) + D h(t); none: r(t) + D h(t) for every k (no "
+           "feed-forward of the nominal trajectory)");
+}
+template <typename P>
+void horizon_tail(ParamTable<P>& t) {
+  t.group("pose", static_cast<PoseSettings P::*>(&P::pose), pose_table());
 }
 
 class HorizonParts {
  public:
-  // Reads the spec's belief, preview and pose.* parameters.
-  HorizonParts(const ControllerSpec& spec, const ControllerContext& c)
-      : preview_(parse_preview(spec.get<std::string>("preview"))),
-        belief_(spec.get<BeliefSpec>("belief"), c),
-        pose_(read_pose_settings(spec), c.weights, c.tau) {
+  HorizonParts(const HorizonSettings& s, const ControllerContext& c)
+      : preview_(s.preview), belief_(s.belief, c), pose_(s.pose, c.weights, c.tau) {
     horizon_.H = c.horizon;
   }
 
@@ -43,6 +58,22 @@ class HorizonParts {
     pose_.reset();
   }
 
+  // The diagnostics finish() fills, appended to `out`: the pose choice in force when a
+  // pose is chosen, the belief planned with when it is learnt online.
+  void declare(DiagnosticList& out) const {
+    if (pose_.active()) {
+      out.push_back({"pose_candidate", "1", "the chosen candidate in force (0: the configuration held at the decision)"});
+      out.push_back({"pose_score", "cost", "its score (predicted cost plus transition, or manipulability)"});
+    }
+    if (belief_.online()) {
+      for (const char* a : {"x", "y", "z"})
+        out.push_back({std::string("belief_mu_") + a, "m", "mu of the online belief planned with"});
+      for (const char* a : {"x", "y", "z"})
+        out.push_back({std::string("belief_sd_") + a, "m", "sqrt(diag Sigma) of the online belief planned with"});
+    }
+  }
+  std::size_t diagnostic_count() const { return (pose_.active() ? 2 : 0) + (belief_.online() ? 6 : 0); }
+
   // This step's horizon: B = tau J, the window, e0 and the belief after the new observation.
   Horizon& prepare(const Observation& o) {
     fill_horizon(o, preview_, horizon_);
@@ -50,18 +81,25 @@ class HorizonParts {
     return horizon_;
   }
 
-  // After the kind's solve. With a pose score: decides on the decision steps, records the
-  // choice in `out` and adds the null-space drive to u*(0); `current_cost` is the
-  // ua-DARE's J* at the current configuration when the kind's solve produced it (no extra
-  // solve), NaN otherwise. With an online belief: records the belief planned with.
-  void finish(const Observation& o, double current_cost, Plan& out) {
-    if (pose_.active()) out.u[0] += pose_.step(o, horizon_, current_cost, out);
+  // After the kind's solve. With a pose score: decides on the decision steps and adds the
+  // null-space drive to u*(0); `current_cost` is the ua-DARE's J* at the current
+  // configuration when the kind's solve produced it (no extra solve), NaN otherwise. Fills
+  // the first diagnostic_count() entries of `diagnostics`.
+  void finish(const Observation& o, double current_cost, Plan& out, std::span<double> diagnostics) {
+    std::size_t i = 0;
+    if (pose_.active()) {
+      out.u[0] += pose_.step(o, horizon_, current_cost);
+      diagnostics[i++] = pose_.chosen();
+      diagnostics[i++] = pose_.chosen_score();
+    }
     if (belief_.online()) {
-      out.online_belief = true;
-      out.belief_mu = horizon_.human.mu;
-      out.belief_stddev = horizon_.human.sigma.diagonal().cwiseMax(0.0).cwiseSqrt();
+      const Vec3 sd = horizon_.human.sigma.diagonal().cwiseMax(0.0).cwiseSqrt();
+      for (int a = 0; a < 3; ++a) diagnostics[i++] = horizon_.human.mu(a);
+      for (int a = 0; a < 3; ++a) diagnostics[i++] = sd(a);
     }
   }
+
+  bool online() const { return belief_.online(); }
 
   static constexpr double kNoCost = std::numeric_limits<double>::quiet_NaN();
 

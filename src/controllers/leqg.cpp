@@ -4,6 +4,7 @@
 // ua_dare kind, bit for bit. Unlike the ua-DARE, Sigma moves the control: a theta > 0
 // weighs the directions the human jitters more.
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 
@@ -18,27 +19,57 @@ namespace uampc {
 
 namespace {
 
+struct LeqgSettings : HorizonSettings {
+  double theta = 0.0;          // risk sensitivity; 0 is the ua-DARE
+  double auto_fraction = 0.0;  // > 0: theta is this share of each plan's breakdown value
+};
+
+// A bound written with 6 significant digits, rounded toward zero so that the value a
+// message names as admissible is admissible.
+std::string bound_text(double b) {
+  std::string s = fmt::format("{:.6g}", b);
+  double v = std::strtod(s.c_str(), nullptr);
+  if (!(v > b) || !std::isfinite(b) || b <= 0.0) return s;
+  const double unit = std::pow(10.0, std::floor(std::log10(b)) - 5);
+  while (v > b) {
+    v -= unit;
+    s = fmt::format("{:.6g}", v);
+    v = std::strtod(s.c_str(), nullptr);
+  }
+  return s;
+}
+
 class LeqgController final : public Controller {
  public:
-  LeqgController(const ControllerSpec& spec, const ControllerContext& c, double theta, double fraction)
-      : name_(spec.name), solver_(c.weights), theta_(theta), fraction_(fraction), parts_(spec, c) {}
+  LeqgController(std::string name, const LeqgSettings& s, const ControllerContext& c)
+      : name_(std::move(name)), solver_(c.weights), theta_(s.theta), fraction_(s.auto_fraction), parts_(s, c) {
+    parts_.declare(diagnostics_);
+    diagnostics_.push_back({"theta", "1/cost", "the risk sensitivity this step planned with"});
+    if (fraction_ > 0.0)
+      diagnostics_.push_back({"theta_breakdown", "1/cost",
+                              "this step's breakdown value, of which theta is auto_fraction (inf: none)"});
+  }
   const std::string& name() const override { return name_; }
+  const DiagnosticList& diagnostics() const override { return diagnostics_; }
   void reset() override { parts_.reset(); }
 
-  void plan(const Observation& o, Plan& out) override {
+  void plan(const Observation& o, Plan& out, std::span<double> diagnostics) override {
     const Horizon& horizon = parts_.prepare(o);
     double theta = theta_;
+    const std::size_t own = parts_.diagnostic_count();
     if (fraction_ > 0.0) {
       // auto_fraction: a fixed share of this step's breakdown value (infinite when the
       // covariance never reaches the cost; the criterion is then the expected cost).
       const double b = solver_.breakdown(horizon);
       theta = std::isfinite(b) ? fraction_ * b : 0.0;
+      diagnostics[own + 1] = b;
     }
+    diagnostics[own] = theta;
     int stage = -1;
     if (solver_.solve(horizon, theta, out, nullptr, &stage)) {
       // Poses are scored by the ua-DARE's J* (the risk criterion is not what pose.md
       // scores), so the selector solves for the current configuration itself.
-      parts_.finish(o, HorizonParts::kNoCost, out);
+      parts_.finish(o, HorizonParts::kNoCost, out, diagnostics);
       return;
     }
     const double b = solver_.breakdown(horizon);
@@ -49,9 +80,9 @@ class LeqgController final : public Controller {
     }
     throw usage_error("controllers.{}.theta: {} is past the breakdown of the risk-sensitive criterion at step {}: "
                       "I - theta P(k+1) D Sigma D' is not positive definite at stage k = {} of the horizon; theta "
-                      "must be less than {:.6g} at this step (the largest admissible value there), or give "
+                      "must be less than {} at this step (the largest admissible value there), or give "
                       "auto_fraction instead",
-                      name_, theta_, o.t, stage, b);
+                      name_, theta_, o.t, stage, bound_text(b));
   }
 
  private:
@@ -60,21 +91,22 @@ class LeqgController final : public Controller {
   double theta_;
   double fraction_;
   HorizonParts parts_;
+  DiagnosticList diagnostics_;
 };
 
-std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
-  const double theta = spec.get<double>("theta");
-  const double fraction = spec.get<double>("auto_fraction");
-  const BeliefSpec& belief_spec = spec.get<BeliefSpec>("belief");
+std::unique_ptr<Controller> make(const std::string& name, const LeqgSettings& s, const ControllerContext& c) {
+  const double theta = s.theta;
+  const double fraction = s.auto_fraction;
+  const BeliefSpec& belief_spec = s.belief;
   const BeliefTracker tracker(belief_spec, c);
   if (theta > 0.0 && fraction > 0.0) {
     throw usage_error("controllers.{}: give theta ({}) or auto_fraction ({}), not both: auto_fraction sets theta "
                       "at every step",
-                      spec.name, theta, fraction);
+                      name, theta, fraction);
   }
   if (!(fraction < 1.0)) {
     throw usage_error("controllers.{}.auto_fraction must be less than 1 (1 is the breakdown value itself), got {}",
-                      spec.name, fraction);
+                      name, fraction);
   }
   if (theta > 0.0 && !tracker.online()) {
     // (An online belief's Sigma is known only while it runs: the check at every step below
@@ -88,31 +120,31 @@ std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerCon
     es.computeDirect(A, Eigen::EigenvaluesOnly);
     const double lambda = es.eigenvalues()(2);
     if (lambda > 0.0 && !(theta * lambda < 1.0)) {
-      throw usage_error("controllers.{}.theta: {} is past the breakdown value {:.6g} of the last stage of every "
+      throw usage_error("controllers.{}.theta: {} is past the breakdown value {} of the last stage of every "
                         "horizon at this grid point (1 / the largest eigenvalue of Sigma^1/2 Q_pos Sigma^1/2, "
                         "with the controller's Sigma); theta must be less than that, and less still for the whole "
                         "horizon, or give auto_fraction instead",
-                        spec.name, theta, 1.0 / lambda);
+                        name, theta, bound_text(1.0 / lambda));
     }
   }
-  return std::make_unique<LeqgController>(spec, c, theta, fraction);
+  return std::make_unique<LeqgController>(name, s, c);
 }
 
 }  // namespace
 
 ControllerKind leqg_kind() {
-  ControllerKind k;
-  k.kind = "leqg";
-  k.summary = "the risk-sensitive uncertainty-aware MPC: (2/theta) log E exp((theta/2) C) minimised over the horizon";
-  k.params = horizon_kind_params({
-      ParamSpec{"theta", ParamType::real, 0.0, {}, 0.0, std::numeric_limits<double>::infinity(),
-                "risk sensitivity (1 per unit of cost), >= 0 and below the breakdown value; 0 is the ua-DARE"},
-      ParamSpec{"auto_fraction", ParamType::real, 0.0, {}, 0.0, 1.0,
-                "when > 0, theta is this fraction of the breakdown value computed at the start of each plan; "
-                "in [0, 1), not with theta"},
-  });
-  k.make = &make;
-  return k;
+  ParamTable<LeqgSettings> t;
+  horizon_head(t);
+  t.real("theta", &LeqgSettings::theta, 0.0, std::numeric_limits<double>::infinity(),
+         "risk sensitivity (1 per unit of cost), >= 0 and below the breakdown value; 0 is the ua-DARE");
+  t.real("auto_fraction", &LeqgSettings::auto_fraction, 0.0, 1.0,
+         "when > 0, theta is this fraction of the breakdown value computed at the start of each plan; in [0, 1), "
+         "not with theta");
+  horizon_tail(t);
+  return define_kind("leqg",
+                     "the risk-sensitive uncertainty-aware MPC: (2/theta) log E exp((theta/2) C) minimised over the "
+                     "horizon",
+                     std::move(t), &make);
 }
 
 }  // namespace uampc

@@ -68,36 +68,26 @@ bool within_limits(const Robot& robot, const RobotState& x) {
 
 }  // namespace
 
-std::vector<ParamSpec> pose_params() {
-  return {
-      ParamSpec{"pose.score", ParamType::choice, std::string("none"), {"none", "predicted_cost", "manipulability"},
-                0, 0,
-                "how the arm's redundant pose is chosen: none (never), predicted_cost (the ua-DARE's J* at each "
-                "candidate plus the move's effort), manipulability (sqrt(det(Jp Jp')))"},
-      ParamSpec{"pose.every", ParamType::integer, 5LL, {}, 1, 100000, "steps between pose decisions, >= 1"},
-      ParamSpec{"pose.candidates", ParamType::integer, 16LL, {}, 1, kMaxPoseCandidates,
-                "candidate configurations per decision besides the current one, 1 to 64"},
-      ParamSpec{"pose.reach", ParamType::real, 0.2, {}, 0.0, 2.0,
-                "largest null-space displacement of a candidate, u-space norm (rad, m of wheel travel), 0 to 2"},
-      ParamSpec{"pose.transition", ParamType::real, 1.0, {}, 0.0, 1e9,
-                "weight of the move's effort in the predicted-cost score, >= 0"},
-      ParamSpec{"pose.gain", ParamType::real, 1.0, {}, 0.0, 100.0,
-                "rate (1/s) of the null-space drive toward the chosen pose, 0 to 100 (0: choose, never move)"},
-  };
-}
-
-PoseSettings read_pose_settings(const ControllerSpec& spec) {
-  PoseSettings s;
-  const std::string& score = spec.get<std::string>("pose.score");
-  s.score = score == "predicted_cost"   ? PoseScore::predicted_cost
-            : score == "manipulability" ? PoseScore::manipulability
-                                        : PoseScore::none;
-  s.every = static_cast<int>(spec.get<long long>("pose.every"));
-  s.candidates = static_cast<int>(spec.get<long long>("pose.candidates"));
-  s.reach = spec.get<double>("pose.reach");
-  s.transition = spec.get<double>("pose.transition");
-  s.gain = spec.get<double>("pose.gain");
-  return s;
+const ParamTable<PoseSettings>& pose_table() {
+  static const ParamTable<PoseSettings> table = [] {
+    using S = PoseSettings;
+    ParamTable<S> t;
+    t.choice("score", &S::score,
+             {{"none", PoseScore::none}, {"predicted_cost", PoseScore::predicted_cost},
+              {"manipulability", PoseScore::manipulability}},
+             "how the arm's redundant pose is chosen: none (never), predicted_cost (the ua-DARE's J* at each "
+             "candidate plus the move's effort), manipulability (sqrt(det(Jp Jp')))");
+    t.integer("every", &S::every, 1, 100000, "steps between pose decisions, >= 1");
+    t.integer("candidates", &S::candidates, 1, kMaxPoseCandidates,
+              "candidate configurations per decision besides the current one, 1 to 64");
+    t.real("reach", &S::reach, 0.0, 2.0,
+           "largest null-space displacement of a candidate, u-space norm (rad, m of wheel travel), 0 to 2");
+    t.real("transition", &S::transition, 0.0, 1e9, "weight of the move's effort in the predicted-cost score, >= 0");
+    t.real("gain", &S::gain, 0.0, 100.0,
+           "rate (1/s) of the null-space drive toward the chosen pose, 0 to 100 (0: choose, never move)");
+    return t;
+  }();
+  return table;
 }
 
 Eigen::Matrix<double, kInput, 3> null_space_basis(const Mat69& J) {
@@ -213,10 +203,8 @@ void PoseSelector::decide(const Observation& o, Horizon& h, double current_cost)
   chosen_score_ = b.score;
 }
 
-Vec9 PoseSelector::step(const Observation& o, Horizon& h, double current_cost, Plan& out) {
+Vec9 PoseSelector::step(const Observation& o, Horizon& h, double current_cost) {
   if (o.t % settings_.every == 0) decide(o, h, current_cost);
-  out.pose_candidate = chosen_;
-  out.pose_score = chosen_score_;
   if (!has_target_ || settings_.gain == 0.0) return Vec9::Zero();
   // Gradient descent on V = |q_target - q|^2 / 2 within J's null space: u = -k N grad_u V,
   // and grad_u V is zero in the two base rows, (q - q_target) in the arm rows.

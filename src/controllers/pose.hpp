@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "controllers/controller.hpp"
+#include "controllers/params.hpp"
 #include "controllers/registry.hpp"
 #include "robot/robot.hpp"
 #include "solvers/horizon.hpp"
@@ -46,9 +47,8 @@ struct PoseSettings {
   double gain = 1.0;         // k, 1/s: rate of the null-space drive toward the target
 };
 
-// The pose.* rows of the MPC kinds' parameter tables, and their values in a spec.
-std::vector<ParamSpec> pose_params();
-PoseSettings read_pose_settings(const ControllerSpec& spec);
+// The keys of the `pose: {...}` group (the MPC kinds' pose.* parameters).
+const ParamTable<PoseSettings>& pose_table();
 
 // One configuration that holds the end-effector pose of the configuration it came from.
 struct PoseCandidate {
@@ -105,10 +105,15 @@ class PoseSelector {
 
   // Called after the controller's own solve at step o.t with its horizon `h` (B at the
   // current configuration) and J* there (`current_cost`; NaN when the controller's cost is
-  // not the ua-DARE's, then it is computed). Decides when o.t is a multiple of N, records
-  // the choice in `out`, and returns the null-space input k N (q_target - q) (zero in the
-  // base rows of the gradient; see docs/pose.md) to add to u*(0).
-  Vec9 step(const Observation& o, Horizon& h, double current_cost, Plan& out);
+  // not the ua-DARE's, then it is computed). Decides when o.t is a multiple of N and
+  // returns the null-space input k N (q_target - q) (zero in the base rows of the
+  // gradient; see docs/pose.md) to add to u*(0).
+  Vec9 step(const Observation& o, Horizon& h, double current_cost);
+
+  // The choice in force: the candidate's index (0: the configuration held at the
+  // decision) and its score; -1 and NaN before the first decision.
+  int chosen() const { return chosen_; }
+  double chosen_score() const { return chosen_score_; }
 
   // The last decision's candidates (for tests and diagnostics).
   std::span<const PoseCandidate> candidates() const {

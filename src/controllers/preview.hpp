@@ -2,10 +2,7 @@
 // built on the ua-DARE's problem (ua_dare, ua_mpc_box).
 #pragma once
 
-#include <string>
-
 #include "controllers/controller.hpp"
-#include "controllers/registry.hpp"
 #include "solvers/horizon.hpp"
 
 namespace uampc {
@@ -14,8 +11,6 @@ enum class Preview {
   nominal,  // the window holds r(t+k) + D h(t): feed-forward of the nominal trajectory
   none,     // the window holds r(t) + D h(t) for every k: a regulator on the current error
 };
-
-inline Preview parse_preview(const std::string& s) { return s == "none" ? Preview::none : Preview::nominal; }
 
 // B = tau J(theta(t)), the window and e0 = e(t). The solver sees the window relative to
 // the held reference: e0 already contains D h(t), and only the differences r(k) - r(k+1)
@@ -28,19 +23,6 @@ inline void fill_horizon(const Observation& o, Preview preview, Horizon& h) {
     for (int k = 0; k <= h.H; ++k) h.ref[static_cast<std::size_t>(k)] = o.nominal.at(o.t);
   }
   h.e0 = o.error;
-}
-
-// The parameters every kind built on the ua-DARE's problem takes.
-inline ParamSpec belief_param() {
-  return ParamSpec{"belief", ParamType::belief, BeliefSpec{}, {}, 0, 0,
-                   "the human as the controller sees it: model (the human section's mu and q Sigma), none "
-                   "(zero), {mu: [...], stddev: [...] | covariance: [[...]]}, or online (learnt from the "
-                   "observed offsets: online or {online: {prior, strength, forgetting}})"};
-}
-inline ParamSpec preview_param() {
-  return ParamSpec{"preview", ParamType::choice, std::string("nominal"), {"nominal", "none"}, 0, 0,
-                   "nominal: the window holds r(t+k) + D h(t); none: r(t) + D h(t) for every k (no "
-                   "feed-forward of the nominal trajectory)"};
 }
 
 }  // namespace uampc

@@ -1,9 +1,11 @@
 // The controller kinds an experiment file may name: kind -> parameter table and factory.
-// Adding a kind is one file in controllers/ that defines `ControllerKind <kind>_kind()`
-// and one line in registry.cpp; the config layer reads, checks and dumps the kind's keys
-// from its parameter table, so no other file changes.
+// Adding a kind is one file in controllers/ that declares its settings (a struct and its
+// ParamTable, controllers/params.hpp) and defines `ControllerKind <kind>_kind()` with
+// define_kind, and one line in registry.cpp; the config layer reads, checks and dumps the
+// kind's keys from its parameter table, so no other file changes.
 #pragma once
 
+#include <functional>
 #include <limits>
 #include <memory>
 #include <string>
@@ -47,13 +49,18 @@ struct ControllerContext {
   PlantLimits limits;  // the robot's input and joint-position limits (whether or not enforced)
 };
 
-using ControllerFactory = std::unique_ptr<Controller> (*)(const ControllerSpec&, const ControllerContext&);
+using ControllerFactory = std::function<std::unique_ptr<Controller>(const ControllerSpec&, const ControllerContext&)>;
+using ParamList = std::vector<std::pair<std::string, ParamValue>>;
 
+// Made by define_kind (controllers/params.hpp) from the kind's declaration.
 struct ControllerKind {
   std::string kind;     // the value of `kind:`
   std::string summary;  // one line
   std::vector<ParamSpec> params;
-  ControllerFactory make = nullptr;
+  ControllerFactory make;
+  // The spec's parameters read into the kind's typed settings and written back: the
+  // identity when every row of the declaration reads and writes its own member.
+  std::function<ParamList(const ControllerSpec&)> reread;
 };
 
 // Every kind, in registration order.

@@ -29,6 +29,7 @@ struct OnlineBeliefSpec {
   double strength = 1.0;    // kappa_0: the prior counts as this many observations, >= 0
   double forgetting = 1.0;  // lambda in (0, 1]: each step's data weigh lambda times the next's
   bool is_default() const { return prior == Prior::none && strength == 1.0 && forgetting == 1.0; }
+  bool operator==(const OnlineBeliefSpec&) const = default;
 };
 
 // Where a controller's view of the human comes from.

@@ -14,36 +14,37 @@ namespace {
 
 class UaDareController final : public Controller {
  public:
-  UaDareController(const ControllerSpec& spec, const ControllerContext& c)
-      : name_(spec.name), solver_(c.weights), parts_(spec, c) {}
+  UaDareController(std::string name, const HorizonSettings& s, const ControllerContext& c)
+      : name_(std::move(name)), solver_(c.weights), parts_(s, c) {
+    parts_.declare(diagnostics_);
+  }
   const std::string& name() const override { return name_; }
+  const DiagnosticList& diagnostics() const override { return diagnostics_; }
   void reset() override { parts_.reset(); }
 
-  void plan(const Observation& o, Plan& out) override {
+  void plan(const Observation& o, Plan& out, std::span<double> diagnostics) override {
     solver_.solve(parts_.prepare(o), out);
     // The controller's own J* is the current configuration's score: no extra solve.
-    parts_.finish(o, out.cost, out);
+    parts_.finish(o, out.cost, out, diagnostics);
   }
 
  private:
   std::string name_;
   UaDareSolver solver_;
   HorizonParts parts_;
+  DiagnosticList diagnostics_;
 };
-
-std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
-  return std::make_unique<UaDareController>(spec, c);
-}
 
 }  // namespace
 
 ControllerKind ua_dare_kind() {
-  ControllerKind k;
-  k.kind = "ua_dare";
-  k.summary = "the paper's uncertainty-aware MPC: the ua-DARE solved over the horizon every step";
-  k.params = horizon_kind_params();
-  k.make = &make;
-  return k;
+  ParamTable<HorizonSettings> t;
+  horizon_head(t);
+  horizon_tail(t);
+  return define_kind("ua_dare", "the paper's uncertainty-aware MPC: the ua-DARE solved over the horizon every step",
+                     std::move(t), [](const std::string& name, const HorizonSettings& s, const ControllerContext& c) {
+                       return std::make_unique<UaDareController>(name, s, c);
+                     });
 }
 
 }  // namespace uampc

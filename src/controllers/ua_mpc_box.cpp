@@ -18,10 +18,16 @@ namespace uampc {
 
 namespace {
 
+struct BoxSettings : HorizonSettings {
+  double margin = 0.02;  // rad kept clear of each limited joint's range over the horizon
+};
+
 class UaMpcBoxController final : public Controller {
  public:
-  UaMpcBoxController(const ControllerSpec& spec, const ControllerContext& c, double margin)
-      : name_(spec.name), solver_(c.weights), parts_(spec, c) {
+  UaMpcBoxController(std::string name, const BoxSettings& s, const ControllerContext& c)
+      : name_(std::move(name)), solver_(c.weights), parts_(s, c) {
+    parts_.declare(diagnostics_);
+    const double margin = s.margin;
     inputs_.lower = -c.limits.max_input;
     inputs_.upper = c.limits.max_input;
     positions_.tau = c.tau;
@@ -34,9 +40,10 @@ class UaMpcBoxController final : public Controller {
     }
   }
   const std::string& name() const override { return name_; }
+  const DiagnosticList& diagnostics() const override { return diagnostics_; }
   void reset() override { parts_.reset(); }
 
-  void plan(const Observation& o, Plan& out) override {
+  void plan(const Observation& o, Plan& out, std::span<double> diagnostics) override {
     const Horizon& h = parts_.prepare(o);
     for (int j = 0; j < kArm; ++j) {
       if (!positions_.limited[static_cast<std::size_t>(j + 2)]) continue;
@@ -50,7 +57,7 @@ class UaMpcBoxController final : public Controller {
     solver_.solve(h, inputs_, positions_, out);
     // The QP's cost is not the ua-DARE's J*, so the selector scores the current pose itself;
     // the null-space input goes through the same clip as the QP's.
-    parts_.finish(o, HorizonParts::kNoCost, out);
+    parts_.finish(o, HorizonParts::kNoCost, out, diagnostics);
     // The QP meets its bounds to 1e-12 of their scale; the input sent to the plant meets
     // them exactly, so that the plant never reports a clip of rounding size.
     out.u[0] = out.u[0].cwiseMax(inputs_.lower).cwiseMin(inputs_.upper);
@@ -63,39 +70,40 @@ class UaMpcBoxController final : public Controller {
   InputLimits inputs_;
   PositionLimits positions_;
   Vec7 lower_ = Vec7::Zero(), upper_ = Vec7::Zero();
+  DiagnosticList diagnostics_;
 };
 
-std::unique_ptr<Controller> make(const ControllerSpec& spec, const ControllerContext& c) {
-  const double margin = spec.get<double>("margin");
+std::unique_ptr<Controller> make(const std::string& name, const BoxSettings& s, const ControllerContext& c) {
+  const double margin = s.margin;
   for (int j = 0; j < kArm; ++j) {
     if (!c.limits.limited[static_cast<std::size_t>(j)]) continue;
     if (c.limits.lower[j] + margin >= c.limits.upper[j] - margin)
       throw usage_error("controllers.{}.margin: {} leaves no range for arm joint {} (limits [{}, {}] rad); it must be "
                         "less than half the joint's range, {}",
-                        spec.name, margin, j + 1, c.limits.lower[j], c.limits.upper[j],
+                        name, margin, j + 1, c.limits.lower[j], c.limits.upper[j],
                         0.5 * (c.limits.upper[j] - c.limits.lower[j]));
   }
   for (int i = 0; i < kInput; ++i) {
     if (!(c.limits.max_input[i] > 0.0))
       throw usage_error("controllers.{}: input {} has a zero-width velocity range; the constrained MPC needs every "
                         "input limit > 0 (robot.max_wheel_speed, the URDF's joint velocities)",
-                        spec.name, i);
+                        name, i);
   }
-  return std::make_unique<UaMpcBoxController>(spec, c, margin);
+  return std::make_unique<UaMpcBoxController>(name, s, c);
 }
 
 }  // namespace
 
 ControllerKind ua_mpc_box_kind() {
-  ControllerKind k;
-  k.kind = "ua_mpc_box";
-  k.summary = "the uncertainty-aware MPC under the plant's input and joint-position limits, solved exactly";
-  k.params = horizon_kind_params({
-      ParamSpec{"margin", ParamType::real, 0.02, {}, 0.0, 3.2,
-                "rad kept clear of each joint's position limits over the horizon, in [0, 3.2] and less than half of every limited joint's range"},
-  });
-  k.make = &make;
-  return k;
+  ParamTable<BoxSettings> t;
+  horizon_head(t);
+  t.real("margin", &BoxSettings::margin, 0.0, 3.2,
+         "rad kept clear of each joint's position limits over the horizon, in [0, 3.2] and less than half of every "
+         "limited joint's range");
+  horizon_tail(t);
+  return define_kind("ua_mpc_box",
+                     "the uncertainty-aware MPC under the plant's input and joint-position limits, solved exactly",
+                     std::move(t), &make);
 }
 
 }  // namespace uampc

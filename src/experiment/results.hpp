@@ -96,7 +96,7 @@ struct TrialCosts {
 // One controller's per-step trace of one trial.
 struct ControllerTrace {
   const std::string* name = nullptr;
-  const std::vector<StepRecord>* steps = nullptr;
+  const Trace* steps = nullptr;
 };
 
 // Where rows and traces go while a run proceeds (the publish stage implements it).

@@ -89,7 +89,7 @@ std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p
 }
 
 TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers,
-                     int trial, const HumanPath& human, std::vector<std::vector<StepRecord>>* traces) {
+                     int trial, const HumanPath& human, std::vector<Trace>* traces) {
   const RunSettings& rs = p.point->settings;
   TrialCosts r;
   r.point = p.point->index;
@@ -127,7 +127,7 @@ JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
   out.point = job.point;
   out.stats = PointStats(controllers.size(), e.baseline);
   const bool traces = options.traces && sink;
-  std::vector<std::vector<StepRecord>> steps(traces ? controllers.size() : 0);
+  std::vector<Trace> steps(traces ? controllers.size() : 0);
   std::vector<ControllerTrace> views;
   for (int trial = job.first_trial; trial < job.first_trial + job.trials; ++trial) {
     const HumanPath human = human_for_trial(e, p, trial);

@@ -63,7 +63,7 @@ std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p
 // Runs every controller on one trial's human: costs[i] for controller i. traces[i] is
 // filled when `traces` is given (sized to the controllers).
 TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers,
-                     int trial, const HumanPath& human, std::vector<std::vector<StepRecord>>* traces = nullptr);
+                     int trial, const HumanPath& human, std::vector<Trace>* traces = nullptr);
 
 struct RunOptions {
   int threads = 0;           // 0: all cores

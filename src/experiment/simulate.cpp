@@ -1,7 +1,9 @@
 #include "experiment/simulate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 #include "error.hpp"
 
@@ -19,14 +21,26 @@ Vec6 held_reference(const Trajectory& nominal, const Vec3& h, int t) {
 
 double simulate(const Robot& robot, const RobotState& initial, const Trajectory& nominal,
                 const HumanPath& human, const LoopSettings& loop, Controller& controller,
-                std::vector<StepRecord>* trace, TrialOutcome* outcome) {
+                Trace* trace, TrialOutcome* outcome) {
   const int T = loop.steps;
   if (static_cast<int>(human.h.size()) < T + 1) {
     throw run_error("the human path holds {} offsets, the run needs {}", human.h.size(), T + 1);
   }
+  const DiagnosticList& declared = controller.diagnostics();
+  const std::size_t nd = declared.size();
+  if (nd > kMaxDiagnostics) {
+    throw run_error("controller '{}' declares {} per-step diagnostics, more than the {} a run records",
+                    controller.name(), nd, kMaxDiagnostics);
+  }
+  // A value the controller leaves unset shows as NaN rather than as the last step's.
+  std::array<double, kMaxDiagnostics> diagnostics;
+  const std::span<double> diag(diagnostics.data(), nd);
   if (trace) {
-    trace->clear();
-    trace->reserve(static_cast<std::size_t>(T));
+    trace->steps.clear();
+    trace->steps.reserve(static_cast<std::size_t>(T));
+    trace->columns = declared;
+    trace->values.clear();
+    trace->values.reserve(static_cast<std::size_t>(T) * nd);
   }
   controller.reset();
 
@@ -48,7 +62,8 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     // 1. observe s(t), h(t) and e(t); 2. plan.
     const auto ti = static_cast<std::size_t>(t);
     const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e, &robot};
-    controller.plan(obs, plan);
+    std::fill(diag.begin(), diag.end(), std::numeric_limits<double>::quiet_NaN());
+    controller.plan(obs, plan, diag);
     Vec9 u = plan.first();
 
     // 3. plant: zero-order hold, exact integration (within the limits when enforced), exact FK.
@@ -77,9 +92,8 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     far_run = position > loop.unreachable_error * loop.unreachable_error ? far_run + 1 : 0;
     o.unreachable = o.unreachable || far_run > loop.unreachable_steps;
     if (trace) {
-      trace->push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total, tracking, effort,
-                                   plan.pose_candidate, plan.pose_score, plan.online_belief, plan.belief_mu,
-                                   plan.belief_stddev});
+      trace->steps.push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total, tracking, effort});
+      trace->values.insert(trace->values.end(), diag.begin(), diag.end());
     }
   }
   if (!std::isfinite(total)) {

@@ -4,9 +4,12 @@
 #pragma once
 
 #include <limits>
+#include <span>
+#include <string_view>
 #include <vector>
 
 #include "controllers/controller.hpp"
+#include "diagnostics.hpp"
 #include "robot/robot.hpp"
 #include "solvers/horizon.hpp"
 #include "world/human.hpp"
@@ -26,11 +29,28 @@ struct StepRecord {
   double cumulative_cost = 0.0;
   double stage_tracking = 0.0;   // e(t)' Q e(t)
   double stage_effort = 0.0;     // u(t-1)' R u(t-1)
-  int pose_candidate = -1;       // the pose choice in force at step t-1 (Plan::pose_candidate)
-  double pose_score = std::numeric_limits<double>::quiet_NaN();  // its score (Plan::pose_score)
-  bool online_belief = false;    // the belief planned with at step t-1 (Plan::belief_mu, belief_stddev)
-  Vec3 belief_mu = Vec3::Zero();
-  Vec3 belief_stddev = Vec3::Zero();
+};
+
+// The per-step trace of one run: T records, and the diagnostics the controller declared
+// (Controller::diagnostics), one row of columns.size() values per record, as it filled
+// them when it planned u(t-1). The loop copies them without knowing what they mean.
+struct Trace {
+  std::vector<StepRecord> steps;
+  DiagnosticList columns;
+  std::vector<double> values;  // steps.size() x columns.size(), row by row
+  std::span<const double> row(std::size_t i) const {
+    return std::span<const double>(values).subspan(i * columns.size(), columns.size());
+  }
+  // The index of the diagnostic called `name`, or -1 when the controller declared none.
+  int column(std::string_view name) const {
+    for (std::size_t j = 0; j < columns.size(); ++j)
+      if (columns[j].name == name) return static_cast<int>(j);
+    return -1;
+  }
+  // Step i's value of diagnostic `name` (declared: column(name) >= 0).
+  double value(std::size_t i, std::string_view name) const {
+    return values.at(i * columns.size() + static_cast<std::size_t>(column(name)));
+  }
 };
 
 struct LoopSettings {
@@ -58,10 +78,10 @@ struct TrialOutcome {
 
 // Runs T steps and returns C_total = sum_{t=1..T} e(t)'Q e(t) + u(t-1)'R u(t-1), where
 // u is the input the plant executed (the controller's, clipped when limits are enforced).
-// `human.h` must hold T+1 offsets. When `trace` is given it receives T records; when
-// `outcome` is given it receives the run's breakdown.
+// `human.h` must hold T+1 offsets. When `trace` is given it receives T records and their
+// diagnostics; when `outcome` is given it receives the run's breakdown.
 double simulate(const Robot& robot, const RobotState& initial, const Trajectory& nominal,
                 const HumanPath& human, const LoopSettings& loop, Controller& controller,
-                std::vector<StepRecord>* trace = nullptr, TrialOutcome* outcome = nullptr);
+                Trace* trace = nullptr, TrialOutcome* outcome = nullptr);
 
 }  // namespace uampc

@@ -186,25 +186,22 @@ std::string format_trial_row(const Table& t, const TrialCosts& r) {
 
 std::string steps_file_stem(int point, int trial) { return fmt::format("point{:03}_trial{:05}", point, trial); }
 
-std::string format_steps_csv(const std::vector<StepRecord>& trace) {
+std::string format_steps_csv(const Trace& trace) {
   std::string out =
       "t,x,y,z,roll,pitch,yaw,"
       "nominal_x,nominal_y,nominal_z,nominal_roll,nominal_pitch,nominal_yaw,"
       "ref_x,ref_y,ref_z,ref_roll,ref_pitch,ref_yaw,"
       "e_x,e_y,e_z,e_roll,e_pitch,e_yaw,"
       "u1,u2,u3,u4,u5,u6,u7,u8,u9,stage_cost,cumulative_cost,stage_tracking,stage_effort";
-  // A pose-choosing controller's files carry its choice in two more columns; every other
-  // controller's files stay as they were.
-  const bool pose = std::any_of(trace.begin(), trace.end(), [](const StepRecord& r) { return r.pose_candidate >= 0; });
-  if (pose) out += ",pose_candidate,pose_score";
-  // So do a controller's with an online belief: the mu and standard deviations it planned with.
-  const bool belief = std::any_of(trace.begin(), trace.end(), [](const StepRecord& r) { return r.online_belief; });
-  if (belief) out += ",belief_mu_x,belief_mu_y,belief_mu_z,belief_sd_x,belief_sd_y,belief_sd_z";
+  // The controller's declared diagnostics follow, named as it declared them; a controller
+  // that declares none writes exactly these columns.
+  for (const auto& d : trace.columns) out += "," + d.name;
   out += '\n';
   auto append = [&out](const auto& v) {
     for (int i = 0; i < v.size(); ++i) fmt::format_to(std::back_inserter(out), ",{}", v(i));
   };
-  for (const auto& r : trace) {
+  for (std::size_t i = 0; i < trace.steps.size(); ++i) {
+    const StepRecord& r = trace.steps[i];
     fmt::format_to(std::back_inserter(out), "{}", r.t);
     append(r.pose);
     append(r.nominal);
@@ -213,11 +210,7 @@ std::string format_steps_csv(const std::vector<StepRecord>& trace) {
     append(r.u);
     fmt::format_to(std::back_inserter(out), ",{},{},{},{}", r.stage_cost, r.cumulative_cost, r.stage_tracking,
                    r.stage_effort);
-    if (pose) fmt::format_to(std::back_inserter(out), ",{},{}", r.pose_candidate, r.pose_score);
-    if (belief) {
-      append(r.belief_mu);
-      append(r.belief_stddev);
-    }
+    for (const double v : trace.row(i)) fmt::format_to(std::back_inserter(out), ",{}", v);
     out += '\n';
   }
   return out;

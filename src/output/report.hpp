@@ -43,7 +43,7 @@ std::string trials_csv_header(const Table& t);
 std::string format_trial_row(const Table& t, const TrialCosts& r);
 
 // Per-step CSV of one run (header names every column).
-std::string format_steps_csv(const std::vector<StepRecord>& trace);
+std::string format_steps_csv(const Trace& trace);
 // OUT/steps/<stem>_<controller>.csv and <stem>_human.csv for one trial.
 std::string steps_file_stem(int point, int trial);
 

@@ -4,7 +4,6 @@
 #pragma once
 
 #include <array>
-#include <limits>
 
 #include "types.hpp"
 
@@ -18,6 +17,7 @@ inline constexpr int kMaxHorizon = 64;
 struct HumanBelief {
   Vec3 mu = Vec3::Zero();
   Mat3 sigma = Mat3::Zero();
+  bool operator==(const HumanBelief&) const = default;
 };
 
 // kMaxHorizon + 1 zero poses (Eigen leaves fixed-size vectors uninitialised otherwise).
@@ -44,15 +44,6 @@ struct Plan {
   Mat6 P0 = Mat6::Zero();
   Vec6 p0 = Vec6::Zero();
   double c0 = 0.0;
-  // A pose-choosing controller's choice in force (controllers/pose.hpp): the candidate's
-  // index (0: the configuration held at the decision) and its score; -1 and NaN otherwise.
-  int pose_candidate = -1;
-  double pose_score = std::numeric_limits<double>::quiet_NaN();
-  // A controller with an online belief (controllers/online_belief.hpp): the mu and the
-  // standard deviations sqrt(diag Sigma) it planned with; online_belief false otherwise.
-  bool online_belief = false;
-  Vec3 belief_mu = Vec3::Zero();
-  Vec3 belief_stddev = Vec3::Zero();
   const Vec9& first() const { return u[0]; }
 };
 
