@@ -1,0 +1,285 @@
+// One test, every variant: a factory of every registered controller kind, each built with
+// representative parameters, and the properties every kind must have, run over all of
+// them. A kind added to the registry without a case here fails the first test.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <functional>
+#include <set>
+#include <thread>
+
+#include <catch2/catch.hpp>
+
+#include "controllers/registry.hpp"
+#include "experiment/simulate.hpp"
+#include "output/report.hpp"
+#include "world/human.hpp"
+#include "world/trajectory.hpp"
+
+// Heap allocations are counted while g_counting is set (every allocation of the process
+// ends in malloc, interposed here and forwarded to glibc).
+extern "C" void* __libc_malloc(std::size_t size);
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+extern "C" void* malloc(std::size_t size) noexcept {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+
+using namespace uampc;
+
+namespace {
+
+const std::string kSrc = UAMPC_SOURCE_DIR;
+
+struct World {
+  Robot robot;
+  Trajectory nominal;
+  HumanPath human, other;  // two draws of the paper's human
+  LoopSettings loop;
+  ControllerContext context;
+};
+
+World world(int steps) {
+  RobotSpec spec;
+  spec.urdf = kSrc + "/data/fetch.urdf";
+  World w{Robot::load(spec), read_trajectory(kSrc + "/data/trajectories/A.csv", "A"), {}, {}, {}, {}};
+  w.loop.steps = steps;
+  w.loop.score.Q = 10000.0 * Mat6::Identity();
+  const Vec3 mu(0.0052, 0.0047, 0.0021);
+  const Mat3 sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, 0.01 * 0.01).asDiagonal();
+  w.human = sample_human(HumanProcess::random_walk, mu, sigma, steps, 5);
+  w.other = sample_human(HumanProcess::random_walk, mu, sigma, steps, 6);
+  w.context.weights = w.loop.score;
+  w.context.model = HumanBelief{mu, sigma};
+  w.context.limits = w.robot.limits();
+  return w;
+}
+
+ControllerSpec with(std::string_view kind, std::vector<std::pair<std::string, ParamValue>> values) {
+  ControllerSpec spec = spec_with_defaults(*find_controller_kind(kind), "c");
+  for (const auto& [key, value] : values) {
+    bool found = false;
+    for (auto& [k, v] : spec.params)
+      if (k == key) v = value, found = true;
+    REQUIRE(found);
+  }
+  return spec;
+}
+
+const BeliefSpec kNone{BeliefSpec::Source::none, {}};
+const BeliefSpec kOnline{BeliefSpec::Source::online, {}};
+
+struct Case {
+  std::string label;
+  ControllerSpec spec;
+  // The kind's documented equivalence, where it has one: a spec that must give the same
+  // trace bit for bit, and the context it runs in.
+  std::optional<ControllerSpec> same_as;
+  std::function<ControllerContext(const ControllerContext&)> same_context;
+};
+
+// Every registered kind, with representative parameters.
+std::vector<Case> cases() {
+  auto unlimited = [](const ControllerContext& c) {
+    ControllerContext free = c;
+    free.limits = PlantLimits{};
+    return free;
+  };
+  std::vector<Case> out;
+  out.push_back({"ua_dare, model", with("ua_dare", {}), {}, {}});
+  out.push_back({"ua_dare, none", with("ua_dare", {{"belief", kNone}}), {}, {}});
+  out.push_back({"ua_dare, online", with("ua_dare", {{"belief", kOnline}}), {}, {}});
+  out.push_back({"ua_dare, predicted-cost poses", with("ua_dare", {{"pose.score", std::string("predicted_cost")}}), {}, {}});
+  // pose.score none: no pose choice, whatever the other pose parameters say.
+  out.push_back({"ua_dare, score none with other pose settings",
+                 with("ua_dare", {{"pose.every", 3LL}, {"pose.reach", 0.5}, {"pose.gain", 4.0}}), with("ua_dare", {}),
+                 {}});
+  out.push_back({"ua_mpc_box, model", with("ua_mpc_box", {}), {}, {}});
+  out.push_back({"ua_mpc_box, manipulability poses, online",
+                 with("ua_mpc_box", {{"pose.score", std::string("manipulability")}, {"belief", kOnline}}), {}, {}});
+  // Without limits the constrained MPC is the ua-DARE.
+  out.push_back({"ua_mpc_box without limits", with("ua_mpc_box", {{"margin", 0.1}}), with("ua_dare", {}), unlimited});
+  // theta = 0 is the ua-DARE (its diagnostics aside: compared on the trace's records).
+  out.push_back({"leqg, theta 0", with("leqg", {}), with("ua_dare", {}), {}});
+  out.push_back({"leqg, theta 1e-5", with("leqg", {{"theta", 1e-5}}), {}, {}});
+  out.push_back({"leqg, auto_fraction 0.5, online", with("leqg", {{"auto_fraction", 0.5}, {"belief", kOnline}}), {}, {}});
+  return out;
+}
+
+const std::vector<std::string> kBaseColumns = {
+    "t",       "x",       "y",       "z",       "roll",      "pitch",       "yaw",          "nominal_x",
+    "nominal_y", "nominal_z", "nominal_roll", "nominal_pitch", "nominal_yaw", "ref_x", "ref_y", "ref_z",
+    "ref_roll", "ref_pitch", "ref_yaw", "e_x", "e_y", "e_z", "e_roll", "e_pitch", "e_yaw", "u1", "u2", "u3",
+    "u4", "u5", "u6", "u7", "u8", "u9", "stage_cost", "cumulative_cost", "stage_tracking", "stage_effort"};
+
+bool same_records(const Trace& a, const Trace& b) {
+  if (a.steps.size() != b.steps.size()) return false;
+  for (std::size_t i = 0; i < a.steps.size(); ++i) {
+    const StepRecord &x = a.steps[i], &y = b.steps[i];
+    if (x.u != y.u || x.pose != y.pose || x.cumulative_cost != y.cumulative_cost) return false;
+  }
+  return true;
+}
+
+// The trace's bits, diagnostics included (NaN compared as a value).
+bool same_bits(const Trace& a, const Trace& b) {
+  if (!same_records(a, b) || a.values.size() != b.values.size()) return false;
+  for (std::size_t i = 0; i < a.values.size(); ++i)
+    if (std::memcmp(&a.values[i], &b.values[i], sizeof(double)) != 0) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("the kind factory covers every registered kind", "[kinds]") {
+  std::set<std::string> covered;
+  for (const auto& c : cases()) covered.insert(c.spec.kind);
+  for (const auto& k : controller_kinds()) {
+    INFO("kind " << k.kind << " has no case in tests/test_kinds.cpp");
+    CHECK(covered.count(k.kind) == 1);
+  }
+}
+
+TEST_CASE("every kind reads each declared parameter into its own setting and back", "[kinds][params]") {
+  for (const auto& kind : controller_kinds()) {
+    INFO("kind " << kind.kind);
+    REQUIRE(kind.make);
+    REQUIRE(kind.reread);
+    const ControllerSpec defaults = spec_with_defaults(kind, "c");
+    CHECK(kind.reread(defaults) == defaults.params);
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < kind.params.size(); ++i) {
+      const ParamSpec& p = kind.params[i];
+      INFO("parameter " << p.name);
+      CHECK(names.insert(p.name).second);
+      CHECK_FALSE(p.doc.empty());
+      // A value other than the default, within the declared range.
+      ParamValue v = p.fallback;
+      switch (p.type) {
+        case ParamType::real:
+          v = std::get<double>(p.fallback) == p.min ? std::min(p.max, p.min + 0.5) : p.min;
+          break;
+        case ParamType::integer:
+          v = std::get<long long>(p.fallback) == static_cast<long long>(p.min) ? static_cast<long long>(p.min) + 1
+                                                                                 : static_cast<long long>(p.min);
+          break;
+        case ParamType::boolean: v = !std::get<bool>(p.fallback); break;
+        case ParamType::choice: v = p.choices.back() == std::get<std::string>(p.fallback) ? p.choices.front() : p.choices.back(); break;
+        case ParamType::belief: v = kOnline; break;
+      }
+      REQUIRE_FALSE(v == p.fallback);
+      ControllerSpec changed = defaults;
+      changed.params[i].second = v;
+      // Bound to the wrong member, or two keys to one member, the change lands elsewhere
+      // or is lost.
+      CHECK(kind.reread(changed) == changed.params);
+    }
+  }
+}
+
+TEST_CASE("every kind: deterministic, reset per trial, no allocation per step, diagnostics declared and filled",
+          "[kinds]") {
+  const World w = world(40);
+  for (const auto& c : cases()) {
+    INFO("case " << c.label);
+    const auto ctrl = make_controller(c.spec, w.context);
+    const DiagnosticList& declared = ctrl->diagnostics();
+    REQUIRE(declared.size() <= kMaxDiagnostics);
+    std::set<std::string> names(kBaseColumns.begin(), kBaseColumns.end());
+    for (const auto& d : declared) {
+      INFO("diagnostic " << d.name);
+      CHECK(names.insert(d.name).second);  // unique, and no clash with the base columns
+      CHECK_FALSE(d.unit.empty());
+      CHECK_FALSE(d.doc.empty());
+    }
+
+    // Reset per trial: a trial on another human in between changes nothing.
+    Trace first, between, again;
+    const double cost = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &first);
+    simulate(w.robot, default_initial_state(), w.nominal, w.other, w.loop, *ctrl, &between);
+    const double cost_again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &again);
+    CHECK(std::isfinite(cost));
+    CHECK(cost == cost_again);
+    CHECK(same_bits(first, again));
+    CHECK_FALSE(same_records(first, between));
+
+    // Declared diagnostics present in the trace and the file, and filled at every step (the
+    // loop sets NaN before each plan): finite, or infinite where the declaration says so.
+    REQUIRE(first.columns.size() == declared.size());
+    REQUIRE(first.values.size() == first.steps.size() * declared.size());
+    for (std::size_t i = 0; i < first.values.size(); ++i) {
+      const double v = first.values[i];
+      const DiagnosticSpec& d = declared[i % declared.size()];
+      INFO("diagnostic " << d.name << " at step " << i / declared.size() << ": " << v);
+      CHECK_FALSE(std::isnan(v));
+      if (std::isinf(v)) CHECK(d.doc.find("inf") != std::string::npos);
+    }
+    const std::string csv = format_steps_csv(first);
+    std::string header = "stage_effort";
+    for (const auto& d : declared) header += "," + d.name;
+    CHECK(csv.substr(0, csv.find('\n')).ends_with(header));
+
+    // No allocation in a trial once the controller has run one (the loop itself included).
+    g_allocations = 0;
+    g_counting = true;
+    const double counted = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl);
+    g_counting = false;
+    CHECK(g_allocations == 0);
+    CHECK(counted == cost);
+
+    // Determinism across threads: controllers of the same spec on two threads at once.
+    Trace t1, t2;
+    double c1 = 0, c2 = 0;
+    {
+      const auto a = make_controller(c.spec, w.context), b = make_controller(c.spec, w.context);
+      std::thread x([&] { c1 = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *a, &t1); });
+      std::thread y([&] { c2 = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *b, &t2); });
+      x.join();
+      y.join();
+    }
+    CHECK(c1 == cost);
+    CHECK(c2 == cost);
+    CHECK(same_bits(t1, first));
+    CHECK(same_bits(t2, first));
+
+    // The documented equivalence.
+    if (c.same_as) {
+      const ControllerContext context = c.same_context ? c.same_context(w.context) : w.context;
+      Trace x, y;
+      const double cx = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+                                 *make_controller(c.spec, context), &x);
+      const double cy = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+                                 *make_controller(*c.same_as, context), &y);
+      CHECK(cx == cy);
+      CHECK(same_records(x, y));
+    }
+  }
+}
+
+TEST_CASE("leqg records the theta it planned with, and under auto_fraction the breakdown value it is a share of",
+          "[kinds][leqg]") {
+  const World w = world(20);
+  Trace fixed, share;
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+           *make_controller(with("leqg", {{"theta", 1e-5}}), w.context), &fixed);
+  REQUIRE(fixed.column("theta") == 0);
+  CHECK(fixed.column("theta_breakdown") == -1);
+  for (std::size_t i = 0; i < fixed.steps.size(); ++i) CHECK(fixed.value(i, "theta") == 1e-5);
+
+  simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+           *make_controller(with("leqg", {{"auto_fraction", 0.25}}), w.context), &share);
+  REQUIRE(share.column("theta") == 0);
+  REQUIRE(share.column("theta_breakdown") == 1);
+  std::set<double> seen;
+  for (std::size_t i = 0; i < share.steps.size(); ++i) {
+    const double theta = share.value(i, "theta"), b = share.value(i, "theta_breakdown");
+    CHECK(b > 0.0);
+    CHECK(theta == 0.25 * b);
+    seen.insert(b);
+  }
+  CHECK(seen.size() > 1);  // recomputed at every plan, as the pose moves B
+}
