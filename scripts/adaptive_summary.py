@@ -24,25 +24,13 @@ input. Uses only Debian's python3-numpy and python3-matplotlib.
 """
 
 import argparse
-import csv
 import glob
 import math
 import os
 import re
 import sys
 
-SYSTEM_PYTHON = "/usr/bin/python3"
-
-
-def reexec_if_needed():
-    """Runs again under the system Python when the running one lacks numpy or matplotlib."""
-    try:
-        import numpy  # noqa: F401
-        import matplotlib  # noqa: F401
-    except ImportError:
-        if os.path.exists(SYSTEM_PYTHON) and os.path.realpath(sys.executable) != os.path.realpath(SYSTEM_PYTHON):
-            os.execv(SYSTEM_PYTHON, [SYSTEM_PYTHON] + sys.argv)
-        raise
+import uampc_outputs as uo
 
 
 def fail(status, message):
@@ -53,8 +41,10 @@ def fail(status, message):
 def read_csv(path):
     if not os.path.isfile(path):
         fail(2, f"{path}: file not found")
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+    try:
+        return uo.read_rows(path)
+    except uo.OutputError as e:
+        fail(1, str(e))
 
 
 def numbers(text):
@@ -68,13 +58,15 @@ def manifest_settings(run_dir):
     if not os.path.isfile(path):
         fail(2, f"{path}: file not found")
     text = open(path).read()
-    names = re.search(r"^controllers: \[(.*)\]$", text, re.M)
-    baseline = re.search(r"^baseline: (\S+)$", text, re.M)
+    try:
+        names, baseline = uo.manifest_controllers(text, path)
+    except uo.OutputError as e:
+        fail(1, str(e))
     mu = re.search(r"^    mu: \[(.*)\]", text, re.M)
     if not (names and baseline and mu):
         fail(1, f"{path}: no controllers, baseline or human.mu in the manifest")
     beliefs = dict(re.findall(r"^    (\w+):\n      kind: .*\n      belief: (.*?)(?:  #.*)?$", text, re.M))
-    return [n.strip() for n in names.group(1).split(",")], baseline.group(1), numbers(mu.group(1)), beliefs
+    return names, baseline, numbers(mu.group(1)), beliefs
 
 
 def online_parameters(belief):
@@ -133,8 +125,7 @@ def own_mu(path):
 
     if not os.path.isfile(path):
         return None
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = uo.read_rows(path)
     if not rows or "belief_mu_x" not in rows[0]:
         return None
     return np.array([[float(r[f"belief_mu_{a}"]) for a in "xyz"] for r in rows])
@@ -164,7 +155,8 @@ def summary(run_dir):
             # Paired on the same human, as table.csv's win fraction: the lower total cost wins.
             vs_model = ""
             if model:
-                share = sum(float(t[n]) < float(t[model]) for t in point_trials) / len(point_trials)
+                share = uo.win_fraction([float(t[n]) for t in point_trials],
+                                        [float(t[model]) for t in point_trials])
                 vs_model = " |" if n == model else f" {share:.3f} |"
             lines.append(
                 f"| {n} | `{belief}` | {float(row[n]):.0f} | {float(row[n + '_median']):.0f} | {win} |{vs_model} "
@@ -240,7 +232,7 @@ def main():
     parser.add_argument("steps_dir", nargs="?")
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures", "adaptive.png"))
     args = parser.parse_args()
-    reexec_if_needed()
+    uo.rerun_under_system_python("adaptive_summary")
     text, names, base_mu, beliefs, table = summary(args.run_dir)
     print(text)
     if args.steps_dir and args.figure != "none":

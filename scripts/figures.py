@@ -45,25 +45,9 @@ import os
 import re
 import sys
 
-SYSTEM_PYTHON = "/usr/bin/python3"
+import uampc_outputs as uo
 
-
-def _require_plotting():
-    """Re-runs under the system Python when the one running lacks matplotlib or numpy."""
-    from importlib.util import find_spec
-    absent = [m for m in ("numpy", "matplotlib") if find_spec(m) is None]
-    if not absent:
-        return
-    here = os.path.realpath(sys.executable or "")
-    if (os.path.exists(SYSTEM_PYTHON) and here != os.path.realpath(SYSTEM_PYTHON)
-            and not os.environ.get("UAMPC_FIGURES_REEXEC")):
-        os.environ["UAMPC_FIGURES_REEXEC"] = "1"
-        os.execv(SYSTEM_PYTHON, [SYSTEM_PYTHON] + sys.argv)
-    sys.exit(f"figures: error: {sys.executable} cannot import {', '.join(absent)}; install Debian's "
-             "python3-matplotlib and python3-numpy (scripts/setup.sh does)")
-
-
-_require_plotting()
+uo.rerun_under_system_python("figures", install="python3-matplotlib and python3-numpy")
 
 import numpy as np  # noqa: E402
 
@@ -94,51 +78,10 @@ LEGACY_CONTROLLERS, LEGACY_BASELINE = ("bhu", "nbhu"), "nbhu"
 DISPLAY_NAMES = {"bhu": "BHU", "nbhu": "N-BHU"}
 
 
-class InputError(Exception):
-    """An input is missing (exit 2) or malformed (exit 1)."""
-
-    def __init__(self, message, status=1):
-        super().__init__(message)
-        self.status = status
-
-
-def missing(message):
-    return InputError(message, status=2)
+InputError, missing, number, read_csv = uo.OutputError, uo.missing, uo.number, uo.read_csv
 
 
 # ---------------------------------------------------------------------------- reading
-
-
-def number(text):
-    """The float in a CSV cell; NaN for an empty cell or text that is not a number."""
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def read_csv(path, required=()):
-    """(header, rows as dicts) of a CSV file; checks that the required columns exist."""
-    if not os.path.isfile(path):
-        raise missing(f"{path}: no such file")
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        try:
-            header = next(reader)
-        except StopIteration:
-            raise InputError(f"{path}: empty file (expected a CSV header)")
-        absent = [c for c in required if c not in header]
-        if absent:
-            raise InputError(f"{path}:1: missing column(s) {', '.join(absent)} in header "
-                             f"'{','.join(header)}'")
-        rows = []
-        for n, cells in enumerate(reader, start=2):
-            if not cells:
-                continue
-            if len(cells) != len(header):
-                raise InputError(f"{path}:{n}: {len(cells)} fields, the header has {len(header)}")
-            rows.append(dict(zip(header, cells)))
-    return header, rows
 
 
 class Controllers:
@@ -168,13 +111,6 @@ class Controllers:
         return DISPLAY_NAMES.get(c, c)
 
 
-def _yaml_scalar(text):
-    text = text.strip()
-    if len(text) >= 2 and text[0] == text[-1] and text[0] in "'\"":
-        text = text[1:-1]
-    return text
-
-
 def read_controllers(out_dir):
     """The controllers and baseline from the top-level `controllers: [...]` and `baseline: NAME`
     lines of OUT/manifest.yaml; bhu, nbhu with baseline nbhu when the manifest (or the
@@ -185,19 +121,12 @@ def read_controllers(out_dir):
             text = f.read()
     except OSError:
         return Controllers(LEGACY_CONTROLLERS, LEGACY_BASELINE, "the default pair (no manifest.yaml)")
-    # Top level only: the resolved config below is indented and may have its own `controllers:`.
-    lst = re.search(r"^controllers:[ \t]*(.*?)[ \t]*$", text, re.M)
-    base = re.search(r"^baseline:[ \t]*(.*?)[ \t]*$", text, re.M)
-    if not lst and not base:
+    names, baseline = uo.manifest_controllers(text, path)
+    if names is None and baseline is None:
         return Controllers(LEGACY_CONTROLLERS, LEGACY_BASELINE, f"the default pair ({path} lists none)")
-    if not lst or not base:
-        raise InputError(f"{path}: has '{'controllers' if lst else 'baseline'}:' but no "
-                         f"'{'baseline' if lst else 'controllers'}:' line")
-    flow = lst.group(1)
-    if not (flow.startswith("[") and flow.endswith("]")):
-        raise InputError(f"{path}: 'controllers: {flow}' is not a list like [bhu, nbhu]")
-    names = [_yaml_scalar(n) for n in flow[1:-1].split(",") if n.strip()]
-    baseline = _yaml_scalar(base.group(1))
+    if names is None or baseline is None:
+        raise InputError(f"{path}: has '{'controllers' if names is not None else 'baseline'}:' but no "
+                         f"'{'baseline' if names is not None else 'controllers'}:' line")
     if not names:
         raise InputError(f"{path}: 'controllers:' lists no controller")
     dup = sorted({n for n in names if names.count(n) > 1})

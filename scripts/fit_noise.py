@@ -18,10 +18,11 @@ checks that).
 
 usage: fit_noise.py [data/paper/table1.csv]
 """
-import csv
 import math
 import os
 import sys
+
+import uampc_outputs as uo
 
 T = 400                                  # steps of a run (section IV)
 STATED = (0.014, 0.025, 0.010)           # m, section IV read as standard deviations
@@ -66,8 +67,7 @@ def report(name, series):
 def main():
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     path = sys.argv[1] if len(sys.argv) > 1 else os.path.join(root, "data", "paper", "table1.csv")
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = uo.read_rows(path)
     if not rows or any(k not in rows[0] for k in ("trajectory", "Q", "q", "bhu", "nbhu")):
         sys.exit(f"{path}: expected the header trajectory,Q,q,bhu,nbhu")
     tr = report("BHU", series_of(rows, "bhu"))

@@ -39,26 +39,12 @@ import re
 import subprocess
 import sys
 
-SYSTEM_PYTHON = "/usr/bin/python3"
+import uampc_outputs as uo
+
 PAPER_MU = (0.0052, 0.0047, 0.0021)
 
 
-def _require_numpy():
-    """Re-runs under the system Python when the one running lacks numpy or matplotlib."""
-    from importlib.util import find_spec
-    absent = [m for m in ("numpy", "matplotlib") if find_spec(m) is None]
-    if not absent:
-        return
-    here = os.path.realpath(sys.executable or "")
-    if (os.path.exists(SYSTEM_PYTHON) and here != os.path.realpath(SYSTEM_PYTHON)
-            and not os.environ.get("UAMPC_GAP_LAW_REEXEC")):
-        os.environ["UAMPC_GAP_LAW_REEXEC"] = "1"
-        os.execv(SYSTEM_PYTHON, [SYSTEM_PYTHON] + sys.argv)
-    sys.exit(f"gap_law: error: {sys.executable} cannot import {', '.join(absent)}; install Debian's "
-             "python3-numpy and python3-matplotlib (scripts/setup.sh does)")
-
-
-_require_numpy()
+uo.rerun_under_system_python("gap_law", install="python3-numpy and python3-matplotlib")
 
 import numpy as np  # noqa: E402
 
@@ -67,6 +53,13 @@ D = np.vstack([np.eye(3), np.zeros((3, 3))])  # a position offset as a pose (mod
 
 class InputError(Exception):
     """A malformed input: exit 1."""
+
+
+def read_rows(path):
+    try:
+        return uo.read_rows(path)
+    except uo.OutputError as e:
+        raise InputError(str(e))
 
 
 # ---------------------------------------------------------------- the predictor
@@ -339,11 +332,9 @@ def kinematics(uampc, robot):
 
 
 def read_table(path):
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
-    except FileNotFoundError:
+    if not os.path.isfile(path):
         raise FileNotFoundError(f"{path}: no such file (is this a `uampc run` output?)")
+    rows = read_rows(path)
     need = ["trajectory", "Q", "q", "trials", "diff", "diff_ci95_lo", "diff_ci95_hi"]
     missing = [c for c in need if rows and c not in rows[0]]
     if not rows or missing:
@@ -352,24 +343,12 @@ def read_table(path):
     return rows
 
 
-def t975(nu):
-    """Student's t quantile at 0.975 (Cornish-Fisher expansion; better than 2e-4 for nu >= 5,
-    2e-6 for nu >= 30; tabulated below 5)."""
-    if nu < 5:
-        return (12.706204736, 4.302652730, 3.182446305, 2.776445105)[int(nu) - 1]
-    z = 1.959963984540054
-    return (z + (z ** 3 + z) / (4 * nu) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * nu ** 2)
-            + (3 * z ** 7 + 19 * z ** 5 + 17 * z ** 3 - 15 * z) / (384 * nu ** 3)
-            + (79 * z ** 9 + 776 * z ** 7 + 1482 * z ** 5 - 1920 * z ** 3 - 945 * z) / (92160 * nu ** 4))
-
-
 def tracked_trials(path):
     """Per grid point, from trials.csv: the paired gaps of the trials in which neither
     controller lost the board (the `unreachable` flag), and how many trials there were."""
     if not os.path.exists(path):
         return None
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_rows(path)
     need = ["point", "diff", "bhu_unreachable", "nbhu_unreachable"]
     missing = [c for c in need if rows and c not in rows[0]]
     if missing:
@@ -386,27 +365,6 @@ def tracked_trials(path):
         if not lost:
             kept.append(d)
     return {p: (np.array(k), t[0]) for p, (k, t) in out.items()}
-
-
-def median_ci(x):
-    """The median and its distribution-free 95% CI: the order statistics at ranks
-    n/2 -+ 1.96 sqrt(n)/2 (the normal approximation of the binomial count below the median)."""
-    n = len(x)
-    if n < 6:
-        return (float(np.median(x)) if n else float("nan")), float("nan"), float("nan")
-    s = np.sort(x)
-    j = max(int(math.floor(n / 2 - 1.959964 * math.sqrt(n) / 2)), 1)
-    k = min(int(math.ceil(n / 2 + 1.959964 * math.sqrt(n) / 2)), n)
-    return float(np.median(s)), float(s[j - 1]), float(s[k - 1])
-
-
-def mean_ci(x):
-    n = len(x)
-    if n < 2:
-        return (float(x[0]) if n else float("nan")), float("nan"), float("nan")
-    m, se = float(np.mean(x)), float(np.std(x, ddof=1) / math.sqrt(n))
-    h = t975(n - 1) * se
-    return m, m - h, m + h
 
 
 # ---------------------------------------------------------------- the comparison
@@ -457,9 +415,9 @@ def compare(out_dir, uampc):
             if total != res["trials"]:
                 raise InputError(f"{out_dir}/trials.csv: {total} trials of point {n - 2}, table.csv says "
                                  f"{res['trials']}")
-            meas, lo, hi = mean_ci(kept)
+            meas, lo, hi = uo.mean_ci(kept)
             res["tracked_trials"] = len(kept)
-            med = median_ci(kept)
+            med = uo.median_ci(kept, uo.ranks_floor_ceil)
         else:
             res["tracked_trials"] = ""
             med = (float(row.get("diff_median") or "nan"), float("nan"), float("nan"))

@@ -8,34 +8,24 @@ the trials whose cost exceeds 10 times their point's median without being flagge
 Reads OUT_DIR/table.csv, OUT_DIR/trials.csv and OUT_DIR/manifest.yaml (for the controller
 names and the baseline). Prints Markdown on stdout. Exit status 2 on a missing input.
 """
-import csv
-import re
-import statistics
 import sys
 
-
-def controllers(out):
-    text = open(f"{out}/manifest.yaml").read()
-    names = re.search(r"^controllers: \[(.*)\]$", text, re.M).group(1).split(", ")
-    base = re.search(r"^baseline: (\S+)$", text, re.M).group(1)
-    return names, base
+import uampc_outputs as uo
 
 
 def summarise(label, out):
-    names, base = controllers(out)
-    with open(f"{out}/table.csv", newline="") as f:
-        table = list(csv.DictReader(f))
-    with open(f"{out}/trials.csv", newline="") as f:
-        trials = list(csv.DictReader(f))
-    by_point = {}
-    for r in trials:
-        by_point.setdefault(int(r["point"]), []).append(r)
+    names, base = uo.manifest_controllers(open(f"{out}/manifest.yaml").read(), f"{out}/manifest.yaml")
+    if names is None or base is None:
+        raise uo.OutputError(f"{out}/manifest.yaml: no controllers: or baseline: line")
+    table = uo.read_rows(f"{out}/table.csv")
+    trials = uo.read_rows(f"{out}/trials.csv")
+    by_point = uo.group_by(trials, "point")
     rows, largest, unflagged, flagged = [], {n: 0.0 for n in names}, 0, {n: 0 for n in names}
     for p, t in enumerate(table):
         cells = [t["trajectory"], t["Q"], t["q"]]
         for n in names:
             costs = [float(r[n]) for r in by_point[p]]
-            median = statistics.median(costs)
+            median = uo.median(costs)
             largest[n] = max(largest[n], max(costs))
             for r in by_point[p]:
                 flagged[n] += r[f"{n}_unreachable"] == "1"
@@ -55,7 +45,7 @@ def main():
         label, out = arg.split("=", 1)
         try:
             names, base, rows, largest, unflagged, flagged, n = summarise(label, out)
-        except OSError as e:
+        except (OSError, uo.OutputError) as e:
             print(f"mc_summary: {e}", file=sys.stderr)
             return 2
         print(f"### {label}\n")

@@ -25,12 +25,11 @@ by the costly points; the win fractions and relative differences weigh every tri
 --figure writes one PNG: per grid point, the win fractions of the pairs with intervals.
 Exit status 2 on a missing or malformed input.
 """
-import csv
-import math
-import re
 import sys
 
 import numpy as np
+
+import uampc_outputs as uo
 
 # The comparisons the experiment is built for: (A, B) reads "A against B".
 PAIRS = [
@@ -42,55 +41,15 @@ PAIRS = [
     ("bhu", "nbhu"),
 ]
 MAIN = ("bhu_pred", "bhu_manip")
-Z = 1.959963984540054
-
-
-def t_quantile(df):
-    # 97.5% point of Student's t: the normal's with the Cornish-Fisher terms (enough for
-    # df >= 10; the runs here have hundreds of trials).
-    z = Z
-    g1 = (z ** 3 + z) / 4
-    g2 = (5 * z ** 5 + 16 * z ** 3 + 3 * z) / 96
-    return z + g1 / df + g2 / df ** 2
-
-
-def mean_ci(x):
-    x = np.asarray(x, float)
-    m = x.mean()
-    if len(x) < 2:
-        return m, math.nan, math.nan
-    h = t_quantile(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
-    return m, m - h, m + h
-
-
-def median_ci(x):
-    # Distribution-free: ranks from the binomial(n, 1/2) normal approximation.
-    x = np.sort(np.asarray(x, float))
-    n = len(x)
-    med = float(np.median(x))
-    if n < 6:
-        return med, math.nan, math.nan
-    k = int(math.floor(n / 2 - Z * math.sqrt(n) / 2))
-    return med, x[max(k, 0)], x[min(n - 1 - k, n - 1)]
-
-
-def wilson(wins, n):
-    if n == 0:
-        return math.nan, math.nan, math.nan
-    p = wins / n
-    d = 1 + Z * Z / n
-    c = (p + Z * Z / (2 * n)) / d
-    h = Z * math.sqrt(p * (1 - p) / n + Z * Z / (4 * n * n)) / d
-    return p, c - h, c + h
 
 
 def read(out):
     try:
-        text = open(f"{out}/manifest.yaml").read()
-        names = re.search(r"^controllers: \[(.*)\]$", text, re.M).group(1).split(", ")
-        with open(f"{out}/trials.csv", newline="") as f:
-            rows = list(csv.DictReader(f))
-    except (OSError, AttributeError) as e:
+        names, _ = uo.manifest_controllers(open(f"{out}/manifest.yaml").read())
+        if names is None:
+            raise uo.OutputError("no controllers: line in manifest.yaml")
+        rows = uo.read_rows(f"{out}/trials.csv")
+    except (OSError, uo.OutputError) as e:
         raise SystemExit(f"pose_summary: {out}: cannot read manifest.yaml and trials.csv ({e}); "
                          "run configs/pose.yaml with output.trials: true")
     if not rows:
@@ -105,30 +64,13 @@ def fmt(x, digits=1):
     return "" if x != x else f"{x:.{digits}f}"
 
 
-def cluster_means(rows, values):
-    # The average of `values` per trial index (one cluster per human draw).
-    sums, counts = {}, {}
-    for r, v in zip(rows, values):
-        t = int(r["trial"])
-        sums[t] = sums.get(t, 0.0) + v
-        counts[t] = counts.get(t, 0) + 1
-    return np.array([sums[t] / counts[t] for t in sorted(sums)])
+def mean_ci(x):
+    # The two-term t quantile these summaries have always printed with.
+    return uo.mean_ci(x, uo.t975_two_terms)
 
 
-def cluster_median_ci(rows, values, resamples=400):
-    # Pooled median with a cluster bootstrap over the trial indices (percentile interval,
-    # fixed seed, so the summary is reproducible).
-    values = np.asarray(values, float)
-    trial = np.array([int(r["trial"]) for r in rows])
-    ids = np.unique(trial)
-    groups = [values[trial == t] for t in ids]
-    rng = np.random.default_rng(20240611)
-    meds = []
-    for _ in range(resamples):
-        pick = rng.integers(0, len(ids), len(ids))
-        meds.append(np.median(np.concatenate([groups[i] for i in pick])))
-    lo, hi = np.percentile(meds, [2.5, 97.5])
-    return float(np.median(values)), float(lo), float(hi)
+def trials_of(rows):
+    return [int(r["trial"]) for r in rows]
 
 
 def pair_stats(rows, a, b):
@@ -137,10 +79,11 @@ def pair_stats(rows, a, b):
     wins = int(np.sum(ca < cb))
     if len({r["point"] for r in rows}) > 1:
         # Pooled over grid points: clusters by trial index (see the module's docstring).
-        p, lo, hi = mean_ci(cluster_means(rows, (ca < cb).astype(float)))
-        d, dlo, dhi = mean_ci(cluster_means(rows, cb - ca))
+        trial = trials_of(rows)
+        p, lo, hi = mean_ci(uo.cluster_means(uo.win_indicator(ca, cb), trial))
+        d, dlo, dhi = mean_ci(uo.cluster_means(cb - ca, trial))
     else:
-        p, lo, hi = wilson(wins, len(ca))
+        p, lo, hi = uo.wilson(wins, len(ca))
         d, dlo, dhi = mean_ci(cb - ca)
     rel = float(np.median((cb - ca) / cb))
     return dict(win=p, win_lo=lo, win_hi=hi, diff=d, diff_lo=dlo, diff_hi=dhi, rel=rel,
@@ -174,8 +117,9 @@ def main(argv):
     for n in names:
         c = [float(r[n]) for r in rows]
         m, _, _ = mean_ci(c)
-        _, mlo, mhi = mean_ci(cluster_means(rows, c)) if len(points) > 1 else mean_ci(c)
-        md, dlo, dhi = cluster_median_ci(rows, c) if len(points) > 1 else median_ci(c)
+        _, mlo, mhi = mean_ci(uo.cluster_means(c, trials_of(rows))) if len(points) > 1 else mean_ci(c)
+        md, dlo, dhi = (uo.cluster_bootstrap_median_ci(c, trials_of(rows)) if len(points) > 1
+                        else uo.median_ci(c, uo.ranks_symmetric))
         unr = np.mean([r.get(f"{n}_unreachable", "0") == "1" for r in rows])
         print(f"| {n} | {fmt(m)} [{fmt(mlo)}, {fmt(mhi)}] | {fmt(md)} [{fmt(dlo)}, {fmt(dhi)}] | "
               f"{fmt(np.percentile(c, 95))} | {fmt(np.percentile(c, 99))} | {unr:.3f} |")

@@ -10,11 +10,12 @@ comparison_figures.csv, comparison.csv and step files; the text around them is f
 the file is the same bytes whenever the runs are. FIGURE, when given, is the log-log plot
 of our 36 median costs against the paper's, one marker per reading (needs matplotlib).
 """
-import csv
 import math
 import os
 import re
 import sys
+
+import uampc_outputs as uo
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 READINGS_DIR = os.path.join(ROOT, "configs", "readings")
@@ -22,11 +23,6 @@ READINGS_DIR = os.path.join(ROOT, "configs", "readings")
 STEP_READINGS = ["literal", "regulator_baseline", "fitted_noise", "regulator_fitted"]
 LEVELS = ["nothing", "a stated setting", "an equation"]
 TARGET = 0.30
-
-
-def read_csv(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def reading_meta(name):
@@ -42,7 +38,7 @@ def reading_meta(name):
 
 class Figures:
     def __init__(self, path):
-        self.rows = read_csv(path)
+        self.rows = uo.read_rows(path)
 
     def get(self, stat, figure, controller="", trajectory="", Q="", q="", which="ours"):
         for r in self.rows:
@@ -92,12 +88,6 @@ def ratio_range(rows, median):
     return f"{min(rs):.2f}-{max(rs):.2f}"
 
 
-def median(values):
-    v = sorted(values)
-    n = len(v)
-    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
-
-
 def pearson(x, y):
     n = len(x)
     mx, my = sum(x) / n, sum(y) / n
@@ -111,7 +101,7 @@ def step_correlations(run_dir):
     """Per trajectory: Pearson r between the trial-mean per-step gap (nbhu - bhu stage cost)
     and the nominal's speed |r_xyz(t) - r_xyz(t-1)| / tau, and the share of the total gap
     taken by the fastest quarter of the steps."""
-    table = read_csv(os.path.join(run_dir, "table.csv"))
+    table = uo.read_rows(os.path.join(run_dir, "table.csv"))
     steps_dir = os.path.join(run_dir, "steps")
     tau = 0.1
     out = {}
@@ -121,14 +111,14 @@ def step_correlations(run_dir):
         trials = int(row["trials"])
         for trial in range(trials):
             stem = os.path.join(steps_dir, f"point{point:03d}_trial{trial:05d}")
-            b = read_csv(stem + "_bhu.csv")
-            n = read_csv(stem + "_nbhu.csv")
+            b = uo.read_rows(stem + "_bhu.csv")
+            n = uo.read_rows(stem + "_nbhu.csv")
             g = [float(rn["stage_cost"]) - float(rb["stage_cost"]) for rb, rn in zip(b, n)]
             per_trial.append(g)
             if speed is None:
                 nom = [(float(r["nominal_x"]), float(r["nominal_y"]), float(r["nominal_z"])) for r in b]
                 speed = [0.0] + [math.dist(nom[t], nom[t - 1]) / tau for t in range(1, len(nom))]
-        gap = [median(vals) for vals in zip(*per_trial)]
+        gap = [uo.median(vals) for vals in zip(*per_trial)]
         # Step 1 follows the initial error, not the trajectory: leave it out.
         gap, speed = gap[1:], speed[1:]
         order = sorted(range(len(speed)), key=lambda t: -speed[t])
@@ -150,7 +140,7 @@ def main():
     for n in names:
         d = os.path.join(out_dir, n)
         data[n] = dict(fig=Figures(os.path.join(d, "comparison_figures.csv")),
-                       rows=read_csv(os.path.join(d, "comparison.csv")),
+                       rows=uo.read_rows(os.path.join(d, "comparison.csv")),
                        meta=reading_meta(n))
     first = data["literal"]
     trials = {r["trials"] for r in first["rows"]}

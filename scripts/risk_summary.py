@@ -26,12 +26,12 @@ With --figure, draws the tail quantiles relative to N-BHU and the median gap aga
 (needs matplotlib). Exit status 2 on a missing or malformed input.
 """
 import argparse
-import csv
 import os
-import re
 import sys
 
 import numpy as np
+
+import uampc_outputs as uo
 
 QUANTILES = (0.5, 0.95, 0.99)
 
@@ -44,19 +44,23 @@ def fail(message):
 def read_csv(path):
     if not os.path.isfile(path):
         fail(f"{path} not found (run the experiment with output.trials: true)")
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+    try:
+        return uo.read_rows(path)
+    except uo.OutputError as e:
+        fail(str(e))
 
 
 def controllers(out):
     path = os.path.join(out, "manifest.yaml")
     if not os.path.isfile(path):
         fail(f"{path} not found: {out} is not a uampc output directory")
-    text = open(path).read()
-    m = re.search(r"^controllers: \[(.*)\]$", text, re.M)
-    if not m:
+    try:
+        names, _ = uo.manifest_controllers(open(path).read(), path)
+    except uo.OutputError as e:
+        fail(str(e))
+    if names is None:
         fail(f"{path} has no controllers: line")
-    return m.group(1).split(", ")
+    return names
 
 
 def load(out):
@@ -79,34 +83,10 @@ def load(out):
     return names, cost, Q, q, trial, unreachable
 
 
-Z = 1.959963984540054
-
-
-def t_quantile(df):
-    # 97.5% point of Student's t: the normal's with the Cornish-Fisher terms (enough for
-    # df >= 10; the runs here have hundreds of trial indices).
-    return Z + (Z ** 3 + Z) / 4 / df + (5 * Z ** 5 + 16 * Z ** 3 + 3 * Z) / 96 / df ** 2
-
-
 def cluster_mean_ci(values, trial):
-    """Mean of `values` with a 95% t interval over the trial indices as clusters."""
-    ids, inverse = np.unique(trial, return_inverse=True)
-    sums = np.bincount(inverse, weights=values)
-    means = sums / np.bincount(inverse)
-    n = len(means)
-    h = t_quantile(n - 1) * means.std(ddof=1) / np.sqrt(n) if n > 1 else float("nan")
-    return float(values.mean()), float(values.mean() - h), float(values.mean() + h)
-
-
-def cluster_median_ci(values, trial, resamples=400):
-    """Median of `values` with a 95% cluster-bootstrap interval (fixed seed)."""
-    ids, inverse = np.unique(trial, return_inverse=True)
-    groups = [values[inverse == i] for i in range(len(ids))]
-    rng = np.random.default_rng(20240611)
-    meds = [np.median(np.concatenate([groups[i] for i in rng.integers(0, len(ids), len(ids))]))
-            for _ in range(resamples)]
-    lo, hi = np.percentile(meds, [2.5, 97.5])
-    return float(np.median(values)), float(lo), float(hi)
+    """Mean of `values` with a 95% t interval over the trial indices as clusters (the
+    two-term t quantile these summaries have always printed with)."""
+    return uo.cluster_mean_ci(values, trial, uo.t975_two_terms)
 
 
 def by_q(names, cost, q, trial, unreachable, nbhu):
@@ -118,9 +98,9 @@ def by_q(names, cost, q, trial, unreachable, nbhu):
         lines.append(f"| {qv:g} | {nbhu} | | | {unreachable[nbhu][rows].mean():.3f} |")
         for n in others:
             d = cost[nbhu][rows] - cost[n][rows]
-            m, mlo, mhi = cluster_median_ci(d, trial[rows])
-            w = (cost[n][rows] < cost[nbhu][rows]) + 0.5 * (cost[n][rows] == cost[nbhu][rows])
-            p, plo, phi = cluster_mean_ci(w.astype(float), trial[rows])
+            m, mlo, mhi = uo.cluster_bootstrap_median_ci(d, trial[rows])
+            w = uo.win_indicator(cost[n][rows], cost[nbhu][rows], tie=0.5)
+            p, plo, phi = cluster_mean_ci(w, trial[rows])
             lines.append(f"| {qv:g} | {n} | {fmt(m)} [{fmt(mlo)}, {fmt(mhi)}] | {p:.3f} [{plo:.3f}, {phi:.3f}] | "
                          f"{unreachable[n][rows].mean():.3f} |")
     return lines
@@ -128,7 +108,7 @@ def by_q(names, cost, q, trial, unreachable, nbhu):
 
 def win(a, b):
     """Fraction of trials where a costs less than b, ties one half."""
-    return float(np.mean((a < b) + 0.5 * (a == b)))
+    return uo.win_fraction(a, b, tie=0.5)
 
 
 def fmt(x):
