@@ -166,6 +166,8 @@ def read_table(out_dir, ctl):
             "ci": {c: (number(r.get(f"{c}_ci95_lo")), number(r.get(f"{c}_ci95_hi")))
                    for c in ctl.names},
             "tau": number(r.get("simulation.tau")),
+            # The share of trials c costs less than the baseline, as uampc counted it.
+            "win": {c: number(r.get(f"{c}_win_fraction")) for c in ctl.compared},
         })
     return table
 
@@ -573,7 +575,9 @@ def draw_distributions(dest, table, trials, ctl, written):
             for i, tr in enumerate(trials):
                 d = tr["diff"][c]
                 if d.size:
-                    axd.annotate(f"{100.0 * np.mean(d > 0):.0f}%", (i + offsets[j], 1.0),
+                    share = table[i]["win"][c]  # from table.csv; from the trials in older outputs
+                    share = share if math.isfinite(share) else np.mean(d > 0)
+                    axd.annotate(f"{100.0 * share:.0f}%", (i + offsets[j], 1.0),
                                  xycoords=("data", "axes fraction"), xytext=(0, -2),
                                  textcoords="offset points", ha="center", va="top",
                                  fontsize=7 if single else 6)
