@@ -108,7 +108,8 @@ def main(argv):
     except SystemExit as e:
         print(e, file=sys.stderr)
         return 2
-    points = sorted({int(r["point"]) for r in rows})
+    by_point = uo.group_by(rows, "point")
+    points = sorted(by_point)
     label = {int(r["point"]): f"{r['trajectory']} Q={r['Q']} q={r['q']}" for r in rows}
 
     print(f"{len(rows)} trials ({len(points)} grid points x {len(rows) // len(points)})\n")
@@ -139,7 +140,7 @@ def main(argv):
         print(f"| point | {a} mean | {b} mean | A wins [95% CI] | mean B - A [95% CI] | median (B - A) / B |")
         print("|---|---|---|---|---|---|")
         for p in points:
-            pr = [r for r in rows if int(r["point"]) == p]
+            pr = by_point[p]
             s = pair_stats(pr, a, b)
             print(f"| {label[p]} | {fmt(np.mean([float(r[a]) for r in pr]))} | "
                   f"{fmt(np.mean([float(r[b]) for r in pr]))} | "
@@ -154,7 +155,7 @@ def main(argv):
         x = np.arange(len(points))
         width = 0.8 / max(len(pairs), 1)
         for i, (a, b) in enumerate(pairs):
-            st = [pair_stats([r for r in rows if int(r["point"]) == p], a, b) for p in points]
+            st = [pair_stats(by_point[p], a, b) for p in points]
             w = np.array([s["win"] for s in st])
             err = np.clip(np.array([[s["win"] - s["win_lo"] for s in st], [s["win_hi"] - s["win"] for s in st]]),
                           0.0, None)  # Wilson's bounds hold p, up to rounding
