@@ -40,6 +40,7 @@
 #include "experiment/experiment.hpp"
 #include "controllers/pose.hpp"
 #include "robot/robot.hpp"
+#include "robot/urdf.hpp"
 
 // Counts heap allocations, to show that FK and the Jacobian never allocate.
 namespace {
@@ -1268,4 +1269,209 @@ TEST_CASE("manipulability is Yoshikawa's measure of the position rows", "[robot]
     CHECK(max_abs(Jx * basis) < 1e-12);
     CHECK(max_abs(basis.transpose() * basis - Eigen::Matrix3d::Identity()) < 1e-12);
   });
+}
+
+// ---------------------------------------------------------------------------------------
+// The description apart from the URDF
+
+namespace {
+
+Mat3 rpy_matrix(double roll, double pitch, double yaw) {  // URDF: Rz(yaw) Ry(pitch) Rx(roll)
+  return (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
+          Eigen::AngleAxisd(roll, Vec3::UnitX()))
+      .toRotationMatrix();
+}
+
+// The tip in the world, composed link by link with Eigen: base, then per joint its origin
+// and its motion, then the tip's fixed transform. Independent of robot.cpp's folding.
+Eigen::Isometry3d compose_tip(const ChainDescription& d, const RobotState& x) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() << x.base[0], x.base[1], 0.0;
+  t.linear() = Eigen::AngleAxisd(x.theta[0], Vec3::UnitZ()).toRotationMatrix();
+  for (std::size_t i = 0; i < d.joints.size(); ++i) {
+    const ChainJoint& j = d.joints[i];
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+    origin.linear() = j.origin_rotation;
+    origin.translation() = j.origin_translation;
+    Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+    const double q = x.theta[static_cast<Eigen::Index>(i) + 1];
+    if (j.type == JointType::prismatic) motion.translation() = q * j.axis;
+    else motion.linear() = Eigen::AngleAxisd(q, j.axis).toRotationMatrix();
+    t = t * origin * motion;
+  }
+  Eigen::Isometry3d tip = Eigen::Isometry3d::Identity();
+  tip.linear() = d.tip_rotation;
+  tip.translation() = d.tip_translation;
+  return t * tip;
+}
+
+// A planar arm: seven revolute joints about z, each link along x.
+ChainDescription planar_arm() {
+  ChainDescription d;
+  d.root = "base";
+  d.tip = "hand";
+  const double lengths[] = {0.0, 0.3, 0.25, 0.2, 0.15, 0.1, 0.05};
+  for (int i = 0; i < kArm; ++i) {
+    ChainJoint j;
+    j.name = fmt::format("q{}", i + 1);
+    j.origin_translation = i == 0 ? Vec3(0.0, 0.0, 0.5) : Vec3(lengths[i], 0.0, 0.0);
+    j.lower = -2.0;
+    j.upper = 2.0;
+    j.max_velocity = 1.5;
+    d.joints.push_back(j);
+  }
+  d.tip_translation = Vec3(0.12, 0.0, 0.0);
+  return d;
+}
+
+// Every other path of the kinematics: axes off the frame axes and negative, turned origins,
+// a prismatic and a continuous joint, and a turned tip.
+ChainDescription tilted_arm() {
+  ChainDescription d;
+  d.root = "base";
+  d.tip = "hand";
+  struct J {
+    JointType type;
+    Vec3 xyz, rpy, axis;
+  };
+  const J joints[] = {
+      {JointType::revolute, {0.1, 0, 0.3}, {0, 0, 0}, {0, 0, 1}},
+      {JointType::revolute, {0.05, 0.02, 0.1}, {0.3, -0.2, 0.1}, {0.6, 0, 0.8}},
+      {JointType::continuous, {0.2, 0, 0}, {0, 0.5, 0}, {0, -1, 0}},
+      {JointType::prismatic, {0, 0.1, 0.05}, {-0.4, 0, 0.7}, {0.48, 0.6, 0.64}},
+      {JointType::revolute, {0.15, -0.05, 0}, {0, 0, 0}, {-1, 0, 0}},
+      {JointType::revolute, {0.1, 0, 0.02}, {1.1, 0.2, -0.3}, {0, 0.28, 0.96}},
+      {JointType::continuous, {0.08, 0, 0}, {0, 0, 0}, Vec3(1, 1, 1).normalized()},
+  };
+  for (int i = 0; i < kArm; ++i) {
+    const J& s = joints[i];
+    ChainJoint j;
+    j.name = fmt::format("j{}", i);
+    j.type = s.type;
+    j.origin_rotation = rpy_matrix(s.rpy[0], s.rpy[1], s.rpy[2]);
+    j.origin_translation = s.xyz;
+    j.axis = s.axis;
+    if (s.type != JointType::continuous) j.lower = -2.0, j.upper = 2.0;
+    j.max_velocity = 1.0;
+    d.joints.push_back(j);
+  }
+  d.tip_rotation = rpy_matrix(0.2, 0.3, -0.5);
+  d.tip_translation = Vec3(0.12, 0.01, -0.02);
+  return d;
+}
+
+// A random configuration for a description-built robot (theta within +-2, base in 10 m).
+RobotState random_description_state(Engine& e) {
+  RobotState x;
+  for (int i = 0; i < kTheta; ++i) x.theta[i] = uniform(e, -2.0, 2.0);
+  x.base << uniform(e, -5, 5), uniform(e, -5, 5);
+  return x;
+}
+
+}  // namespace
+
+TEST_CASE("a Robot built from a hand-written description, without a URDF, has the kinematics by hand",
+          "[robot][description]") {
+  RobotSpec spec;  // only the base settings are read
+  spec.urdf = "/nonexistent.urdf";
+  const char* model_name = GENERATE(from_range(std::begin(kModels), std::end(kModels)));
+  spec.base_model = parse_base_model(model_name);
+
+  SECTION("a planar arm: the tip by the sum of its links") {
+    const ChainDescription d = planar_arm();
+    const Robot robot = Robot::from_description(d, spec);
+    CHECK(robot.joints()[3].name == "q4");
+    CHECK(robot.joints()[3].max_velocity == 1.5);
+    CHECK(robot.limits().max_input[5] == 1.5);
+    CHECK(robot.limits().upper[6] == 2.0);
+    const double lengths[] = {0.3, 0.25, 0.2, 0.15, 0.1, 0.05, 0.12};  // link k+1 after joint k, then the tip
+    for (int n = 0; n < 200; ++n) {
+      Engine e(derive_seed(base_seed(), 1300, static_cast<std::uint64_t>(n)));
+      const RobotState x = random_description_state(e);
+      CAPTURE(n, model_name);
+      double angle = x.theta[0], px = x.base[0], py = x.base[1];
+      for (int k = 0; k < kArm; ++k) {
+        angle += x.theta[k + 1];
+        px += lengths[k] * std::cos(angle);
+        py += lengths[k] * std::sin(angle);
+      }
+      const Vec6 s = robot.pose(x);
+      CHECK(std::abs(s[0] - px) < 1e-12);
+      CHECK(std::abs(s[1] - py) < 1e-12);
+      CHECK(std::abs(s[2] - 0.5) < 1e-12);
+      CHECK(std::abs(s[3]) < 1e-12);
+      CHECK(std::abs(s[4]) < 1e-12);
+      CHECK(std::abs(wrap_angle(s[5] - angle)) < 1e-12);
+    }
+  }
+  SECTION("tilted axes, turned frames, a prismatic joint: the composed transforms and FD Jacobian") {
+    const ChainDescription d = tilted_arm();
+    const Robot robot = Robot::from_description(d, spec);
+    CHECK(robot.joints()[2].continuous);
+    CHECK_FALSE(robot.limits().limited[2]);
+    CHECK(robot.limits().limited[3]);
+    int checked = 0;
+    for (std::uint64_t n = 0; checked < 300; ++n) {
+      Engine e(derive_seed(base_seed(), 1310, n));
+      const RobotState x = random_description_state(e);
+      if (!away_from_gimbal_lock(robot, x)) continue;
+      ++checked;
+      CAPTURE(n, model_name);
+      const Eigen::Isometry3d want = compose_tip(d, x), got = robot.tip_transform(x);
+      CHECK(max_abs(got.translation() - want.translation()) < 1e-12);
+      CHECK(max_abs(got.linear() - want.linear()) < 1e-12);
+      Vec6 s;
+      Mat69 jac;
+      robot.pose_and_jacobian(x, s, jac);
+      const double h = 1e-6;
+      for (int k = 0; k < kInput; ++k) {
+        CAPTURE(k);
+        const Vec9 u = Vec9::Unit(k);
+        const Vec6 fd =
+            pose_difference(robot.pose(robot.step(x, u, h)), robot.pose(robot.step(x, -u, h))) / (2 * h);
+        CHECK(max_abs(fd - jac.col(k)) < 1e-6);
+      }
+    }
+  }
+  SECTION("a description it cannot use is refused") {
+    ChainDescription d = planar_arm();
+    d.joints.pop_back();
+    CHECK_THROWS_WITH(Robot::from_description(d, spec),
+                      "the chain base -> hand has 6 actuated joints; exactly 7 are needed");
+    d = planar_arm();
+    d.joints[2].axis = Vec3(0.0, 0.0, 2.0);
+    CHECK_THROWS_WITH(Robot::from_description(d, spec), Catch::Contains("joint 'q3' needs a unit axis"));
+  }
+}
+
+TEST_CASE("the description read from data/fetch.urdf builds the Robot that Robot::load builds",
+          "[robot][description]") {
+  RobotSpec spec;
+  spec.urdf = kShipped;
+  const ChainDescription d = read_urdf(spec);
+  CHECK(d.source == kShipped);
+  CHECK(d.root == "base_link");
+  CHECK(d.tip == "gripper_link");
+  REQUIRE(d.joints.size() == static_cast<std::size_t>(kArm));
+  CHECK(d.joints[0].name == "shoulder_pan_joint");
+  CHECK(d.joints[2].type == JointType::continuous);  // upperarm roll
+  CHECK(std::isinf(d.joints[2].upper));
+  const Robot built = Robot::from_description(d, spec), loaded = Robot::load(spec);
+  for (int j = 0; j < kArm; ++j) CHECK(built.joints()[j].name == loaded.joints()[j].name);
+  CHECK(built.limits().max_input == loaded.limits().max_input);
+  CHECK(built.limits().lower == loaded.limits().lower);
+  CHECK(built.limits().upper == loaded.limits().upper);
+  for_random_states(
+      loaded, 1320, 500,
+      [&](const RobotState& x, std::uint64_t seed) {
+        CAPTURE(seed);
+        Vec6 sa, sb;
+        Mat69 ja, jb;
+        built.pose_and_jacobian(x, sa, ja);
+        loaded.pose_and_jacobian(x, sb, jb);
+        CHECK(sa == sb);  // bit for bit
+        CHECK(ja == jb);
+        CHECK(built.tip_transform(x).matrix() == loaded.tip_transform(x).matrix());
+      },
+      false);
 }

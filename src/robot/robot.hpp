@@ -1,6 +1,7 @@
-// The robot description: a serial arm chain read from a URDF, mounted on a planar
-// mobile base. Everything robot-specific is data here; another mobile manipulator
-// with a 7-joint arm needs only another RobotSpec, not code.
+// The robot: a serial arm chain (robot/description.hpp, read from a URDF by robot/urdf.hpp)
+// mounted on a planar mobile base, its kinematics and its plant step. Everything
+// robot-specific is data here; another mobile manipulator with a 7-joint arm needs only
+// another RobotSpec, not code.
 #pragma once
 
 #include <array>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "angles.hpp"  // wrap_angle, used with pose_difference
+#include "robot/description.hpp"
 #include "types.hpp"
 
 namespace uampc {
@@ -71,10 +73,15 @@ struct RobotState {
 
 class Robot {
  public:
-  // Reads and checks the URDF; throws a usage Error naming the file and the problem
+  // Reads and checks the URDF (read_urdf, robot/urdf.hpp) and builds the kinematics of
+  // its chain (from_description); throws a usage Error naming the file and the problem
   // (missing file, malformed URDF, unknown root/tip, locked joint not on the chain,
   // a chain without exactly kArm actuated joints, ...).
   static Robot load(const RobotSpec& spec);
+  // The kinematics of a chain of exactly kArm actuated joints with unit axes, on the base
+  // of spec (base_model, track_width, max_wheel_speed; spec.urdf, root, tip and locked are
+  // not read). Throws a usage Error otherwise.
+  static Robot from_description(const ChainDescription& chain, const RobotSpec& spec);
 
   const RobotSpec& spec() const { return spec_; }
   const std::array<JointInfo, kArm>& joints() const { return joints_; }
