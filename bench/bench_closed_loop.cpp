@@ -10,6 +10,7 @@
 #include "world/human.hpp"
 #include "world/random.hpp"
 #include "experiment/simulate.hpp"
+#include "plants/plant.hpp"
 
 using namespace uampc;
 
@@ -23,6 +24,14 @@ struct Setup {
   HumanBelief belief;
   ControllerContext context;
 };
+
+// The kinematic plant on the setup's robot, its limits enforced or ignored.
+std::unique_ptr<Plant> kinematic_plant(const Robot& robot, bool enforce_limits) {
+  RobotSpec settings = robot.spec();
+  settings.plant = "kinematic";
+  settings.enforce_limits = enforce_limits;
+  return make_plant(robot, settings);
+}
 
 const Setup& setup() {
   static const Setup s = [] {
@@ -45,8 +54,9 @@ void BM_ClosedLoopBhu(benchmark::State& state) {
   const Setup& s = setup();
   const auto controllers = default_controllers();
   const auto bhu = make_controller(controllers[0], s.context);
+  const auto plant = kinematic_plant(s.robot, false);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, s.human, s.loop, *bhu));
+    benchmark::DoNotOptimize(simulate(s.robot, *plant, default_initial_state(), s.nominal, s.human, s.loop, *bhu));
   }
   state.SetItemsProcessed(state.iterations() * s.loop.steps);
   state.counters["steps_per_second"] =
@@ -64,10 +74,9 @@ void closed_loop_box(benchmark::State& state, const std::string& score) {
   for (auto& [k, v] : spec.params)
     if (k == "pose.score") v = score;
   const auto box = make_controller(spec, c);
-  LoopSettings loop = s.loop;
-  loop.enforce_limits = true;
+  const auto plant = kinematic_plant(s.robot, true);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, s.human, loop, *box));
+    benchmark::DoNotOptimize(simulate(s.robot, *plant, default_initial_state(), s.nominal, s.human, s.loop, *box));
   }
   state.counters["steps_per_second"] =
       benchmark::Counter(static_cast<double>(state.iterations() * s.loop.steps), benchmark::Counter::kIsRate);
@@ -90,8 +99,9 @@ void BM_ClosedLoopBhuPose(benchmark::State& state) {
   for (auto& [k, v] : spec.params)
     if (k == "pose.score") v = std::string(state.range(0) == 0 ? "predicted_cost" : "manipulability");
   const auto bhu = make_controller(spec, s.context);
+  const auto plant = kinematic_plant(s.robot, false);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(simulate(s.robot, default_initial_state(), s.nominal, s.human, s.loop, *bhu));
+    benchmark::DoNotOptimize(simulate(s.robot, *plant, default_initial_state(), s.nominal, s.human, s.loop, *bhu));
   }
   state.counters["steps_per_second"] =
       benchmark::Counter(static_cast<double>(state.iterations() * s.loop.steps), benchmark::Counter::kIsRate);
@@ -144,10 +154,11 @@ void BM_TrialBothControllers(benchmark::State& state) {
                                               {{"sweep", "{}"}, {"output.per_step", "false"}});
   static const std::vector<PreparedPoint> points = prepare_points(e);
   const auto controllers = make_controllers(points[0]);
+  const auto plant = make_plant(points[0]);
   int trial = 0;
   for (auto _ : state) {
     const HumanPath h = human_for_trial(e, points[0], trial++);
-    benchmark::DoNotOptimize(run_trial(points[0], controllers, trial, h));
+    benchmark::DoNotOptimize(run_trial(points[0], controllers, *plant, trial, h));
   }
 }
 BENCHMARK(BM_TrialBothControllers)->Unit(benchmark::kMillisecond);

@@ -107,6 +107,13 @@ World world(int steps) {
   return w;
 }
 
+// The kinematic plant on `robot`, its limits enforced or (as the paper's robot) ignored.
+std::unique_ptr<Plant> kinematic(const Robot& robot, bool enforce_limits = false) {
+  RobotSpec settings = robot.spec();
+  settings.enforce_limits = enforce_limits;
+  return make_plant(robot, settings);
+}
+
 Vec6 held(const World& w, int t) {
   Vec6 r = w.nominal.at(t);
   r.head<3>() += w.human.h[static_cast<std::size_t>(t)];
@@ -122,7 +129,7 @@ TEST_CASE("the closed loop shows each controller the observed world at every ste
   const World w = world(30);
   Recorder rec;
   std::vector<StepRecord> trace;
-  const double total = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec, &trace);
+  const double total = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, rec, &trace);
   CHECK(rec.resets == 1);
   REQUIRE(rec.ts.size() == 30);
   double sum = 0.0;
@@ -151,7 +158,7 @@ TEST_CASE("the closed loop shows each controller the observed world at every ste
     CHECK(trace[i].stage_tracking + trace[i].stage_effort == trace[i].stage_cost);
   }
   CHECK(total == trace.back().cumulative_cost);
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec);
+  simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, rec);
   CHECK(rec.resets == 2);
 }
 
@@ -159,7 +166,7 @@ TEST_CASE("the closed loop refuses a short human path and a diverging controller
   World w = world(10);
   Recorder rec;
   HumanPath short_path{std::vector<Vec3>(5, Vec3::Zero())};
-  CHECK_THROWS_WITH(simulate(w.robot, default_initial_state(), w.nominal, short_path, w.loop, rec),
+  CHECK_THROWS_WITH(simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, short_path, w.loop, rec),
                     Contains("holds 5 offsets, the run needs 11"));
   class Wild final : public Controller {
    public:
@@ -167,7 +174,7 @@ TEST_CASE("the closed loop refuses a short human path and a diverging controller
     void plan(const Observation&, Plan& out) override { out.u[0] = Vec9::Constant(1e300); }
     std::string n_ = "wild";
   } wild;
-  CHECK_THROWS_WITH(simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, wild),
+  CHECK_THROWS_WITH(simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, wild),
                     Contains("controller 'wild' diverged"));
 }
 
@@ -240,7 +247,7 @@ TEST_CASE("preview none plans on the current error without the nominal feed-forw
     const auto ctrl = make_controller(spec, c);
     std::vector<StepRecord> trace;
     LoopSettings loop = w.loop;
-    simulate(w.robot, x0, w.nominal, w.human, loop, *ctrl, &trace);
+    simulate(w.robot, *kinematic(w.robot), x0, w.nominal, w.human, loop, *ctrl, &trace);
     const Vec3 mu = std::string(belief) == "none" ? Vec3::Zero() : c.model.mu;
     const Vec9 truth = regulator_control(c.weights, c.tau * J, e0, mu, 5);
     INFO("belief " << belief);
@@ -250,7 +257,7 @@ TEST_CASE("preview none plans on the current error without the nominal feed-forw
     for (auto& [k, v] : nominal.params)
       if (k == "preview") v = std::string("nominal");
     const auto with_preview = make_controller(nominal, c);
-    simulate(w.robot, x0, w.nominal, w.human, loop, *with_preview, &trace);
+    simulate(w.robot, *kinematic(w.robot), x0, w.nominal, w.human, loop, *with_preview, &trace);
     CHECK((trace[0].u - truth).norm() > 1e-6 * truth.norm());
   }
 }
@@ -434,7 +441,7 @@ TEST_CASE("run_experiment is independent of threads and equals the trials it run
   // One trial through the library call equals run_trial on the prepared point.
   const auto points = prepare_points(e);
   const auto controllers = make_controllers(points[0]);
-  const TrialCosts t5 = run_trial(points[0], controllers, 5, human_for_trial(e, points[0], 5));
+  const TrialCosts t5 = run_trial(points[0], controllers, *make_plant(points[0]), 5, human_for_trial(e, points[0], 5));
   CHECK(t5.cost == rows1.rows[5].cost);
 
   // A range runs only its jobs and keeps their blocks.
@@ -911,8 +918,8 @@ TEST_CASE("every controller kind with its defaults runs, resets and repeats bit 
     const auto ctrl = make_controller(spec_with_defaults(kind, "x"), c);
     CHECK(ctrl->name() == "x");
     std::vector<StepRecord> a, b;
-    const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
-    const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
+    const double first = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
+    const double again = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
     CHECK(std::isfinite(first));
     CHECK(first == again);  // reset() forgets everything a trial taught it
     // It tracks: far better than doing nothing.
@@ -922,7 +929,7 @@ TEST_CASE("every controller kind with its defaults runs, resets and repeats bit 
       void plan(const Observation&, Plan& out) override { out.u[0].setZero(); }
       std::string n_ = "idle";
     } idle;
-    CHECK(first < 0.5 * simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, idle));
+    CHECK(first < 0.5 * simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, idle));
   }
 }
 
@@ -940,7 +947,7 @@ TEST_CASE("trial t of every point replays the human drawn from derive_seed(seed,
     const HumanPath h = sample_human(hs.process, hs.mu, hs.sigma(), 15, derive_seed(e.seed, static_cast<std::uint64_t>(t)));
     const auto controllers = make_controllers(points[0]);
     for (std::size_t c = 0; c < controllers.size(); ++c) {
-      const double direct = simulate(points[0].robot, e.grid[0].settings.initial, points[0].nominal, h, points[0].loop,
+      const double direct = simulate(points[0].robot, *make_plant(points[0]), e.grid[0].settings.initial, points[0].nominal, h, points[0].loop,
                                      *controllers[c]);
       CHECK(rows.rows[static_cast<std::size_t>(t)].cost[c] == direct);
     }
@@ -990,21 +997,20 @@ TEST_CASE("ua_mpc_box is the ua-DARE when no limit binds, and Sigma never moves 
   free.limits = PlantLimits{};
   ControllerSpec dare = spec_with_defaults(*find_controller_kind("ua_dare"), "d");
   std::vector<StepRecord> a, b;
-  const double cd = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+  const double cd = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop,
                              *make_controller(dare, free), &a);
-  const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+  const double cb = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop,
                              *make_controller(box_spec("b", true), free), &b);
   CHECK(cd == cb);
   for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].u == b[i].u);
   // With the Fetch's limits, under a plant that enforces them: a belief with another Sigma
   // (same mu) gives the same inputs bit for bit.
   LoopSettings loop = w.loop;
-  loop.enforce_limits = true;
   ControllerContext other = c;
   other.model.sigma *= 9.0;
   std::vector<StepRecord> s1, s9;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), c), &s1);
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), other), &s9);
+  simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), c), &s1);
+  simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), other), &s9);
   for (std::size_t i = 0; i < s1.size(); ++i) CHECK(s1[i].u == s9[i].u);
 }
 
@@ -1014,12 +1020,11 @@ TEST_CASE("ua_mpc_box keeps every input and joint within the limits it plans for
   w.human = sample_human(HumanProcess::random_walk, Vec3(0.004, 0.0, 0.02), Mat3::Identity() * 1e-6, 200, 9);
   const ControllerContext c = fetch_context(w);
   LoopSettings loop = w.loop;
-  loop.enforce_limits = true;
   const double margin = 0.05;
   auto box = make_controller(box_spec("b", true, margin), c);
   std::vector<StepRecord> trace;
   TrialOutcome outcome;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *box, &trace, &outcome);
+  simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *box, &trace, &outcome);
   // Its own plan never asks for more than the plant can do: the plant clips nothing.
   CHECK(outcome.limited_steps == 0);
   const PlantLimits& l = w.robot.limits();
@@ -1039,8 +1044,43 @@ TEST_CASE("ua_mpc_box keeps every input and joint within the limits it plans for
   // The same human with the unconstrained ua-DARE under the enforcing plant hits the limits.
   auto dare = make_controller(spec_with_defaults(*find_controller_kind("ua_dare"), "d"), c);
   TrialOutcome clipped;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *dare, nullptr, &clipped);
+  simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *dare, nullptr, &clipped);
   CHECK(clipped.limited_steps > 0);
+}
+
+TEST_CASE("the closed loop advances the plant by the executed input and scores that input", "[loop][plant]") {
+  World w = world(200);
+  // A human drifting fast enough upwards that the unconstrained ua-DARE runs into the limits.
+  w.human = sample_human(HumanProcess::random_walk, Vec3(0.004, 0.0, 0.02), Mat3::Identity() * 1e-6, 200, 9);
+  const ControllerContext c = fetch_context(w);
+  auto dare = make_controller(spec_with_defaults(*find_controller_kind("ua_dare"), "d"), c);
+  const auto plant = kinematic(w.robot, true);
+  std::vector<StepRecord> trace;
+  TrialOutcome outcome;
+  const double total = simulate(w.robot, *plant, default_initial_state(), w.nominal, w.human, w.loop, *dare,
+                                &trace, &outcome);
+  REQUIRE(outcome.limited_steps > 0);
+  // The plant ends where the recorded (executed) inputs take the robot, and every one of
+  // them is within the limits: the trace and the cost hold the executed input.
+  CHECK(plant->state().theta != default_initial_state().theta);
+  const PlantLimits& l = w.robot.limits();
+  RobotState x = default_initial_state();
+  double effort = 0.0;
+  for (const auto& r : trace) {
+    for (int i = 0; i < kInput; ++i) CHECK(std::abs(r.u[i]) <= l.max_input[i] * (1 + 1e-12));
+    Vec9 again;
+    x = w.robot.step_within_limits(x, r.u, w.loop.tau, again);
+    CHECK(again == r.u);  // executed inputs execute unchanged
+    CHECK(pose_difference(w.robot.pose(x), r.pose).cwiseAbs().maxCoeff() < 1e-12);
+    effort += r.u.dot(w.loop.score.R * r.u);
+  }
+  CHECK(x.theta == plant->state().theta);
+  CHECK(outcome.effort == Approx(effort).epsilon(1e-12));
+  CHECK(total == outcome.cost);
+  // A second run on the same plant starts again from the initial state: the same bits.
+  std::vector<StepRecord> again;
+  CHECK(simulate(w.robot, *plant, default_initial_state(), w.nominal, w.human, w.loop, *dare, &again) == total);
+  for (std::size_t i = 0; i < trace.size(); ++i) CHECK(again[i].u == trace[i].u);
 }
 
 TEST_CASE("a margin that leaves a joint no range is refused with the key named", "[controllers]") {
@@ -1071,7 +1111,6 @@ TEST_CASE("pose score none is today's controller bit for bit, and its files keep
   const World w = world(60);
   const ControllerContext c = fetch_context(w);
   LoopSettings loop = w.loop;
-  loop.enforce_limits = true;
   for (const char* kind : {"ua_dare", "ua_mpc_box"}) {
     INFO("kind " << kind);
     const ControllerSpec plain = spec_with_defaults(*find_controller_kind(kind), "p");
@@ -1082,8 +1121,8 @@ TEST_CASE("pose score none is today's controller bit for bit, and its files keep
                                                     {"pose.gain", 5.0}});
     std::vector<StepRecord> a, b;
     TrialOutcome oa, ob;
-    const double ca = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(plain, c), &a, &oa);
-    const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(none, c), &b, &ob);
+    const double ca = simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *make_controller(plain, c), &a, &oa);
+    const double cb = simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *make_controller(none, c), &b, &ob);
     CHECK(ca == cb);
     CHECK(oa.tracking == ob.tracking);
     CHECK(oa.effort == ob.effort);
@@ -1107,9 +1146,9 @@ TEST_CASE("a pose-choosing MPC records its choice, moves through the null space 
       const ControllerSpec pose = with_params(plain, {{"pose.score", std::string(score)}, {"pose.transition", 0.0}});
       const auto ctrl = make_controller(pose, c);
       std::vector<StepRecord> a, b, p;
-      const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
-      const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
-      const double today = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+      const double first = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
+      const double again = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
+      const double today = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop,
                                     *make_controller(plain, c), &p);
       CHECK(first == again);
       for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].u == b[i].u);
@@ -1699,15 +1738,15 @@ TEST_CASE("an online controller plans with the prior first, learns within a tria
     // An overwhelming prior at the model is the model belief (to rounding in mu).
     const auto learner = make_controller(spec, c);
     const auto bhu = make_controller(fixed, c);
-    const double a = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *learner);
-    const double b = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *bhu);
+    const double a = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *learner);
+    const double b = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *bhu);
     CHECK(a == Approx(b).epsilon(1e-9));
     // A flat prior learns: another total, and the same again after reset().
     for (auto& [key, value] : spec.params)
       if (key == "belief") value = online(OnlineBeliefSpec::Prior::model, 0.0, 0.9);
     const auto flat = make_controller(spec, c);
-    const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *flat);
-    const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *flat);
+    const double first = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *flat);
+    const double again = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *flat);
     CHECK(first != b);
     CHECK(first == again);
   }

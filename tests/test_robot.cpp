@@ -39,6 +39,7 @@
 #include "world/random.hpp"
 #include "experiment/experiment.hpp"
 #include "controllers/pose.hpp"
+#include "plants/plant.hpp"
 #include "robot/robot.hpp"
 #include "robot/urdf.hpp"
 
@@ -1272,7 +1273,7 @@ TEST_CASE("manipulability is Yoshikawa's measure of the position rows", "[robot]
 }
 
 // ---------------------------------------------------------------------------------------
-// The description apart from the URDF
+// The description apart from the URDF, and the plant
 
 namespace {
 
@@ -1474,4 +1475,131 @@ TEST_CASE("the description read from data/fetch.urdf builds the Robot that Robot
         CHECK(built.tip_transform(x).matrix() == loaded.tip_transform(x).matrix());
       },
       false);
+}
+
+namespace {
+
+std::unique_ptr<Plant> kinematic_plant(const Robot& robot, bool enforce_limits) {
+  RobotSpec settings = robot.spec();
+  settings.plant = "kinematic";
+  settings.enforce_limits = enforce_limits;
+  return make_plant(robot, settings);
+}
+
+}  // namespace
+
+TEST_CASE("the kinematic plant with limits ignored is Robot::step bit for bit", "[robot][plant]") {
+  const char* model_name = GENERATE(from_range(std::begin(kModels), std::end(kModels)));
+  const Robot robot = load(parse_base_model(model_name));
+  const auto plant = kinematic_plant(robot, false);
+  CHECK(plant->diagnostics().empty());
+  for_random_states(
+      robot, 1330, 200,
+      [&](const RobotState& x0, std::uint64_t seed) {
+        CAPTURE(seed, model_name);
+        Engine e(seed ^ 0x9e3779b9ULL);
+        plant->reset(x0);
+        RobotState x = x0;
+        for (int t = 0; t < 5; ++t) {
+          Vec9 u;
+          for (int k = 0; k < kInput; ++k) u[k] = uniform(e, -4.0, 4.0);  // past every limit
+          Vec9 executed = Vec9::Constant(std::numeric_limits<double>::quiet_NaN());
+          CHECK_FALSE(plant->step(u, 0.1, executed, {}));
+          x = robot.step(x, u, 0.1);
+          CHECK(executed == u);
+          CHECK(plant->state().theta == x.theta);
+          CHECK(plant->state().base == x.base);
+        }
+      },
+      false);
+}
+
+TEST_CASE("the kinematic plant with limits enforced advances by the executed input, not the commanded one",
+          "[robot][plant][limits]") {
+  const Robot robot = load();
+  const auto plant = kinematic_plant(robot, true);
+  const double tau = 0.1;
+  RobotState x0 = default_initial_state();
+  x0.theta[1] = 1.6;  // shoulder pan, 0.0056 rad below its upper limit 1.6056
+  Vec9 executed;
+
+  SECTION("an arm joint: clipped to its velocity limit, then stopped at its position limit") {
+    Vec9 u = Vec9::Zero();
+    u[3] = -3.0;  // shoulder lift, velocity limit 1.454 rad/s, far from its position limits
+    plant->reset(x0);
+    CHECK(plant->step(u, tau, executed, {}));
+    CHECK(executed[3] == -1.454);
+    CHECK(plant->state().theta[2] == x0.theta[2] + tau * executed[3]);
+    CHECK(plant->state().theta[2] != x0.theta[2] + tau * u[3]);
+    CHECK(plant->state().theta == robot.step(x0, executed, tau).theta);
+
+    u = Vec9::Zero();
+    u[2] = 1.0;  // shoulder pan towards its upper limit
+    plant->reset(x0);
+    CHECK(plant->step(u, tau, executed, {}));
+    CHECK(plant->state().theta[1] == 1.6056);
+    CHECK(executed[2] == Approx((1.6056 - 1.6) / tau));
+    CHECK(std::abs(plant->state().theta[1] - (x0.theta[1] + tau * executed[2])) < 1e-15);
+  }
+  SECTION("the base: the wheel speeds clipped, the base moved by the clipped speeds") {
+    Vec9 u = Vec9::Zero();
+    u[0] = 3.0;
+    u[1] = 2.5;  // both past the 1 m/s limit: the base drives straight at 1 m/s
+    plant->reset(x0);
+    CHECK(plant->step(u, tau, executed, {}));
+    CHECK(executed[0] == 1.0);
+    CHECK(executed[1] == 1.0);
+    const RobotState want = robot.step(x0, executed, tau);
+    CHECK(plant->state().base == want.base);
+    CHECK(plant->state().theta == want.theta);
+    CHECK(std::abs(plant->state().base[0] - (x0.base[0] + tau * 1.0)) < 1e-15);
+    CHECK(plant->state().base != robot.step(x0, u, tau).base);
+  }
+  SECTION("no limit acting: the unlimited step, and false") {
+    const Vec9 u = Vec9::Constant(0.01);
+    plant->reset(x0);
+    CHECK_FALSE(plant->step(u, tau, executed, {}));
+    CHECK(executed == u);
+    CHECK(plant->state().theta == robot.step(x0, u, tau).theta);
+    CHECK(plant->state().base == robot.step(x0, u, tau).base);
+  }
+}
+
+TEST_CASE("a plant's reset restores the initial state, and the same inputs give the same states again",
+          "[robot][plant]") {
+  const Robot robot = load();
+  const bool enforce = GENERATE(false, true);
+  const auto plant = kinematic_plant(robot, enforce);
+  RobotState x0 = default_initial_state();
+  x0.base << 0.3, -0.2;
+  plant->reset(x0);
+  CHECK(plant->state().theta == x0.theta);
+  CHECK(plant->state().base == x0.base);
+  const Vec9 u = (Vec9() << 2.0, -1.5, 0.8, -0.4, 2.0, 0.3, -0.7, 0.2, 0.5).finished();
+  Vec9 executed;
+  std::vector<RobotState> first;
+  for (int t = 0; t < 20; ++t) {
+    plant->step(u, 0.1, executed, {});
+    first.push_back(plant->state());
+  }
+  CHECK(plant->state().theta != x0.theta);
+  plant->reset(x0);
+  CHECK(plant->state().theta == x0.theta);
+  CHECK(plant->state().base == x0.base);
+  for (int t = 0; t < 20; ++t) {
+    plant->step(u, 0.1, executed, {});
+    CHECK(plant->state().theta == first[static_cast<std::size_t>(t)].theta);
+    CHECK(plant->state().base == first[static_cast<std::size_t>(t)].base);
+  }
+}
+
+TEST_CASE("plant kinds: kinematic is the default and the only one, and an unknown kind is refused", "[robot][plant]") {
+  REQUIRE(!plant_kinds().empty());
+  CHECK(plant_kinds().front().kind == "kinematic");
+  CHECK(RobotSpec{}.plant == "kinematic");
+  CHECK(plant_kind_names() == std::vector<std::string>{"kinematic"});
+  const Robot robot = load();
+  RobotSpec settings = robot.spec();
+  settings.plant = "mujoco";
+  CHECK_THROWS_WITH(make_plant(robot, settings), "robot.plant: unknown plant kind 'mujoco': expected kinematic");
 }

@@ -57,7 +57,6 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     p.loop.steps = rs.simulation.steps;
     p.loop.tau = rs.simulation.tau;
     p.loop.score = rs.controller.weights;
-    p.loop.enforce_limits = rs.robot.enforce_limits;
     p.loop.unreachable_error = rs.simulation.unreachable_error;
     p.loop.unreachable_steps = rs.simulation.unreachable_steps;
     p.context.weights = rs.controller.weights;
@@ -68,9 +67,10 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     p.context.process = rs.human.process;
     p.context.limits = p.robot.limits();
     points.push_back(std::move(p));
-    // Every controller is built once here, so that a kind's own checks (a margin wider
-    // than a joint's range, ...) fail before any job runs.
+    // Every controller and the plant are built once here, so that a kind's own checks (a
+    // margin wider than a joint's range, ...) fail before any job runs.
     make_controllers(points.back());
+    make_plant(points.back());
   }
   return points;
 }
@@ -88,7 +88,9 @@ std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p
   return out;
 }
 
-TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers,
+std::unique_ptr<Plant> make_plant(const PreparedPoint& p) { return make_plant(p.robot, p.point->settings.robot); }
+
+TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers, Plant& plant,
                      int trial, const HumanPath& human, std::vector<std::vector<StepRecord>>* traces) {
   const RunSettings& rs = p.point->settings;
   TrialCosts r;
@@ -98,7 +100,7 @@ TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Con
   r.outcome.resize(controllers.size());
   for (std::size_t i = 0; i < controllers.size(); ++i) {
     try {
-      r.cost[i] = simulate(p.robot, rs.initial, p.nominal, human, p.loop, *controllers[i],
+      r.cost[i] = simulate(p.robot, plant, rs.initial, p.nominal, human, p.loop, *controllers[i],
                            traces ? &(*traces)[i] : nullptr, &r.outcome[i]);
     } catch (const Error& ex) {
       std::string where;
@@ -122,6 +124,7 @@ JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
                   const RunOptions& options, RunSink* sink) {
   const PreparedPoint& p = points[static_cast<std::size_t>(job.point)];
   const auto controllers = make_controllers(p);
+  const auto plant = make_plant(p);
   JobOutput out;
   out.job = job.index;
   out.point = job.point;
@@ -131,7 +134,7 @@ JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
   std::vector<ControllerTrace> views;
   for (int trial = job.first_trial; trial < job.first_trial + job.trials; ++trial) {
     const HumanPath human = human_for_trial(e, p, trial);
-    TrialCosts r = run_trial(p, controllers, trial, human, traces ? &steps : nullptr);
+    TrialCosts r = run_trial(p, controllers, *plant, trial, human, traces ? &steps : nullptr);
     out.stats.add(r.cost, r.outcome);
     if (traces) {
       views.clear();

@@ -14,6 +14,7 @@
 #include "experiment/experiment.hpp"
 #include "experiment/results.hpp"
 #include "experiment/simulate.hpp"
+#include "plants/plant.hpp"
 
 namespace uampc {
 
@@ -60,9 +61,13 @@ HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial
 // The controllers of one point, built from their specs, in file order.
 std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p);
 
-// Runs every controller on one trial's human: costs[i] for controller i. traces[i] is
-// filled when `traces` is given (sized to the controllers).
-TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers,
+// The point's plant (robot.plant), on the point's kinematics: one per worker, as the
+// controllers; it keeps a reference to p.robot.
+std::unique_ptr<Plant> make_plant(const PreparedPoint& p);
+
+// Runs every controller on one trial's human, each on `plant` (reset per run): costs[i]
+// for controller i. traces[i] is filled when `traces` is given (sized to the controllers).
+TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers, Plant& plant,
                      int trial, const HumanPath& human, std::vector<std::vector<StepRecord>>* traces = nullptr);
 
 struct RunOptions {

@@ -1,6 +1,7 @@
 #include "experiment/simulate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "error.hpp"
@@ -17,7 +18,7 @@ Vec6 held_reference(const Trajectory& nominal, const Vec3& h, int t) {
 
 }  // namespace
 
-double simulate(const Robot& robot, const RobotState& initial, const Trajectory& nominal,
+double simulate(const Robot& robot, Plant& plant, const RobotState& initial, const Trajectory& nominal,
                 const HumanPath& human, const LoopSettings& loop, Controller& controller,
                 std::vector<StepRecord>* trace, TrialOutcome* outcome) {
   const int T = loop.steps;
@@ -29,11 +30,14 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     trace->reserve(static_cast<std::size_t>(T));
   }
   controller.reset();
+  plant.reset(initial);
+  std::array<double, kMaxDiagnostics> plant_values{};
+  const std::span<double> plant_diagnostics(plant_values.data(), plant.diagnostics().size());
 
   const Mat6& Q = loop.score.Q;
   const Mat9& R = loop.score.R;
   const std::span<const Vec3> offsets(human.h);
-  RobotState x = initial;
+  const RobotState& x = plant.state();
   Plan plan;
   Vec6 s;
   Mat69 jac;
@@ -51,15 +55,10 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     controller.plan(obs, plan);
     Vec9 u = plan.first();
 
-    // 3. plant: zero-order hold, exact integration (within the limits when enforced), exact FK.
-    if (loop.enforce_limits) {
-      Vec9 applied;
-      x = robot.step_within_limits(x, u, loop.tau, applied);
-      o.limited_steps += applied != u;
-      u = applied;
-    } else {
-      x = robot.step(x, u, loop.tau);
-    }
+    // 3. plant: u held over tau; the cost scores what it executed; exact FK of what it measures.
+    Vec9 executed;
+    o.limited_steps += plant.step(u, loop.tau, executed, plant_diagnostics);
+    u = executed;
     robot.pose_and_jacobian(x, s, jac);
 
     // 4. the human has moved to h(t+1); 5. score e(t+1), which the next step observes.

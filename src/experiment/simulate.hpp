@@ -1,12 +1,13 @@
 // One closed-loop run (paper Algorithm 1; model.md "One closed-loop run"): observe,
-// linearise, plan, apply the first input, integrate the plant exactly, let the human
-// move, score. Knows nothing about files, YAML or threads.
+// linearise, plan, apply the first input to the plant, let the human move, score.
+// Knows nothing about files, YAML or threads.
 #pragma once
 
 #include <limits>
 #include <vector>
 
 #include "controllers/controller.hpp"
+#include "plants/plant.hpp"
 #include "robot/robot.hpp"
 #include "solvers/horizon.hpp"
 #include "world/human.hpp"
@@ -37,7 +38,6 @@ struct LoopSettings {
   int steps = 400;   // T
   double tau = 0.1;  // s
   Weights score;     // Q, R of the realised cost C_total
-  bool enforce_limits = false;     // robot.limits: the plant clips inputs and stops joints
   double unreachable_error = 0.10; // m: a position error above this ...
   int unreachable_steps = 20;      // ... for more consecutive steps than this flags the run
 };
@@ -57,10 +57,12 @@ struct TrialOutcome {
 };
 
 // Runs T steps and returns C_total = sum_{t=1..T} e(t)'Q e(t) + u(t-1)'R u(t-1), where
-// u is the input the plant executed (the controller's, clipped when limits are enforced).
-// `human.h` must hold T+1 offsets. When `trace` is given it receives T records; when
-// `outcome` is given it receives the run's breakdown.
-double simulate(const Robot& robot, const RobotState& initial, const Trajectory& nominal,
+// u is the input the plant executed (the controller's, clipped when the plant enforces
+// limits). `plant` is reset to `initial` first; `robot` is the kinematics that turn its
+// measured state into the pose the controller observes. `human.h` must hold T+1 offsets.
+// When `trace` is given it receives T records; when `outcome` is given it receives the
+// run's breakdown.
+double simulate(const Robot& robot, Plant& plant, const RobotState& initial, const Trajectory& nominal,
                 const HumanPath& human, const LoopSettings& loop, Controller& controller,
                 std::vector<StepRecord>* trace = nullptr, TrialOutcome* outcome = nullptr);
 

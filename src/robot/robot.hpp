@@ -42,6 +42,8 @@ struct RobotSpec {
   // robot.limits: the plant respects the limits below (enforce) or integrates any input
   // (ignore, the paper's idealised robot).
   bool enforce_limits = true;
+  // robot.plant: the plant kind the closed loop steps (plants/plant.hpp).
+  std::string plant = "kinematic";
   // Wheel surface speed limit, m/s (the Fetch base controller's 1.0 m/s; its wheels'
   // 17.4 rad/s at 0.0605 m give 1.05). It bounds the turn rate too.
   double max_wheel_speed = 1.0;

@@ -1,0 +1,64 @@
+// The plant: what the controller's input acts on. The closed loop resets it per trial,
+// holds each input over tau with step(), and observes state(); it scores the input the
+// plant reports as executed. A kind may keep internal state (a physics plant's velocities
+// and contact forces) and declare per-step diagnostics, which the loop copies without
+// knowing what they mean.
+//
+// Adding a kind is one file in plants/ that defines `PlantKind <kind>_plant_kind()` and
+// one line in registry.cpp (docs/extending.md).
+#pragma once
+
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "diagnostics.hpp"
+#include "robot/robot.hpp"
+#include "types.hpp"
+
+namespace uampc {
+
+class Plant {
+ public:
+  virtual ~Plant() = default;
+  // Starts a trial at `initial`, every internal state (velocities, forces) at rest.
+  virtual void reset(const RobotState& initial) = 0;
+  // Holds u over tau. `executed` receives the input actually executed (the mean rate over
+  // the step: u itself, or u clipped and stopped by the limits), which the cost scores;
+  // `diagnostics` holds diagnostics().size() values and receives this step's. Returns
+  // true when a limit acted on the input.
+  virtual bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> diagnostics) = 0;
+  // The measured state the controller observes: after reset, the initial state; after a
+  // step, where the step left the robot. The reference is to the plant's own state: it
+  // stays valid as long as the plant and always shows the current state.
+  virtual const RobotState& state() const = 0;
+  // What step() fills, in order; at most kMaxDiagnostics. None by default.
+  virtual const DiagnosticList& diagnostics() const {
+    static const DiagnosticList none;
+    return none;
+  }
+};
+
+// A kind builds its plant from the kinematics (the controller's model of the robot, and
+// the kinematic plant's own) and the robot section of the config (robot.plant,
+// robot.limits, ...). The plant may keep a reference to `kinematics`.
+using PlantFactory = std::unique_ptr<Plant> (*)(const Robot& kinematics, const RobotSpec& settings);
+
+struct PlantKind {
+  std::string kind;     // the value of robot.plant
+  std::string summary;  // one line
+  PlantFactory make = nullptr;
+};
+
+// Every kind, in registration order; the first is the default.
+const std::vector<PlantKind>& plant_kinds();
+const PlantKind* find_plant_kind(std::string_view kind);
+// The kinds' names in registration order (the accepted values of robot.plant).
+std::vector<std::string> plant_kind_names();
+
+// The plant settings.plant names; throws a usage Error for an unknown kind.
+std::unique_ptr<Plant> make_plant(const Robot& kinematics, const RobotSpec& settings);
+
+}  // namespace uampc

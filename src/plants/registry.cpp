@@ -1,0 +1,44 @@
+#include <fmt/format.h>
+
+#include "error.hpp"
+#include "plants/plant.hpp"
+
+namespace uampc {
+
+// One line per kind: its file defines the function.
+PlantKind kinematic_plant_kind();  // plants/kinematic.cpp
+
+const std::vector<PlantKind>& plant_kinds() {
+  static const std::vector<PlantKind> kinds = {
+      kinematic_plant_kind(),
+  };
+  return kinds;
+}
+
+const PlantKind* find_plant_kind(std::string_view kind) {
+  for (const auto& k : plant_kinds())
+    if (k.kind == kind) return &k;
+  return nullptr;
+}
+
+std::vector<std::string> plant_kind_names() {
+  std::vector<std::string> names;
+  for (const auto& k : plant_kinds()) names.push_back(k.kind);
+  return names;
+}
+
+std::unique_ptr<Plant> make_plant(const Robot& kinematics, const RobotSpec& settings) {
+  const PlantKind* kind = find_plant_kind(settings.plant);
+  if (!kind) {
+    throw usage_error("robot.plant: unknown plant kind '{}': expected {}", settings.plant,
+                      fmt::join(plant_kind_names(), ", "));
+  }
+  auto plant = kind->make(kinematics, settings);
+  if (plant->diagnostics().size() > kMaxDiagnostics) {
+    throw run_error("plant kind '{}' declares {} diagnostics, more than {}", kind->kind, plant->diagnostics().size(),
+                    kMaxDiagnostics);
+  }
+  return plant;
+}
+
+}  // namespace uampc
