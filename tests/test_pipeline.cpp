@@ -1083,6 +1083,20 @@ TEST_CASE("the closed loop advances the plant by the executed input and scores t
   for (std::size_t i = 0; i < trace.size(); ++i) CHECK(again[i].u == trace[i].u);
 }
 
+TEST_CASE("robot.plant is kinematic by default, shown in the resolved dump; an unknown kind is exit 2", "[config][plant]") {
+  const auto dir = fresh_dir("plant_key");
+  const Experiment e = load_experiment(small_config(dir, 5));
+  CHECK(e.grid[0].settings.robot.plant == "kinematic");
+  CHECK_THAT(describe_experiment(e), Contains("  plant: kinematic  # default\n"));
+  try {
+    load_experiment(small_config(dir, 5), {{"robot.plant", "mujoco"}});
+    FAIL("an unknown plant kind was accepted");
+  } catch (const Error& ex) {
+    CHECK(ex.exit_status() == 2);
+    CHECK_THAT(std::string(ex.what()), Contains("robot.plant must be one of kinematic, got mujoco"));
+  }
+}
+
 TEST_CASE("a margin that leaves a joint no range is refused with the key named", "[controllers]") {
   const World w = world(1);
   CHECK_THROWS_WITH(make_controller(box_spec("box", true, 1.5), fetch_context(w)),

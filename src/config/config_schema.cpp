@@ -9,6 +9,7 @@
 
 #include "config/yaml_reader.hpp"
 #include "experiment/experiment.hpp"
+#include "plants/plant.hpp"
 #include "robot/robot.hpp"
 #include "suggest.hpp"
 #include "world/human.hpp"
@@ -104,6 +105,9 @@ const std::vector<KeyInfo> kKeys = {
      run_choice({"enforce", "ignore"}, [](auto& s) -> auto& { return s.robot.enforce_limits; },
                 [](const std::string& v) { return v == "enforce"; },
                 [](bool enforce) { return enforce ? "enforce" : "ignore"; })},
+    {"robot.plant", K::value, true, false,
+     run_choice(plant_kind_names(), [](auto& s) -> auto& { return s.robot.plant; },
+                [](const std::string& v) { return v; }, [](const std::string& v) { return v; })},
     {"robot.max_wheel_speed", K::value, true, false,
      run_real("a number > 0 (m/s, the wheels' surface speed limit)", kPositive,
               [](auto& s) -> auto& { return s.robot.max_wheel_speed; })},
