@@ -1083,7 +1083,7 @@ TEST_CASE("the closed loop advances the plant by the executed input and scores t
   for (std::size_t i = 0; i < trace.size(); ++i) CHECK(again[i].u == trace[i].u);
 }
 
-TEST_CASE("robot.plant is kinematic by default, shown in the resolved dump; an unknown kind is exit 2", "[config][plant]") {
+TEST_CASE("robot.plant is kinematic by default, shown in the resolved dump, and an unknown kind is exit 2", "[config][plant]") {
   const auto dir = fresh_dir("plant_key");
   const Experiment e = load_experiment(small_config(dir, 5));
   CHECK(e.grid[0].settings.robot.plant == "kinematic");

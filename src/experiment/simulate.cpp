@@ -37,7 +37,7 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
   const Mat6& Q = loop.score.Q;
   const Mat9& R = loop.score.R;
   const std::span<const Vec3> offsets(human.h);
-  const RobotState& x = plant.state();
+  const RobotState& x = plant.state();  // what the plant measures; follows every step
   Plan plan;
   Vec6 s;
   Mat69 jac;
