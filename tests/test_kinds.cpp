@@ -14,6 +14,7 @@
 #include "controllers/registry.hpp"
 #include "experiment/simulate.hpp"
 #include "output/report.hpp"
+#include "plants/plant.hpp"
 #include "world/human.hpp"
 #include "world/trajectory.hpp"
 
@@ -116,6 +117,19 @@ const std::vector<std::string> kBaseColumns = {
     "ref_roll", "ref_pitch", "ref_yaw", "e_x", "e_y", "e_z", "e_roll", "e_pitch", "e_yaw", "u1", "u2", "u3",
     "u4", "u5", "u6", "u7", "u8", "u9", "stage_cost", "cumulative_cost", "stage_tracking", "stage_effort"};
 
+// The kinematic plant with the limits ignored, as in Table I.
+std::unique_ptr<Plant> plant(const Robot& robot) {
+  RobotSpec settings = robot.spec();
+  settings.enforce_limits = false;
+  return make_plant(robot, settings);
+}
+
+// One run of `ctrl` on a fresh plant.
+double run(const World& w, const HumanPath& human, Controller& ctrl, Trace* trace = nullptr) {
+  const auto p = plant(w.robot);
+  return simulate(w.robot, *p, default_initial_state(), w.nominal, human, w.loop, ctrl, trace);
+}
+
 bool same_records(const Trace& a, const Trace& b) {
   if (a.steps.size() != b.steps.size()) return false;
   for (std::size_t i = 0; i < a.steps.size(); ++i) {
@@ -199,9 +213,9 @@ TEST_CASE("every kind: deterministic, reset per trial, no allocation per step, d
 
     // Reset per trial: a trial on another human in between changes nothing.
     Trace first, between, again;
-    const double cost = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &first);
-    simulate(w.robot, default_initial_state(), w.nominal, w.other, w.loop, *ctrl, &between);
-    const double cost_again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &again);
+    const double cost = run(w, w.human, *ctrl, &first);
+    run(w, w.other, *ctrl, &between);
+    const double cost_again = run(w, w.human, *ctrl, &again);
     CHECK(std::isfinite(cost));
     CHECK(cost == cost_again);
     CHECK(same_bits(first, again));
@@ -223,10 +237,12 @@ TEST_CASE("every kind: deterministic, reset per trial, no allocation per step, d
     for (const auto& d : declared) header += "," + d.name;
     CHECK(csv.substr(0, csv.find('\n')).ends_with(header));
 
-    // No allocation in a trial once the controller has run one (the loop itself included).
+    // No allocation in a trial once the controller has run one (the loop and the plant
+    // included).
+    const auto counted_plant = plant(w.robot);
     g_allocations = 0;
     g_counting = true;
-    const double counted = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl);
+    const double counted = simulate(w.robot, *counted_plant, default_initial_state(), w.nominal, w.human, w.loop, *ctrl);
     g_counting = false;
     CHECK(g_allocations == 0);
     CHECK(counted == cost);
@@ -236,8 +252,8 @@ TEST_CASE("every kind: deterministic, reset per trial, no allocation per step, d
     double c1 = 0, c2 = 0;
     {
       const auto a = make_controller(c.spec, w.context), b = make_controller(c.spec, w.context);
-      std::thread x([&] { c1 = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *a, &t1); });
-      std::thread y([&] { c2 = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *b, &t2); });
+      std::thread x([&] { c1 = run(w, w.human, *a, &t1); });
+      std::thread y([&] { c2 = run(w, w.human, *b, &t2); });
       x.join();
       y.join();
     }
@@ -250,10 +266,8 @@ TEST_CASE("every kind: deterministic, reset per trial, no allocation per step, d
     if (c.same_as) {
       const ControllerContext context = c.same_context ? c.same_context(w.context) : w.context;
       Trace x, y;
-      const double cx = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
-                                 *make_controller(c.spec, context), &x);
-      const double cy = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
-                                 *make_controller(*c.same_as, context), &y);
+      const double cx = run(w, w.human, *make_controller(c.spec, context), &x);
+      const double cy = run(w, w.human, *make_controller(*c.same_as, context), &y);
       CHECK(cx == cy);
       CHECK(same_records(x, y));
     }
@@ -264,14 +278,12 @@ TEST_CASE("leqg records the theta it planned with, and under auto_fraction the b
           "[kinds][leqg]") {
   const World w = world(20);
   Trace fixed, share;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
-           *make_controller(with("leqg", {{"theta", 1e-5}}), w.context), &fixed);
+  run(w, w.human, *make_controller(with("leqg", {{"theta", 1e-5}}), w.context), &fixed);
   REQUIRE(fixed.column("theta") == 0);
   CHECK(fixed.column("theta_breakdown") == -1);
   for (std::size_t i = 0; i < fixed.steps.size(); ++i) CHECK(fixed.value(i, "theta") == 1e-5);
 
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
-           *make_controller(with("leqg", {{"auto_fraction", 0.25}}), w.context), &share);
+  run(w, w.human, *make_controller(with("leqg", {{"auto_fraction", 0.25}}), w.context), &share);
   REQUIRE(share.column("theta") == 0);
   REQUIRE(share.column("theta_breakdown") == 1);
   std::set<double> seen;

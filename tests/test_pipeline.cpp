@@ -107,6 +107,13 @@ World world(int steps) {
   return w;
 }
 
+// The kinematic plant on `robot`, its limits enforced or (as the paper's robot) ignored.
+std::unique_ptr<Plant> kinematic(const Robot& robot, bool enforce_limits = false) {
+  RobotSpec settings = robot.spec();
+  settings.enforce_limits = enforce_limits;
+  return make_plant(robot, settings);
+}
+
 Vec6 held(const World& w, int t) {
   Vec6 r = w.nominal.at(t);
   r.head<3>() += w.human.h[static_cast<std::size_t>(t)];
@@ -123,7 +130,7 @@ TEST_CASE("the closed loop shows each controller the observed world at every ste
   Recorder rec;
   Trace trace_t;
   auto& trace = trace_t.steps;
-  const double total = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec, &trace_t);
+  const double total = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, rec, &trace_t);
   CHECK(rec.resets == 1);
   REQUIRE(rec.ts.size() == 30);
   double sum = 0.0;
@@ -152,7 +159,7 @@ TEST_CASE("the closed loop shows each controller the observed world at every ste
     CHECK(trace[i].stage_tracking + trace[i].stage_effort == trace[i].stage_cost);
   }
   CHECK(total == trace.back().cumulative_cost);
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, rec);
+  simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, rec);
   CHECK(rec.resets == 2);
 }
 
@@ -160,7 +167,7 @@ TEST_CASE("the closed loop refuses a short human path and a diverging controller
   World w = world(10);
   Recorder rec;
   HumanPath short_path{std::vector<Vec3>(5, Vec3::Zero())};
-  CHECK_THROWS_WITH(simulate(w.robot, default_initial_state(), w.nominal, short_path, w.loop, rec),
+  CHECK_THROWS_WITH(simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, short_path, w.loop, rec),
                     Contains("holds 5 offsets, the run needs 11"));
   class Wild final : public Controller {
    public:
@@ -168,7 +175,7 @@ TEST_CASE("the closed loop refuses a short human path and a diverging controller
     void plan(const Observation&, Plan& out, std::span<double>) override { out.u[0] = Vec9::Constant(1e300); }
     std::string n_ = "wild";
   } wild;
-  CHECK_THROWS_WITH(simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, wild),
+  CHECK_THROWS_WITH(simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, wild),
                     Contains("controller 'wild' diverged"));
 }
 
@@ -242,7 +249,7 @@ TEST_CASE("preview none plans on the current error without the nominal feed-forw
     Trace trace_t;
     auto& trace = trace_t.steps;
     LoopSettings loop = w.loop;
-    simulate(w.robot, x0, w.nominal, w.human, loop, *ctrl, &trace_t);
+    simulate(w.robot, *kinematic(w.robot), x0, w.nominal, w.human, loop, *ctrl, &trace_t);
     const Vec3 mu = std::string(belief) == "none" ? Vec3::Zero() : c.model.mu;
     const Vec9 truth = regulator_control(c.weights, c.tau * J, e0, mu, 5);
     INFO("belief " << belief);
@@ -252,7 +259,7 @@ TEST_CASE("preview none plans on the current error without the nominal feed-forw
     for (auto& [k, v] : nominal.params)
       if (k == "preview") v = std::string("nominal");
     const auto with_preview = make_controller(nominal, c);
-    simulate(w.robot, x0, w.nominal, w.human, loop, *with_preview, &trace_t);
+    simulate(w.robot, *kinematic(w.robot), x0, w.nominal, w.human, loop, *with_preview, &trace_t);
     CHECK((trace[0].u - truth).norm() > 1e-6 * truth.norm());
   }
 }
@@ -436,7 +443,7 @@ TEST_CASE("run_experiment is independent of threads and equals the trials it run
   // One trial through the library call equals run_trial on the prepared point.
   const auto points = prepare_points(e);
   const auto controllers = make_controllers(points[0]);
-  const TrialCosts t5 = run_trial(points[0], controllers, 5, human_for_trial(e, points[0], 5));
+  const TrialCosts t5 = run_trial(points[0], controllers, *make_plant(points[0]), 5, human_for_trial(e, points[0], 5));
   CHECK(t5.cost == rows1.rows[5].cost);
 
   // A range runs only its jobs and keeps their blocks.
@@ -914,8 +921,8 @@ TEST_CASE("every controller kind with its defaults runs, resets and repeats bit 
     const auto ctrl = make_controller(spec_with_defaults(kind, "x"), c);
     CHECK(ctrl->name() == "x");
     Trace a, b;
-    const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
-    const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
+    const double first = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
+    const double again = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
     CHECK(std::isfinite(first));
     CHECK(first == again);  // reset() forgets everything a trial taught it
     // It tracks: far better than doing nothing.
@@ -925,7 +932,7 @@ TEST_CASE("every controller kind with its defaults runs, resets and repeats bit 
       void plan(const Observation&, Plan& out, std::span<double>) override { out.u[0].setZero(); }
       std::string n_ = "idle";
     } idle;
-    CHECK(first < 0.5 * simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, idle));
+    CHECK(first < 0.5 * simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, idle));
   }
 }
 
@@ -943,7 +950,7 @@ TEST_CASE("trial t of every point replays the human drawn from derive_seed(seed,
     const HumanPath h = sample_human(hs.process, hs.mu, hs.sigma(), 15, derive_seed(e.seed, static_cast<std::uint64_t>(t)));
     const auto controllers = make_controllers(points[0]);
     for (std::size_t c = 0; c < controllers.size(); ++c) {
-      const double direct = simulate(points[0].robot, e.grid[0].settings.initial, points[0].nominal, h, points[0].loop,
+      const double direct = simulate(points[0].robot, *make_plant(points[0]), e.grid[0].settings.initial, points[0].nominal, h, points[0].loop,
                                      *controllers[c]);
       CHECK(rows.rows[static_cast<std::size_t>(t)].cost[c] == direct);
     }
@@ -995,23 +1002,22 @@ TEST_CASE("ua_mpc_box is the ua-DARE when no limit binds, and Sigma never moves 
   Trace a_t, b_t;
   auto& a = a_t.steps;
   auto& b = b_t.steps;
-  const double cd = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+  const double cd = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop,
                              *make_controller(dare, free), &a_t);
-  const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+  const double cb = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop,
                              *make_controller(box_spec("b", true), free), &b_t);
   CHECK(cd == cb);
   for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].u == b[i].u);
   // With the Fetch's limits, under a plant that enforces them: a belief with another Sigma
   // (same mu) gives the same inputs bit for bit.
   LoopSettings loop = w.loop;
-  loop.enforce_limits = true;
   ControllerContext other = c;
   other.model.sigma *= 9.0;
   Trace s1_t, s9_t;
   auto& s1 = s1_t.steps;
   auto& s9 = s9_t.steps;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), c), &s1_t);
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), other), &s9_t);
+  simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), c), &s1_t);
+  simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *make_controller(box_spec("b", true), other), &s9_t);
   for (std::size_t i = 0; i < s1.size(); ++i) CHECK(s1[i].u == s9[i].u);
 }
 
@@ -1021,13 +1027,12 @@ TEST_CASE("ua_mpc_box keeps every input and joint within the limits it plans for
   w.human = sample_human(HumanProcess::random_walk, Vec3(0.004, 0.0, 0.02), Mat3::Identity() * 1e-6, 200, 9);
   const ControllerContext c = fetch_context(w);
   LoopSettings loop = w.loop;
-  loop.enforce_limits = true;
   const double margin = 0.05;
   auto box = make_controller(box_spec("b", true, margin), c);
   Trace trace_t;
   auto& trace = trace_t.steps;
   TrialOutcome outcome;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *box, &trace_t, &outcome);
+  simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *box, &trace_t, &outcome);
   // Its own plan never asks for more than the plant can do: the plant clips nothing.
   CHECK(outcome.limited_steps == 0);
   const PlantLimits& l = w.robot.limits();
@@ -1047,8 +1052,58 @@ TEST_CASE("ua_mpc_box keeps every input and joint within the limits it plans for
   // The same human with the unconstrained ua-DARE under the enforcing plant hits the limits.
   auto dare = make_controller(spec_with_defaults(*find_controller_kind("ua_dare"), "d"), c);
   TrialOutcome clipped;
-  simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *dare, nullptr, &clipped);
+  simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *dare, nullptr, &clipped);
   CHECK(clipped.limited_steps > 0);
+}
+
+TEST_CASE("the closed loop advances the plant by the executed input and scores that input", "[loop][plant]") {
+  World w = world(200);
+  // A human drifting fast enough upwards that the unconstrained ua-DARE runs into the limits.
+  w.human = sample_human(HumanProcess::random_walk, Vec3(0.004, 0.0, 0.02), Mat3::Identity() * 1e-6, 200, 9);
+  const ControllerContext c = fetch_context(w);
+  auto dare = make_controller(spec_with_defaults(*find_controller_kind("ua_dare"), "d"), c);
+  const auto plant = kinematic(w.robot, true);
+  Trace recorded;
+  const auto& trace = recorded.steps;
+  TrialOutcome outcome;
+  const double total = simulate(w.robot, *plant, default_initial_state(), w.nominal, w.human, w.loop, *dare,
+                                &recorded, &outcome);
+  REQUIRE(outcome.limited_steps > 0);
+  // The plant ends where the recorded (executed) inputs take the robot, and every one of
+  // them is within the limits: the trace and the cost hold the executed input.
+  CHECK(plant->state().theta != default_initial_state().theta);
+  const PlantLimits& l = w.robot.limits();
+  RobotState x = default_initial_state();
+  double effort = 0.0;
+  for (const auto& r : trace) {
+    for (int i = 0; i < kInput; ++i) CHECK(std::abs(r.u[i]) <= l.max_input[i] * (1 + 1e-12));
+    Vec9 again;
+    x = w.robot.step_within_limits(x, r.u, w.loop.tau, again);
+    CHECK(again == r.u);  // executed inputs execute unchanged
+    CHECK(pose_difference(w.robot.pose(x), r.pose).cwiseAbs().maxCoeff() < 1e-12);
+    effort += r.u.dot(w.loop.score.R * r.u);
+  }
+  CHECK(x.theta == plant->state().theta);
+  CHECK(outcome.effort == Approx(effort).epsilon(1e-12));
+  CHECK(total == outcome.cost);
+  // A second run on the same plant starts again from the initial state: the same bits.
+  Trace again;
+  CHECK(simulate(w.robot, *plant, default_initial_state(), w.nominal, w.human, w.loop, *dare, &again) == total);
+  for (std::size_t i = 0; i < trace.size(); ++i) CHECK(again.steps[i].u == trace[i].u);
+}
+
+TEST_CASE("robot.plant is kinematic by default, shown in the resolved dump, and an unknown kind is exit 2", "[config][plant]") {
+  const auto dir = fresh_dir("plant_key");
+  const Experiment e = load_experiment(small_config(dir, 5));
+  CHECK(e.grid[0].settings.robot.plant == "kinematic");
+  CHECK_THAT(describe_experiment(e), Contains("  plant: kinematic  # default\n"));
+  try {
+    load_experiment(small_config(dir, 5), {{"robot.plant", "mujoco"}});
+    FAIL("an unknown plant kind was accepted");
+  } catch (const Error& ex) {
+    CHECK(ex.exit_status() == 2);
+    CHECK_THAT(std::string(ex.what()), Contains("robot.plant must be one of kinematic, got mujoco"));
+  }
 }
 
 TEST_CASE("a margin that leaves a joint no range is refused with the key named", "[controllers]") {
@@ -1079,7 +1134,6 @@ TEST_CASE("pose score none is today's controller bit for bit, and its files keep
   const World w = world(60);
   const ControllerContext c = fetch_context(w);
   LoopSettings loop = w.loop;
-  loop.enforce_limits = true;
   for (const char* kind : {"ua_dare", "ua_mpc_box"}) {
     INFO("kind " << kind);
     const ControllerSpec plain = spec_with_defaults(*find_controller_kind(kind), "p");
@@ -1092,8 +1146,8 @@ TEST_CASE("pose score none is today's controller bit for bit, and its files keep
     auto& a = a_t.steps;
     auto& b = b_t.steps;
     TrialOutcome oa, ob;
-    const double ca = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(plain, c), &a_t, &oa);
-    const double cb = simulate(w.robot, default_initial_state(), w.nominal, w.human, loop, *make_controller(none, c), &b_t, &ob);
+    const double ca = simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *make_controller(plain, c), &a_t, &oa);
+    const double cb = simulate(w.robot, *kinematic(w.robot, true), default_initial_state(), w.nominal, w.human, loop, *make_controller(none, c), &b_t, &ob);
     CHECK(ca == cb);
     CHECK(oa.tracking == ob.tracking);
     CHECK(oa.effort == ob.effort);
@@ -1115,9 +1169,9 @@ TEST_CASE("a pose-choosing MPC records its choice, moves through the null space 
       const ControllerSpec pose = with_params(plain, {{"pose.score", std::string(score)}, {"pose.transition", 0.0}});
       const auto ctrl = make_controller(pose, c);
       Trace a, b, p;
-      const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
-      const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
-      const double today = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop,
+      const double first = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &a);
+      const double again = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &b);
+      const double today = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop,
                                     *make_controller(plain, c), &p);
       CHECK(first == again);
       for (std::size_t i = 0; i < a.steps.size(); ++i) CHECK(a.steps[i].u == b.steps[i].u);
@@ -1715,15 +1769,15 @@ TEST_CASE("an online controller plans with the prior first, learns within a tria
     // An overwhelming prior at the model is the model belief (to rounding in mu).
     const auto learner = make_controller(spec, c);
     const auto bhu = make_controller(fixed, c);
-    const double a = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *learner);
-    const double b = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *bhu);
+    const double a = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *learner);
+    const double b = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *bhu);
     CHECK(a == Approx(b).epsilon(1e-9));
     // A flat prior learns: another total, and the same again after reset().
     for (auto& [key, value] : spec.params)
       if (key == "belief") value = online(OnlineBeliefSpec::Prior::model, 0.0, 0.9);
     const auto flat = make_controller(spec, c);
-    const double first = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *flat);
-    const double again = simulate(w.robot, default_initial_state(), w.nominal, w.human, w.loop, *flat);
+    const double first = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *flat);
+    const double again = simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, *flat);
     CHECK(first != b);
     CHECK(first == again);
   }

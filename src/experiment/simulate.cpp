@@ -19,35 +19,48 @@ Vec6 held_reference(const Trajectory& nominal, const Vec3& h, int t) {
 
 }  // namespace
 
-double simulate(const Robot& robot, const RobotState& initial, const Trajectory& nominal,
+double simulate(const Robot& robot, Plant& plant, const RobotState& initial, const Trajectory& nominal,
                 const HumanPath& human, const LoopSettings& loop, Controller& controller,
                 Trace* trace, TrialOutcome* outcome) {
   const int T = loop.steps;
   if (static_cast<int>(human.h.size()) < T + 1) {
     throw run_error("the human path holds {} offsets, the run needs {}", human.h.size(), T + 1);
   }
+  // The trace's diagnostics: the controller's declared ones, then the plant's, in one row
+  // per step. A value left unset shows as NaN rather than as the last step's.
   const DiagnosticList& declared = controller.diagnostics();
-  const std::size_t nd = declared.size();
+  const DiagnosticList& measured = plant.diagnostics();
+  const std::size_t nd = declared.size(), np = measured.size();
   if (nd > kMaxDiagnostics) {
     throw run_error("controller '{}' declares {} per-step diagnostics, more than the {} a run records",
                     controller.name(), nd, kMaxDiagnostics);
   }
-  // A value the controller leaves unset shows as NaN rather than as the last step's.
-  std::array<double, kMaxDiagnostics> diagnostics;
-  const std::span<double> diag(diagnostics.data(), nd);
+  if (np > kMaxDiagnostics) {
+    throw run_error("the plant declares {} per-step diagnostics, more than the {} a run records", np,
+                    kMaxDiagnostics);
+  }
+  std::array<double, 2 * kMaxDiagnostics> values;
+  const std::span<double> row(values.data(), nd + np);
+  const std::span<double> diag = row.first(nd), plant_diagnostics = row.subspan(nd);
   if (trace) {
     trace->steps.clear();
     trace->steps.reserve(static_cast<std::size_t>(T));
     trace->columns = declared;
+    for (const auto& d : measured) {
+      if (trace->column(d.name) >= 0)
+        throw run_error("controller '{}' and the plant both declare a diagnostic '{}'", controller.name(), d.name);
+      trace->columns.push_back(d);
+    }
     trace->values.clear();
-    trace->values.reserve(static_cast<std::size_t>(T) * nd);
+    trace->values.reserve(static_cast<std::size_t>(T) * (nd + np));
   }
   controller.reset();
+  plant.reset(initial);
 
   const Mat6& Q = loop.score.Q;
   const Mat9& R = loop.score.R;
   const std::span<const Vec3> offsets(human.h);
-  RobotState x = initial;
+  const RobotState& x = plant.state();  // what the plant measures; follows every step
   Plan plan;
   Vec6 s;
   Mat69 jac;
@@ -62,19 +75,14 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     // 1. observe s(t), h(t) and e(t); 2. plan.
     const auto ti = static_cast<std::size_t>(t);
     const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e, &robot};
-    std::fill(diag.begin(), diag.end(), std::numeric_limits<double>::quiet_NaN());
+    std::fill(row.begin(), row.end(), std::numeric_limits<double>::quiet_NaN());
     controller.plan(obs, plan, diag);
     Vec9 u = plan.first();
 
-    // 3. plant: zero-order hold, exact integration (within the limits when enforced), exact FK.
-    if (loop.enforce_limits) {
-      Vec9 applied;
-      x = robot.step_within_limits(x, u, loop.tau, applied);
-      o.limited_steps += applied != u;
-      u = applied;
-    } else {
-      x = robot.step(x, u, loop.tau);
-    }
+    // 3. plant: u held over tau; the cost scores what it executed; exact FK of what it measures.
+    Vec9 executed;
+    o.limited_steps += plant.step(u, loop.tau, executed, plant_diagnostics);
+    u = executed;
     robot.pose_and_jacobian(x, s, jac);
 
     // 4. the human has moved to h(t+1); 5. score e(t+1), which the next step observes.
@@ -93,7 +101,7 @@ double simulate(const Robot& robot, const RobotState& initial, const Trajectory&
     o.unreachable = o.unreachable || far_run > loop.unreachable_steps;
     if (trace) {
       trace->steps.push_back(StepRecord{t + 1, s, nominal.at(t + 1), ref_next, e, u, stage, total, tracking, effort});
-      trace->values.insert(trace->values.end(), diag.begin(), diag.end());
+      trace->values.insert(trace->values.end(), row.begin(), row.end());
     }
   }
   if (!std::isfinite(total)) {
