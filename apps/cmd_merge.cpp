@@ -3,8 +3,6 @@
 #include <chrono>
 #include <iostream>
 
-#include <yaml-cpp/yaml.h>
-
 #include "commands.hpp"
 #include "error.hpp"
 #include "output/output.hpp"
@@ -36,16 +34,6 @@ std::filesystem::path default_out(const std::string& first) {
   return p.empty() ? std::filesystem::path(".") : p;
 }
 
-// output.per_step of the experiment the shards ran, from its resolved config.
-bool resolved_per_step(const std::string& resolved) {
-  try {
-    const YAML::Node n = YAML::Load(resolved)["output"]["per_step"];
-    return n && n.as<bool>();
-  } catch (const YAML::Exception&) {
-    return false;
-  }
-}
-
 int merge(const MergeArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   for (const auto& in : a.inputs)
@@ -72,8 +60,8 @@ int merge(const MergeArgs& a) {
   }
   MergedShards m = merge_shards(std::move(shards));
   // The per-step files the shards wrote into OUT/steps/ (output.per_step; it is part of the
-  // fingerprint every shard shares) stay with the merged table.
-  if (resolved_per_step(m.first.resolved)) unit.carry("steps");
+  // identity every shard shares) stay with the merged table.
+  if (m.first.per_step) unit.carry("steps");
   if (m.has_trials) write_file_atomic(unit.dir() / "trials.csv", trials_csv_header(m.table) + m.trial_rows);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   RunInfo info{"merge", m.first.config_file, m.first.resolved, m.first.reference, 0, wall, 0,

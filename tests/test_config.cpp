@@ -5,12 +5,15 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <optional>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <type_traits>
+#include <variant>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -18,7 +21,8 @@
 
 #include "angles.hpp"
 #include "config/config.hpp"
-#include "experiment/fingerprint.hpp"
+#include "config/config_schema.hpp"
+#include "controllers/registry.hpp"
 #include "error.hpp"
 #include "numbers.hpp"
 #include "suggest.hpp"
@@ -1430,12 +1434,12 @@ baseline: none
     CHECK(a.online.forgetting == b.online.forgetting);
   }
   CHECK(again.grid[0].settings.human.segments == segs);
-  CHECK(experiment_fingerprint(again) == experiment_fingerprint(e));
+  CHECK(again.identity.fingerprint == e.identity.fingerprint);
   // The fingerprint follows the online parameters and the segments.
-  CHECK(experiment_fingerprint(load_experiment(f.config(text), {set("controllers.model.belief={online: {forgetting: 0.9}}")})) !=
-        experiment_fingerprint(e));
-  CHECK(experiment_fingerprint(load_experiment(f.config(text), {set("human.segments=[{from_step: 6, mu: [-0.001, 0, 0]}]")})) !=
-        experiment_fingerprint(e));
+  CHECK(load_experiment(f.config(text), {set("controllers.model.belief={online: {forgetting: 0.9}}")}).identity.fingerprint !=
+        e.identity.fingerprint);
+  CHECK(load_experiment(f.config(text), {set("human.segments=[{from_step: 6, mu: [-0.001, 0, 0]}]")}).identity.fingerprint !=
+        e.identity.fingerprint);
   // No segments: the dump has no segments line, as before they existed.
   CHECK_THAT(load_experiment(f.config(text), {set("human.segments=null")}).resolved, !Contains("segments"));
 }
@@ -1505,4 +1509,148 @@ TEST_CASE("online beliefs and segments errors name the place, the key and what i
         "human.segments cannot be combined with human.replay (at " + f.file() + ":" +
             pos(f.base() + "trajectory: A\nhuman:\n  replay: h.csv\n", "h.csv", f.base().size()) +
             "): a replayed human has no law to change");
+}
+
+// ---------------------------------------------------------------------------------------
+// The experiment's identity (the shard fingerprint) covers every key
+
+namespace {
+
+const std::uint64_t* digest_of(const Experiment& e, const std::string& key) {
+  for (const auto& [k, d] : e.identity.keys)
+    if (k == key) return &d;
+  return nullptr;
+}
+
+// Another valid value of a controller parameter, from its declaration alone.
+std::string other_value(const ParamSpec& p) {
+  return std::visit(
+      [&](const auto& v) -> std::string {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, double>) {
+          for (double x : {v + 1, v / 2, (v + p.max) / 2, (p.min + v) / 2, p.min, p.max})
+            if (std::isfinite(x) && x >= p.min && x <= p.max && x != v) return fmt::format("{}", x);
+          FAIL("no other value of " << p.name);
+        } else if constexpr (std::is_same_v<T, long long>) {
+          return std::to_string(static_cast<double>(v + 1) <= p.max ? v + 1 : v - 1);
+        } else if constexpr (std::is_same_v<T, bool>) {
+          return v ? "false" : "true";
+        } else if constexpr (std::is_same_v<T, std::string>) {
+          for (const auto& c : p.choices)
+            if (c != v) return c;
+          FAIL("no other choice of " << p.name);
+        } else {
+          return v.source == BeliefSpec::Source::model ? "none" : "model";
+        }
+        return {};
+      },
+      p.fallback);
+}
+
+}  // namespace
+
+TEST_CASE("every key of the schema and every controller parameter moves the experiment's fingerprint", "[config][identity]") {
+  Fixture f;
+  const auto urdf = f.dir / "robot2.urdf";  // fetch.urdf, other bytes
+  write_file(urdf, read_file(data_file("fetch.urdf")) + "\n<!-- another file -->\n");
+  write_replay(f.dir / "h.csv", Fixture::T);
+  write_file(f.dir / "ref.csv", "trajectory,Q,q,bhu,nbhu\nA,10000,1,1,2\n");
+  const auto at = [&](const std::string& rel) { return (f.dir / rel).string(); };
+  const auto cfg = f.config(f.base() + "trajectory: A\n");
+
+  // Per key of the schema: --set overrides that give it another valid value. A key added
+  // to the schema fails this test until it has a line here (or in `exempt`).
+  const std::map<std::string, std::vector<std::string>> alternatives = {
+      {"robot.urdf", {"robot.urdf=" + urdf.string()}},
+      {"robot.root", {"robot.root=torso_lift_link", "robot.locked={}"}},
+      {"robot.tip", {"robot.tip=wrist_roll_link"}},
+      {"robot.locked", {"robot.locked={torso_lift_joint: 0.1}"}},
+      {"robot.base_model", {"robot.base_model=unicycle"}},
+      {"robot.track_width", {"robot.track_width=0.4"}},
+      {"robot.limits", {"robot.limits=ignore"}},
+      {"robot.max_wheel_speed", {"robot.max_wheel_speed=0.5"}},
+      {"robot.initial.heading", {"robot.initial.heading=0.1"}},
+      {"robot.initial.base", {"robot.initial.base=[0.1, 0.2]"}},
+      {"robot.initial.joints", {"robot.initial.joints=[0.1, 0.3, 0, 0.7, 0, -1, 0]"}},
+      {"simulation.steps", {"simulation.steps=19", "trajectories={A: " + at("traj/short.csv") + "}"}},
+      {"simulation.tau", {"simulation.tau=0.05"}},
+      {"simulation.unreachable_error", {"simulation.unreachable_error=0.2"}},
+      {"simulation.unreachable_steps", {"simulation.unreachable_steps=5"}},
+      {"controller.horizon", {"controller.horizon=3"}},
+      {"controller.Q", {"controller.Q=5000"}},
+      {"controller.R", {"controller.R=2"}},
+      {"controllers", {"controllers={a: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}", "baseline=nbhu"}},
+      {"baseline", {"baseline=bhu"}},
+      {"human.process", {"human.process=offset"}},
+      {"human.mu", {"human.mu=[0.001, 0, 0]"}},
+      {"human.stddev", {"human.stddev=[0.01, 0.02, 0.03]"}},
+      {"human.covariance", {"human.covariance=[[1e-4, 0, 0], [0, 1e-4, 0], [0, 0, 1e-4]]"}},
+      {"human.scale", {"human.scale=2"}},
+      {"human.segments", {"human.segments=[{from_step: 5, mu: [0.001, 0, 0]}]"}},
+      {"human.replay", {"human.replay=" + at("h.csv")}},
+      {"trajectories", {"trajectories={A: " + at("traj/B.csv") + "}"}},
+      {"trajectory", {"trajectory=B"}},
+      {"seed", {"seed=2"}},
+      {"trials", {"trials=3"}},
+      {"sweep", {"sweep={human.scale: [1, 2]}"}},
+      {"output.per_step", {"output.per_step=true"}},
+      {"output.trials", {"output.trials=true"}},
+      {"output.reference", {"output.reference=" + at("ref.csv")}},
+  };
+  // Keys that cannot change what a run computes or writes, and why.
+  const std::map<std::string, std::string> exempt = {
+      {"output.directory", "where the files go: shards share OUT through --out paths that may differ"},
+  };
+
+  const Experiment base = load_experiment(cfg);
+  for (const auto& k : config::all_keys()) {
+    const std::string key(k.path);
+    INFO("key " << key);
+    if (k.kind == config::KeyKind::section) continue;
+    if (exempt.count(key)) {
+      CHECK_FALSE(k.in_identity);
+      CHECK(digest_of(base, key) == nullptr);
+      continue;
+    }
+    CHECK(k.in_identity);
+    // A new key of the schema: give it another value in `alternatives` above.
+    REQUIRE(alternatives.count(key) == 1);
+    REQUIRE(digest_of(base, key) != nullptr);
+  }
+  for (const auto& [key, sets] : alternatives) {
+    INFO("key " << key << " set by " << sets.front());
+    REQUIRE(config::find_key(key) != nullptr);  // no line for a key the schema dropped
+    std::vector<Override> overrides;
+    for (const auto& t : sets) overrides.push_back(set(t));
+    const Experiment changed = load_experiment(cfg, overrides);
+    CHECK(changed.identity.fingerprint != base.identity.fingerprint);
+    REQUIRE(digest_of(changed, key) != nullptr);
+    CHECK(*digest_of(changed, key) != *digest_of(base, key));
+    CHECK(changed.identity.differences(base.identity) != std::vector<std::string>{});
+  }
+  // The exempt keys: another value, the same identity.
+  CHECK(load_experiment(cfg, {set("output.directory=" + at("elsewhere"))}).identity.fingerprint ==
+        base.identity.fingerprint);
+  // Files count by their contents: the same bytes elsewhere are the same experiment.
+  write_file(f.dir / "copy/A.csv", read_file(f.dir / "traj/A.csv"));
+  CHECK(load_experiment(cfg, {set("trajectories={A: " + at("copy/A.csv") + "}")}).identity.fingerprint ==
+        base.identity.fingerprint);
+
+  // Every parameter of every kind, in a controller of that kind.
+  for (const auto& kind : controller_kinds()) {
+    const auto kcfg = f.config(f.base() + "trajectory: A\ncontrollers: {c: {kind: " + kind.kind + "}}\n",
+                               "kind_" + kind.kind + ".yaml");
+    const Experiment kbase = load_experiment(kcfg);
+    REQUIRE(digest_of(kbase, "controllers.c.kind") != nullptr);
+    for (const auto& p : kind.params) {
+      const std::string key = "controllers.c." + p.name;
+      const std::string value = other_value(p);
+      INFO("kind " << kind.kind << ", " << key << "=" << value);
+      const Experiment changed = load_experiment(kcfg, {set(key + "=" + value)});
+      CHECK(changed.identity.fingerprint != kbase.identity.fingerprint);
+      REQUIRE(digest_of(kbase, key) != nullptr);
+      REQUIRE(digest_of(changed, key) != nullptr);
+      CHECK(*digest_of(changed, key) != *digest_of(kbase, key));
+    }
+  }
 }

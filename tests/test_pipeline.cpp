@@ -671,7 +671,8 @@ namespace {
 
 ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp = 0xabcdef) {
   ShardResult s;
-  s.fingerprint = fp;
+  s.identity.keys = {{"uampc", 0x17}, {"controller.Q", fp}, {"controllers.bhu.pose.every", 0x2a}};
+  s.identity.fingerprint = fp;
   s.shard = {index, count};
   s.total_jobs = total;
   s.range = shard_range(total, s.shard);
@@ -693,6 +694,7 @@ ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp
     s.blocks.push_back(b);
   }
   s.has_trials = true;
+  s.per_step = true;
   for (std::size_t j = s.range.begin; j < s.range.end; ++j)
     for (int i = 0; i < 5; ++i) s.trial_rows += fmt::format("0,A,10000,1,{},1.5,2.5,3,1,-0.5\n", index);
   return s;
@@ -705,7 +707,9 @@ TEST_CASE("a shard result reads back bitwise", "[shard]") {
   const auto file = fresh_dir("shard") / "s.txt";
   write_file_atomic(file, format_shard(s));
   const ShardResult r = parse_shard_file(file);
-  CHECK(r.fingerprint == s.fingerprint);
+  CHECK(r.identity.fingerprint == s.identity.fingerprint);
+  CHECK(r.identity.keys == s.identity.keys);
+  CHECK(r.per_step == s.per_step);
   CHECK(r.range.begin == s.range.begin);
   CHECK(r.range.end == s.range.end);
   CHECK(r.labels == s.labels);
@@ -780,7 +784,7 @@ TEST_CASE("merge folds shards in job order and refuses mismatches", "[shard]") {
 
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 3, 10), make_shard(3, 3, 10)}), Contains("missing shard(s) 2 of 3"));
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 2, 10), make_shard(2, 2, 10, 0x1234)}),
-                    Contains("belongs to a different experiment"));
+                    Contains("belongs to a different experiment") && Contains("(they differ in controller.Q)"));
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 2, 10), make_shard(1, 2, 10)}), Contains("given more than once"));
 }
 
@@ -877,13 +881,14 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   CHECK_THROWS_WITH(parse_shard_file(file), Contains("it holds 9 trial rows for 10 trials"));
 }
 
-TEST_CASE("the experiment fingerprint follows what decides the numbers, not the output", "[shard]") {
+TEST_CASE("the experiment fingerprint follows what decides the numbers and the files, not where they go", "[shard]") {
   const auto dir = fresh_dir("fingerprint");
   const auto cfg = small_config(dir, 10);
-  const auto fp = [&](std::vector<Override> o) { return experiment_fingerprint(load_experiment(cfg, o)); };
+  const auto fp = [&](std::vector<Override> o) { return load_experiment(cfg, o).identity.fingerprint; };
   const auto base = fp({});
   CHECK(fp({{"output.directory", "/elsewhere"}}) == base);
-  CHECK(fp({{"output.trials", "true"}}) == base);
+  CHECK(fp({{"output.trials", "true"}}) != base);
+  CHECK(fp({{"output.per_step", "true"}}) != base);
   CHECK(fp({{"seed", "12"}}) != base);
   CHECK(fp({{"trials", "2"}}) != base);
   CHECK(fp({{"controller.R", "1.001"}}) != base);

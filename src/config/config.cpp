@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "config/expand.hpp"
+#include "config/identity.hpp"
 #include "config/sections/sections.hpp"
 #include "config/yaml_reader.hpp"
 #include "error.hpp"
@@ -152,6 +153,7 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
   config::Dump dump(*first, expansion.axes());
   config::dump_sections(dump, e);
   e.resolved = std::move(dump.out);
+  e.identity = config::experiment_identity(e);
   return e;
 }
 

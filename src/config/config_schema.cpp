@@ -152,7 +152,9 @@ const std::vector<KeyInfo> kKeys = {
                         [](auto& e) -> auto& { return e.trials; })},
     {"sweep", K::names, false, false, {}},
     {"output", K::section, false, false, {}},
-    {"output.directory", K::value, false, true, {}},
+    // Shards share OUT but may be started with other --out paths to it (a shared disk
+    // mounted elsewhere): where the files go decides nothing in them.
+    {"output.directory", K::value, false, true, {}, false},
     {"output.per_step", K::value, false, false,
      experiment_boolean([](auto& e) -> auto& { return e.output.per_step; })},
     {"output.trials", K::value, false, false, experiment_boolean([](auto& e) -> auto& { return e.output.trials; })},

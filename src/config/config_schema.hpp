@@ -40,7 +40,10 @@ struct KeyInfo {
   KeyKind kind;
   bool sweepable;  // may be a sweep axis: it lands in the settings of one run
   bool is_path;    // a file or directory path, resolved relative to the config
-  Field field;     // empty: the section's own code reads and shows the key
+  Field field;     // empty: the section's own code reads, shows and identifies the key
+  // Part of the experiment's identity (config/identity.hpp), which decides whether shards
+  // merge. Only a key that can change neither the numbers nor the files written is not.
+  bool in_identity = true;
 };
 
 const std::vector<KeyInfo>& all_keys();

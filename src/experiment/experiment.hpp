@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "controllers/spec.hpp"
+#include "experiment/fingerprint.hpp"
 #include "robot/robot.hpp"
 #include "solvers/horizon.hpp"
 #include "world/human.hpp"
@@ -98,6 +99,9 @@ struct Experiment {
   std::size_t baseline = 0;                   // index into controller_names (`baseline:`)
   OutputSettings output;
   std::string resolved;          // the resolved config as YAML, defaults marked
+  // What decides the numbers and the files, key by key; set by the config layer from the
+  // settings above (config/identity.hpp), compared by `uampc merge`.
+  ExperimentIdentity identity;
 };
 
 }  // namespace uampc

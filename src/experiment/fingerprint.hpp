@@ -1,21 +1,30 @@
-// A fingerprint of what decides an experiment's numbers, computed from the typed
-// experiment (not from the text of its dump): seed, trials, grid, every setting of every
-// point, the controllers, and the contents of the files a run reads (robot description,
-// trajectories, human replays). The output section is left out, so shards of one
-// experiment agree even when they were started with different --out or output.* options.
+// The identity of an experiment: what decides its numbers and the files it writes, key by
+// key, so that shards of different experiments never merge. The config layer derives it
+// from the typed experiment and the schema (config/identity.hpp) when it loads the
+// experiment; the shards carry it and `uampc merge` compares it.
 #pragma once
 
 #include <cstdint>
 #include <string>
-
-#include "experiment/experiment.hpp"
+#include <string_view>
+#include <utility>
+#include <vector>
 
 namespace uampc {
 
-// The canonical text the fingerprint is taken of (exact: doubles in hexadecimal).
-std::string canonical_experiment(const Experiment& e);
-std::uint64_t experiment_fingerprint(const Experiment& e);
-// FNV-1a, 64 bits.
-std::uint64_t fingerprint(std::string_view text);
+// FNV-1a, 64 bits; `h` continues a digest over several pieces of text.
+inline constexpr std::uint64_t kFingerprintStart = 0xcbf29ce484222325ULL;
+std::uint64_t fingerprint(std::string_view text, std::uint64_t h = kFingerprintStart);
+
+struct ExperimentIdentity {
+  // Per key of the schema (and per parameter of each controller, controllers.NAME.KEY), in
+  // schema order: the digest of its exact text at every grid point (doubles in
+  // hexadecimal, files by the digest of their bytes). "uampc" holds the version.
+  std::vector<std::pair<std::string, std::uint64_t>> keys;
+  std::uint64_t fingerprint = 0;  // of all of them
+
+  // The keys whose digests differ from `other`'s, or that only one of the two holds.
+  std::vector<std::string> differences(const ExperimentIdentity& other) const;
+};
 
 }  // namespace uampc

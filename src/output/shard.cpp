@@ -20,9 +20,10 @@ namespace uampc {
 namespace {
 
 // The first line; the number is the format, raised whenever the content changes (3: the
-// parts of the cost per controller and their paired differences).
+// parts of the cost per controller and their paired differences; 4: the identity key by
+// key, and output.per_step).
 constexpr std::string_view kMagicPrefix = "uampc-shard ";
-constexpr const char* kMagic = "uampc-shard 3";
+constexpr const char* kMagic = "uampc-shard 4";
 
 std::string hex(double x) { return fmt::format("{:a}", x); }
 
@@ -106,7 +107,7 @@ std::int64_t csv_records(const std::string& text) {
 
 ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows) {
   ShardResult s;
-  s.fingerprint = experiment_fingerprint(e);
+  s.identity = e.identity;
   s.shard = shard;
   s.total_jobs = r.total_jobs;
   s.range = {r.first_job, r.end_job};
@@ -119,6 +120,7 @@ ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard
   s.baseline = r.table.baseline;
   s.blocks = r.blocks;
   s.has_trials = e.output.trials;
+  s.per_step = e.output.per_step;
   s.trial_rows = std::move(trial_rows);
   return s;
 }
@@ -129,8 +131,13 @@ std::filesystem::path shard_file_name(const std::filesystem::path& dir, Shard s)
 
 std::string format_shard(const ShardResult& s) {
   std::string out = std::string(kMagic) + "\n";
-  fmt::format_to(std::back_inserter(out), "fingerprint {:016x}\nshard {} {}\njobs {} {} {}\n",
-                 s.fingerprint, s.shard.index, s.shard.count, s.range.begin, s.range.end, s.total_jobs);
+  // The identity: its fingerprint, then each key's digest ("DIGEST KEY", the key to the
+  // end of the line).
+  fmt::format_to(std::back_inserter(out), "fingerprint {:016x}\nidentity {}\n", s.identity.fingerprint,
+                 s.identity.keys.size());
+  for (const auto& [key, digest] : s.identity.keys) fmt::format_to(std::back_inserter(out), "{:016x} {}\n", digest, key);
+  fmt::format_to(std::back_inserter(out), "shard {} {}\njobs {} {} {}\n", s.shard.index, s.shard.count,
+                 s.range.begin, s.range.end, s.total_jobs);
   put_text(out, "config", s.config_file);
   put_text(out, "reference", s.reference);
   put_text(out, "resolved", s.resolved);
@@ -169,7 +176,7 @@ std::string format_shard(const ShardResult& s) {
       out += "\n";
     }
   }
-  fmt::format_to(std::back_inserter(out), "trials {}\n", s.has_trials ? 1 : 0);
+  fmt::format_to(std::back_inserter(out), "trials {}\nper_step {}\n", s.has_trials ? 1 : 0, s.per_step ? 1 : 0);
   put_text(out, "rows", s.trial_rows);
   out += "end\n";
   // The checksum of everything above it: an edited shard is refused, not merged.
@@ -210,7 +217,15 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
     auto in = r.expect("fingerprint");
     std::string h;
     in >> h;
-    s.fingerprint = std::strtoull(h.c_str(), nullptr, 16);
+    s.identity.fingerprint = std::strtoull(h.c_str(), nullptr, 16);
+  }
+  std::size_t keys = 0;
+  if (!(r.expect("identity") >> keys)) r.fail("bad identity line");
+  for (std::size_t i = 0; i < keys; ++i) {
+    const std::string l = r.next_line();
+    const auto space = l.find(' ');
+    if (space != 16 || space + 1 >= l.size()) r.fail("bad identity key line");
+    s.identity.keys.emplace_back(l.substr(space + 1), std::strtoull(l.substr(0, space).c_str(), nullptr, 16));
   }
   if (!(r.expect("shard") >> s.shard.index >> s.shard.count)) r.fail("bad shard line");
   if (!(r.expect("jobs") >> s.range.begin >> s.range.end >> s.total_jobs)) r.fail("bad jobs line");
@@ -274,6 +289,9 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
   int trials = 0;
   if (!(r.expect("trials") >> trials)) r.fail("bad trials line");
   s.has_trials = trials != 0;
+  int per_step = 0;
+  if (!(r.expect("per_step") >> per_step)) r.fail("bad per_step line");
+  s.per_step = per_step != 0;
   s.trial_rows = r.text("rows");
   if (r.next_line() != "end") r.fail("expected 'end'");
   // What a correct run writes, and nothing else: its range is its part of the job list,
@@ -314,17 +332,20 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
   const ShardResult& first = shards.front();
   const int n = first.shard.count;
   for (const auto& s : shards) {
-    if (s.fingerprint != first.fingerprint || s.total_jobs != first.total_jobs)
-      throw usage_error(
-          "merge: shard {}/{} (config {}) belongs to a different experiment than shard {}/{} "
-          "(config {}); merge only shards of one config and --set",
-          s.shard.index, s.shard.count, s.config_file, first.shard.index, first.shard.count,
-          first.config_file);
-    if (s.has_trials != first.has_trials)
+    const bool same = s.identity.fingerprint == first.identity.fingerprint && s.total_jobs == first.total_jobs;
+    const auto keys = same ? std::vector<std::string>{} : s.identity.differences(first.identity);
+    // Shards that differ in output.trials alone are told so in those words.
+    if (s.has_trials != first.has_trials && (same || keys == std::vector<std::string>{"output.trials"}))
       throw usage_error("merge: shard {}/{} {} per-trial rows and shard {}/{} {}; run all shards with the "
                         "same output.trials",
                         s.shard.index, s.shard.count, s.has_trials ? "has" : "has no", first.shard.index,
                         first.shard.count, first.has_trials ? "has" : "has none");
+    if (!same)
+      throw usage_error(
+          "merge: shard {}/{} (config {}) belongs to a different experiment than shard {}/{} "
+          "(config {}); merge only shards of one config and --set{}",
+          s.shard.index, s.shard.count, s.config_file, first.shard.index, first.shard.count, first.config_file,
+          keys.empty() ? std::string() : fmt::format(" (they differ in {})", fmt::join(keys, ", ")));
     if (s.shard.count != n)
       throw usage_error("merge: shards of different splits: {}/{} and {}/{}", s.shard.index,
                         s.shard.count, first.shard.index, n);

@@ -8,13 +8,14 @@
 #include <string>
 #include <vector>
 
+#include "experiment/fingerprint.hpp"
 #include "experiment/results.hpp"
 #include "experiment/runner.hpp"
 
 namespace uampc {
 
 struct ShardResult {
-  std::uint64_t fingerprint = 0;  // experiment_fingerprint() of the typed experiment
+  ExperimentIdentity identity;  // of the experiment (Experiment::identity)
   Shard shard;
   std::size_t total_jobs = 0;
   JobRange range;
@@ -28,6 +29,7 @@ struct ShardResult {
   std::vector<JobBlock> blocks;                  // per job, in job order
   std::string trial_rows;  // preformatted OUT/trials.csv rows of these jobs, or empty
   bool has_trials = false;
+  bool per_step = false;   // output.per_step: the shard wrote per-step files into OUT/steps
 };
 
 // The shard result of a run over part of the job list.
@@ -38,8 +40,9 @@ std::string format_shard(const ShardResult& s);
 ShardResult parse_shard_file(const std::filesystem::path& file);
 std::filesystem::path shard_file_name(const std::filesystem::path& dir, Shard s);
 
-// Checks that the shards belong to one experiment and together cover each part exactly
-// once, then folds them in job order. Throws a usage Error naming what is wrong.
+// Checks that the shards belong to one experiment (their identities agree; the message
+// names the keys that differ) and together cover each part exactly once, then folds them
+// in job order. Throws a usage Error naming what is wrong.
 struct MergedShards {
   Table table;
   std::string trial_rows;

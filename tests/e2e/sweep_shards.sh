@@ -49,6 +49,14 @@ for i in 1 2 3; do
 done
 "$UAMPC" merge "$TMP/stepsN" >/dev/null
 [ ! -e "$TMP/stepsN/steps" ] || fail "a merge without per-step files kept an earlier run's steps/"
+# Shards that would write other files do not merge either: output.per_step is part of the
+# identity, and the message names the setting that differs.
+mkdir -p "$TMP/mixed_steps/shards"
+cp "$TMP/stepsN/shards/"shard-*.txt "$TMP/mixed_steps/shards/"
+"$UAMPC" run "$cfg" "${few[@]}" --set output.per_step=true --shard 2/3 --out "$TMP/steps2" --quiet >/dev/null
+cp "$TMP/steps2/shards/shard-0002-of-0003.txt" "$TMP/mixed_steps/shards/"
+expect_error 2 "belongs to a different experiment" "$UAMPC" merge "$TMP/mixed_steps"
+expect_error 2 "(they differ in output.per_step)" "$UAMPC" merge "$TMP/mixed_steps"
 
 # Missing and foreign shards are refused.
 mkdir -p "$TMP/partial/shards"
@@ -57,13 +65,13 @@ expect_error 2 "missing shard(s) 2 of 3" "$UAMPC" merge "$TMP/partial"
 "$UAMPC" run "$cfg" "${mc[@]}" --set seed=99 --shard 2/3 --out "$TMP/other" --quiet >/dev/null
 cp "$TMP/other/shards/shard-0002-of-0003.txt" "$TMP/partial/shards/"
 expect_error 2 "different experiment" "$UAMPC" merge "$TMP/partial"
-# A shard of the previous format (without the cost's parts) is refused, naming the file.
+# A shard of the previous format (without the identity key by key) is refused, naming the file.
 mkdir -p "$TMP/old/shards"
 for i in 1 2 3; do
   cp "$TMP/sharded/shards/shard-000$i-of-0003.txt" "$TMP/old/shards/"
 done
-sed -i '1s/^uampc-shard 3$/uampc-shard 2/' "$TMP/old/shards/shard-0002-of-0003.txt"
-expect_error 2 "shard-0002-of-0003.txt: shard result format 'uampc-shard 2'" "$UAMPC" merge "$TMP/old"
+sed -i '1s/^uampc-shard 4$/uampc-shard 3/' "$TMP/old/shards/shard-0002-of-0003.txt"
+expect_error 2 "shard-0002-of-0003.txt: shard result format 'uampc-shard 3'" "$UAMPC" merge "$TMP/old"
 expect_error 2 "rerun that shard" "$UAMPC" merge "$TMP/old"
 
 # SIGINT: the run stops with status 1, and leaves neither a table nor temporary files.

@@ -30,4 +30,9 @@ void dump_controller(Dump& d, std::string_view key, const Experiment& e) {
   if (key == "controller.R") d.line("controller.R", matrix_text(w.R, true));
 }
 
+void identify_controller(Identity& id, std::string_view key, const Experiment&, const RunSettings& s) {
+  if (key == "controller.Q") id.matrix(s.controller.weights.Q);
+  if (key == "controller.R") id.matrix(s.controller.weights.R);
+}
+
 }  // namespace uampc::config

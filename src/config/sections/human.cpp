@@ -177,10 +177,25 @@ void dump_human(Dump& d, std::string_view key, const Experiment& e) {
     d.line("human.covariance", matrix_text(s.human.covariance, false));
   } else if (key == "human.segments") {
     // Left out when there are none, so that the dump of a run without segments is unchanged.
-    if (!s.human.segments.empty() || r.given("human.segments") || d.mark("human.segments").find("swept") != std::string::npos)
+    if (!s.human.segments.empty() || r.given("human.segments") || d.swept("human.segments"))
       d.line("human.segments", segments_text(s.human.segments));
   } else if (key == "human.replay") {
     d.line("human.replay", s.human.replay ? yaml_string(s.human.replay->string()) : "null");
+  }
+}
+
+void identify_human(Identity& id, std::string_view key, const Experiment&, const RunSettings& s) {
+  const HumanSettings& h = s.human;
+  if (key == "human.mu") {
+    id.matrix(h.mu);
+  } else if (key == "human.stddev" || key == "human.covariance") {  // two ways to write one setting
+    id.matrix(h.covariance);
+  } else if (key == "human.segments") {
+    id.integer(static_cast<long long>(h.segments.size()));
+    for (const auto& g : h.segments) id.integer(g.from_step).matrix(g.mu).matrix(g.sigma);
+  } else if (key == "human.replay") {
+    if (h.replay) id.file(*h.replay);
+    else id.text("null");
   }
 }
 

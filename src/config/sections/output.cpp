@@ -38,4 +38,21 @@ void dump_sweep(Dump& d, std::string_view, const Experiment&) {
   }
 }
 
+void identify_output(Identity& id, std::string_view key, const Experiment& e, const RunSettings&) {
+  // The published table decides the comparison files: its contents, wherever it lies.
+  if (key == "output.reference") {
+    if (e.output.reference) id.file(*e.output.reference);
+    else id.text("null");
+  }
+}
+
+void identify_sweep(Identity& id, std::string_view, const Experiment& e, const RunSettings&) {
+  // The axes as written: their values label the rows of the table.
+  id.integer(static_cast<long long>(e.axes.size()));
+  for (const auto& a : e.axes) {
+    id.text(a.key).integer(static_cast<long long>(a.values.size()));
+    for (const auto& v : a.values) id.text(v);
+  }
+}
+
 }  // namespace uampc::config

@@ -109,4 +109,17 @@ void dump_robot(Dump& d, std::string_view key, const Experiment& e) {
   }
 }
 
+void identify_robot(Identity& id, std::string_view key, const Experiment&, const RunSettings& s) {
+  if (key == "robot.urdf") {
+    id.file(s.robot.urdf);
+  } else if (key == "robot.locked") {
+    id.integer(static_cast<long long>(s.robot.locked.size()));
+    for (const auto& l : s.robot.locked) id.text(l.name).real(l.value);
+  } else if (key == "robot.initial.base") {
+    id.matrix(s.initial.base);
+  } else if (key == "robot.initial.joints") {
+    id.matrix(s.initial.theta.tail<kArm>());
+  }
+}
+
 }  // namespace uampc::config

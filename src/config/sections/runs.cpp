@@ -20,4 +20,8 @@ void dump_runs(Dump& d, std::string_view key, const Experiment& e) {
   if (key == "seed") d.line("seed", std::to_string(e.seed));
 }
 
+void identify_runs(Identity& id, std::string_view key, const Experiment& e, const RunSettings&) {
+  if (key == "seed") id.text(std::to_string(e.seed));
+}
+
 }  // namespace uampc::config

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "config/expand.hpp"
+#include "config/identity.hpp"
 #include "config/yaml_reader.hpp"
 #include "experiment/experiment.hpp"
 #include "robot/robot.hpp"
@@ -30,6 +31,7 @@ class Dump {
   Dump(const Reader& r, const std::vector<Axis>& swept) : reader(r), axes(swept) {}
 
   std::string mark(const std::string& key) const;
+  bool swept(const std::string& key) const;  // the key, or a map above it, is a sweep axis
   // "key: value  # mark" and "key:", indented by the key's depth.
   void line(const std::string& key, const std::string& value);
   void head(const std::string& key);
@@ -51,6 +53,10 @@ struct Section {
   void (*read_experiment)(const Reader&, Experiment&);
   // Dumps one key that is not a plain Field (nothing, for a key to leave out).
   void (*dump_key)(Dump&, std::string_view key, const Experiment&);
+  // Writes the exact text of one key that is not a plain Field at the grid point `s`, for
+  // the experiment's identity (config/identity.hpp): every such key must write something
+  // (a key of the whole experiment writes the same at every point).
+  void (*identify_key)(Identity&, std::string_view key, const Experiment&, const RunSettings& s);
 };
 
 // Every section, in reading and dump order: a section may use what the ones before it read.
@@ -60,6 +66,9 @@ const std::vector<Section>& sections();
 void read_run_sections(const Reader& r, Caches& c, RunSettings& s);
 void read_experiment_sections(const Reader& r, Experiment& e);
 void dump_sections(Dump& d, const Experiment& e);
+// Every key of the table into `id`, grid point by grid point, but those the table marks
+// as outside the identity; throws std::logic_error for a key that writes nothing.
+void identify_sections(Identity& id, const Experiment& e);
 
 // The defaults the command line may modify before they are read (see TreeDefault).
 std::vector<TreeDefault> tree_defaults();
@@ -67,20 +76,28 @@ std::vector<TreeDefault> tree_defaults();
 // Per section (sections/<name>.cpp); the simulation section is plain keys only.
 void read_robot(const Reader& r, Caches& c, RunSettings& s);
 void dump_robot(Dump& d, std::string_view key, const Experiment& e);
+void identify_robot(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 void read_controller(const Reader& r, Caches& c, RunSettings& s);
 void dump_controller(Dump& d, std::string_view key, const Experiment& e);
+void identify_controller(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 void read_controllers(const Reader& r, Caches& c, RunSettings& s);
 void read_baseline(const Reader& r, Experiment& e);
 void dump_controllers(Dump& d, std::string_view key, const Experiment& e);
+void identify_controllers(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 std::vector<TreeDefault> controllers_defaults();
 void read_human(const Reader& r, Caches& c, RunSettings& s);
 void dump_human(Dump& d, std::string_view key, const Experiment& e);
+void identify_human(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 void read_trajectories(const Reader& r, Caches& c, RunSettings& s);
 void dump_trajectories(Dump& d, std::string_view key, const Experiment& e);
+void identify_trajectories(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 void read_runs(const Reader& r, Experiment& e);
 void dump_runs(Dump& d, std::string_view key, const Experiment& e);
+void identify_runs(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 void dump_sweep(Dump& d, std::string_view key, const Experiment& e);
+void identify_sweep(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 void read_output(const Reader& r, Experiment& e);
 void dump_output(Dump& d, std::string_view key, const Experiment& e);
+void identify_output(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 
 }  // namespace uampc::config

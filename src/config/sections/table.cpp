@@ -1,20 +1,22 @@
 #include "config/sections/sections.hpp"
 
+#include <stdexcept>
+
 #include <fmt/format.h>
 
 namespace uampc::config {
 
 const std::vector<Section>& sections() {
   static const std::vector<Section> table = {
-      {{"robot"}, read_robot, nullptr, dump_robot},
-      {{"simulation"}, nullptr, nullptr, nullptr},
-      {{"controller"}, read_controller, nullptr, dump_controller},
-      {{"controllers", "baseline"}, read_controllers, read_baseline, dump_controllers},
-      {{"human"}, read_human, nullptr, dump_human},
-      {{"trajectories", "trajectory"}, read_trajectories, nullptr, dump_trajectories},
-      {{"seed", "trials"}, nullptr, read_runs, dump_runs},
-      {{"sweep"}, nullptr, nullptr, dump_sweep},
-      {{"output"}, nullptr, read_output, dump_output},
+      {{"robot"}, read_robot, nullptr, dump_robot, identify_robot},
+      {{"simulation"}, nullptr, nullptr, nullptr, nullptr},
+      {{"controller"}, read_controller, nullptr, dump_controller, identify_controller},
+      {{"controllers", "baseline"}, read_controllers, read_baseline, dump_controllers, identify_controllers},
+      {{"human"}, read_human, nullptr, dump_human, identify_human},
+      {{"trajectories", "trajectory"}, read_trajectories, nullptr, dump_trajectories, identify_trajectories},
+      {{"seed", "trials"}, nullptr, read_runs, dump_runs, identify_runs},
+      {{"sweep"}, nullptr, nullptr, dump_sweep, identify_sweep},
+      {{"output"}, nullptr, read_output, dump_output, identify_output},
   };
   return table;
 }
@@ -73,10 +75,35 @@ void dump_sections(Dump& d, const Experiment& e) {
   }
 }
 
-std::string Dump::mark(const std::string& key) const {
-  for (const auto& a : axes) {
-    if (a.key == key || is_under(key, a.key)) return "  # swept";
+void identify_sections(Identity& id, const Experiment& e) {
+  for (const auto& gp : e.grid) {
+    for (const auto& section : sections()) {
+      for (const auto* k : keys_of(section)) {
+        if (k->kind == KeyKind::section || !k->in_identity) continue;
+        id.at(k->path);
+        const std::size_t before = id.pieces(k->path);
+        if (k->field.text_run) id.text(k->field.text_run(gp.settings));
+        else if (k->field.text_experiment) id.text(k->field.text_experiment(e));
+        else if (section.identify_key) section.identify_key(id, k->path, e, gp.settings);
+        if (id.pieces(k->path) == before)
+          throw std::logic_error(fmt::format(
+              "config key {} has no text in the experiment identity: give it a Field in config_schema.cpp or "
+              "write it in its section's identify function (config/sections/)",
+              k->path));
+      }
+    }
   }
+}
+
+bool Dump::swept(const std::string& key) const {
+  for (const auto& a : axes) {
+    if (a.key == key || is_under(key, a.key)) return true;
+  }
+  return false;
+}
+
+std::string Dump::mark(const std::string& key) const {
+  if (swept(key)) return "  # swept";
   if (!reader.given(key)) return "  # default";
   if (reader.command_line_origin(key)) return "  # --set";
   return "";

@@ -69,4 +69,10 @@ void dump_trajectories(Dump& d, std::string_view key, const Experiment& e) {
   }
 }
 
+void identify_trajectories(Identity& id, std::string_view key, const Experiment&, const RunSettings& s) {
+  // Of the trajectories, the one a point follows decides its numbers: its contents.
+  if (key == "trajectories") id.file(s.trajectory_file);
+  if (key == "trajectory") id.text(s.trajectory);
+}
+
 }  // namespace uampc::config
