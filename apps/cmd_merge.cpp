@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <optional>
 
 #include "commands.hpp"
 #include "error.hpp"
@@ -62,12 +63,11 @@ int merge(const MergeArgs& a) {
   // The per-step files the shards wrote into OUT/steps/ (output.per_step; it is part of the
   // identity every shard shares) stay with the merged table.
   if (m.first.per_step) unit.carry("steps");
-  if (m.has_trials) write_file_atomic(unit.dir() / "trials.csv", trials_csv_header(m.table) + m.trial_rows);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   RunInfo info{"merge", m.first.config_file, m.first.resolved, m.first.reference, 0, wall, 0,
                fmt::format("{} shards merged", m.first.shard.count), command_line(), out.string()};
-  publish(unit.dir(), m.table, info, std::cout, out);
-  unit.publish();
+  publish(unit, m.table, info, std::cout,
+          m.has_trials ? std::optional(trials_csv_header(m.table) + m.trial_rows) : std::nullopt);
   return 0;
 }
 

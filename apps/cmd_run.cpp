@@ -119,8 +119,7 @@ int run(const RunArgs& a) {
   const std::string reference = e.output.reference ? e.output.reference->string() : std::string();
   RunInfo info{"run", e.config_file.string(), e.resolved, reference, e.seed, wall, r.threads, "",
                command_line(), out_dir.string()};
-  publish(unit.dir(), r.table, info, std::cout, out_dir);
-  unit.publish();
+  publish(unit, r.table, info, std::cout);
   return 0;
 }
 

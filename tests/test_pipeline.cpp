@@ -652,14 +652,22 @@ TEST_CASE("the publish stage writes the table, trials, traces and manifest of a 
   sink.commit();
   CHECK(read_text(dir / "out" / "trials.csv") == trials_csv_header(t) + "0,A,10,1,0,1,2,3,1,-1\n");
 
+  // The publish path of run and merge: the files into the unit's staging directory, then
+  // the unit in place, then the summary naming the published table.
   RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, "", {}, ""};
   std::ostringstream console;
-  publish(dir / "out", t, info, console);
-  CHECK(read_text(dir / "out" / "table.csv") == format_table_csv(t));
-  const std::string manifest = read_text(dir / "out" / "manifest.yaml");
+  {
+    OutputDirectory unit(dir / "published", OutputDirectory::Mode::replace);
+    publish(unit, t, info, console, std::string("trials\n"));
+  }
+  const auto out = dir / "published";
+  CHECK(read_text(out / "table.csv") == format_table_csv(t));
+  CHECK(read_text(out / "trials.csv") == "trials\n");
+  const std::string manifest = read_text(out / "manifest.yaml");
   CHECK_THAT(manifest, Contains("controllers: [a, b, c]"));
   CHECK_THAT(manifest, Contains("baseline: b"));
   CHECK_THAT(console.str(), Contains("ratio_a"));
+  CHECK_THAT(console.str(), Contains("wrote " + (out / "table.csv").string()));
   for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
     CHECK(entry.path().filename().string().find(".tmp.") == std::string::npos);
 }

@@ -38,14 +38,16 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
   return std::string(y.c_str()) + "\n";
 }
 
-void publish(const std::filesystem::path& dir, const Table& table, const RunInfo& info,
-             std::ostream& console, const std::filesystem::path& shown) {
+void publish(OutputDirectory& unit, const Table& table, const RunInfo& info, std::ostream& console,
+             const std::optional<std::string>& trials_csv) {
   // Build every text first, then write: a failure in one never leaves the others stale.
   const std::string table_csv = format_table_csv(table);
   const std::string manifest = format_manifest(table, info);
   std::optional<Comparison> comparison;
   if (!info.reference.empty()) comparison = compare_with_reference(table, read_reference_table(info.reference));
 
+  const std::filesystem::path& dir = unit.dir();
+  if (trials_csv) write_file_atomic(dir / "trials.csv", *trials_csv);
   write_file_atomic(dir / "table.csv", table_csv);
   if (comparison) {
     write_file_atomic(dir / "comparison.csv", format_comparison_csv(*comparison));
@@ -53,13 +55,14 @@ void publish(const std::filesystem::path& dir, const Table& table, const RunInfo
     write_file_atomic(dir / "comparison_figures.csv", format_figures_csv(*comparison));
   }
   write_file_atomic(dir / "manifest.yaml", manifest);
+  unit.publish();
 
   if (comparison) {
     console << format_comparison_md(*comparison);
   } else {
     console << format_summary(table);
   }
-  console << fmt::format("\nwrote {} ({} grid points) in {:.2f} s\n", ((shown.empty() ? dir : shown) / "table.csv").string(),
+  console << fmt::format("\nwrote {} ({} grid points) in {:.2f} s\n", (unit.target() / "table.csv").string(),
                          table.rows.size(), info.wall_seconds);
 }
 

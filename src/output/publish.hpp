@@ -49,13 +49,14 @@ OutputEstimate estimate_outputs(const Experiment& e, std::optional<JobRange> ran
 // Throws a usage Error with the estimate when it exceeds a limit above.
 void check_output_limits(const OutputEstimate& est);
 
-// Writes OUT/table.csv, OUT/manifest.yaml and, when a reference is named,
-// OUT/comparison.csv and OUT/comparison.md; prints a summary (and the comparison) to
-// `console`, naming the files under `shown` (default: `dir`; a run writes into its
-// staging directory and names the directory it publishes). Throws a run Error when a
-// file cannot be written.
-void publish(const std::filesystem::path& dir, const Table& table, const RunInfo& info,
-             std::ostream& console, const std::filesystem::path& shown = {});
+// The end of `run` and of `merge`, one path for both: writes table.csv, manifest.yaml,
+// when a reference is named comparison.csv, comparison.md and comparison_figures.csv, and
+// trials.csv from `trials_csv` when given (merge; a run streams its own through FileSink)
+// into the unit's staging directory, publishes the unit, then prints a summary (or the
+// comparison) to `console`, naming the published table. Throws a run Error when a file
+// cannot be written or the unit cannot be published (the target then stays as it was).
+void publish(OutputDirectory& unit, const Table& table, const RunInfo& info, std::ostream& console,
+             const std::optional<std::string>& trials_csv = std::nullopt);
 
 std::string format_manifest(const Table& table, const RunInfo& info);
 
