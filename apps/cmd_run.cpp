@@ -109,9 +109,8 @@ int run(const RunArgs& a) {
     try {
       r = run_experiment(e, opts, &sink);
     } catch (const Error& err) {
-      const std::string what = err.what();
-      if (what.find("nothing was written") != std::string::npos) throw;
-      throw Error(err.kind(), fmt::format("{} (nothing was written; {} is as it was)", what, out_dir.string()));
+      if (err.states_nothing_written()) throw;
+      throw Error(err.kind(), fmt::format("{} (nothing was written; {} is as it was)", err.what(), out_dir.string()));
     }
     sink.commit();
   }

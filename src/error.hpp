@@ -21,8 +21,18 @@ class Error : public std::runtime_error {
   Kind kind() const { return kind_; }
   int exit_status() const { return kind_ == Kind::usage ? 2 : 1; }
 
+  // Whether the message already says that nothing was written (a run that stopped before
+  // its outputs: interrupted, or statistics that are not finite). A caller that would add
+  // where the outputs stand leaves such a message as it is; it asks this, never the text.
+  bool states_nothing_written() const { return nothing_written_; }
+  Error& stating_nothing_written() {
+    nothing_written_ = true;
+    return *this;
+  }
+
  private:
   Kind kind_;
+  bool nothing_written_ = false;
 };
 
 // An input a kernel (the solver, the robot loader) rejects. `subject` is the kernel's own

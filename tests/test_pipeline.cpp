@@ -456,6 +456,12 @@ TEST_CASE("a stopped run throws and a traced run hands every controller's steps 
   RunOptions o;
   o.stop = &stop;
   CHECK_THROWS_WITH(run_experiment(e, o), Contains("interrupted after 0 of 1 jobs"));
+  // The message says so itself, and the error carries that as a flag (cmd_run adds nothing).
+  try {
+    run_experiment(e, o);
+  } catch (const Error& ex) {
+    CHECK(ex.states_nothing_written());
+  }
   struct Traces final : RunSink {
     std::mutex m;
     std::vector<std::string> seen;
@@ -1382,6 +1388,12 @@ TEST_CASE("a statistic beyond double precision is a failed run, not a blank cell
   t.rows[0].stats.add(other);
   CHECK_THROWS_WITH(require_finite_statistics(t),
                     Contains("grid point 0 (A, 10, 1): the mean or variance of controller 'a' is not finite"));
+  try {
+    require_finite_statistics(t);
+  } catch (const Error& ex) {
+    CHECK(ex.states_nothing_written());
+  }
+  CHECK_FALSE(run_error("another failure; nothing was written").states_nothing_written());  // never the text
 }
 
 // ---------------------------------------------------------------------------------------

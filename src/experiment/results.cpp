@@ -128,7 +128,8 @@ void require_finite_statistics(const Table& t) {
     if (s.trials() == 0) continue;
     auto fail = [&](const std::string& what) {
       throw run_error("grid point {} ({}): the {} is not finite (costs beyond double precision); nothing was written",
-                      p, fmt::join(t.rows[p].labels, ", "), what);
+                      p, fmt::join(t.rows[p].labels, ", "), what)
+          .stating_nothing_written();
     };
     for (std::size_t i = 0; i < s.cost.size(); ++i)
       if (!std::isfinite(s.cost[i].mean) || !std::isfinite(s.cost[i].m2))

@@ -215,7 +215,8 @@ Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* 
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   if (emitted < range.end)
-    throw run_error("interrupted after {} of {} jobs; nothing was written", emitted - range.begin, total);
+    throw run_error("interrupted after {} of {} jobs; nothing was written", emitted - range.begin, total)
+        .stating_nothing_written();
   require_finite_statistics(results.table);
   return results;
 }
