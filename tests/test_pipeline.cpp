@@ -465,6 +465,12 @@ TEST_CASE("a stopped run throws and a traced run hands every controller's steps 
   RunOptions o;
   o.stop = &stop;
   CHECK_THROWS_WITH(run_experiment(e, o), Contains("interrupted after 0 of 1 jobs"));
+  // The message says so itself, and the error carries that as a flag (cmd_run adds nothing).
+  try {
+    run_experiment(e, o);
+  } catch (const Error& ex) {
+    CHECK(ex.states_nothing_written());
+  }
   struct Traces final : RunSink {
     std::mutex m;
     std::vector<std::string> seen;
@@ -662,14 +668,22 @@ TEST_CASE("the publish stage writes the table, trials, traces and manifest of a 
   sink.commit();
   CHECK(read_text(dir / "out" / "trials.csv") == trials_csv_header(t) + "0,A,10,1,0,1,2,3,1,-1\n");
 
+  // The publish path of run and merge: the files into the unit's staging directory, then
+  // the unit in place, then the summary naming the published table.
   RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, "", {}, ""};
   std::ostringstream console;
-  publish(dir / "out", t, info, console);
-  CHECK(read_text(dir / "out" / "table.csv") == format_table_csv(t));
-  const std::string manifest = read_text(dir / "out" / "manifest.yaml");
+  {
+    OutputDirectory unit(dir / "published", OutputDirectory::Mode::replace);
+    publish(unit, t, info, console, std::string("trials\n"));
+  }
+  const auto out = dir / "published";
+  CHECK(read_text(out / "table.csv") == format_table_csv(t));
+  CHECK(read_text(out / "trials.csv") == "trials\n");
+  const std::string manifest = read_text(out / "manifest.yaml");
   CHECK_THAT(manifest, Contains("controllers: [a, b, c]"));
   CHECK_THAT(manifest, Contains("baseline: b"));
   CHECK_THAT(console.str(), Contains("ratio_a"));
+  CHECK_THAT(console.str(), Contains("wrote " + (out / "table.csv").string()));
   for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
     CHECK(entry.path().filename().string().find(".tmp.") == std::string::npos);
 }
@@ -681,7 +695,8 @@ namespace {
 
 ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp = 0xabcdef) {
   ShardResult s;
-  s.fingerprint = fp;
+  s.identity.keys = {{"uampc", 0x17}, {"controller.Q", fp}, {"controllers.bhu.pose.every", 0x2a}};
+  s.identity.fingerprint = fp;
   s.shard = {index, count};
   s.total_jobs = total;
   s.range = shard_range(total, s.shard);
@@ -703,6 +718,7 @@ ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp
     s.blocks.push_back(b);
   }
   s.has_trials = true;
+  s.per_step = true;
   for (std::size_t j = s.range.begin; j < s.range.end; ++j)
     for (int i = 0; i < 5; ++i) s.trial_rows += fmt::format("0,A,10000,1,{},1.5,2.5,3,1,-0.5\n", index);
   return s;
@@ -715,7 +731,9 @@ TEST_CASE("a shard result reads back bitwise", "[shard]") {
   const auto file = fresh_dir("shard") / "s.txt";
   write_file_atomic(file, format_shard(s));
   const ShardResult r = parse_shard_file(file);
-  CHECK(r.fingerprint == s.fingerprint);
+  CHECK(r.identity.fingerprint == s.identity.fingerprint);
+  CHECK(r.identity.keys == s.identity.keys);
+  CHECK(r.per_step == s.per_step);
   CHECK(r.range.begin == s.range.begin);
   CHECK(r.range.end == s.range.end);
   CHECK(r.labels == s.labels);
@@ -790,7 +808,7 @@ TEST_CASE("merge folds shards in job order and refuses mismatches", "[shard]") {
 
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 3, 10), make_shard(3, 3, 10)}), Contains("missing shard(s) 2 of 3"));
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 2, 10), make_shard(2, 2, 10, 0x1234)}),
-                    Contains("belongs to a different experiment"));
+                    Contains("belongs to a different experiment") && Contains("(they differ in controller.Q)"));
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 2, 10), make_shard(1, 2, 10)}), Contains("given more than once"));
 }
 
@@ -887,13 +905,14 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   CHECK_THROWS_WITH(parse_shard_file(file), Contains("it holds 9 trial rows for 10 trials"));
 }
 
-TEST_CASE("the experiment fingerprint follows what decides the numbers, not the output", "[shard]") {
+TEST_CASE("the experiment fingerprint follows what decides the numbers and the files, not where they go", "[shard]") {
   const auto dir = fresh_dir("fingerprint");
   const auto cfg = small_config(dir, 10);
-  const auto fp = [&](std::vector<Override> o) { return experiment_fingerprint(load_experiment(cfg, o)); };
+  const auto fp = [&](std::vector<Override> o) { return load_experiment(cfg, o).identity.fingerprint; };
   const auto base = fp({});
   CHECK(fp({{"output.directory", "/elsewhere"}}) == base);
-  CHECK(fp({{"output.trials", "true"}}) == base);
+  CHECK(fp({{"output.trials", "true"}}) != base);
+  CHECK(fp({{"output.per_step", "true"}}) != base);
   CHECK(fp({{"seed", "12"}}) != base);
   CHECK(fp({{"trials", "2"}}) != base);
   CHECK(fp({{"controller.R", "1.001"}}) != base);
@@ -1439,6 +1458,12 @@ TEST_CASE("a statistic beyond double precision is a failed run, not a blank cell
   t.rows[0].stats.add(other);
   CHECK_THROWS_WITH(require_finite_statistics(t),
                     Contains("grid point 0 (A, 10, 1): the mean or variance of controller 'a' is not finite"));
+  try {
+    require_finite_statistics(t);
+  } catch (const Error& ex) {
+    CHECK(ex.states_nothing_written());
+  }
+  CHECK_FALSE(run_error("another failure; nothing was written").states_nothing_written());  // never the text
 }
 
 // ---------------------------------------------------------------------------------------
