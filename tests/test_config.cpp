@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <set>
 #include <numbers>
 #include <optional>
 #include <cstdlib>
@@ -23,6 +24,7 @@
 #include "config/config.hpp"
 #include "config/config_schema.hpp"
 #include "controllers/registry.hpp"
+#include "plants/plant.hpp"
 #include "error.hpp"
 #include "numbers.hpp"
 #include "suggest.hpp"
@@ -1602,11 +1604,22 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
       {"output.directory", "where the files go: shards share OUT through --out paths that may differ"},
   };
 
+  // Keys in the identity with one accepted value today: nothing to change them to yet. The
+  // check on the kinds' count fails when a second value arrives, so that it gets its line
+  // in `alternatives`.
+  CHECK(plant_kinds().size() == 1);
+  const std::set<std::string> one_value = {"robot.plant"};
+
   const Experiment base = load_experiment(cfg);
   for (const auto& k : config::all_keys()) {
     const std::string key(k.path);
     INFO("key " << key);
     if (k.kind == config::KeyKind::section) continue;
+    if (one_value.count(key)) {
+      CHECK(k.in_identity);
+      CHECK(digest_of(base, key) != nullptr);
+      continue;
+    }
     if (exempt.count(key)) {
       CHECK_FALSE(k.in_identity);
       CHECK(digest_of(base, key) == nullptr);

@@ -357,6 +357,23 @@ void dump_controllers(Dump& d, std::string_view key, const Experiment& e) {
   }
 }
 
+// In the experiment's identity: every controller's name and kind, and every parameter of
+// its kind (ControllerSpec::params, in the kind's declaration order), each under its own
+// key controllers.NAME.KEY, so a parameter a kind adds is in the identity without a line here.
+void identify_controllers(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s) {
+  if (key == "baseline") {
+    id.text(e.controller_names.at(e.baseline));
+    return;
+  }
+  id.integer(static_cast<long long>(s.controllers.size()));
+  for (const auto& spec : s.controllers) id.text(spec.name);
+  for (const auto& spec : s.controllers) {
+    const std::string path = "controllers." + spec.name;
+    id.at(path + ".kind").text(spec.kind);
+    for (const auto& [name, value] : spec.params) id.at(path + "." + name).param(value);
+  }
+}
+
 std::vector<TreeDefault> controllers_defaults() {
   // The default pair as YAML: each controller's kind and the parameters that differ from
   // the kind's defaults.
