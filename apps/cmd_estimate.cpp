@@ -42,8 +42,9 @@ std::string yaml_fragment(const Estimate& e, const EstimateOptions& o, HumanProc
 
 int run_estimate(const EstimateOptions& o) {
   const HumanProcess process = parse_human_process(o.process);
-  const Trajectory nominal = read_trajectory(o.nominal, "nominal");
-  const Trajectory held = read_trajectory(o.human, "human");
+  // Named by their files: the estimator's messages say which file and row overflows.
+  const Trajectory nominal = read_trajectory(o.nominal, o.nominal);
+  const Trajectory held = read_trajectory(o.human, o.human);
   if (nominal.poses.size() != held.poses.size()) {
     throw usage_error("{} has {} rows but {} has {}; the human and nominal must cover the same steps",
                       o.human, held.poses.size(), o.nominal, nominal.poses.size());

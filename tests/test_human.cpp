@@ -306,6 +306,34 @@ TEST_CASE("estimate follows eq. 3-4 with Bessel's correction", "[human][estimate
                     Catch::Contains("at least 2 samples, got 1"));
 }
 
+TEST_CASE("estimate refuses finite inputs whose increments or moments overflow", "[human][estimate]") {
+  // Offsets near the largest double of opposite signs: every value is finite, but the
+  // increment -2e308, the sum 2e308 or the square 1e600 is not; the estimate would be NaN.
+  CHECK_THROWS_WITH(estimate_from_offsets({Vec3::Zero(), Vec3(1e308, 0, 0), Vec3(-1e308, 0, 0)},
+                                          HumanProcess::random_walk),
+                    Catch::StartsWith("h(2) - h(1): the increment of the human offset overflows"));
+  CHECK_THROWS_WITH(estimate_from_offsets({Vec3(1e308, 0, 0), Vec3(1e308, 0, 0)}, HumanProcess::offset),
+                    Catch::StartsWith("h(1): the sum of the samples for mu overflows"));
+  CHECK_THROWS_WITH(estimate_from_offsets({Vec3(0, 1e300, 0), Vec3(0, -1e300, 0)}, HumanProcess::offset),
+                    Catch::StartsWith("h(0): the covariance of the samples overflows"));
+  // Through the recording: the held file and its row (line t + 2), beside the nominal's.
+  Trajectory nominal{"nominal.csv", {Vec6::Zero(), Vec6::Zero(), Vec6::Zero()}};
+  Trajectory held{"held.csv", {Vec6::Zero(), Vec6::Zero(), Vec6::Zero()}};
+  held.poses[1](2) = 1e308;
+  held.poses[2](2) = -1e308;
+  CHECK_THROWS_WITH(estimate_human(nominal, held, HumanProcess::random_walk),
+                    Catch::StartsWith("held.csv:4 (t = 2, nominal nominal.csv:4): the increment of the "
+                                      "human offset overflows"));
+  nominal.poses[1](2) = -1e308;
+  CHECK_THROWS_WITH(estimate_human(nominal, held, HumanProcess::offset),
+                    Catch::StartsWith("held.csv:3 (t = 1, nominal nominal.csv:3): the human offset "
+                                      "D'(r~ - r) overflows"));
+  // Large but representable moments are still estimated.
+  const Estimate big = estimate_from_offsets({Vec3(1e150, 0, 0), Vec3(-1e150, 0, 0)}, HumanProcess::offset);
+  CHECK(big.mu(0) == 0.0);
+  CHECK(big.sigma(0, 0) == Approx(2e300));
+}
+
 namespace {
 // The nominal A-like straight line and the pose the human holds: nominal + D h.
 void make_recording(const HumanPath& p, Trajectory& nominal, Trajectory& held) {

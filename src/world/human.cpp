@@ -114,27 +114,63 @@ std::string format_human_path(const HumanPath& path) {
   return out;
 }
 
-Estimate estimate_from_offsets(const std::vector<Vec3>& offsets, HumanProcess process) {
-  // Samples of w: the offsets themselves (offset process) or their increments
-  // (random walk), model.md decision 1.
-  std::vector<Vec3> w;
-  if (process == HumanProcess::offset) {
-    w = offsets;
-  } else {
-    for (std::size_t t = 1; t < offsets.size(); ++t) w.push_back(offsets[t] - offsets[t - 1]);
-  }
+namespace {
+
+// Eq. 3-4 with Bessel's correction on the samples w. Finite offsets can still overflow in
+// an increment, the sum or a squared deviation (values near 1e308 of opposite signs); such
+// an estimate would be NaN or infinite, so it is refused at the sample where it first
+// overflows, which `where(k)` names.
+template <class Where>
+Estimate moments(const std::vector<Vec3>& w, HumanProcess process, const Where& where) {
+  const char* sample = process == HumanProcess::offset ? "human offset" : "increment of the human offset";
   const int n = static_cast<int>(w.size());
   if (n < 2) {
     throw usage_error("estimating the human model needs at least 2 samples, got {} ({} process)",
                       n, to_string(process));
   }
+  constexpr const char* kRange =
+      "mu and Sigma must be finite: offsets, their increments and squared deviations must stay "
+      "within +-1.7976931348623157e308";
   Estimate e;
   e.samples = n;
-  for (const Vec3& x : w) e.mu += x;  // eq. 3
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    if (!w[k].allFinite())
+      throw usage_error("{}: the {} overflows to [{}, {}, {}]; {}", where(k), sample, w[k](0),
+                        w[k](1), w[k](2), kRange);
+    e.mu += w[k];  // eq. 3
+    if (!e.mu.allFinite())
+      throw usage_error("{}: the sum of the samples for mu overflows; {}", where(k), kRange);
+  }
   e.mu /= n;
-  for (const Vec3& x : w) e.sigma += (x - e.mu) * (x - e.mu).transpose();  // eq. 4
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    e.sigma += (w[k] - e.mu) * (w[k] - e.mu).transpose();  // eq. 4
+    if (!e.sigma.allFinite())
+      throw usage_error("{}: the covariance of the samples overflows; {}", where(k), kRange);
+  }
   e.sigma /= (n - 1);  // Bessel's correction
   return e;
+}
+
+// Samples of w: the offsets themselves (offset process) or their increments (random
+// walk), model.md decision 1. Sample k is then h(k) or h(k+1) - h(k).
+std::vector<Vec3> samples_of(const std::vector<Vec3>& offsets, HumanProcess process) {
+  if (process == HumanProcess::offset) return offsets;
+  std::vector<Vec3> w;
+  for (std::size_t t = 1; t < offsets.size(); ++t) w.push_back(offsets[t] - offsets[t - 1]);
+  return w;
+}
+
+std::size_t last_row_of_sample(std::size_t k, HumanProcess process) {
+  return process == HumanProcess::offset ? k : k + 1;
+}
+
+}  // namespace
+
+Estimate estimate_from_offsets(const std::vector<Vec3>& offsets, HumanProcess process) {
+  return moments(samples_of(offsets, process), process, [process](std::size_t k) {
+    return process == HumanProcess::offset ? fmt::format("h({})", k)
+                                           : fmt::format("h({}) - h({})", k + 1, k);
+  });
 }
 
 Estimate estimate_human(const Trajectory& nominal, const Trajectory& held, HumanProcess process) {
@@ -142,13 +178,22 @@ Estimate estimate_human(const Trajectory& nominal, const Trajectory& held, Human
     throw usage_error("the human trajectory has {} rows but the nominal has {}; they must match",
                       held.poses.size(), nominal.poses.size());
   }
+  // Row t of both files is on line t + 2, after the header.
+  const auto line = [&](std::size_t t) {
+    return fmt::format("{}:{} (t = {}, nominal {}:{})", held.name, t + 2, t, nominal.name, t + 2);
+  };
   std::vector<Vec3> offsets;
   offsets.reserve(nominal.poses.size());
   const Mat63 D = human_map();
   for (std::size_t t = 0; t < nominal.poses.size(); ++t) {
     offsets.push_back(D.transpose() * (held.poses[t] - nominal.poses[t]));  // D'(r~ - r)
+    if (!offsets.back().allFinite())
+      throw usage_error("{}: the human offset D'(r~ - r) overflows; the held and nominal poses "
+                        "must differ by at most 1.7976931348623157e308 per coordinate",
+                        line(t));
   }
-  return estimate_from_offsets(offsets, process);
+  return moments(samples_of(offsets, process), process,
+                 [&](std::size_t k) { return line(last_row_of_sample(k, process)); });
 }
 
 }  // namespace uampc

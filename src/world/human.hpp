@@ -58,10 +58,12 @@ struct Estimate {
   int samples = 0;
 };
 // Eq. 3-4 with Bessel's correction: on the offsets D(r~(t) - r(t)) for the offset
-// process, on their increments for the random walk. Throws when the lengths differ or
-// there are fewer than 2 samples.
+// process, on their increments for the random walk. Throws a usage Error when the lengths
+// differ, there are fewer than 2 samples, or finite poses overflow in an offset, an
+// increment, the sum or the covariance (a NaN or infinite estimate); the message names
+// held.name and the line of the row, "FILE:LINE" (row t on line t + 2, after the header).
 Estimate estimate_human(const Trajectory& nominal, const Trajectory& held, HumanProcess process);
-// The same on observed offsets h(0..T) directly.
+// The same on observed offsets h(0..T) directly; messages name the sample, "h(t)".
 Estimate estimate_from_offsets(const std::vector<Vec3>& offsets, HumanProcess process);
 
 }  // namespace uampc

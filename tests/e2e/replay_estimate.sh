@@ -60,4 +60,20 @@ print(sys.argv[3], "mu", mu, "truth", mu_t, "ok" if ok else "FAILED")
 sys.exit(0 if ok else 1)
 PY
 done
+# Finite values whose offsets, increments or moments overflow: exit 2 naming the file and
+# the row, and no fragment written (a `-nan` in it would only fail later, in the config).
+printf 't,x,y,z,roll,pitch,yaw\n0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n2,0,0,0,0,0,0\n' >"$TMP/flat.csv"
+printf 't,x,y,z,roll,pitch,yaw\n0,0,0,0,0,0,0\n1,1e308,0,0,0,0,0\n2,-1e308,0,0,0,0,0\n' >"$TMP/swing.csv"
+printf 't,x,y,z,roll,pitch,yaw\n0,1e308,0,0,0,0,0\n1,-1e308,0,0,0,0,0\n2,0,0,0,0,0,0\n' >"$TMP/far.csv"
+expect_error 2 "$TMP/swing.csv:4 (t = 2, nominal $TMP/flat.csv:4): the increment of the human offset overflows" \
+  "$UAMPC" estimate --nominal "$TMP/flat.csv" --human "$TMP/swing.csv" --output "$TMP/never.yaml"
+expect_error 2 "$TMP/far.csv:3 (t = 1, nominal $TMP/swing.csv:3): the human offset D'(r~ - r) overflows" \
+  "$UAMPC" estimate --nominal "$TMP/swing.csv" --human "$TMP/far.csv" --process offset --output "$TMP/never.yaml"
+printf 't,x,y,z,roll,pitch,yaw\n0,1e308,0,0,0,0,0\n1,1e308,0,0,0,0,0\n2,0,0,0,0,0,0\n' >"$TMP/high.csv"
+expect_error 2 "$TMP/high.csv:3 (t = 1, nominal $TMP/flat.csv:3): the sum of the samples for mu overflows" \
+  "$UAMPC" estimate --nominal "$TMP/flat.csv" --human "$TMP/high.csv" --process offset --output "$TMP/never.yaml"
+printf 't,x,y,z,roll,pitch,yaw\n0,1e300,0,0,0,0,0\n1,-1e300,0,0,0,0,0\n2,0,0,0,0,0,0\n' >"$TMP/wide.csv"
+expect_error 2 "$TMP/wide.csv:2 (t = 0, nominal $TMP/flat.csv:2): the covariance of the samples overflows" \
+  "$UAMPC" estimate --nominal "$TMP/flat.csv" --human "$TMP/wide.csv" --process offset
+[ -e "$TMP/never.yaml" ] && fail "estimate wrote $TMP/never.yaml from an overflowing input"
 finish
