@@ -36,6 +36,8 @@ double parse_number(const std::string& text, const std::string& what) {
   const auto value = parse_real(s);
   if (!value) throw usage_error("{} '{}' is not a number", what, text);
   if (!std::isfinite(*value)) throw usage_error("{} is {}; values must be finite", what, text);
+  if (underflows(s, *value))
+    throw usage_error("{} is {}: {} (it would be read as {})", what, text, kRealMagnitudes, *value);
   return *value;
 }
 

@@ -1,5 +1,6 @@
 #include "numbers.hpp"
 
+#include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <string>
@@ -50,6 +51,19 @@ std::optional<double> parse_real(std::string_view s, RealSyntax syntax) {
   }
   if (v && neg) *v = -*v;
   return v;
+}
+
+bool underflows(std::string_view s, double v) {
+  if (v != 0.0 && std::fpclassify(v) != FP_SUBNORMAL) return false;
+  // Written as zero: every digit of the significand (before any exponent) is 0.
+  if (!s.empty() && (s.front() == '-' || s.front() == '+')) s.remove_prefix(1);
+  const bool hex = s.size() > 2 && s[0] == '0' && (s[1] == 'x' || s[1] == 'X');
+  if (hex) s.remove_prefix(2);
+  for (const char c : s) {
+    if (hex ? (c == 'p' || c == 'P') : (c == 'e' || c == 'E')) break;
+    if (c != '0' && c != '.') return true;
+  }
+  return false;
 }
 
 }  // namespace uampc

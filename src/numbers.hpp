@@ -23,6 +23,15 @@ enum class RealSyntax {
 // and underflow gives 0 or a subnormal.
 std::optional<double> parse_real(std::string_view s, RealSyntax syntax = RealSyntax::decimal);
 
+// Whether a finite value parsed from `s` lost its magnitude: it is 0 or subnormal while
+// `s` writes a nonzero number (1e-400 gives 0, 4.9e-324 a subnormal). The config files and
+// the command line refuse such literals rather than run with a value nobody wrote.
+bool underflows(std::string_view s, double v);
+// The magnitudes a nonzero real may have there, for the messages that refuse one.
+inline constexpr std::string_view kRealMagnitudes =
+    "a nonzero number must have a magnitude between 2.2250738585072014e-308 and "
+    "1.7976931348623157e308";
+
 // A decimal integer with an optional sign ('-' only for a signed type), within the range
 // of Int; nothing else (no spaces, no "0x", no exponent).
 template <class Int>

@@ -781,6 +781,49 @@ TEST_CASE("parse_integer reads a whole decimal integer within range", "[numbers]
   }
 }
 
+TEST_CASE("underflows tells a literal that lost its magnitude from a written zero", "[numbers]") {
+  for (const char* zero : {"0", "-0", "+0.0", "0e-400", "0.000e+5", ".0", "-0.", "0x0p-2000"}) {
+    CAPTURE(zero);
+    CHECK_FALSE(underflows(zero, 0.0));
+  }
+  CHECK(underflows("1e-400", 0.0));
+  CHECK(underflows("-1e-400", -0.0));
+  CHECK(underflows("0.00001e-320", 0.0));
+  CHECK(underflows("4.9e-324", std::numeric_limits<double>::denorm_min()));
+  CHECK(underflows("1e-310", parse_real("1e-310").value()));
+  CHECK_FALSE(underflows("2.2250738585072014e-308", std::numeric_limits<double>::min()));
+  CHECK_FALSE(underflows("1e-300", 1e-300));
+  CHECK_FALSE(underflows("5", 5.0));
+}
+
+TEST_CASE("a config number that underflows to 0 or a subnormal is an error naming the key", "[config][errors]") {
+  Fixture f;
+  const std::string range =
+      "a nonzero number must have a magnitude between 2.2250738585072014e-308 and 1.7976931348623157e308";
+  struct Case {
+    std::string yaml, needle, message;
+  };
+  const std::vector<Case> cases = {
+      {"human: {scale: 1e-400}", "1e-400", "human.scale must be a number >= 0 (q, multiplies the covariance), got 1e-400: " + range + " (it would be read as 0)"},
+      {"human: {mu: [0, 4.9e-324, 0]}", "4.9e-324", "human.mu[1] must be a number, got 4.9e-324: " + range + " (it would be read as 5e-324)"},
+      {"controllers: {a: {kind: leqg, theta: 1e-400}}\nbaseline: a", "1e-400", "controllers.a.theta must be"},
+  };
+  for (const auto& c : cases) {
+    const std::string text = f.base() + "trajectory: A\n" + c.yaml + "\n";
+    INFO(c.yaml);
+    const std::string at = f.file() + ":" + pos(text, c.needle, f.base().size());
+    const std::string error = error_of(f.config(text));
+    CHECK(error.rfind(at + ": " + c.message, 0) == 0);
+    CHECK(error.find(range) != std::string::npos);
+  }
+  // Zero written as zero, in any spelling, is still zero.
+  for (const char* zero : {"0", "0.0", "-0e-400", "0e-999"}) {
+    CAPTURE(zero);
+    const auto p = f.config(f.base() + "trajectory: A\nhuman: {scale: " + std::string(zero) + "}\n");
+    CHECK(load_experiment(p).grid[0].settings.human.scale == 0.0);
+  }
+}
+
 TEST_CASE("wrap_angle gives the same bits as the exact remainder", "[angles]") {
   constexpr double pi = std::numbers::pi;
   const auto reference = [](double a) {
@@ -1316,17 +1359,19 @@ TEST_CASE("every ranged key accepts its edge and rejects one past it", "[config]
   };
   const std::string u64max = std::to_string(std::numeric_limits<std::uint64_t>::max());
   const std::string intmax = std::to_string(std::numeric_limits<int>::max());
+  // The smallest positive number a file accepts: a subnormal is refused as an underflow.
+  const std::string tiny = "2.2250738585072014e-308";
   const std::vector<Case> cases = {
       {"controller.horizon", "64", "65", "controller.horizon must be an integer between 1 and 64"},
       {"controller.horizon", "1", "0", "controller.horizon must be an integer between 1 and 64"},
       {"simulation.steps", "1", "0", "simulation.steps must be an integer >= 1"},
       {"simulation.steps", "100000000", "100000001", "simulation.steps must be an integer"},
-      {"simulation.tau", "5e-324", "0", "simulation.tau must be a number > 0"},
-      {"simulation.unreachable_error", "5e-324", "0", "simulation.unreachable_error must be a number > 0"},
+      {"simulation.tau", tiny, "0", "simulation.tau must be a number > 0"},
+      {"simulation.unreachable_error", tiny, "0", "simulation.unreachable_error must be a number > 0"},
       {"simulation.unreachable_steps", "0", "-1", "simulation.unreachable_steps must be an integer >= 0"},
       {"simulation.unreachable_steps", "100000000", "100000001", "simulation.unreachable_steps must be an integer"},
-      {"robot.track_width", "5e-324", "0", "robot.track_width must be a number > 0"},
-      {"robot.max_wheel_speed", "5e-324", "0", "robot.max_wheel_speed must be a number > 0"},
+      {"robot.track_width", tiny, "0", "robot.track_width must be a number > 0"},
+      {"robot.max_wheel_speed", tiny, "0", "robot.max_wheel_speed must be a number > 0"},
       {"human.scale", "0", "-5e-324", "human.scale must be a number >= 0"},
       {"human.stddev", "[0, 0, 0]", "[0, -5e-324, 0]", "human.stddev[1] must be a number >= 0"},
       {"trials", "1", "0", "trials must be an integer >= 1"},

@@ -33,6 +33,8 @@ namespace fs = std::filesystem;
 // Numbers: the project's one strict parser (numbers.hpp).
 using uampc::parse_integer;
 using uampc::parse_real;
+using uampc::kRealMagnitudes;
+using uampc::underflows;
 
 std::optional<bool> parse_bool(std::string_view s);
 
@@ -183,6 +185,9 @@ class Reader {
     if (!std::isfinite(*v))
       fail(path, n, "{} must be {}, got {} (NaN and infinity are not accepted)", shown, accepted,
            value_text(n));
+    if (underflows(n.Scalar(), *v))
+      fail(path, n, "{} must be {}, got {}: {} (it would be read as {})", shown, accepted, value_text(n),
+           kRealMagnitudes, *v);
     return *v;
   }
 
