@@ -1,5 +1,5 @@
 // uampc estimate: mu and Sigma of the human model from a recorded run (paper eq. 3-4),
-// written as a YAML fragment for the `human:` section of a config.
+// written as a `human:` section that a config can take as it is (pasted or appended).
 #include <memory>
 #include <string>
 
@@ -29,9 +29,10 @@ std::string yaml_fragment(const Estimate& e, const EstimateOptions& o, HumanProc
   std::string out = fmt::format(
       "# uampc estimate: {} samples ({}), nominal {}, human {}\n", e.samples, samples_are,
       o.nominal, o.human);
-  fmt::format_to(std::back_inserter(out), "process: {}\n", to_string(process));
-  fmt::format_to(std::back_inserter(out), "mu: [{}, {}, {}]\n", e.mu(0), e.mu(1), e.mu(2));
-  out += "covariance: [";
+  out += "human:\n";
+  fmt::format_to(std::back_inserter(out), "  process: {}\n", to_string(process));
+  fmt::format_to(std::back_inserter(out), "  mu: [{}, {}, {}]\n", e.mu(0), e.mu(1), e.mu(2));
+  out += "  covariance: [";
   for (int i = 0; i < 3; ++i) {
     fmt::format_to(std::back_inserter(out), "{}[{}, {}, {}]", i == 0 ? "" : ", ", e.sigma(i, 0),
                    e.sigma(i, 1), e.sigma(i, 2));

@@ -387,7 +387,12 @@ TEST_CASE("uampc estimate writes a YAML fragment that recovers mu and Sigma", "[
     const int n = process == HumanProcess::random_walk ? T : T + 1;
     CHECK(text.rfind(fmt::format("# uampc estimate: {} samples", n), 0) == 0);
 
-    const YAML::Node y = YAML::Load(text);
+    // A whole `human:` section: a config takes it as it is.
+    const YAML::Node root = YAML::Load(text);
+    REQUIRE(root.IsMap());
+    CHECK(root.size() == 1);
+    const YAML::Node y = root["human"];
+    REQUIRE(y.IsMap());
     CHECK(y["process"].as<std::string>() == name);
     REQUIRE(y["mu"].size() == 3);
     REQUIRE(y["covariance"].size() == 3);

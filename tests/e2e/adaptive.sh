@@ -41,7 +41,7 @@ awk -F, 'NR == FNR { if (FNR > 1) h[$1] = $2 "," $3 "," $4; next }
   fail "uampc estimate failed"
 /usr/bin/python3 - "$TMP/est.yaml" "$f" <<'PY' || fail "the online belief differs from uampc estimate"
 import csv, json, math, sys
-est = dict(l.split(": ", 1) for l in open(sys.argv[1]).read().splitlines() if ": " in l and not l.startswith("#"))
+est = dict(l.strip().split(": ", 1) for l in open(sys.argv[1]).read().splitlines() if ": " in l and not l.startswith("#"))
 mu, cov = json.loads(est["mu"]), json.loads(est["covariance"])  # flow lists, as JSON
 last = list(csv.DictReader(open(sys.argv[2])))[-1]
 bad = []

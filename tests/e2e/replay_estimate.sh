@@ -60,6 +60,15 @@ print(sys.argv[3], "mu", mu, "truth", mu_t, "ok" if ok else "FAILED")
 sys.exit(0 if ok else 1)
 PY
 done
+# The output is a `human:` section: appended to a config without one, it is that config's
+# human model, to the last digit.
+grep -vx 'human:' "$cfg" | grep -v '^  mu:\|^  stddev:' >"$TMP/cfg/pasted.yaml"
+grep -q '^human:\|^  mu:' "$TMP/cfg/pasted.yaml" && fail "the config to paste into still has a human section"
+cat "$TMP/est_rw.yaml" >>"$TMP/cfg/pasted.yaml"
+"$UAMPC" validate "$TMP/cfg/pasted.yaml" >"$TMP/pasted.txt" 2>&1 || fail "a config with the estimate appended: $(cat "$TMP/pasted.txt")"
+grep -q "^  mu: \[$(sed -n 's/^  mu: \[\(.*\)\]$/\1/p' "$TMP/est_rw.yaml")\]" "$TMP/pasted.txt" ||
+  fail "validate does not show the estimated mu: $(grep 'mu:' "$TMP/pasted.txt") against $(grep 'mu:' "$TMP/est_rw.yaml")"
+
 # Finite values whose offsets, increments or moments overflow: exit 2 naming the file and
 # the row, and no fragment written (a `-nan` in it would only fail later, in the config).
 printf 't,x,y,z,roll,pitch,yaw\n0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n2,0,0,0,0,0,0\n' >"$TMP/flat.csv"
