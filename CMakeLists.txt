@@ -52,7 +52,8 @@ set(UAMPC_SHARE_DIR ${CMAKE_BINARY_DIR}/share/uampc)
 file(GLOB_RECURSE UAMPC_DATA_FILES CONFIGURE_DEPENDS
   ${CMAKE_SOURCE_DIR}/data/fetch.urdf ${CMAKE_SOURCE_DIR}/data/trajectories/*
   ${CMAKE_SOURCE_DIR}/data/paper/*)
-file(GLOB UAMPC_CONFIG_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/configs/*.yaml)
+# configs/ with its subdirectories (configs/readings/), as the README says.
+file(GLOB_RECURSE UAMPC_CONFIG_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/configs/*.yaml)
 set(_staged)
 set(_data_rel)
 foreach(f ${UAMPC_DATA_FILES})
@@ -62,7 +63,7 @@ foreach(f ${UAMPC_DATA_FILES})
 endforeach()
 set(_config_rel)
 foreach(f ${UAMPC_CONFIG_FILES})
-  get_filename_component(rel ${f} NAME)
+  file(RELATIVE_PATH rel ${CMAKE_SOURCE_DIR}/configs ${f})
   list(APPEND _config_rel ${rel})
   list(APPEND _staged ${UAMPC_SHARE_DIR}/configs/${rel})
 endforeach()

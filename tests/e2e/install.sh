@@ -30,6 +30,18 @@ grep -q "$prefix/share/uampc/fetch.urdf" validate.txt || fail "resolved robot.ur
 # The installed configs work as they are: their paths point at the installed data.
 "$prefix/bin/uampc" validate "$prefix/share/uampc/configs/example.yaml" >/dev/null 2>"$TMP/v.err" ||
   fail "installed configs/example.yaml: $(cat "$TMP/v.err")"
+# All of configs/, its subdirectories too, as the README says.
+while IFS= read -r rel; do
+  [ -f "$prefix/share/uampc/configs/$rel" ] || fail "configs/${rel#./} is not installed"
+done < <(cd "$SRC/configs" && find . -name '*.yaml')
+[ -f "$prefix/share/uampc/configs/readings/literal.yaml" ] || fail "configs/readings/ is not installed"
+"$prefix/bin/uampc" validate "$prefix/share/uampc/configs/readings/literal.yaml" >/dev/null 2>"$TMP/v.err" ||
+  fail "installed configs/readings/literal.yaml: $(cat "$TMP/v.err")"
+# An installed config writes into the current directory, never inside the prefix.
+"$prefix/bin/uampc" run "$prefix/share/uampc/configs/table1.yaml" --set 'sweep={trajectory: [A]}' \
+  --set output.per_step=false --quiet >table1.log 2>&1 || fail "installed table1.yaml: $(cat table1.log)"
+[ -f out/table1/table.csv ] || fail "installed table1.yaml did not write out/table1/ in the current directory"
+[ -e "$prefix/share/uampc/out" ] && fail "installed table1.yaml wrote inside the prefix: $(ls "$prefix/share/uampc/out")"
 
 # The prefix moved elsewhere: nothing points back at the old place.
 mv "$prefix" "$TMP/moved"
