@@ -1030,6 +1030,15 @@ baseline: regulator
   CHECK_THAT(one.resolved, Contains("baseline: solo  # default\n"));
 }
 
+namespace {
+// The registry's kinds as messages list them: a kind added there needs no line here.
+std::string kind_list() {
+  std::string out;
+  for (const auto& k : controller_kinds()) out += (out.empty() ? "" : ", ") + k.kind;
+  return out;
+}
+}  // namespace
+
 TEST_CASE("controllers errors name the place, the key and what is accepted", "[config][controllers][errors]") {
   Fixture f;
   const std::string base = f.base();
@@ -1043,9 +1052,9 @@ TEST_CASE("controllers errors name the place, the key and what is accepted", "[c
         "([A-Za-z][A-Za-z0-9_]*), as it becomes a CSV column and part of file names");
   check("controllers: {2nd: {kind: ua_dare}}\n", "2nd", "controller name '2nd' is not accepted: a name is a letter "
         "followed by letters, digits or _ ([A-Za-z][A-Za-z0-9_]*), as it becomes a CSV column and part of file names");
-  check("controllers: {a: {belief: none}}\n", "a:", "controllers.a.kind is required: the kind of controller (kinds: ua_dare, ua_mpc_box, leqg)");
+  check("controllers: {a: {belief: none}}\n", "a:", "controllers.a.kind is required: the kind of controller (kinds: " + kind_list() + ")");
   check("controllers: {a: {kind: ua_dar}}\n", "ua_dar}",
-        "unknown controller kind 'ua_dar'; did you mean 'ua_dare'? (kinds: ua_dare, ua_mpc_box, leqg)");
+        "unknown controller kind 'ua_dar'; did you mean 'ua_dare'? (kinds: " + kind_list() + ")");
   check("controllers: {a: {kind: ua_dare, previw: none}}\n", "previw",
         "unknown key 'controllers.a.previw'; did you mean 'controllers.a.preview'? (keys of a ua_dare controller: "
         "kind, belief, preview, pose)");
@@ -1072,8 +1081,8 @@ TEST_CASE("controllers errors name the place, the key and what is accepted", "[c
   check(bad_cov, "[[",
         "controllers.a.belief.covariance: Sigma must be symmetric positive semidefinite, but its smallest eigenvalue "
         "is -1 (largest 3)");
-  check("controllers: {a: 3}\n", "3}", "controllers.a must be a map {kind: K, parameters of K} (kinds: ua_dare, ua_mpc_box, leqg), got 3");
-  check("controllers: {}\n", "{}", "controllers must define at least one controller, name -> {kind: K, ...} (kinds: ua_dare, ua_mpc_box, leqg)");
+  check("controllers: {a: 3}\n", "3}", "controllers.a must be a map {kind: K, parameters of K} (kinds: " + kind_list() + "), got 3");
+  check("controllers: {}\n", "{}", "controllers must define at least one controller, name -> {kind: K, ...} (kinds: " + kind_list() + ")");
   check("baseline: nbh\n", "nbh", "unknown controller 'nbh' in baseline; did you mean 'nbhu'? (controllers: bhu, nbhu)");
   check("controllers: {a: {kind: ua_dare}, b: {kind: ua_dare}}\n", "{a:",
         "baseline is required when several controllers are defined (a, b): name the one the others are compared with");
@@ -1124,7 +1133,7 @@ TEST_CASE("the command line modifies or replaces the default pair", "[config][co
         "--set controllers.nbhu.previw=none: unknown key 'controllers.nbhu.previw'; did you mean "
         "'controllers.nbhu.preview'? (keys of a ua_dare controller: kind, belief, preview, pose)");
   CHECK(error_of(p, {set("controllers.c.belief=none")}) ==
-        "--set controllers.c.belief=none: controllers.c.kind is required: the kind of controller (kinds: ua_dare, ua_mpc_box, leqg)");
+        "--set controllers.c.belief=none: controllers.c.kind is required: the kind of controller (kinds: " + kind_list() + ")");
   CHECK(error_of(p, {set("baseline=nbh")}) ==
         "--set baseline=nbh: unknown controller 'nbh' in baseline; did you mean 'nbhu'? (controllers: bhu, nbhu)");
   CHECK(error_of(p, {set("controllers={a: {kind: ua_dare}, b: {kind: ua_dare}}")}) ==
