@@ -5,6 +5,8 @@
 #include <limits>
 #include <string>
 
+#include <fmt/format.h>
+
 namespace uampc {
 
 namespace {
@@ -64,6 +66,19 @@ bool underflows(std::string_view s, double v) {
     if (c != '0' && c != '.') return true;
   }
   return false;
+}
+
+std::string bound_text(double b) {
+  std::string s = fmt::format("{:.6g}", b);
+  if (!std::isfinite(b) || !(b > 0.0)) return s;
+  double v = std::strtod(s.c_str(), nullptr);
+  const double unit = std::pow(10.0, std::floor(std::log10(b)) - 5);  // one in the sixth digit
+  while (v > b) {
+    v -= unit;
+    s = fmt::format("{:.6g}", v);
+    v = std::strtod(s.c_str(), nullptr);
+  }
+  return s;
 }
 
 }  // namespace uampc

@@ -5,6 +5,7 @@
 
 #include <charconv>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <system_error>
 #include <type_traits>
@@ -27,6 +28,11 @@ std::optional<double> parse_real(std::string_view s, RealSyntax syntax = RealSyn
 // `s` writes a nonzero number (1e-400 gives 0, 4.9e-324 a subnormal). The config files and
 // the command line refuse such literals rather than run with a value nobody wrote.
 bool underflows(std::string_view s, double v);
+
+// A positive bound b written with 6 significant digits, rounded toward zero: the value a
+// message names as the largest admissible one must itself be admissible (b itself when b
+// is not finite or not positive, as fmt writes it).
+std::string bound_text(double b);
 // The magnitudes a nonzero real may have there, for the messages that refuse one.
 inline constexpr std::string_view kRealMagnitudes =
     "a nonzero number must have a magnitude between 2.2250738585072014e-308 and "

@@ -787,6 +787,22 @@ TEST_CASE("parse_integer reads a whole decimal integer within range", "[numbers]
   }
 }
 
+TEST_CASE("a bound named in a message is rounded toward zero, never past the bound", "[numbers]") {
+  CHECK(bound_text(0.14928659) == "0.149286");  // to nearest: 0.149287, above the bound
+  CHECK(bound_text(0.1492861) == "0.149286");
+  CHECK(bound_text(1.999999999) == "1.99999");  // to nearest: 2
+  CHECK(bound_text(0.5) == "0.5");
+  CHECK(bound_text(123456.7) == "123456");
+  CHECK(bound_text(9.9999996e-7) == "9.99999e-07");
+  // Property: the text read back is <= b and within one unit of the sixth digit.
+  for (double b = 1e-9; b < 1e9; b *= 1.0137) {
+    const double v = std::strtod(bound_text(b).c_str(), nullptr);
+    INFO(b);
+    CHECK(v <= b);
+    CHECK(b - v <= 1.000001e-5 * b);
+  }
+}
+
 TEST_CASE("underflows tells a literal that lost its magnitude from a written zero", "[numbers]") {
   for (const char* zero : {"0", "-0", "+0.0", "0e-400", "0.000e+5", ".0", "-0.", "0x0p-2000"}) {
     CAPTURE(zero);
@@ -1047,6 +1063,14 @@ TEST_CASE("controllers errors name the place, the key and what is accepted", "[c
     INFO(yaml);
     CHECK(error_of(f.config(text)) == f.file() + ":" + pos(text, needle, f.base().size()) + ": " + message);
   };
+  // A dotted key inside a controller's map: refused with its nested spelling, alone and
+  // beside the nested group it would otherwise race with.
+  check("controllers: {x: {kind: ua_dare, pose.every: 3}}\n", "pose.every",
+        "key 'controllers.x.pose.every' is written with a '.' in one key; a file nests keys: write pose: {every: 3}");
+  check("controllers: {x: {kind: ua_dare, pose: {every: 7}, pose.every: 3}}\n", "pose.every",
+        "key 'controllers.x.pose.every' is written with a '.' in one key; a file nests keys: write pose: {every: 3}");
+  check("controllers: {x: {kind: ua_dare, pose: {score.x: 3}}}\n", "score.x",
+        "key 'controllers.x.pose.score.x' is written with a '.' in one key; a file nests keys: write score: {x: 3}");
   check("controllers: {x-y: {kind: ua_dare}}\n", "x-y",
         "controller name 'x-y' is not accepted: a name is a letter followed by letters, digits or _ "
         "([A-Za-z][A-Za-z0-9_]*), as it becomes a CSV column and part of file names");
@@ -1718,6 +1742,31 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
       REQUIRE(digest_of(kbase, key) != nullptr);
       REQUIRE(digest_of(changed, key) != nullptr);
       CHECK(*digest_of(changed, key) != *digest_of(kbase, key));
+    }
+  }
+}
+
+TEST_CASE("docs/config.md documents every key of the schema and every parameter of every kind", "[config][docs]") {
+  const std::string doc = read_file(fs::path(UAMPC_SOURCE_DIR) / "docs/config.md");
+  const auto row = [](const std::string& text, const std::string& key) {
+    return text.find("\n| `" + key + "` |") != std::string::npos;
+  };
+  for (const auto& k : config::all_keys()) {
+    if (k.kind == config::KeyKind::section) continue;
+    INFO("key " << k.path);
+    CHECK(row(doc, std::string(k.path)));
+  }
+  for (const auto& kind : controller_kinds()) {
+    INFO("kind " << kind.kind);
+    const std::string head = "\n### kind `" + kind.kind + "`\n";
+    const auto at = doc.find(head);
+    REQUIRE(at != std::string::npos);
+    const auto end = doc.find("\n### ", at + head.size());
+    const std::string section = doc.substr(at, end == std::string::npos ? std::string::npos : end - at);
+    for (const auto& p : kind.params) {
+      INFO("parameter " << p.name);
+      // A grouped parameter (pose.every) has its own row, or its group's (pose).
+      CHECK((row(section, p.name) || row(section, p.name.substr(0, p.name.find('.')))));
     }
   }
 }

@@ -13,6 +13,7 @@
 #include "controllers/horizon_parts.hpp"
 #include "controllers/registry.hpp"
 #include "error.hpp"
+#include "numbers.hpp"
 #include "solvers/leqg.hpp"
 
 namespace uampc {
@@ -23,21 +24,6 @@ struct LeqgSettings : HorizonSettings {
   double theta = 0.0;          // risk sensitivity; 0 is the ua-DARE
   double auto_fraction = 0.0;  // > 0: theta is this share of each plan's breakdown value
 };
-
-// A bound written with 6 significant digits, rounded toward zero so that the value a
-// message names as admissible is admissible.
-std::string bound_text(double b) {
-  std::string s = fmt::format("{:.6g}", b);
-  double v = std::strtod(s.c_str(), nullptr);
-  if (!(v > b) || !std::isfinite(b) || b <= 0.0) return s;
-  const double unit = std::pow(10.0, std::floor(std::log10(b)) - 5);
-  while (v > b) {
-    v -= unit;
-    s = fmt::format("{:.6g}", v);
-    v = std::strtod(s.c_str(), nullptr);
-  }
-  return s;
-}
 
 class LeqgController final : public Controller {
  public:

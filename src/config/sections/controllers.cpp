@@ -245,6 +245,18 @@ void read_params(const Reader& r, const std::string& path, const YAML::Node& nod
     if (auto [pos, fresh] = seen.emplace(name, it->first.Mark().line + 1); !fresh)
       r.fail(full, it->first, "duplicate key '{}' (first given at line {})", full, pos->second);
     if (group.empty() && name == "kind") continue;
+    // As elsewhere in a file: a dotted key (pose.every: 3) would be read beside its nested
+    // spelling (pose: {every: 7}) and one of the two silently win; a file nests keys.
+    if (const auto dot = name.find('.'); dot != std::string::npos) {
+      std::string nested = value_text(it->second);
+      std::string rest = name;
+      std::vector<std::string> parts;
+      for (std::size_t at = 0; (at = rest.find('.')) != std::string::npos; rest = rest.substr(at + 1))
+        parts.push_back(rest.substr(0, at));
+      nested = rest + ": " + nested;
+      for (auto p = parts.rbegin(); p != parts.rend(); ++p) nested = *p + ": {" + nested + "}";
+      r.fail(full, it->first, "key '{}' is written with a '.' in one key; a file nests keys: write {}", full, nested);
+    }
     const std::string param = group + name;
     const auto p = std::find_if(kind.params.begin(), kind.params.end(), [&](const auto& x) { return x.name == param; });
     if (p != kind.params.end()) {
