@@ -1754,7 +1754,8 @@ TEST_CASE("docs/config.md documents every key of the schema and every parameter 
   for (const auto& k : config::all_keys()) {
     if (k.kind == config::KeyKind::section) continue;
     INFO("key " << k.path);
-    CHECK(row(doc, std::string(k.path)));
+    // A row of its section's table, or a section of its own (sweep).
+    CHECK((row(doc, std::string(k.path)) || doc.find("\n## `" + std::string(k.path) + "`\n") != std::string::npos));
   }
   for (const auto& kind : controller_kinds()) {
     INFO("kind " << kind.kind);
