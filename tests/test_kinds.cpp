@@ -15,6 +15,7 @@
 #include "experiment/simulate.hpp"
 #include "output/report.hpp"
 #include "plants/plant.hpp"
+#include "specs.hpp"
 #include "world/human.hpp"
 #include "world/trajectory.hpp"
 
@@ -60,15 +61,8 @@ World world(int steps) {
   return w;
 }
 
-ControllerSpec with(std::string_view kind, std::vector<std::pair<std::string, ParamValue>> values) {
-  ControllerSpec spec = spec_with_defaults(*find_controller_kind(kind), "c");
-  for (const auto& [key, value] : values) {
-    bool found = false;
-    for (auto& [k, v] : spec.params)
-      if (k == key) v = value, found = true;
-    REQUIRE(found);
-  }
-  return spec;
+ControllerSpec with(std::string_view kind, const std::vector<std::pair<std::string, ParamValue>>& values) {
+  return testing::with_params(spec_with_defaults(*find_controller_kind(kind), "c"), values);
 }
 
 const BeliefSpec kNone{BeliefSpec::Source::none, {}};

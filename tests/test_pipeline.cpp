@@ -25,6 +25,7 @@
 #include "output/publish.hpp"
 #include "output/report.hpp"
 #include "output/shard.hpp"
+#include "specs.hpp"
 #include "test_files.hpp"
 #include "world/random.hpp"
 
@@ -1135,19 +1136,7 @@ TEST_CASE("a margin that leaves a joint no range is refused with the key named",
 // ---------------------------------------------------------------------------------------
 // Choosing the arm's pose (controllers/pose.hpp)
 
-namespace {
-
-ControllerSpec with_params(ControllerSpec spec, const std::vector<std::pair<std::string, ParamValue>>& values) {
-  for (const auto& [key, value] : values) {
-    bool found = false;
-    for (auto& [k, v] : spec.params)
-      if (k == key) v = value, found = true;
-    REQUIRE(found);
-  }
-  return spec;
-}
-
-}  // namespace
+using uampc::testing::with_params;
 
 TEST_CASE("pose score none is today's controller bit for bit, and its files keep their columns", "[controllers][pose]") {
   const World w = world(60);
