@@ -151,13 +151,18 @@ void require_finite_statistics(const Table& t) {
   }
 }
 
-Table make_table(const Experiment& e) {
+Table make_layout(const Experiment& e) {
   Table t;
   t.label_header = {"trajectory", "Q", "q"};
   t.controllers = e.controller_names;
   t.baseline = e.baseline;
   for (const auto& axis : e.axes)
     if (!is_named_axis(axis.key)) t.label_header.push_back(axis.key);
+  return t;
+}
+
+Table make_table(const Experiment& e) {
+  Table t = make_layout(e);
   for (const auto& gp : e.grid) {
     TableRow row;
     row.labels = {gp.settings.trajectory, format_weight(gp.settings.controller.weights.Q),

@@ -82,6 +82,9 @@ void require_finite_statistics(const Table& t);
 
 // The rows of an experiment's table with labels filled in and empty statistics.
 Table make_table(const Experiment& e);
+// The same without rows: the label header, the controllers and the baseline, which are
+// what the outputs' names are built from (output/names.hpp).
+Table make_layout(const Experiment& e);
 // Q as the scalar when it is a multiple of the identity, else its diagonal or full matrix.
 std::string format_weight(const Mat6& Q);
 

@@ -116,9 +116,8 @@ void FileSink::traces(int point, int trial, const HumanPath& human, std::span<co
   if (steps_dir_.empty()) return;
   // The human of the run too, in the replay format, so that it can be replayed.
   const std::string stem = steps_file_stem(point, trial);
-  for (const auto& t : traces)
-    write_file_atomic(steps_dir_ / fmt::format("{}_{}.csv", stem, *t.name), format_steps_csv(*t.steps));
-  write_file_atomic(steps_dir_ / (stem + "_human.csv"), format_human_path(human));
+  for (const auto& t : traces) write_file_atomic(steps_dir_ / steps_file_name(stem, *t.name), format_steps_csv(*t.steps));
+  write_file_atomic(steps_dir_ / human_steps_file_name(stem), format_human_path(human));
 }
 
 void FileSink::commit() {

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "output/names.hpp"
 #include "output/output.hpp"
 
 namespace uampc {
@@ -59,52 +60,13 @@ constexpr double kQuantiles[] = {0.5, 0.25, 0.75, 0.05, 0.95};
 // The parts whose paired difference has columns: the two that add up to the cost.
 constexpr Part kDiffParts[] = {Part::tracking, Part::effort};
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr const char* kQuantileNames[] = {"median", "q25", "q75", "q05", "q95"};
 
 }  // namespace
 
-std::string diff_column(const Table& t, std::size_t other) {
-  if (t.controllers.size() == 2) return "diff";
-  return fmt::format("diff_{}", t.controllers[compared(t)[other]]);
-}
-
-std::string ratio_column(const Table& t, std::size_t other) {
-  if (t.controllers.size() == 2) return "ratio";
-  return fmt::format("ratio_{}", t.controllers[compared(t)[other]]);
-}
-
 std::string format_table_csv(const Table& t) {
   const std::size_t n = t.controllers.size(), m = compared(t).size();
-  std::vector<std::string> header = t.label_header;
-  header.emplace_back("trials");
-  for (const auto& c : t.controllers) header.push_back(c);
-  for (std::size_t j = 0; j < m; ++j) {
-    header.push_back(ratio_column(t, j));
-    header.push_back(diff_column(t, j));
-  }
-  auto interval_columns = [&header](const std::string& stem) {
-    for (const char* f : {"sd", "se", "ci95_lo", "ci95_hi"}) header.push_back(fmt::format("{}_{}", stem, f));
-  };
-  for (const auto& c : t.controllers) interval_columns(c);
-  for (std::size_t j = 0; j < m; ++j) interval_columns(diff_column(t, j));
-  for (std::size_t j = 0; j < m; ++j) header.push_back(t.controllers[compared(t)[j]] + "_win_fraction");
-  for (const auto& c : t.controllers)
-    for (const char* q : kQuantileNames) header.push_back(fmt::format("{}_{}", c, q));
-  for (std::size_t j = 0; j < m; ++j) header.push_back(diff_column(t, j) + "_median");
-  for (const auto& c : t.controllers) {
-    header.push_back(c + "_limited_steps");
-    header.push_back(c + "_unreachable_fraction");
-  }
-  // The parts of the cost (TrialOutcome), after every cost column so those keep their places.
-  for (const auto& c : t.controllers)
-    for (const char* p : kPartNames)
-      for (const char* f : {"mean", "ci95_lo", "ci95_hi", "median", "median_ci95_lo", "median_ci95_hi"})
-        header.push_back(fmt::format("{}_{}_{}", c, p, f));
-  for (std::size_t j = 0; j < m; ++j)
-    for (Part p : kDiffParts)
-      for (const char* f : {"mean", "ci95_lo", "ci95_hi"})
-        header.push_back(fmt::format("{}_{}_{}", diff_column(t, j), kPartNames[static_cast<std::size_t>(p)], f));
-
+  // The header is the names output_names gives: one place builds every name.
+  const std::vector<std::string> header = columns_of(output_names(t), NameSpace::table_csv);
   std::string out = join(header) + "\n";
   for (const auto& row : t.rows) {
     const PointStats& s = row.stats;
@@ -155,16 +117,7 @@ std::string format_table_csv(const Table& t) {
 }
 
 std::string trials_csv_header(const Table& t) {
-  std::vector<std::string> header = {"point"};
-  header.insert(header.end(), t.label_header.begin(), t.label_header.end());
-  header.emplace_back("trial");
-  for (const auto& c : t.controllers) header.push_back(c);
-  for (std::size_t j = 0; j < compared(t).size(); ++j) header.push_back(diff_column(t, j));
-  for (const auto& c : t.controllers)
-    for (const char* f : {"tracking", "effort", "max_position_error", "rms_position_error", "rms_orientation_error",
-                          "limited_steps", "unreachable"})
-      header.push_back(fmt::format("{}_{}", c, f));
-  return join(header) + "\n";
+  return join(columns_of(output_names(t), NameSpace::trials_csv)) + "\n";
 }
 
 std::string format_trial_row(const Table& t, const TrialCosts& r) {

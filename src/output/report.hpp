@@ -1,12 +1,6 @@
 // Results as CSV text. Formatting only: the numbers come from the runner, the files are
 // written by the publish stage (atomically).
-//
-// Column names for N controllers (docs/outputs.md): each controller's columns carry its
-// name (`bhu`, `bhu_sd`, `bhu_median`, ...); the paired columns of a non-baseline
-// controller c are `ratio_c` (baseline / c), `diff_c` (baseline - c, per trial),
-// `diff_c_sd`, ..., `diff_c_median` and `c_win_fraction`. When only one controller is
-// compared with the baseline the suffix is dropped (`ratio`, `diff`, `diff_sd`, ...), which
-// gives exactly the columns of the default pair bhu / nbhu.
+// The names of columns and files are built in output/names.hpp.
 #pragma once
 
 #include <string>
@@ -14,13 +8,9 @@
 
 #include "experiment/results.hpp"
 #include "experiment/simulate.hpp"
+#include "output/names.hpp"
 
 namespace uampc {
-
-// The name stem of the paired columns of `other` (an index into stats.others): "diff" or
-// "diff_<name>"; and "ratio" or "ratio_<name>".
-std::string diff_column(const Table& t, std::size_t other);
-std::string ratio_column(const Table& t, std::size_t other);
 
 // One CSV cell as RFC 4180 writes it: quoted, quotes doubled, when it holds a comma, a
 // quote or a line break (labels: list-valued sweep axes, trajectory names).
@@ -44,7 +34,7 @@ std::string format_trial_row(const Table& t, const TrialCosts& r);
 
 // Per-step CSV of one run (header names every column).
 std::string format_steps_csv(const Trace& trace);
-// OUT/steps/<stem>_<controller>.csv and <stem>_human.csv for one trial.
+// The stem of the per-step file names of one trial (steps_file_name, human_steps_file_name).
 std::string steps_file_stem(int point, int trial);
 
 }  // namespace uampc
