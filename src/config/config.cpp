@@ -20,6 +20,8 @@
 #include "config/sections/sections.hpp"
 #include "config/yaml_reader.hpp"
 #include "error.hpp"
+#include "experiment/results.hpp"
+#include "output/names.hpp"
 
 namespace uampc {
 
@@ -150,6 +152,15 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
     e.grid.push_back(std::move(gp));
   }
   config::read_experiment_sections(*first, e);
+  // Every name the outputs will contain is a different name (docs/config.md#controller-names):
+  // refused here, before anything runs, so that run, run --shard and validate refuse alike.
+  if (const auto clash = find_name_clash(make_layout(e))) {
+    const std::string path = "controllers." + clash->controller;
+    YAML::Node at = first->get(path);
+    for (const auto& entry : first->get("controllers"))
+      if (entry.first.IsScalar() && entry.first.Scalar() == clash->controller) at = entry.first;
+    first->fail(path, at, "{}", clash->message);
+  }
   config::Dump dump(*first, expansion.axes());
   config::dump_sections(dump, e);
   e.resolved = std::move(dump.out);
