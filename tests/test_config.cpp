@@ -1,6 +1,8 @@
 // Experiment files: parsed values, defaults, relative paths, sweep expansion, --set, the
 // resolved dump, and the text of every error (file, line:col, key, suggestion).
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -26,6 +28,8 @@
 #include "controllers/registry.hpp"
 #include "plants/plant.hpp"
 #include "error.hpp"
+#include "experiment/results.hpp"
+#include "output/names.hpp"
 #include "numbers.hpp"
 #include "suggest.hpp"
 #include "world/data_dir.hpp"
@@ -1089,6 +1093,116 @@ TEST_CASE("controllers errors name the place, the key and what is accepted", "[c
   check("controllers: {a: {kind: ua_dare, preview: none, preview: none}}\n", "preview: none}",
         "duplicate key 'controllers.a.preview' (first given at line " +
             std::to_string(std::count(base.begin(), base.end(), '\n') + 2) + ")");
+}
+
+// Issue 21: every name the outputs contain (output_names, the one place that builds them)
+// taken as a controller's name is refused, naming the controller and what it collides
+// with; so a name the outputs gain later is covered here without a line of this test.
+TEST_CASE("a controller name that is or builds a name the outputs hold is refused", "[config][controllers][names]") {
+  Fixture f;
+  const std::string head = f.base() +
+                           "trajectory: A\n"
+                           "sweep: {trajectory: [A, B], controller.horizon: [3, 4], controllers.c.preview: [nominal, none]}\n"
+                           "baseline: b\n"
+                           "controllers:\n"
+                           "  a: {kind: ua_dare}\n"
+                           "  b: {kind: ua_dare, belief: none}\n"
+                           "  c: {kind: ua_dare}\n";
+  const Experiment e = load_experiment(f.config(head));
+  const auto names = output_names(make_layout(e));
+  const std::set<std::string> controllers = {"a", "b", "c"};
+  const std::string stem = std::string(kStepsStemPattern) + "_";
+  auto valid = [](const std::string& s) {
+    if (s.empty() || !std::isalpha(static_cast<unsigned char>(s[0]))) return false;
+    return std::all_of(s.begin(), s.end(), [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; });
+  };
+  std::map<NameSpace, int> tried;
+  std::set<std::string> candidates;
+  for (const auto& n : names) {
+    // The output directory's own files are fixed names: no controller's name builds them.
+    if (n.where == NameSpace::out_dir) continue;
+    std::string candidate = n.name;
+    if (n.where == NameSpace::steps_dir) {
+      REQUIRE(candidate.compare(0, stem.size(), stem) == 0);
+      REQUIRE(candidate.size() > stem.size() + 4);
+      candidate = candidate.substr(stem.size(), candidate.size() - stem.size() - 4);
+    }
+    // A label of a dotted axis is no controller name; a controller's own name is a duplicate key.
+    // Each candidate once: the first file that holds the name is the one its message names.
+    if (!valid(candidate) || controllers.count(candidate) || !candidates.insert(candidate).second) continue;
+    INFO(name_space_text(n.where) << ": " << n.name << " (" << n.what << ")");
+    const std::string text = head + "  " + candidate + ": {kind: ua_dare, preview: none}\n";
+    const std::string message = error_of(f.config(text));
+    CHECK_THAT(message, StartsWith(f.file() + ":" + pos(text, candidate + ": {kind", head.size()) + ": controllers." +
+                                   candidate + ": the name gives the "));
+    // Table.csv is checked first: a trials.csv name such as a_tracking may already clash
+    // there (a_tracking_ci95_lo is also a's tracking interval).
+    if (n.where == NameSpace::trials_csv && message.find(" in table.csv (") != std::string::npos)
+      CHECK_THAT(message, Contains("which is also the "));
+    else
+      CHECK_THAT(message, Contains("which is also " + n.what));
+    CHECK_THAT(message, EndsWith("; choose another name (the names a controller cannot take: "
+                                 "docs/config.md#controller-names)"));
+    ++tried[n.where];
+  }
+  // Every kind of name was tried: the labels, statistics and paired columns of table.csv,
+  // trials.csv's, and the human's file.
+  CHECK(tried[NameSpace::table_csv] > 100);
+  CHECK(tried[NameSpace::trials_csv] > 15);
+  CHECK(tried[NameSpace::steps_dir] == 1);
+
+  // The ones the issue names, with the whole message.
+  auto refused = [&](const std::string& yaml, const std::string& needle, const std::string& message) {
+    const std::string text = f.base() + "trajectory: A\n" + yaml;
+    INFO(yaml);
+    CHECK(error_of(f.config(text)) == f.file() + ":" + pos(text, needle, f.base().size()) + ": " + message);
+  };
+  const std::string tail = "; choose another name (the names a controller cannot take: docs/config.md#controller-names)";
+  refused("controllers: {human: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}\nbaseline: nbhu\n", "human",
+          "controllers.human: the name gives the file steps/pointPPP_trialTTTTT_human.csv (the per-step trace of "
+          "controller human), which is also the human's offsets file" + tail);
+  // A file system that ignores case (macOS, Windows) would write one file for both.
+  refused("controllers: {nbhu: {kind: ua_dare, belief: none}, HUMAN: {kind: ua_dare}}\nbaseline: nbhu\n", "HUMAN",
+          "controllers.HUMAN: the name gives the file steps/pointPPP_trialTTTTT_HUMAN.csv (the per-step trace of "
+          "controller HUMAN), which is also the human's offsets file (steps/pointPPP_trialTTTTT_human.csv) on a file "
+          "system that ignores case" + tail);
+  refused("controllers: {Bhu: {kind: ua_dare}, bhu: {kind: ua_dare, belief: none}}\nbaseline: bhu\n", "bhu:",
+          "controllers.bhu: the name gives the file steps/pointPPP_trialTTTTT_bhu.csv (the per-step trace of controller "
+          "bhu), which is also the per-step trace of controller Bhu (steps/pointPPP_trialTTTTT_Bhu.csv) on a file system "
+          "that ignores case" + tail);
+  refused("controllers: {trials: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}\nbaseline: nbhu\n", "trials",
+          "controllers.trials: the name gives the column trials in table.csv (the mean cost of controller trials), "
+          "which is also the number of trials" + tail);
+  refused("controllers: {x: {kind: ua_dare}, x_sd: {kind: ua_dare, belief: none}}\nbaseline: x\n", "x_sd",
+          "controllers.x_sd: the name gives the column x_sd in table.csv (the mean cost of controller x_sd), which is "
+          "also the standard deviation of the cost of controller x" + tail);
+  refused("controllers: {diff: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}\nbaseline: nbhu\n", "diff",
+          "controllers.diff: the name gives the column diff in table.csv (the mean cost of controller diff), which is "
+          "also the mean of the paired difference nbhu - diff" + tail);
+  refused("controllers: {x_tracking: {kind: ua_dare}, x: {kind: ua_dare, belief: none}}\nbaseline: x\n", "x_tracking",
+          "controllers.x_tracking: the name gives the column x_tracking_ci95_lo in table.csv (the 95% CI low end of the "
+          "cost of controller x_tracking), which is also the ci95_lo of the tracking of controller x" + tail);
+  refused("controllers: {x_unreachable: {kind: ua_dare}, x: {kind: ua_dare, belief: none}}\nbaseline: x\n",
+          "x_unreachable",
+          "controllers.x_unreachable: the name gives the column x_unreachable in trials.csv (the cost of controller "
+          "x_unreachable), which is also the unreachable of controller x" + tail);
+  refused("controllers: {point: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}\nbaseline: nbhu\n", "point",
+          "controllers.point: the name gives the column point in trials.csv (the cost of controller point), which is "
+          "also the grid point index" + tail);
+  refused("controllers: {Q: {kind: ua_dare}}\n", "Q:",
+          "controllers.Q: the name gives the column Q in table.csv (the mean cost of controller Q), which is also the "
+          "label column Q" + tail);
+  // From the command line, and whether or not output.per_step asks for the files: a name is
+  // accepted or not for every output the experiment may write.
+  const auto p = f.config(f.base() + "trajectory: A\noutput: {per_step: false, trials: false}\n");
+  CHECK_THAT(error_of(p, {set("controllers.human.kind=ua_dare"), set("baseline=bhu")}),
+             Contains("controllers.human: the name gives the file steps/pointPPP_trialTTTTT_human.csv"));
+  // Names next to these are accepted.
+  for (const std::string ok : {"humans", "trials2", "diffs", "x_sdev", "pointer", "q2", "bhu_trials"}) {
+    INFO(ok);
+    CHECK_NOTHROW(load_experiment(f.config(f.base() + "trajectory: A\nbaseline: nbhu\ncontrollers: {nbhu: {kind: "
+                                           "ua_dare, belief: none}, " + ok + ": {kind: ua_dare}}\n")));
+  }
 }
 
 TEST_CASE("the command line modifies or replaces the default pair", "[config][controllers][set]") {

@@ -79,6 +79,25 @@ bad "got '50' (a quoted string; write the number without quotes)" --set 'simulat
 { head -n 10 "$SRC/data/trajectories/A.csv"; echo "9,1,2"; } >"$TMP/short.csv"
 bad "short.csv:11" --set "trajectories={A: $TMP/short.csv}"
 
+# A controller name that builds a name the outputs already hold (issue 21) is refused
+# before the run, for a shard and by validate alike, naming the controller and what it
+# collides with: `human` would write its trace over the human's offsets file, `trials`
+# and `x_sd` beside `x` would give table.csv two columns of one name.
+human='controllers={human: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}'
+bad "controllers.human: the name gives the file steps/pointPPP_trialTTTTT_human.csv (the per-step trace of \
+controller human), which is also the human's offsets file; choose another name" \
+  --set "$human" --set baseline=nbhu --set output.per_step=true --trials 1
+bad "controllers.human: the name gives the file" --set "$human" --set baseline=nbhu --shard 1/2
+expect_error 2 "controllers.human: the name gives the file" "$UAMPC" validate "$cfg" --set "$human" --set baseline=nbhu
+bad "controllers.trials: the name gives the column trials in table.csv (the mean cost of controller trials), \
+which is also the number of trials" --set 'controllers={trials: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}' \
+  --set baseline=nbhu
+bad "controllers.x_sd: the name gives the column x_sd in table.csv (the mean cost of controller x_sd), which is \
+also the standard deviation of the cost of controller x" \
+  --set 'controllers={x: {kind: ua_dare}, x_sd: {kind: ua_dare, belief: none}}' --set baseline=x
+bad "controllers.Human: the name gives the file steps/pointPPP_trialTTTTT_Human.csv" \
+  --set 'controllers={Human: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}' --set baseline=nbhu
+
 expect_error 2 "No such file" "$UAMPC" run "$TMP/cfg/none.yaml"
 expect_error 2 "" "$UAMPC" run
 expect_error 2 "" "$UAMPC" run "$cfg" --no-such-flag
