@@ -1185,7 +1185,7 @@ TEST_CASE("a controller name that is or builds a name the outputs hold is refuse
   refused("controllers: {x_unreachable: {kind: ua_dare}, x: {kind: ua_dare, belief: none}}\nbaseline: x\n",
           "x_unreachable",
           "controllers.x_unreachable: the name gives the column x_unreachable in trials.csv (the cost of controller "
-          "x_unreachable), which is also the unreachable of controller x" + tail);
+          "x_unreachable), which is also the unreachable flag of controller x" + tail);
   refused("controllers: {point: {kind: ua_dare}, nbhu: {kind: ua_dare, belief: none}}\nbaseline: nbhu\n", "point",
           "controllers.point: the name gives the column point in trials.csv (the cost of controller point), which is "
           "also the grid point index" + tail);

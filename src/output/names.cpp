@@ -27,6 +27,8 @@ constexpr const char* kIntervalTexts[] = {"standard deviation", "standard error"
 constexpr Part kDiffParts[] = {Part::tracking, Part::effort};
 constexpr const char* kTrialFields[] = {"tracking", "effort", "max_position_error", "rms_position_error",
                                         "rms_orientation_error", "limited_steps", "unreachable"};
+constexpr const char* kTrialFieldTexts[] = {"tracking", "effort", "max_position_error", "rms_position_error",
+                                            "rms_orientation_error", "limited steps", "unreachable flag"};
 
 bool is_file(NameSpace s) { return s == NameSpace::steps_dir || s == NameSpace::out_dir; }
 
@@ -130,7 +132,8 @@ std::vector<OutputName> output_names(const Table& t) {
     for (const auto& c : t.controllers) add(R, c, c, fmt::format("the cost of {}", of(c)), true);
     for (std::size_t j = 0; j < m; ++j) add(R, diff_column(t, j), other(j), pair(j));
     for (const auto& c : t.controllers)
-      for (const char* f : kTrialFields) add(R, fmt::format("{}_{}", c, f), c, fmt::format("the {} of {}", f, of(c)));
+      for (std::size_t f = 0; f < std::size(kTrialFields); ++f)
+        add(R, fmt::format("{}_{}", c, kTrialFields[f]), c, fmt::format("the {} of {}", kTrialFieldTexts[f], of(c)));
   }
 
   // OUT/steps: one file per controller and the human's, per trial.
