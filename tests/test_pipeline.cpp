@@ -1826,3 +1826,26 @@ baseline: nbhu
         sample_human(hs.process, hs.schedule(), 20, derive_seed(e.seed, 3)).h);
   CHECK(human_for_trial(e, points[0], 3).h != sample_human(hs.process, hs.mu, hs.sigma(), 20, derive_seed(e.seed, 3)).h);
 }
+
+TEST_CASE("a controller refused before the run names the grid point it is refused at", "[runner][errors]") {
+  const auto dir = fresh_dir("prerun_point");
+  // theta = 0.1 is below the last stage's breakdown at q = 1 (0.16) and above it at q = 4 (0.04).
+  const Experiment e = load_experiment(
+      small_config(dir, 5,
+                   "controllers: {r: {kind: leqg, theta: 0.1}, nbhu: {kind: ua_dare, belief: none}}\n"
+                   "baseline: nbhu\nsweep: {human.scale: [1, 4]}\n"));
+  try {
+    run_experiment(e, RunOptions{});
+    FAIL("no error");
+  } catch (const Error& ex) {
+    CHECK(ex.exit_status() == 2);
+    CHECK_THAT(std::string(ex.what()),
+               Catch::StartsWith("grid point 1, human.scale = 4: controllers.r.theta: 0.1 is past the breakdown value 0.04"));
+  }
+  // One point: the message as the kind words it.
+  const Experiment one = load_experiment(small_config(dir, 5,
+                                                      "controllers: {r: {kind: leqg, theta: 0.1}, nbhu: {kind: "
+                                                      "ua_dare, belief: none}}\nbaseline: nbhu\n"),
+                                         {{"human.scale", "4"}});
+  CHECK_THROWS_WITH(run_experiment(one, RunOptions{}), Catch::StartsWith("controllers.r.theta: 0.1 is past"));
+}

@@ -69,8 +69,17 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     points.push_back(std::move(p));
     // Every controller and the plant are built once here, so that a kind's own checks (a
     // margin wider than a joint's range, ...) fail before any job runs.
-    make_controllers(points.back());
-    make_plant(points.back());
+    // An error names the grid point, as a failure during the run does: the same key may be
+    // fine at one point and past its bound at another.
+    try {
+      make_controllers(points.back());
+      make_plant(points.back());
+    } catch (const Error& ex) {
+      if (e.grid.size() == 1) throw;
+      std::string where;
+      for (const auto& c : gp.coordinates) where += fmt::format(", {} = {}", c.key, c.value);
+      throw Error(ex.kind(), fmt::format("grid point {}{}: {}", gp.index, where, ex.what()));
+    }
   }
   return points;
 }
