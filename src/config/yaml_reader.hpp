@@ -8,6 +8,7 @@
 #include <charconv>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -117,14 +118,40 @@ YAML::Node lookup(const YAML::Node& root, std::string_view path);
 // ---------------------------------------------------------------------------------------
 // Reader: typed access to one tree, each failure located.
 
+// One value of one sweep axis at a grid point: the tree of grid point 0 holds another
+// value at `key`; a Reader over that tree with overlays reads this one instead.
+struct Overlay {
+  std::string_view key;  // an axis key (outlives the Reader: the Expansion holds it)
+  YAML::Node value;
+};
+
 class Reader {
  public:
   Reader(std::string file, fs::path dir, Tree tree)
-      : file_(std::move(file)), dir_(std::move(dir)), tree_(std::move(tree)) {}
+      : shared_(std::make_shared<const Shared>(Shared{std::move(file), std::move(dir), std::move(tree)})) {}
+  // The tree of `shape` (shared, not copied) with the value of each overlay at its key.
+  // Every grid point has the shape of grid point 0 (the same maps, keys and origins; only
+  // the values at the axis keys differ), so a point is read over point 0's tree.
+  Reader(const Reader& shape, std::vector<Overlay> overlays) : shared_(shape.shared_), overlays_(std::move(overlays)) {}
 
-  const YAML::Node& root() const { return tree_.root; }
-  const std::string& file() const { return file_; }
-  YAML::Node get(std::string_view path) const { return lookup(tree_.root, path); }
+  const YAML::Node& root() const { return tree().root; }
+  const std::string& file() const { return shared_->file; }
+  YAML::Node get(std::string_view path) const {
+    for (const auto& o : overlays_) {
+      if (path == o.key) return o.value;
+      if (is_under(path, o.key)) return lookup(o.value, path.substr(o.key.size() + 1));
+    }
+    return lookup(tree().root, path);
+  }
+  // The node at `path` that a caller found as `stored` by walking the maps above it: the
+  // overlay's value when `path` is an overlay key, else `stored` itself.
+  YAML::Node child(std::string_view path, const YAML::Node& stored) const {
+    for (const auto& o : overlays_) {
+      if (path == o.key) return o.value;
+    }
+    return stored;
+  }
+  bool has_overlays() const { return !overlays_.empty(); }
   // Written in the file or on the command line (not a built-in default).
   bool given(std::string_view path) const {
     const auto n = get(path);
@@ -135,7 +162,7 @@ class Reader {
   // the node's own mark is right).
   std::string origin_of(std::string_view path) const {
     for (std::string p(path);; p = std::string(config::parent_of(p))) {
-      if (auto it = tree_.origin.find(p); it != tree_.origin.end()) return it->second;
+      if (auto it = tree().origin.find(p); it != tree().origin.end()) return it->second;
       if (p.empty()) return {};
     }
   }
@@ -143,7 +170,7 @@ class Reader {
   // The --set argument that wrote `path` (or a map above it), if any.
   std::optional<std::string> command_line_origin(std::string_view path) const {
     for (std::string p(path);; p = std::string(config::parent_of(p))) {
-      if (auto it = tree_.origin.find(p); it != tree_.origin.end()) {
+      if (auto it = tree().origin.find(p); it != tree().origin.end()) {
         if (it->second.empty()) return std::nullopt;
         if (it->second.substr(0, 6) == "--set ") return it->second;
         return std::nullopt;
@@ -154,19 +181,19 @@ class Reader {
 
   std::string where(std::string_view path, const YAML::Node& node) const {
     for (std::string p(path);; p = std::string(config::parent_of(p))) {
-      if (auto it = tree_.origin.find(p); it != tree_.origin.end()) {
-        if (it->second == kDefaultOrigin) return file_;
+      if (auto it = tree().origin.find(p); it != tree().origin.end()) {
+        if (it->second == kDefaultOrigin) return file();
         if (!it->second.empty()) return it->second;
         break;
       }
       if (p.empty()) break;
     }
-    if (node.IsDefined()) return mark_text(file_, tree_.mark_of(node));
+    if (node.IsDefined()) return mark_text(file(), tree().mark_of(node));
     // A default: point at the nearest section the user did write.
     for (std::string p(config::parent_of(path)); !p.empty(); p = std::string(config::parent_of(p))) {
       if (const auto n = get(p); n.IsDefined()) return where(p, n);
     }
-    return file_;
+    return file();
   }
   std::string where(std::string_view path) const { return where(path, get(path)); }
 
@@ -259,7 +286,7 @@ class Reader {
       fail(key, n, "{} must be a file path, got {}", shown, value_text(n));
     const fs::path p = n.Scalar();
     if (p.is_absolute()) return p.lexically_normal();
-    const fs::path base = command_line_origin(key) ? fs::current_path() : dir_;
+    const fs::path base = command_line_origin(key) ? fs::current_path() : shared_->dir;
     return (base / p).lexically_normal();
   }
   void require_file(std::string_view key, const YAML::Node& n, const std::string& shown,
@@ -342,15 +369,21 @@ class Reader {
           fail(path, it->first, "duplicate key '{}' in {} (first given at line {})", name, path,
                e.key.Mark().line + 1);
       }
-      out.push_back({name, it->first, it->second});
+      out.push_back({name, it->first, has_overlays() ? child(fmt::format("{}.{}", path, name), it->second) : it->second});
     }
     return out;
   }
 
  private:
-  std::string file_;
-  fs::path dir_;
-  Tree tree_;
+  struct Shared {
+    std::string file;
+    fs::path dir;
+    Tree tree;
+  };
+  const Tree& tree() const { return shared_->tree; }
+
+  std::shared_ptr<const Shared> shared_;
+  std::vector<Overlay> overlays_;
 };
 
 }  // namespace uampc::config

@@ -245,10 +245,11 @@ void read_params(const Reader& r, const std::string& path, const YAML::Node& nod
     if (auto [pos, fresh] = seen.emplace(name, it->first.Mark().line + 1); !fresh)
       r.fail(full, it->first, "duplicate key '{}' (first given at line {})", full, pos->second);
     if (group.empty() && name == "kind") continue;
+    const YAML::Node value = r.child(full, it->second);  // a swept value at this grid point
     const std::string param = group + name;
     const auto p = std::find_if(kind.params.begin(), kind.params.end(), [&](const auto& x) { return x.name == param; });
     if (p != kind.params.end()) {
-      spec.params[static_cast<std::size_t>(p - kind.params.begin())].second = read_param(r, full, it->second, *p);
+      spec.params[static_cast<std::size_t>(p - kind.params.begin())].second = read_param(r, full, value, *p);
       continue;
     }
     const std::string sub = param + ".";
@@ -261,10 +262,9 @@ void read_params(const Reader& r, const std::string& path, const YAML::Node& nod
       r.fail(full, it->first, "unknown key '{}'{} (keys of {}: {})", full, did_you_mean(name, keys, path + "."), path,
              join(keys));
     }
-    if (!it->second.IsMap())
-      r.fail(full, it->second, "{} must be a map {{{}}}, got {}", full, join(group_keys(kind, sub)),
-             value_text(it->second));
-    read_params(r, full, it->second, kind, sub, spec);
+    if (!value.IsMap())
+      r.fail(full, value, "{} must be a map {{{}}}, got {}", full, join(group_keys(kind, sub)), value_text(value));
+    read_params(r, full, value, kind, sub, spec);
   }
 }
 
