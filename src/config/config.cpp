@@ -1,7 +1,8 @@
 // YAML experiment files -> Experiment. The pipeline:
-//   text --parse once--> tree --defaults, --set--> base tree --sweep axes--> one tree per
-//        grid point (expand.cpp) --schema check + section readers--> RunSettings per point
-//        --section dumpers--> resolved YAML
+//   text --parse once--> tree --defaults, --set--> base tree --sweep axes--> the tree of
+//        grid point 0, and per grid point its axis values laid over that tree (expand.cpp)
+//        --schema check + section readers--> RunSettings per point --section dumpers-->
+//        resolved YAML
 // The located reader is yaml_reader.hpp; each section's reader and dumper is in
 // sections/<section>.cpp.
 #include "config/config.hpp"
@@ -98,8 +99,11 @@ Tree parse(const std::string& name, const std::string& text) {
   return t;
 }
 
+// One grid point. A point read over grid point 0's tree (its axis values laid over it)
+// skips the schema check: the check looks at the maps and keys, never at a value at an
+// axis key (axes are values or named entries), and every point has point 0's maps and keys.
 RunSettings read_run(const Reader& r, config::Caches& caches) {
-  config::check_section(r, r.root(), "");
+  if (!r.has_overlays()) config::check_section(r, r.root(), "");
   RunSettings s;
   s.initial = default_initial_state();
   config::read_run_sections(r, caches, s);
@@ -140,17 +144,16 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
   // A swept key's own value in the file is checked like any other, though the axis replaces it.
   if (auto base = expansion.base_values()) read_run(Reader(name, dir, std::move(*base)), caches);
 
-  std::optional<Reader> first;
+  const Reader first(name, dir, expansion.first());
   for (std::size_t index = 0; index < expansion.points(); ++index) {
     GridPoint gp;
     gp.index = static_cast<int>(index);
-    Reader r(name, dir, expansion.point(index, gp.coordinates));
-    gp.settings = read_run(r, caches);
-    if (index == 0) first.emplace(std::move(r));
+    auto values = expansion.point(index, gp.coordinates);
+    gp.settings = index == 0 ? read_run(first, caches) : read_run(Reader(first, std::move(values)), caches);
     e.grid.push_back(std::move(gp));
   }
-  config::read_experiment_sections(*first, e);
-  config::Dump dump(*first, expansion.axes());
+  config::read_experiment_sections(first, e);
+  config::Dump dump(first, expansion.axes());
   config::dump_sections(dump, e);
   e.resolved = std::move(dump.out);
   e.identity = config::experiment_identity(e);

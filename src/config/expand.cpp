@@ -1,5 +1,7 @@
 #include "config/expand.hpp"
 
+#include <atomic>
+
 namespace uampc::config {
 
 std::string override_text(const Override& o) { return fmt::format("--set {}={}", o.key, o.value); }
@@ -96,6 +98,8 @@ void check_section(const Reader& r, const YAML::Node& node, const std::string& p
 
 namespace {
 
+std::atomic<std::size_t> g_copied_maps{0};
+
 // A copy of map `m` sharing every entry, in which `leaf` maps to `value` (in its place, or
 // appended).
 YAML::Node with_entry(Tree& t, const YAML::Node& m, const std::string& leaf, const YAML::Node& value) {
@@ -111,6 +115,7 @@ YAML::Node with_entry(Tree& t, const YAML::Node& m, const std::string& leaf, con
       }
     }
     t.copies.emplace_back(out, t.mark_of(m));
+    ++g_copied_maps;
   }
   if (!done) out.force_insert(leaf, value);
   return out;
@@ -148,6 +153,8 @@ void set_path_copying(Tree& t, const std::string& key, const YAML::Node& value, 
 }
 
 }  // namespace
+
+std::size_t copied_maps() { return g_copied_maps.load(); }
 
 Expansion::Expansion(std::string name, fs::path dir, Tree file, const std::vector<Override>& overrides,
                      const std::vector<TreeDefault>& defaults)
@@ -202,30 +209,57 @@ Expansion::Expansion(std::string name, fs::path dir, Tree file, const std::vecto
     points_ *= a.texts.size();
     if (points_ > 10'000'000) throw usage_error("{}: the sweep has more than 10^7 grid points", a.location);
   }
+
+  // Each axis's values as nodes, parsed once: the sweep's list, or the one --set value.
+  const YAML::Node sweep = lookup(base_.root, "sweep");
+  for (const auto& a : axes_) {
+    auto& v = values_.emplace_back();
+    if (a.single) {
+      v.push_back(load_override_value(*a.single));
+    } else {
+      const YAML::Node list = sweep[a.key];  // the axis key itself contains dots
+      for (std::size_t i = 0; i < list.size(); ++i) v.push_back(list[i]);
+    }
+  }
+  first_ = build(0);
 }
 
-Tree Expansion::point(std::size_t index, std::vector<GridCoordinate>& coordinates) const {
-  Tree t = base_;  // shares the base's nodes; set_path_copying copies what it changes
+std::vector<std::size_t> Expansion::digits(std::size_t index) const {
   std::size_t rest = index;
   std::vector<std::size_t> digit(axes_.size());
   for (std::size_t k = axes_.size(); k-- > 0;) {  // last axis varies fastest
     digit[k] = rest % axes_[k].texts.size();
     rest /= axes_[k].texts.size();
   }
-  coordinates.clear();
+  return digit;
+}
+
+// The tree of grid point `index`: the base with the point's axis values set.
+Tree Expansion::build(std::size_t index) const {
+  Tree t = base_;  // shares the base's nodes; set_path_copying copies what it changes
+  const auto digit = digits(index);
   for (std::size_t k = 0; k < axes_.size(); ++k) {
     const Axis& a = axes_[k];
-    const YAML::Node sweep = lookup(t.root, "sweep");
-    const YAML::Node v = a.single ? load_override_value(*a.single) : sweep[a.key][digit[k]];
-    set_path_copying(t, a.key, v, a.origin, a.origin.empty() ? a.location : a.origin, a.location);
-    coordinates.push_back({a.key, a.texts[digit[k]]});
+    set_path_copying(t, a.key, values_[k][digit[k]], a.origin, a.origin.empty() ? a.location : a.origin, a.location);
   }
   return t;
 }
 
+std::vector<Overlay> Expansion::point(std::size_t index, std::vector<GridCoordinate>& coordinates) const {
+  const auto digit = digits(index);
+  std::vector<Overlay> out;
+  out.reserve(axes_.size());
+  coordinates.clear();
+  for (std::size_t k = 0; k < axes_.size(); ++k) {
+    const Axis& a = axes_[k];
+    out.push_back({a.key, values_[k][digit[k]]});
+    coordinates.push_back({a.key, a.texts[digit[k]]});
+  }
+  return out;
+}
+
 std::optional<Tree> Expansion::base_values() const {
-  std::vector<GridCoordinate> unused;
-  Tree t = point(0, unused);
+  Tree t = first_;
   bool any = false;
   for (const auto& a : axes_) {
     if (a.single) continue;  // replaced on the command line, like any key given there

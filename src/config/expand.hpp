@@ -1,7 +1,10 @@
 // The command line and the sweep: `--set` overrides applied to the parsed file, and the
-// sweep expanded into one tree per grid point. The file is parsed once; each grid point
-// shares the base tree and copies only the maps on the way to its axis values, so every error still names the
-// place in the file (or the --set argument) where the offending value was written.
+// sweep expanded into grid points. The file is parsed once, and the tree of grid point 0
+// is built once (sharing the base tree, copying only the maps on the way to its axis
+// values). Every other grid point has the same shape and differs only in the values at the
+// axis keys: it is read over point 0's tree with those values laid over it (Overlay), so
+// its cost does not grow with the grid, and every error still names the place in the file
+// (or the --set argument) where the offending value was written.
 #pragma once
 
 #include <cstddef>
@@ -54,8 +57,11 @@ class Expansion {
   const std::vector<Axis>& axes() const { return axes_; }
   std::size_t points() const { return points_; }
 
-  // The tree of grid point `index` (the last axis varies fastest) and its coordinates.
-  Tree point(std::size_t index, std::vector<GridCoordinate>& coordinates) const;
+  // The tree of grid point 0, built once.
+  const Tree& first() const { return first_; }
+  // Grid point `index` (the last axis varies fastest): its coordinates, and the value of
+  // each axis there, to lay over the tree of grid point 0.
+  std::vector<Overlay> point(std::size_t index, std::vector<GridCoordinate>& coordinates) const;
 
   // Grid point 0 with every swept key that has a value of its own in the tree (the file
   // or a --set below the axis) set back to that value, so that the value is checked like
@@ -63,6 +69,8 @@ class Expansion {
   std::optional<Tree> base_values() const;
 
  private:
+  std::vector<std::size_t> digits(std::size_t index) const;
+  Tree build(std::size_t index) const;
   void apply(Tree& t, const Override& o);
   void read_axes(const Tree& t);
   void check_plain_against_axes();
@@ -80,6 +88,13 @@ class Expansion {
   std::vector<Axis> axes_;
   std::size_t points_ = 1;
   Tree base_;  // the file with the defaults and the command line, before the axes
+  std::vector<std::vector<YAML::Node>> values_;  // per axis, its values as nodes
+  Tree first_;  // grid point 0
 };
+
+// How many maps the expansion has copied so far, in this process (the copies that keep
+// the base tree unchanged while a grid point sets its values): a measure of the work per
+// grid point that tests hold to a bound independent of the size of the grid.
+std::size_t copied_maps();
 
 }  // namespace uampc::config
