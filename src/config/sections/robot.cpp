@@ -36,7 +36,8 @@ const Robot& load_robot(const Reader& r, Caches& c, const RobotSpec& spec) {
 void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   RobotSpec& spec = s.robot;
   const auto urdf = r.path_at("robot.urdf");
-  spec.urdf = urdf ? *urdf : data_file("fetch.urdf").lexically_normal();
+  if (!urdf && !c.default_urdf) c.default_urdf = data_file("fetch.urdf").lexically_normal();
+  spec.urdf = urdf ? *urdf : *c.default_urdf;
   r.require_file("robot.urdf", r.get("robot.urdf"), "robot.urdf", spec.urdf);
   if (r.get("robot.locked").IsDefined()) {
     spec.locked.clear();

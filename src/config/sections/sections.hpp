@@ -5,6 +5,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -19,6 +20,7 @@ namespace uampc::config {
 
 // What reading a grid point may keep for the next: loaded robots, rows of files.
 struct Caches {
+  std::optional<fs::path> default_urdf;  // fetch.urdf of the data directory, searched once
   std::map<std::string, Robot> robots;
   std::map<std::string, int> trajectory_steps;
   std::map<std::string, std::size_t> replay_rows;
