@@ -23,6 +23,7 @@
 #include "angles.hpp"
 #include "config/config.hpp"
 #include "config/config_schema.hpp"
+#include "config/expand.hpp"
 #include "controllers/registry.hpp"
 #include "plants/plant.hpp"
 #include "error.hpp"
@@ -1190,6 +1191,93 @@ TEST_CASE("a swept key's own value is checked like any other", "[config][sweep][
              StartsWith(f.file() + ":" + pos(text2, "nomnal") + ": controllers.a.preview must be one of nominal | none"));
   // A --set of the swept key replaces the file's value, as for any key.
   CHECK(load_experiment(f.config(text), {set("controller.Q=3")}).grid.size() == 1);
+}
+
+TEST_CASE("every grid point reads its own values, under named entries and groups too", "[config][sweep]") {
+  // Points past the first are read over the tree of point 0 with their axis values laid
+  // over it: the maps above an axis key (robot.initial.joints, robot.locked, a controller,
+  // its pose group) are point 0's, the values at the keys each point's own.
+  Fixture f;
+  const std::string text = f.base() + "trajectory: A\nsweep:\n"
+                                      "  robot.initial.joints.elbow_flex_joint: [-1.0, -0.5]\n"
+                                      "  robot.locked.torso_lift_joint: [0, 0.1]\n"
+                                      "  controllers.bhu.pose.every: [1, 5]\n"
+                                      "  controllers.nbhu.belief: [none, {stddev: [0.01, 0.02, 0.03]}]\n";
+  const auto e = load_experiment(f.config(text));
+  REQUIRE(e.grid.size() == 16);
+  for (std::size_t i = 0; i < 16; ++i) {
+    INFO("grid point " << i);
+    const RunSettings& s = e.grid[i].settings;
+    const std::size_t a = i / 8, b = (i / 4) % 2, c = (i / 2) % 2, d = i % 2;
+    CHECK(s.initial.theta(4) == (a ? -0.5 : -1.0));  // elbow_flex is q4
+    REQUIRE(s.robot.locked.size() == 1);
+    CHECK(s.robot.locked[0].value == (b ? 0.1 : 0.0));
+    CHECK(s.controllers.at(0).get<long long>("pose.every") == (c ? 5 : 1));
+    CHECK(belief_of(s.controllers.at(1)).source == (d ? BeliefSpec::Source::given : BeliefSpec::Source::none));
+    if (d) CHECK(belief_of(s.controllers.at(1)).given.sigma(1, 1) == 0.02 * 0.02);
+    CHECK(belief_of(s.controllers.at(0)).source == BeliefSpec::Source::model);
+  }
+  // A whole group as the axis, and an error in the last value of each kind of axis: at the
+  // place of that value (or, for a joint's limits, of the axis that wrote the joint).
+  const auto group = load_experiment(f.config(f.base() + "trajectory: A\nsweep: {controllers.bhu.pose: [{every: 1}, {every: 7}]}\n"));
+  CHECK(group.grid.at(1).settings.controllers.at(0).get<long long>("pose.every") == 7);
+  const auto error = [&](const std::string& sweep) {
+    const std::string t = f.base() + "trajectory: A\nsweep: " + sweep + "\n";
+    return std::pair{t, error_of(f.config(t))};
+  };
+  {
+    const auto [t, message] = error("{human.scale: [1, 2], controllers.bhu.pose: [{every: 1}, {evry: 2}]}");
+    CHECK_THAT(message, StartsWith(f.file() + ":" + pos(t, "evry") +
+                                   ": unknown key 'controllers.bhu.pose.evry'; did you mean 'controllers.bhu.pose.every'?"));
+  }
+  {
+    const auto [t, message] = error("{controllers.bhu.pose.every: [1, 0]}");
+    CHECK_THAT(message, StartsWith(f.file() + ":" + pos(t, "0]") + ": controllers.bhu.pose.every must be"));
+  }
+  {
+    const auto [t, message] = error("{robot.initial.joints.elbow_flex_joint: [-1.0, 9]}");
+    CHECK_THAT(message, StartsWith(f.file() + ":" + pos(t, "robot.initial") +
+                                   ": robot.initial.joints: elbow_flex_joint = 9 is outside the joint's limits"));
+  }
+  {
+    const auto [t, message] = error("{robot.initial.joints.elbow_flex_joint: [-1.0, abc]}");
+    CHECK_THAT(message, StartsWith(f.file() + ":" + pos(t, "abc") + ": robot.initial.joints.elbow_flex_joint must be"));
+  }
+  {
+    const auto [t, message] = error("{controllers.nbhu.belief: [none, {stddev: [1, 2]}]}");
+    CHECK_THAT(message, StartsWith(f.file() + ":" + pos(t, "[1, 2]") + ": controllers.nbhu.belief.stddev must be"));
+  }
+  {
+    const auto [t, message] = error("{controller.Q: [1, 2], simulation.steps: [20, 19]}");
+    CHECK_THAT(message, StartsWith(f.file() + ":" + pos(t, "traj/A.csv") + ": trajectory 'A' ("));
+    CHECK_THAT(message, EndsWith("but simulation.steps is 19: it must hold r(0..T), 20 rows"));
+  }
+}
+
+TEST_CASE("the work per grid point does not grow with the grid", "[config][sweep]") {
+  // Expansion copies maps for grid point 0 (and for the swept keys' own values) only; every
+  // other point is read over point 0's tree. Were each point to build its own tree from the
+  // base, yaml-cpp would merge the base's node set into every copy and the copies into the
+  // base's: work and memory per point growing with the number of points, quadratic in all.
+  Fixture f;
+  const auto copies = [&](int n) {
+    std::string scale, Q;
+    for (int i = 1; i <= n; ++i) {
+      scale += fmt::format("{}{}", i > 1 ? ", " : "", i);
+      Q += fmt::format("{}{}", i > 1 ? ", " : "", 1000 * i);
+    }
+    const std::string text = f.base() + "trajectory: A\ncontroller: {Q: 5}\nsweep:\n  human.scale: [" + scale +
+                             "]\n  controller.Q: [" + Q + "]\n  robot.initial.joints.elbow_flex_joint: [-1.0, -0.5]\n"
+                             "  controllers.nbhu.belief: [none, model]\n";
+    const std::size_t before = config::copied_maps();
+    const auto e = load_experiment(f.config(text), {set("controllers.bhu.pose.every=3")});
+    CHECK(e.grid.size() == static_cast<std::size_t>(4 * n * n));
+    CHECK(e.grid.back().settings.human.scale == n);
+    return config::copied_maps() - before;
+  };
+  const std::size_t small = copies(2), large = copies(20);  // 16 and 1600 grid points
+  CHECK(small > 0);
+  CHECK(large == small);
 }
 
 TEST_CASE("the resolved dump with controllers loads back to the same experiment", "[config][controllers]") {
