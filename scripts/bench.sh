@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The benchmark suite. Micro figures from Google Benchmark (medians of repetitions), then
 # whole runs timed on this machine: Table I with 1 and 1000 trials, thread scaling from 1
-# to 2 cores, and peak memory against the trial count. Figures go to stdout and, as
+# to 2 cores, peak memory against the trial count, and the time per grid point of
+# expanding a sweep of 10^4 and 10^5 points (scripts/bench_expand.sh). Figures go to stdout and, as
 # JSON from Google Benchmark, to $OUT (default out/bench).
 #   scripts/bench.sh [--quick]
 set -euo pipefail
@@ -38,3 +39,6 @@ for n in 1000 10000 100000; do
   echo "$n trials: $(wall "$uampc" run configs/table1.yaml --trials $n --set 'sweep={}' --set simulation.steps=100 \
     --set "trajectories={A: $out/A100.csv}" --set output.per_step=false --out "$out/mem" --quiet)"
 done
+
+echo "== grid expansion: uampc validate of a 2-axis sweep at T = 1 (medians of 3)"
+bash "$root/scripts/bench_expand.sh" "$uampc" 10000 100000
