@@ -248,7 +248,7 @@ void read_params(const Reader& r, const std::string& path, const YAML::Node& nod
     // As elsewhere in a file: a dotted key (pose.every: 3) would be read beside its nested
     // spelling (pose: {every: 7}) and one of the two silently win; a file nests keys.
     if (const auto dot = name.find('.'); dot != std::string::npos) {
-      std::string nested = value_text(it->second);
+      std::string nested = value_text(r.child(full, it->second));
       std::string rest = name;
       std::vector<std::string> parts;
       for (std::size_t at = 0; (at = rest.find('.')) != std::string::npos; rest = rest.substr(at + 1))
@@ -257,10 +257,11 @@ void read_params(const Reader& r, const std::string& path, const YAML::Node& nod
       for (auto p = parts.rbegin(); p != parts.rend(); ++p) nested = *p + ": {" + nested + "}";
       r.fail(full, it->first, "key '{}' is written with a '.' in one key; a file nests keys: write {}", full, nested);
     }
+    const YAML::Node value = r.child(full, it->second);  // a swept value at this grid point
     const std::string param = group + name;
     const auto p = std::find_if(kind.params.begin(), kind.params.end(), [&](const auto& x) { return x.name == param; });
     if (p != kind.params.end()) {
-      spec.params[static_cast<std::size_t>(p - kind.params.begin())].second = read_param(r, full, it->second, *p);
+      spec.params[static_cast<std::size_t>(p - kind.params.begin())].second = read_param(r, full, value, *p);
       continue;
     }
     const std::string sub = param + ".";
@@ -273,10 +274,9 @@ void read_params(const Reader& r, const std::string& path, const YAML::Node& nod
       r.fail(full, it->first, "unknown key '{}'{} (keys of {}: {})", full, did_you_mean(name, keys, path + "."), path,
              join(keys));
     }
-    if (!it->second.IsMap())
-      r.fail(full, it->second, "{} must be a map {{{}}}, got {}", full, join(group_keys(kind, sub)),
-             value_text(it->second));
-    read_params(r, full, it->second, kind, sub, spec);
+    if (!value.IsMap())
+      r.fail(full, value, "{} must be a map {{{}}}, got {}", full, join(group_keys(kind, sub)), value_text(value));
+    read_params(r, full, value, kind, sub, spec);
   }
 }
 
