@@ -289,3 +289,30 @@ TEST_CASE("leqg records the theta it planned with, and under auto_fraction the b
   }
   CHECK(seen.size() > 1);  // recomputed at every plan, as the pose moves B
 }
+
+TEST_CASE("leqg with a singular Sigma (a human who moves only in a plane) is the limit of a thin third axis",
+          "[kinds][leqg]") {
+  const World w = world(30);
+  auto belief = [](double sd_z) {
+    BeliefSpec b{BeliefSpec::Source::given, {}};
+    b.given.mu = Vec3(0.0052, 0.0047, 0.0);
+    b.given.sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, sd_z * sd_z).asDiagonal();
+    return b;
+  };
+  for (const auto& extra : std::vector<std::pair<std::string, ParamValue>>{{"auto_fraction", 0.5}, {"theta", 1e-3}}) {
+    INFO(extra.first);
+    Trace flat, thin;
+    const double cf = run(w, w.human, *make_controller(with("leqg", {{"belief", belief(0.0)}, extra}), w.context), &flat);
+    const double ct = run(w, w.human, *make_controller(with("leqg", {{"belief", belief(1e-7)}, extra}), w.context), &thin);
+    REQUIRE(std::isfinite(cf));
+    CHECK(cf == Approx(ct).epsilon(1e-9));
+    for (std::size_t i = 0; i < flat.steps.size(); ++i) {
+      const Vec9 &a = flat.steps[i].u, &b = thin.steps[i].u;
+      CHECK((a - b).norm() <= 1e-9 * (1.0 + b.norm()));
+    }
+    // The risk term acts: theta > 0 moves the control off the ua-DARE's.
+    Trace dare;
+    run(w, w.human, *make_controller(with("ua_dare", {{"belief", belief(0.0)}}), w.context), &dare);
+    CHECK(flat.steps[5].u != dare.steps[5].u);
+  }
+}

@@ -1849,3 +1849,39 @@ TEST_CASE("a controller refused before the run names the grid point it is refuse
                                          {{"human.scale", "4"}});
   CHECK_THROWS_WITH(run_experiment(one, RunOptions{}), Catch::StartsWith("controllers.r.theta: 0.1 is past"));
 }
+
+TEST_CASE("a run is flagged unreachable after more than unreachable_steps far steps in a row, not at exactly that many",
+          "[loop][unreachable]") {
+  const World w = world(30);
+  class Idle final : public Controller {
+   public:
+    const std::string& name() const override { return n_; }
+    void plan(const Observation&, Plan& out, std::span<double>) override { out.u[0].setZero(); }
+    std::string n_ = "idle";
+  } idle;
+  // The robot stays where it starts; the nominal jumps 0.2 m away (beyond the 0.1 m
+  // threshold) for `far` consecutive steps from t = 4, and back. The human holds still.
+  const Vec6 s0 = w.robot.pose(default_initial_state());
+  const HumanPath still{std::vector<Vec3>(31, Vec3::Zero())};
+  LoopSettings loop = w.loop;
+  loop.unreachable_error = 0.1;
+  loop.unreachable_steps = 5;
+  auto outcome = [&](int far, double jump) {
+    Trajectory r{"jump", std::vector<Vec6>(31, s0)};
+    for (int t = 4; t < 4 + far; ++t) r.poses[static_cast<std::size_t>(t)](0) += jump;
+    TrialOutcome o;
+    simulate(w.robot, *kinematic(w.robot), default_initial_state(), r, still, loop, idle, nullptr, &o);
+    return o;
+  };
+  CHECK_FALSE(outcome(5, 0.2).unreachable);  // exactly unreachable_steps far steps
+  CHECK(outcome(6, 0.2).unreachable);        // one more
+  CHECK(outcome(6, 0.2).max_position_error == Approx(0.2).epsilon(1e-12));
+  CHECK_FALSE(outcome(20, 0.1).unreachable);  // at the threshold is not above it
+  CHECK(outcome(20, 0.1 + 1e-9).unreachable);
+  // Two runs of 5 with a near step between them are two runs, not one of 10.
+  Trajectory split{"split", std::vector<Vec6>(31, s0)};
+  for (int t : {4, 5, 6, 7, 8, 10, 11, 12, 13, 14}) split.poses[static_cast<std::size_t>(t)](0) += 0.2;
+  TrialOutcome o;
+  simulate(w.robot, *kinematic(w.robot), default_initial_state(), split, still, loop, idle, nullptr, &o);
+  CHECK_FALSE(o.unreachable);
+}
