@@ -90,6 +90,16 @@ class Recorder final : public Controller {
   std::string name_ = "recorder";
 };
 
+// A controller that never moves the robot.
+class Idle final : public Controller {
+ public:
+  const std::string& name() const override { return name_; }
+  void plan(const Observation&, Plan& out, std::span<double>) override { out.u[0].setZero(); }
+
+ private:
+  std::string name_ = "idle";
+};
+
 struct World {
   Robot robot;
   Trajectory nominal;
@@ -946,12 +956,7 @@ TEST_CASE("every controller kind with its defaults runs, resets and repeats bit 
     CHECK(std::isfinite(first));
     CHECK(first == again);  // reset() forgets everything a trial taught it
     // It tracks: far better than doing nothing.
-    class Idle final : public Controller {
-     public:
-      const std::string& name() const override { return n_; }
-      void plan(const Observation&, Plan& out, std::span<double>) override { out.u[0].setZero(); }
-      std::string n_ = "idle";
-    } idle;
+    Idle idle;
     CHECK(first < 0.5 * simulate(w.robot, *kinematic(w.robot), default_initial_state(), w.nominal, w.human, w.loop, idle));
   }
 }
@@ -1853,12 +1858,7 @@ TEST_CASE("a controller refused before the run names the grid point it is refuse
 TEST_CASE("a run is flagged unreachable after more than unreachable_steps far steps in a row, not at exactly that many",
           "[loop][unreachable]") {
   const World w = world(30);
-  class Idle final : public Controller {
-   public:
-    const std::string& name() const override { return n_; }
-    void plan(const Observation&, Plan& out, std::span<double>) override { out.u[0].setZero(); }
-    std::string n_ = "idle";
-  } idle;
+  Idle idle;
   // The robot stays where it starts; the nominal jumps 0.2 m away (beyond the 0.1 m
   // threshold) for `far` consecutive steps from t = 4, and back. The human holds still.
   const Vec6 s0 = w.robot.pose(default_initial_state());

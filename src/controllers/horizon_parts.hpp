@@ -99,8 +99,6 @@ class HorizonParts {
     }
   }
 
-  bool online() const { return belief_.online(); }
-
   static constexpr double kNoCost = std::numeric_limits<double>::quiet_NaN();
 
  private:
