@@ -11,20 +11,10 @@ namespace uampc {
 
 namespace {
 
-// The non-baseline controllers in file order (what PointStats::others holds).
-std::vector<std::size_t> compared(const Table& t) {
-  std::vector<std::size_t> out;
-  for (std::size_t i = 0; i < t.controllers.size(); ++i)
-    if (i != t.baseline) out.push_back(i);
-  return out;
-}
-
 constexpr const char* kQuantileNames[] = {"median", "q25", "q75", "q05", "q95"};
 constexpr const char* kIntervalNames[] = {"sd", "se", "ci95_lo", "ci95_hi"};
 constexpr const char* kIntervalTexts[] = {"standard deviation", "standard error", "95% CI low end",
                                           "95% CI high end"};
-// The parts whose paired difference has columns: the two that add up to the cost.
-constexpr Part kDiffParts[] = {Part::tracking, Part::effort};
 constexpr const char* kTrialFields[] = {"tracking", "effort", "max_position_error", "rms_position_error",
                                         "rms_orientation_error", "limited_steps", "unreachable"};
 constexpr const char* kTrialFieldTexts[] = {"tracking", "effort", "max_position_error", "rms_position_error",
@@ -39,6 +29,13 @@ std::string lower(std::string s) {
 
 }  // namespace
 
+std::vector<std::size_t> compared_controllers(const Table& t) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < t.controllers.size(); ++i)
+    if (i != t.baseline) out.push_back(i);
+  return out;
+}
+
 std::string_view name_space_text(NameSpace s) {
   switch (s) {
     case NameSpace::table_csv: return "table.csv";
@@ -51,12 +48,12 @@ std::string_view name_space_text(NameSpace s) {
 
 std::string diff_column(const Table& t, std::size_t other) {
   if (t.controllers.size() == 2) return "diff";
-  return fmt::format("diff_{}", t.controllers[compared(t)[other]]);
+  return fmt::format("diff_{}", t.controllers[compared_controllers(t)[other]]);
 }
 
 std::string ratio_column(const Table& t, std::size_t other) {
   if (t.controllers.size() == 2) return "ratio";
-  return fmt::format("ratio_{}", t.controllers[compared(t)[other]]);
+  return fmt::format("ratio_{}", t.controllers[compared_controllers(t)[other]]);
 }
 
 std::string steps_file_name(std::string_view stem, std::string_view controller) {
@@ -67,7 +64,7 @@ std::string human_steps_file_name(std::string_view stem) { return fmt::format("{
 
 std::vector<OutputName> output_names(const Table& t) {
   std::vector<OutputName> out;
-  const auto cmp = compared(t);
+  const auto cmp = compared_controllers(t);
   const std::size_t m = cmp.size();
   const std::string base = t.controllers.empty() ? std::string() : t.controllers[t.baseline];
   auto add = [&out](NameSpace where, std::string name, const std::string& owner, std::string what, bool own = false) {

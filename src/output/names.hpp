@@ -34,6 +34,12 @@ struct OutputName {
   bool own = false;        // the controller's name itself: its cost column or its per-step file
 };
 
+// The non-baseline controllers in file order (what PointStats::others holds): the order of
+// the paired columns, in the header and in every row.
+std::vector<std::size_t> compared_controllers(const Table& t);
+// The parts whose paired difference has columns: the two that add up to the cost.
+inline constexpr Part kDiffParts[] = {Part::tracking, Part::effort};
+
 // The stem of every per-step file name, as output_names shows it; a run writes
 // steps_file_stem(point, trial) in its place.
 inline constexpr std::string_view kStepsStemPattern = "pointPPP_trialTTTTT";

@@ -48,23 +48,13 @@ std::string join(const std::vector<std::string>& cells) {
   return out;
 }
 
-// The non-baseline controllers in file order (what PointStats::others holds).
-std::vector<std::size_t> compared(const Table& t) {
-  std::vector<std::size_t> out;
-  for (std::size_t i = 0; i < t.controllers.size(); ++i)
-    if (i != t.baseline) out.push_back(i);
-  return out;
-}
-
 constexpr double kQuantiles[] = {0.5, 0.25, 0.75, 0.05, 0.95};
-// The parts whose paired difference has columns: the two that add up to the cost.
-constexpr Part kDiffParts[] = {Part::tracking, Part::effort};
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
 
 std::string format_table_csv(const Table& t) {
-  const std::size_t n = t.controllers.size(), m = compared(t).size();
+  const std::size_t n = t.controllers.size(), m = compared_controllers(t).size();
   // The header is the names output_names gives: one place builds every name.
   const std::vector<std::string> header = columns_of(output_names(t), NameSpace::table_csv);
   std::string out = join(header) + "\n";
@@ -127,7 +117,7 @@ std::string format_trial_row(const Table& t, const TrialCosts& r) {
   cells.push_back(fmt::format("{}", r.trial));
   for (double c : r.cost) cells.push_back(format_double(c));
   const double b = r.cost[t.baseline];
-  for (std::size_t i : compared(t)) cells.push_back(format_double(b - r.cost[i]));
+  for (std::size_t i : compared_controllers(t)) cells.push_back(format_double(b - r.cost[i]));
   for (const TrialOutcome& o : r.outcome) {
     for (double v : {o.tracking, o.effort, o.max_position_error, o.rms_position_error, o.rms_orientation_error})
       cells.push_back(format_double(v));
