@@ -316,3 +316,52 @@ TEST_CASE("leqg with a singular Sigma (a human who moves only in a plane) is the
     CHECK(flat.steps[5].u != dare.steps[5].u);
   }
 }
+
+TEST_CASE("a run's trace holds the controller's diagnostics, then the plant's, each in its own column", "[kinds][plant]") {
+  const World w = world(12);
+  // A plant that reports the step count and the norm of the input it executed, around the
+  // kinematic plant; a clash of names with the controller's is refused.
+  class Counting final : public Plant {
+   public:
+    Counting(std::unique_ptr<Plant> inner, std::string name) : inner_(std::move(inner)) {
+      list_ = {{std::move(name), "1", "steps since reset"}, {"executed_norm", "rad/s", "|u| as executed"}};
+    }
+    void reset(const RobotState& x) override {
+      inner_->reset(x);
+      steps_ = 0;
+    }
+    bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> d) override {
+      const bool limited = inner_->step(u, tau, executed, {});
+      d[0] = ++steps_;
+      d[1] = executed.norm();
+      return limited;
+    }
+    const RobotState& state() const override { return inner_->state(); }
+    const DiagnosticList& diagnostics() const override { return list_; }
+
+   private:
+    std::unique_ptr<Plant> inner_;
+    DiagnosticList list_;
+    int steps_ = 0;
+  };
+  const auto ctrl = make_controller(with("leqg", {{"auto_fraction", 0.25}}), w.context);
+  Counting counting(plant(w.robot), "plant_steps");
+  Trace t;
+  simulate(w.robot, counting, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &t);
+  REQUIRE(t.columns.size() == 4);
+  CHECK(t.columns[0].name == "theta");
+  CHECK(t.columns[1].name == "theta_breakdown");
+  CHECK(t.columns[2].name == "plant_steps");
+  CHECK(t.columns[3].name == "executed_norm");
+  for (std::size_t i = 0; i < t.steps.size(); ++i) {
+    CHECK(t.value(i, "plant_steps") == static_cast<double>(i + 1));
+    CHECK(t.value(i, "executed_norm") == t.steps[i].u.norm());
+    CHECK(t.value(i, "theta") == 0.25 * t.value(i, "theta_breakdown"));
+  }
+  const std::string csv = format_steps_csv(t);
+  CHECK(csv.substr(0, csv.find('\n')).ends_with(",stage_effort,theta,theta_breakdown,plant_steps,executed_norm"));
+
+  Counting clash(plant(w.robot), "theta");
+  CHECK_THROWS_WITH(simulate(w.robot, clash, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &t),
+                    Catch::Contains("both declare a diagnostic 'theta'"));
+}
