@@ -65,7 +65,7 @@ int merge(const MergeArgs& a) {
   if (m.first.per_step) unit.carry("steps");
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   RunInfo info{"merge", m.first.config_file, m.first.resolved, m.first.reference, 0, wall, 0,
-               fmt::format("{} shards merged", m.first.shard.count), command_line(), out.string()};
+               fmt::format("{} shards merged", m.first.shard.count), command_line(), out.string(), ""};
   publish(unit, m.table, info, std::cout,
           m.has_trials ? std::optional(trials_csv_header(m.table) + m.trial_rows) : std::nullopt);
   return 0;

@@ -16,6 +16,7 @@
 #include "output/compare.hpp"
 #include "output/output.hpp"
 #include "output/publish.hpp"
+#include "output/resume.hpp"
 #include "output/shard.hpp"
 #include "progress.hpp"
 
@@ -37,6 +38,7 @@ struct RunArgs {
   bool out_given = false;
   bool quiet = false;
   bool force = false;
+  bool resume = false;
 };
 
 int run(const RunArgs& a) {
@@ -52,6 +54,9 @@ int run(const RunArgs& a) {
   const Shard shard = sharded ? parse_shard(a.shard) : Shard{};
 
   if (a.out_given && a.out.empty()) throw usage_error("--out must name a directory, got ''");
+  if (sharded && a.resume)
+    throw usage_error("--resume continues an unsharded run; a sharded run continues by running its missing "
+                      "shards again (uampc merge names them)");
 
   const Experiment e = load_experiment(a.config, overrides);
   const std::filesystem::path out_dir = a.out_given ? std::filesystem::path(a.out) : e.output.directory;
@@ -103,22 +108,35 @@ int run(const RunArgs& a) {
                              r.total_jobs, wall);
     return 0;
   }
+  // Every finished job is kept as a piece beside OUT, so that an interrupted run can be
+  // continued with --resume; the outputs are assembled from the pieces in job order.
+  JobPieces pieces(unit.beside("pieces"), e, a.resume, std::cerr);
+  opts.skip = &pieces.done();
   Results r;
-  {
-    FileSink sink(unit.dir(), layout, e.output.trials, e.output.per_step);
-    try {
-      r = run_experiment(e, opts, &sink);
-    } catch (const Error& err) {
-      if (err.states_nothing_written()) throw;
-      throw Error(err.kind(), fmt::format("{} (nothing was written; {} is as it was)", err.what(), out_dir.string()));
+  try {
+    PieceSink sink(pieces, layout, e.output.per_step);
+    r = run_experiment(e, opts, &sink);
+  } catch (const Error& err) {
+    const std::string as_was = err.states_nothing_written()
+                                   ? std::string(err.what())
+                                   : fmt::format("{} (nothing was written; {} is as it was)", err.what(), out_dir.string());
+    if (!g_stop || pieces.count() == 0) {
+      pieces.remove();
+      throw Error(err.kind(), as_was);
     }
-    sink.commit();
+    throw Error(err.kind(), fmt::format("{}; the {} finished jobs are kept: run the same command with --resume to "
+                                        "continue from them",
+                                        as_was, pieces.count()));
   }
+  const Table table = pieces.assemble(unit.dir());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string reference = e.output.reference ? e.output.reference->string() : std::string();
   RunInfo info{"run", e.config_file.string(), e.resolved, reference, e.seed, wall, r.threads, "",
-               command_line(), out_dir.string()};
-  publish(unit, r.table, info, std::cout);
+               command_line(), out_dir.string(), ""};
+  if (pieces.resumed() > 0)
+    info.resumed = fmt::format("{} of {} jobs from an interrupted run", pieces.resumed(), pieces.done().size());
+  publish(unit, table, info, std::cout);
+  pieces.remove();
   return 0;
 }
 
@@ -134,6 +152,9 @@ Command add_run(CLI::App& root) {
   sub->add_option("--shard", args->shard, "Run only part i of n of the job list: i/n, 1 <= i <= n");
   sub->add_option("--out", args->out, "Output directory (overrides output.directory)");
   sub->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
+  sub->add_flag("--resume", args->resume,
+                "Continue an interrupted run of the same experiment into the same output directory from the "
+                "jobs it finished");
   sub->add_flag("--force", args->force, "Run even when the work or the outputs exceed the limits (docs/outputs.md)");
   return {sub, [args, trials, out = sub->get_option("--out")] {
             args->trials_given = trials->count() > 0;

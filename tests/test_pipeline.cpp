@@ -681,7 +681,7 @@ TEST_CASE("the publish stage writes the table, trials, traces and manifest of a 
 
   // The publish path of run and merge: the files into the unit's staging directory, then
   // the unit in place, then the summary naming the published table.
-  RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, "", {}, ""};
+  RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, "", {}, "", ""};
   std::ostringstream console;
   {
     OutputDirectory unit(dir / "published", OutputDirectory::Mode::replace);
@@ -1425,7 +1425,7 @@ TEST_CASE("runs beyond the output limits are refused with their estimate", "[uni
 
 TEST_CASE("the manifest records the command line and the output directory", "[publish]") {
   const Table t = three_controller_table();
-  RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, "", {"uampc", "run", "x.yaml", "--out", "o"}, "o"};
+  RunInfo info{"run", "x.yaml", "seed: 1\n", "", 1, 0.5, 2, "", {"uampc", "run", "x.yaml", "--out", "o"}, "o", ""};
   const std::string manifest = format_manifest(t, info);
   CHECK_THAT(manifest, Contains("argv: [uampc, run, x.yaml, --out, o]"));
   CHECK_THAT(manifest, Contains("output_directory: o"));

@@ -108,6 +108,9 @@ class RunSink {
   virtual ~RunSink() = default;
   // In job order, one call at a time: the trials of one finished job (RunOptions::trials).
   virtual void trials(std::span<const TrialCosts> rows) { (void)rows; }
+  // In job order, one call at a time, after its trials(): job `job`, a block of trials of
+  // grid point `point`, finished with these statistics.
+  virtual void finished(std::size_t job, int point, const PointStats& stats) { (void)job, (void)point, (void)stats; }
   // From the worker threads, concurrently (so implementations must be thread safe): the
   // human and every controller's trace of one trial (RunOptions::traces).
   virtual void traces(int point, int trial, const HumanPath& human, std::span<const ControllerTrace> traces) {

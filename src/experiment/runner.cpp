@@ -5,6 +5,7 @@
 #include <exception>
 #include <map>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include <fmt/format.h>
@@ -166,8 +167,15 @@ Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* 
   const std::vector<PreparedPoint> points = prepare_points(e);
   const std::vector<Job> jobs = expand_jobs(e);
   const JobRange range = options.range ? *options.range : JobRange{0, jobs.size()};
+  if (options.skip && options.skip->size() != jobs.size())
+    throw std::invalid_argument("run_experiment: the skip set does not have one entry per job");
+  // The jobs this run computes, in job order: the range without those finished before.
+  std::vector<std::size_t> todo;
+  for (std::size_t j = range.begin; j < range.end; ++j)
+    if (!options.skip || !(*options.skip)[j]) todo.push_back(j);
   const std::size_t total = range.end - range.begin;
-  const int threads = thread_count(options.threads, total);
+  const std::size_t skipped = total - todo.size();
+  const int threads = thread_count(options.threads, todo.size());
   // Workers may run at most `window` jobs ahead of the oldest unfinished one, so the
   // reorder buffer (and memory) stays bounded whatever the trial count.
   const std::size_t window = 4 * static_cast<std::size_t>(threads);
@@ -179,10 +187,11 @@ Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* 
   results.end_job = range.end;
   results.threads = threads;
 
+  // Positions in `todo`, not job indices.
   std::mutex mutex;
   std::condition_variable cv;
-  std::size_t next = range.begin;     // next job to hand out
-  std::size_t emitted = range.begin;  // next job to fold
+  std::size_t next = 0;     // next job to hand out
+  std::size_t emitted = 0;  // next job to fold
   std::map<std::size_t, JobOutput> pending;
   std::exception_ptr failure;
 
@@ -190,28 +199,30 @@ Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* 
   // Called with the mutex held, in job order.
   auto fold = [&](JobOutput&& r) {
     if (sink && options.trials) sink->trials(r.trials);
+    if (sink) sink->finished(r.job, r.point, r.stats);
     results.table.rows[static_cast<std::size_t>(r.point)].stats.merge(r.stats);
     if (options.keep_blocks) results.blocks.push_back(JobBlock{r.point, std::move(r.stats)});
   };
+  if (options.progress && skipped > 0) options.progress(skipped, total);
 
   auto worker = [&] {
     for (;;) {
-      std::size_t j;
+      std::size_t k;
       {
         std::unique_lock lock(mutex);
-        cv.wait(lock, [&] { return next >= range.end || next < emitted + window || should_stop(); });
-        if (next >= range.end || should_stop()) return;
-        j = next++;
+        cv.wait(lock, [&] { return next >= todo.size() || next < emitted + window || should_stop(); });
+        if (next >= todo.size() || should_stop()) return;
+        k = next++;
       }
       try {
-        JobOutput r = run_job(e, points, jobs[j], options, sink);
+        JobOutput r = run_job(e, points, jobs[todo[k]], options, sink);
         std::unique_lock lock(mutex);
-        pending.emplace(j, std::move(r));
+        pending.emplace(k, std::move(r));
         while (!pending.empty() && pending.begin()->first == emitted && !failure) {
           fold(std::move(pending.begin()->second));
           pending.erase(pending.begin());
           ++emitted;
-          if (options.progress) options.progress(emitted - range.begin, total);
+          if (options.progress) options.progress(skipped + emitted, total);
         }
       } catch (...) {
         std::unique_lock lock(mutex);
@@ -226,8 +237,8 @@ Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* 
   worker();
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
-  if (emitted < range.end)
-    throw run_error("interrupted after {} of {} jobs; nothing was written", emitted - range.begin, total)
+  if (emitted < todo.size())
+    throw run_error("interrupted after {} of {} jobs; nothing was written", skipped + emitted, total)
         .stating_nothing_written();
   require_finite_statistics(results.table);
   return results;

@@ -76,6 +76,9 @@ struct RunOptions {
   bool trials = false;       // hand every trial's costs to the sink
   bool traces = false;       // hand every trial's per-step traces to the sink
   bool keep_blocks = false;  // keep each job's statistics in Results::blocks (shards)
+  // Jobs finished by an earlier run (--resume), indexed by job: not run and not folded
+  // (Results::table holds only the jobs this run ran); the progress counts them as done.
+  const std::vector<bool>* skip = nullptr;
   const std::atomic<bool>* stop = nullptr;
   std::function<void(std::size_t done, std::size_t total)> progress;
 };

@@ -168,6 +168,10 @@ OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : targ
   }
 }
 
+std::filesystem::path OutputDirectory::beside(std::string_view what) const {
+  return parent_ / fmt::format(".{}.{}", absolute_dir(target_).filename().string(), what);
+}
+
 void OutputDirectory::release_lock() {
   if (lock_fd_ < 0) return;
   // The lock file stays: removing it would need a moment of exclusive hold, in which a

@@ -60,6 +60,9 @@ class OutputDirectory {
   // shards wrote per-step files there.
   void carry(std::string subdirectory) { carried_.push_back(std::move(subdirectory)); }
   void publish();
+  // A hidden path beside the target, `<parent>/.<name>.<what>`, under the same lock (the
+  // finished jobs an unsharded run keeps for --resume are `beside("pieces")`).
+  std::filesystem::path beside(std::string_view what) const;
 
  private:
   void release_lock();

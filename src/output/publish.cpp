@@ -31,6 +31,7 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
   y << YAML::Key << "baseline" << YAML::Value << table.controllers[table.baseline];
   if (info.threads > 0) y << YAML::Key << "threads" << YAML::Value << info.threads;
   if (!info.shards.empty()) y << YAML::Key << "shards" << YAML::Value << info.shards;
+  if (!info.resumed.empty()) y << YAML::Key << "resumed" << YAML::Value << info.resumed;
   y << YAML::Key << "wall_seconds" << YAML::Value << fmt::format("{:.3f}", info.wall_seconds);
   if (!info.reference.empty()) y << YAML::Key << "reference" << YAML::Value << info.reference;
   y << YAML::Key << "resolved_config" << YAML::Value << YAML::Literal << info.resolved;

@@ -28,6 +28,7 @@ struct RunInfo {
   std::string shards;       // e.g. "3 shards merged", or empty
   std::vector<std::string> argv;  // the full command line, or empty
   std::string output_directory;   // where the outputs were published, or empty
+  std::string resumed;            // e.g. "120 of 288 jobs from an interrupted run", or empty
 };
 
 // What a run (or the part `range` of its job list) will compute and write, estimated

@@ -39,10 +39,11 @@ void put_text(std::string& out, const char* key, const std::string& text) {
 struct Reader {
   const std::filesystem::path& file;
   std::istringstream in;
+  std::string_view kind = "shard result";
   int line = 0;
 
   [[noreturn]] void fail(const std::string& what) const {
-    throw usage_error("{}:{}: not a valid uampc shard result: {}", file.string(), line, what);
+    throw usage_error("{}:{}: not a valid uampc {}: {}", file.string(), line, kind, what);
   }
   std::string next_line() {
     std::string l;
@@ -103,6 +104,150 @@ std::int64_t csv_records(const std::string& text) {
   return n;
 }
 
+// One job's statistics: per controller its cost statistics and quantile sketch, then per
+// compared controller the difference, its win count and sketch.
+void put_block(std::string& out, const JobBlock& b) {
+  fmt::format_to(std::back_inserter(out), "block {}\n", b.point);
+  for (std::size_t i = 0; i < b.stats.cost.size(); ++i) {
+    out += "cost";
+    put_stats(out, b.stats.cost[i]);
+    put_stats(out, b.stats.limited[i]);
+    fmt::format_to(std::back_inserter(out), " {} {}\n", b.stats.unreachable[i], b.stats.cost_q[i].serialize());
+  }
+  for (std::size_t j = 0; j < b.stats.diff.size(); ++j) {
+    out += "diff";
+    put_stats(out, b.stats.diff[j]);
+    fmt::format_to(std::back_inserter(out), " {} {}\n", b.stats.wins[j], b.stats.diff_q[j].serialize());
+  }
+  // Then per controller one line per part (its statistics and sketch), and per compared
+  // controller one line of every part's paired difference.
+  for (const auto& parts : b.stats.parts)
+    for (std::size_t p = 0; p < kPartCount; ++p) {
+      fmt::format_to(std::back_inserter(out), "part {}", kPartNames[p]);
+      put_stats(out, parts[p].stats);
+      fmt::format_to(std::back_inserter(out), " {}\n", parts[p].quantiles.serialize());
+    }
+  for (const auto& diffs : b.stats.part_diff) {
+    out += "part_diff";
+    for (const auto& d : diffs) put_stats(out, d);
+    out += "\n";
+  }
+}
+
+JobBlock read_block(Reader& r, std::size_t points, std::size_t controllers, std::size_t baseline) {
+  JobBlock b;
+  if (!(r.expect("block") >> b.point) || b.point < 0 || static_cast<std::size_t>(b.point) >= points)
+    r.fail("bad point index");
+  b.stats = PointStats(controllers, baseline);
+  // The sketch is the rest of the line after the fixed fields.
+  auto sketch = [&r](std::istringstream& in) {
+    std::string rest;
+    std::getline(in >> std::ws, rest);
+    try {
+      return QuantileSketch::parse(rest);
+    } catch (const Error& ex) {
+      r.fail(ex.what());
+    }
+  };
+  for (std::size_t c = 0; c < b.stats.cost.size(); ++c) {
+    auto in = r.expect("cost");
+    read_stats(in, r, b.stats.cost[c]);
+    read_stats(in, r, b.stats.limited[c]);
+    if (!(in >> b.stats.unreachable[c])) r.fail("missing unreachable count");
+    b.stats.cost_q[c] = sketch(in);
+  }
+  for (std::size_t j = 0; j < b.stats.diff.size(); ++j) {
+    auto in = r.expect("diff");
+    read_stats(in, r, b.stats.diff[j]);
+    if (!(in >> b.stats.wins[j])) r.fail("missing win count");
+    b.stats.diff_q[j] = sketch(in);
+  }
+  for (auto& parts : b.stats.parts)
+    for (std::size_t p = 0; p < kPartCount; ++p) {
+      auto in = r.expect("part");
+      std::string name;
+      if (!(in >> name) || name != kPartNames[p])
+        r.fail(fmt::format("expected part '{}', got '{}'", kPartNames[p], name));
+      read_stats(in, r, parts[p].stats);
+      parts[p].quantiles = sketch(in);
+    }
+  for (auto& diffs : b.stats.part_diff) {
+    auto in = r.expect("part_diff");
+    for (auto& d : diffs) read_stats(in, r, d);
+    std::string rest;
+    if (in >> rest) r.fail(fmt::format("unexpected text after the part differences: '{}'", rest));
+  }
+  return b;
+}
+
+// What a correct run writes: every count is the block's trial count n, means are finite,
+// variances non-negative, and win and unreachable counts lie in [0, n].
+bool block_consistent(const JobBlock& b) {
+  const std::int64_t n = b.stats.trials();
+  auto bad = [&](const RunningStats& x) { return x.n != n || !std::isfinite(x.mean) || !(x.m2 >= 0.0); };
+  bool inconsistent = n < 1;
+  for (std::size_t c = 0; c < b.stats.cost.size(); ++c)
+    inconsistent = inconsistent || bad(b.stats.cost[c]) || bad(b.stats.limited[c]) || b.stats.cost_q[c].count() != n ||
+                   b.stats.unreachable[c] < 0 || b.stats.unreachable[c] > n;
+  for (std::size_t j = 0; j < b.stats.diff.size(); ++j)
+    inconsistent = inconsistent || bad(b.stats.diff[j]) || b.stats.diff_q[j].count() != n || b.stats.wins[j] < 0 ||
+                   b.stats.wins[j] > n;
+  for (const auto& parts : b.stats.parts)
+    for (const auto& p : parts) inconsistent = inconsistent || bad(p.stats) || p.quantiles.count() != n;
+  for (const auto& diffs : b.stats.part_diff)
+    for (const auto& d : diffs) inconsistent = inconsistent || bad(d);
+  return !inconsistent;
+}
+
+std::string read_text(const std::filesystem::path& file, std::string_view what) {
+  std::ifstream f(file, std::ios::binary);
+  if (!f) throw usage_error("{}: cannot read {} (missing file?)", file.string(), what);
+  std::stringstream buf;
+  buf << f.rdbuf();
+  return buf.str();
+}
+
+// Strips the last line "checksum H" from the text of `file`, which must be the checksum of
+// every byte before it; `what` names the kind of file and `rerun` the remedy in the error.
+void strip_checksum(std::string& text, const std::filesystem::path& file, std::string_view what,
+                    std::string_view rerun) {
+  const auto at = text.rfind("checksum ");
+  std::uint64_t want = 0;
+  const bool has = at != std::string::npos && (at == 0 || text[at - 1] == '\n') && text.back() == '\n';
+  if (has) want = std::strtoull(text.c_str() + at + 9, nullptr, 16);
+  if (!has || fingerprint(std::string_view(text).substr(0, at)) != want)
+    throw usage_error("{}: not a valid uampc {}: its checksum does not match its content (edited, truncated or "
+                      "damaged); {}",
+                      file.string(), what, rerun);
+  text.resize(at);
+}
+
+void put_checksum(std::string& out) { fmt::format_to(std::back_inserter(out), "checksum {:016x}\n", fingerprint(out)); }
+
+void put_identity(std::string& out, const ExperimentIdentity& id) {
+  fmt::format_to(std::back_inserter(out), "fingerprint {:016x}\nidentity {}\n", id.fingerprint, id.keys.size());
+  for (const auto& [key, digest] : id.keys) fmt::format_to(std::back_inserter(out), "{:016x} {}\n", digest, key);
+}
+
+ExperimentIdentity read_identity(Reader& r) {
+  ExperimentIdentity id;
+  {
+    auto in = r.expect("fingerprint");
+    std::string h;
+    in >> h;
+    id.fingerprint = std::strtoull(h.c_str(), nullptr, 16);
+  }
+  std::size_t keys = 0;
+  if (!(r.expect("identity") >> keys)) r.fail("bad identity line");
+  for (std::size_t i = 0; i < keys; ++i) {
+    const std::string l = r.next_line();
+    const auto space = l.find(' ');
+    if (space != 16 || space + 1 >= l.size()) r.fail("bad identity key line");
+    id.keys.emplace_back(l.substr(space + 1), std::strtoull(l.substr(0, space).c_str(), nullptr, 16));
+  }
+  return id;
+}
+
 }  // namespace
 
 ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows) {
@@ -133,9 +278,7 @@ std::string format_shard(const ShardResult& s) {
   std::string out = std::string(kMagic) + "\n";
   // The identity: its fingerprint, then each key's digest ("DIGEST KEY", the key to the
   // end of the line).
-  fmt::format_to(std::back_inserter(out), "fingerprint {:016x}\nidentity {}\n", s.identity.fingerprint,
-                 s.identity.keys.size());
-  for (const auto& [key, digest] : s.identity.keys) fmt::format_to(std::back_inserter(out), "{:016x} {}\n", digest, key);
+  put_identity(out, s.identity);
   fmt::format_to(std::back_inserter(out), "shard {} {}\njobs {} {} {}\n", s.shard.index, s.shard.count,
                  s.range.begin, s.range.end, s.total_jobs);
   put_text(out, "config", s.config_file);
@@ -149,47 +292,17 @@ std::string format_shard(const ShardResult& s) {
   // Per block: one line per controller (its cost statistics and quantile sketch), then one
   // per compared controller (the difference, its win count and sketch).
   fmt::format_to(std::back_inserter(out), "blocks {}\n", s.blocks.size());
-  for (const auto& b : s.blocks) {
-    fmt::format_to(std::back_inserter(out), "block {}\n", b.point);
-    for (std::size_t i = 0; i < b.stats.cost.size(); ++i) {
-      out += "cost";
-      put_stats(out, b.stats.cost[i]);
-      put_stats(out, b.stats.limited[i]);
-      fmt::format_to(std::back_inserter(out), " {} {}\n", b.stats.unreachable[i], b.stats.cost_q[i].serialize());
-    }
-    for (std::size_t j = 0; j < b.stats.diff.size(); ++j) {
-      out += "diff";
-      put_stats(out, b.stats.diff[j]);
-      fmt::format_to(std::back_inserter(out), " {} {}\n", b.stats.wins[j], b.stats.diff_q[j].serialize());
-    }
-    // Then per controller one line per part (its statistics and sketch), and per compared
-    // controller one line of every part's paired difference.
-    for (const auto& parts : b.stats.parts)
-      for (std::size_t p = 0; p < kPartCount; ++p) {
-        fmt::format_to(std::back_inserter(out), "part {}", kPartNames[p]);
-        put_stats(out, parts[p].stats);
-        fmt::format_to(std::back_inserter(out), " {}\n", parts[p].quantiles.serialize());
-      }
-    for (const auto& diffs : b.stats.part_diff) {
-      out += "part_diff";
-      for (const auto& d : diffs) put_stats(out, d);
-      out += "\n";
-    }
-  }
+  for (const auto& b : s.blocks) put_block(out, b);
   fmt::format_to(std::back_inserter(out), "trials {}\nper_step {}\n", s.has_trials ? 1 : 0, s.per_step ? 1 : 0);
   put_text(out, "rows", s.trial_rows);
   out += "end\n";
   // The checksum of everything above it: an edited shard is refused, not merged.
-  fmt::format_to(std::back_inserter(out), "checksum {:016x}\n", fingerprint(out));
+  put_checksum(out);
   return out;
 }
 
 ShardResult parse_shard_file(const std::filesystem::path& file) {
-  std::ifstream f(file, std::ios::binary);
-  if (!f) throw usage_error("{}: cannot read shard result (missing file?)", file.string());
-  std::stringstream buf;
-  buf << f.rdbuf();
-  std::string text = buf.str();
+  std::string text = read_text(file, "shard result");
   {
     // Another format is refused before anything else, with what to do about it.
     const std::string_view first = std::string_view(text).substr(0, text.find('\n'));
@@ -198,35 +311,11 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
                         "another version); rerun that shard with this version",
                         file.string(), first, kMagic);
   }
-  {
-    // The last line is "checksum H" over every byte before it.
-    const auto at = text.rfind("checksum ");
-    std::uint64_t want = 0;
-    const bool has = at != std::string::npos && (at == 0 || text[at - 1] == '\n') && text.back() == '\n';
-    if (has) want = std::strtoull(text.c_str() + at + 9, nullptr, 16);
-    if (!has || fingerprint(std::string_view(text).substr(0, at)) != want)
-      throw usage_error("{}: not a valid uampc shard result: its checksum does not match its content (edited, "
-                        "truncated or damaged); rerun that shard",
-                        file.string());
-    text.resize(at);
-  }
-  Reader r{file, std::istringstream(text)};
+  strip_checksum(text, file, "shard result", "rerun that shard");
+  Reader r{file, std::istringstream(text), "shard result"};
   ShardResult s;
   if (r.next_line() != kMagic) r.fail(fmt::format("the first line must be '{}'", kMagic));
-  {
-    auto in = r.expect("fingerprint");
-    std::string h;
-    in >> h;
-    s.identity.fingerprint = std::strtoull(h.c_str(), nullptr, 16);
-  }
-  std::size_t keys = 0;
-  if (!(r.expect("identity") >> keys)) r.fail("bad identity line");
-  for (std::size_t i = 0; i < keys; ++i) {
-    const std::string l = r.next_line();
-    const auto space = l.find(' ');
-    if (space != 16 || space + 1 >= l.size()) r.fail("bad identity key line");
-    s.identity.keys.emplace_back(l.substr(space + 1), std::strtoull(l.substr(0, space).c_str(), nullptr, 16));
-  }
+  s.identity = read_identity(r);
   if (!(r.expect("shard") >> s.shard.index >> s.shard.count)) r.fail("bad shard line");
   if (!(r.expect("jobs") >> s.range.begin >> s.range.end >> s.total_jobs)) r.fail("bad jobs line");
   s.config_file = r.text("config");
@@ -241,51 +330,7 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
   if (!(r.expect("baseline") >> s.baseline) || s.baseline >= s.controllers.size()) r.fail("bad baseline index");
   if (!(r.expect("blocks") >> blocks)) r.fail("bad blocks line");
   if (blocks != s.range.end - s.range.begin) r.fail("block count does not match the job range");
-  for (std::size_t i = 0; i < blocks; ++i) {
-    JobBlock b;
-    if (!(r.expect("block") >> b.point) || b.point < 0 || static_cast<std::size_t>(b.point) >= points)
-      r.fail("bad point index");
-    b.stats = PointStats(s.controllers.size(), s.baseline);
-    // The sketch is the rest of the line after the fixed fields.
-    auto sketch = [&r](std::istringstream& in) {
-      std::string rest;
-      std::getline(in >> std::ws, rest);
-      try {
-        return QuantileSketch::parse(rest);
-      } catch (const Error& ex) {
-        r.fail(ex.what());
-      }
-    };
-    for (std::size_t c = 0; c < b.stats.cost.size(); ++c) {
-      auto in = r.expect("cost");
-      read_stats(in, r, b.stats.cost[c]);
-      read_stats(in, r, b.stats.limited[c]);
-      if (!(in >> b.stats.unreachable[c])) r.fail("missing unreachable count");
-      b.stats.cost_q[c] = sketch(in);
-    }
-    for (std::size_t j = 0; j < b.stats.diff.size(); ++j) {
-      auto in = r.expect("diff");
-      read_stats(in, r, b.stats.diff[j]);
-      if (!(in >> b.stats.wins[j])) r.fail("missing win count");
-      b.stats.diff_q[j] = sketch(in);
-    }
-    for (auto& parts : b.stats.parts)
-      for (std::size_t p = 0; p < kPartCount; ++p) {
-        auto in = r.expect("part");
-        std::string name;
-        if (!(in >> name) || name != kPartNames[p])
-          r.fail(fmt::format("expected part '{}', got '{}'", kPartNames[p], name));
-        read_stats(in, r, parts[p].stats);
-        parts[p].quantiles = sketch(in);
-      }
-    for (auto& diffs : b.stats.part_diff) {
-      auto in = r.expect("part_diff");
-      for (auto& d : diffs) read_stats(in, r, d);
-      std::string rest;
-      if (in >> rest) r.fail(fmt::format("unexpected text after the part differences: '{}'", rest));
-    }
-    s.blocks.push_back(std::move(b));
-  }
+  for (std::size_t i = 0; i < blocks; ++i) s.blocks.push_back(read_block(r, points, s.controllers.size(), s.baseline));
   int trials = 0;
   if (!(r.expect("trials") >> trials)) r.fail("bad trials line");
   s.has_trials = trials != 0;
@@ -304,21 +349,8 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
                        s.shard.count, s.total_jobs, expected.begin, expected.end));
   std::int64_t trials_total = 0;
   for (const auto& b : s.blocks) {
-    const std::int64_t n = b.stats.trials();
-    auto bad = [&](const RunningStats& x) { return x.n != n || !std::isfinite(x.mean) || !(x.m2 >= 0.0); };
-    bool inconsistent = n < 1;
-    for (std::size_t c = 0; c < b.stats.cost.size(); ++c)
-      inconsistent = inconsistent || bad(b.stats.cost[c]) || b.stats.cost_q[c].count() != n ||
-                     b.stats.unreachable[c] < 0 || b.stats.unreachable[c] > n;
-    for (std::size_t j = 0; j < b.stats.diff.size(); ++j)
-      inconsistent = inconsistent || bad(b.stats.diff[j]) || b.stats.diff_q[j].count() != n || b.stats.wins[j] < 0 ||
-                     b.stats.wins[j] > n;
-    for (const auto& parts : b.stats.parts)
-      for (const auto& p : parts) inconsistent = inconsistent || bad(p.stats) || p.quantiles.count() != n;
-    for (const auto& diffs : b.stats.part_diff)
-      for (const auto& d : diffs) inconsistent = inconsistent || bad(d);
-    if (inconsistent) r.fail(fmt::format("the statistics of a block of point {} are inconsistent", b.point));
-    trials_total += n;
+    if (!block_consistent(b)) r.fail(fmt::format("the statistics of a block of point {} are inconsistent", b.point));
+    trials_total += b.stats.trials();
   }
   if (s.has_trials && csv_records(s.trial_rows) != trials_total)
     r.fail(fmt::format("it holds {} trial rows for {} trials", csv_records(s.trial_rows), trials_total));
@@ -378,6 +410,71 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
   require_finite_statistics(m.table);
   m.first = std::move(shards.front());
   return m;
+}
+
+namespace {
+constexpr const char* kPieceMagic = "uampc-piece 1";
+constexpr const char* kPiecesHeaderMagic = "uampc-pieces 1";
+}  // namespace
+
+std::string format_pieces_header(const PiecesHeader& h) {
+  std::string out = std::string(kPiecesHeaderMagic) + "\n";
+  put_text(out, "build", h.build);
+  fmt::format_to(std::back_inserter(out), "jobs {}\n", h.total_jobs);
+  put_identity(out, h.identity);
+  out += "end\n";
+  put_checksum(out);
+  return out;
+}
+
+PiecesHeader parse_pieces_header(const std::filesystem::path& file) {
+  std::string text = read_text(file, "record of finished jobs");
+  strip_checksum(text, file, "record of finished jobs", "run without --resume");
+  Reader r{file, std::istringstream(text), "record of finished jobs"};
+  PiecesHeader h;
+  if (r.next_line() != kPiecesHeaderMagic) r.fail(fmt::format("the first line must be '{}'", kPiecesHeaderMagic));
+  h.build = r.text("build");
+  if (!(r.expect("jobs") >> h.total_jobs)) r.fail("bad jobs line");
+  h.identity = read_identity(r);
+  if (r.next_line() != "end") r.fail("expected 'end'");
+  return h;
+}
+
+std::string format_piece(const JobPiece& p) {
+  std::string out = std::string(kPieceMagic) + "\n";
+  fmt::format_to(std::back_inserter(out), "fingerprint {:016x}\njob {} {}\n", p.fingerprint, p.job, p.total_jobs);
+  put_block(out, p.block);
+  fmt::format_to(std::back_inserter(out), "trials {}\n", p.has_trials ? 1 : 0);
+  put_text(out, "rows", p.trial_rows);
+  out += "end\n";
+  put_checksum(out);
+  return out;
+}
+
+JobPiece parse_piece_file(const std::filesystem::path& file, std::size_t points, std::size_t controllers,
+                          std::size_t baseline) {
+  std::string text = read_text(file, "job piece");
+  strip_checksum(text, file, "job piece", "its job is run again");
+  Reader r{file, std::istringstream(text), "job piece"};
+  JobPiece p;
+  if (r.next_line() != kPieceMagic) r.fail(fmt::format("the first line must be '{}'", kPieceMagic));
+  {
+    auto in = r.expect("fingerprint");
+    std::string h;
+    in >> h;
+    p.fingerprint = std::strtoull(h.c_str(), nullptr, 16);
+  }
+  if (!(r.expect("job") >> p.job >> p.total_jobs) || p.job >= p.total_jobs) r.fail("bad job line");
+  p.block = read_block(r, points, controllers, baseline);
+  int trials = 0;
+  if (!(r.expect("trials") >> trials)) r.fail("bad trials line");
+  p.has_trials = trials != 0;
+  p.trial_rows = r.text("rows");
+  if (r.next_line() != "end") r.fail("expected 'end'");
+  if (!block_consistent(p.block)) r.fail("its statistics are inconsistent");
+  if (p.has_trials && csv_records(p.trial_rows) != p.block.stats.trials())
+    r.fail(fmt::format("it holds {} trial rows for {} trials", csv_records(p.trial_rows), p.block.stats.trials()));
+  return p;
 }
 
 }  // namespace uampc

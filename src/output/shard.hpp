@@ -51,4 +51,28 @@ struct MergedShards {
 };
 MergedShards merge_shards(std::vector<ShardResult> shards);
 
+// A piece: one finished job of an unsharded run, kept beside its output directory so that
+// an interrupted run can continue (output/resume.hpp). The same exact form as a shard's
+// block, with the job's trial rows and a checksum.
+struct JobPiece {
+  std::uint64_t fingerprint = 0;  // of the experiment's identity
+  std::size_t job = 0, total_jobs = 0;
+  JobBlock block;
+  bool has_trials = false;
+  std::string trial_rows;  // preformatted OUT/trials.csv rows of the job, or empty
+};
+std::string format_piece(const JobPiece& p);
+// What the pieces belong to: the experiment's identity, its job count and the uampc build
+// that wrote them (a resumed run must be of the same three).
+struct PiecesHeader {
+  ExperimentIdentity identity;
+  std::size_t total_jobs = 0;
+  std::string build;  // version and git revision
+};
+std::string format_pieces_header(const PiecesHeader& h);
+PiecesHeader parse_pieces_header(const std::filesystem::path& file);  // usage Error when damaged
+// Throws a usage Error naming the file when it is damaged or inconsistent.
+JobPiece parse_piece_file(const std::filesystem::path& file, std::size_t points, std::size_t controllers,
+                          std::size_t baseline);
+
 }  // namespace uampc

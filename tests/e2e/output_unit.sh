@@ -52,7 +52,7 @@ cmp -s "$TMP/keep.before" "$TMP/keep/table.csv" || fail "a failed run changed th
 # kill -9: the next run removes the dead run's staging directory and succeeds.
 "$UAMPC" run "$cfg" "${slow[@]}" --set output.per_step=true --out "$TMP/killed" --quiet >/dev/null 2>&1 &
 pid=$!
-for _ in $(seq 100); do [ -n "$(find "$TMP" -path '*/.killed.staging.*/steps/*' 2>/dev/null | head -n 1)" ] && break; sleep 0.1; done
+for _ in $(seq 100); do [ -n "$(find "$TMP" -path '*/.killed.pieces/steps/*' 2>/dev/null | head -n 1)" ] && break; sleep 0.1; done
 kill -KILL $pid
 wait $pid 2>/dev/null || true
 [ -n "$(ls -d "$TMP"/.killed.staging.* 2>/dev/null)" ] || fail "the killed run left no staging directory to test with"

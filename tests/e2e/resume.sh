@@ -1,0 +1,115 @@
+# An interrupted run continues with --resume. A run stopped by SIGINT, SIGTERM or kill -9
+# at points spread over its length, then resumed (itself interrupted once more) until it
+# publishes, writes the same table.csv, trials.csv and per-step files, byte for byte, as
+# an uninterrupted run. A resume against a changed experiment is refused naming what
+# differs, a damaged piece is computed again, a plain run starts afresh.
+source "$(dirname "$0")/lib/common.bash" "$@"
+cfg=$(small_config)
+RANDOM=20261218  # the same interruption points in every run of this test
+head -n 62 "$SRC/data/trajectories/A.csv" >"$TMP/A60.csv"
+# 2 points x 5 jobs of 64 trials; the per-step files of every trial.
+args=(--set 'sweep={controller.Q: [10000, 5000]}' --trials 320 --set output.trials=true --quiet)
+steps=(--set simulation.steps=60 --set "trajectories={A: $TMP/A60.csv}" --set output.per_step=true)
+
+same_outputs() {  # same_outputs REFERENCE DIR WHAT
+  local f
+  for f in table.csv trials.csv; do
+    cmp -s "$1/$f" "$2/$f" || fail "$3: $f differs from the uninterrupted run's"
+  done
+  if [ -d "$1/steps" ]; then
+    diff -rq "$1/steps" "$2/steps" >/dev/null || fail "$3: the per-step files differ: $(diff -rq "$1/steps" "$2/steps" | head -n 3)"
+  fi
+  [ -z "$(find "$TMP" -maxdepth 1 -name '.*.pieces' -newer "$TMP/start" 2>/dev/null)" ] ||
+    fail "$3: pieces are left after publishing: $(find "$TMP" -maxdepth 1 -name '.*.pieces')"
+}
+
+# interrupt SIGNAL SECONDS OUT ARGS...: runs uampc in the background and signals it after SECONDS.
+interrupt() {
+  local sig=$1 after=$2 out=$3
+  shift 3
+  "$UAMPC" run "$cfg" "$@" --threads 2 --out "$out" >/dev/null 2>>"$TMP/log" &
+  local pid=$!
+  sleep "$after"
+  kill "-$sig" "$pid" 2>/dev/null || true
+  wait "$pid" 2>/dev/null || true
+}
+
+# Resumes until the run publishes (a resume that finds nothing kept starts afresh).
+resume_to_end() {
+  local out=$1
+  shift
+  for _ in 1 2 3; do
+    "$UAMPC" run "$cfg" "$@" --out "$out" --resume >/dev/null 2>>"$TMP/log" && return 0
+  done
+  fail "--resume did not finish $out: $(tail -n 3 "$TMP/log")"
+}
+
+seconds() { awk -v ms="$took" -v permille="$1" 'BEGIN { printf "%.3f", ms * permille / 1e6 }'; }
+
+touch "$TMP/start"
+for variant in plain steps; do
+  extra=()
+  [ $variant = steps ] && extra=("${steps[@]}")
+  begin=$(date +%s%N)
+  "$UAMPC" run "$cfg" "${args[@]}" "${extra[@]}" --threads 2 --out "$TMP/ref_$variant" >/dev/null
+  took=$((($(date +%s%N) - begin) / 1000000))  # ms
+  i=0
+  for sig in INT TERM KILL; do
+    i=$((i + 1))
+    out="$TMP/${variant}_$i"
+    # Somewhere in the middle 80% of the run, then (once) in the first half of the resume.
+    interrupt "$sig" "$(seconds $((100 + RANDOM % 800)))" "$out" "${args[@]}" "${extra[@]}"
+    interrupt "$sig" "$(seconds $((RANDOM % 500)))" "$out" "${args[@]}" "${extra[@]}" --resume
+    resume_to_end "$out" "${args[@]}" "${extra[@]}"
+    same_outputs "$TMP/ref_$variant" "$out" "$variant run stopped by SIG$sig, round $i"
+  done
+done
+# The rounds exercised resuming from part of the jobs, not only from none or all.
+grep -Eq "resuming: [1-9][0-9]* of 10 jobs" "$TMP/log" || fail "no round resumed from part of the jobs: $(cat "$TMP/log")"
+grep -q "interrupted after .* jobs.*finished jobs are kept: run the same command with --resume" "$TMP/log" ||
+  fail "no interrupted run said how to continue: $(cat "$TMP/log")"
+grep -q "^resumed: .* of 10 jobs from an interrupted run" "$TMP"/plain_*/manifest.yaml ||
+  fail "no manifest records that its run was resumed"
+
+# A kept run: interrupted with SIGTERM once some pieces exist.
+keep_some() {
+  "$UAMPC" run "$cfg" "${args[@]}" --threads 1 --out "$1" >/dev/null 2>"$TMP/keep.err" &
+  local pid=$!
+  for _ in $(seq 200); do
+    [ -n "$(ls "$TMP/.$(basename "$1").pieces"/job-* 2>/dev/null | head -n 1)" ] && break
+    sleep 0.05
+  done
+  kill -TERM $pid
+  wait $pid 2>/dev/null || true
+  ls "$TMP/.$(basename "$1").pieces"/job-* >/dev/null 2>&1 || fail "no piece was kept to test with: $(cat "$TMP/keep.err")"
+}
+
+# A resume against a changed experiment is refused, naming the key; the pieces stay.
+keep_some "$TMP/changed"
+before=$(ls "$TMP/.changed.pieces" | wc -l)
+expect_error 2 "is of another experiment (they differ in controller.R)" \
+  "$UAMPC" run "$cfg" "${args[@]}" --set controller.R=2 --out "$TMP/changed" --resume
+expect_error 2 "they differ in seed" "$UAMPC" run "$cfg" "${args[@]}" --set seed=8 --out "$TMP/changed" --resume
+[ "$(ls "$TMP/.changed.pieces" | wc -l)" -eq "$before" ] || fail "a refused resume changed the pieces"
+[ ! -e "$TMP/changed" ] || fail "a refused resume wrote $TMP/changed"
+# A damaged piece is dropped and its job runs again; the outputs are still the same.
+piece=$(ls "$TMP/.changed.pieces"/job-* | head -n 1)
+sed -i '3s/./X/' "$piece"
+"$UAMPC" run "$cfg" "${args[@]}" --out "$TMP/changed" --resume >/dev/null 2>"$TMP/damaged.err" ||
+  fail "resume with a damaged piece failed: $(cat "$TMP/damaged.err")"
+grep -q "dropping the piece $piece (.*checksum does not match" "$TMP/damaged.err" ||
+  fail "the damaged piece was not named: $(cat "$TMP/damaged.err")"
+same_outputs "$TMP/ref_plain" "$TMP/changed" "resume with a damaged piece"
+
+# Without --resume the kept jobs are discarded, with a note; a sharded run cannot resume.
+keep_some "$TMP/fresh"
+"$UAMPC" run "$cfg" "${args[@]}" --out "$TMP/fresh" >/dev/null 2>"$TMP/fresh.err" || fail "plain rerun failed"
+grep -q "discarding the [0-9]* finished jobs an interrupted run left" "$TMP/fresh.err" ||
+  fail "a plain rerun did not say it discarded the kept jobs: $(cat "$TMP/fresh.err")"
+same_outputs "$TMP/ref_plain" "$TMP/fresh" "plain rerun"
+expect_error 2 "--resume continues an unsharded run" "$UAMPC" run "$cfg" "${args[@]}" --shard 1/2 --resume --out "$TMP/sh"
+# Nothing to resume: a note, then the whole run.
+"$UAMPC" run "$cfg" "${args[@]}" --out "$TMP/none" --resume >/dev/null 2>"$TMP/none.err" || fail "resume of nothing failed"
+grep -q "no interrupted run of this output directory to continue" "$TMP/none.err" || fail "no note: $(cat "$TMP/none.err")"
+same_outputs "$TMP/ref_plain" "$TMP/none" "resume with nothing kept"
+finish
