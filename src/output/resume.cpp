@@ -60,7 +60,17 @@ JobPieces::JobPieces(std::filesystem::path dir, const Experiment& e, bool resume
                         keys.empty() ? std::string() : fmt::format(" (they differ in {})", fmt::join(keys, ", ")),
                         count_entries(dir_));
     }
-    for (std::size_t j = 0; j < jobs_.size(); ++j) done_[j] = load(j, notes);
+    std::size_t dropped = 0;
+    for (std::size_t j = 0; j < jobs_.size(); ++j) {
+      std::string problem;
+      done_[j] = load(j, problem);
+      if (problem.empty()) continue;
+      // The first few are named; a kill in the middle of publishing can drop them all.
+      if (++dropped <= 3)
+        notes << fmt::format("uampc: --resume: dropping the piece {} ({}); its job runs again\n",
+                             piece_file(j).string(), problem);
+    }
+    if (dropped > 3) notes << fmt::format("uampc: --resume: {} more pieces dropped\n", dropped - 3);
     resumed_ = count();
     notes << fmt::format("uampc: resuming: {} of {} jobs were finished before and are kept\n", resumed_,
                          jobs_.size());
@@ -85,13 +95,12 @@ std::filesystem::path JobPieces::piece_file(std::size_t job) const {
 
 std::size_t JobPieces::count() const { return static_cast<std::size_t>(std::count(done_.begin(), done_.end(), true)); }
 
-bool JobPieces::load(std::size_t job, std::ostream& notes) {
+bool JobPieces::load(std::size_t job, std::string& problem) {
   const auto file = piece_file(job);
   std::error_code ec;
   if (!std::filesystem::exists(file, ec)) return false;
   const Table layout = make_layout(e_);
   const Job& want = jobs_[job];
-  std::string problem;
   try {
     const JobPiece p = parse_piece_file(file, e_.grid.size(), layout.controllers.size(), layout.baseline);
     if (p.fingerprint != e_.identity.fingerprint || p.job != job || p.total_jobs != jobs_.size())
@@ -116,7 +125,6 @@ bool JobPieces::load(std::size_t job, std::ostream& notes) {
     problem = err.what();
   }
   if (problem.empty()) return true;
-  notes << fmt::format("uampc: --resume: dropping the piece {} ({}); its job runs again\n", file.string(), problem);
   std::filesystem::remove(file, ec);
   return false;
 }

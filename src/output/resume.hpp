@@ -50,7 +50,8 @@ class JobPieces {
 
  private:
   std::filesystem::path piece_file(std::size_t job) const;
-  bool load(std::size_t job, std::ostream& notes);
+  // Whether the piece of `job` is there and passes its checks; else removes it and says why.
+  bool load(std::size_t job, std::string& problem);
   std::filesystem::path dir_;
   const Experiment& e_;
   std::vector<Job> jobs_;

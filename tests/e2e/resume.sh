@@ -72,16 +72,18 @@ grep -q "^resumed: .* of 10 jobs from an interrupted run" "$TMP"/plain_*/manifes
   fail "no manifest records that its run was resumed"
 
 # A kept run: interrupted with SIGTERM once some pieces exist.
-keep_some() {
-  "$UAMPC" run "$cfg" "${args[@]}" --threads 1 --out "$1" >/dev/null 2>"$TMP/keep.err" &
+keep_some() {  # keep_some OUT [ARGS...]
+  local out=$1
+  shift
+  "$UAMPC" run "$cfg" "${args[@]}" "$@" --threads 1 --out "$out" >/dev/null 2>"$TMP/keep.err" &
   local pid=$!
   for _ in $(seq 200); do
-    [ -n "$(ls "$TMP/.$(basename "$1").pieces"/job-* 2>/dev/null | head -n 1)" ] && break
+    [ -n "$(ls "$TMP/.$(basename "$out").pieces"/job-* 2>/dev/null | head -n 1)" ] && break
     sleep 0.05
   done
   kill -TERM $pid
   wait $pid 2>/dev/null || true
-  ls "$TMP/.$(basename "$1").pieces"/job-* >/dev/null 2>&1 || fail "no piece was kept to test with: $(cat "$TMP/keep.err")"
+  ls "$TMP/.$(basename "$out").pieces"/job-* >/dev/null 2>&1 || fail "no piece was kept to test with: $(cat "$TMP/keep.err")"
 }
 
 # A resume against a changed experiment is refused, naming the key; the pieces stay.
@@ -100,6 +102,16 @@ sed -i '3s/./X/' "$piece"
 grep -q "dropping the piece $piece (.*checksum does not match" "$TMP/damaged.err" ||
   fail "the damaged piece was not named: $(cat "$TMP/damaged.err")"
 same_outputs "$TMP/ref_plain" "$TMP/changed" "resume with a damaged piece"
+
+# Pieces whose per-step files are gone (a kill while publishing moves them) run again.
+keep_some "$TMP/moved" "${steps[@]}"
+rm -r "$TMP/.moved.pieces/steps"
+"$UAMPC" run "$cfg" "${args[@]}" "${steps[@]}" --out "$TMP/moved" --resume >/dev/null 2>"$TMP/moved.err" ||
+  fail "resume without the per-step files failed: $(cat "$TMP/moved.err")"
+grep -q "dropping the piece .*(its per-step file steps/point000_trial00000_human.csv is missing)" "$TMP/moved.err" ||
+  fail "the pieces without per-step files were not named: $(cat "$TMP/moved.err")"
+grep -q "resuming: 0 of 10 jobs" "$TMP/moved.err" || fail "pieces without per-step files were kept: $(cat "$TMP/moved.err")"
+same_outputs "$TMP/ref_steps" "$TMP/moved" "resume after the per-step files were lost"
 
 # Without --resume the kept jobs are discarded, with a note; a sharded run cannot resume.
 keep_some "$TMP/fresh"
