@@ -821,6 +821,18 @@ TEST_CASE("merge folds shards in job order and refuses mismatches", "[shard]") {
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 2, 10), make_shard(2, 2, 10, 0x1234)}),
                     Contains("belongs to a different experiment") && Contains("(they differ in controller.Q)"));
   CHECK_THROWS_WITH(merge_shards({make_shard(1, 2, 10), make_shard(1, 2, 10)}), Contains("given more than once"));
+  // Controller names that clash are refused as a run refuses them, whatever wrote the shards.
+  std::vector<ShardResult> human = {make_shard(1, 2, 10), make_shard(2, 2, 10)};
+  for (auto& s : human) s.controllers[2] = "human";
+  try {
+    merge_shards(human);
+    FAIL("shards with a controller named human were merged");
+  } catch (const Error& ex) {
+    CHECK(ex.exit_status() == 2);
+    CHECK_THAT(ex.what(), Catch::StartsWith("merge: configs/x.yaml: controllers.human: the name gives the file "
+                                     "steps/pointPPP_trialTTTTT_human.csv") &&
+                              Contains("the human's offsets file"));
+  }
 }
 
 TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {

@@ -14,6 +14,7 @@
 #include "error.hpp"
 #include "experiment/fingerprint.hpp"
 #include "numbers.hpp"
+#include "output/names.hpp"
 
 namespace uampc {
 
@@ -400,6 +401,10 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
   m.table.label_header = first.label_header;
   m.table.controllers = first.controllers;
   m.table.baseline = first.baseline;
+  // The names are checked as a run checks them (load_experiment); a shard holds names that
+  // clash only when it was written by a version that did not check them, or forged.
+  if (const auto clash = find_name_clash(m.table))
+    throw usage_error("merge: {}: {}", first.config_file, clash->message);
   for (const auto& l : first.labels)
     m.table.rows.push_back(TableRow{l, PointStats(first.controllers.size(), first.baseline)});
   m.has_trials = first.has_trials;
