@@ -1325,7 +1325,7 @@ TEST_CASE("a run into a used output directory replaces it, keeping only its shar
   const auto out = dir / "out";
   std::filesystem::create_directories(out / "steps");
   std::filesystem::create_directories(out / "shards");
-  write_text(out / "manifest.yaml", "command: run\n");
+  write_text(out / "manifest.yaml", "format: uampc-output 1\n");
   write_text(out / "table.csv", "old\n");
   write_text(out / "trials.csv", "old\n");
   write_text(out / "steps" / "point000_trial00000_bhu.csv", "old\n");
@@ -1375,6 +1375,87 @@ TEST_CASE("an output directory that is not a uampc output is never replaced", "[
   { OutputDirectory unit(dir / "empty", OutputDirectory::Mode::replace); unit.publish(); }
   { OutputDirectory unit(dir / "new", OutputDirectory::Mode::replace); unit.publish(); }
   CHECK(std::filesystem::is_directory(dir / "new"));
+}
+
+TEST_CASE("a uampc output is known by its manifest and by every entry being one uampc writes", "[unit]") {
+  const auto dir = fresh_dir("unit_known");
+  const auto manifest = dir / "m.yaml";
+  const auto known = [&](const std::string& text) {
+    write_text(manifest, text);
+    return is_uampc_manifest(manifest);
+  };
+  // The marker, and the manifests of versions before it (all four of their parts needed).
+  const std::string uampc = "uampc: {version: 0.9.0, git_revision: abc}\n", command = "command: merge\n",
+                    resolved = "resolved_config: |\n  seed: 1\n", before = uampc + command + resolved;
+  Table layout;
+  layout.controllers = {"a", "b"};
+  RunInfo run;
+  run.command = "run";
+  CHECK(known(format_manifest(layout, run)));
+  CHECK(known("format: uampc-output 2\n"));
+  CHECK(known(before));
+  CHECK_FALSE(known("format: uampc-output\n" + before));
+  CHECK_FALSE(known("format: uampc-output 1x\n"));
+  CHECK_FALSE(known("format: thesis 1\n" + before));
+  for (const std::string& part : {uampc, command, resolved}) {
+    std::string without = before;
+    without.erase(without.find(part), part.size());
+    CHECK_FALSE(known(without));
+  }
+  CHECK_FALSE(known("uampc: {version: 0.9.0}\ncommand: run\nresolved_config: x\n"));
+  CHECK_FALSE(known("uampc: {version: 0.9.0, git_revision: abc}\ncommand: estimate\nresolved_config: x\n"));
+  CHECK_FALSE(known("[format, uampc-output 1]\n"));
+  CHECK_FALSE(known("format: [uampc-output 1\n"));
+  CHECK_FALSE(is_uampc_manifest(dir / "none.yaml"));
+
+  // Everything a run, a merge, a shard or a dead process's temporary leaves is uampc's.
+  const auto out = dir / "out";
+  std::filesystem::create_directories(out / "steps");
+  std::filesystem::create_directories(out / "shards");
+  std::filesystem::create_directories(out / "logs");
+  for (const auto f : kOutputFiles) write_text(out / f, "x\n");
+  for (const char* f : {"table1.png", "distributions.png", "fig3_A.png"}) write_text(out / f, "x\n");
+  write_text(out / "manifest.yaml", before);
+  write_text(out / ".table.csv.tmp.99999999.0", "x\n");
+  write_text(out / ".probe.tmp.99999999.1", "");
+  write_text(out / "steps" / "point000_trial00000_bhu.csv", "x\n");
+  write_text(out / "steps" / "point1234_trial123456_x_2.csv", "x\n");
+  write_text(out / "steps" / ".point000_trial00001_human.csv.tmp.99999999.2", "x\n");
+  write_text(out / "shards" / "anything", "x\n");
+  write_text(out / "logs" / "job-1.err", "x\n");
+  CHECK(foreign_entries(out).empty());
+  CHECK(foreign_entries(dir / "none").empty());
+  // Anything else is not, nor are uampc's names in the wrong place or of the wrong kind.
+  for (const std::string name :
+       {"steps/point000_trial00000_.csv", "steps/point_trial00000_bhu.csv", "steps/point000_trial00000_1x.csv",
+        "steps/point000_trial00000_bhu.txt", "steps/table.csv", ".notes.txt.tmp.99999999.0", ".table.csv.tmp.x.0",
+        "point000_trial00000_bhu.csv", "fig3_.png", "fig4_A.png", "steps/fig3_A.png"}) {
+    write_text(out / name, "x\n");
+    CHECK(foreign_entries(out) == std::vector<std::string>{name});
+    std::filesystem::remove(out / name);
+  }
+  std::filesystem::remove_all(out / "logs");
+  write_text(out / "logs", "x\n");
+  std::filesystem::remove(out / "table.csv");
+  std::filesystem::create_symlink("trials.csv", out / "table.csv");
+  CHECK(foreign_entries(out) == std::vector<std::string>{"logs", "table.csv"});
+  std::filesystem::remove(out / "logs");
+  std::filesystem::remove(out / "table.csv");
+  write_text(out / "table.csv", "x\n");
+  // Beside a manifest uampc did not write, its own file names are not its either.
+  write_text(out / "manifest.yaml", "title: mine\n");
+  CHECK(foreign_entries(out).size() == std::size(kOutputFiles) + 3);
+  CHECK(foreign_entries(out).front() == "comparison.csv (beside no uampc manifest.yaml)");
+
+  // Files added while a run computes are found before the target is replaced.
+  write_text(out / "manifest.yaml", before);
+  OutputDirectory unit(out, OutputDirectory::Mode::replace);
+  write_text(out / "notes.txt", "keep\n");
+  CHECK(usage_status([&] { unit.publish(); }) == 1);
+  CHECK_THROWS_WITH(unit.publish(), Contains("holds what uampc did not write (notes.txt)") &&
+                                        Contains("the new outputs were not published"));
+  CHECK(read_text(out / "notes.txt") == "keep\n");
+  CHECK(read_text(out / "manifest.yaml") == before);
 }
 
 TEST_CASE("an unpublished output leaves only its lock file, and a second run is locked out", "[unit]") {

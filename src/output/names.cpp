@@ -62,6 +62,26 @@ std::string steps_file_name(std::string_view stem, std::string_view controller) 
 
 std::string human_steps_file_name(std::string_view stem) { return fmt::format("{}_human.csv", stem); }
 
+bool is_steps_file_name(std::string_view name) {
+  // point<digits>_trial<digits>_<name>.csv, <name> a letter then letters, digits or '_'
+  // (the human's file is named like a controller's: "human").
+  const auto digits = [&name](std::string_view prefix) {
+    if (name.substr(0, prefix.size()) != prefix) return false;
+    name.remove_prefix(prefix.size());
+    std::size_t n = 0;
+    while (n < name.size() && std::isdigit(static_cast<unsigned char>(name[n]))) ++n;
+    name.remove_prefix(n);
+    return n > 0;
+  };
+  if (!digits("point") || !digits("_trial") || name.size() < 6 || name[0] != '_' ||
+      name.substr(name.size() - 4) != ".csv")
+    return false;
+  const std::string_view controller = name.substr(1, name.size() - 5);
+  if (!std::isalpha(static_cast<unsigned char>(controller[0]))) return false;
+  return std::all_of(controller.begin(), controller.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
 std::vector<OutputName> output_names(const Table& t) {
   std::vector<OutputName> out;
   const auto cmp = compared_controllers(t);
@@ -140,9 +160,8 @@ std::vector<OutputName> output_names(const Table& t) {
   add(NameSpace::steps_dir, human_steps_file_name(kStepsStemPattern), "", "the human's offsets file");
 
   // OUT itself: fixed names, none built from a controller's.
-  for (const char* f : {"table.csv", "trials.csv", "manifest.yaml", "comparison.csv", "comparison.md",
-                        "comparison_figures.csv", "steps", "shards"})
-    add(NameSpace::out_dir, f, "", fmt::format("the output file {}", f));
+  for (const auto f : kOutputFiles) add(NameSpace::out_dir, std::string(f), "", fmt::format("the output file {}", f));
+  for (const char* d : {"steps", "shards"}) add(NameSpace::out_dir, d, "", fmt::format("the output file {}", d));
   return out;
 }
 

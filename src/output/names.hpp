@@ -60,6 +60,13 @@ std::string ratio_column(const Table& t, std::size_t other);
 // OUT/steps/<stem>_<controller>.csv and <stem>_human.csv.
 std::string steps_file_name(std::string_view stem, std::string_view controller);
 std::string human_steps_file_name(std::string_view stem);
+// True for a name of either form, for any grid point, trial and controller name.
+bool is_steps_file_name(std::string_view name);
+
+// The files of OUT itself, none built from a controller's name (beside them: steps/, and
+// shards/ of `run --shard`).
+inline constexpr std::string_view kOutputFiles[] = {"table.csv",      "trials.csv",    "manifest.yaml",
+                                                    "comparison.csv", "comparison.md", "comparison_figures.csv"};
 
 // Two names of `layout` that are the same (file names also when they differ only in case,
 // as they are on a file system that ignores case): the controller to rename and why.

@@ -1,5 +1,6 @@
 #include "output/output.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <system_error>
@@ -15,8 +16,10 @@
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include "error.hpp"
+#include "output/names.hpp"
 
 namespace uampc {
 
@@ -57,6 +60,23 @@ std::optional<long> temp_pid(const std::string& name) {
   return pid_after(name.substr(at), ".tmp.");
 }
 
+// `.X.tmp.PID.N`: X, the file it will be; empty for any other name.
+std::string temp_of(const std::string& name) {
+  return temp_pid(name) ? name.substr(1, name.rfind(".tmp.") - 1) : std::string();
+}
+
+// The figures scripts/figures.py draws into an output directory unless told otherwise:
+// drawn from its files, so stale once they are replaced, and replaced with them.
+bool is_figure_name(const std::string& name) {
+  return name == "table1.png" || name == "distributions.png" ||
+         (name.size() > 9 && name.rfind("fig3_", 0) == 0 && name.compare(name.size() - 4, 4, ".png") == 0);
+}
+
+std::filesystem::file_type type_of(const std::filesystem::directory_entry& entry) {
+  std::error_code ec;
+  return entry.symlink_status(ec).type();
+}
+
 std::filesystem::path absolute_dir(const std::filesystem::path& p) {
   std::error_code ec;
   auto a = std::filesystem::absolute(p, ec).lexically_normal();
@@ -94,6 +114,68 @@ int remove_stale_temporaries(const std::filesystem::path& dir) {
   return removed;
 }
 
+bool is_uampc_manifest(const std::filesystem::path& file) {
+  YAML::Node loaded;
+  try {
+    loaded = YAML::LoadFile(file.string());
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+  const YAML::Node& m = loaded;
+  if (!m.IsMap()) return false;
+  const auto text = [](const YAML::Node& n) { return n && n.IsScalar() ? n.Scalar() : std::string(); };
+  if (m["format"]) {
+    const std::string f = text(m["format"]);
+    const std::string_view prefix = "uampc-output ";
+    return f.size() > prefix.size() && f.compare(0, prefix.size(), prefix) == 0 &&
+           f.find_first_not_of("0123456789", prefix.size()) == std::string::npos;
+  }
+  // Written before the marker: what every manifest of run and merge has held.
+  const YAML::Node& uampc = m["uampc"];
+  const std::string command = text(m["command"]);
+  return uampc && uampc.IsMap() && !text(uampc["version"]).empty() && uampc["git_revision"] &&
+         uampc["git_revision"].IsScalar() && (command == "run" || command == "merge") && m["resolved_config"] &&
+         m["resolved_config"].IsScalar();
+}
+
+std::vector<std::string> foreign_entries(const std::filesystem::path& dir) {
+  using std::filesystem::file_type;
+  std::vector<std::string> foreign;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) return foreign;
+  const auto output_file = [](std::string_view name) {
+    return std::find(std::begin(kOutputFiles), std::end(kOutputFiles), name) != std::end(kOutputFiles);
+  };
+  const bool manifest = std::filesystem::symlink_status(dir / "manifest.yaml", ec).type() == file_type::regular &&
+                        is_uampc_manifest(dir / "manifest.yaml");
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const file_type type = type_of(entry);
+    if (type == file_type::regular && (output_file(name) || is_figure_name(name))) {
+      if (manifest) continue;
+      foreign.push_back(name == "manifest.yaml" ? "manifest.yaml (not a manifest uampc wrote)"
+                                                : fmt::format("{} (beside no uampc manifest.yaml)", name));
+    } else if (type == file_type::regular && (output_file(temp_of(name)) || temp_of(name) == "probe")) {
+      continue;
+    } else if (type == file_type::directory && (name == "shards" || name == "logs")) {
+      continue;
+    } else if (type == file_type::directory && name == "steps") {
+      std::error_code steps_ec;
+      for (const auto& step : std::filesystem::directory_iterator(entry.path(), steps_ec)) {
+        const std::string file = step.path().filename().string();
+        if (type_of(step) != file_type::regular || !(is_steps_file_name(file) || is_steps_file_name(temp_of(file))))
+          foreign.push_back("steps/" + file);
+      }
+      if (steps_ec) foreign.push_back(fmt::format("steps/ (cannot be listed: {})", steps_ec.message()));
+    } else {
+      foreign.push_back(name);
+    }
+  }
+  if (ec) foreign.push_back(fmt::format("(cannot be listed: {})", ec.message()));
+  std::sort(foreign.begin(), foreign.end());
+  return foreign;
+}
+
 std::vector<std::string> command_line() {
   std::vector<std::string> args;
   std::ifstream f("/proc/self/cmdline", std::ios::binary);
@@ -103,25 +185,19 @@ std::vector<std::string> command_line() {
 }
 
 OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : target_(std::move(target)), mode_(mode) {
-  const auto abs = absolute_dir(target_);
-  parent_ = abs.parent_path();
-  const std::string name = abs.filename().string();
+  place_ = absolute_dir(target_);
   std::error_code ec;
+  parent_ = place_.parent_path();
+  const std::string name = place_.filename().string();
   std::filesystem::create_directories(parent_, ec);
   if (ec || !std::filesystem::is_directory(parent_))
     throw usage_error("output directory {}: cannot create {}: {}", target_.string(), parent_.string(),
                       ec ? ec.message() : std::string("a file of that name exists"));
-  if (std::filesystem::exists(abs, ec) && !std::filesystem::is_directory(abs, ec))
+  if (std::filesystem::exists(place_, ec) && !std::filesystem::is_directory(place_, ec))
     throw usage_error("output directory {}: cannot create it: a file of that name exists", target_.string());
 
-  // A user's directory is refused before anything is created beside it.
-  if (mode == Mode::replace) {
-    if (std::filesystem::is_directory(abs) && !std::filesystem::is_empty(abs) &&
-        !std::filesystem::exists(abs / "manifest.yaml") && !std::filesystem::is_directory(abs / "shards"))
-      throw usage_error("output directory {} exists and is not a uampc output (no manifest.yaml, no shards/); "
-                        "refusing to replace it: choose another --out or empty it",
-                        target_.string());
-  }
+  // What uampc did not write is refused before anything is created beside it.
+  refuse_foreign(Error::Kind::usage, mode == Mode::replace ? "refusing to replace it" : "refusing to write into it");
 
   // The lock: a file beside the directory, so that it outlives the swap of the directory.
   // A lock taken on a file another run has just removed is taken again on the new file.
@@ -152,7 +228,7 @@ OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : targ
   }
 
   try {
-    remove_stale_temporaries(abs);
+    remove_stale_temporaries(place_);
     if (mode == Mode::shared) {
       check_writable_directory(target_);
       return;
@@ -169,7 +245,18 @@ OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : targ
 }
 
 std::filesystem::path OutputDirectory::beside(std::string_view what) const {
-  return parent_ / fmt::format(".{}.{}", absolute_dir(target_).filename().string(), what);
+  return parent_ / fmt::format(".{}.{}", place_.filename().string(), what);
+}
+
+void OutputDirectory::refuse_foreign(Error::Kind kind, std::string_view refusal) const {
+  const auto foreign = foreign_entries(place_);
+  if (foreign.empty()) return;
+  const std::size_t shown = std::min<std::size_t>(foreign.size(), 3);
+  throw Error(kind, fmt::format("output directory {} exists and is not a uampc output: it holds what uampc did not "
+                                "write ({}{}); {}, nothing was changed: choose another --out, or move {} elsewhere",
+                                target_.string(), fmt::join(foreign.begin(), foreign.begin() + shown, ", "),
+                                foreign.size() > shown ? fmt::format(" and {} more", foreign.size() - shown) : "",
+                                refusal, foreign.size() == 1 ? "it" : "them"));
 }
 
 void OutputDirectory::release_lock() {
@@ -188,28 +275,29 @@ OutputDirectory::~OutputDirectory() {
 
 void OutputDirectory::publish() {
   if (mode_ == Mode::shared || published_) return;
-  const auto abs = parent_ / absolute_dir(target_).filename();
   std::error_code ec;
-  if (!std::filesystem::exists(abs, ec)) {
-    std::filesystem::rename(staging_, abs, ec);
+  if (!std::filesystem::exists(place_, ec)) {
+    std::filesystem::rename(staging_, place_, ec);
     if (ec) throw run_error("cannot rename {} to {}: {}", staging_.string(), target_.string(), ec.message());
     published_ = true;
     return;
   }
+  // Checked again: files may have been added while the run computed.
+  refuse_foreign(Error::Kind::run, "the new outputs were not published");
   // Shard results other runs wrote there stay with the directory (`uampc merge` reads
   // them), and so do the job logs the scheduler scripts write there (scripts/slurm), and
   // whatever else carry() named.
   std::vector<std::string> carried;
   for (const auto& keep : carried_) {
-    if (!std::filesystem::is_directory(abs / keep) || std::filesystem::exists(staging_ / keep)) continue;
-    std::filesystem::rename(abs / keep, staging_ / keep, ec);
-    if (ec) throw run_error("cannot move {} into the new output: {}", (abs / keep).string(), ec.message());
+    if (!std::filesystem::is_directory(place_ / keep) || std::filesystem::exists(staging_ / keep)) continue;
+    std::filesystem::rename(place_ / keep, staging_ / keep, ec);
+    if (ec) throw run_error("cannot move {} into the new output: {}", (place_ / keep).string(), ec.message());
     carried.push_back(keep);
   }
   try {
-    exchange_directories(staging_, abs, target_);
+    exchange_directories(staging_, place_, target_);
   } catch (const Error&) {
-    for (const auto& keep : carried) std::filesystem::rename(staging_ / keep, abs / keep, ec);
+    for (const auto& keep : carried) std::filesystem::rename(staging_ / keep, place_ / keep, ec);
     throw;
   }
   published_ = true;

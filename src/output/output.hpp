@@ -8,6 +8,8 @@
 #include <string_view>
 #include <vector>
 
+#include "error.hpp"
+
 namespace uampc {
 
 // Writes `content` to `file` atomically (temporary file + rename). Creates parent
@@ -35,6 +37,23 @@ class AtomicFile {
 // Error naming the directory otherwise (before a run computes anything).
 void check_writable_directory(const std::filesystem::path& dir);
 
+// The first key of every manifest.yaml uampc writes, `format: uampc-output 1`: what marks a
+// directory as uampc's output (docs/outputs.md).
+inline constexpr std::string_view kManifestFormat = "uampc-output 1";
+
+// True when `file` is a manifest uampc wrote: YAML whose `format` is `uampc-output N`, or,
+// from a version before that key, a `uampc: {version, git_revision}` map with `command`
+// run or merge and `resolved_config`.
+bool is_uampc_manifest(const std::filesystem::path& file);
+
+// The entries of the directory `dir` (none when it does not exist) that uampc did not
+// write, sorted, as `notes.txt` or `steps/notes.txt`. uampc's are: a manifest.yaml
+// is_uampc_manifest accepts and beside it the other files of kOutputFiles and the figures
+// of scripts/figures.py (table1.png, distributions.png, fig3_*.png); steps/ holding
+// per-step files; shards/ and logs/ (kept by publish(), their contents not looked at);
+// and the temporaries `.X.tmp.PID.N` of those files.
+std::vector<std::string> foreign_entries(const std::filesystem::path& dir);
+
 // A run's output directory as one unit. Holds a lock on `<parent>/.<name>.lock` for its
 // lifetime (exclusive for `replace`, shared for `shared` so that parallel shards share
 // the directory) and removes the stale temporaries of dead processes.
@@ -42,9 +61,11 @@ void check_writable_directory(const std::filesystem::path& dir);
 //    target (`<parent>/.<name>.staging.<pid>.<n>`); publish() makes it the target in one
 //    rename, or one atomic exchange when the target exists (its `shards/` carried over,
 //    the old contents removed). Without publish() the staging directory is removed and
-//    the target is left as it was. An existing non-empty directory that is not a uampc
-//    output (no manifest.yaml, no shards/) is refused with a usage Error.
+//    the target is left as it was.
 //  - shared: dir() is the target itself (created if needed); files go in one at a time.
+// In either mode an existing directory holding anything uampc did not write
+// (foreign_entries) is refused with a usage Error before anything is created beside it,
+// and publish() checks again before it replaces the target (a run Error then).
 // A second run that cannot take the lock gets a run Error naming the directory.
 class OutputDirectory {
  public:
@@ -65,8 +86,12 @@ class OutputDirectory {
   std::filesystem::path beside(std::string_view what) const;
 
  private:
+  // Throws an Error of `kind` naming the first entries of the target that uampc did not write.
+  void refuse_foreign(Error::Kind kind, std::string_view refusal) const;
   void release_lock();
-  std::filesystem::path target_, parent_, lock_, staging_;
+  std::filesystem::path target_;  // as given, for messages
+  std::filesystem::path place_;   // the absolute path of the directory
+  std::filesystem::path parent_, lock_, staging_;
   Mode mode_;
   int lock_fd_ = -1;
   bool published_ = false;

@@ -15,6 +15,7 @@ namespace uampc {
 std::string format_manifest(const Table& table, const RunInfo& info) {
   YAML::Emitter y;
   y << YAML::BeginMap;
+  y << YAML::Key << "format" << YAML::Value << std::string(kManifestFormat);
   y << YAML::Key << "uampc" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "version" << YAML::Value << kVersion;
   y << YAML::Key << "git_revision" << YAML::Value << kGitRevision;

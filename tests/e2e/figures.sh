@@ -52,6 +52,9 @@ listed=$("$PY" "$FIG" "$mc" --tau 0.1) || fail "figures.py failed on the Monte C
 expected=("$mc/fig3_A.png" "$mc/fig3_B.png" "$mc/fig3_C.png" "$mc/table1.png" "$mc/distributions.png")
 expect_listed "$listed" "${expected[@]}"
 for f in "${expected[@]}"; do expect_png "$f"; done
+# The figures drawn into an output directory are its own: a new run replaces them with it.
+"$UAMPC" run "$SRC/configs/table1.yaml" --out "$mc" --quiet >/dev/null || fail "a run into a drawn output failed"
+ls "$mc"/*.png >/dev/null 2>&1 && fail "the figures of the previous run stayed: $(ls "$mc")"
 
 # Three controllers, baseline nbhu, compared bhu and wrong (a bhu that believes the wrong
 # human): a _c suffix on ratio, diff, diff_sd, ... since two are compared with the baseline.

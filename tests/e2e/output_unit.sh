@@ -20,7 +20,7 @@ grep -q "output_directory: $TMP/reuse" "$TMP/reuse/manifest.yaml" || fail "manif
 grep -q "^argv: \[.*run, .*--out, $TMP/reuse, --quiet\]" "$TMP/reuse/manifest.yaml" ||
   fail "manifest lacks the command line: $(grep argv "$TMP/reuse/manifest.yaml")"
 
-# A directory that is not a uampc output is never replaced.
+# A directory that is not a uampc output is never replaced (more below).
 mkdir -p "$TMP/mine" && echo keep >"$TMP/mine/notes.txt"
 expect_error 2 "$TMP/mine exists and is not a uampc output" "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/mine" --quiet
 [ "$(cat "$TMP/mine/notes.txt")" = keep ] && [ "$(ls -A "$TMP/mine")" = notes.txt ] || fail "a user's directory was touched"
@@ -80,6 +80,50 @@ expect_error 2 "--out DIR" "$UAMPC" merge "$TMP/shard-0001-of-0002.txt" "$TMP/sh
 "$UAMPC" merge "$TMP/shard-0001-of-0002.txt" "$TMP/shard-0002-of-0002.txt" --out "$TMP/m" >/dev/null ||
   fail "merge --out of shard files failed"
 cmp -s "$TMP/fresh/table.csv" "$TMP/m/table.csv" || fail "merge --out table differs"
+# A directory is replaced, or written into by a shard, only when uampc wrote everything in
+# it (its manifest known by the format marker); anything else is refused with exit 2 naming
+# the directory and what uampc did not write, and neither it nor what lies beside it changes.
+state() { (cd "$(dirname "$1")" && find . -printf '%y %p %l\n' | sort && find . -type f -exec cksum {} + | sort); }
+refused() {  # refused DIR 'the entries named' command...
+  local dir=$1 entries=$2 before
+  shift 2
+  before=$(state "$dir")
+  expect_error 2 "output directory $dir exists and is not a uampc output: it holds what uampc did not write ($entries)" \
+    "$@"
+  [ "$(state "$dir")" = "$before" ] || fail "refused, yet $* changed $dir or what lies beside it"
+}
+mkdir -p "$TMP/own/out"
+printf 'title: my experiment\nnotes: notes.txt\n' >"$TMP/own/out/manifest.yaml"
+echo keep >"$TMP/own/out/notes.txt"
+own_list="manifest.yaml (not a manifest uampc wrote), notes.txt"
+refused "$TMP/own/out" "$own_list" "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/own/out" --quiet
+refused "$TMP/own/out" "$own_list" "$UAMPC" run "$cfg" "${short[@]}" --shard 1/2 --out "$TMP/own/out" --quiet
+refused "$TMP/own/out" "$own_list" "$UAMPC" merge "$TMP/sh" --out "$TMP/own/out"
+# uampc's file names alone, or a manifest that names uampc without being one of its, are not enough.
+mkdir -p "$TMP/names/out" && echo mine >"$TMP/names/out/table.csv"
+refused "$TMP/names/out" "table.csv (beside no uampc manifest.yaml)" \
+  "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/names/out" --quiet
+printf 'uampc: {version: 1}\ncommand: run\n' >"$TMP/names/out/manifest.yaml"
+refused "$TMP/names/out" "manifest.yaml (not a manifest uampc wrote), table.csv (beside no uampc manifest.yaml)" \
+  "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/names/out" --quiet
+# A uampc output with a user's file in it, or in its steps/.
+"$UAMPC" run "$cfg" "${short[@]}" --trials 2 --set output.per_step=true --out "$TMP/extra/out" --quiet >/dev/null
+echo keep >"$TMP/extra/out/notes.txt"
+refused "$TMP/extra/out" "notes.txt" "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/extra/out" --quiet
+refused "$TMP/extra/out" "notes.txt" "$UAMPC" merge "$TMP/sh" --out "$TMP/extra/out"
+"$UAMPC" run "$cfg" "${short[@]}" --trials 2 --set output.per_step=true --out "$TMP/steps/out" --quiet >/dev/null
+echo keep >"$TMP/steps/out/steps/notes.txt"
+refused "$TMP/steps/out" "steps/notes.txt" "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/steps/out" --quiet
+rm -f "$TMP/steps/out/steps/notes.txt"
+# A manifest of a version before the marker is uampc's: the directory is replaced.
+sed -i '/^format: /d' "$TMP/steps/out/manifest.yaml"
+"$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/steps/out" --quiet >/dev/null ||
+  fail "an output with an earlier manifest was refused"
+[ "$(cd "$TMP/steps/out" && ls -A | tr '\n' ' ')" = "manifest.yaml table.csv " ] ||
+  fail "not replaced: $(ls -A "$TMP/steps/out")"
+first=$(head -n 1 "$TMP/steps/out/manifest.yaml")
+[ "$first" = "format: uampc-output 1" ] || fail "the manifest begins: $first"
+
 # The console summary shows every grid axis.
 "$UAMPC" run "$cfg" "${short[@]}" --set 'sweep={controller.R: [1, 2]}' --out "$TMP/axes" --quiet >"$TMP/axes.out"
 head -n 1 "$TMP/axes.out" | grep -q "controller.R" || fail "summary lacks the controller.R axis: $(head -n 1 "$TMP/axes.out")"
