@@ -187,6 +187,16 @@ std::vector<std::string> command_line() {
 OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : target_(std::move(target)), mode_(mode) {
   place_ = absolute_dir(target_);
   std::error_code ec;
+  // A link is followed (out/ linked to a larger disk): the unit is the directory it names,
+  // and the link stays.
+  if (std::filesystem::is_symlink(place_, ec)) {
+    auto real = std::filesystem::canonical(place_, ec);
+    if (ec)
+      throw usage_error("output directory {} is a symbolic link to {}, which does not exist; create that directory "
+                        "or choose another --out",
+                        target_.string(), std::filesystem::read_symlink(place_, ec).string());
+    place_ = std::move(real);
+  }
   parent_ = place_.parent_path();
   const std::string name = place_.filename().string();
   std::filesystem::create_directories(parent_, ec);

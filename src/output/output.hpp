@@ -65,7 +65,10 @@ std::vector<std::string> foreign_entries(const std::filesystem::path& dir);
 //  - shared: dir() is the target itself (created if needed); files go in one at a time.
 // In either mode an existing directory holding anything uampc did not write
 // (foreign_entries) is refused with a usage Error before anything is created beside it,
-// and publish() checks again before it replaces the target (a run Error then).
+// and publish() checks again before it replaces the target (a run Error then). A
+// target that is a symbolic link is followed: the lock, staging, exchange and beside()
+// are beside the directory it names (so every rename stays on one filesystem), and the
+// link stays; a link to nothing is a usage Error.
 // A second run that cannot take the lock gets a run Error naming the directory.
 class OutputDirectory {
  public:
@@ -90,7 +93,7 @@ class OutputDirectory {
   void refuse_foreign(Error::Kind kind, std::string_view refusal) const;
   void release_lock();
   std::filesystem::path target_;  // as given, for messages
-  std::filesystem::path place_;   // the absolute path of the directory
+  std::filesystem::path place_;   // the absolute path of the directory, a link followed
   std::filesystem::path parent_, lock_, staging_;
   Mode mode_;
   int lock_fd_ = -1;

@@ -124,6 +124,29 @@ sed -i '/^format: /d' "$TMP/steps/out/manifest.yaml"
 first=$(head -n 1 "$TMP/steps/out/manifest.yaml")
 [ "$first" = "format: uampc-output 1" ] || fail "the manifest begins: $first"
 
+# --out naming a link: followed. The outputs go into the directory it names, the lock
+# beside that directory, the link stays a link, and a later run replaces what is there.
+mkdir -p "$TMP/disk/out"
+ln -s disk/out "$TMP/link"
+"$UAMPC" run "$cfg" "${short[@]}" --trials 2 --set output.trials=true --out "$TMP/link" --quiet >/dev/null
+"$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/link" --quiet >/dev/null
+[ -L "$TMP/link" ] || fail "the link was replaced: $(ls -ld "$TMP/link")"
+[ "$(cd "$TMP/disk/out" && ls -A | tr '\n' ' ')" = "manifest.yaml table.csv " ] ||
+  fail "the link's directory holds $(ls -A "$TMP/disk/out")"
+cmp -s "$TMP/fresh/table.csv" "$TMP/disk/out/table.csv" || fail "table through a link differs"
+[ -e "$TMP/disk/.out.lock" ] && [ ! -e "$TMP/.link.lock" ] || fail "the lock is not beside the link's directory"
+for i in 1 2; do "$UAMPC" run "$cfg" "${short[@]}" --shard $i/2 --out "$TMP/link" --quiet >/dev/null; done
+"$UAMPC" merge "$TMP/link" >/dev/null || fail "merge through a link failed"
+[ -L "$TMP/link" ] && [ "$(cd "$TMP/disk/out" && ls -A | tr '\n' ' ')" = "manifest.yaml shards table.csv " ] ||
+  fail "merge through a link: $(ls -ld "$TMP/link"; ls -A "$TMP/disk/out")"
+cmp -s "$TMP/fresh/table.csv" "$TMP/disk/out/table.csv" || fail "merged table through a link differs"
+# A link to nothing is refused, and nothing is created where it points.
+ln -s "$TMP/nowhere/out" "$TMP/dangling"
+expect_error 2 "output directory $TMP/dangling is a symbolic link to $TMP/nowhere/out, which does not exist" \
+  "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/dangling" --quiet
+expect_error 2 "is a symbolic link to" "$UAMPC" merge "$TMP/sh" --out "$TMP/dangling"
+[ -L "$TMP/dangling" ] && [ ! -e "$TMP/nowhere" ] || fail "a dangling --out was acted on"
+
 # The console summary shows every grid axis.
 "$UAMPC" run "$cfg" "${short[@]}" --set 'sweep={controller.R: [1, 2]}' --out "$TMP/axes" --quiet >"$TMP/axes.out"
 head -n 1 "$TMP/axes.out" | grep -q "controller.R" || fail "summary lacks the controller.R axis: $(head -n 1 "$TMP/axes.out")"
