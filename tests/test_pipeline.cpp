@@ -9,12 +9,14 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <set>
 #include <sstream>
 #include <fstream>
 
 #include <Eigen/Cholesky>
 
 #include "config/config.hpp"
+#include "controllers/horizon_parts.hpp"
 #include "controllers/online_belief.hpp"
 #include "controllers/registry.hpp"
 #include "error.hpp"
@@ -928,6 +930,90 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   CHECK_THROWS_WITH(parse_shard_file(file), Contains("it holds 9 trial rows for 10 trials"));
 }
 
+TEST_CASE("every count in a shard is checked against its block's trial count", "[shard]") {
+  // Each edit goes through format_shard, so the checksum matches: only the consistency
+  // check can refuse it. Every block, every controller and every part is edited in turn.
+  const auto file = fresh_dir("shard_counts") / "s.txt";
+  const auto outcome = [&](const ShardResult& s) -> std::string {
+    write_file_atomic(file, format_shard(s));
+    try {
+      parse_shard_file(file);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  const ShardResult good = make_shard(1, 2, 4);
+  REQUIRE(outcome(good) == "accepted");
+  REQUIRE(good.blocks.size() == 2);
+  const std::int64_t n = good.blocks[0].stats.trials();
+  REQUIRE(n == 5);
+  int edits = 0;
+  const auto refused = [&](const std::string& what, const std::function<void(PointStats&)>& edit) {
+    for (std::size_t block = 0; block < good.blocks.size(); ++block) {
+      INFO(what << " in block " << block);
+      ShardResult s = good;
+      edit(s.blocks[block].stats);
+      const std::string message = outcome(s);
+      CHECK_THAT(message, Contains("s.txt:") && Contains("inconsistent"));
+      ++edits;
+    }
+  };
+  const auto accepted = [&](const std::string& what, const std::function<void(PointStats&)>& edit) {
+    INFO(what);
+    ShardResult s = good;
+    for (auto& b : s.blocks) edit(b.stats);
+    CHECK(outcome(s) == "accepted");
+  };
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (int d : {-1, 1}) {
+      refused(fmt::format("cost[{}].n {:+}", c, d), [&](PointStats& p) { p.cost[c].n += d; });
+      refused(fmt::format("limited[{}].n {:+}", c, d), [&](PointStats& p) { p.limited[c].n += d; });
+    }
+    refused(fmt::format("a value more in cost_q[{}]", c), [&](PointStats& p) { p.cost_q[c].add(90.0); });
+    refused(fmt::format("unreachable[{}] = n + 1", c), [&](PointStats& p) { p.unreachable[c] = n + 1; });
+    refused(fmt::format("unreachable[{}] = -1", c), [&](PointStats& p) { p.unreachable[c] = -1; });
+    for (std::size_t part = 0; part < kPartCount; ++part) {
+      for (int d : {-1, 1})
+        refused(fmt::format("parts[{}][{}].n {:+}", c, part, d), [&](PointStats& p) { p.parts[c][part].stats.n += d; });
+      refused(fmt::format("a value more in parts[{}][{}]'s sketch", c, part),
+              [&](PointStats& p) { p.parts[c][part].quantiles.add(0.5); });
+    }
+  }
+  for (std::size_t j = 0; j < 2; ++j) {
+    for (int d : {-1, 1}) {
+      refused(fmt::format("diff[{}].n {:+}", j, d), [&](PointStats& p) { p.diff[j].n += d; });
+      for (std::size_t part = 0; part < kPartCount; ++part)
+        refused(fmt::format("part_diff[{}][{}].n {:+}", j, part, d), [&](PointStats& p) { p.part_diff[j][part].n += d; });
+    }
+    refused(fmt::format("a value more in diff_q[{}]", j), [&](PointStats& p) { p.diff_q[j].add(1.0); });
+    refused(fmt::format("wins[{}] = n + 1", j), [&](PointStats& p) { p.wins[j] = n + 1; });
+    refused(fmt::format("wins[{}] = -1", j), [&](PointStats& p) { p.wins[j] = -1; });
+  }
+  CHECK(edits == 2 * (3 * (4 + 3 + kPartCount * 3) + 2 * (2 + 2 * kPartCount + 3)));
+  // The bounds themselves are counts a run can write.
+  accepted("every trial unreachable and every trial a win", [&](PointStats& p) {
+    for (auto& u : p.unreachable) u = n;
+    for (auto& w : p.wins) w = n;
+  });
+  accepted("no trial unreachable and no win", [&](PointStats& p) {
+    for (auto& u : p.unreachable) u = 0;
+    for (auto& w : p.wins) w = 0;
+  });
+  // One trial row more or fewer than the blocks' trials.
+  ShardResult s = good;
+  s.trial_rows += "0,A,10000,1,1,1.5,2.5,3,1,-0.5\n";
+  CHECK_THAT(outcome(s), Contains("it holds 11 trial rows for 10 trials"));
+  s = good;
+  s.trial_rows.resize(s.trial_rows.rfind('\n', s.trial_rows.size() - 2) + 1);
+  CHECK_THAT(outcome(s), Contains("it holds 9 trial rows for 10 trials"));
+  // Without per-trial rows there is nothing to count.
+  s = good;
+  s.has_trials = false;
+  s.trial_rows.clear();
+  CHECK(outcome(s) == "accepted");
+}
+
 TEST_CASE("the experiment fingerprint follows what decides the numbers and the files, not where they go", "[shard]") {
   const auto dir = fresh_dir("fingerprint");
   const auto cfg = small_config(dir, 10);
@@ -1224,6 +1310,62 @@ TEST_CASE("a pose-choosing MPC records its choice, moves through the null space 
       const std::string csv = format_steps_csv(a);
       CHECK_THAT(csv.substr(0, csv.find('\n')), EndsWith(",stage_effort,pose_candidate,pose_score"));
     }
+  }
+}
+
+TEST_CASE("each pose parameter reaches the setting it names", "[controllers][pose]") {
+  // The controller built from the spec against HorizonParts built from PoseSettings filled
+  // by hand, step by step on the same states: every value is off its default and apart
+  // from the others, and each one moves the choice or the drive, so a parameter read into
+  // another member (or not read) changes a bit of the plan or its diagnostics. The table
+  // is the one of every MPC kind (horizon_tail); ua_dare shows it without an input clip.
+  const World w = world(12);
+  const ControllerContext c = fetch_context(w);
+  {
+    const ControllerSpec plain = spec_with_defaults(*find_controller_kind("ua_dare"), "p");
+    const ControllerSpec pose = with_params(plain, {{"pose.score", std::string("predicted_cost")},
+                                                    {"pose.every", 3LL},
+                                                    {"pose.candidates", 7LL},
+                                                    {"pose.reach", 0.35},
+                                                    {"pose.transition", 0.25},
+                                                    {"pose.gain", 1.7}});
+    HorizonSettings hs;
+    hs.pose.score = PoseScore::predicted_cost;
+    hs.pose.every = 3;
+    hs.pose.candidates = 7;
+    hs.pose.reach = 0.35;
+    hs.pose.transition = 0.25;
+    hs.pose.gain = 1.7;
+    const auto chooser = make_controller(pose, c);
+    const auto today = make_controller(plain, c);
+    HorizonParts parts(hs, c);
+    RobotState x = default_initial_state();
+    std::vector<Vec3> history;
+    std::set<double> scores;
+    for (int t = 0; t < 10; ++t) {
+      INFO("step " << t);
+      Vec6 s;
+      Mat69 J;
+      w.robot.pose_and_jacobian(x, s, J);
+      history.push_back(w.human.h[static_cast<std::size_t>(t)]);
+      const Vec6 e = pose_difference(s, held(w, t));
+      const Observation o{t, 0.1, x, s, J, history.back(), std::span<const Vec3>(history), w.nominal, e, &w.robot};
+      Plan with, reference;
+      std::array<double, 2> got{};
+      std::array<double, 8> want{};  // room for every diagnostic finish() may write
+      want.fill(-1.0);
+      chooser->plan(o, with, got);
+      today->plan(o, reference, {});
+      parts.prepare(o);
+      parts.finish(o, reference.cost, reference, want);
+      CHECK(with.first() == reference.first());
+      CHECK(got[0] == want[0]);
+      CHECK(got[1] == want[1]);
+      CHECK(want[2] == -1.0);  // no belief columns
+      scores.insert(got[1]);
+      x = w.robot.step(x, with.first(), 0.1);
+    }
+    CHECK(scores.size() == 4);  // decisions at t = 0, 3, 6, 9
   }
 }
 
@@ -1660,6 +1802,80 @@ TEST_CASE("a gap that shrinks with q and a missing paper row are reported as suc
   // q = 1: bhu 100 vs 100, nbhu 150 vs 200; q = 2: bhu 200 vs 200, nbhu 225 vs 400.
   const double l1 = std::log(150.0 / 200.0), l2 = std::log(225.0 / 400.0);
   CHECK(e->ours == Approx(std::sqrt((l1 * l1 + l2 * l2) / 4)).epsilon(1e-12));
+}
+
+TEST_CASE("a figure pooled over rows has a paper value only when the paper has every one of its rows", "[compare]") {
+  // Two series under one Q: X lacks its q = 4 row in the paper, Y has all three (X comes
+  // first, so a rule that looks at the last series alone is caught too). Ours: bhu = 100 +
+  // 50 q, nbhu = 200 + 80 q; paper: bhu = 100 + 40 q, nbhu = 200 + 100 q.
+  auto comparison = [](bool x_complete) {
+    Table t;
+    t.label_header = {"trajectory", "Q", "q"};
+    t.controllers = {"bhu", "nbhu"};
+    t.baseline = 1;
+    std::vector<ReferenceRow> paper;
+    for (const char* traj : {"X", "Y"})
+      for (double q : {1.0, 2.0, 4.0}) {
+        TableRow row;
+        row.labels = {traj, "10000", fmt::format("{}", q)};
+        row.stats = PointStats(2, 1);
+        const double costs[] = {100 + 50 * q, 200 + 80 * q};
+        row.stats.add(costs);
+        t.rows.push_back(row);
+        if (x_complete || traj != std::string("X") || q != 4.0)
+          paper.push_back(ReferenceRow{traj, 10000, q, 100 + 40 * q, 200 + 100 * q});
+      }
+    return compare_with_reference(t, paper);
+  };
+  const Comparison c = comparison(false), full = comparison(true);
+  auto fig = [](const Comparison& cmp, const std::string& name, const std::string& controller,
+                const std::string& traj, const std::string& Q, const std::string& q = "") {
+    const Figure* f = find_figure(cmp, "median", name, controller, traj, Q, q);
+    REQUIRE(f != nullptr);
+    return *f;
+  };
+  for (const char* controller : {"bhu", "nbhu"}) {
+    INFO("controller " << controller);
+    const double ours = controller == std::string("bhu") ? 50 : 80, theirs = controller == std::string("bhu") ? 40 : 100;
+    // Per series: the complete one has the paper's slope, the other none (not the slope of
+    // the rows it has).
+    CHECK(fig(c, "q_slope", controller, "Y", "10000").paper == Approx(theirs).epsilon(1e-12));
+    CHECK(fig(c, "q_slope", controller, "X", "10000").ours == Approx(ours).epsilon(1e-12));
+    CHECK(std::isnan(fig(c, "q_slope", controller, "X", "10000").paper));
+    // Pooled at the Q: ours over both series, the paper's blank since one series is short.
+    const Figure pooled = fig(c, "q_slope", controller, "", "10000");
+    CHECK(pooled.ours == Approx(ours).epsilon(1e-12));
+    CHECK(pooled.n == 2);
+    CHECK(std::isnan(pooled.paper));
+    // With the row present the same figure has its paper value.
+    CHECK(fig(full, "q_slope", controller, "", "10000").paper == Approx(theirs).epsilon(1e-12));
+    CHECK(fig(full, "q_slope", controller, "X", "10000").paper == Approx(theirs).epsilon(1e-12));
+  }
+  // The gap by q: complete at q = 1 and 2, blank at q = 4 (one of its two rows missing).
+  CHECK(fig(c, "gap_by_q", "", "", "", "1").paper == Approx(160).epsilon(1e-12));
+  CHECK(fig(c, "gap_by_q", "", "", "", "4").ours == Approx(220).epsilon(1e-12));
+  CHECK(fig(c, "gap_by_q", "", "", "", "4").n == 2);
+  CHECK(std::isnan(fig(c, "gap_by_q", "", "", "", "4").paper));
+  CHECK(fig(full, "gap_by_q", "", "", "", "4").paper == Approx(340).epsilon(1e-12));
+  CHECK(std::isnan(fig(c, "gap_by_Q", "", "", "10000").paper));
+  CHECK(fig(full, "gap_by_Q", "", "", "10000").paper == Approx(100 + 60 * 7.0 / 3).epsilon(1e-12));
+  // Does the gap rise with q: per series, then counted over the series.
+  CHECK(fig(c, "gap_grows_with_q", "", "X", "10000").ours == 1);
+  CHECK(std::isnan(fig(c, "gap_grows_with_q", "", "X", "10000").paper));
+  CHECK(fig(c, "gap_grows_with_q", "", "Y", "10000").paper == 1);
+  CHECK(fig(c, "gap_grows_with_q", "", "", "").ours == 2);
+  CHECK(std::isnan(fig(c, "gap_grows_with_q", "", "", "").paper));
+  CHECK(fig(full, "gap_grows_with_q", "", "", "").paper == 2);
+  // The errors count the matched rows only.
+  CHECK(fig(c, "E36", "", "", "").n == 10);
+  CHECK(fig(full, "E36", "", "", "").n == 12);
+  // A blank paper cell in the CSV: the pooled slope's line ends at its ours cell.
+  const std::string csv = format_figures_csv(c);
+  const auto at = csv.find("\nmedian,q_slope,bhu,,10000,,2,");
+  REQUIRE(at != std::string::npos);
+  const std::string line = csv.substr(at + 1, csv.find('\n', at + 1) - at - 1);
+  CHECK_THAT(line, EndsWith(","));
+  CHECK(line != "median,q_slope,bhu,,10000,,2,,");
 }
 
 TEST_CASE("claim (5) compares tracking and effort row by row and in total", "[compare]") {
