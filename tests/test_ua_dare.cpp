@@ -1692,3 +1692,194 @@ TEST_CASE("with mu = 0 and Sigma = 0 the predicted cost depends only on B: less 
     CHECK(near > full);
   }
 }
+
+// ---- Pose selection: the choice, the parameters and the drive (controllers/pose.hpp)
+
+namespace {
+
+// A selector's decision at the PoseCase's observation, with the horizon it was scored on.
+struct Decision {
+  PoseSelector selector;
+  Horizon h;
+  Vec9 drive = Vec9::Zero();
+  Decision(const PoseCase& pc, const PoseSettings& settings) : selector(settings, pc.w, 0.1) {
+    const Observation o = pc.observation();
+    h.H = 5;
+    fill_horizon(o, Preview::nominal, h);
+    h.human.mu = Vec3(0.0052, 0.0047, 0.0021);
+    h.human.sigma = Vec3(0.014 * 0.014, 0.025 * 0.025, 0.01 * 0.01).asDiagonal();
+    drive = selector.step(o, h, std::numeric_limits<double>::quiet_NaN());
+  }
+  // The candidate the choice in force came from.
+  const PoseCandidate& chosen() const {
+    for (const PoseCandidate& c : selector.candidates())
+      if (c.index == selector.chosen()) return c;
+    FAIL("the chosen index " << selector.chosen() << " is not among the candidates");
+    return selector.candidates()[0];
+  }
+};
+
+PoseSettings pose_settings(PoseScore score) {
+  PoseSettings s;
+  s.score = score;
+  return s;
+}
+
+double arm_distance(const RobotState& x, const Vec7& target) { return (target - x.theta.tail<kArm>()).norm(); }
+
+}  // namespace
+
+TEST_CASE("the chosen pose is the best-scoring of all candidates, for either score", "[ua_dare][pose]") {
+  // Not merely better than staying: over the seeds, the best candidate is often neither
+  // the first nor the last one that beats candidate 0, and never the worst.
+  int not_first = 0, not_last = 0, decisions = 0;
+  for (int i = 0; i < 20; ++i) {
+    const std::uint64_t seed = instance_seed(43, i);
+    const PoseCase pc(seed, 0.6);
+    for (const PoseScore score : {PoseScore::manipulability, PoseScore::predicted_cost}) {
+      INFO("seed " << seed << ", score " << static_cast<int>(score));
+      PoseSettings settings = pose_settings(score);
+      settings.reach = 0.4;
+      const Decision d(pc, settings);
+      const auto cands = d.selector.candidates();
+      REQUIRE(cands.size() > 8);
+      const bool larger = score == PoseScore::manipulability;
+      auto better = [&](double a, double b) { return larger ? a > b : a < b; };
+      int best = 0, worst = 0, first = -1, last = -1;
+      for (int k = 0; k < static_cast<int>(cands.size()); ++k) {
+        const PoseCandidate& c = cands[static_cast<std::size_t>(k)];
+        if (larger) CHECK(c.score == manipulability(c.jacobian));
+        if (better(c.score, cands[static_cast<std::size_t>(best)].score)) best = k;
+        if (better(cands[static_cast<std::size_t>(worst)].score, c.score)) worst = k;
+        if (k > 0 && better(c.score, cands[0].score)) {
+          if (first < 0) first = k;
+          last = k;
+        }
+      }
+      CHECK(d.selector.chosen() == cands[static_cast<std::size_t>(best)].index);
+      CHECK(d.selector.chosen_score() == cands[static_cast<std::size_t>(best)].score);
+      for (const PoseCandidate& c : cands) CHECK_FALSE(better(c.score, d.selector.chosen_score()));
+      if (first >= 0) {
+        ++decisions;
+        not_first += best != first;
+        not_last += best != last;
+        CHECK(worst != best);
+      }
+    }
+  }
+  CHECK(decisions > 20);
+  CHECK(not_first > 5);
+  CHECK(not_last > 5);
+}
+
+TEST_CASE("the null-space drive moves the arm toward the chosen pose, at the rate gain sets", "[ua_dare][pose]") {
+  // Manipulability chooses without the effort term, so every gain makes the same choice.
+  // The drive alone is applied (no tracking input) for 20 steps of 0.1 s.
+  const PoseCase pc(instance_seed(44, 0), 0.6);
+  auto run = [&](double gain) {
+    PoseSettings settings = pose_settings(PoseScore::manipulability);
+    settings.every = 1000;  // one decision, at t = 0
+    settings.reach = 0.4;
+    settings.gain = gain;
+    Decision d(pc, settings);
+    REQUIRE(d.selector.chosen() > 0);
+    const Vec7 target = d.chosen().state.theta.tail<kArm>();
+    std::vector<double> distance = {arm_distance(pc.x, target)};
+    RobotState x = pc.x;
+    Vec9 u = d.drive;
+    for (int t = 1; t <= 20; ++t) {
+      x = pc.robot.step(x, u, 0.1);
+      distance.push_back(arm_distance(x, target));
+      Vec6 s;
+      Mat69 J;
+      pc.robot.pose_and_jacobian(x, s, J);
+      const Observation o{t, 0.1, x, s, J, pc.h, std::span<const Vec3>(pc.history), pc.nominal, pc.e, &pc.robot};
+      u = d.selector.step(o, d.h, std::numeric_limits<double>::quiet_NaN());
+      CHECK(d.selector.candidates()[0].state.theta == pc.x.theta);  // no new decision
+      // The arm rows point at the target: the drive descends |q_target - q|^2 / 2.
+      CHECK(u.tail<kArm>().dot(target - x.theta.tail<kArm>()) >= 0.0);
+    }
+    return distance;
+  };
+  const std::vector<double> one = run(1.0), three = run(3.0), off = run(0.0);
+  REQUIRE(one.front() > 1e-3);
+  for (std::size_t t = 1; t < one.size(); ++t) {
+    INFO("step " << t);
+    CHECK(one[t] < one[t - 1]);
+    CHECK(three[t] < three[t - 1]);
+    CHECK(three[t] < one[t]);  // a larger gain gets there faster
+    CHECK(off[t] == off[0]);   // gain 0: choose, never move
+  }
+  CHECK(one.back() < 0.5 * one.front());
+  CHECK(three.back() < 0.1 * three.front());
+  // The drive is linear in the gain for the same choice.
+  PoseSettings a = pose_settings(PoseScore::manipulability), b = a;
+  b.gain = 2.5;
+  const Decision da(pc, a), db(pc, b);
+  REQUIRE(da.selector.chosen() == db.selector.chosen());
+  CHECK((db.drive - 2.5 * da.drive).norm() <= 1e-12 * db.drive.norm());
+}
+
+TEST_CASE("every, candidates, reach and transition each change what they name", "[ua_dare][pose]") {
+  const PoseCase pc(instance_seed(45, 0), 0.5);
+  SECTION("every: decisions at the multiples of N only") {
+    PoseSettings settings = pose_settings(PoseScore::manipulability);
+    settings.every = 3;
+    settings.reach = 0.4;
+    Decision d(pc, settings);
+    RobotState x = pc.x;
+    Vec9 u = d.drive;
+    int decisions = 0;
+    for (int t = 1; t <= 10; ++t) {
+      INFO("t " << t);
+      x = pc.robot.step(x, u + Vec9::Constant(0.02), 0.1);  // a state that moves each step
+      Vec6 s;
+      Mat69 J;
+      pc.robot.pose_and_jacobian(x, s, J);
+      const double before = d.selector.chosen_score();
+      const Observation o{t, 0.1, x, s, J, pc.h, std::span<const Vec3>(pc.history), pc.nominal, pc.e, &pc.robot};
+      u = d.selector.step(o, d.h, std::numeric_limits<double>::quiet_NaN());
+      const bool decided = d.selector.candidates()[0].state.theta == x.theta;
+      CHECK(decided == (t % 3 == 0));
+      if (!decided) CHECK(d.selector.chosen_score() == before);
+      decisions += decided;
+    }
+    CHECK(decisions == 3);
+  }
+  SECTION("candidates: K design points besides the current configuration, each with its index") {
+    for (int K : {1, 5, 16, 64}) {
+      INFO("K " << K);
+      PoseSettings settings = pose_settings(PoseScore::manipulability);
+      settings.candidates = K;
+      settings.reach = 0.1;
+      const Decision d(pc, settings);
+      const auto cands = d.selector.candidates();
+      CHECK(static_cast<int>(cands.size()) == K + 1);
+      for (std::size_t k = 0; k < cands.size(); ++k) CHECK(cands[k].index == static_cast<int>(k));
+    }
+  }
+  SECTION("reach: the largest displacement, to first order") {
+    for (double reach : {0.02, 0.1, 0.3}) {
+      INFO("reach " << reach);
+      PoseSettings settings = pose_settings(PoseScore::manipulability);
+      settings.reach = reach;
+      const Decision d(pc, settings);
+      double longest = 0.0;
+      for (const PoseCandidate& c : d.selector.candidates()) longest = std::max(longest, c.displacement.norm());
+      CHECK(longest <= reach * (1 + 2 * reach));
+      CHECK(longest >= 0.7 * reach);
+    }
+  }
+  SECTION("transition: a dear move keeps the current pose, a free one takes the cheapest J*") {
+    PoseSettings settings = pose_settings(PoseScore::predicted_cost);
+    settings.reach = 0.4;
+    settings.transition = 0.0;
+    const Decision free_move(pc, settings);
+    REQUIRE(free_move.selector.chosen() > 0);
+    for (const PoseCandidate& c : free_move.selector.candidates())
+      CHECK(c.score >= free_move.selector.chosen_score());
+    settings.transition = 1e9;
+    const Decision dear(pc, settings);
+    CHECK(dear.selector.chosen() == 0);
+  }
+}
