@@ -881,6 +881,29 @@ TEST_CASE("the plant within its limits clips inputs and stops joints exactly at 
     CHECK(applied[2] == -1.0);
     CHECK(next.theta[1] == Approx(1.5056));
   }
+  SECTION("a joint that reaches its limit within the step stops on it, never past it, from anywhere short of it") {
+    // q + tau (limit - q) / tau rounds past the limit for some q and tau: the state never
+    // leaves the range, at either end, and ends within rounding of the limit.
+    Engine e(20261218);
+    int past = 0;
+    for (int i = 0; i < 2000; ++i) {
+      const bool up = i % 2 == 0;
+      const double limit = up ? l.upper[0] : l.lower[0];
+      const double distance = uniform(e, 0.0, 3.0);  // the range is 3.2112 rad
+      x.theta[1] = limit + (up ? -1.0 : 1.0) * distance;
+      Vec9 u = Vec9::Zero();
+      u[2] = (up ? 1.0 : -1.0) * uniform(e, 0.5, 1.256);
+      const double t = distance / std::abs(u[2]) * uniform(e, 1.01, 3.0);  // past the limit within the step
+      Vec9 applied;
+      const RobotState next = robot.step_within_limits(x, u, t, applied);
+      CHECK(next.theta[1] <= l.upper[0]);
+      CHECK(next.theta[1] >= l.lower[0]);
+      CHECK(std::abs(next.theta[1] - limit) <= 1e-15);
+      const double sum = x.theta[1] + t * applied[2];
+      past += up ? sum > limit : sum < limit;
+    }
+    CHECK(past > 0);  // the sum alone passes the limit for some of them
+  }
   SECTION("the unicycle's turn rate is bounded by the wheels") {
     const Robot uni = load(BaseModel::unicycle);
     CHECK(uni.limits().max_input[0] == 1.0);

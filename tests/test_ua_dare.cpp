@@ -1538,6 +1538,18 @@ TEST_CASE("leqg kind: parameters are checked before a run, with the bound named"
   CHECK_THAT(past, Catch::Matchers::Contains("controllers.risky.theta: 0.2 is past the breakdown value 0.16 "));
   set("theta", 0.1);
   CHECK(make_controller(spec, c) != nullptr);
+  {
+    // The bound comes from the position block of Q, which the human's offset enters: light
+    // orientation weights leave it where it is, heavy ones do not lower it.
+    ControllerContext light = c, heavy = c;
+    light.weights.Q.bottomRightCorner<3, 3>() = 10.0 * Mat3::Identity();
+    heavy.weights.Q.bottomRightCorner<3, 3>() = 1e7 * Mat3::Identity();
+    set("theta", 0.2);
+    CHECK_THAT(usage_message([&] { make_controller(spec, light); }),
+               Catch::Matchers::Contains("controllers.risky.theta: 0.2 is past the breakdown value 0.16 "));
+    set("theta", 0.1);
+    CHECK(make_controller(spec, heavy) != nullptr);
+  }
   set("auto_fraction", 0.5);
   CHECK_THAT(usage_message([&] { make_controller(spec, c); }),
              Catch::Matchers::Contains("controllers.risky: give theta (0.1) or auto_fraction (0.5), not both"));
@@ -1869,6 +1881,15 @@ TEST_CASE("every, candidates, reach and transition each change what they name", 
       CHECK(longest <= reach * (1 + 2 * reach));
       CHECK(longest >= 0.7 * reach);
     }
+    // The radii are uniform in volume (the cube root of the Weyl sequence): of 16 design
+    // points 2 lie within half the reach (a radius uniform in length would put 9 there).
+    PoseSettings settings = pose_settings(PoseScore::manipulability);
+    settings.reach = 0.01;
+    const Decision d(pc, settings);
+    int inner = 0;
+    for (const PoseCandidate& c : d.selector.candidates()) inner += c.index > 0 && c.displacement.norm() < 0.5 * 0.01;
+    CHECK(d.selector.candidates().size() == 17);
+    CHECK(inner == 2);
   }
   SECTION("transition: a dear move keeps the current pose, a free one takes the cheapest J*") {
     PoseSettings settings = pose_settings(PoseScore::predicted_cost);
