@@ -1716,6 +1716,194 @@ TEST_CASE("claim (5) compares tracking and effort row by row and in total", "[co
   CHECK_FALSE(none.verdicts[4].holds_ours);
 }
 
+namespace {
+
+// A table of the trajectory X over `Qs` x q in {1, 2, 4}, with the given trials per point:
+// costs(point row, trial) gives (bhu, nbhu). The rows carry the trials' statistics, and
+// the trial rows come back as trials.csv text, written by the run's own row writer.
+struct OneDrawCase {
+  Table table;
+  std::string trials_csv;
+};
+OneDrawCase one_draw_case(const std::vector<double>& Qs, int trials,
+                          const std::function<std::pair<double, double>(double Q, double q, int k)>& costs,
+                          const std::string& trajectory = "X") {
+  OneDrawCase c;
+  Table& t = c.table;
+  t.label_header = {"trajectory", "Q", "q"};
+  t.controllers = {"bhu", "nbhu"};
+  t.baseline = 1;
+  for (double Q : Qs)
+    for (double q : {1.0, 2.0, 4.0}) {
+      TableRow row;
+      row.labels = {trajectory, fmt::format("{}", Q), fmt::format("{}", q)};
+      row.stats = PointStats(2, 1);
+      t.rows.push_back(row);
+    }
+  c.trials_csv = trials_csv_header(t);
+  for (int k = 0; k < trials; ++k)
+    for (std::size_t p = 0; p < t.rows.size(); ++p) {
+      const auto [b, n] = costs(std::stod(t.rows[p].labels[1]), std::stod(t.rows[p].labels[2]), k);
+      TrialCosts r;
+      r.point = static_cast<int>(p);
+      r.trial = k;
+      r.cost = {b, n};
+      const double cs[] = {b, n};
+      t.rows[p].stats.add(cs);
+      c.trials_csv += format_trial_row(t, r);
+    }
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("one draw: the paper's cells placed among the one-trial values, ties counting one half", "[compare]") {
+  // Paper: bhu = 100 q, nbhu = 200 q. Over 100 trials k = 0..99:
+  //   q = 1: bhu = 50 + k and nbhu = 2 bhu: 50 below the paper, one tie: percentile 50.5;
+  //          the ratio is the paper's in every trial: 50;
+  //   q = 2: bhu = 300 + k, nbhu = 2 bhu: the paper below every trial (0, below the band);
+  //   q = 4: bhu = 100 + k (the paper above every trial: 100, above the band), nbhu =
+  //          800 (0.5 + 0.01 k) (50.5), so the ratio is above the paper's 2 in every trial (0).
+  const auto c = one_draw_case({10000}, 100, [](double, double q, int k) {
+    if (q == 1) return std::pair{50.0 + k, 2 * (50.0 + k)};
+    if (q == 2) return std::pair{300.0 + k, 2 * (300.0 + k)};
+    return std::pair{100.0 + k, 800 * (0.5 + 0.01 * k)};
+  });
+  std::vector<ReferenceRow> paper;
+  for (double q : {1.0, 2.0, 4.0}) paper.push_back(ReferenceRow{"X", 10000, q, 100 * q, 200 * q});
+  Comparison cmp = compare_with_reference(c.table, paper);
+  CHECK(cmp.one_draw_trials == 0);
+  CHECK_THAT(format_comparison_md(cmp), Contains("not computed (they need the trial rows (output.trials: true))"));
+  add_one_draw_figures(cmp, read_trial_pairs(c.table, cmp, c.trials_csv));
+  REQUIRE(cmp.one_draw_trials == 100);
+  auto fig = [&](const std::string& stat, const std::string& name, const std::string& controller = "",
+                 const std::string& q = "") {
+    const Figure* f = find_figure(cmp, stat, name, controller, q.empty() ? "" : "X", q.empty() ? "" : "10000", q);
+    REQUIRE(f != nullptr);
+    return *f;
+  };
+  CHECK(fig("one_draw", "cell_percentile", "bhu", "1").ours == Approx(50.5).epsilon(1e-12));
+  CHECK(fig("one_draw", "cell_percentile", "bhu", "1").paper == 100);
+  CHECK(fig("one_draw", "cell_percentile", "nbhu", "1").ours == Approx(50.5).epsilon(1e-12));
+  CHECK(fig("one_draw", "ratio_percentile", "", "1").ours == Approx(50).epsilon(1e-12));
+  CHECK(fig("one_draw", "cell_percentile", "bhu", "2").ours == 0);
+  CHECK(fig("one_draw", "cell_percentile", "nbhu", "2").ours == 0);
+  CHECK(fig("one_draw", "cell_percentile", "bhu", "4").ours == 100);
+  CHECK(fig("one_draw", "cell_percentile", "nbhu", "4").ours == Approx(50.5).epsilon(1e-12));
+  CHECK(fig("one_draw", "ratio_percentile", "", "4").ours == 0);
+  CHECK(fig("one_draw", "cell_percentile", "bhu", "4").n == 100);
+  // Wilson's interval of 0 of 100 is [0, z^2 / (100 + z^2)]; of 100 of 100 its mirror.
+  const double z2 = 1.959963984540054 * 1.959963984540054;
+  CHECK(fig("one_draw_ci95_lo", "cell_percentile", "bhu", "2").ours == 0);
+  CHECK(fig("one_draw_ci95_hi", "cell_percentile", "bhu", "2").ours == Approx(100 * z2 / (100 + z2)).epsilon(1e-12));
+  CHECK(fig("one_draw_ci95_lo", "cell_percentile", "bhu", "4").ours == Approx(100 - 100 * z2 / (100 + z2)).epsilon(1e-12));
+  // Beyond the central 99% band: three cells below (q = 2 twice, the ratio at q = 4), one
+  // above. With 100 trials no cell is surely beyond it (0 of 100 allows 3.7%).
+  CHECK(fig("one_draw", "cells_below_band").ours == 3);
+  CHECK(fig("one_draw", "cells_above_band").ours == 1);
+  CHECK(fig("one_draw", "cells_outside_band").ours == 4);
+  CHECK(fig("one_draw", "cells_outside_band").n == 9);
+  CHECK(fig("one_draw_ci95_lo", "cells_below_band").ours == 0);
+  CHECK(fig("one_draw_ci95_hi", "cells_below_band").ours == 3);
+  CHECK(fig("one_draw_ci95_hi", "cells_above_band").ours == 1);
+  // Claim (1) holds in every one-trial table, as in the paper's; claim (2) in none (BHU's
+  // cost falls from q = 2 to q = 4), while the paper's rises.
+  CHECK(fig("one_draw", "claim_1").ours == 1);
+  CHECK(fig("one_draw", "claim_1").paper == 1);
+  CHECK(fig("one_draw", "claim_2").ours == 0);
+  CHECK(fig("one_draw", "claim_2").n == 100);
+  // The CSV holds them under their own statistics; comparison.md shows them.
+  const std::string csv = format_figures_csv(cmp);
+  CHECK_THAT(csv, Contains("\none_draw,cell_percentile,bhu,X,10000,1,100,50.5,100\n") &&
+                      Contains("\none_draw_ci95_hi,cells_below_band,,,,,9,3,\n"));
+  CHECK_THAT(format_comparison_md(cmp),
+             Contains("each of the 100 trial indices") && Contains("4 of 9 (3 below, 1 above") &&
+                 Contains("| X | 10000 | 1 | 50.5 ["));
+}
+
+TEST_CASE("one draw: claim (4) in one-trial tables, the series in which the gap rises, the paper's growth",
+          "[compare]") {
+  // BHU costs 100 q; the gap N-BHU - BHU is 100 (1 + g (q - 1) / 3) at Q = 10000 and
+  // 50 (1 + h (q - 1) / 3) at Q = 5000, with g = (k - 20) / 100 and h = (k - 60) / 100 in
+  // trial k = 0..99. The gap rises in no series for k <= 20 (21 trials), in one for
+  // k = 21..60 (40), in both for k >= 61 (39). The mean gap grows from q = 1 to q = 4 by
+  // (50 g + 25 h) / 75 = k / 100 - 1/3, which rises with q (claim 4, with the gap at
+  // Q = 5000 below Q = 10000 in every trial) for k >= 34 (66 trials), and is below the
+  // paper's 0.4 for k <= 73 (74 trials).
+  const auto c = one_draw_case({10000, 5000}, 100, [](double Q, double q, int k) {
+    const double g = (k - 20) / 100.0, h = (k - 60) / 100.0;
+    const double gap = Q == 10000 ? 100 * (1 + g * (q - 1) / 3) : 50 * (1 + h * (q - 1) / 3);
+    return std::pair{100 * q, 100 * q + gap};
+  });
+  // The paper's gap: 100, 120, 140 at Q = 10000 and 50, 60, 70 at Q = 5000 (growth 0.4).
+  std::vector<ReferenceRow> paper;
+  for (double Q : {10000.0, 5000.0})
+    for (double q : {1.0, 2.0, 4.0}) {
+      const double gap = (Q == 10000 ? 100 : 50) * (1 + 0.4 * (q - 1) / 3);
+      paper.push_back(ReferenceRow{"X", Q, q, 100 * q, 100 * q + gap});
+    }
+  Comparison cmp = compare_with_reference(c.table, paper);
+  add_one_draw_figures(cmp, read_trial_pairs(c.table, cmp, c.trials_csv));
+  auto fig = [&](const std::string& stat, const std::string& name) {
+    const Figure* f = find_figure(cmp, stat, name);
+    REQUIRE(f != nullptr);
+    return *f;
+  };
+  CHECK(fig("one_draw", "gap_rises_in_series_0").ours == Approx(0.21).epsilon(1e-12));
+  CHECK(fig("one_draw", "gap_rises_in_series_1").ours == Approx(0.40).epsilon(1e-12));
+  CHECK(fig("one_draw", "gap_rises_in_series_2").ours == Approx(0.39).epsilon(1e-12));
+  CHECK(find_figure(cmp, "one_draw", "gap_rises_in_series_3") == nullptr);
+  CHECK(fig("one_draw", "gap_rises_at_least_paper").paper == 2);
+  CHECK(fig("one_draw", "gap_rises_at_least_paper").ours == Approx(0.39).epsilon(1e-12));
+  CHECK(fig("one_draw", "claim_4").ours == Approx(0.66).epsilon(1e-12));
+  CHECK(fig("one_draw", "claim_4").paper == 1);
+  CHECK(fig("one_draw", "claim_1").ours == 1);
+  // Wilson's interval of 66 of 100.
+  const double z = 1.959963984540054, p = 0.66, n = 100, d = 1 + z * z / n;
+  const double centre = (p + z * z / (2 * n)) / d, half = z / d * std::sqrt(p * (1 - p) / n + z * z / (4 * n * n));
+  CHECK(fig("one_draw_ci95_lo", "claim_4").ours == Approx(centre - half).epsilon(1e-12));
+  CHECK(fig("one_draw_ci95_hi", "claim_4").ours == Approx(centre + half).epsilon(1e-12));
+  CHECK(fig("one_draw", "gap_growth_percentile").paper == Approx(0.4).epsilon(1e-12));
+  CHECK(fig("one_draw", "gap_growth_percentile").ours == Approx(74).epsilon(1e-12));
+  CHECK_THAT(format_comparison_md(cmp), Contains("at least the paper's 2: 0.390 [") && Contains("(+40%)"));
+}
+
+TEST_CASE("one draw: the trials needed, trial rows with quoted labels, and a malformed row", "[compare]") {
+  const auto costs = [](double, double q, int k) { return std::pair{100 * q + k, 200 * q + k}; };
+  std::vector<ReferenceRow> paper;
+  const std::string name = "x,\"y\"\nz";  // a label that needs quoting
+  for (double q : {1.0, 2.0, 4.0}) paper.push_back(ReferenceRow{name, 10000, q, 100 * q, 200 * q});
+  for (int trials : {kOneDrawMinTrials - 1, kOneDrawMinTrials}) {
+    const auto c = one_draw_case({10000}, trials, costs, name);
+    Comparison cmp = compare_with_reference(c.table, paper);
+    add_one_draw_figures(cmp, read_trial_pairs(c.table, cmp, c.trials_csv));
+    const Figure* f = find_figure(cmp, "one_draw", "cell_percentile", "bhu", name, "10000", "1");
+    if (trials < kOneDrawMinTrials) {
+      CHECK(f == nullptr);
+      CHECK(cmp.one_draw_trials == 0);
+      CHECK_THAT(format_comparison_md(cmp), Contains(fmt::format("{} one-trial tables", trials)) &&
+                                                Contains(fmt::format("at least {}", kOneDrawMinTrials)));
+    } else {
+      REQUIRE(f != nullptr);
+      CHECK(f->ours == Approx(100.0 * 0.5 / trials).epsilon(1e-12));  // one tie at k = 0
+      CHECK(cmp.one_draw_trials == trials);
+    }
+  }
+  // A trial index missing at one grid point leaves that one-trial table out.
+  auto c = one_draw_case({10000}, kOneDrawMinTrials + 1, costs, name);
+  Comparison cmp = compare_with_reference(c.table, paper);
+  auto rows = read_trial_pairs(c.table, cmp, c.trials_csv);
+  REQUIRE(rows.size() == 3u * (kOneDrawMinTrials + 1));
+  CHECK(rows[1].point == 1);
+  CHECK(rows[1].nbhu == 400);
+  rows.erase(rows.begin() + 4);  // trial 1 of point 1
+  add_one_draw_figures(cmp, rows);
+  CHECK(cmp.one_draw_trials == kOneDrawMinTrials);
+  // A row that is not a trial row of this table is an error naming trials.csv.
+  CHECK_THROWS_WITH(read_trial_pairs(c.table, cmp, c.trials_csv + "7,A,1\n"),
+                    Contains("trials.csv: record") && Contains("not a trial row"));
+}
+
 // ---------------------------------------------------------------------------------------
 // The online belief
 

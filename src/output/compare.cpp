@@ -26,6 +26,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The figures of one statistic as Markdown (below format_comparison_md).
 std::string figures_md(const Comparison& c, const std::string& stat, bool one_trial);
+// The one-draw figures as Markdown (after them).
+std::string one_draw_md(const Comparison& c);
 
 double to_number(const std::string& s) {
   const auto v = parse_real(s);
@@ -496,6 +498,236 @@ Comparison compare_with_reference(const Table& table, const std::vector<Referenc
   return c;
 }
 
+// ---- One draw -------------------------------------------------------------------------
+
+namespace {
+
+// The records of CSV text (RFC 4180: a quoted cell may hold commas, doubled quotes and
+// line breaks), each as its cells.
+std::vector<std::vector<std::string>> csv_rows(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> row;
+  std::string cell;
+  bool quoted = false, any = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char ch = text[i];
+    if (quoted) {
+      if (ch != '"') cell += ch;
+      else if (i + 1 < text.size() && text[i + 1] == '"') cell += '"', ++i;
+      else quoted = false;
+    } else if (ch == '"') {
+      quoted = true, any = true;
+    } else if (ch == ',') {
+      row.push_back(std::move(cell)), cell.clear(), any = true;
+    } else if (ch == '\n') {
+      row.push_back(std::move(cell)), cell.clear();
+      rows.push_back(std::move(row)), row.clear(), any = false;
+    } else if (ch != '\r') {
+      cell += ch, any = true;
+    }
+  }
+  if (any) row.push_back(std::move(cell)), rows.push_back(std::move(row));
+  return rows;
+}
+
+// Wilson's score interval (95%) of a binomial fraction k / n; k may hold halves (ties).
+Interval wilson95(double k, double n) {
+  if (!(n > 0)) return Interval{kNaN, kNaN};
+  constexpr double z = 1.959963984540054;
+  const double p = k / n, z2n = z * z / n;
+  const double centre = (p + z2n / 2) / (1 + z2n);
+  const double half = z / (1 + z2n) * std::sqrt(p * (1 - p) / n + z2n / (4 * n));
+  // At k = 0 (k = n) the bound is exactly 0 (1); rounding would leave a trace.
+  return Interval{k <= 0 ? 0.0 : std::max(0.0, centre - half), k >= n ? 1.0 : std::min(1.0, centre + half)};
+}
+
+// Below-count of x among v, ties counting one half (NaN values left out), and the count.
+std::pair<double, double> rank_of(double x, const std::vector<double>& v) {
+  double below = 0, n = 0;
+  for (double y : v) {
+    if (std::isnan(y)) continue;
+    ++n;
+    below += y < x ? 1.0 : y == x ? 0.5 : 0.0;
+  }
+  return {below, n};
+}
+
+}  // namespace
+
+std::vector<TrialPair> read_trial_pairs(const Table& table, const Comparison& c, const std::string& trials_csv) {
+  const auto index = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(table.controllers.begin(), table.controllers.end(), name) -
+                                    table.controllers.begin());
+  };
+  const std::size_t labels = table.label_header.size();
+  const std::size_t b = 2 + labels + index(c.controller), n = 2 + labels + index(c.baseline);
+  const auto rows = csv_rows(trials_csv);
+  std::vector<TrialPair> out;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    const auto cell_integer = [&](std::size_t j) -> long long {
+      const auto v = j < r.size() ? parse_integer<long long>(r[j]) : std::nullopt;
+      return v ? *v : -1;
+    };
+    const long long point = cell_integer(0), trial = cell_integer(1 + labels);
+    const double cb = r.size() > b ? to_number(r[b]) : kNaN, cn = r.size() > n ? to_number(r[n]) : kNaN;
+    if (point < 0 || trial < 0 || static_cast<std::size_t>(point) >= table.rows.size() || std::isnan(cb) ||
+        std::isnan(cn))
+      throw run_error("trials.csv: record {} is not a trial row of this table (point, {} labels, trial, the costs "
+                      "of {} and {})",
+                      i + 1, labels, c.controller, c.baseline);
+    out.push_back(TrialPair{static_cast<int>(point), static_cast<int>(trial), cb, cn});
+  }
+  return out;
+}
+
+void add_one_draw_figures(Comparison& c, const std::vector<TrialPair>& trials) {
+  // The grid points the paper holds, and per point each trial's costs by trial index.
+  std::vector<std::size_t> matched;
+  for (std::size_t i = 0; i < c.rows.size(); ++i)
+    if (c.rows[i].paper) matched.push_back(i);
+  c.one_draw_trials = 0;
+  if (matched.empty()) {
+    c.one_draw_note = "no grid point of the run is in the published table";
+    return;
+  }
+  std::vector<std::map<int, std::pair<double, double>>> by_point(c.rows.size());
+  for (const auto& t : trials)
+    if (t.point >= 0 && static_cast<std::size_t>(t.point) < c.rows.size()) by_point[t.point][t.trial] = {t.bhu, t.nbhu};
+  std::vector<int> common;
+  for (const auto& [k, v] : by_point[matched.front()]) {
+    (void)v;
+    if (std::all_of(matched.begin(), matched.end(), [&](std::size_t i) { return by_point[i].count(k) > 0; }))
+      common.push_back(k);
+  }
+  const int N = static_cast<int>(common.size());
+  if (N < kOneDrawMinTrials) {
+    c.one_draw_note = fmt::format("{} one-trial tables (trial indices present at every grid point of the paper's); "
+                                  "they need at least {}",
+                                  N, kOneDrawMinTrials);
+    return;
+  }
+  c.one_draw_trials = N;
+  c.one_draw_note.clear();
+  auto push = [&](const std::string& figure, const std::string& controller, const ComparisonRow* r, double ours,
+                  Interval ci, double paper, int n) {
+    const std::string t = r ? r->trajectory : "", Q = r ? r->Q : "", q = r ? r->q : "";
+    c.figures.push_back(Figure{"one_draw", figure, controller, t, Q, q, ours, paper, n});
+    c.figures.push_back(Figure{"one_draw_ci95_lo", figure, controller, t, Q, q, ci.lo, paper, n});
+    c.figures.push_back(Figure{"one_draw_ci95_hi", figure, controller, t, Q, q, ci.hi, paper, n});
+  };
+  auto fraction = [&](const std::string& figure, double k, double paper) {
+    const Interval w = wilson95(k, N);
+    push(figure, "", nullptr, k / N, w, paper, N);
+  };
+
+  // Per cell: the percentile of the paper's value among the one-trial values.
+  // Cells beyond the band below and above, and those whose interval lies wholly beyond it
+  // (sure) or reaches beyond it (reach).
+  int below = 0, above = 0, sure_below = 0, reach_below = 0, sure_above = 0, reach_above = 0, cells = 0;
+  auto cell = [&](const std::string& figure, const std::string& controller, const ComparisonRow& r,
+                  const std::vector<double>& values, double paper) {
+    const auto [k, n] = rank_of(paper, values);
+    const Interval w = wilson95(k, n);
+    const double p = 100 * k / n, lo = 100 * w.lo, hi = 100 * w.hi;
+    push(figure, controller, &r, p, Interval{lo, hi}, paper, static_cast<int>(n));
+    ++cells;
+    below += p < 0.5;
+    above += p > 99.5;
+    sure_below += hi < 0.5, reach_below += lo < 0.5;
+    sure_above += lo > 99.5, reach_above += hi > 99.5;
+  };
+  for (std::size_t i : matched) {
+    const ComparisonRow& r = c.rows[i];
+    std::vector<double> b, n, ratio;
+    for (int k : common) {
+      const auto& [cb, cn] = by_point[i].at(k);
+      b.push_back(cb), n.push_back(cn), ratio.push_back(cn / cb);
+    }
+    cell("cell_percentile", "bhu", r, b, r.paper->bhu);
+    cell("cell_percentile", "nbhu", r, n, r.paper->nbhu);
+    cell("ratio_percentile", "", r, ratio, r.paper->nbhu / r.paper->bhu);
+  }
+  const auto span = [](int a, int b) { return Interval{static_cast<double>(a), static_cast<double>(b)}; };
+  push("cells_below_band", "", nullptr, below, span(sure_below, reach_below), kNaN, cells);
+  push("cells_above_band", "", nullptr, above, span(sure_above, reach_above), kNaN, cells);
+  push("cells_outside_band", "", nullptr, below + above, span(sure_below + sure_above, reach_below + reach_above), kNaN,
+       cells);
+
+  // The (trajectory, Q) series along q and the smallest and largest q, over the matched rows.
+  std::vector<std::vector<std::size_t>> series;
+  std::map<std::string, std::size_t> series_of;
+  double qmin = std::numeric_limits<double>::infinity(), qmax = -qmin;
+  for (std::size_t i : matched) {
+    const ComparisonRow& r = c.rows[i];
+    if (!std::isfinite(r.qv)) continue;
+    const auto [it, fresh] = series_of.emplace(r.trajectory + "\x1f" + r.Q, series.size());
+    if (fresh) series.emplace_back();
+    series[it->second].push_back(i);
+    qmin = std::min(qmin, r.qv), qmax = std::max(qmax, r.qv);
+  }
+  for (auto& s : series)
+    std::stable_sort(s.begin(), s.end(), [&](std::size_t a, std::size_t b) { return c.rows[a].qv < c.rows[b].qv; });
+  // A table's count of series in which the gap rises strictly with q, and its growth.
+  auto count_rising = [&](const auto& gap) {
+    int rising = 0;
+    for (const auto& s : series) {
+      if (s.size() < 2) continue;
+      bool up = true;
+      for (std::size_t j = 1; j < s.size(); ++j) up = up && gap(s[j]) > gap(s[j - 1]);
+      rising += up;
+    }
+    return rising;
+  };
+  auto growth = [&](const auto& gap) {
+    double lo = 0, hi = 0;
+    int nlo = 0, nhi = 0;
+    for (std::size_t i : matched) {
+      if (c.rows[i].qv == qmin) lo += gap(i), ++nlo;
+      if (c.rows[i].qv == qmax) hi += gap(i), ++nhi;
+    }
+    if (nlo == 0 || nhi == 0 || !(qmax > qmin)) return kNaN;
+    lo /= nlo, hi /= nhi;
+    return (hi - lo) / std::abs(lo);
+  };
+  const auto paper_gap = [&](std::size_t i) { return c.rows[i].paper->nbhu - c.rows[i].paper->bhu; };
+  const int paper_rising = count_rising(paper_gap);
+  const double paper_growth = growth(paper_gap);
+
+  // Per one-trial table: its verdicts, its rising series and its growth.
+  std::array<int, 4> agree{};
+  std::vector<int> rising_count(series.size() + 1, 0);
+  int at_least = 0;
+  std::vector<double> growths;
+  for (int k : common) {
+    std::vector<ComparisonRow> rows;
+    for (std::size_t i : matched) {
+      ComparisonRow r = c.rows[i];
+      r.bhu = r.bhu_median = by_point[i].at(k).first;
+      r.nbhu = r.nbhu_median = by_point[i].at(k).second;
+      r.trials = 1;
+      r.bhu_tracking = r.nbhu_tracking = r.bhu_effort = r.nbhu_effort = kNaN;
+      rows.push_back(r);
+    }
+    const auto vs = verdicts(rows);
+    for (std::size_t j = 0; j < agree.size(); ++j) agree[j] += vs[j].holds_ours == c.verdicts[j].holds_paper;
+    const auto gap = [&](std::size_t i) { return by_point[i].at(k).second - by_point[i].at(k).first; };
+    const int rising = count_rising(gap);
+    ++rising_count[static_cast<std::size_t>(rising)];
+    at_least += rising >= paper_rising;
+    growths.push_back(growth(gap));
+  }
+  for (std::size_t j = 0; j < agree.size(); ++j)
+    fraction(fmt::format("claim_{}", j + 1), agree[j], c.verdicts[j].holds_paper ? 1.0 : 0.0);
+  for (std::size_t K = 0; K < rising_count.size(); ++K)
+    fraction(fmt::format("gap_rises_in_series_{}", K), rising_count[K], kNaN);
+  fraction("gap_rises_at_least_paper", at_least, paper_rising);
+  const auto [k, n] = rank_of(paper_growth, growths);
+  const Interval w = wilson95(k, n);
+  push("gap_growth_percentile", "", nullptr, 100 * k / n, Interval{100 * w.lo, 100 * w.hi}, paper_growth,
+       static_cast<int>(n));
+}
+
 std::string format_comparison_csv(const Comparison& c) {
   std::string out =
       "trajectory,Q,q,trials,bhu,nbhu,ratio,gap,gap_ci95_lo,gap_ci95_hi,paper_bhu,paper_nbhu,paper_ratio,"
@@ -540,6 +772,7 @@ std::string format_comparison_md(const Comparison& c) {
       std::all_of(c.rows.begin(), c.rows.end(), [](const ComparisonRow& r) { return r.trials <= 1; });
   out += figures_md(c, "median", one_trial);
   if (!one_trial) out += figures_md(c, "mean", false);
+  out += one_draw_md(c);
   return out;
 }
 
@@ -585,6 +818,57 @@ std::string figures_md(const Comparison& c, const std::string& stat, bool one_tr
   if (const Figure* g = get("gap_grows_with_q"))
     out += fmt::format("- the gap rises with q in {} of {} (trajectory, Q) series (paper {})\n", num(g->ours, 0), g->n,
                        num(g->paper, 0));
+  return out;
+}
+
+std::string one_draw_md(const Comparison& c) {
+  if (c.one_draw_trials == 0) return fmt::format("\nOne draw against the paper: not computed ({}).\n", c.one_draw_note);
+  auto get = [&](const std::string& stat, const std::string& figure, const std::string& controller = "",
+                 const ComparisonRow* r = nullptr) {
+    const Figure* f = find_figure(c, stat, figure, controller, r ? r->trajectory : "", r ? r->Q : "", r ? r->q : "");
+    return f ? f->ours : kNaN;
+  };
+  auto with_ci = [&](const std::string& figure, int digits, const std::string& controller = "",
+                     const ComparisonRow* r = nullptr) {
+    return fmt::format("{} [{}, {}]", num(get("one_draw", figure, controller, r), digits),
+                       num(get("one_draw_ci95_lo", figure, controller, r), digits),
+                       num(get("one_draw_ci95_hi", figure, controller, r), digits));
+  };
+  const Figure* outside = find_figure(c, "one_draw", "cells_outside_band");
+  std::string out = fmt::format(
+      "\nOne draw against the paper: each of the {} trial indices as a one-trial table (trial k of every grid point "
+      "the paper holds); [a, b] is a 95% interval (Wilson's, over the trials):\n\n",
+      c.one_draw_trials);
+  out += fmt::format(
+      "- the paper's cells outside the central 99% band of the one-trial values (percentile below 0.5 or above "
+      "99.5): {} of {} ({} below, {} above; by the intervals between {} and {})\n",
+      num(get("one_draw", "cells_outside_band"), 0), outside ? outside->n : 0, num(get("one_draw", "cells_below_band"), 0),
+      num(get("one_draw", "cells_above_band"), 0), num(get("one_draw_ci95_lo", "cells_outside_band"), 0),
+      num(get("one_draw_ci95_hi", "cells_outside_band"), 0));
+  std::vector<std::string> parts;
+  for (int j = 1; j <= 4; ++j) parts.push_back(fmt::format("({}) {}", j, with_ci(fmt::format("claim_{}", j), 3)));
+  out += fmt::format("- one-trial tables with the paper's verdict on claims (1)-(4): {}\n", fmt::join(parts, "; "));
+  parts.clear();
+  for (int K = 0;; ++K) {
+    const Figure* f = find_figure(c, "one_draw", fmt::format("gap_rises_in_series_{}", K));
+    if (!f) break;
+    parts.push_back(fmt::format("{}: {}", K, num(f->ours, 3)));
+  }
+  const Figure* least = find_figure(c, "one_draw", "gap_rises_at_least_paper");
+  out += fmt::format("- series (trajectory, Q) in which the gap rises with q, fraction of one-trial tables: {}; at "
+                     "least the paper's {}: {}\n",
+                     fmt::join(parts, ", "), least ? num(least->paper, 0) : "-", with_ci("gap_rises_at_least_paper", 3));
+  const Figure* growth = find_figure(c, "one_draw", "gap_growth_percentile");
+  out += fmt::format("- percentile of the paper's relative growth of the mean gap from the smallest to the largest q "
+                     "({}) among the one-trial tables': {}\n\n",
+                     growth ? fmt::format("{:+.0f}%", 100 * growth->paper) : "-", with_ci("gap_growth_percentile", 1));
+  out += "| traj | Q | q | percentile of paper BHU | of paper N-BHU | of paper ratio |\n|---|---|---|---:|---:|---:|\n";
+  for (const auto& r : c.rows) {
+    if (!r.paper) continue;
+    out += fmt::format("| {} | {} | {} | {} | {} | {} |\n", display_label(r.trajectory, true), display_label(r.Q, true),
+                       display_label(r.q, true), with_ci("cell_percentile", 1, "bhu", &r),
+                       with_ci("cell_percentile", 1, "nbhu", &r), with_ci("ratio_percentile", 1, "", &r));
+  }
   return out;
 }
 

@@ -74,7 +74,11 @@ struct Comparison {
   std::string controller, baseline;  // names of the two controllers compared
   std::vector<ComparisonRow> rows;
   std::vector<Verdict> verdicts;
-  std::vector<Figure> figures;  // the median figures, then the mean figures
+  std::vector<Figure> figures;  // the median figures, then the mean figures, then the one-draw figures
+  // The one-draw checks (add_one_draw_figures): the trials behind them, and when there are
+  // none, why (no trial rows, or fewer than kOneDrawMinTrials trials).
+  int one_draw_trials = 0;
+  std::string one_draw_note = "they need the trial rows (output.trials: true)";
 };
 
 // A usage Error when the table cannot be compared row by row with a published one: it
@@ -90,6 +94,39 @@ std::string format_figures_csv(const Comparison& c);
 const Figure* find_figure(const Comparison& c, const std::string& statistic, const std::string& figure,
                           const std::string& controller = "", const std::string& trajectory = "",
                           const std::string& Q = "", const std::string& q = "");
+// ---- One draw -------------------------------------------------------------------------
+// The paper's table is one realisation per grid point. Each trial index k of a run gives
+// one such table (trial k of every grid point), and the one-draw figures place the paper's
+// table among those one-trial tables. Statistic `one_draw` holds each figure, and
+// `one_draw_ci95_lo` / `one_draw_ci95_hi` its 95% interval (Wilson's score interval of the
+// binomial fraction behind it: trials are independent across the trial index). Figures:
+//   cell_percentile     (controller bhu | nbhu; trajectory, Q, q) and ratio_percentile
+//                       (trajectory, Q, q): 100 x the fraction of one-trial values below
+//                       the paper's (ties count one half); paper = the paper's value;
+//   cells_below_band, cells_above_band, cells_outside_band: the number of those cells
+//                       whose percentile is below 0.5 / above 99.5 / either (outside the
+//                       central 99% band); the interval: the cells whose percentile's
+//                       interval lies wholly beyond the band, and those it reaches beyond;
+//   claim_1 .. claim_4  the fraction of one-trial tables whose verdict on the claim is the
+//                       paper's (paper = that verdict);
+//   gap_rises_in_series_K  the fraction of one-trial tables in which the gap rises strictly
+//                       with q in exactly K of the (trajectory, Q) series;
+//   gap_rises_at_least_paper  the fraction in which it rises in at least as many series as
+//                       in the paper's table (paper = that count);
+//   gap_growth_percentile  the percentile of the paper's relative growth of the mean gap
+//                       from the smallest to the largest q, (g_max - g_min) / |g_min|, among
+//                       the one-trial tables' (paper = the paper's growth).
+// Only grid points the paper holds count, and only trial indices present at all of them.
+inline constexpr int kOneDrawMinTrials = 50;
+struct TrialPair {
+  int point = 0, trial = 0;
+  double bhu = 0.0, nbhu = 0.0;  // the costs of the compared controller and of the baseline
+};
+// The compared controller's and the baseline's cost per trial from the text of trials.csv
+// (the table's layout). Throws a run Error naming trials.csv on a malformed row.
+std::vector<TrialPair> read_trial_pairs(const Table& table, const Comparison& c, const std::string& trials_csv);
+void add_one_draw_figures(Comparison& c, const std::vector<TrialPair>& trials);
+
 // A plain-text summary of a table (when there is nothing to compare with).
 std::string format_summary(const Table& table);
 

@@ -1,6 +1,8 @@
 #include "output/publish.hpp"
 
+#include <fstream>
 #include <ostream>
+#include <sstream>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -40,13 +42,32 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
   return std::string(y.c_str()) + "\n";
 }
 
+namespace {
+
+std::string trial_rows_of(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw run_error("{}: cannot read the trial rows back for the comparison", file.string());
+  return text.str();
+}
+
+}  // namespace
+
 void publish(OutputDirectory& unit, const Table& table, const RunInfo& info, std::ostream& console,
              const std::optional<std::string>& trials_csv) {
   // Build every text first, then write: a failure in one never leaves the others stale.
   const std::string table_csv = format_table_csv(table);
   const std::string manifest = format_manifest(table, info);
   std::optional<Comparison> comparison;
-  if (!info.reference.empty()) comparison = compare_with_reference(table, read_reference_table(info.reference));
+  if (!info.reference.empty()) {
+    comparison = compare_with_reference(table, read_reference_table(info.reference));
+    // The one-draw checks need the trial rows: merge hands them over, a run has streamed
+    // them into the staging directory (output.trials: true).
+    std::optional<std::string> rows = trials_csv;
+    if (!rows && std::filesystem::exists(unit.dir() / "trials.csv")) rows = trial_rows_of(unit.dir() / "trials.csv");
+    if (rows) add_one_draw_figures(*comparison, read_trial_pairs(table, *comparison, *rows));
+  }
 
   const std::filesystem::path& dir = unit.dir();
   if (trials_csv) write_file_atomic(dir / "trials.csv", *trials_csv);

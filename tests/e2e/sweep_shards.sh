@@ -16,7 +16,7 @@ cmp "$TMP/single/table.csv" "$TMP/sweep/table.csv" || fail "sweep.sh table diffe
 mc=(--set "$grid" --set trials=130 --set simulation.steps=40)
 head -n 42 "$SRC/data/trajectories/A.csv" >"$TMP/A40.csv"
 head -n 42 "$SRC/data/trajectories/C.csv" >"$TMP/C40.csv"
-mc+=(--set "trajectories={A: $TMP/A40.csv, C: $TMP/C40.csv}")
+mc+=(--set "trajectories={A: $TMP/A40.csv, C: $TMP/C40.csv}" --set "output.reference=$SRC/data/paper/table1.csv")
 "$UAMPC" run "$cfg" "${mc[@]}" --set output.trials=true --out "$TMP/mc" --quiet >/dev/null
 # Each shard a separate process; the arguments travel through a small wrapper script.
 {
@@ -31,6 +31,11 @@ parallel --halt now,fail=1 -j 3 bash "$TMP/shard.sh" ::: 1 2 3 >/dev/null
 "$UAMPC" merge "$TMP/sharded" >/dev/null
 cmp "$TMP/mc/table.csv" "$TMP/sharded/table.csv" || fail "merged table differs from the single run"
 cmp "$TMP/mc/trials.csv" "$TMP/sharded/trials.csv" || fail "merged trials.csv differs from the single run"
+# The one-draw figures come from the trial rows: the run reads back its trials.csv, the
+# merge takes the shards' rows, and both give the same figures.
+grep -q '^one_draw,claim_4,' "$TMP/mc/comparison_figures.csv" || fail "no one-draw figures with 130 trials"
+cmp "$TMP/mc/comparison_figures.csv" "$TMP/sharded/comparison_figures.csv" ||
+  fail "merged one-draw figures differ from the single run"
 
 # Shards with per-step files: the merge keeps OUT/steps/ (they are the shards' only copy),
 # one file per point, trial and controller plus the human's, the same bytes as an
