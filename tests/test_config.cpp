@@ -1870,6 +1870,7 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
       {"human.scale", {"human.scale=2"}},
       {"human.segments", {"human.segments=[{from_step: 5, mu: [0.001, 0, 0]}]"}},
       {"human.replay", {"human.replay=" + at("h.csv")}},
+      {"human.draws", {"human.draws=independent"}},
       {"trajectories", {"trajectories={A: " + at("traj/B.csv") + "}"}},
       {"trajectory", {"trajectory=B"}},
       {"seed", {"seed=2"}},

@@ -2113,6 +2113,57 @@ baseline: nbhu
   CHECK(human_for_trial(e, points[0], 3).h != sample_human(hs.process, hs.mu, hs.sigma(), 20, derive_seed(e.seed, 3)).h);
 }
 
+TEST_CASE("human.draws: common draws rescale one trial's normals across grid points, independent ones do not",
+          "[runner]") {
+  const auto dir = fresh_dir("draws");
+  const auto cfg = small_config(dir, 20, "sweep: {human.scale: [1, 4]}");
+  // The steps w(t) = h(t) - h(t-1) less mu: at q = 4 they are twice those at q = 1 when
+  // the normals are shared.
+  const auto steps = [](const HumanPath& p, const Vec3& mu) {
+    std::vector<Vec3> w;
+    for (std::size_t t = 1; t < p.h.size(); ++t) w.push_back(p.h[t] - p.h[t - 1] - mu);
+    return w;
+  };
+  const auto paths = [&](const Experiment& e, int trial) {
+    const auto points = prepare_points(e);
+    REQUIRE(points.size() == 2);
+    return std::pair{human_for_trial(e, points[0], trial), human_for_trial(e, points[1], trial)};
+  };
+  const Experiment common = load_experiment(cfg);
+  CHECK(common.draws == HumanDraws::common);
+  const Vec3 mu = common.grid[0].settings.human.mu;
+  const auto [c1, c4] = paths(common, 3);
+  const auto w1 = steps(c1, mu), w4 = steps(c4, mu);
+  REQUIRE(w1.size() == 20);
+  for (std::size_t t = 0; t < w1.size(); ++t) CHECK((w4[t] - 2 * w1[t]).norm() < 1e-12);
+  // Common draws are today's: derive_seed(seed, k) at every point.
+  const HumanSettings& hs = common.grid[0].settings.human;
+  CHECK(c1.h == sample_human(hs.process, hs.schedule(), 20, derive_seed(common.seed, 3)).h);
+  CHECK(load_experiment(cfg, {{"human.draws", "common"}}).identity.fingerprint == common.identity.fingerprint);
+
+  const Experiment indep = load_experiment(cfg, {{"human.draws", "independent"}});
+  CHECK(indep.draws == HumanDraws::independent);
+  CHECK(indep.identity.differences(common.identity) == std::vector<std::string>{"human.draws"});
+  const auto [i1, i4] = paths(indep, 3);
+  const auto v1 = steps(i1, mu), v4 = steps(i4, mu);
+  CHECK((v4[0] - 2 * v1[0]).norm() > 1e-6);  // q = 4 draws its own normals
+  CHECK((v1[0] - w1[0]).norm() > 1e-6);      // and q = 1 not the common ones
+  CHECK(paths(indep, 4).first.h != i1.h);    // another trial, another path
+  // A one-point run with --set draws as its row of the grid.
+  const Experiment one = load_experiment(small_config(dir, 20), {{"human.draws", "independent"}, {"human.scale", "4"}});
+  const auto one_points = prepare_points(one);
+  CHECK(human_for_trial(one, one_points[0], 3).h == i4.h);
+  // The manifest says which rule drew the humans.
+  RunInfo info;
+  info.resolved = indep.resolved;
+  CHECK_THAT(format_manifest(make_table(indep), info), Contains("its own at every grid point"));
+  info.resolved = common.resolved;
+  CHECK_THAT(format_manifest(make_table(common), info), Contains("the same for every grid point"));
+  // Another value is refused, naming the key and what it accepts.
+  CHECK_THROWS_WITH(load_experiment(cfg, {{"human.draws", "shared"}}),
+                    Contains("human.draws must be one of common | independent, got shared"));
+}
+
 TEST_CASE("a controller refused before the run names the grid point it is refused at", "[runner][errors]") {
   const auto dir = fresh_dir("prerun_point");
   // theta = 0.1 is below the last stage's breakdown at q = 1 (0.16) and above it at q = 4 (0.04).

@@ -73,6 +73,16 @@ Field experiment_integer(long long lo, long long hi, std::string accepted, Get g
   return f;
 }
 
+template <typename Get, typename Parse, typename Name>
+Field experiment_choice(std::vector<std::string> choices, Get get, Parse parse, Name name) {
+  Field f;
+  f.read_experiment = [=](const Reader& r, std::string_view path, Experiment& e) {
+    get(e) = parse(r.choice_at(path, name(get(e)), choices));
+  };
+  f.text_experiment = [=](const Experiment& e) { return std::string(name(get(e))); };
+  return f;
+}
+
 template <typename Get>
 Field experiment_boolean(Get get) {
   Field f;
@@ -148,6 +158,10 @@ const std::vector<KeyInfo> kKeys = {
               [](auto& s) -> auto& { return s.human.scale; })},
     {"human.segments", K::value, true, false, {}},
     {"human.replay", K::value, true, true, {}},
+    {"human.draws", K::value, false, false,
+     experiment_choice({"common", "independent"}, [](auto& e) -> auto& { return e.draws; },
+                       [](const std::string& v) { return v == "independent" ? HumanDraws::independent : HumanDraws::common; },
+                       [](HumanDraws d) { return d == HumanDraws::independent ? "independent" : "common"; })},
     {"trajectories", K::names, false, true, {}},
     {"trajectory", K::value, true, false, {}},
     {"seed", K::value, false, false, {}},

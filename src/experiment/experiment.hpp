@@ -89,10 +89,15 @@ struct SweepAxis {
   std::vector<std::string> values;
 };
 
+// human.draws: whether trial k draws the same standard normals at every grid point (common
+// random numbers) or its own at each point (from the point's labels as well as k).
+enum class HumanDraws { common, independent };
+
 struct Experiment {
   std::filesystem::path config_file;
   std::uint64_t seed = 1;
   int trials = 1;
+  HumanDraws draws = HumanDraws::common;
   std::vector<SweepAxis> axes;   // the grid is their product, first axis outermost
   std::vector<GridPoint> grid;
   std::vector<std::string> controller_names;  // in file order, as in every grid point

@@ -161,14 +161,19 @@ Table make_layout(const Experiment& e) {
   return t;
 }
 
+std::vector<std::string> point_labels(const GridPoint& gp) {
+  std::vector<std::string> labels = {gp.settings.trajectory, format_weight(gp.settings.controller.weights.Q),
+                                     real_label(gp.settings.human.scale)};
+  for (const auto& c : gp.coordinates)
+    if (!is_named_axis(c.key)) labels.push_back(c.value);
+  return labels;
+}
+
 Table make_table(const Experiment& e) {
   Table t = make_layout(e);
   for (const auto& gp : e.grid) {
     TableRow row;
-    row.labels = {gp.settings.trajectory, format_weight(gp.settings.controller.weights.Q),
-                  real_label(gp.settings.human.scale)};
-    for (const auto& c : gp.coordinates)
-      if (!is_named_axis(c.key)) row.labels.push_back(c.value);
+    row.labels = point_labels(gp);
     row.stats = PointStats(t.controllers.size(), t.baseline);
     t.rows.push_back(std::move(row));
   }

@@ -85,6 +85,8 @@ Table make_table(const Experiment& e);
 // The same without rows: the label header, the controllers and the baseline, which are
 // what the outputs' names are built from (output/names.hpp).
 Table make_layout(const Experiment& e);
+// A grid point's labels: trajectory, Q, q, then the value of every other sweep axis.
+std::vector<std::string> point_labels(const GridPoint& gp);
 // Q as the scalar when it is a multiple of the identity, else its diagonal or full matrix.
 std::string format_weight(const Mat6& Q);
 

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "error.hpp"
+#include "experiment/fingerprint.hpp"
 #include "numbers.hpp"
 #include "world/random.hpp"
 
@@ -85,11 +86,22 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
   return points;
 }
 
+// The stream of a point's draws: 0 (every point alike) for common draws, else a digest of
+// the point's labels, so that a one-point run with --set draws as its grid row does.
+namespace {
+std::uint64_t draw_stream(const Experiment& e, const GridPoint& gp) {
+  if (e.draws == HumanDraws::common) return 0;
+  std::uint64_t h = kFingerprintStart;
+  for (const auto& label : point_labels(gp)) h = fingerprint("\x1f", fingerprint(label, h));
+  return h;
+}
+}  // namespace
+
 HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial) {
   if (p.replay) return *p.replay;
   const HumanSettings& hs = p.point->settings.human;
   return sample_human(hs.process, hs.schedule(), p.loop.steps,
-                      derive_seed(e.seed, static_cast<std::uint64_t>(trial)));
+                      derive_seed(e.seed, static_cast<std::uint64_t>(trial), draw_stream(e, *p.point)));
 }
 
 std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p) {

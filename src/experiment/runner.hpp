@@ -53,9 +53,10 @@ struct PreparedPoint {
 };
 std::vector<PreparedPoint> prepare_points(const Experiment& e);
 
-// The human realisation of one trial. Its seed depends on (seed, trial) only, so every
-// grid point sees the same draws for a given trial (common random numbers across Q, q
-// and trajectories) and a one-point run from `--set` reproduces its row of the grid.
+// The human realisation of one trial. With human.draws: common its seed depends on (seed,
+// trial) only, so every grid point sees the same draws for a given trial (common random
+// numbers across Q, q and trajectories); with independent, on the point's labels too. A
+// one-point run from `--set` reproduces its row of the grid either way.
 HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial);
 
 // The controllers of one point, built from their specs, in file order.

@@ -14,6 +14,23 @@
 
 namespace uampc {
 
+namespace {
+
+// How trial k draws its human, by the resolved config's human.draws.
+std::string seed_rule(const std::string& resolved) {
+  bool independent = false;
+  if (!resolved.empty()) {
+    const YAML::Node root = YAML::Load(resolved);
+    const YAML::Node draws = root.IsMap() && root["human"].IsMap() ? root["human"]["draws"] : YAML::Node();
+    independent = draws.IsScalar() && draws.Scalar() == "independent";
+  }
+  return independent ? "trial k of a grid point draws its human from derive_seed(seed, k, digest of the point's "
+                       "labels), its own at every grid point"
+                     : "trial k draws its human from derive_seed(seed, k), the same for every grid point";
+}
+
+}  // namespace
+
 std::string format_manifest(const Table& table, const RunInfo& info) {
   YAML::Emitter y;
   y << YAML::BeginMap;
@@ -27,8 +44,7 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
   y << YAML::Key << "config" << YAML::Value << info.config_file;
   if (!info.output_directory.empty()) y << YAML::Key << "output_directory" << YAML::Value << info.output_directory;
   y << YAML::Key << "seed" << YAML::Value << info.seed;
-  y << YAML::Key << "seed_rule" << YAML::Value
-    << "trial k draws its human from derive_seed(seed, k), the same for every grid point";
+  y << YAML::Key << "seed_rule" << YAML::Value << seed_rule(info.resolved);
   y << YAML::Key << "grid_points" << YAML::Value << table.rows.size();
   y << YAML::Key << "controllers" << YAML::Value << YAML::Flow << table.controllers;
   y << YAML::Key << "baseline" << YAML::Value << table.controllers[table.baseline];
