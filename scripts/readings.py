@@ -21,6 +21,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 READINGS_DIR = os.path.join(ROOT, "configs", "readings")
 # Readings whose per-step gap is correlated with the nominal's speed (issue of the baseline).
 STEP_READINGS = ["literal", "regulator_baseline", "fitted_noise", "regulator_fitted"]
+# Readings run again with independent draws per grid point (scripts/readings.sh).
+INDEPENDENT_READINGS = ["literal", "fitted_noise", "regulator_fitted"]
 LEVELS = ["nothing", "a stated setting", "an equation"]
 TARGET = 0.30
 
@@ -68,6 +70,22 @@ class Figures:
 
 def fmt(x, digits=3):
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+
+
+def one_draw(fig, figure, digits=3, scale=1.0):
+    """A one-draw figure with its 95% interval, as 'v [lo, hi]'."""
+    v, lo, hi = (fig.get(s, figure) for s in ("one_draw", "one_draw_ci95_lo", "one_draw_ci95_hi"))
+    return f"{fmt(scale * v, digits)} [{fmt(scale * lo, digits)}, {fmt(scale * hi, digits)}]"
+
+
+def rising_distribution(fig):
+    out, k = [], 0
+    while True:
+        v = fig.get("one_draw", f"gap_rises_in_series_{k}")
+        if not math.isfinite(v):
+            return " / ".join(out)
+        out.append(f"{100 * v:.0f}")
+        k += 1
 
 
 def gaps(fig, stat, axis, which="ours"):
@@ -201,6 +219,58 @@ def main():
     w(f"- Readings with both E36 and E18 at most {TARGET:.2f}: "
       + (", ".join(f"`{n}`" for n in reached) if reached else "none") + ".")
     w("")
+
+    w("## One draw: would this reading print the paper's table?")
+    w("")
+    w("The paper's Table I is one realisation per grid point. Trial k of every grid point of a")
+    w(f"reading's run is one such table ({'/'.join(sorted(trials))} per reading, all drawn alike: common random numbers,")
+    w("the same standard normals at every grid point, scaled by sqrt(q)); each column says how the")
+    w("paper's table sits among them (`comparison.md` and `comparison_figures.csv`, statistic")
+    w("`one_draw`). [a, b] is a 95% interval: Wilson's, over the independent trials; for the count")
+    w("of cells, from the cells whose percentile's interval lies wholly beyond the band to those")
+    w("it reaches beyond (with 200 trials no cell is surely beyond it: 0 of 200 allows 1.9%).")
+    w("")
+    w("- cells outside: of the paper's 54 values (18 BHU, 18 N-BHU, 18 ratios), those below the")
+    w("  0.5th or above the 99.5th percentile of the one-trial values (below / above);")
+    w("- claims: the fraction of one-trial tables with the paper's verdict on claims (1)-(4) (their")
+    w("  Wilson intervals, in `comparison.md`, are at most +-0.07 wide with 200 trials);")
+    w("- rises in K series: the percentage of one-trial tables in which the gap N-BHU - BHU rises")
+    w("  strictly with q in K = 0 .. 6 of the (trajectory, Q) series; the paper's rises in")
+    paper_rising = first["fig"].get("one_draw", "gap_rises_at_least_paper", which="paper")
+    growth = first["fig"].get("one_draw", "gap_growth_percentile", which="paper")
+    w(f"  {fmt(paper_rising, 0)}; then the fraction with at least {fmt(paper_rising, 0)};")
+    w(f"- growth percentile: the percentile of the paper's growth of the mean gap from q = 1 to q = 4")
+    w(f"  ({100 * growth:+.0f}%) among the one-trial tables' growths.")
+    w("")
+    w(f"| reading | cells outside (below / above) | claims (1) / (2) / (3) / (4) | rises in K = 0..6 series, % | rises in >= {fmt(paper_rising, 0)} | growth percentile |")
+    w("|---|---|---|---|---|---|")
+
+    def one_draw_row(label, fg):
+        outside = fg.get("one_draw", "cells_outside_band")
+        cl = " / ".join(fmt(fg.get("one_draw", f"claim_{j}"), 2) for j in range(1, 5))
+        w(f"| {label} | {fmt(outside, 0)} ({fmt(fg.get('one_draw', 'cells_below_band'), 0)} / "
+          f"{fmt(fg.get('one_draw', 'cells_above_band'), 0)}) [{fmt(fg.get('one_draw_ci95_lo', 'cells_outside_band'), 0)}, "
+          f"{fmt(fg.get('one_draw_ci95_hi', 'cells_outside_band'), 0)}] | {cl} | {rising_distribution(fg)} | "
+          f"{one_draw(fg, 'gap_rises_at_least_paper', 2)} | {one_draw(fg, 'gap_growth_percentile', 1)} |")
+
+    for n in names:
+        one_draw_row(f"`{n}`", data[n]["fig"])
+    w("")
+    indep = [n for n in INDEPENDENT_READINGS if os.path.isdir(os.path.join(out_dir, "independent_" + n))]
+    if indep:
+        w("Claim (4) in one draw, with the draws shared by the grid points (`human.draws: common`,")
+        w("as above) and with each grid point's own (`independent`), for the literal reading and")
+        w("the two closest; claim (4) is the fraction of one-trial tables whose mean gap grows with")
+        w("q and with Q, as the paper's does.")
+        w("")
+        w(f"| reading | draws | claim (4) | rises in K = 0..6 series, % | rises in >= {fmt(paper_rising, 0)} | growth percentile |")
+        w("|---|---|---|---|---|---|")
+        for n in indep:
+            for label, fg in (("common", data[n]["fig"]),
+                              ("independent", Figures(os.path.join(out_dir, "independent_" + n, "comparison_figures.csv")))):
+                w(f"| `{n}` | {label} | {one_draw(fg, 'claim_4', 2)} | {rising_distribution(fg)} | "
+                  f"{one_draw(fg, 'gap_rises_at_least_paper', 2)} | {one_draw(fg, 'gap_growth_percentile', 1)} |")
+        w("")
 
     w("## Claim (5): tracking accuracy and energy")
     w("")

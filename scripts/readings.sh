@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every reading of the paper in configs/readings/ (200 trials per grid point, the
-# same human draws in each) and writes docs/readings.md and docs/figures/readings.png.
-# About 45 s of CPU (two threads).
+# same human draws in each; three of them again with independent draws per grid point)
+# and writes docs/readings.md and docs/figures/readings.png. About 60 s of CPU (two threads).
 #
 # usage: scripts/readings.sh [--check] [UAMPC_BINARY]
 #   --check  regenerate into a temporary file and compare it with docs/readings.md
@@ -16,11 +16,20 @@ uampc=${1:-$root/build/uampc}
 py=/usr/bin/python3
 [ -x "$uampc" ] || { echo "readings: no uampc binary at $uampc (build first: bash scripts/build.sh)" >&2; exit 2; }
 out=${UAMPC_READINGS_OUT:-$root/out/readings}
+# Keep in step with INDEPENDENT_READINGS in scripts/readings.py.
+INDEPENDENT_READINGS="literal fitted_noise regulator_fitted"
 mkdir -p "$out"
 
+# The trial rows feed the one-draw figures of the comparison.
 for config in "$root"/configs/readings/*.yaml; do
   name=$(basename "$config" .yaml)
-  "$uampc" run "$config" --threads 2 --quiet --out "$out/$name" >/dev/null
+  "$uampc" run "$config" --threads 2 --quiet --out "$out/$name" --set output.trials=true >/dev/null
+done
+# The one-draw figures of claim (4) with every grid point's own draws, for the literal
+# reading and the two closest.
+for name in $INDEPENDENT_READINGS; do
+  "$uampc" run "$root/configs/readings/$name.yaml" --threads 2 --quiet --out "$out/independent_$name" \
+    --set output.trials=true --set human.draws=independent >/dev/null
 done
 # Per-step traces for the correlation of the gap with the nominal's speed: Q = 10000,
 # q = 1, 10 trials per trajectory.
