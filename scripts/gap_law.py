@@ -16,13 +16,18 @@ also measures over the trials in which neither controller lost the board (the
 order-statistic 95% CI; those are what the summary, the figure and --check-tolerance use,
 and a point where fewer than half the trials kept tracking is outside the law's domain.
 B = tau J at the initial configuration comes from `uampc kinematics`. For every point it
-predicts the expected gap of the two linear (B fixed) closed loops, writes
+predicts the expected gap of the two linear (B fixed) closed loops and the standard
+deviation of one trial's noise term (beside the measured spread of the tracking trials'
+gaps and the rank correlation of a trial's gaps across q), writes
 OUT_DIR/gap_law.csv (or --csv) and the figure docs/figures/gap_law.png (or --figure), and
 prints a summary.
 
 --check-tolerance X: exit 1 unless every point is in the law's domain and its prediction
 lies within the measured 95% CI widened by X times the prediction on each side (the e2e
 test's check).
+--check-spread X: exit 1 unless every point is in the law's domain and the measured
+spread of one trial's gap (IQR / 1.349 of the tracking trials) lies within X times the
+predicted standard deviation of the noise term of it.
 --self-test: checks the predictor against the closed forms for H = 1 with B B' = b^2 I
 (to 1e-10) and against the deadbeat limit; exits 1 on failure.
 
@@ -109,6 +114,59 @@ def mean_run_costs(B, Q, R, K, F, mu_true, mu_belief, r, e0):
     return track, effort
 
 
+def mean_run_path(B, K, F, mu_true, mu_belief, r, e0):
+    """The mean closed loop of mean_run_costs as paths: e(1..T) and u(0..T-1)."""
+    T = len(r) - 1
+    H = len(F)
+    dr = np.zeros((T + H, r.shape[1]))
+    dr[:T] = r[:-1] - r[1:]
+    ff = np.zeros((T, B.shape[1]))
+    for k in range(H):
+        ff -= dr[k:k + T] @ F[k].T
+    ff += sum(F[k] @ D @ mu_belief for k in range(H))
+    e = e0.copy()
+    es, us = [], []
+    drift = D @ mu_true
+    for t in range(T):
+        u = -K @ e + ff[t]
+        e = e + B @ u + dr[t] - drift
+        us.append(u)
+        es.append(e)
+    return np.array(es), np.array(us)
+
+
+def noise_spread(B, Q, R, H, mu, sigma, r, e0):
+    """The standard deviation of the one-trial gap's noise term (docs/gap_law.md, "One
+    trial"), exact for the linear loops, and its steady-state closed form. In one trial both
+    errors carry the same noise response n(t) = -sum_{s<=t} A^(t-s) D w(s) (w the human's
+    steps less mu, covariance sigma = q Sigma), so the gap is the expected gap plus
+    X = 2 sum_t n(t)' Q Delta(t) - 2 sum_t n(t)' K' R Gamma(t) = sum_s g_s' w(s), with
+    g_s = -2 D' y_s, y_s = lambda(s) + A' y_(s+1), lambda(t) = Q Delta(t) - K' R Gamma(t);
+    Var X = sum_s g_s' sigma g_s. Steady state: g = -2 D' (B K)^-T Q Delta_inf, so
+    Var X -> 4 T (D' (B K)^-T Q Delta_inf)' sigma (...)."""
+    K, F = first_stage(B, Q, R, H)
+    mu = np.asarray(mu, dtype=float)
+    zero = np.zeros(3)
+    eN, uN = mean_run_path(B, K, F, mu, zero, r, e0)
+    eB, uB = mean_run_path(B, K, F, mu, mu, r, e0)
+    Delta, Gamma = eN - eB, uN - uB          # Delta(t) at t = 1..T, Gamma(t) at t = 0..T-1
+    T = len(Delta)
+    A = np.eye(B.shape[0]) - B @ K
+    lam = Delta @ Q                           # row t-1: Q Delta(t), t = 1..T
+    lam[:-1] -= Gamma[1:] @ R @ K             # n(t) enters u(t) = ... - K n(t), t = 1..T-1
+    var = 0.0
+    y = np.zeros(B.shape[0])
+    for t in range(T - 1, -1, -1):            # s = T..1
+        y = lam[t] + A.T @ y
+        g = -2 * D.T @ y
+        var += g @ sigma @ g
+    BK = B @ K
+    delta = sum(Fk for Fk in F) @ D @ mu
+    Dl = -np.linalg.solve(BK, B @ delta)
+    g_inf = -2 * D.T @ np.linalg.solve(BK.T, Q @ Dl)
+    return {"sd": math.sqrt(var), "sd_steady": math.sqrt(T * g_inf @ sigma @ g_inf)}
+
+
 def predict(B, Q, R, H, mu, r, e0):
     """Predicted expected gap N-BHU - BHU over the run, and its parts (docs/gap_law.md)."""
     K, F = first_stage(B, Q, R, H)
@@ -189,6 +247,44 @@ def self_test():
         check(f"H=1 total, Q={Qs:g} r={r:g} b={b:g} (kappa {kappa:.6f})", p["predicted"], total, 1e-10)
         check(f"H=1 steady state per step, Q={Qs:g} r={r:g} b={b:g}", p["steady"] / T, per_step, 1e-10)
         check(f"H=1 kappa, Q={Qs:g} r={r:g} b={b:g}", p["kappa"], kappa, 1e-10)
+        # The one-trial noise term in steady state: 2 Q / kappa sqrt(T mu' Sigma mu).
+        sigma = np.diag(np.square([0.014, 0.025, 0.010]))
+        sp = noise_spread(B, Q, R, 1, mu, sigma, flat, np.zeros(6))
+        check(f"H=1 steady one-trial sd, Q={Qs:g} r={r:g} b={b:g}", sp["sd_steady"],
+              2 * Qs / kappa * math.sqrt(T * mu @ sigma @ mu), 1e-10)
+    # The noise term of one trial, X = gap - expected gap, is sum_s g_s' w(s): two linear
+    # loops run on the same drawn steps, their gap less the mean runs' gap, and the variance
+    # of X from many draws against the predicted sd (H = 5, a random B, the trajectory's
+    # own reference: 2000 draws, 5%).
+    T2, H = 60, 5
+    B = 0.1 * rng.standard_normal((6, 9))
+    Q, R = 300.0 * np.eye(6), np.eye(9)
+    r = np.cumsum(0.01 * rng.standard_normal((T2 + 1, 6)), axis=0)
+    e0 = 0.01 * rng.standard_normal(6)
+    sigma = np.diag(np.square([0.014, 0.025, 0.010]))
+    K, F = first_stage(B, Q, R, H)
+    eN, uN = mean_run_path(B, K, F, mu, np.zeros(3), r, e0)
+    eB, uB = mean_run_path(B, K, F, mu, mu, r, e0)
+    gap0 = (np.einsum("ti,ij,tj->", eN, Q, eN) + np.einsum("ti,ij,tj->", uN, R, uN)
+            - np.einsum("ti,ij,tj->", eB, Q, eB) - np.einsum("ti,ij,tj->", uB, R, uB))
+    A = np.eye(6) - B @ K
+    L = np.linalg.cholesky(sigma)
+    xs = []
+    for _ in range(2000):
+        w = rng.standard_normal((T2, 3)) @ L.T
+        n = np.zeros(6)
+        ns = []
+        for t in range(T2):
+            n = A @ n - D @ w[t]
+            ns.append(n)
+        ns = np.array(ns)                       # n(1..T)
+        nu = -np.vstack([np.zeros(6), ns[:-1]]) @ K.T  # the inputs' noise, u(0..T-1)
+        e1, e2, u1, u2 = eN + ns, eB + ns, uN + nu, uB + nu
+        g = (np.einsum("ti,ij,tj->", e1, Q, e1) + np.einsum("ti,ij,tj->", u1, R, u1)
+             - np.einsum("ti,ij,tj->", e2, Q, e2) - np.einsum("ti,ij,tj->", u2, R, u2))
+        xs.append(g - gap0)
+    sp = noise_spread(B, Q, R, H, mu, sigma, r, e0)
+    check("one-trial sd, linear loops on drawn steps (2000 draws)", float(np.std(xs)), sp["sd"], 0.05)
     # Deadbeat limit (R -> 0): any full-rank B, any H, any Q: gap -> T mu' D' Q D mu.
     for H in (1, 5, 10):
         B = 0.1 * rng.standard_normal((6, 9))
@@ -360,11 +456,12 @@ def tracked_trials(path):
             lost = row["bhu_unreachable"] == "1" or row["nbhu_unreachable"] == "1"
         except ValueError as e:
             raise InputError(f"{path}:{n}: cannot read the row ({e})")
-        kept, total = out.setdefault(p, ([], [0]))
+        kept, total, by_trial = out.setdefault(p, ([], [0], {}))
         total[0] += 1
         if not lost:
             kept.append(d)
-    return {p: (np.array(k), t[0]) for p, (k, t) in out.items()}
+            by_trial[int(row["trial"])] = d
+    return {p: (np.array(k), t[0], b) for p, (k, t, b) in out.items()}
 
 
 # ---------------------------------------------------------------- the comparison
@@ -387,7 +484,13 @@ def compare(out_dir, uampc):
     R = weight_matrix(ctl["R"], 9, "controller.R")
     trajs = {}
     cache = {}
+    spreads = {}
+    trial_gaps = {}
     results = []
+    if human.get("covariance") is not None:
+        sigma = np.array(human["covariance"], dtype=float)
+    else:
+        sigma = np.diag(np.square(np.array(human.get("stddev") or [0, 0, 0], dtype=float)))
     paper = np.array(PAPER_MU)
     for n, row in enumerate(rows, 2):
         try:
@@ -406,18 +509,26 @@ def compare(out_dir, uampc):
         if key not in cache:
             cache[key] = predict(B, Qv, R, H, mu, r, e0)
         p = cache[key]
+        q = float(row["q"])
+        skey = key + (q,)
+        if skey not in spreads:
+            spreads[skey] = noise_spread(B, Qv, R, H, mu, q * sigma, r, e0)
         scale = float(np.linalg.norm(mu) / np.linalg.norm(paper))
         res = {"trajectory": name, "Q": row["Q"], "q": row["q"], "H": H,
                "mu_scale": round(scale, 6), "mu_x": mu[0], "mu_y": mu[1], "mu_z": mu[2],
                "trials": int(row["trials"]), "measured_all": meas, "all_ci95_lo": lo, "all_ci95_hi": hi}
         if tracked is not None:
-            kept, total = tracked.get(n - 2, (np.array([]), 0))
+            kept, total, by_trial = tracked.get(n - 2, (np.array([]), 0, {}))
             if total != res["trials"]:
                 raise InputError(f"{out_dir}/trials.csv: {total} trials of point {n - 2}, table.csv says "
                                  f"{res['trials']}")
             meas, lo, hi = uo.mean_ci(kept)
             res["tracked_trials"] = len(kept)
             med = uo.median_ci(kept, uo.ranks_floor_ceil)
+            res["measured_sd"] = float(np.std(kept, ddof=1)) if len(kept) > 1 else float("nan")
+            q75, q25 = (np.percentile(kept, [75, 25]) if len(kept) else (float("nan"), float("nan")))
+            res["measured_iqr_sd"] = float((q75 - q25) / 1.3489795)
+            trial_gaps[n - 2] = by_trial
         else:
             res["tracked_trials"] = ""
             med = (float(row.get("diff_median") or "nan"), float("nan"), float("nan"))
@@ -425,7 +536,10 @@ def compare(out_dir, uampc):
                     "median": med[0], "median_ci95_lo": med[1], "median_ci95_hi": med[2],
                     "predicted": p["predicted"], "predicted_mu_only": p["mu_only"],
                     "cross_term": p["cross"], "steady_state_law": p["steady"],
-                    "lead_over_mu": p["lead"], "min_eig_BK": p["kappa"]})
+                    "lead_over_mu": p["lead"], "min_eig_BK": p["kappa"],
+                    "predicted_sd": spreads[skey]["sd"], "predicted_sd_steady": spreads[skey]["sd_steady"]})
+        res.setdefault("measured_sd", float("nan"))
+        res.setdefault("measured_iqr_sd", float("nan"))
         res["in_domain"] = int(tracked is None or 2 * res["tracked_trials"] >= res["trials"])
         pr = p["predicted"]
         res["relative_error"] = (meas - pr) / pr if pr != 0 else float("nan")
@@ -434,6 +548,24 @@ def compare(out_dir, uampc):
         res["median_ci_contains_prediction"] = int((med[1] <= pr <= med[2]) if med[1] == med[1]
                                                    else math.isclose(med[0], pr, abs_tol=1e-9))
         results.append(res)
+    # The same trial index at the smallest and largest q of a (trajectory, Q, H, mu) series:
+    # the correlation of the two one-trial gaps (1 for the noise term under common draws).
+    series = {}
+    for i, res in enumerate(results):
+        series.setdefault((res["trajectory"], res["Q"], res["H"], res["mu_x"], res["mu_y"], res["mu_z"]), []).append(i)
+    for idx in series.values():
+        idx.sort(key=lambda i: float(results[i]["q"]))
+        lo, hi = idx[0], idx[-1]
+        a, b = trial_gaps.get(lo, {}), trial_gaps.get(hi, {})
+        common = sorted(set(a) & set(b))
+        rho = float("nan")
+        if len(common) > 2 and lo != hi:
+            # Spearman's rank correlation: a few trials with huge transients would swamp Pearson's.
+            x, y = (np.argsort(np.argsort(np.array([g[k] for k in common]))) for g in (a, b))
+            if x.std() > 0 and y.std() > 0:
+                rho = float(np.corrcoef(x, y)[0, 1])
+        for i in idx:
+            results[i]["q_correlation"] = rho
     return results
 
 
@@ -481,6 +613,28 @@ def summary(results):
         for v in sorted({r[key] for r in live}, key=order):
             line(f"{label} = {v:g}" if isinstance(v, float) else f"{label} = {v}",
                  [r for r in live if r[key] == v])
+
+
+def spread_summary(results):
+    """The one-trial gap's spread: measured (standard deviation and IQR / 1.349 of the
+    tracking trials' gaps) against the linear loops' noise term (docs/gap_law.md)."""
+    live = [r for r in results if r["predicted_sd"] > 0 and r["in_domain"] and r["measured_sd"] == r["measured_sd"]]
+    if not live:
+        return
+    print("one-trial spread: measured / predicted sd - 1 (median over the points; sd and IQR / 1.349 of the "
+          "tracking trials' gaps), and the median rank correlation of a trial's gaps at the smallest and largest q")
+    print(f"  {'group':<16}{'points':>7}{'sd':>9}{'IQR sd':>9}{'rank r':>8}")
+
+    def line(label, sel):
+        sd = np.median([r["measured_sd"] / r["predicted_sd"] - 1 for r in sel])
+        iq = np.median([r["measured_iqr_sd"] / r["predicted_sd"] - 1 for r in sel])
+        rho = [r["q_correlation"] for r in sel if r["q_correlation"] == r["q_correlation"]]
+        print(f"  {label:<16}{len(sel):>7}{sd:>+9.3f}{iq:>+9.3f}{(np.median(rho) if rho else float('nan')):>8.3f}")
+
+    line("all, mu > 0", live)
+    for key in ("q", "Q", "H", "mu_scale", "trajectory"):
+        for v in sorted({r[key] for r in live}, key=lambda v: (isinstance(v, str) and not v.replace('.', '').isdigit(), float(v) if not isinstance(v, str) or v.replace('.', '').isdigit() else 0, str(v))):
+            line(f"{key} = {v}", [r for r in live if r[key] == v])
 
 
 def figure(results, path):
@@ -543,6 +697,8 @@ def main(argv):
     ap.add_argument("--figure", help="where to draw it (default docs/figures/gap_law.png; 'none': no figure)")
     ap.add_argument("--check-tolerance", type=float, metavar="X",
                     help="fail unless every prediction lies within the CI widened by X x prediction")
+    ap.add_argument("--check-spread", type=float, metavar="X",
+                    help="fail unless every point's measured IQR / 1.349 is within X x the predicted one-trial sd")
     a = ap.parse_args(argv)
     if a.self_test:
         return self_test()
@@ -564,6 +720,7 @@ def main(argv):
         print(f"gap_law: error: {e}", file=sys.stderr)
         return 1
     summary(results)
+    spread_summary(results)
     if a.check_tolerance is not None:
         bad = [r for r in results
                if not r["in_domain"] or not (r["ci95_lo"] - a.check_tolerance * abs(r["predicted"]) <= r["predicted"]
@@ -572,6 +729,15 @@ def main(argv):
             print(f"FAIL: Q={r['Q']} q={r['q']} H={r['H']} mu x {r['mu_scale']:g}: predicted "
                   f"{r['predicted']:.2f}, measured {r['measured']:.2f} [{r['ci95_lo']:.2f}, "
                   f"{r['ci95_hi']:.2f}], tolerance {a.check_tolerance:g} x prediction", file=sys.stderr)
+        if bad:
+            return 1
+    if a.check_spread is not None:
+        bad = [r for r in results if not r["in_domain"] or r["predicted_sd"] > 0 and
+               not abs(r["measured_iqr_sd"] - r["predicted_sd"]) <= a.check_spread * r["predicted_sd"]]
+        for r in bad:
+            print(f"FAIL: Q={r['Q']} q={r['q']} H={r['H']} mu x {r['mu_scale']:g}: predicted one-trial sd "
+                  f"{r['predicted_sd']:.2f}, measured IQR / 1.349 {r['measured_iqr_sd']:.2f}, tolerance "
+                  f"{a.check_spread:g} x prediction", file=sys.stderr)
         if bad:
             return 1
     return 0

@@ -15,8 +15,9 @@ grep -q "^all checks passed$" <<<"$out" || fail "self-test did not pass: $out"
 # (docs/gap_law.md) the 95% CI of the points with q = 1 misses the prediction by at most
 # 0.17 x the prediction (the measured gap runs about 15% above the linear law); the check
 # allows 0.25 x the prediction beyond the CI.
-small=(--set trajectory=A --set 'human.mu=[0.0052, 0.0047, 0.0021]' --set controller.Q=10000 --set controller.horizon=5
-  --set human.scale=1 --trials 40 --quiet)
+point=(--set trajectory=A --set 'human.mu=[0.0052, 0.0047, 0.0021]' --set controller.Q=10000 --set controller.horizon=5
+  --set human.scale=1 --quiet)
+small=("${point[@]}" --trials 40)
 run=$TMP/run
 "$UAMPC" run "$SRC/configs/gap_law.yaml" "${small[@]}" --out "$run" >/dev/null || fail "uampc run failed"
 [ "$(grep -c . "$run/table.csv")" -eq 2 ] || fail "table.csv should hold one grid point"
@@ -29,12 +30,26 @@ awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i }
   NR == 2 { exit !($c["measured"] > 0 && $c["predicted"] > 0 && $c["tracked_trials"] >= 30) }' "$TMP/gap.csv" ||
   fail "unexpected row: $(cat "$TMP/gap.csv")"
 
+# The one-trial spread, on the same point with 200 trials: their IQR / 1.349 estimates a
+# standard deviation to about 6%; over the sweep (docs/gap_law.md) the q = 1 points lie
+# within -17% and +24% of the linear noise term. The check allows 30%.
+spread=$TMP/spread
+"$UAMPC" run "$SRC/configs/gap_law.yaml" "${point[@]}" --trials 200 --out "$spread" >/dev/null || fail "uampc run (200) failed"
+"$PY" "$GAP" "$spread" --uampc "$UAMPC" --figure none --csv "$TMP/spread.csv" --check-spread 0.3 >"$TMP/spread.txt" 2>&1 ||
+  fail "the one-trial spread disagrees with the noise term beyond the tolerance: $(cat "$TMP/spread.txt")"
+awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i }
+  NR == 2 { exit !($c["predicted_sd"] > 50 && $c["predicted_sd"] < 70) }' "$TMP/spread.csv" ||
+  fail "the predicted one-trial sd at the paper's point should be about 60: $(cat "$TMP/spread.csv")"
+
 # 3. The check can fail: a "BHU" that ignores mu has no gap at all, far from the prediction.
 blind=$TMP/blind
 "$UAMPC" run "$SRC/configs/gap_law.yaml" "${small[@]}" --set controllers.bhu.belief=none --out "$blind" >/dev/null ||
   fail "uampc run (blind) failed"
 expect_error 1 "FAIL: Q=10000 q=1 H=5" "$PY" "$GAP" "$blind" --uampc "$UAMPC" --figure none --csv "$TMP/blind.csv" \
   --check-tolerance 0.25
+# and so can the spread's: without a gap there is no noise term.
+expect_error 1 "predicted one-trial sd" "$PY" "$GAP" "$blind" --uampc "$UAMPC" --figure none --csv "$TMP/blind.csv" \
+  --check-spread 0.3
 
 # 4. Inputs.
 expect_error 2 "no such directory" "$PY" "$GAP" "$TMP/nowhere"
