@@ -19,10 +19,14 @@ namespace {
 // How trial k draws its human, by the resolved config's human.draws.
 std::string seed_rule(const std::string& resolved) {
   bool independent = false;
-  if (!resolved.empty()) {
+  try {
     const YAML::Node root = YAML::Load(resolved);
-    const YAML::Node draws = root.IsMap() && root["human"].IsMap() ? root["human"]["draws"] : YAML::Node();
-    independent = draws.IsScalar() && draws.Scalar() == "independent";
+    if (root.IsMap())
+      if (const YAML::Node human = root["human"]; human && human.IsMap())
+        if (const YAML::Node draws = human["draws"]; draws && draws.IsScalar())
+          independent = draws.Scalar() == "independent";
+  } catch (const YAML::Exception&) {
+    // Not the resolved YAML of an experiment (a test's stand-in): the default rule.
   }
   return independent ? "trial k of a grid point draws its human from derive_seed(seed, k, digest of the point's "
                        "labels), its own at every grid point"
