@@ -1,6 +1,8 @@
 #include "output/publish.hpp"
 
+#include <fstream>
 #include <ostream>
+#include <sstream>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -11,6 +13,27 @@
 #include "uampc/version.hpp"
 
 namespace uampc {
+
+namespace {
+
+// How trial k draws its human, by the resolved config's human.draws.
+std::string seed_rule(const std::string& resolved) {
+  bool independent = false;
+  try {
+    const YAML::Node root = YAML::Load(resolved);
+    if (root.IsMap())
+      if (const YAML::Node human = root["human"]; human && human.IsMap())
+        if (const YAML::Node draws = human["draws"]; draws && draws.IsScalar())
+          independent = draws.Scalar() == "independent";
+  } catch (const YAML::Exception&) {
+    // Not the resolved YAML of an experiment (a test's stand-in): the default rule.
+  }
+  return independent ? "trial k of a grid point draws its human from derive_seed(seed, k, digest of the point's "
+                       "labels), its own at every grid point"
+                     : "trial k draws its human from derive_seed(seed, k), the same for every grid point";
+}
+
+}  // namespace
 
 std::string format_manifest(const Table& table, const RunInfo& info) {
   YAML::Emitter y;
@@ -25,8 +48,7 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
   y << YAML::Key << "config" << YAML::Value << info.config_file;
   if (!info.output_directory.empty()) y << YAML::Key << "output_directory" << YAML::Value << info.output_directory;
   y << YAML::Key << "seed" << YAML::Value << info.seed;
-  y << YAML::Key << "seed_rule" << YAML::Value
-    << "trial k draws its human from derive_seed(seed, k), the same for every grid point";
+  y << YAML::Key << "seed_rule" << YAML::Value << seed_rule(info.resolved);
   y << YAML::Key << "grid_points" << YAML::Value << table.rows.size();
   y << YAML::Key << "controllers" << YAML::Value << YAML::Flow << table.controllers;
   y << YAML::Key << "baseline" << YAML::Value << table.controllers[table.baseline];
@@ -40,13 +62,32 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
   return std::string(y.c_str()) + "\n";
 }
 
+namespace {
+
+std::string trial_rows_of(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw run_error("{}: cannot read the trial rows back for the comparison", file.string());
+  return text.str();
+}
+
+}  // namespace
+
 void publish(OutputDirectory& unit, const Table& table, const RunInfo& info, std::ostream& console,
              const std::optional<std::string>& trials_csv) {
   // Build every text first, then write: a failure in one never leaves the others stale.
   const std::string table_csv = format_table_csv(table);
   const std::string manifest = format_manifest(table, info);
   std::optional<Comparison> comparison;
-  if (!info.reference.empty()) comparison = compare_with_reference(table, read_reference_table(info.reference));
+  if (!info.reference.empty()) {
+    comparison = compare_with_reference(table, read_reference_table(info.reference));
+    // The one-draw checks need the trial rows: merge hands them over, a run has streamed
+    // them into the staging directory (output.trials: true).
+    std::optional<std::string> rows = trials_csv;
+    if (!rows && std::filesystem::exists(unit.dir() / "trials.csv")) rows = trial_rows_of(unit.dir() / "trials.csv");
+    if (rows) add_one_draw_figures(*comparison, read_trial_pairs(table, *comparison, *rows));
+  }
 
   const std::filesystem::path& dir = unit.dir();
   if (trials_csv) write_file_atomic(dir / "trials.csv", *trials_csv);
