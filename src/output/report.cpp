@@ -53,55 +53,71 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
 
-std::string format_table_csv(const Table& t) {
+std::string format_table_cell(const TableCell& c) {
+  if (const auto* text = std::get_if<std::string>(&c)) return csv_cell(*text);
+  if (const auto* count = std::get_if<long long>(&c)) return fmt::format("{}", *count);
+  return format_cell(std::get<double>(c));
+}
+
+TableCells table_cells(const Table& t) {
   const std::size_t n = t.controllers.size(), m = compared_controllers(t).size();
+  TableCells out;
   // The header is the names output_names gives: one place builds every name.
-  const std::vector<std::string> header = columns_of(output_names(t), NameSpace::table_csv);
-  std::string out = join(header) + "\n";
+  out.header = columns_of(output_names(t), NameSpace::table_csv);
   for (const auto& row : t.rows) {
     const PointStats& s = row.stats;
-    std::vector<std::string> cells = row.labels;
-    cells.push_back(fmt::format("{}", s.trials()));
-    for (std::size_t i = 0; i < n; ++i) cells.push_back(format_cell(s.cost[i].mean));
+    std::vector<TableCell> cells(row.labels.begin(), row.labels.end());
+    cells.emplace_back(static_cast<long long>(s.trials()));
+    for (std::size_t i = 0; i < n; ++i) cells.emplace_back(s.cost[i].mean);
     for (std::size_t j = 0; j < m; ++j) {
-      cells.push_back(format_cell(s.cost[s.baseline].mean / s.cost[s.others[j]].mean));
-      cells.push_back(format_cell(s.diff[j].mean));
+      cells.emplace_back(s.cost[s.baseline].mean / s.cost[s.others[j]].mean);
+      cells.emplace_back(s.diff[j].mean);
     }
     auto interval_cells = [&cells](const RunningStats& r) {
       const Interval ci = confidence95(r);
-      cells.push_back(format_cell(r.stddev()));
-      cells.push_back(format_cell(r.std_error()));
-      cells.push_back(format_cell(ci.lo));
-      cells.push_back(format_cell(ci.hi));
+      cells.emplace_back(r.stddev());
+      cells.emplace_back(r.std_error());
+      cells.emplace_back(ci.lo);
+      cells.emplace_back(ci.hi);
     };
     for (std::size_t i = 0; i < n; ++i) interval_cells(s.cost[i]);
     for (std::size_t j = 0; j < m; ++j) interval_cells(s.diff[j]);
-    for (std::size_t j = 0; j < m; ++j) cells.push_back(format_cell(s.win_fraction(j)));
+    for (std::size_t j = 0; j < m; ++j) cells.emplace_back(s.win_fraction(j));
     for (std::size_t i = 0; i < n; ++i)
-      for (double p : kQuantiles) cells.push_back(format_cell(s.cost_q[i].quantile(p)));
-    for (std::size_t j = 0; j < m; ++j) cells.push_back(format_cell(s.diff_q[j].quantile(0.5)));
+      for (double p : kQuantiles) cells.emplace_back(s.cost_q[i].quantile(p));
+    for (std::size_t j = 0; j < m; ++j) cells.emplace_back(s.diff_q[j].quantile(0.5));
     for (std::size_t i = 0; i < n; ++i) {
-      cells.push_back(format_cell(s.limited[i].mean));
-      cells.push_back(format_cell(s.unreachable_fraction(i)));
+      cells.emplace_back(s.limited[i].mean);
+      cells.emplace_back(s.unreachable_fraction(i));
     }
     auto mean_cells = [&cells](const RunningStats& r) {
       const Interval ci = confidence95(r);
-      cells.push_back(format_cell(r.n > 0 ? r.mean : kNaN));
-      cells.push_back(format_cell(ci.lo));
-      cells.push_back(format_cell(ci.hi));
+      cells.emplace_back(r.n > 0 ? r.mean : kNaN);
+      cells.emplace_back(ci.lo);
+      cells.emplace_back(ci.hi);
     };
     // Parts are empty only for statistics added without outcomes: blank, like a row of no trials.
     for (std::size_t i = 0; i < n; ++i)
       for (const PartStats& p : s.parts[i]) {
         mean_cells(p.stats);
         const Interval ci = median_confidence95(p.quantiles);
-        cells.push_back(format_cell(p.quantiles.quantile(0.5)));
-        cells.push_back(format_cell(ci.lo));
-        cells.push_back(format_cell(ci.hi));
+        cells.emplace_back(p.quantiles.quantile(0.5));
+        cells.emplace_back(ci.lo);
+        cells.emplace_back(ci.hi);
       }
     for (std::size_t j = 0; j < m; ++j)
       for (Part p : kDiffParts) mean_cells(s.part_diff[j][static_cast<std::size_t>(p)]);
-    out += join(cells) + "\n";
+    out.rows.push_back(std::move(cells));
+  }
+  return out;
+}
+
+std::string format_table_csv(const Table& t) {
+  const TableCells cells = table_cells(t);
+  std::string out = join(cells.header) + "\n";
+  for (const auto& row : cells.rows) {
+    for (std::size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + format_table_cell(row[i]);
+    out += "\n";
   }
   return out;
 }
@@ -110,21 +126,32 @@ std::string trials_csv_header(const Table& t) {
   return join(columns_of(output_names(t), NameSpace::trials_csv)) + "\n";
 }
 
-std::string format_trial_row(const Table& t, const TrialCosts& r) {
-  std::vector<std::string> cells = {fmt::format("{}", r.point)};
+std::vector<TableCell> trial_cells(const Table& t, const TrialCosts& r) {
+  std::vector<TableCell> cells = {static_cast<long long>(r.point)};
   const auto& labels = t.rows[static_cast<std::size_t>(r.point)].labels;
   cells.insert(cells.end(), labels.begin(), labels.end());
-  cells.push_back(fmt::format("{}", r.trial));
-  for (double c : r.cost) cells.push_back(format_double(c));
+  cells.emplace_back(static_cast<long long>(r.trial));
+  for (double c : r.cost) cells.emplace_back(c);
   const double b = r.cost[t.baseline];
-  for (std::size_t i : compared_controllers(t)) cells.push_back(format_double(b - r.cost[i]));
+  for (std::size_t i : compared_controllers(t)) cells.emplace_back(b - r.cost[i]);
   for (const TrialOutcome& o : r.outcome) {
     for (double v : {o.tracking, o.effort, o.max_position_error, o.rms_position_error, o.rms_orientation_error})
-      cells.push_back(format_double(v));
-    cells.push_back(fmt::format("{}", o.limited_steps));
-    cells.push_back(o.unreachable ? "1" : "0");
+      cells.emplace_back(v);
+    cells.emplace_back(static_cast<long long>(o.limited_steps));
+    cells.emplace_back(o.unreachable ? 1LL : 0LL);
   }
-  return join(cells) + "\n";
+  return cells;
+}
+
+std::string format_trial_row(const Table& t, const TrialCosts& r) {
+  // A trial's costs are finite (simulate refuses a diverged run), so every number is written
+  // with format_double, never blank.
+  std::string out;
+  for (const TableCell& c : trial_cells(t, r)) {
+    out += out.empty() ? "" : ",";
+    out += std::holds_alternative<double>(c) ? format_double(std::get<double>(c)) : format_table_cell(c);
+  }
+  return out + "\n";
 }
 
 std::string steps_file_stem(int point, int trial) { return fmt::format("point{:03}_trial{:05}", point, trial); }

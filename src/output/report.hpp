@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "experiment/results.hpp"
@@ -28,9 +29,23 @@ std::string display_label(const std::string& label, bool markdown = false);
 // controller the paired tracking and effort differences with their 95% CIs.
 std::string format_table_csv(const Table& t);
 
+// The cells those files hold, before formatting: a label, a count, or a statistic (NaN or
+// infinite when undefined, written as an empty cell). The CSV writers format these, and the
+// Python module hands the same doubles over as numbers.
+using TableCell = std::variant<std::string, long long, double>;
+struct TableCells {
+  std::vector<std::string> header;           // columns_of(output_names(t), table_csv)
+  std::vector<std::vector<TableCell>> rows;  // one per grid point, header.size() cells each
+};
+TableCells table_cells(const Table& t);
+// One cell as table.csv writes it: csv_cell, the count, or format_cell.
+std::string format_table_cell(const TableCell& c);
+
 // OUT/trials.csv: point, labels, trial, every controller's cost, every difference.
 std::string trials_csv_header(const Table& t);
 std::string format_trial_row(const Table& t, const TrialCosts& r);
+// The cells of one trials.csv row, in its header's order.
+std::vector<TableCell> trial_cells(const Table& t, const TrialCosts& r);
 
 // Per-step CSV of one run (header names every column).
 std::string format_steps_csv(const Trace& trace);
