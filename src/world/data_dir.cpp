@@ -20,6 +20,18 @@ bool holds_marker(const fs::path& dir) {
   return fs::is_regular_file(dir / kMarker, ec);
 }
 
+std::vector<fs::path>& candidates() {
+  static std::vector<fs::path> dirs;
+  return dirs;
+}
+
+std::string join_searched(const std::vector<std::string>& searched) {
+  std::string out;
+  for (std::size_t i = 0; i < searched.size(); ++i)
+    out += (i == 0 ? "" : i + 1 == searched.size() ? " and " : ", ") + searched[i];
+  return out;
+}
+
 }  // namespace
 
 fs::path data_dir() {
@@ -32,6 +44,14 @@ fs::path data_dir() {
         "cannot find the uampc data ({}): searched $UAMPC_DATA_DIR={}; point UAMPC_DATA_DIR at the "
         "directory holding {}, or unset it to use the one next to the executable",
         kMarker, dir.string(), kMarker);
+  }
+  if (!candidates().empty()) {
+    for (const fs::path& dir : candidates()) {
+      if (holds_marker(dir)) return dir;
+      searched.push_back(dir.string());
+    }
+    throw usage_error("cannot find the uampc data ({}): searched {}; set UAMPC_DATA_DIR to the directory holding {}",
+                      kMarker, join_searched(searched), kMarker);
   }
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -49,6 +69,8 @@ fs::path data_dir() {
                     "the directory holding {}",
                     kMarker, searched[0], searched[1], kMarker);
 }
+
+void set_data_dir_candidates(std::vector<fs::path> dirs) { candidates() = std::move(dirs); }
 
 fs::path data_file(std::string_view name) { return data_dir() / name; }
 
