@@ -1,5 +1,7 @@
 #include "controllers/registry.hpp"
 
+#include <deque>
+#include <mutex>
 #include <stdexcept>
 
 #include "error.hpp"
@@ -11,19 +13,40 @@ ControllerKind ua_dare_kind();     // controllers/ua_dare.cpp
 ControllerKind ua_mpc_box_kind();  // controllers/ua_mpc_box.cpp
 ControllerKind leqg_kind();        // controllers/leqg.cpp
 
-const std::vector<ControllerKind>& controller_kinds() {
-  static const std::vector<ControllerKind> kinds = {
-      ua_dare_kind(),
-      ua_mpc_box_kind(),
-      leqg_kind(),
-  };
-  return kinds;
+namespace {
+
+// The built-in kinds, then those registered at run time. A deque, so that a kind keeps its
+// address when another is added; the mutex orders additions against look-ups from the
+// runner's threads (make_controllers, once per job: never per step).
+struct Registry {
+  std::mutex mutex;
+  std::deque<ControllerKind> kinds{ua_dare_kind(), ua_mpc_box_kind(), leqg_kind()};
+};
+
+Registry& registry() {
+  static Registry r;
+  return r;
 }
 
+}  // namespace
+
+const std::deque<ControllerKind>& controller_kinds() { return registry().kinds; }
+
 const ControllerKind* find_controller_kind(std::string_view kind) {
-  for (const auto& k : controller_kinds())
+  Registry& r = registry();
+  std::lock_guard lock(r.mutex);
+  for (const auto& k : r.kinds)
     if (k.kind == kind) return &k;
   return nullptr;
+}
+
+const ControllerKind& register_controller_kind(ControllerKind kind) {
+  Registry& r = registry();
+  std::lock_guard lock(r.mutex);
+  for (const auto& k : r.kinds)
+    if (k.kind == kind.kind) throw usage_error("controller kind '{}' exists already; choose another name", kind.kind);
+  if (!kind.make) throw std::invalid_argument("controller kind " + kind.kind + " has no factory");
+  return r.kinds.emplace_back(std::move(kind));
 }
 
 HumanBelief resolve_belief(const BeliefSpec& spec, const HumanBelief& model) {

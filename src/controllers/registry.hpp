@@ -5,6 +5,7 @@
 // kind's keys from its parameter table, so no other file changes.
 #pragma once
 
+#include <deque>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -63,9 +64,16 @@ struct ControllerKind {
   std::function<ParamList(const ControllerSpec&)> reread;
 };
 
-// Every kind, in registration order.
-const std::vector<ControllerKind>& controller_kinds();
+// Every kind, in registration order: the built-in ones, then those added by
+// register_controller_kind.
+const std::deque<ControllerKind>& controller_kinds();
 const ControllerKind* find_controller_kind(std::string_view kind);
+
+// Adds a kind defined outside the library (the Python module's kinds, whose decision is a
+// Python callable), to be named in `controllers:` like any other. Additions must not run
+// concurrently with reading an experiment (controller_kinds() is iterated unlocked); they
+// may run while a run is under way. A kind of that name already registered is a usage Error.
+const ControllerKind& register_controller_kind(ControllerKind kind);
 
 // The belief a controller holds at a grid point whose human model is `model`. An online
 // belief changes every step: kinds hold it in a BeliefTracker (controllers/online_belief.hpp),
