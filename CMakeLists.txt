@@ -141,3 +141,9 @@ if(UAMPC_BUILD_BENCH)
     target_compile_definitions(${name} PRIVATE UAMPC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   endforeach()
 endif()
+
+# The Python module (python/): built when pybind11 and a Python 3 with numpy are found.
+option(UAMPC_BUILD_PYTHON "Build the Python module uampc (needs pybind11, Python 3 and numpy)" ON)
+if(UAMPC_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

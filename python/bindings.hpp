@@ -1,0 +1,72 @@
+// What the two files of the extension _uampc share: the exception types, the conversions
+// between numpy arrays and the library's fixed-size matrices, and the Python errors that
+// controllers raised during a run.
+#pragma once
+
+#include <string>
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include "error.hpp"
+#include "types.hpp"
+
+namespace uampc::python {
+
+namespace py = pybind11;
+
+// uampc.Error and its subclasses, created at import (module.cpp).
+struct Exceptions {
+  py::handle error;             // uampc.Error (Exception)
+  py::handle config_error;      // uampc.ConfigError (Error, ValueError): Error::Kind::usage
+  py::handle run_error;         // uampc.RunError (Error, RuntimeError): Error::Kind::run
+  py::handle controller_error;  // uampc.ControllerError (RunError): a Python controller failed
+};
+Exceptions& exceptions();
+
+// A numpy array (or anything numpy converts) of exactly R x C numbers, or R numbers when
+// C == 1; otherwise a ConfigError naming `what` and the shape it got.
+template <int R, int C>
+Eigen::Matrix<double, R, C> to_fixed(py::handle object, const std::string& what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(object);
+  if (!a) throw usage_error("{} must be an array of numbers, got {}", what, std::string(py::str(py::type::of(object))));
+  const bool vector_ok = C == 1 && a.ndim() == 1 && a.shape(0) == R;
+  const bool matrix_ok = a.ndim() == 2 && a.shape(0) == R && a.shape(1) == C;
+  if (!vector_ok && !matrix_ok) {
+    std::string shape;
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+    if (a.ndim() == 1) shape += ",";
+    throw usage_error("{} must have shape {}, got ({})", what,
+                      C == 1 ? "(" + std::to_string(R) + ",)" : "(" + std::to_string(R) + ", " + std::to_string(C) + ")",
+                      shape);
+  }
+  Eigen::Matrix<double, R, C> m;
+  const double* d = a.data();
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < C; ++c) m(r, c) = d[r * C + c];
+  return m;
+}
+
+// A fixed-size matrix as a new numpy array: shape (R,) for a vector, (R, C) otherwise.
+template <typename Derived>
+py::array_t<double> to_numpy(const Eigen::MatrixBase<Derived>& m) {
+  const auto rows = static_cast<py::ssize_t>(m.rows()), cols = static_cast<py::ssize_t>(m.cols());
+  py::array_t<double> a = cols == 1 ? py::array_t<double>(rows) : py::array_t<double>({rows, cols});
+  double* d = a.mutable_data();
+  for (py::ssize_t r = 0; r < rows; ++r)
+    for (py::ssize_t c = 0; c < cols; ++c) d[r * cols + c] = m(r, c);
+  return a;
+}
+
+// A controller's failure during a run, kept (with the GIL held) until the run returns:
+// `message` is the run Error the controller threw; `cause` the Python exception behind it,
+// or null when the controller returned something unusable.
+void remember_controller_failure(const std::string& message, py::handle cause);
+void forget_controller_failures();
+// Raises (as a Python exception, GIL held) the run Error `err`: a ControllerError from the
+// remembered Python exception when a controller's failure caused it, else a RunError.
+[[noreturn]] void raise_run_error(const Error& err);
+
+void add_controllers(py::module_& m);  // controllers.cpp
+
+}  // namespace uampc::python

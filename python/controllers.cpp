@@ -1,0 +1,437 @@
+// Controller kinds defined in Python: uampc.register_controller(kind, factory, ...) adds a
+// kind to the library's registry whose controllers call a Python object for each step's
+// decision. The factory is called with the controller's context before every trial (so a
+// trial starts from a fresh object: state never leaks from one trial into the next); the
+// object's plan(observation) (or the object itself, when it is a plain callable) returns
+// u*(0), optionally with a predicted cost and the declared diagnostics.
+//
+// Each call into Python holds the GIL for the step: the closed loops of the C++ kinds on
+// other threads keep running, and a run with several Python controllers (or several
+// threads) runs their steps one at a time. The C++ kinds never touch Python.
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include <pybind11/stl.h>
+
+#include "bindings.hpp"
+#include "controllers/registry.hpp"
+
+namespace uampc::python {
+
+namespace {
+
+// A controller's failure, kept until the run that hit it raises it.
+struct Failure {
+  std::string message;
+  PyObject* cause = nullptr;  // a new reference, or null
+};
+std::mutex g_failures_mutex;
+std::vector<Failure>& failures() {
+  static auto* f = new std::vector<Failure>();  // never destroyed: it holds Python objects
+  return *f;
+}
+
+}  // namespace
+
+void remember_controller_failure(const std::string& message, py::handle cause) {
+  std::lock_guard lock(g_failures_mutex);
+  PyObject* c = cause.ptr();
+  Py_XINCREF(c);
+  failures().push_back(Failure{message, c});
+}
+
+void forget_controller_failures() {
+  std::lock_guard lock(g_failures_mutex);
+  for (auto& f : failures()) Py_XDECREF(f.cause);
+  failures().clear();
+}
+
+void raise_run_error(const Error& err) {
+  const std::string what = err.what();
+  std::optional<Failure> found;
+  {
+    std::lock_guard lock(g_failures_mutex);
+    for (auto& f : failures())
+      if (!found && what.find(f.message) != std::string::npos) {
+        found = f;
+        f.cause = nullptr;  // ownership moves to `found`
+      }
+  }
+  forget_controller_failures();
+  if (!found) {
+    PyErr_SetString(exceptions().run_error.ptr(), what.c_str());
+    throw py::error_already_set();
+  }
+  py::object cause = py::reinterpret_steal<py::object>(found->cause);
+  py::object exc = py::reinterpret_borrow<py::object>(exceptions().controller_error)(what);
+  if (cause) PyException_SetCause(exc.ptr(), cause.release().ptr());  // steals the reference
+  PyErr_SetObject(exceptions().controller_error.ptr(), exc.ptr());
+  throw py::error_already_set();
+}
+
+namespace {
+
+// What a Python kind is: its declarations and its factory. Shared by the registered C++
+// kind and its controllers; the factory is read and replaced only with the GIL held.
+struct PythonKind {
+  std::string kind;
+  py::object factory;
+  std::vector<ParamSpec> params;
+  DiagnosticList diagnostics;
+};
+
+std::map<std::string, std::shared_ptr<PythonKind>>& python_kinds() {
+  static auto* kinds = new std::map<std::string, std::shared_ptr<PythonKind>>();  // holds Python objects
+  return *kinds;
+}
+
+// What a factory receives: the controller's name and parameters and the settings of the
+// grid point it runs at (ControllerContext).
+struct PyContext {
+  std::string name, kind;
+  py::dict params;
+  py::array_t<double> Q, R;
+  int horizon = 0;
+  double tau = 0;
+  py::array_t<double> mu, sigma;
+  std::string process;
+  py::array_t<double> max_input, lower, upper;
+};
+
+// One step's observation as numpy arrays (copies: they stay valid after the step).
+struct PyObservation {
+  int t = 0;
+  double tau = 0;
+  py::array_t<double> theta, base, pose, jacobian, h, history, error;
+  py::array_t<double> nominal;  // r(0..T), read-only, shared by the steps of a run
+  py::array_t<double> window(int H) const {
+    if (H < 0) throw usage_error("window(H) needs H >= 0, got {}", H);
+    const auto T = nominal.shape(0) - 1;
+    py::array_t<double> w({static_cast<py::ssize_t>(H) + 1, static_cast<py::ssize_t>(kPose)});
+    for (py::ssize_t k = 0; k <= H; ++k) {
+      const py::ssize_t row = std::min<py::ssize_t>(t + k, T);
+      for (int j = 0; j < kPose; ++j) w.mutable_data()[k * kPose + j] = nominal.at(row, j);
+    }
+    return w;
+  }
+};
+
+std::string describe_exception(const py::error_already_set& e) {
+  std::string type = "exception";
+  try {
+    type = py::str(e.type().attr("__name__"));
+  } catch (...) {
+  }
+  const std::string text = py::str(e.value());
+  return text.empty() ? type : type + ": " + text;
+}
+
+class PythonController final : public Controller {
+ public:
+  // With the GIL held.
+  PythonController(const ControllerSpec& spec, std::shared_ptr<PythonKind> kind, const ControllerContext& c)
+      : name_(spec.name), kind_(std::move(kind)), diagnostics_(kind_->diagnostics) {
+    state_ = std::make_unique<State>();
+    PyContext& ctx = state_->context;
+    ctx.name = spec.name;
+    ctx.kind = spec.kind;
+    for (const auto& [key, value] : spec.params) {
+      if (const auto* d = std::get_if<double>(&value)) ctx.params[py::str(key)] = *d;
+      else if (const auto* i = std::get_if<long long>(&value)) ctx.params[py::str(key)] = *i;
+      else if (const auto* b = std::get_if<bool>(&value)) ctx.params[py::str(key)] = *b;
+      else if (const auto* s = std::get_if<std::string>(&value)) ctx.params[py::str(key)] = *s;
+    }
+    ctx.Q = to_numpy(c.weights.Q);
+    ctx.R = to_numpy(c.weights.R);
+    ctx.horizon = c.horizon;
+    ctx.tau = c.tau;
+    ctx.mu = to_numpy(c.model.mu);
+    ctx.sigma = to_numpy(c.model.sigma);
+    ctx.process = to_string(c.process);
+    ctx.max_input = to_numpy(c.limits.max_input);
+    ctx.lower = to_numpy(c.limits.lower);
+    ctx.upper = to_numpy(c.limits.upper);
+    for (auto* a : {&ctx.Q, &ctx.R, &ctx.mu, &ctx.sigma, &ctx.max_input, &ctx.lower, &ctx.upper})
+      a->attr("setflags")(py::arg("write") = false);
+    state_->context_object = py::cast(ctx);
+    build("while building it");  // a factory that fails, fails before the run starts
+  }
+  ~PythonController() override {
+    py::gil_scoped_acquire gil;
+    state_.reset();
+  }
+  const std::string& name() const override { return name_; }
+  const DiagnosticList& diagnostics() const override { return diagnostics_; }
+
+  void reset() override {
+    py::gil_scoped_acquire gil;
+    build("before a trial");
+  }
+
+  void plan(const Observation& o, Plan& out, std::span<double> diagnostics) override {
+    py::gil_scoped_acquire gil;
+    State& s = *state_;
+    if (s.nominal_source != &o.nominal) {
+      const auto n = static_cast<py::ssize_t>(o.nominal.poses.size());
+      s.nominal = py::array_t<double>({n, static_cast<py::ssize_t>(kPose)});
+      for (py::ssize_t i = 0; i < n; ++i)
+        for (int j = 0; j < kPose; ++j) s.nominal.mutable_data()[i * kPose + j] = o.nominal.poses[static_cast<std::size_t>(i)](j);
+      s.nominal.attr("setflags")(py::arg("write") = false);
+      s.nominal_source = &o.nominal;
+    }
+    PyObservation obs;
+    obs.t = o.t;
+    obs.tau = o.tau;
+    obs.theta = to_numpy(o.state.theta);
+    obs.base = to_numpy(o.state.base);
+    obs.pose = to_numpy(o.pose);
+    obs.jacobian = to_numpy(o.jacobian);
+    obs.h = to_numpy(o.h);
+    const auto n = static_cast<py::ssize_t>(o.history.size());
+    obs.history = py::array_t<double>({n, static_cast<py::ssize_t>(kHuman)});
+    if (n > 0) std::memcpy(obs.history.mutable_data(), o.history.data()->data(), sizeof(double) * static_cast<std::size_t>(n) * kHuman);
+    obs.error = to_numpy(o.error);
+    obs.nominal = s.nominal;
+    py::object result;
+    try {
+      result = s.plan(py::cast(std::move(obs)));
+    } catch (py::error_already_set& e) {
+      fail(o.t, describe_exception(e), e.value());
+    }
+    read_decision(o.t, result, out, diagnostics);
+  }
+
+ private:
+  struct State {
+    PyContext context;
+    py::object context_object, object, plan;
+    py::array_t<double> nominal;
+    const Trajectory* nominal_source = nullptr;
+  };
+
+  [[noreturn]] void fail(int step, const std::string& what, py::handle cause) {
+    const std::string message = step >= 0 ? fmt::format("controller '{}' at step {}: {}", name_, step, what)
+                                          : fmt::format("controller '{}': {}", name_, what);
+    remember_controller_failure(message, cause);
+    throw run_error("{}", message);
+  }
+
+  void build(const char* when) {
+    State& s = *state_;
+    try {
+      s.object = kind_->factory(s.context_object);
+    } catch (py::error_already_set& e) {
+      fail(-1, fmt::format("the factory of kind '{}' raised {}: {}", kind_->kind, when, describe_exception(e)),
+           e.value());
+    }
+    if (py::hasattr(s.object, "plan")) {
+      s.plan = s.object.attr("plan");
+    } else if (PyCallable_Check(s.object.ptr())) {
+      s.plan = s.object;
+    } else {
+      fail(-1, fmt::format("the factory of kind '{}' returned {}, which has no plan(observation) and is not callable",
+                           kind_->kind, std::string(py::str(py::type::of(s.object)))),
+           py::handle());
+    }
+  }
+
+  void read_decision(int t, const py::object& result, Plan& out, std::span<double> diagnostics) {
+    py::object u_object = result, cost = py::none(), diag = py::none();
+    if (py::isinstance<py::tuple>(result)) {
+      const auto parts = result.cast<py::tuple>();
+      if (parts.size() < 1 || parts.size() > 3)
+        fail(t, fmt::format("plan returned a tuple of {} items; return u, (u, cost) or (u, cost, diagnostics)",
+                            parts.size()),
+             py::handle());
+      u_object = parts[0];
+      if (parts.size() > 1) cost = parts[1];
+      if (parts.size() > 2) diag = parts[2];
+    }
+    if (u_object.is_none())
+      fail(t, "plan returned None for the input; it must be 9 numbers (u = [base a, base b, dq1..dq7])", py::handle());
+    auto u = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(u_object);
+    if (!u)
+      fail(t, fmt::format("plan returned {} for the input; it must be 9 numbers (u = [base a, base b, dq1..dq7])",
+                          std::string(py::str(py::type::of(u_object)))),
+           py::handle());
+    if (u.ndim() != 1 || u.shape(0) != kInput) {
+      std::string shape;
+      for (py::ssize_t i = 0; i < u.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(u.shape(i));
+      if (u.ndim() == 1) shape += ",";
+      fail(t, fmt::format("plan returned an input of shape ({}); it must have shape (9,) (u = [base a, base b, dq1..dq7])",
+                          shape),
+           py::handle());
+    }
+    for (int j = 0; j < kInput; ++j) {
+      const double v = u.at(j);
+      if (!std::isfinite(v)) fail(t, fmt::format("plan returned u[{}] = {}; every input must be finite", j, v), py::handle());
+      out.u[0](j) = v;
+    }
+    out.cost = std::numeric_limits<double>::quiet_NaN();
+    if (!cost.is_none()) {
+      double c = 0;
+      try {
+        c = py::float_(cost);
+      } catch (py::error_already_set& e) {
+        fail(t, "plan returned a predicted cost that is not a number: " + describe_exception(e), py::handle());
+      }
+      if (!std::isfinite(c)) fail(t, fmt::format("plan returned a predicted cost of {}; it must be finite (or None)", c), py::handle());
+      out.cost = c;
+    }
+    if (diag.is_none()) return;
+    if (diagnostics_.empty())
+      fail(t, fmt::format("plan returned diagnostics, but kind '{}' declares none (register_controller(..., diagnostics=[...]))",
+                          kind_->kind),
+           py::handle());
+    if (py::isinstance<py::dict>(diag)) {
+      for (const auto& [key, value] : diag.cast<py::dict>()) {
+        const std::string k = py::str(key);
+        std::size_t j = 0;
+        while (j < diagnostics_.size() && diagnostics_[j].name != k) ++j;
+        if (j == diagnostics_.size())
+          fail(t, fmt::format("plan returned a diagnostic '{}' that kind '{}' does not declare", k, kind_->kind), py::handle());
+        diagnostics[j] = number(t, value, k);
+      }
+      return;
+    }
+    const auto values = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(diag);
+    if (!values || values.ndim() != 1 || static_cast<std::size_t>(values.shape(0)) != diagnostics_.size())
+      fail(t, fmt::format("plan returned diagnostics that are not {} numbers (one per declared diagnostic) or a dict",
+                          diagnostics_.size()),
+           py::handle());
+    for (std::size_t j = 0; j < diagnostics_.size(); ++j) diagnostics[j] = values.at(static_cast<py::ssize_t>(j));
+  }
+
+  double number(int t, py::handle value, const std::string& what) {
+    try {
+      return py::float_(py::reinterpret_borrow<py::object>(value));
+    } catch (py::error_already_set& e) {
+      fail(t, fmt::format("diagnostic '{}' is not a number: {}", what, describe_exception(e)), py::handle());
+    }
+  }
+
+  std::string name_;
+  std::shared_ptr<PythonKind> kind_;
+  DiagnosticList diagnostics_;
+  std::unique_ptr<State> state_;
+};
+
+ParamSpec param_spec(const std::string& kind, const std::string& name, py::handle fallback) {
+  ParamSpec p;
+  p.name = name;
+  p.doc = "a parameter of the Python kind " + kind;
+  if (py::isinstance<py::bool_>(fallback)) {
+    p.type = ParamType::boolean;
+    p.fallback = fallback.cast<bool>();
+  } else if (py::isinstance<py::int_>(fallback)) {
+    p.type = ParamType::integer;
+    p.fallback = fallback.cast<long long>();
+    p.min = -9.0e15;  // integers a double holds exactly
+    p.max = 9.0e15;
+  } else if (py::isinstance<py::float_>(fallback)) {
+    const double v = fallback.cast<double>();
+    if (!std::isfinite(v)) throw usage_error("parameter {} of kind {}: the default {} is not finite", name, kind, v);
+    p.type = ParamType::real;
+    p.fallback = v;
+  } else {
+    throw usage_error("parameter {} of kind {}: the default must be a bool, an int or a float, got {}", name, kind,
+                      std::string(py::str(py::type::of(fallback))));
+  }
+  return p;
+}
+
+void register_kind(const std::string& kind, py::object factory, const std::vector<std::pair<std::string, py::object>>& params,
+                   const std::vector<std::tuple<std::string, std::string, std::string>>& diagnostics,
+                   const std::string& summary) {
+  if (!PyCallable_Check(factory.ptr())) throw usage_error("register_controller: the factory of kind {} is not callable", kind);
+  auto state = std::make_shared<PythonKind>();
+  state->kind = kind;
+  state->factory = factory;
+  for (const auto& [name, fallback] : params) state->params.push_back(param_spec(kind, name, fallback));
+  for (const auto& [name, unit, doc] : diagnostics) state->diagnostics.push_back(DiagnosticSpec{name, unit, doc});
+  if (state->diagnostics.size() > kMaxDiagnostics)
+    throw usage_error("kind {} declares {} diagnostics, more than the {} a run records", kind, state->diagnostics.size(),
+                      kMaxDiagnostics);
+  auto& kinds = python_kinds();
+  if (auto it = kinds.find(kind); it != kinds.end()) {
+    // Registered again (a notebook cell run twice): the factory is replaced; the
+    // declarations are part of the registered kind and must stay as they were.
+    const PythonKind& old = *it->second;
+    bool same = old.params.size() == state->params.size() && old.diagnostics.size() == state->diagnostics.size();
+    for (std::size_t i = 0; same && i < old.params.size(); ++i)
+      same = old.params[i].name == state->params[i].name && old.params[i].type == state->params[i].type &&
+             old.params[i].fallback == state->params[i].fallback;
+    for (std::size_t i = 0; same && i < old.diagnostics.size(); ++i)
+      same = old.diagnostics[i].name == state->diagnostics[i].name;
+    if (!same)
+      throw usage_error("controller kind '{}' is registered already with other parameters or diagnostics; "
+                        "register the changed kind under a new name",
+                        kind);
+    it->second->factory = factory;
+    return;
+  }
+  ControllerKind k;
+  k.kind = kind;
+  k.summary = summary.empty() ? "a controller defined in Python" : summary;
+  k.params = state->params;
+  k.make = [state](const ControllerSpec& spec, const ControllerContext& c) -> std::unique_ptr<Controller> {
+    py::gil_scoped_acquire gil;
+    return std::make_unique<PythonController>(spec, state, c);
+  };
+  k.reread = [](const ControllerSpec& spec) { return spec.params; };
+  register_controller_kind(std::move(k));
+  kinds.emplace(kind, state);
+}
+
+}  // namespace
+
+void add_controllers(py::module_& m) {
+  py::class_<PyContext>(m, "ControllerContext",
+                        "What a Python controller's factory receives: the controller's name, kind and parameters, and "
+                        "the settings of the grid point it runs at.")
+      .def_readonly("name", &PyContext::name, "the controller's name (its key under controllers:)")
+      .def_readonly("kind", &PyContext::kind)
+      .def_readonly("params", &PyContext::params, "the kind's parameters as the experiment sets them")
+      .def_readonly("Q", &PyContext::Q, "controller.Q (6x6), the weight of the pose error")
+      .def_readonly("R", &PyContext::R, "controller.R (9x9), the weight of the input")
+      .def_readonly("horizon", &PyContext::horizon, "controller.horizon, H")
+      .def_readonly("tau", &PyContext::tau, "simulation.tau, seconds per step")
+      .def_readonly("mu", &PyContext::mu, "the human model's mean step (3,), as BHU believes it")
+      .def_readonly("sigma", &PyContext::sigma, "the human model's step covariance q Sigma (3x3), as BHU believes it")
+      .def_readonly("process", &PyContext::process, "human.process")
+      .def_readonly("max_input", &PyContext::max_input, "the largest |u_i| of the plant (inf: none)")
+      .def_readonly("lower", &PyContext::lower, "the arm joints' lower position limits")
+      .def_readonly("upper", &PyContext::upper, "the arm joints' upper position limits")
+      .def("__repr__", [](const PyContext& c) {
+        return fmt::format("<ControllerContext {} (kind {}), H = {}, tau = {}>", c.name, c.kind, c.horizon, c.tau);
+      });
+  py::class_<PyObservation>(m, "Observation",
+                            "The world at step t, as a C++ controller sees it (controllers/controller.hpp), as numpy "
+                            "arrays.")
+      .def_readonly("t", &PyObservation::t, "step index, 0..T-1")
+      .def_readonly("tau", &PyObservation::tau, "seconds per step")
+      .def_readonly("theta", &PyObservation::theta, "heading psi and the arm joints q1..q7 (8,)")
+      .def_readonly("base", &PyObservation::base, "base position x, y (2,)")
+      .def_readonly("pose", &PyObservation::pose, "s(t) = [x, y, z, roll, pitch, yaw] (6,)")
+      .def_readonly("jacobian", &PyObservation::jacobian, "J(theta(t)) = ds/du (6, 9)")
+      .def_readonly("h", &PyObservation::h, "the human's offset h(t) (3,)")
+      .def_readonly("history", &PyObservation::history, "h(0..t) (t + 1, 3)")
+      .def_readonly("error", &PyObservation::error, "e(t) = s(t) - (r(t) + D h(t)), orientation wrapped (6,)")
+      .def_readonly("nominal", &PyObservation::nominal, "the nominal trajectory r(0..T) (T + 1, 6), read-only")
+      .def("window", &PyObservation::window, py::arg("H"),
+           "r(t..t+H) (H + 1, 6), the last sample held beyond the end: the ua_dare controller's reference window")
+      .def("__repr__", [](const PyObservation& o) { return fmt::format("<Observation t = {}>", o.t); });
+  m.def("_register_controller", &register_kind, py::arg("kind"), py::arg("factory"), py::arg("params"),
+        py::arg("diagnostics"), py::arg("summary"));
+  m.def("_controller_kinds", [] {
+    std::vector<std::string> out;
+    for (const auto& k : controller_kinds()) out.push_back(k.kind);
+    return out;
+  });
+}
+
+}  // namespace uampc::python

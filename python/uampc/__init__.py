@@ -1,0 +1,276 @@
+"""uampc from Python: experiments, kinematics, the ua-DARE and controllers written in Python.
+
+The same library as the ``uampc`` command line, called directly:
+
+    import uampc
+    e = uampc.load("configs/table1.yaml")          # as `uampc validate` checks it
+    r = uampc.run(e, trials=100, threads=2)        # as `uampc run` computes it
+    r.table["bhu"], r.table["ratio"]               # table.csv's columns, as numpy arrays
+    r.trials["diff"]                               # trials.csv's columns
+
+A controller of your own is a Python object registered as a kind and then named in an
+experiment's ``controllers:`` like any other kind (see ``register_controller``).
+docs/python.md is a short tour.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import _uampc
+from ._uampc import ConfigError, ControllerContext, ControllerError, Error, Observation, RunError
+
+__version__ = _uampc.__version__
+
+__all__ = [
+    "load", "run", "Experiment", "Results", "Robot", "ua_dare", "Solution", "register_controller",
+    "controller_kinds", "Observation", "ControllerContext", "Error", "ConfigError", "RunError",
+    "ControllerError",
+]
+
+
+def _data_candidates() -> list[str]:
+    # share/uampc beside the package: BUILD/python/uampc -> BUILD/share/uampc (a build tree),
+    # PREFIX/lib/python3.X/dist-packages/uampc -> PREFIX/share/uampc (an installed prefix).
+    here = Path(__file__).resolve().parent
+    return [str(p / "share" / "uampc") for p in here.parents]
+
+
+_uampc._set_data_dirs(_data_candidates())
+
+
+def _yaml_text(value) -> str:
+    """An override's value as the YAML text `uampc run --set key=TEXT` would take."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    # JSON is YAML's flow style: lists and maps as `--set` writes them.
+    return json.dumps(value)
+
+
+class Experiment:
+    """An experiment file, read and checked exactly as ``uampc validate`` does (``load``).
+
+    Attributes: ``config_file``, ``seed``, ``trials``, ``controllers`` (names in file
+    order), ``kinds``, ``baseline``, ``grid`` (one dict of sweep coordinates per point),
+    ``per_step``, ``output_directory`` and ``resolved`` (the resolved YAML, defaults
+    marked). ``str(e)`` is what ``uampc validate`` prints.
+    """
+
+    def __init__(self, handle, path, overrides):
+        self._handle = handle
+        self.path = path
+        self.overrides = overrides
+        for key, value in handle.describe().items():
+            setattr(self, key, value)
+
+    def __str__(self):
+        return self._handle.validate_text()
+
+    def __repr__(self):
+        return (f"<uampc.Experiment {self.config_file}: {len(self.grid)} grid points x {self.trials} trials, "
+                f"controllers {', '.join(self.controllers)} (baseline {self.baseline})>")
+
+
+def load(path, overrides=None) -> Experiment:
+    """Read an experiment file as ``uampc validate`` does and return it.
+
+    ``overrides`` are ``--set`` overrides: a dict ``{"controller.Q": 5000, ...}`` (values
+    as YAML text or Python values: lists, dicts, numbers, bools) or a list of
+    ``"key=value"`` strings. A bad file or override raises ``ConfigError`` with the CLI's
+    message (file:line:col, the key, what is accepted, the nearest valid key).
+    """
+    items = []
+    if overrides is None:
+        pass
+    elif isinstance(overrides, dict):
+        items = [(str(k), _yaml_text(v)) for k, v in overrides.items()]
+    else:
+        for o in overrides:
+            if not isinstance(o, str) or "=" not in o:
+                raise ConfigError(f"an override must be 'key.path=value', got {o!r}")
+            key, _, value = o.partition("=")
+            items.append((key.strip(), value))
+    return Experiment(_uampc._load(os.fspath(path), items), os.fspath(path), items)
+
+
+class Results:
+    """What ``run`` returns.
+
+    - ``table``: table.csv's columns by name (``header`` in file order): labels as numpy
+      string arrays, ``trials`` as int64, every statistic as float64, NaN where table.csv
+      has an empty cell. The same doubles as ``uampc run`` writes.
+    - ``trials``: trials.csv's columns (``trial_header``), one row per trial.
+    - ``steps``: with ``per_step=True``, ``steps[point, trial]`` is a dict with ``"human"``
+      (h(0..T), shape (T + 1, 3)) and, per controller, a dict of arrays ``t``, ``pose``,
+      ``nominal``, ``reference``, ``error`` (T, 6), ``u`` (T, 9), ``stage_cost``,
+      ``cumulative_cost``, ``stage_tracking``, ``stage_effort`` (T,) and ``diagnostics``
+      (name -> (T,)): the columns of the per-step files.
+    - ``controllers``, ``baseline``, ``threads`` (worker threads used).
+    """
+
+    def __init__(self, raw):
+        def as_columns(cols):
+            return {k: (np.asarray(v, dtype=str) if isinstance(v, list) else v) for k, v in cols.items()}
+
+        self.header = list(raw["header"])
+        self.table = as_columns(raw["table"])
+        self.trial_header = list(raw["trial_header"])
+        self.trials = as_columns(raw["trials"])
+        self.steps = raw["steps"]
+        self.controllers = list(raw["controllers"])
+        self.baseline = raw["baseline"]
+        self.threads = raw["threads"]
+
+    def to_pandas(self, which="table"):
+        """The table (or ``which="trials"``, the trial rows) as a pandas DataFrame."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("Results.to_pandas needs pandas (apt-get install python3-pandas)") from e
+        if which not in ("table", "trials"):
+            raise ValueError(f"which must be 'table' or 'trials', got {which!r}")
+        cols, header = (self.table, self.header) if which == "table" else (self.trials, self.trial_header)
+        return pd.DataFrame({k: cols[k] for k in header}, columns=header)
+
+    def __repr__(self):
+        n = len(next(iter(self.table.values()))) if self.table else 0
+        return f"<uampc.Results: {n} rows, {len(self.header)} columns, controllers {', '.join(self.controllers)}>"
+
+
+def run(experiment: Experiment, trials=None, threads=None, per_step=False) -> Results:
+    """Run an experiment as ``uampc run`` does and return its results (nothing is written).
+
+    ``trials`` overrides the experiment's ``trials`` (as ``--trials``), ``threads`` the
+    worker threads (default: all cores); the numbers do not depend on it. ``per_step``
+    keeps every step of every trial in ``Results.steps``.
+
+    The GIL is released while the C++ workers run. Ctrl-C (KeyboardInterrupt) stops the run
+    cleanly: the workers finish their current jobs and KeyboardInterrupt is raised. A
+    failed run raises ``RunError``; a Python controller's failure ``ControllerError``
+    naming the grid point, trial and step, with the controller's exception as its cause.
+    """
+    if not isinstance(experiment, Experiment):
+        raise TypeError(f"run needs an Experiment from uampc.load, got {type(experiment).__name__}")
+    for name, value in (("trials", trials), ("threads", threads)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))):
+            raise ConfigError(f"{name} must be an integer, got {value!r}")
+    return Results(_uampc._run(experiment._handle, None if trials is None else int(trials),
+                               None if threads is None else int(threads), bool(per_step)))
+
+
+class Robot:
+    """The robot's kinematics, as ``uampc kinematics`` computes them.
+
+    ``urdf``: a URDF file (default: fetch.urdf of the data directory); ``base_model``:
+    differential_drive | unicycle | heading_only; ``root``/``tip``: the arm chain's links;
+    ``locked``: ``{joint: value}`` of joints held fixed (default ``{"torso_lift_joint": 0}``;
+    ``{}`` locks none); ``track_width``: the wheel track W in metres.
+    """
+
+    def __init__(self, urdf=None, base_model="differential_drive", root="base_link", tip="gripper_link",
+                 locked=None, track_width=0.37476):
+        locks = None if locked is None else [(str(k), float(v)) for k, v in dict(locked).items()]
+        self._robot = _uampc._Robot(None if urdf is None else os.fspath(urdf), base_model, root, tip, locks,
+                                    float(track_width))
+        self.urdf = str(self._robot.urdf())
+        self.base_model = self._robot.base_model()
+        self.joint_names = self._robot.joint_names()
+
+    def pose_and_jacobian(self, joints, base=(0.0, 0.0)):
+        """The tip pose s = [x, y, z, roll, pitch, yaw] (6,) and J = ds/du (6, 9) at
+        ``joints`` = theta = [psi, q1..q7] (8,) and ``base`` = [x, y]."""
+        return self._robot.pose_and_jacobian(joints, base)
+
+    def pose(self, joints, base=(0.0, 0.0)):
+        """The tip pose s (6,)."""
+        return self.pose_and_jacobian(joints, base)[0]
+
+    def jacobian(self, joints, base=(0.0, 0.0)):
+        """J = ds/du (6, 9): RPY-rate rows, base columns per the base model."""
+        return self.pose_and_jacobian(joints, base)[1]
+
+    def __repr__(self):
+        return f"<uampc.Robot {self.urdf} ({self.base_model})>"
+
+
+class Solution:
+    """One ua-DARE solve: ``u0`` = u*(0) (9,), ``plan`` = u*(0..H-1) (H, 9), ``cost`` = J*(e0)
+    = e0' P0 e0 + 2 e0' p0 + c0, and ``P0``, ``p0``, ``c0``."""
+
+    def __init__(self, raw):
+        self.u0, self.plan, self.cost = raw["u0"], raw["plan"], raw["cost"]
+        self.P0, self.p0, self.c0 = raw["P0"], raw["p0"], raw["c0"]
+
+    def __repr__(self):
+        return f"<uampc.Solution H = {len(self.plan)}, cost = {self.cost!r}>"
+
+
+def _weight(value, n, name):
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        return float(a) * np.eye(n)
+    if a.ndim == 1 and a.shape[0] == n:
+        return np.diag(a)
+    return a
+
+
+def ua_dare(B, ref, e0, Q=1.0, R=1.0, mu=None, sigma=None) -> Solution:
+    """One solve of the horizon problem (paper Theorem 1 as corrected in docs): the
+    library's ua-DARE, the solver of the ``ua_dare`` controller kind.
+
+    ``B`` (6, 9) = tau J(theta); ``ref`` = the reference window r(0..H) (H + 1, 6); ``e0``
+    = e(0) (6,); ``Q``, ``R``: a scalar (times I), a diagonal or a full matrix; ``mu`` (3,)
+    and ``sigma`` (3, 3): the belief about the human's step (default zero: N-BHU).
+    """
+    mu = np.zeros(3) if mu is None else mu
+    sigma = np.zeros((3, 3)) if sigma is None else sigma
+    return Solution(_uampc._ua_dare(B, ref, e0, _weight(Q, 6, "Q"), _weight(R, 9, "R"), mu, sigma))
+
+
+def _diagnostic(d):
+    if isinstance(d, str):
+        return (d, "", "declared by a Python controller")
+    name, unit, doc = (tuple(d) + ("", ""))[:3]
+    return (str(name), str(unit), str(doc))
+
+
+def register_controller(kind, factory, params=None, diagnostics=None, summary=""):
+    """Add a controller kind whose decision is Python code; experiments loaded afterwards may
+    name it in ``controllers:`` (``{mine: {kind: mine, gain: 2.0}}``) like any kind.
+
+    ``factory(context)`` is called before every trial (so each trial starts afresh) with a
+    ``ControllerContext`` (name, params, Q, R, horizon, tau, mu, sigma, limits) and returns
+    either an object with ``plan(observation)`` or a plain callable. Each step it receives an
+    ``Observation`` (t, tau, theta, base, pose, jacobian, h, history, error, nominal,
+    window(H)) and returns u (9 numbers), ``(u, cost)`` or ``(u, cost, diagnostics)``.
+
+    ``params``: ``{name: default}`` with a bool, int or float default, read, checked and
+    swept from the experiment file like a C++ kind's. ``diagnostics``: names (or (name,
+    unit, doc)) of per-step values ``plan`` returns, recorded with ``per_step``.
+
+    Threads: every step of a Python controller holds the GIL, so Python steps run one at a
+    time; the C++ controllers of the same run keep running on the other threads.
+    Registering a kind again replaces its factory (its params and diagnostics must stay).
+    """
+    if not isinstance(kind, str) or not kind.isidentifier():
+        raise ConfigError(f"a controller kind is a name of letters, digits and _, got {kind!r}")
+    plist = [(str(k), v) for k, v in (params or {}).items()]
+    dlist = [_diagnostic(d) for d in (diagnostics or [])]
+    _uampc._register_controller(kind, factory, plist, dlist, summary)
+
+
+def controller_kinds() -> list[str]:
+    """Every controller kind an experiment may name: the library's, then those registered."""
+    return _uampc._controller_kinds()
