@@ -48,6 +48,25 @@ mv "$prefix" "$TMP/moved"
 "$TMP/moved/bin/uampc" kinematics --joints 0,0,0.6,0,-1.5,0,0.9,0 >"$TMP/k.json" 2>&1 ||
   fail "moved prefix: kinematics: $(cat "$TMP/k.json")"
 
+# The Python module, when the build has it: installed into the interpreter's site directory
+# under the prefix, it imports from there and finds the prefix's data (moved with it), and
+# gives the installed CLI's kinematics.
+site=$(sed -n 's/^UAMPC_PYTHON_INSTALL_DIR:[A-Z]*=//p' "$build/CMakeCache.txt")
+python=$(sed -n 's/^Python_EXECUTABLE:[A-Z]*=//p' "$build/CMakeCache.txt")
+if [ -n "$site" ] && [ -d "$build/python/uampc" ]; then
+  [ -f "$TMP/moved/$site/uampc/__init__.py" ] || fail "the Python package is not installed in PREFIX/$site/uampc"
+  PYTHONPATH=$TMP/moved/$site "$python" - "$TMP/moved" "$TMP/k.json" >"$TMP/py.log" 2>&1 <<'PY' ||
+import json, sys, uampc
+prefix, cli = sys.argv[1], json.load(open(sys.argv[2]), parse_int=float)
+assert uampc.__file__.startswith(prefix), uampc.__file__
+robot = uampc.Robot()
+assert robot.urdf == prefix + "/share/uampc/fetch.urdf", robot.urdf
+pose = robot.pose([0, 0, 0.6, 0, -1.5, 0, 0.9, 0])
+assert list(pose) == cli["pose"], (list(pose), cli["pose"])
+PY
+    fail "the installed Python module: $(cat "$TMP/py.log")"
+fi
+
 # UAMPC_DATA_DIR overrides the search, and is then the only place searched.
 cp -r "$TMP/moved/share/uampc" "$TMP/data"
 UAMPC_DATA_DIR=$TMP/data "$TMP/moved/bin/uampc" validate conf/exp.yaml >validate2.txt 2>&1 ||
