@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <thread>
 #include <vector>
 
 #include <pybind11/stl.h>
@@ -163,6 +164,15 @@ class PythonController final : public Controller {
   ~PythonController() override {
     py::gil_scoped_acquire gil;
     state_.reset();
+    if (thread_ == std::this_thread::get_id()) gil.dec_ref();  // the reference keep_thread_state took
+  }
+  // Keeps this thread's Python thread state (made by the acquire that built the controller)
+  // alive until the controller is destroyed: without it every step would create and
+  // destroy one, which costs more than the rest of the step's call into Python. A job
+  // builds, runs and destroys its controllers on one thread.
+  void keep_thread_state(py::gil_scoped_acquire& gil) {
+    gil.inc_ref();
+    thread_ = std::this_thread::get_id();
   }
   const std::string& name() const override { return name_; }
   const DiagnosticList& diagnostics() const override { return diagnostics_; }
@@ -318,6 +328,7 @@ class PythonController final : public Controller {
   std::shared_ptr<PythonKind> kind_;
   DiagnosticList diagnostics_;
   std::unique_ptr<State> state_;
+  std::thread::id thread_;
 };
 
 ParamSpec param_spec(const std::string& kind, const std::string& name, py::handle fallback) {
@@ -380,7 +391,9 @@ void register_kind(const std::string& kind, py::object factory, const std::vecto
   k.params = state->params;
   k.make = [state](const ControllerSpec& spec, const ControllerContext& c) -> std::unique_ptr<Controller> {
     py::gil_scoped_acquire gil;
-    return std::make_unique<PythonController>(spec, state, c);
+    auto controller = std::make_unique<PythonController>(spec, state, c);
+    controller->keep_thread_state(gil);
+    return controller;
   };
   k.reread = [](const ControllerSpec& spec) { return spec.params; };
   register_controller_kind(std::move(k));
