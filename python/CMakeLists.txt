@@ -40,6 +40,8 @@ message(STATUS "uampc Python module: built for ${Python_EXECUTABLE} (Python ${Py
 # so that the executable and the tests keep the library exactly as it was built before.
 add_library(uampc_core_pic STATIC ${UAMPC_SOURCES})
 set_target_properties(uampc_core_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Calls within the library may be inlined as in the executable: nothing interposes them.
+target_compile_options(uampc_core_pic PRIVATE -fno-semantic-interposition)
 target_include_directories(uampc_core_pic PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(uampc_core_pic SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
 target_link_libraries(uampc_core_pic PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} Threads::Threads)
