@@ -378,3 +378,16 @@ def test_registration_rules(source):
     with pytest.raises(uampc.ConfigError, match="did you mean 'controllers.p.model'"):
         uampc.load(source / TABLE1, {"controllers": {"p": {"kind": "py_ua_dare", "modl": True}}, "baseline": "p"})
     assert "py_ua_dare" in uampc.controller_kinds() and uampc.controller_kinds()[0] == "ua_dare"
+
+
+def test_the_example_compares_on_the_same_draws(source, capsys):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("python_controller", source / "examples" / "python_controller.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    r = example.main(2)
+    assert "learned" in capsys.readouterr().out
+    plain = uampc.run(uampc.load(source / TABLE1, {"output.per_step": False}), trials=2)
+    for c in ("bhu", "nbhu"):
+        assert [bits(v) for v in r.table[c]] == [bits(v) for v in plain.table[c]]
+    assert np.isfinite(r.table["learned"]).all() and not np.array_equal(r.table["learned"], r.table["bhu"])
