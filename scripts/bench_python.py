@@ -6,7 +6,7 @@ controllers written in Python (docs/python.md, "Performance").
 
 Runs the CLI and uampc.run alternately, `--runs` times each, on configs/table1.yaml with
 `--trials` trials (per-step files off), and prints the medians of wall and CPU time and
-their ratios; then times one trial of Table I's 18 points with a Python controller that
+their ratios; then times Table I's 18 points with a Python controller that
 returns zeros (the cost of a step's call into Python) and one that solves the ua-DARE
 through uampc.ua_dare (the python_ua_dare of the tests), beside the C++ ua_dare kind.
 """
@@ -82,16 +82,21 @@ def main():
 
     uampc.register_controller("bench_zero", Zero)
     uampc.register_controller("bench_ua_dare", PyUaDare)
-    steps = 18 * 400
+    # Ten trials of the 18 points, minus one trial's time: what a step costs, without what
+    # preparing the points (reading the robot and the trajectories) costs once per run.
+    steps = 18 * 400 * 9
     for kind in ("ua_dare", "bench_zero", "bench_ua_dare"):
         ex = uampc.load(config, {"controllers": {"c": {"kind": kind}}, "baseline": "c", "output.per_step": False})
         times = []
         for _ in range(a.runs):
-            t0 = time.perf_counter()
-            uampc.run(ex, trials=1, threads=1)
-            times.append(time.perf_counter() - t0)
+            t = []
+            for trials in (1, 10):
+                t0 = time.perf_counter()
+                uampc.run(ex, trials=trials, threads=1)
+                t.append(time.perf_counter() - t0)
+            times.append(t[1] - t[0])
         t = statistics.median(times)
-        print(f"kind {kind}: {steps / t:.0f} steps/s ({1e6 * t / steps:.1f} us per step, one thread, median of {a.runs})")
+        print(f"kind {kind}: {steps / t:.0f} steps/s ({1e6 * t / steps:.2f} us per step, one thread, median of {a.runs})")
 
 
 if __name__ == "__main__":

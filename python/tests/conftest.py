@@ -14,12 +14,12 @@ import pytest
 SOURCE = Path(os.environ.get("UAMPC_SOURCE_DIR", Path(__file__).resolve().parents[2]))
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def source():
     return SOURCE
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def cli():
     binary = os.environ.get("UAMPC_BINARY")
     if not binary:

@@ -127,6 +127,8 @@ def test_keyboard_interrupt_stops_the_run(source):
     def factory(ctx):
         def plan(obs):
             seen[0] += 1
+            if seen[0] == 1000:  # Ctrl-C, once the run is well under way
+                os.kill(os.getpid(), signal.SIGINT)
             return np.zeros(9)
         return plan
 
@@ -134,12 +136,10 @@ def test_keyboard_interrupt_stops_the_run(source):
     e = uampc.load(source / TABLE1, {"controllers": {"idle": {"kind": "counting"}}, "baseline": "idle",
                                      "output.per_step": False})
     total = 18 * 1000 * 400
-    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
     with pytest.raises(KeyboardInterrupt):
         uampc.run(e, trials=1000, threads=2)
-    timer.join()
-    assert 0 < seen[0] < total / 10
+    # The workers finish the jobs they hold (64 trials each) and take no more.
+    assert 1000 <= seen[0] < total / 10
 
 
 def test_bad_config_raises_the_cli_message(cli, tmp_path, source):

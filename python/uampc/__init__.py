@@ -217,7 +217,7 @@ class Solution:
         return f"<uampc.Solution H = {len(self.plan)}, cost = {self.cost!r}>"
 
 
-def _weight(value, n, name):
+def _weight(value, n):
     a = np.asarray(value, dtype=float)
     if a.ndim == 0:
         return float(a) * np.eye(n)
@@ -236,7 +236,7 @@ def ua_dare(B, ref, e0, Q=1.0, R=1.0, mu=None, sigma=None) -> Solution:
     """
     mu = np.zeros(3) if mu is None else mu
     sigma = np.zeros((3, 3)) if sigma is None else sigma
-    return Solution(_uampc._ua_dare(B, ref, e0, _weight(Q, 6, "Q"), _weight(R, 9, "R"), mu, sigma))
+    return Solution(_uampc._ua_dare(B, ref, e0, _weight(Q, 6), _weight(R, 9), mu, sigma))
 
 
 def _diagnostic(d):
