@@ -9,10 +9,12 @@
 // other threads keep running, and a run with several Python controllers (or several
 // threads) runs their steps one at a time. The C++ kinds never touch Python.
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
