@@ -23,13 +23,20 @@ same_outputs() {  # same_outputs REFERENCE DIR WHAT
     fail "$3: pieces are left after publishing: $(find "$TMP" -maxdepth 1 -name '.*.pieces')"
 }
 
-# interrupt SIGNAL SECONDS OUT ARGS...: runs uampc in the background and signals it after SECONDS.
+# interrupt SIGNAL PIECES OUT ARGS...: runs uampc in the background and signals it once
+# PIECES finished jobs are kept (or it ended), a random part of a job later: the points
+# are random but the counts do not depend on how loaded the machine is.
 interrupt() {
-  local sig=$1 after=$2 out=$3
+  local sig=$1 want=$2 out=$3
   shift 3
   "$UAMPC" run "$cfg" "$@" --threads 2 --out "$out" >/dev/null 2>>"$TMP/log" &
   local pid=$!
-  sleep "$after"
+  for _ in $(seq 3000); do
+    kill -0 "$pid" 2>/dev/null || break
+    [ "$(ls "$TMP/.$(basename "$out").pieces" 2>/dev/null | grep -c '^job-')" -ge "$want" ] && break
+    sleep 0.02
+  done
+  sleep "0.0$((RANDOM % 10))"
   kill "-$sig" "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
 }
@@ -44,22 +51,19 @@ resume_to_end() {
   fail "--resume did not finish $out: $(tail -n 3 "$TMP/log")"
 }
 
-seconds() { awk -v ms="$took" -v permille="$1" 'BEGIN { printf "%.3f", ms * permille / 1e6 }'; }
-
 touch "$TMP/start"
 for variant in plain steps; do
   extra=()
   [ $variant = steps ] && extra=("${steps[@]}")
-  begin=$(date +%s%N)
   "$UAMPC" run "$cfg" "${args[@]}" "${extra[@]}" --threads 2 --out "$TMP/ref_$variant" >/dev/null
-  took=$((($(date +%s%N) - begin) / 1000000))  # ms
   i=0
   for sig in INT TERM KILL; do
     i=$((i + 1))
     out="$TMP/${variant}_$i"
-    # Somewhere in the middle 80% of the run, then (once) in the first half of the resume.
-    interrupt "$sig" "$(seconds $((100 + RANDOM % 800)))" "$out" "${args[@]}" "${extra[@]}"
-    interrupt "$sig" "$(seconds $((RANDOM % 500)))" "$out" "${args[@]}" "${extra[@]}" --resume
+    # After 1 to 6 of the 10 jobs, then (once) 1 or 2 jobs into the resume.
+    first=$((1 + RANDOM % 6))
+    interrupt "$sig" "$first" "$out" "${args[@]}" "${extra[@]}"
+    interrupt "$sig" "$((first + 1 + RANDOM % 2))" "$out" "${args[@]}" "${extra[@]}" --resume
     resume_to_end "$out" "${args[@]}" "${extra[@]}"
     same_outputs "$TMP/ref_$variant" "$out" "$variant run stopped by SIG$sig, round $i"
   done
@@ -81,7 +85,7 @@ keep_some() {  # keep_some OUT [ARGS...]
     [ -n "$(ls "$TMP/.$(basename "$out").pieces"/job-* 2>/dev/null | head -n 1)" ] && break
     sleep 0.05
   done
-  kill -TERM $pid
+  kill -TERM $pid 2>/dev/null || true
   wait $pid 2>/dev/null || true
   ls "$TMP/.$(basename "$out").pieces"/job-* >/dev/null 2>&1 || fail "no piece was kept to test with: $(cat "$TMP/keep.err")"
 }
