@@ -18,6 +18,18 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(urdfdom REQUIRED)
+find_package(mujoco REQUIRED)  # the mujoco plant (plants/mujoco.cpp); Debian's libmujoco-dev
+# Debian's libmujoco-dev 2.2.2 lists /usr/include/libqhull_r/ among its include
+# directories without depending on the package that holds it; its public headers do not
+# need it. Keep only the directories that exist.
+get_target_property(_mujoco_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+set(_mujoco_inc_found)
+foreach(dir ${_mujoco_inc})
+  if(EXISTS ${dir})
+    list(APPEND _mujoco_inc_found ${dir})
+  endif()
+endforeach()
+set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_inc_found}")
 
 # The version and git revision go into every manifest. The header is rewritten at every
 # build when the revision changed (cmake/version.cmake), not only at configure time.
@@ -39,7 +51,7 @@ add_dependencies(uampc_core uampc_version)
 # Eigen as a system header: its own headers warn under GCC 12.
 get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(uampc_core SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(uampc_core PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES})
+target_link_libraries(uampc_core PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco)
 find_package(Threads REQUIRED)
 target_link_libraries(uampc_core PUBLIC Threads::Threads)
 target_compile_options(uampc_core PRIVATE ${UAMPC_WARNINGS})
@@ -50,7 +62,7 @@ target_compile_options(uampc_core PRIVATE ${UAMPC_WARNINGS})
 # changes; the glob notices added or removed files.
 set(UAMPC_SHARE_DIR ${CMAKE_BINARY_DIR}/share/uampc)
 file(GLOB_RECURSE UAMPC_DATA_FILES CONFIGURE_DEPENDS
-  ${CMAKE_SOURCE_DIR}/data/fetch.urdf ${CMAKE_SOURCE_DIR}/data/trajectories/*
+  ${CMAKE_SOURCE_DIR}/data/fetch.urdf ${CMAKE_SOURCE_DIR}/data/fetch_mujoco.xml ${CMAKE_SOURCE_DIR}/data/trajectories/*
   ${CMAKE_SOURCE_DIR}/data/paper/*)
 # configs/ with its subdirectories (configs/readings/), as the README says.
 file(GLOB_RECURSE UAMPC_CONFIG_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/configs/*.yaml)

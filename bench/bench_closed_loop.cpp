@@ -64,6 +64,27 @@ void BM_ClosedLoopBhu(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopBhu)->Unit(benchmark::kMillisecond);
 
+// The same run on the MuJoCo plant at its defaults (timestep 2 ms: 50 physics steps per
+// control step, gravity on): control steps and physics steps per second on one core.
+void BM_ClosedLoopBhuMujoco(benchmark::State& state) {
+  const Setup& s = setup();
+  const auto controllers = default_controllers();
+  const auto bhu = make_controller(controllers[0], s.context);
+  RobotSpec settings = s.robot.spec();
+  settings.plant = "mujoco";
+  settings.mujoco.model = UAMPC_SOURCE_DIR "/data/fetch_mujoco.xml";
+  const auto plant = make_plant(s.robot, settings);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(simulate(s.robot, *plant, default_initial_state(), s.nominal, s.human, s.loop, *bhu));
+  }
+  const double steps = static_cast<double>(state.iterations() * s.loop.steps);
+  state.SetItemsProcessed(state.iterations() * s.loop.steps);
+  state.counters["steps_per_second"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
+  state.counters["physics_steps_per_second"] =
+      benchmark::Counter(steps * s.loop.tau / settings.mujoco.timestep, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ClosedLoopBhuMujoco)->Unit(benchmark::kMillisecond);
+
 // The constrained MPC (ua_mpc_box, BHU's belief) with the plant enforcing the Fetch's limits,
 // with the pose score `score` (none: the plain kind).
 void closed_loop_box(benchmark::State& state, const std::string& score) {

@@ -1835,6 +1835,8 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
   Fixture f;
   const auto urdf = f.dir / "robot2.urdf";  // fetch.urdf, other bytes
   write_file(urdf, read_file(data_file("fetch.urdf")) + "\n<!-- another file -->\n");
+  const auto mujoco_model = f.dir / "robot2.xml";  // fetch_mujoco.xml, other bytes
+  write_file(mujoco_model, read_file(data_file("fetch_mujoco.xml")) + "\n<!-- another file -->\n");
   write_replay(f.dir / "h.csv", Fixture::T);
   write_file(f.dir / "ref.csv", "trajectory,Q,q,bhu,nbhu\nA,10000,1,1,2\n");
   const auto at = [&](const std::string& rel) { return (f.dir / rel).string(); };
@@ -1854,6 +1856,11 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
       {"robot.initial.heading", {"robot.initial.heading=0.1"}},
       {"robot.initial.base", {"robot.initial.base=[0.1, 0.2]"}},
       {"robot.initial.joints", {"robot.initial.joints=[0.1, 0.3, 0, 0.7, 0, -1, 0]"}},
+      {"robot.plant", {"robot.plant=mujoco"}},
+      {"robot.mujoco.model", {"robot.plant=mujoco", "robot.mujoco.model=" + mujoco_model.string()}},
+      {"robot.mujoco.timestep", {"robot.plant=mujoco", "robot.mujoco.timestep=0.001"}},
+      {"robot.mujoco.servo_gain", {"robot.plant=mujoco", "robot.mujoco.servo_gain=4"}},
+      {"robot.mujoco.gravity", {"robot.plant=mujoco", "robot.mujoco.gravity=false"}},
       {"simulation.steps", {"simulation.steps=19", "trajectories={A: " + at("traj/short.csv") + "}"}},
       {"simulation.tau", {"simulation.tau=0.05"}},
       {"simulation.unreachable_error", {"simulation.unreachable_error=0.2"}},
@@ -1886,10 +1893,10 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
   };
 
   // Keys in the identity with one accepted value today: nothing to change them to yet. The
-  // check on the kinds' count fails when a second value arrives, so that it gets its line
+  // check that a second value is refused fails when one arrives, so that it gets its line
   // in `alternatives`.
-  CHECK(plant_kinds().size() == 1);
-  const std::set<std::string> one_value = {"robot.plant"};
+  CHECK_THROWS(load_experiment(cfg, {set("robot.plant=mujoco"), set("robot.mujoco.coupling=spring")}));
+  const std::set<std::string> one_value = {"robot.mujoco.coupling"};
 
   const Experiment base = load_experiment(cfg);
   for (const auto& k : config::all_keys()) {

@@ -5,9 +5,16 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <functional>
+#include <regex>
+#include <sstream>
 #include <set>
 #include <thread>
+
+#include <fmt/format.h>
+#include <unistd.h>
 
 #include <catch2/catch.hpp>
 
@@ -364,4 +371,178 @@ TEST_CASE("a run's trace holds the controller's diagnostics, then the plant's, e
   Counting clash(plant(w.robot), "theta");
   CHECK_THROWS_WITH(simulate(w.robot, clash, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &t),
                     Catch::Contains("both declare a diagnostic 'theta'"));
+}
+
+namespace {
+
+// Every plant kind with representative settings: as in Table I (robot.limits ignore), the
+// kinematic plant, and the MuJoCo plant with its defaults (gravity on).
+struct PlantCase {
+  std::string label;
+  RobotSpec settings;
+};
+std::vector<PlantCase> plant_cases(const Robot& robot) {
+  std::vector<PlantCase> out;
+  RobotSpec kinematic = robot.spec();
+  kinematic.enforce_limits = false;
+  out.push_back({"kinematic", kinematic});
+  RobotSpec physics = kinematic;
+  physics.plant = "mujoco";
+  physics.mujoco.model = kSrc + "/data/fetch_mujoco.xml";
+  out.push_back({"mujoco", physics});
+  return out;
+}
+
+// The tip's path of one run: s(1..T).
+std::vector<Vec3> tip_path(const Trace& t) {
+  std::vector<Vec3> p;
+  for (const auto& s : t.steps) p.push_back(s.pose.head<3>());
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("every plant kind: deterministic across threads, reset per trial, no allocation per step, diagnostics filled",
+          "[kinds][plant]") {
+  const World w = world(60);
+  const auto cs = plant_cases(w.robot);
+  std::set<std::string> covered;
+  for (const auto& c : cs) covered.insert(c.settings.plant);
+  for (const auto& k : plant_kinds()) {
+    INFO("plant kind " << k.kind << " needs a line in plant_cases()");
+    CHECK(covered.count(k.kind) == 1);
+  }
+  for (const auto& c : cs) {
+    INFO("plant " << c.label);
+    const auto ctrl = make_controller(with("ua_dare", {}), w.context);
+    auto run_on = [&](Plant& p, const HumanPath& human, Controller& k, Trace* t) {
+      return simulate(w.robot, p, default_initial_state(), w.nominal, human, w.loop, k, t);
+    };
+    const auto plant = make_plant(w.robot, c.settings);
+    Trace first, between, again;
+    const double cost = run_on(*plant, w.human, *ctrl, &first);
+    run_on(*plant, w.other, *ctrl, &between);
+    const double cost_again = run_on(*plant, w.human, *ctrl, &again);
+    CHECK(std::isfinite(cost));
+    CHECK(cost == cost_again);
+    CHECK(same_bits(first, again));
+    CHECK_FALSE(same_records(first, between));
+
+    const DiagnosticList& declared = plant->diagnostics();
+    REQUIRE(first.columns.size() == declared.size());
+    for (std::size_t i = 0; i < first.values.size(); ++i) {
+      INFO("diagnostic " << declared[i % declared.size()].name << " at step " << i / declared.size());
+      CHECK(std::isfinite(first.values[i]));
+    }
+
+    // No allocation in a trial on a plant that has run one.
+    g_allocations = 0;
+    g_counting = true;
+    const double counted = run_on(*plant, w.human, *ctrl, nullptr);
+    g_counting = false;
+    CHECK(g_allocations == 0);
+    CHECK(counted == cost);
+
+    // Two plants of the same settings on two threads at once.
+    Trace t1, t2;
+    {
+      const auto a = make_controller(with("ua_dare", {}), w.context), b = make_controller(with("ua_dare", {}), w.context);
+      const auto pa = make_plant(w.robot, c.settings), pb = make_plant(w.robot, c.settings);
+      std::thread x([&] { run_on(*pa, w.human, *a, &t1); });
+      std::thread y([&] { run_on(*pb, w.human, *b, &t2); });
+      x.join();
+      y.join();
+    }
+    CHECK(same_bits(t1, first));
+    CHECK(same_bits(t2, first));
+  }
+}
+
+TEST_CASE("the MuJoCo plant over a Table I trial: no servo force past its limit, and the limits reached",
+          "[kinds][plant][mujoco]") {
+  const World w = world(400);
+  RobotSpec settings = plant_cases(w.robot).back().settings;
+  REQUIRE(settings.plant == "mujoco");
+  const auto plant = make_plant(w.robot, settings);
+  const auto ctrl = make_controller(with("ua_dare", {}), w.context);
+  Trace t;
+  TrialOutcome o;
+  simulate(w.robot, *plant, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &t, &o);
+  double peak = 0.0;
+  for (std::size_t i = 0; i < t.steps.size(); ++i) {
+    const double ratio = t.value(i, "force_ratio");
+    INFO("step " << i);
+    CHECK(ratio <= 1.0);
+    peak = std::max(peak, ratio);
+  }
+  // The trial drives some servo to its limit (the check above is not vacuous), and the
+  // steps with a servo at its limit are counted as limited.
+  CHECK(peak == 1.0);
+  CHECK(o.limited_steps > 0);
+}
+
+TEST_CASE("the MuJoCo plant approaches the kinematic plant as its servos become ideal (gravity off, no coupling)",
+          "[kinds][plant][mujoco]") {
+  // The first 300 steps of a Table I trial: no joint reaches its position range there
+  // (checked below), where the idealised plant (limits ignored) runs on and MuJoCo's
+  // joint limits stop the arm.
+  const World w = world(300);
+  const auto cs = plant_cases(w.robot);
+  // Ideal servos are stiff and unbounded: the shipped model with every force limit 1000
+  // times the Fetch's (with the Fetch's limits the base and arm cannot follow the steps of
+  // Table I's commands: docs/physics.md).
+  const auto dir = std::filesystem::temp_directory_path() / ("uampc_convergence_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto unbounded = dir / "unbounded.xml";
+  {
+    std::ifstream in(kSrc + "/data/fetch_mujoco.xml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string model = text.str(), out;
+    const std::regex range("forcerange=\"(\\S+) (\\S+)\"");
+    std::size_t last = 0, ranges = 0;
+    for (auto it = std::sregex_iterator(model.begin(), model.end(), range); it != std::sregex_iterator(); ++it) {
+      out += model.substr(last, static_cast<std::size_t>(it->position()) - last);
+      out += fmt::format("forcerange=\"{} {}\"", 1000 * std::stod((*it)[1]), 1000 * std::stod((*it)[2]));
+      last = static_cast<std::size_t>(it->position() + it->length());
+      ++ranges;
+    }
+    out += model.substr(last);
+    REQUIRE(ranges == 10);
+    std::ofstream(unbounded) << out;
+  }
+  const auto ideal = make_plant(w.robot, cs.front().settings);
+  Trace reference;
+  {
+    const auto ctrl = make_controller(with("ua_dare", {}), w.context);
+    simulate(w.robot, *ideal, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &reference);
+  }
+  const auto want = tip_path(reference);
+  // servo_gain 1, 4, ..., 1024: each servo's time constant shrinks fourfold per stage.
+  const std::vector<double> sequence = {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0};
+  std::vector<double> gaps;
+  for (const double gain : sequence) {
+    RobotSpec settings = cs.back().settings;
+    settings.mujoco.gravity = false;
+    settings.mujoco.servo_gain = gain;
+    settings.mujoco.model = unbounded;
+    const auto plant = make_plant(w.robot, settings);
+    const auto ctrl = make_controller(with("ua_dare", {}), w.context);
+    Trace t;
+    TrialOutcome o;
+    simulate(w.robot, *plant, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &t, &o);
+    const auto got = tip_path(t);
+    REQUIRE(got.size() == want.size());
+    double gap = 0.0;
+    for (std::size_t i = 0; i < got.size(); ++i) gap = std::max(gap, (got[i] - want[i]).norm());
+    CHECK(o.limited_steps == 0);  // no servo at its force limit, no joint at its range
+    gaps.push_back(gap);
+  }
+  std::string shown;
+  for (std::size_t i = 0; i < gaps.size(); ++i) shown += fmt::format(" {}: {:.3g} m", sequence[i], gaps[i]);
+  INFO("largest tip distance per servo_gain" << shown);
+  for (std::size_t i = 1; i < gaps.size(); ++i) CHECK(gaps[i] < gaps[i - 1]);
+  CHECK(gaps.back() <= 1e-3);
+  CHECK(gaps.front() > 10 * gaps.back());  // the default servo is visibly not the ideal plant
+  std::filesystem::remove_all(dir);
 }

@@ -1221,12 +1221,50 @@ TEST_CASE("robot.plant is kinematic by default, shown in the resolved dump, and 
   CHECK(e.grid[0].settings.robot.plant == "kinematic");
   CHECK_THAT(describe_experiment(e), Contains("  plant: kinematic  # default\n"));
   try {
-    load_experiment(small_config(dir, 5), {{"robot.plant", "mujoco"}});
+    load_experiment(small_config(dir, 5), {{"robot.plant", "bullet"}});
     FAIL("an unknown plant kind was accepted");
   } catch (const Error& ex) {
     CHECK(ex.exit_status() == 2);
-    CHECK_THAT(std::string(ex.what()), Contains("robot.plant must be one of kinematic, got mujoco"));
+    CHECK_THAT(std::string(ex.what()), Contains("robot.plant must be one of kinematic | mujoco, got bullet"));
   }
+}
+
+TEST_CASE("robot.mujoco: defaults, and bad values are exit 2 naming the key or the file", "[config][plant][mujoco]") {
+  const auto dir = fresh_dir("mujoco_keys");
+  const auto cfg = small_config(dir, 5);
+  const Experiment e = load_experiment(cfg, {{"robot.plant", "mujoco"}});
+  const MujocoSpec& m = e.grid[0].settings.robot.mujoco;
+  CHECK(m.model.filename() == "fetch_mujoco.xml");
+  CHECK(m.timestep == 0.002);
+  CHECK(m.servo_gain == 1.0);
+  CHECK(m.gravity);
+  CHECK(m.coupling == "none");
+  CHECK_THAT(describe_experiment(e), Contains("    timestep: 0.002  # default\n") && Contains("    gravity: true  # default\n"));
+  auto refused = [&](std::vector<Override> overrides, const std::string& want) {
+    INFO("expected: " << want);
+    try {
+      load_experiment(cfg, overrides);
+      FAIL("accepted");
+    } catch (const Error& ex) {
+      CHECK(ex.exit_status() == 2);
+      CHECK_THAT(std::string(ex.what()), Contains(want));
+    }
+  };
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.timestep", "0.003"}},
+          "robot.mujoco.timestep = 0.003 s must divide simulation.tau = 0.1 s into a whole number of physics steps");
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.timestep", "0"}}, "robot.mujoco.timestep must be a number > 0");
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.servo_gain", "-1"}}, "robot.mujoco.servo_gain must be a number > 0");
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.gravity", "maybe"}}, "robot.mujoco.gravity must be true or false");
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.coupling", "glue"}}, "robot.mujoco.coupling must be one of none");
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.model", (dir / "absent.xml").string()}},
+          "robot.mujoco.model: file not found: " + (dir / "absent.xml").string());
+  std::ofstream(dir / "bad.xml") << "<mujoco><worldbody><body><joint type=\"hinge\"/></body></worldbody></mujoco>";
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.model", (dir / "bad.xml").string()}},
+          "robot.mujoco.model: " + (dir / "bad.xml").string() + ": MuJoCo: ");
+  // A key of the mujoco plant where no grid point steps it would be ignored: refused.
+  refused({{"robot.mujoco.timestep", "0.001"}}, "robot.mujoco.timestep configures the mujoco plant, which no grid point uses");
+  // A sweep over tau checks every point.
+  refused({{"robot.plant", "mujoco"}, {"sweep", "{simulation.tau: [0.1, 0.0501]}"}}, "simulation.tau = 0.0501 s");
 }
 
 TEST_CASE("a margin that leaves a joint no range is refused with the key named", "[controllers]") {

@@ -39,6 +39,7 @@
 #include "world/random.hpp"
 #include "experiment/experiment.hpp"
 #include "controllers/pose.hpp"
+#include "plants/mujoco.hpp"
 #include "plants/plant.hpp"
 #include "robot/robot.hpp"
 #include "robot/urdf.hpp"
@@ -1616,13 +1617,164 @@ TEST_CASE("a plant's reset restores the initial state, and the same inputs give 
   }
 }
 
-TEST_CASE("plant kinds: kinematic is the default and the only one, and an unknown kind is refused", "[robot][plant]") {
+TEST_CASE("plant kinds: kinematic is the default, mujoco the other, and an unknown kind is refused", "[robot][plant]") {
   REQUIRE(!plant_kinds().empty());
   CHECK(plant_kinds().front().kind == "kinematic");
   CHECK(RobotSpec{}.plant == "kinematic");
-  CHECK(plant_kind_names() == std::vector<std::string>{"kinematic"});
+  CHECK(plant_kind_names() == std::vector<std::string>{"kinematic", "mujoco"});
   const Robot robot = load();
   RobotSpec settings = robot.spec();
-  settings.plant = "mujoco";
-  CHECK_THROWS_WITH(make_plant(robot, settings), "robot.plant: unknown plant kind 'mujoco': expected kinematic");
+  settings.plant = "bullet";
+  CHECK_THROWS_WITH(make_plant(robot, settings),
+                    "robot.plant: unknown plant kind 'bullet': expected kinematic, mujoco");
+}
+
+namespace {
+
+const std::filesystem::path kMujocoModel = std::filesystem::path(UAMPC_SOURCE_DIR) / "data/fetch_mujoco.xml";
+
+RobotSpec mujoco_settings(const Robot& robot) {
+  RobotSpec s = robot.spec();
+  s.plant = "mujoco";
+  s.mujoco.model = kMujocoModel;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("the MuJoCo model's end-effector site is uampc's forward kinematics at 200 random configurations",
+          "[robot][plant][mujoco]") {
+  const Robot robot = load();
+  const auto model = load_mujoco_model(robot, mujoco_settings(robot));
+  double worst = 0.0;
+  for_random_states(
+      robot, 1700, 200,
+      [&](const RobotState& x, std::uint64_t seed) {
+        CAPTURE(seed);
+        const Eigen::Isometry3d a = mujoco_site_transform(*model, x), b = robot.tip_transform(x);
+        const double gap = std::max(max_abs(a.translation() - b.translation()), max_abs(a.linear() - b.linear()));
+        worst = std::max(worst, gap);
+        CHECK(gap <= 1e-12);
+      },
+      false);
+  CHECK(worst > 0.0);  // two computations, not one: they agree to rounding
+}
+
+TEST_CASE("the MuJoCo plant at rest: zero input with gravity off holds still, gravity on pulls the arm down",
+          "[robot][plant][mujoco]") {
+  const Robot robot = load();
+  RobotSpec settings = mujoco_settings(robot);
+  RobotState x0 = default_initial_state();
+  x0.base << 0.4, -0.3;
+  x0.theta[0] = 0.7;
+  Vec9 executed;
+  std::array<double, 3> diagnostics{};
+  SECTION("gravity off: the state is the initial one, exactly, and nothing is executed") {
+    settings.mujoco.gravity = false;
+    const auto plant = make_plant(robot, settings);
+    REQUIRE(plant->diagnostics().size() == diagnostics.size());
+    plant->reset(x0);
+    for (int t = 0; t < 20; ++t) {
+      CHECK_FALSE(plant->step(Vec9::Zero(), 0.1, executed, diagnostics));
+      CHECK(plant->state().theta == x0.theta);
+      CHECK(plant->state().base == x0.base);
+      CHECK(executed == Vec9::Zero());
+      CHECK(diagnostics[0] == 0.0);  // no torque
+      CHECK(diagnostics[1] == 0.0);  // no velocity error
+    }
+  }
+  SECTION("gravity on (the default): the shoulder and elbow sag, the servos push back") {
+    REQUIRE(settings.mujoco.gravity);
+    const auto plant = make_plant(robot, settings);
+    plant->reset(x0);
+    plant->step(Vec9::Zero(), 0.1, executed, diagnostics);
+    // shoulder_lift and elbow_flex turn about y: positive is down for an arm held out.
+    CHECK(plant->state().theta[2] > x0.theta[2] + 1e-4);
+    CHECK(diagnostics[0] > 10.0);  // N m of servo torque holding the arm
+    CHECK(diagnostics[1] > 0.0);
+    // The base servos hold the base against the arm's pull, to their velocity error.
+    CHECK(max_abs(plant->state().base - x0.base) < 1e-4);
+  }
+}
+
+TEST_CASE("the MuJoCo plant follows a held command at its gain's lag and reports the rate it executed",
+          "[robot][plant][mujoco]") {
+  const Robot robot = load();
+  RobotSpec settings = mujoco_settings(robot);
+  settings.mujoco.gravity = false;
+  const RobotState x0 = default_initial_state();
+  Vec9 u = Vec9::Zero();
+  u[0] = 0.2, u[1] = 0.3;  // forward 0.25 m/s, turning at 0.1 / W
+  u[2] = 0.05;             // shoulder pan
+  u[4] = 0.05;             // upper-arm roll
+  Vec9 executed;
+  std::array<double, 3> diagnostics{};
+  const auto plant = make_plant(robot, settings);
+  plant->reset(x0);
+  for (int t = 0; t < 10; ++t) plant->step(u, 0.1, executed, diagnostics);
+  // After the servos settled, a step executes the command to the servos' steady error
+  // (the torque the turning base's inertial forces and the damping need, over kv): a few
+  // percent, not zero.
+  for (const int i : {0, 1, 2, 4}) {
+    INFO("input " << i);
+    CHECK(executed[i] == Approx(u[i]).epsilon(0.05));
+  }
+  CHECK(executed[2] != u[2]);
+  CHECK(executed[3] == Approx(0.0).margin(1e-3));
+  // The executed input moves the kinematic plant from the last state to this one.
+  const RobotState before = plant->state();
+  plant->step(u, 0.1, executed, diagnostics);
+  const RobotState kinematic = robot.step(before, executed, 0.1);
+  CHECK(max_abs(kinematic.theta - plant->state().theta) < 1e-12);
+  // The base slips sideways only as far as the lateral servo yields to the turn's
+  // centripetal force (about 7 N against kv = 10235 N s/m: 7e-4 m/s, 7e-5 m a step).
+  CHECK(max_abs(kinematic.base - plant->state().base) < 1.5e-4);
+}
+
+TEST_CASE("physics steps per control step: a timestep must divide tau", "[robot][plant][mujoco]") {
+  CHECK(physics_steps_per_control_step(0.1, 0.002) == 50);
+  CHECK(physics_steps_per_control_step(0.1, 0.001) == 100);
+  CHECK(physics_steps_per_control_step(0.1, 0.1) == 1);
+  CHECK(physics_steps_per_control_step(0.1, 0.003) == 0);
+  CHECK(physics_steps_per_control_step(0.1, 0.2) == 0);
+  CHECK(physics_steps_per_control_step(0.1, 0.0) == 0);
+  CHECK(physics_steps_per_control_step(0.05, 0.002) == 25);
+}
+
+TEST_CASE("a MuJoCo model that is not the robot, or not a model, is refused naming the file", "[robot][plant][mujoco]") {
+  const Robot robot = load();
+  const auto dir = std::filesystem::temp_directory_path() / ("uampc_mujoco_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ifstream in(kMujocoModel);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string good = buffer.str();
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    RobotSpec s = mujoco_settings(robot);
+    s.mujoco.model = dir / name;
+    return s;
+  };
+  auto replace = [&](std::string text, const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    return text.replace(at, from.size(), to);
+  };
+  using Catch::Matchers::Contains;
+  RobotSpec s = write("broken.xml", good.substr(0, good.size() / 2));
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("robot.mujoco.model: " + s.mujoco.model.string() + ": MuJoCo: "));
+  s = write("moved.xml", replace(good, "pos=\"0.219 0 0\"", "pos=\"0.22 0 0\""));
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("end-effector site is") && Contains("the same chain"));
+  s = write("nosite.xml", replace(good, "<site name=\"end_effector\"/>", ""));
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("no site 'end_effector'"));
+  s = write("motor.xml", replace(good, "<velocity name=\"wrist_roll_joint\" joint=\"wrist_roll_joint\" kv=\"73.6\"",
+                                 "<motor name=\"wrist_roll_joint\" joint=\"wrist_roll_joint\""));
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("joint 'wrist_roll_joint' must be a <velocity> servo"));
+  s = mujoco_settings(robot);
+  s.mujoco.model = dir / "absent.xml";
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("absent.xml: file not found"));
+  // A torso locked elsewhere is another chain than the model's.
+  const Robot raised = load(BaseModel::differential_drive, kShipped, 0.1);
+  CHECK_THROWS_WITH(load_mujoco_model(raised, mujoco_settings(raised)), Contains("the same locked joints"));
+  std::filesystem::remove_all(dir);
 }

@@ -63,6 +63,14 @@ Field run_choice(std::vector<std::string> choices, Get get, Parse parse, Name na
 }
 
 template <typename Get>
+Field run_boolean(Get get) {
+  Field f;
+  f.read_run = [=](const Reader& r, std::string_view path, RunSettings& s) { get(s) = r.boolean_at(path, get(s)); };
+  f.text_run = [=](const RunSettings& s) { return get(s) ? "true" : "false"; };
+  return f;
+}
+
+template <typename Get>
 Field experiment_integer(long long lo, long long hi, std::string accepted, Get get) {
   Field f;
   f.read_experiment = [=](const Reader& r, std::string_view path, Experiment& e) {
@@ -126,6 +134,19 @@ const std::vector<KeyInfo> kKeys = {
      run_real("a number (rad)", kAny, [](auto& s) -> auto& { return s.initial.theta(0); })},
     {"robot.initial.base", K::value, true, false, {}},
     {"robot.initial.joints", K::value, true, false, {}},  // a list of 7 or a map joint -> value
+    // robot.mujoco: read by the mujoco plant only (docs/physics.md).
+    {"robot.mujoco", K::section, false, false, {}},
+    {"robot.mujoco.model", K::value, true, true, {}},
+    {"robot.mujoco.timestep", K::value, true, false,
+     run_real("a number > 0 (s, the physics step; it must divide simulation.tau)", kPositive,
+              [](auto& s) -> auto& { return s.robot.mujoco.timestep; })},
+    {"robot.mujoco.servo_gain", K::value, true, false,
+     run_real("a number > 0 (the factor on every servo's gain kv)", kPositive,
+              [](auto& s) -> auto& { return s.robot.mujoco.servo_gain; })},
+    {"robot.mujoco.gravity", K::value, true, false, run_boolean([](auto& s) -> auto& { return s.robot.mujoco.gravity; })},
+    {"robot.mujoco.coupling", K::value, true, false,
+     run_choice({"none"}, [](auto& s) -> auto& { return s.robot.mujoco.coupling; },
+                [](const std::string& v) { return v; }, [](const std::string& v) { return v; })},
     {"simulation", K::section, false, false, {}},
     {"simulation.steps", K::value, true, false,
      run_integer(1, 100'000'000, "an integer >= 1 (control steps T)", [](auto& s) -> auto& { return s.simulation.steps; })},

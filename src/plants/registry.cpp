@@ -7,10 +7,12 @@ namespace uampc {
 
 // One line per kind: its file defines the function.
 PlantKind kinematic_plant_kind();  // plants/kinematic.cpp
+PlantKind mujoco_plant_kind();     // plants/mujoco.cpp
 
 const std::vector<PlantKind>& plant_kinds() {
   static const std::vector<PlantKind> kinds = {
       kinematic_plant_kind(),
+      mujoco_plant_kind(),
   };
   return kinds;
 }

@@ -31,6 +31,16 @@ struct LockedJoint {
   double value = 0.0;
 };
 
+// robot.mujoco: the settings of the `mujoco` plant (plants/mujoco.cpp, docs/physics.md).
+// The kinematic plant reads none of them.
+struct MujocoSpec {
+  std::filesystem::path model;  // the MJCF; the config layer fills in data/fetch_mujoco.xml
+  double timestep = 0.002;      // physics step, s; divides simulation.tau
+  double servo_gain = 1.0;      // factor on every velocity servo's kv in the model
+  bool gravity = true;
+  std::string coupling = "none";  // how the human acts on the robot: none (the reference only)
+};
+
 // What a user configures about the robot (config key robot.*).
 struct RobotSpec {
   std::filesystem::path urdf;
@@ -47,6 +57,7 @@ struct RobotSpec {
   // Wheel surface speed limit, m/s (the Fetch base controller's 1.0 m/s; its wheels'
   // 17.4 rad/s at 0.0605 m give 1.05). It bounds the turn rate too.
   double max_wheel_speed = 1.0;
+  MujocoSpec mujoco;
 };
 
 // What the plant can do (robot.limits): the largest |u_i| and the joint position range.

@@ -14,4 +14,32 @@ sed 's/kv="1317.6"/kv="1317.7"/' "$TMP/fetch_mujoco.xml" >"$TMP/edited.xml"
 cmp -s "$TMP/edited.xml" "$TMP/fetch_mujoco.xml" && fail "the edit of the test did not change the model"
 expect_error 1 "differs from what scripts/fetch_mjcf.py writes" "$PY" "$SRC/scripts/fetch_mjcf.py" --check --out "$TMP/edited.xml"
 
+# Bad values: exit 2 naming the key or the file (with MuJoCo's own message), nothing written.
+cfg=$(small_config)
+out=$TMP/never
+bad() {  # bad 'expected text' --set ... : runs and checks that nothing was written
+  local text=$1
+  shift
+  expect_error 2 "$text" "$UAMPC" run "$cfg" --out "$out" --quiet --set robot.plant=mujoco "$@"
+  [ ! -e "$out" ] || { fail "output written despite the error ($*)"; rm -rf "$out"; }
+}
+bad "robot.mujoco.timestep = 0.003 s must divide simulation.tau = 0.1 s" --set robot.mujoco.timestep=0.003
+bad "file not found: $TMP/absent.xml" --set "robot.mujoco.model=$TMP/absent.xml"
+printf '<mujoco><worldbody><body name="a"><geom size="1"/></body></worldbody>\n' >"$TMP/unclosed.xml"
+bad "robot.mujoco.model: $TMP/unclosed.xml: MuJoCo: XML parse error" --set "robot.mujoco.model=$TMP/unclosed.xml"
+bad "robot.mujoco.model: $TMP/edited.xml" --set "robot.mujoco.model=$TMP/edited.xml" --set robot.locked='{torso_lift_joint: 0.2}'
+expect_error 2 "which no grid point uses" "$UAMPC" validate "$cfg" --set robot.mujoco.gravity=false
+
+# A short physics run: the plant's diagnostics in the per-step files, the same bytes on one
+# thread and on two.
+head -n 42 "$SRC/data/trajectories/A.csv" >"$TMP/A40.csv"
+short=(--quiet --trials 2 --set robot.plant=mujoco --set simulation.steps=40 --set "trajectories={A: $TMP/A40.csv}"
+  --set output.per_step=true)
+"$UAMPC" run "$cfg" --out "$TMP/one" --threads 1 "${short[@]}" >/dev/null || fail "a short mujoco run failed"
+"$UAMPC" run "$cfg" --out "$TMP/two" --threads 2 "${short[@]}" >/dev/null || fail "a short mujoco run on 2 threads failed"
+step_file=$(find "$TMP/one" -name '*.csv' -path '*step*' | head -1)
+[ -n "$step_file" ] && head -1 "$step_file" | grep -q "servo_torque,servo_error,force_ratio" ||
+  fail "the per-step file lacks the plant's diagnostics: $step_file"
+diff -r -x manifest.yaml "$TMP/one" "$TMP/two" >/dev/null || fail "1 and 2 threads differ"
+
 finish

@@ -1,5 +1,6 @@
 // robot: the URDF, the arm chain, the base model and the initial state.
 #include "config/sections/sections.hpp"
+#include "plants/mujoco.hpp"
 #include "world/data_dir.hpp"
 
 #include <array>
@@ -31,7 +32,48 @@ const Robot& load_robot(const Reader& r, Caches& c, const RobotSpec& spec) {
   }
 }
 
+// robot.mujoco.model, and the model itself when this point's plant steps it: a file
+// MuJoCo rejects, or one that is not the robot of robot.urdf, fails here with its message.
+void read_mujoco(const Reader& r, Caches& c, RobotSpec& spec, const Robot& robot) {
+  const auto model = r.path_at("robot.mujoco.model");
+  if (!model && !c.default_mujoco_model) c.default_mujoco_model = data_file("fetch_mujoco.xml").lexically_normal();
+  spec.mujoco.model = model ? *model : *c.default_mujoco_model;
+  if (spec.plant != "mujoco") return;
+  r.require_file("robot.mujoco.model", r.get("robot.mujoco.model"), "robot.mujoco.model", spec.mujoco.model);
+  try {
+    load_mujoco_model(robot, spec);
+  } catch (const Error& ex) {
+    const char* at = r.given("robot.mujoco.model") ? "robot.mujoco.model" : "robot.plant";
+    throw usage_error("{}: {}", r.where(at), ex.what());
+  }
+}
+
 }  // namespace
+
+void read_robot_experiment(const Reader& r, Experiment& e) {
+  bool used = false;
+  for (const auto& gp : e.grid) {
+    const RunSettings& s = gp.settings;
+    if (s.robot.plant != "mujoco") continue;
+    used = true;
+    if (physics_steps_per_control_step(s.simulation.tau, s.robot.mujoco.timestep) == 0) {
+      std::string where;
+      for (const auto& k : gp.coordinates) where += fmt::format("{}{} = {}", where.empty() ? " (at " : ", ", k.key, k.value);
+      r.fail("robot.mujoco.timestep", r.get("robot.mujoco.timestep"),
+             "robot.mujoco.timestep = {} s must divide simulation.tau = {} s into a whole number of physics steps{}",
+             real_text(s.robot.mujoco.timestep), real_text(s.simulation.tau), where.empty() ? "" : where + ")");
+    }
+  }
+  if (used) return;
+  for (const char* key : {"robot.mujoco.model", "robot.mujoco.timestep", "robot.mujoco.servo_gain",
+                          "robot.mujoco.gravity", "robot.mujoco.coupling"}) {
+    if (!r.given(key)) continue;
+    r.fail(key, r.get(key),
+           "{} configures the mujoco plant, which no grid point uses (robot.plant is {}): remove it or set "
+           "robot.plant: mujoco",
+           key, e.grid.front().settings.robot.plant);
+  }
+}
 
 void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   RobotSpec& spec = s.robot;
@@ -48,6 +90,7 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   }
 
   const Robot& robot = load_robot(r, c, spec);
+  read_mujoco(r, c, spec, robot);
   RobotState& x = s.initial;  // the heading is a plain key, read already
   x.base = r.vector_at<2>("robot.initial.base", x.base, "x_b, y_b in metres");
 
@@ -98,6 +141,8 @@ void dump_robot(Dump& d, std::string_view key, const Experiment& e) {
   const RunSettings& s = e.grid.front().settings;
   if (key == "robot.urdf") {
     d.line("robot.urdf", yaml_string(s.robot.urdf.string()));
+  } else if (key == "robot.mujoco.model") {
+    d.line("robot.mujoco.model", yaml_string(s.robot.mujoco.model.string()));
   } else if (key == "robot.locked") {
     std::string locked = "{";
     for (const auto& l : s.robot.locked)
@@ -113,6 +158,10 @@ void dump_robot(Dump& d, std::string_view key, const Experiment& e) {
 void identify_robot(Identity& id, std::string_view key, const Experiment&, const RunSettings& s) {
   if (key == "robot.urdf") {
     id.file(s.robot.urdf);
+  } else if (key == "robot.mujoco.model") {
+    // The model's bytes when a point steps it; otherwise only that it is not read.
+    if (s.robot.plant == "mujoco") id.file(s.robot.mujoco.model);
+    else id.text("unused");
   } else if (key == "robot.locked") {
     id.integer(static_cast<long long>(s.robot.locked.size()));
     for (const auto& l : s.robot.locked) id.text(l.name).real(l.value);

@@ -21,6 +21,7 @@ namespace uampc::config {
 // What reading a grid point may keep for the next: loaded robots, rows of files.
 struct Caches {
   std::optional<fs::path> default_urdf;  // fetch.urdf of the data directory, searched once
+  std::optional<fs::path> default_mujoco_model;  // fetch_mujoco.xml of the data directory
   std::map<std::string, Robot> robots;
   std::map<std::string, int> trajectory_steps;
   std::map<std::string, std::size_t> replay_rows;
@@ -77,6 +78,7 @@ std::vector<TreeDefault> tree_defaults();
 
 // Per section (sections/<name>.cpp); the simulation section is plain keys only.
 void read_robot(const Reader& r, Caches& c, RunSettings& s);
+void read_robot_experiment(const Reader& r, Experiment& e);
 void dump_robot(Dump& d, std::string_view key, const Experiment& e);
 void identify_robot(Identity& id, std::string_view key, const Experiment& e, const RunSettings& s);
 void read_controller(const Reader& r, Caches& c, RunSettings& s);

@@ -8,7 +8,7 @@ namespace uampc::config {
 
 const std::vector<Section>& sections() {
   static const std::vector<Section> table = {
-      {{"robot"}, read_robot, nullptr, dump_robot, identify_robot},
+      {{"robot"}, read_robot, read_robot_experiment, dump_robot, identify_robot},
       {{"simulation"}, nullptr, nullptr, nullptr, nullptr},
       {{"controller"}, read_controller, nullptr, dump_controller, identify_controller},
       {{"controllers", "baseline"}, read_controllers, read_baseline, dump_controllers, identify_controllers},

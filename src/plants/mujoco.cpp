@@ -1,0 +1,425 @@
+// The `mujoco` plant: the robot as a rigid-body model in MuJoCo (docs/physics.md). The
+// controller's input is a set of velocity commands: each arm joint's rate goes to that
+// joint's velocity servo, and the base's two inputs become a forward speed along the
+// heading and a turn rate, each held by a servo on the planar base (x, y, heading), with a
+// third servo holding the sideways speed at 0 (a differential drive does not slide). Every
+// servo's force is kv (command - velocity) within its force limit.
+//
+// One control step holds the commands over tau in tau / timestep physics steps. Each
+// physics step is semi-implicit Euler: the servos' and the joint damping's dependence on
+// the velocity is taken at the end of the step, so that stiff servos stay stable at a
+// coarse timestep, and a servo at its force limit has no such dependence (its force is the
+// limit). MuJoCo 2.2.2's own implicit integrator keeps the dependence of a clamped servo,
+// which makes a saturated servo push with less than its limit; hence the step here.
+#include "plants/mujoco.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <string>
+#include <tuple>
+
+#include <Eigen/Cholesky>
+#include <fmt/format.h>
+
+#include "error.hpp"
+#include "plants/plant.hpp"
+
+namespace uampc {
+
+namespace {
+
+constexpr int kMaxDof = 16;  // the Fetch model has 10; a model with more is refused
+constexpr int kBaseServos = 3;
+constexpr int kServos = kBaseServos + kArm;
+using DofMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, kMaxDof, kMaxDof>;
+using DofVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
+
+// MuJoCo reports numerical trouble in mjData::warning, which the plant checks after every
+// step; its default handler would also print and write a log file.
+void quiet_warning(const char*) {}
+
+std::string model_error(const std::filesystem::path& file, const std::string& problem) {
+  return fmt::format("robot.mujoco.model: {}: {}", file.string(), problem);
+}
+
+}  // namespace
+
+class MujocoModel {
+ public:
+  struct Deleter {
+    void operator()(mjModel* m) const { mj_deleteModel(m); }
+  };
+  std::unique_ptr<mjModel, Deleter> model;
+  std::filesystem::path file;
+  BaseModel base_model = BaseModel::differential_drive;
+  double track_width = 0.0;
+  // qpos and dof addresses of x, y, heading, then the arm joints in the kinematics' order.
+  std::array<int, kArm + 3> qpos{}, dof{};
+  // The servos: forward, lateral, turn, then one per arm joint in the kinematics' order.
+  std::array<int, kServos> servo{};
+  std::array<double, kServos> kv{}, limit{};
+  int site = -1;
+};
+
+namespace {
+
+std::shared_ptr<MujocoModel> load_model(const Robot& kinematics, const RobotSpec& spec) {
+  static std::once_flag quiet;
+  std::call_once(quiet, [] { mju_user_warning = quiet_warning; });
+  const MujocoSpec& ms = spec.mujoco;
+  const auto& file = ms.model;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) throw usage_error("{}", model_error(file, "file not found"));
+  std::array<char, 1024> error{};
+  mjModel* raw = mj_loadXML(file.c_str(), nullptr, error.data(), static_cast<int>(error.size()));
+  if (!raw) throw usage_error("{}", model_error(file, fmt::format("MuJoCo: {}", error.data())));
+  auto out = std::make_shared<MujocoModel>();
+  out->model.reset(raw);
+  out->file = file;
+  out->base_model = spec.base_model;
+  out->track_width = spec.track_width;
+  mjModel* m = raw;
+  if (m->nv > kMaxDof) {
+    throw usage_error("{}", model_error(file, fmt::format("{} degrees of freedom, at most {}", m->nv, kMaxDof)));
+  }
+
+  auto joint = [&](const std::string& name, int type, int slot) {
+    const int j = mj_name2id(m, mjOBJ_JOINT, name.c_str());
+    if (j < 0 || m->jnt_type[j] != type) {
+      throw usage_error("{}", model_error(file, fmt::format("no {} joint '{}' (the mujoco plant needs base_x, base_y "
+                                                             "(slide), base_yaw (hinge) and the arm's joints)",
+                                                             type == mjJNT_SLIDE ? "slide" : "hinge", name)));
+    }
+    out->qpos[static_cast<std::size_t>(slot)] = m->jnt_qposadr[j];
+    out->dof[static_cast<std::size_t>(slot)] = m->jnt_dofadr[j];
+    return j;
+  };
+  joint("base_x", mjJNT_SLIDE, 0);
+  joint("base_y", mjJNT_SLIDE, 1);
+  const int yaw = joint("base_yaw", mjJNT_HINGE, 2);
+  std::array<int, kArm> arm_joints{};
+  for (int i = 0; i < kArm; ++i) {
+    const auto& info = kinematics.joints()[static_cast<std::size_t>(i)];
+    arm_joints[static_cast<std::size_t>(i)] = joint(info.name, mjJNT_HINGE, 3 + i);
+  }
+
+  // A velocity servo: gain kv on ctrl, bias -kv on the transmission's velocity, a force range.
+  auto servo = [&](int a, const std::string& what) {
+    const double kv = m->actuator_gainprm[a * mjNGAIN];
+    const double* bias = m->actuator_biasprm + a * mjNBIAS;
+    const bool velocity = m->actuator_gaintype[a] == mjGAIN_FIXED && m->actuator_biastype[a] == mjBIAS_AFFINE &&
+                          m->actuator_dyntype[a] == mjDYN_NONE && bias[0] == 0.0 && bias[1] == 0.0 &&
+                          bias[2] == -kv && kv > 0.0;
+    if (!velocity || !m->actuator_forcelimited[a]) {
+      throw usage_error("{}", model_error(file, fmt::format("the actuator of {} must be a <velocity> servo with kv > 0 "
+                                                             "and a forcerange",
+                                                             what)));
+    }
+    const double lo = m->actuator_forcerange[2 * a], hi = m->actuator_forcerange[2 * a + 1];
+    if (!(hi > 0.0) || lo != -hi) {
+      throw usage_error("{}", model_error(file, fmt::format("the servo of {} needs a symmetric forcerange, got [{}, {}]",
+                                                             what, lo, hi)));
+    }
+    // The whole model is this plant's: scaling every servo's gain scales the model's kv.
+    m->actuator_gainprm[a * mjNGAIN] = kv * ms.servo_gain;
+    m->actuator_biasprm[a * mjNBIAS + 2] = -kv * ms.servo_gain;
+    return std::pair{kv * ms.servo_gain, hi};
+  };
+  auto named = [&](const char* name, int slot) {
+    const int a = mj_name2id(m, mjOBJ_ACTUATOR, name);
+    if (a < 0) throw usage_error("{}", model_error(file, fmt::format("no actuator '{}' (the base's servos are "
+                                                                      "base_forward, base_lateral, base_turn)",
+                                                                      name)));
+    std::tie(out->kv[static_cast<std::size_t>(slot)], out->limit[static_cast<std::size_t>(slot)]) = servo(a, name);
+    out->servo[static_cast<std::size_t>(slot)] = a;
+  };
+  named("base_forward", 0);
+  named("base_lateral", 1);
+  named("base_turn", 2);
+  if (m->actuator_trntype[out->servo[2]] != mjTRN_JOINT || m->actuator_trnid[2 * out->servo[2]] != yaw) {
+    throw usage_error("{}", model_error(file, "base_turn must drive the joint base_yaw"));
+  }
+  for (int i = 0; i < kArm; ++i) {
+    int found = -1;
+    for (int a = 0; a < m->nu; ++a) {
+      if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == arm_joints[static_cast<std::size_t>(i)])
+        found = a;
+    }
+    const auto& name = kinematics.joints()[static_cast<std::size_t>(i)].name;
+    if (found < 0) throw usage_error("{}", model_error(file, fmt::format("no actuator drives the joint '{}'", name)));
+    const auto slot = static_cast<std::size_t>(kBaseServos + i);
+    std::tie(out->kv[slot], out->limit[slot]) = servo(found, "joint '" + name + "'");
+    out->servo[slot] = found;
+  }
+  out->site = mj_name2id(m, mjOBJ_SITE, "end_effector");
+  if (out->site < 0) throw usage_error("{}", model_error(file, "no site 'end_effector' (the tip frame)"));
+
+  m->opt.timestep = ms.timestep;
+  if (!ms.gravity) m->opt.gravity[0] = m->opt.gravity[1] = m->opt.gravity[2] = 0.0;
+
+  // The same robot as the kinematics: the site where the kinematics put the tip, at the
+  // zero configuration and at one with every joint moved.
+  for (const double q : {0.0, 0.4}) {
+    RobotState x;
+    x.theta.setConstant(q);
+    x.base << q, -q;
+    const Eigen::Isometry3d a = mujoco_site_transform(*out, x), b = kinematics.tip_transform(x);
+    const double gap = std::max((a.translation() - b.translation()).norm(), (a.linear() - b.linear()).norm());
+    if (!(gap < 1e-9)) {
+      throw usage_error("{}", model_error(file, fmt::format("its end-effector site is {:.3g} away from the tip of {} "
+                                                             "(joints at {}): the model must describe the same chain, "
+                                                             "with the same locked joints",
+                                                             gap, spec.urdf.string(), q)));
+    }
+  }
+  return out;
+}
+
+void set_state(const MujocoModel& mm, mjData* d, const RobotState& x) {
+  d->qpos[mm.qpos[0]] = x.base[0];
+  d->qpos[mm.qpos[1]] = x.base[1];
+  for (int i = 0; i < kTheta; ++i) d->qpos[mm.qpos[static_cast<std::size_t>(2 + i)]] = x.theta[i];
+}
+
+struct DataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+
+double sinc(double x) { return std::abs(x) < 1e-4 ? 1.0 - x * x / 6.0 : std::sin(x) / x; }
+
+class MujocoPlant final : public Plant {
+ public:
+  MujocoPlant(std::shared_ptr<const MujocoModel> model, const PlantLimits& limits, bool enforce_limits)
+      : mm_(std::move(model)), m_(mm_->model.get()), d_(mj_makeData(m_)), limits_(limits),
+        enforce_limits_(enforce_limits) {
+    if (!d_) throw run_error("MuJoCo could not allocate the data of {}", mm_->file.string());
+    diagnostics_ = {
+        {"servo_torque", "N m", "RMS over the step's physics steps of the norm of the seven arm servos' torques"},
+        {"servo_error", "rad/s", "RMS over the step's physics steps of the norm of the arm's velocity error (command - joint velocity)"},
+        {"force_ratio", "1", "largest |force| / force limit of any servo (base included) over the step's physics steps"},
+    };
+  }
+
+  void reset(const RobotState& initial) override {
+    mj_resetData(m_, d_.get());
+    set_state(*mm_, d_.get(), initial);
+    state_ = initial;
+  }
+
+  bool step(const Vec9& command_in, double tau, Vec9& executed, std::span<double> diagnostics) override {
+    // robot.limits: enforce clips each command to its velocity limit before the servos.
+    const Vec9 u = enforce_limits_ ? Vec9(command_in.cwiseMax(-limits_.max_input).cwiseMin(limits_.max_input))
+                                   : command_in;
+    const int n = physics_steps_per_control_step(tau, m_->opt.timestep);
+    if (n == 0) {
+      throw run_error("robot.mujoco.timestep {} does not divide the step tau = {}", m_->opt.timestep, tau);
+    }
+    double v = 0.0, w = 0.0;
+    const double W = mm_->track_width;
+    switch (mm_->base_model) {
+      case BaseModel::differential_drive: v = 0.5 * (u[0] + u[1]), w = (u[1] - u[0]) / W; break;
+      case BaseModel::unicycle: v = u[0], w = u[1]; break;
+      case BaseModel::heading_only: w = (u[1] - u[0]) / W; break;
+    }
+    mjData* d = d_.get();
+    std::array<double, kServos> command{};
+    command[0] = v, command[1] = 0.0, command[2] = w;
+    for (int i = 0; i < kArm; ++i) command[static_cast<std::size_t>(kBaseServos + i)] = u[2 + i];
+    for (std::size_t s = 0; s < kServos; ++s) d->ctrl[mm_->servo[s]] = command[s];
+
+    const RobotState before = state_;
+    torque_sq_ = error_sq_ = ratio_ = 0.0;
+    limited_ = u != command_in;
+    for (int k = 0; k < n; ++k) physics_step(command);
+    for (int i = 0; i < mjNWARNING; ++i) {
+      if (d->warning[i].number > 0) {
+        throw run_error("the MuJoCo plant became unstable at t = {} s (MuJoCo warning {} at index {}); "
+                        "a smaller robot.mujoco.timestep may help",
+                        d->time, i, d->warning[i].lastinfo);
+      }
+    }
+
+    // The measured state, and the mean rates that took the robot there.
+    state_.base << d->qpos[mm_->qpos[0]], d->qpos[mm_->qpos[1]];
+    for (int i = 0; i < kTheta; ++i) state_.theta[i] = d->qpos[mm_->qpos[static_cast<std::size_t>(2 + i)]];
+    executed.tail<kArm>() = (state_.theta.tail<kArm>() - before.theta.tail<kArm>()) / tau;
+    // The forward speed and turn rate whose arc (Robot::step) ends where the base did,
+    // along the chord: sideways slip, if any, is not an input.
+    const double turn = (state_.theta[0] - before.theta[0]) / tau;
+    const double mid = before.theta[0] + 0.5 * tau * turn;
+    const Vec2 moved = state_.base - before.base;
+    const double forward = (moved[0] * std::cos(mid) + moved[1] * std::sin(mid)) / (tau * sinc(0.5 * tau * turn));
+    switch (mm_->base_model) {
+      case BaseModel::differential_drive:
+      case BaseModel::heading_only:
+        executed[0] = forward - 0.5 * W * turn;
+        executed[1] = forward + 0.5 * W * turn;
+        break;
+      case BaseModel::unicycle: executed[0] = forward, executed[1] = turn; break;
+    }
+    if (diagnostics.size() >= 3) {
+      diagnostics[0] = std::sqrt(torque_sq_ / n);
+      diagnostics[1] = std::sqrt(error_sq_ / n);
+      diagnostics[2] = ratio_;
+    }
+    return limited_;
+  }
+
+  const RobotState& state() const override { return state_; }
+  const DiagnosticList& diagnostics() const override { return diagnostics_; }
+
+ private:
+  // One semi-implicit Euler step (see the top of the file). For each servo below its limit
+  // the step adds dt kv g g' (g its transmission) to the mass matrix, as for the joint
+  // damping, so that its force is kv (command - velocity after the step). A servo whose
+  // force so taken would pass its limit is held at the limit instead, and the step is
+  // solved again (the furthest past its limit first, one servo per round).
+  void physics_step(const std::array<double, kServos>& command) {
+    mjData* d = d_.get();
+    mj_forward(m_, d);
+    const int nv = m_->nv;
+    const double dt = m_->opt.timestep;
+    mass_.resize(nv, nv);
+    mj_fullM(m_, mass_.data(), d->qM);
+    for (int i = 0; i < nv; ++i) mass_(i, i) += dt * m_->dof_damping[i];
+    rhs_.resize(nv);
+    for (int i = 0; i < nv; ++i) rhs_[i] = d->qfrc_smooth[i] + d->qfrc_constraint[i];
+    limited_ = limited_ || d->nefc > 0;  // a joint at its position limit
+
+    // Each servo's force before its limit, kv (command - velocity): the step decides which
+    // servos end at their limit, from the forces they would reach at the step's end.
+    std::array<double, kServos> force{};
+    std::array<bool, kServos> held{};
+    for (std::size_t s = 0; s < kServos; ++s) {
+      const int a = mm_->servo[s];
+      force[s] = mm_->kv[s] * (command[s] - d->actuator_velocity[a]);
+    }
+    auto moment = [&](std::size_t s) {
+      return Eigen::Map<const Eigen::Matrix<double, 1, Eigen::Dynamic>>(d->actuator_moment + mm_->servo[s] * nv, nv);
+    };
+    for (int round = 0; round <= kServos; ++round) {
+      system_ = mass_;
+      force_rhs_ = rhs_;
+      for (std::size_t s = 0; s < kServos; ++s) {
+        const auto g = moment(s);
+        const double extra = force[s] - d->actuator_force[mm_->servo[s]];
+        if (extra != 0.0) force_rhs_ += extra * g.transpose();
+        if (!held[s]) system_.noalias() += (dt * mm_->kv[s]) * (g.transpose() * g);
+      }
+      llt_.compute(system_);
+      acc_ = llt_.solve(force_rhs_);
+      // The servo furthest past its limit is held there, one per round: holding one
+      // changes what the others need, so the others are judged again.
+      std::size_t worst = kServos;
+      double worst_ratio = 1.0, worst_force = 0.0;
+      for (std::size_t s = 0; s < kServos; ++s) {
+        if (held[s]) continue;
+        const double f = force[s] - mm_->kv[s] * dt * moment(s).dot(acc_);
+        if (std::abs(f) / mm_->limit[s] > worst_ratio) {
+          worst = s;
+          worst_ratio = std::abs(f) / mm_->limit[s];
+          worst_force = f;
+        }
+      }
+      if (worst == kServos) break;
+      held[worst] = true;
+      force[worst] = std::copysign(mm_->limit[worst], worst_force);
+    }
+    // The forces over the step, for the diagnostics.
+    double torque_sq = 0.0, error_sq = 0.0;
+    for (std::size_t s = 0; s < kServos; ++s) {
+      const double f = held[s] ? force[s] : force[s] - mm_->kv[s] * dt * moment(s).dot(acc_);
+      ratio_ = std::max(ratio_, std::abs(f) / mm_->limit[s]);
+      limited_ = limited_ || held[s];
+      if (s >= kBaseServos) {
+        torque_sq += f * f;
+        const int dof = mm_->dof[s];  // arm joint s - 3 sits in slot s, after x, y and the heading
+        const double e = command[s] - (d->qvel[dof] + dt * acc_[dof]);
+        error_sq += e * e;
+      }
+    }
+    torque_sq_ += torque_sq;
+    error_sq_ += error_sq;
+    for (int i = 0; i < nv; ++i) d->qvel[i] += dt * acc_[i];
+    mj_integratePos(m_, d->qpos, d->qvel, dt);
+    d->time += dt;
+  }
+
+  std::shared_ptr<const MujocoModel> mm_;
+  const mjModel* m_;
+  std::unique_ptr<mjData, DataDeleter> d_;
+  PlantLimits limits_;
+  bool enforce_limits_;
+  RobotState state_;
+  DiagnosticList diagnostics_;
+  // The step's work space, sized once (fixed capacity: no allocation).
+  DofMatrix mass_, system_;
+  DofVector rhs_, force_rhs_, acc_;
+  Eigen::LLT<DofMatrix> llt_{kMaxDof};
+  double torque_sq_ = 0.0, error_sq_ = 0.0, ratio_ = 0.0;
+  bool limited_ = false;
+};
+
+// One model per distinct settings, for the life of the process: every grid point and
+// every job with the same robot.mujoco keys share it.
+std::shared_ptr<const MujocoModel> cached_model(const Robot& kinematics, const RobotSpec& spec) {
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const MujocoModel>> models;
+  const MujocoSpec& ms = spec.mujoco;
+  std::string key = fmt::format("{}\n{:a}\n{:a}\n{}\n{}\n{}\n{:a}", ms.model.string(), ms.timestep, ms.servo_gain,
+                                ms.gravity, ms.coupling, to_string(spec.base_model), spec.track_width);
+  key += fmt::format("\n{}\n{}\n{}", spec.urdf.string(), spec.root, spec.tip);
+  for (const auto& l : spec.locked) key += fmt::format("\n{}={:a}", l.name, l.value);
+  const std::lock_guard lock(mutex);
+  auto& slot = models[key];
+  if (!slot) slot = load_model(kinematics, spec);
+  return slot;
+}
+
+std::unique_ptr<Plant> make_mujoco(const Robot& kinematics, const RobotSpec& settings) {
+  if (settings.mujoco.coupling != "none") {
+    throw usage_error("robot.mujoco.coupling: unknown coupling '{}': expected none", settings.mujoco.coupling);
+  }
+  return std::make_unique<MujocoPlant>(cached_model(kinematics, settings), kinematics.limits(),
+                                       settings.enforce_limits);
+}
+
+}  // namespace
+
+std::shared_ptr<const MujocoModel> load_mujoco_model(const Robot& kinematics, const RobotSpec& settings) {
+  return cached_model(kinematics, settings);
+}
+
+Eigen::Isometry3d mujoco_site_transform(const MujocoModel& mm, const RobotState& x) {
+  std::unique_ptr<mjData, DataDeleter> d(mj_makeData(mm.model.get()));
+  set_state(mm, d.get(), x);
+  mj_kinematics(mm.model.get(), d.get());
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  const double* p = d->site_xpos + 3 * mm.site;
+  const double* r = d->site_xmat + 9 * mm.site;
+  t.translation() << p[0], p[1], p[2];
+  t.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r);
+  return t;
+}
+
+int physics_steps_per_control_step(double tau, double timestep) {
+  if (!(timestep > 0.0) || !(tau > 0.0)) return 0;
+  const double ratio = tau / timestep;
+  const double n = std::round(ratio);
+  if (n < 1.0 || std::abs(ratio - n) > 1e-9 * n) return 0;
+  return static_cast<int>(n);
+}
+
+PlantKind mujoco_plant_kind() {
+  return {"mujoco",
+          "the robot's dynamics in MuJoCo: velocity servos within effort limits, gravity, held over each step "
+          "(docs/physics.md)",
+          make_mujoco};
+}
+
+}  // namespace uampc
