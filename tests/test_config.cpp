@@ -1861,6 +1861,9 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
       {"robot.mujoco.timestep", {"robot.plant=mujoco", "robot.mujoco.timestep=0.001"}},
       {"robot.mujoco.servo_gain", {"robot.plant=mujoco", "robot.mujoco.servo_gain=4"}},
       {"robot.mujoco.gravity", {"robot.plant=mujoco", "robot.mujoco.gravity=false"}},
+      {"robot.mujoco.coupling", {"robot.plant=mujoco", "robot.mujoco.coupling=spring"}},
+      {"robot.mujoco.stiffness", {"robot.plant=mujoco", "robot.mujoco.coupling=spring", "robot.mujoco.stiffness=100"}},
+      {"robot.mujoco.damping", {"robot.plant=mujoco", "robot.mujoco.coupling=spring", "robot.mujoco.damping=10"}},
       {"simulation.steps", {"simulation.steps=19", "trajectories={A: " + at("traj/short.csv") + "}"}},
       {"simulation.tau", {"simulation.tau=0.05"}},
       {"simulation.unreachable_error", {"simulation.unreachable_error=0.2"}},
@@ -1892,11 +1895,9 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
       {"output.directory", "where the files go: shards share OUT through --out paths that may differ"},
   };
 
-  // Keys in the identity with one accepted value today: nothing to change them to yet. The
-  // check that a second value is refused fails when one arrives, so that it gets its line
-  // in `alternatives`.
-  CHECK_THROWS(load_experiment(cfg, {set("robot.plant=mujoco"), set("robot.mujoco.coupling=spring")}));
-  const std::set<std::string> one_value = {"robot.mujoco.coupling"};
+  // Keys in the identity with one accepted value today: nothing to change them to yet
+  // (none at present; a key of one value goes here rather than in `alternatives`).
+  const std::set<std::string> one_value = {};
 
   const Experiment base = load_experiment(cfg);
   for (const auto& k : config::all_keys()) {

@@ -390,6 +390,9 @@ std::vector<PlantCase> plant_cases(const Robot& robot) {
   physics.plant = "mujoco";
   physics.mujoco.model = kSrc + "/data/fetch_mujoco.xml";
   out.push_back({"mujoco", physics});
+  RobotSpec coupled = physics;
+  coupled.mujoco.coupling = "spring";
+  out.push_back({"mujoco, human coupled by a spring", coupled});
   return out;
 }
 
@@ -461,7 +464,7 @@ TEST_CASE("every plant kind: deterministic across threads, reset per trial, no a
 TEST_CASE("the MuJoCo plant over a Table I trial: no servo force past its limit, and the limits reached",
           "[kinds][plant][mujoco]") {
   const World w = world(400);
-  RobotSpec settings = plant_cases(w.robot).back().settings;
+  RobotSpec settings = plant_cases(w.robot)[1].settings;
   REQUIRE(settings.plant == "mujoco");
   const auto plant = make_plant(w.robot, settings);
   const auto ctrl = make_controller(with("ua_dare", {}), w.context);
@@ -522,7 +525,8 @@ TEST_CASE("the MuJoCo plant approaches the kinematic plant as its servos become 
   const std::vector<double> sequence = {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0};
   std::vector<double> gaps;
   for (const double gain : sequence) {
-    RobotSpec settings = cs.back().settings;
+    RobotSpec settings = cs[1].settings;
+    REQUIRE(settings.mujoco.coupling == "none");
     settings.mujoco.gravity = false;
     settings.mujoco.servo_gain = gain;
     settings.mujoco.model = unbounded;

@@ -1255,7 +1255,9 @@ TEST_CASE("robot.mujoco: defaults, and bad values are exit 2 naming the key or t
   refused({{"robot.plant", "mujoco"}, {"robot.mujoco.timestep", "0"}}, "robot.mujoco.timestep must be a number > 0");
   refused({{"robot.plant", "mujoco"}, {"robot.mujoco.servo_gain", "-1"}}, "robot.mujoco.servo_gain must be a number > 0");
   refused({{"robot.plant", "mujoco"}, {"robot.mujoco.gravity", "maybe"}}, "robot.mujoco.gravity must be true or false");
-  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.coupling", "glue"}}, "robot.mujoco.coupling must be one of none");
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.coupling", "glue"}}, "robot.mujoco.coupling must be one of none | spring");
+  refused({{"robot.plant", "mujoco"}, {"robot.mujoco.stiffness", "100"}},
+          "robot.mujoco.stiffness is the spring of robot.mujoco.coupling: spring, which no grid point uses");
   refused({{"robot.plant", "mujoco"}, {"robot.mujoco.model", (dir / "absent.xml").string()}},
           "robot.mujoco.model: file not found: " + (dir / "absent.xml").string());
   std::ofstream(dir / "bad.xml") << "<mujoco><worldbody><body><joint type=\"hinge\"/></body></worldbody></mujoco>";

@@ -1731,6 +1731,59 @@ TEST_CASE("the MuJoCo plant follows a held command at its gain's lag and reports
   CHECK(max_abs(kinematic.base - plant->state().base) < 1.5e-4);
 }
 
+TEST_CASE("the human coupled by a spring pulls the tip towards the hand and reports the force", "[robot][plant][mujoco]") {
+  const Robot robot = load();
+  RobotSpec settings = mujoco_settings(robot);
+  settings.mujoco.gravity = false;
+  const RobotState x0 = default_initial_state();
+  const Vec6 tip = robot.pose(x0);
+  Vec6 hand = tip;
+  hand[0] += 0.01;  // 1 cm ahead of the tip, held there
+  Vec9 executed;
+  std::array<double, 7> diagnostics{};
+
+  settings.mujoco.coupling = "none";
+  const auto uncoupled = make_plant(robot, settings);
+  CHECK(uncoupled->diagnostics().size() == 3);
+  uncoupled->reset(x0);
+  uncoupled->human_moves(hand, hand);
+  uncoupled->step(Vec9::Zero(), 0.1, executed, std::span<double>(diagnostics).first(3));
+  CHECK(uncoupled->state().theta == x0.theta);  // the hand does not act on the robot
+
+  settings.mujoco.coupling = "spring";
+  const auto plant = make_plant(robot, settings);
+  const DiagnosticList& declared = plant->diagnostics();
+  REQUIRE(declared.size() == 7);
+  CHECK(declared[3].name == "interaction_x");
+  CHECK(declared[6].name == "interaction_force");
+  plant->reset(x0);
+  // Without a hand given the spring is slack: nothing moves.
+  plant->step(Vec9::Zero(), 0.1, executed, diagnostics);
+  CHECK(plant->state().theta == x0.theta);
+  CHECK(diagnostics[6] == 0.0);
+  plant->human_moves(hand, hand);
+  plant->step(Vec9::Zero(), 0.1, executed, diagnostics);
+  // The servos (commanded to rest) yield a little: the tip moves towards the hand, and the
+  // force is the spring's 300 N/m x 1 cm, less what the tip gained.
+  const Vec6 moved = robot.pose(plant->state());
+  CHECK(moved[0] > tip[0] + 1e-7);
+  CHECK(moved[0] < hand[0]);
+  CHECK(diagnostics[3] == Approx(3.0).epsilon(0.05));
+  CHECK(std::abs(diagnostics[4]) < 0.1);
+  CHECK(std::abs(diagnostics[5]) < 0.1);
+  CHECK(diagnostics[6] == Approx(std::sqrt(diagnostics[3] * diagnostics[3] + diagnostics[4] * diagnostics[4] +
+                                           diagnostics[5] * diagnostics[5]))
+                              .epsilon(0.01));
+  // Stiffer, more force for the same offset.
+  settings.mujoco.stiffness = 600.0;
+  const auto stiffer = make_plant(robot, settings);
+  stiffer->reset(x0);
+  stiffer->human_moves(hand, hand);
+  std::array<double, 7> more{};
+  stiffer->step(Vec9::Zero(), 0.1, executed, more);
+  CHECK(more[3] == Approx(2 * diagnostics[3]).epsilon(0.05));
+}
+
 TEST_CASE("physics steps per control step: a timestep must divide tau", "[robot][plant][mujoco]") {
   CHECK(physics_steps_per_control_step(0.1, 0.002) == 50);
   CHECK(physics_steps_per_control_step(0.1, 0.001) == 100);

@@ -65,7 +65,8 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
   Vec6 s;
   Mat69 jac;
   robot.pose_and_jacobian(x, s, jac);
-  Vec6 e = pose_difference(s, held_reference(nominal, human.h[0], 0));  // e(0)
+  Vec6 ref = held_reference(nominal, human.h[0], 0);  // r(t) + D h(t), where the human holds the board
+  Vec6 e = pose_difference(s, ref);                    // e(0)
   double total = 0.0;
   TrialOutcome o;
   double position_sq = 0.0, orientation_sq = 0.0;
@@ -80,14 +81,17 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
     Vec9 u = plan.first();
 
     // 3. plant: u held over tau; the cost scores what it executed; exact FK of what it measures.
+    // A plant that couples the human to the robot sees where the human's hand goes meanwhile.
+    const Vec6 ref_next = held_reference(nominal, human.h[ti + 1], t + 1);
+    plant.human_moves(ref, ref_next);
     Vec9 executed;
     o.limited_steps += plant.step(u, loop.tau, executed, plant_diagnostics);
     u = executed;
     robot.pose_and_jacobian(x, s, jac);
 
     // 4. the human has moved to h(t+1); 5. score e(t+1), which the next step observes.
-    const Vec6 ref_next = held_reference(nominal, human.h[ti + 1], t + 1);
     e = pose_difference(s, ref_next);
+    ref = ref_next;
     const double tracking = e.dot(Q * e), effort = u.dot(R * u);
     const double stage = tracking + effort;
     total += stage;

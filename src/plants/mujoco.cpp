@@ -11,6 +11,10 @@
 // coarse timestep, and a servo at its force limit has no such dependence (its force is the
 // limit). MuJoCo 2.2.2's own implicit integrator keeps the dependence of a clamped servo,
 // which makes a saturated servo push with less than its limit; hence the step here.
+//
+// With robot.mujoco.coupling: spring the human's hand (the loop's r + D h, given before
+// each step through human_moves) pulls the tip through a spring-damper, and the force is
+// reported per step (docs/physics.md, "The human coupled through the board").
 #include "plants/mujoco.hpp"
 
 #include <mujoco/mujoco.h>
@@ -194,21 +198,37 @@ double sinc(double x) { return std::abs(x) < 1e-4 ? 1.0 - x * x / 6.0 : std::sin
 
 class MujocoPlant final : public Plant {
  public:
-  MujocoPlant(std::shared_ptr<const MujocoModel> model, const PlantLimits& limits, bool enforce_limits)
+  MujocoPlant(std::shared_ptr<const MujocoModel> model, const PlantLimits& limits, const RobotSpec& settings)
       : mm_(std::move(model)), m_(mm_->model.get()), d_(mj_makeData(m_)), limits_(limits),
-        enforce_limits_(enforce_limits) {
+        enforce_limits_(settings.enforce_limits), spring_(settings.mujoco.coupling == "spring"),
+        stiffness_(settings.mujoco.stiffness), damping_(settings.mujoco.damping) {
     if (!d_) throw run_error("MuJoCo could not allocate the data of {}", mm_->file.string());
     diagnostics_ = {
         {"servo_torque", "N m", "RMS over the step's physics steps of the norm of the seven arm servos' torques"},
         {"servo_error", "rad/s", "RMS over the step's physics steps of the norm of the arm's velocity error (command - joint velocity)"},
         {"force_ratio", "1", "largest |force| / force limit of any servo (base included) over the step's physics steps"},
     };
+    if (spring_) {
+      diagnostics_.push_back({"interaction_x", "N", "the human's force on the tip along x, mean over the step"});
+      diagnostics_.push_back({"interaction_y", "N", "the same along y"});
+      diagnostics_.push_back({"interaction_z", "N", "the same along z"});
+      diagnostics_.push_back({"interaction_force", "N", "RMS over the step's physics steps of the norm of the human's force on the tip"});
+    }
+  }
+
+  void human_moves(const Vec6& now, const Vec6& next) override {
+    hand_now_ = now.head<3>();
+    hand_next_ = next.head<3>();
   }
 
   void reset(const RobotState& initial) override {
     mj_resetData(m_, d_.get());
     set_state(*mm_, d_.get(), initial);
     state_ = initial;
+    // Until the loop says otherwise the hand is where the tip is: no force.
+    mj_kinematics(m_, d_.get());
+    hand_now_ = hand_next_ = Vec3(d_->site_xpos[3 * mm_->site], d_->site_xpos[3 * mm_->site + 1],
+                                  d_->site_xpos[3 * mm_->site + 2]);
   }
 
   bool step(const Vec9& command_in, double tau, Vec9& executed, std::span<double> diagnostics) override {
@@ -233,9 +253,14 @@ class MujocoPlant final : public Plant {
     for (std::size_t s = 0; s < kServos; ++s) d->ctrl[mm_->servo[s]] = command[s];
 
     const RobotState before = state_;
-    torque_sq_ = error_sq_ = ratio_ = 0.0;
+    torque_sq_ = error_sq_ = ratio_ = interaction_sq_ = 0.0;
+    interaction_sum_.setZero();
     limited_ = u != command_in;
-    for (int k = 0; k < n; ++k) physics_step(command);
+    hand_velocity_ = (hand_next_ - hand_now_) / tau;
+    for (int k = 0; k < n; ++k) {
+      hand_ = hand_now_ + (static_cast<double>(k) / n) * (hand_next_ - hand_now_);
+      physics_step(command);
+    }
     for (int i = 0; i < mjNWARNING; ++i) {
       if (d->warning[i].number > 0) {
         throw run_error("the MuJoCo plant became unstable at t = {} s (MuJoCo warning {} at index {}); "
@@ -267,6 +292,10 @@ class MujocoPlant final : public Plant {
       diagnostics[1] = std::sqrt(error_sq_ / n);
       diagnostics[2] = ratio_;
     }
+    if (spring_ && diagnostics.size() >= 7) {
+      for (int i = 0; i < 3; ++i) diagnostics[static_cast<std::size_t>(3 + i)] = interaction_sum_[i] / n;
+      diagnostics[6] = std::sqrt(interaction_sq_ / n);
+    }
     return limited_;
   }
 
@@ -290,6 +319,22 @@ class MujocoPlant final : public Plant {
     rhs_.resize(nv);
     for (int i = 0; i < nv; ++i) rhs_[i] = d->qfrc_smooth[i] + d->qfrc_constraint[i];
     limited_ = limited_ || d->nefc > 0;  // a joint at its position limit
+
+    // The human's hand pulls the tip through a spring-damper, F = K (hand - tip) +
+    // B (hand velocity - tip velocity), applied at the tip as J' F. Its damping is taken at
+    // the velocity after the step, as the servos' are (dt B J'J in the matrix).
+    Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> jac(site_jacobian_.data(), 3, nv);
+    Vec3 pull = Vec3::Zero();
+    if (spring_) {
+      mj_jacSite(m_, d, site_jacobian_.data(), nullptr, mm_->site);
+      const Vec3 tip(d->site_xpos[3 * mm_->site], d->site_xpos[3 * mm_->site + 1], d->site_xpos[3 * mm_->site + 2]);
+      const Eigen::Map<const Eigen::VectorXd> qvel(d->qvel, nv);
+      pull = stiffness_ * (hand_ - tip) + damping_ * (hand_velocity_ - jac * qvel);
+      for (int i = 0; i < nv; ++i) {
+        rhs_[i] += jac.col(i).dot(pull);
+        for (int j = 0; j < nv; ++j) mass_(i, j) += dt * damping_ * jac.col(i).dot(jac.col(j));
+      }
+    }
 
     // Each servo's force before its limit, kv (command - velocity): the step decides which
     // servos end at their limit, from the forces they would reach at the step's end.
@@ -345,6 +390,11 @@ class MujocoPlant final : public Plant {
     }
     torque_sq_ += torque_sq;
     error_sq_ += error_sq;
+    if (spring_) {
+      const Vec3 felt = pull - dt * damping_ * (jac * acc_);  // the damper at the step's end velocity
+      interaction_sum_ += felt;
+      interaction_sq_ += felt.squaredNorm();
+    }
     for (int i = 0; i < nv; ++i) d->qvel[i] += dt * acc_[i];
     mj_integratePos(m_, d->qpos, d->qvel, dt);
     d->time += dt;
@@ -355,6 +405,12 @@ class MujocoPlant final : public Plant {
   std::unique_ptr<mjData, DataDeleter> d_;
   PlantLimits limits_;
   bool enforce_limits_;
+  bool spring_;
+  double stiffness_, damping_;
+  Vec3 hand_now_ = Vec3::Zero(), hand_next_ = Vec3::Zero(), hand_ = Vec3::Zero(), hand_velocity_ = Vec3::Zero();
+  std::array<double, 3 * kMaxDof> site_jacobian_{};
+  Vec3 interaction_sum_ = Vec3::Zero();
+  double interaction_sq_ = 0.0;
   RobotState state_;
   DiagnosticList diagnostics_;
   // The step's work space, sized once (fixed capacity: no allocation).
@@ -366,13 +422,14 @@ class MujocoPlant final : public Plant {
 };
 
 // One model per distinct settings, for the life of the process: every grid point and
-// every job with the same robot.mujoco keys share it.
+// every job with the same model settings share it.
 std::shared_ptr<const MujocoModel> cached_model(const Robot& kinematics, const RobotSpec& spec) {
   static std::mutex mutex;
   static std::map<std::string, std::shared_ptr<const MujocoModel>> models;
   const MujocoSpec& ms = spec.mujoco;
-  std::string key = fmt::format("{}\n{:a}\n{:a}\n{}\n{}\n{}\n{:a}", ms.model.string(), ms.timestep, ms.servo_gain,
-                                ms.gravity, ms.coupling, to_string(spec.base_model), spec.track_width);
+  // What the model depends on (the coupling and its spring are the plant's, not the model's).
+  std::string key = fmt::format("{}\n{:a}\n{:a}\n{}\n{}\n{:a}", ms.model.string(), ms.timestep, ms.servo_gain,
+                                ms.gravity, to_string(spec.base_model), spec.track_width);
   key += fmt::format("\n{}\n{}\n{}", spec.urdf.string(), spec.root, spec.tip);
   for (const auto& l : spec.locked) key += fmt::format("\n{}={:a}", l.name, l.value);
   const std::lock_guard lock(mutex);
@@ -382,11 +439,11 @@ std::shared_ptr<const MujocoModel> cached_model(const Robot& kinematics, const R
 }
 
 std::unique_ptr<Plant> make_mujoco(const Robot& kinematics, const RobotSpec& settings) {
-  if (settings.mujoco.coupling != "none") {
-    throw usage_error("robot.mujoco.coupling: unknown coupling '{}': expected none", settings.mujoco.coupling);
+  if (settings.mujoco.coupling != "none" && settings.mujoco.coupling != "spring") {
+    throw usage_error("robot.mujoco.coupling: unknown coupling '{}': expected none or spring",
+                      settings.mujoco.coupling);
   }
-  return std::make_unique<MujocoPlant>(cached_model(kinematics, settings), kinematics.limits(),
-                                       settings.enforce_limits);
+  return std::make_unique<MujocoPlant>(cached_model(kinematics, settings), kinematics.limits(), settings);
 }
 
 }  // namespace

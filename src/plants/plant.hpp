@@ -30,6 +30,10 @@ class Plant {
   // `diagnostics` holds diagnostics().size() values and receives this step's. Returns
   // true when a limit acted on the input.
   virtual bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> diagnostics) = 0;
+  // Where the human holds their side of the task at the start and the end of the next
+  // step (r(t) + D h(t) and r(t+1) + D h(t+1)), given before every step. A plant that
+  // couples the human to the robot (robot.mujoco.coupling) reads it; others ignore it.
+  virtual void human_moves(const Vec6& /*now*/, const Vec6& /*next*/) {}
   // The measured state the controller observes: after reset, the initial state; after a
   // step, where the step left the robot. The reference is to the plant's own state: it
   // stays valid as long as the plant and always shows the current state.

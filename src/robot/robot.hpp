@@ -38,7 +38,11 @@ struct MujocoSpec {
   double timestep = 0.002;      // physics step, s; divides simulation.tau
   double servo_gain = 1.0;      // factor on every velocity servo's kv in the model
   bool gravity = true;
-  std::string coupling = "none";  // how the human acts on the robot: none (the reference only)
+  // How the human acts on the robot: none (the reference only), or spring (their hand
+  // pulls the tip through a spring-damper of `stiffness` and `damping`).
+  std::string coupling = "none";
+  double stiffness = 300.0;  // N/m
+  double damping = 30.0;     // N s/m
 };
 
 // What a user configures about the robot (config key robot.*).

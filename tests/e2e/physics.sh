@@ -41,5 +41,11 @@ step_file=$(find "$TMP/one" -name '*.csv' -path '*step*' | head -1)
 [ -n "$step_file" ] && head -1 "$step_file" | grep -q "servo_torque,servo_error,force_ratio" ||
   fail "the per-step file lacks the plant's diagnostics: $step_file"
 diff -r -x manifest.yaml "$TMP/one" "$TMP/two" >/dev/null || fail "1 and 2 threads differ"
+# The human coupled by a spring: the interaction columns follow the plant's others.
+"$UAMPC" run "$cfg" --out "$TMP/spring" --threads 1 "${short[@]}" --set robot.mujoco.coupling=spring >/dev/null ||
+  fail "a short run with the spring coupling failed"
+head -1 "$TMP/spring/steps/point000_trial00000_bhu.csv" |
+  grep -q "force_ratio,interaction_x,interaction_y,interaction_z,interaction_force$" ||
+  fail "the spring run's per-step file lacks the interaction columns"
 
 finish

@@ -64,9 +64,19 @@ void read_robot_experiment(const Reader& r, Experiment& e) {
              real_text(s.robot.mujoco.timestep), real_text(s.simulation.tau), where.empty() ? "" : where + ")");
     }
   }
+  bool spring = false;
+  for (const auto& gp : e.grid)
+    spring = spring || (gp.settings.robot.plant == "mujoco" && gp.settings.robot.mujoco.coupling == "spring");
+  if (used && !spring) {
+    for (const char* key : {"robot.mujoco.stiffness", "robot.mujoco.damping"}) {
+      if (r.given(key))
+        r.fail(key, r.get(key), "{} is the spring of robot.mujoco.coupling: spring, which no grid point uses", key);
+    }
+  }
   if (used) return;
   for (const char* key : {"robot.mujoco.model", "robot.mujoco.timestep", "robot.mujoco.servo_gain",
-                          "robot.mujoco.gravity", "robot.mujoco.coupling"}) {
+                          "robot.mujoco.gravity", "robot.mujoco.coupling", "robot.mujoco.stiffness",
+                          "robot.mujoco.damping"}) {
     if (!r.given(key)) continue;
     r.fail(key, r.get(key),
            "{} configures the mujoco plant, which no grid point uses (robot.plant is {}): remove it or set "
