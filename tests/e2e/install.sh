@@ -7,10 +7,11 @@ prefix=$TMP/prefix
 
 cmake --install "$build" --prefix "$prefix" >"$TMP/install.log" 2>&1 || fail "cmake --install: $(cat "$TMP/install.log")"
 [ -x "$prefix/bin/uampc" ] || fail "no bin/uampc"
-for f in fetch.urdf trajectories/A.csv trajectories/B.csv trajectories/C.csv paper/table1.csv configs/example.yaml; do
+for f in fetch.urdf fetch_mujoco.xml trajectories/A.csv trajectories/B.csv trajectories/C.csv paper/table1.csv configs/example.yaml; do
   [ -f "$prefix/share/uampc/$f" ] || fail "no share/uampc/$f"
 done
 cmp -s "$SRC/data/fetch.urdf" "$prefix/share/uampc/fetch.urdf" || fail "installed fetch.urdf differs"
+cmp -s "$SRC/data/fetch_mujoco.xml" "$prefix/share/uampc/fetch_mujoco.xml" || fail "installed fetch_mujoco.xml differs"
 
 # The example config, copied out of the source tree with its trajectories but without
 # robot.urdf: the default robot is the installed one. Run from an unrelated directory,
@@ -37,6 +38,11 @@ done < <(cd "$SRC/configs" && find . -name '*.yaml')
 [ -f "$prefix/share/uampc/configs/readings/literal.yaml" ] || fail "configs/readings/ is not installed"
 "$prefix/bin/uampc" validate "$prefix/share/uampc/configs/readings/literal.yaml" >/dev/null 2>"$TMP/v.err" ||
   fail "installed configs/readings/literal.yaml: $(cat "$TMP/v.err")"
+# The MuJoCo plant's default model is the installed one.
+"$prefix/bin/uampc" validate "$prefix/share/uampc/configs/table1_mujoco.yaml" >mujoco.txt 2>&1 ||
+  fail "installed configs/table1_mujoco.yaml: $(cat mujoco.txt)"
+grep -q "model: \"*$prefix/share/uampc/fetch_mujoco.xml" mujoco.txt ||
+  fail "resolved robot.mujoco.model is not the installed one: $(grep model: mujoco.txt)"
 # An installed config writes into the current directory, never inside the prefix.
 "$prefix/bin/uampc" run "$prefix/share/uampc/configs/table1.yaml" --set 'sweep={trajectory: [A]}' \
   --set output.per_step=false --quiet >table1.log 2>&1 || fail "installed table1.yaml: $(cat table1.log)"

@@ -41,6 +41,17 @@ step_file=$(find "$TMP/one" -name '*.csv' -path '*step*' | head -1)
 [ -n "$step_file" ] && head -1 "$step_file" | grep -q "servo_torque,servo_error,force_ratio" ||
   fail "the per-step file lacks the plant's diagnostics: $step_file"
 diff -r -x manifest.yaml "$TMP/one" "$TMP/two" >/dev/null || fail "1 and 2 threads differ"
+# Shards + merge: the same table as one process (two grid points, one shard each).
+for i in 1 2; do
+  "$UAMPC" run "$cfg" --out "$TMP/sharded" --threads 1 "${short[@]}" --set 'sweep={human.scale: [1, 2]}' \
+    --set output.trials=true --shard $i/2 >/dev/null || fail "mujoco shard $i/2 failed"
+done
+"$UAMPC" merge "$TMP/sharded" >/dev/null || fail "merging the mujoco shards failed"
+"$UAMPC" run "$cfg" --out "$TMP/whole" --threads 2 "${short[@]}" --set 'sweep={human.scale: [1, 2]}' \
+  --set output.trials=true >/dev/null || fail "the unsharded mujoco run failed"
+cmp -s "$TMP/whole/table.csv" "$TMP/sharded/table.csv" || fail "merged mujoco shards differ from one run (table.csv)"
+cmp -s "$TMP/whole/trials.csv" "$TMP/sharded/trials.csv" || fail "merged mujoco shards differ from one run (trials.csv)"
+
 # The human coupled by a spring: the interaction columns follow the plant's others.
 "$UAMPC" run "$cfg" --out "$TMP/spring" --threads 1 "${short[@]}" --set robot.mujoco.coupling=spring >/dev/null ||
   fail "a short run with the spring coupling failed"
