@@ -1265,6 +1265,10 @@ TEST_CASE("robot.mujoco: defaults, and bad values are exit 2 naming the key or t
           "robot.mujoco.model: " + (dir / "bad.xml").string() + ": MuJoCo: ");
   // A key of the mujoco plant where no grid point steps it would be ignored: refused.
   refused({{"robot.mujoco.timestep", "0.001"}}, "robot.mujoco.timestep configures the mujoco plant, which no grid point uses");
+  // At its default (as the resolved dump writes it) it changes nothing and loads.
+  CHECK(load_experiment(cfg, {{"robot.mujoco.timestep", "0.002"}, {"robot.mujoco.stiffness", "300"}})
+            .grid[0]
+            .settings.robot.plant == "kinematic");
   // A sweep over tau checks every point.
   refused({{"robot.plant", "mujoco"}, {"sweep", "{simulation.tau: [0.1, 0.0501]}"}}, "simulation.tau = 0.0501 s");
 }

@@ -64,12 +64,24 @@ void read_robot_experiment(const Reader& r, Experiment& e) {
              real_text(s.robot.mujoco.timestep), real_text(s.simulation.tau), where.empty() ? "" : where + ")");
     }
   }
+  // A robot.mujoco key that would change something where nothing reads it is refused; one
+  // at its default (as the resolved dump writes every key) changes nothing and passes.
+  const MujocoSpec defaults, &first = e.grid.front().settings.robot.mujoco;
+  auto differs = [&](std::string_view key) {
+    if (key == "robot.mujoco.model") return first.model != data_file("fetch_mujoco.xml").lexically_normal();
+    if (key == "robot.mujoco.timestep") return first.timestep != defaults.timestep;
+    if (key == "robot.mujoco.servo_gain") return first.servo_gain != defaults.servo_gain;
+    if (key == "robot.mujoco.gravity") return first.gravity != defaults.gravity;
+    if (key == "robot.mujoco.coupling") return first.coupling != defaults.coupling;
+    if (key == "robot.mujoco.stiffness") return first.stiffness != defaults.stiffness;
+    return first.damping != defaults.damping;
+  };
   bool spring = false;
   for (const auto& gp : e.grid)
     spring = spring || (gp.settings.robot.plant == "mujoco" && gp.settings.robot.mujoco.coupling == "spring");
   if (used && !spring) {
     for (const char* key : {"robot.mujoco.stiffness", "robot.mujoco.damping"}) {
-      if (r.given(key))
+      if (r.given(key) && differs(key))
         r.fail(key, r.get(key), "{} is the spring of robot.mujoco.coupling: spring, which no grid point uses", key);
     }
   }
@@ -77,7 +89,7 @@ void read_robot_experiment(const Reader& r, Experiment& e) {
   for (const char* key : {"robot.mujoco.model", "robot.mujoco.timestep", "robot.mujoco.servo_gain",
                           "robot.mujoco.gravity", "robot.mujoco.coupling", "robot.mujoco.stiffness",
                           "robot.mujoco.damping"}) {
-    if (!r.given(key)) continue;
+    if (!r.given(key) || !differs(key)) continue;
     r.fail(key, r.get(key),
            "{} configures the mujoco plant, which no grid point uses (robot.plant is {}): remove it or set "
            "robot.plant: mujoco",
