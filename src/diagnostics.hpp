@@ -1,6 +1,8 @@
 // Per-step diagnostics: quantities a variant (a controller kind or a plant kind) declares
 // once, by name and unit, and fills at every step. The closed loop and the per-step files
 // copy what was declared without knowing what it means (docs/outputs.md, "Diagnostics").
+// A plant kind also declares per-trial measures the same way (Plant::measures): one value
+// per trial, which trials.csv and table.csv carry per controller, paired with the baseline.
 #pragma once
 
 #include <span>
@@ -18,6 +20,8 @@ struct DiagnosticSpec {
 // The most a variant may declare: the loop holds its values in a fixed array so that a
 // step never allocates.
 inline constexpr std::size_t kMaxDiagnostics = 16;
+// The most per-trial measures a plant may declare (TrialOutcome holds them in a fixed array).
+inline constexpr std::size_t kMaxMeasures = 8;
 
 using DiagnosticList = std::vector<DiagnosticSpec>;
 

@@ -2,6 +2,7 @@
 // representative parameters, and the properties every kind must have, run over all of
 // them. A kind added to the registry without a case here fails the first test.
 #include <algorithm>
+#include <bit>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -21,6 +22,7 @@
 #include "controllers/registry.hpp"
 #include "experiment/simulate.hpp"
 #include "output/report.hpp"
+#include "plants/mujoco.hpp"
 #include "plants/plant.hpp"
 #include "specs.hpp"
 #include "world/human.hpp"
@@ -396,6 +398,33 @@ std::vector<PlantCase> plant_cases(const Robot& robot) {
   return out;
 }
 
+// A plant around another that records, after every step, the end-effector position its
+// own physics gives (for the MuJoCo plant: MuJoCo's site, not uampc's kinematics).
+class SitePoses final : public Plant {
+ public:
+  SitePoses(std::unique_ptr<Plant> inner, std::shared_ptr<const MujocoModel> model)
+      : inner_(std::move(inner)), model_(std::move(model)) {}
+  void reset(const RobotState& x) override {
+    inner_->reset(x);
+    sites.clear();
+  }
+  bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> d) override {
+    const bool limited = inner_->step(u, tau, executed, d);
+    sites.push_back(mujoco_site_transform(*model_, inner_->state()).translation());
+    return limited;
+  }
+  void human_moves(const Vec6& now, const Vec6& next) override { inner_->human_moves(now, next); }
+  const RobotState& state() const override { return inner_->state(); }
+  const DiagnosticList& diagnostics() const override { return inner_->diagnostics(); }
+  const DiagnosticList& measures() const override { return inner_->measures(); }
+  void trial_measures(std::span<double> out) const override { inner_->trial_measures(out); }
+  std::vector<Vec3> sites;
+
+ private:
+  std::unique_ptr<Plant> inner_;
+  std::shared_ptr<const MujocoModel> model_;
+};
+
 // The tip's path of one run: s(1..T).
 std::vector<Vec3> tip_path(const Trace& t) {
   std::vector<Vec3> p;
@@ -418,18 +447,38 @@ TEST_CASE("every plant kind: deterministic across threads, reset per trial, no a
   for (const auto& c : cs) {
     INFO("plant " << c.label);
     const auto ctrl = make_controller(with("ua_dare", {}), w.context);
-    auto run_on = [&](Plant& p, const HumanPath& human, Controller& k, Trace* t) {
-      return simulate(w.robot, p, default_initial_state(), w.nominal, human, w.loop, k, t);
+    auto run_on = [&](Plant& p, const HumanPath& human, Controller& k, Trace* t, TrialOutcome* o = nullptr) {
+      return simulate(w.robot, p, default_initial_state(), w.nominal, human, w.loop, k, t, o);
     };
     const auto plant = make_plant(w.robot, c.settings);
     Trace first, between, again;
-    const double cost = run_on(*plant, w.human, *ctrl, &first);
-    run_on(*plant, w.other, *ctrl, &between);
-    const double cost_again = run_on(*plant, w.human, *ctrl, &again);
+    TrialOutcome o_first, o_between, o_again;
+    const double cost = run_on(*plant, w.human, *ctrl, &first, &o_first);
+    run_on(*plant, w.other, *ctrl, &between, &o_between);
+    const double cost_again = run_on(*plant, w.human, *ctrl, &again, &o_again);
     CHECK(std::isfinite(cost));
     CHECK(cost == cost_again);
     CHECK(same_bits(first, again));
     CHECK_FALSE(same_records(first, between));
+
+    // The per-trial measures: the kind's list for these settings, each filled with a finite
+    // value, NaN past them, and every sum started afresh at reset (the same trial again
+    // gives the same bits, another trial other values).
+    const DiagnosticList& measures = plant->measures();
+    const DiagnosticList listed = plant_measures(c.settings);
+    REQUIRE(measures.size() == listed.size());
+    for (std::size_t k = 0; k < measures.size(); ++k) CHECK(measures[k].name == listed[k].name);
+    for (std::size_t k = 0; k < kMaxMeasures; ++k) {
+      INFO("measure " << (k < measures.size() ? measures[k].name : std::to_string(k)));
+      if (k >= measures.size()) {
+        CHECK(std::isnan(o_first.measures[k]));
+        continue;
+      }
+      CHECK(std::isfinite(o_first.measures[k]));
+      CHECK(o_first.measures[k] > 0.0);
+      CHECK(std::bit_cast<std::uint64_t>(o_first.measures[k]) == std::bit_cast<std::uint64_t>(o_again.measures[k]));
+      CHECK(o_between.measures[k] != o_first.measures[k]);
+    }
 
     const DiagnosticList& declared = plant->diagnostics();
     REQUIRE(first.columns.size() == declared.size());
@@ -482,6 +531,81 @@ TEST_CASE("the MuJoCo plant over a Table I trial: no servo force past its limit,
   // steps with a servo at its limit are counted as limited.
   CHECK(peak == 1.0);
   CHECK(o.limited_steps > 0);
+}
+
+TEST_CASE("the MuJoCo plant's per-trial measures are its physics, and the cost is scored on MuJoCo's own tip",
+          "[kinds][plant][mujoco]") {
+  const World w = world(120);
+  const auto cs = plant_cases(w.robot);
+  RobotSpec settings = cs[2].settings;
+  REQUIRE(settings.mujoco.coupling == "spring");
+  auto index = [](const DiagnosticList& l, std::string_view name) {
+    for (std::size_t k = 0; k < l.size(); ++k)
+      if (l[k].name == name) return k;
+    FAIL("no measure " << name);
+    return std::size_t{0};
+  };
+  auto run_at = [&](double timestep, Trace& t, TrialOutcome& o, std::vector<Vec3>* sites = nullptr) {
+    RobotSpec r = settings;
+    r.mujoco.timestep = timestep;
+    SitePoses plant(make_plant(w.robot, r), load_mujoco_model(w.robot, r));
+    const auto ctrl = make_controller(with("ua_dare", {}), w.context);
+    simulate(w.robot, plant, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &t, &o);
+    if (sites) *sites = plant.sites;
+    return plant.measures();
+  };
+
+  // At the default timestep (50 physics steps per control step): the trial's RMS values
+  // are the RMS of the steps' RMS values, every step having the same physics steps.
+  Trace t;
+  TrialOutcome o;
+  std::vector<Vec3> sites;
+  const DiagnosticList m = run_at(0.002, t, o, &sites);
+  auto rms_of = [&](const Trace& tr, std::string_view column) {
+    double sq = 0.0;
+    for (std::size_t i = 0; i < tr.steps.size(); ++i) sq += std::pow(tr.value(i, column), 2);
+    return std::sqrt(sq / static_cast<double>(tr.steps.size()));
+  };
+  CHECK(o.measures[index(m, "torque_rms")] == Approx(rms_of(t, "servo_torque")).epsilon(1e-12));
+  CHECK(o.measures[index(m, "interaction_rms")] == Approx(rms_of(t, "interaction_force")).epsilon(1e-12));
+  double step_peak = 0.0;
+  for (std::size_t i = 0; i < t.steps.size(); ++i) step_peak = std::max(step_peak, t.value(i, "interaction_force"));
+  CHECK(o.measures[index(m, "interaction_peak")] >= step_peak);  // a step's largest force is at least its RMS
+  CHECK(o.measures[index(m, "interaction_peak")] < 3.0 * step_peak);
+  // The cost is scored on the pose MuJoCo's own kinematics gives the measured state.
+  REQUIRE(sites.size() == t.steps.size());
+  double apart = 0.0;
+  for (std::size_t i = 0; i < sites.size(); ++i) apart = std::max(apart, (sites[i] - t.steps[i].pose.head<3>()).norm());
+  CHECK(apart <= 1e-12);
+
+  // One physics step per control step: the step's values are the physics step's, so the
+  // peak is the largest step value, and the human's work is sum max(0, F . v_hand) tau,
+  // with F the step's force and v_hand the hand's velocity from the trace's references.
+  Trace t1;
+  TrialOutcome o1;
+  run_at(w.loop.tau, t1, o1);
+  double peak = 0.0, work = 0.0;
+  Vec3 hand = w.nominal.at(0).head<3>() + w.human.h[0];
+  for (std::size_t i = 0; i < t1.steps.size(); ++i) {
+    peak = std::max(peak, t1.value(i, "interaction_force"));
+    const Vec3 f(t1.value(i, "interaction_x"), t1.value(i, "interaction_y"), t1.value(i, "interaction_z"));
+    const Vec3 next = t1.steps[i].reference.head<3>();
+    work += std::max(0.0, f.dot(next - hand));  // (F . v_hand) tau, v_hand = (next - hand) / tau
+    hand = next;
+  }
+  CHECK(o1.measures[index(m, "interaction_peak")] == Approx(peak).epsilon(1e-12));
+  CHECK(o1.measures[index(m, "human_work")] == Approx(work).epsilon(1e-9));
+  CHECK(work > 0.0);
+
+  // Work is energy: halving the timestep leaves it (and the RMS values) nearly unchanged, so
+  // a sum that forgot the timestep, or counted a step twice, is caught.
+  Trace th;
+  TrialOutcome oh;
+  run_at(0.001, th, oh);
+  for (const char* name : {"torque_rms", "actuator_work", "interaction_rms", "human_work"}) {
+    INFO(name << ": " << o.measures[index(m, name)] << " at 2 ms, " << oh.measures[index(m, name)] << " at 1 ms");
+    CHECK(oh.measures[index(m, name)] == Approx(o.measures[index(m, name)]).epsilon(0.05));
+  }
 }
 
 TEST_CASE("the MuJoCo plant approaches the kinematic plant as its servos become ideal (gravity off, no coupling)",

@@ -641,6 +641,100 @@ TEST_CASE("the table carries each part's mean and median with intervals, blank o
     CHECK(r2.at(blank).empty());
 }
 
+TEST_CASE("a plant's per-trial measures: per controller, paired baseline - controller, blank where undeclared",
+          "[results][report]") {
+  Table t;
+  t.label_header = {"trajectory", "Q", "q"};
+  t.controllers = {"bhu", "nbhu"};
+  t.baseline = 1;
+  t.measures = {"force_rms", "work"};
+  // Row 1: 5 trials, force_rms bhu 1 + k, nbhu 3 (bhu below it in trials k = 0, 1), work
+  // bhu 10, nbhu 10 + k (bhu below in k = 1..4). Row 2: a plant that declares only
+  // force_rms (work NaN). Row 3: no measure at all (a kinematic point beside MuJoCo ones).
+  auto with = [](TrialOutcome o, double a, double b) {
+    o.measures[0] = a;
+    o.measures[1] = b;
+    return o;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  TableRow five{{"A", "10", "1"}, PointStats(2, 1, 2)};
+  for (int k = 0; k < 5; ++k) {
+    const TrialOutcome o[] = {with(outcome_of(10, 1, 1), 1.0 + k, 10.0), with(outcome_of(20, 1, 1), 3.0, 10.0 + k)};
+    const double c[] = {o[0].cost, o[1].cost};
+    five.stats.add(c, o);
+  }
+  TableRow half{{"A", "10", "2"}, PointStats(2, 1, 2)};
+  TableRow none{{"A", "10", "4"}, PointStats(2, 1, 2)};
+  for (int k = 0; k < 3; ++k) {
+    const TrialOutcome o[] = {with(outcome_of(10, 1, 1), 2.0, nan), with(outcome_of(20, 1, 1), 1.0, nan)};
+    const double c[] = {o[0].cost, o[1].cost};
+    half.stats.add(c, o);
+    const TrialOutcome bare[] = {outcome_of(10, 1, 1), outcome_of(20, 1, 1)};
+    none.stats.add(c, bare);
+  }
+  REQUIRE(std::isnan(outcome_of(1, 1, 1).measures[0]));  // an outcome without measures holds NaN
+  CHECK(five.stats.measure[0][0].stats.mean == 3.0);
+  CHECK(five.stats.measure[1][1].stats.mean == 12.0);
+  CHECK(five.stats.measure_diff[0][0].mean == 0.0);  // 3 - (1..5)
+  CHECK(five.stats.measure_diff[0][1].mean == 2.0);  // (10..14) - 10: baseline - controller
+  CHECK(five.stats.measure_lower[0][0] == 2);        // bhu's force below nbhu's in k = 0, 1 (not the 2 above)
+  CHECK(five.stats.measure_lower[0][1] == 4);
+  CHECK(half.stats.measure[0][1].stats.n == 0);
+  CHECK(half.stats.measure_diff[0][1].n == 0);
+  // Merged blocks: the statistics of adding every trial to one.
+  PointStats a(2, 1, 2), b(2, 1, 2);
+  a.merge(five.stats);
+  b.merge(half.stats);
+  a.merge(b);
+  CHECK(a.measure[0][0].stats.n == 8);
+  CHECK(a.measure[0][1].stats.n == 5);
+  CHECK(a.measure_lower[0][0] == 2);
+  CHECK(a.measure_lower_fraction(0, 0) == 0.25);
+  CHECK(a.measure_lower_fraction(0, 1) == 0.8);
+
+  t.rows = {five, half, none};
+  const std::string csv = format_table_csv(t);
+  const auto r = csv_row(csv, 1);
+  CHECK(r.at("bhu_force_rms_mean") == "3");
+  CHECK(r.at("bhu_force_rms_median") == "3");
+  CHECK(r.at("nbhu_work_mean") == "12");
+  CHECK(r.at("diff_work_mean") == "2");
+  const double half_width = 2.7764451051977987 * std::sqrt(2.5) / std::sqrt(5.0);  // t(0.975, 4) sd / sqrt(5)
+  CHECK(std::stod(r.at("diff_work_ci95_lo")) == Approx(2 - half_width).margin(1e-12));
+  CHECK(r.at("bhu_force_rms_lower_fraction") == "0.4");
+  CHECK(r.at("bhu_work_lower_fraction") == "0.8");
+  const auto r2 = csv_row(csv, 2);
+  CHECK(r2.at("bhu_force_rms_mean") == "2");
+  CHECK(r2.at("diff_force_rms_mean") == "-1");
+  CHECK(r2.at("bhu_force_rms_lower_fraction") == "0");
+  for (const char* blank : {"bhu_work_mean", "diff_work_mean", "bhu_work_lower_fraction", "nbhu_work_median"})
+    CHECK(r2.at(blank).empty());
+  const auto r3 = csv_row(csv, 3);
+  CHECK(r3.at("bhu") == "11");
+  for (const char* blank : {"bhu_force_rms_mean", "diff_force_rms_ci95_hi", "bhu_force_rms_lower_fraction"})
+    CHECK(r3.at(blank).empty());
+  // The measures come after every other column, so a run without them keeps its columns.
+  const auto header = columns_of(output_names(t), NameSpace::table_csv);
+  Table plain = t;
+  plain.measures.clear();
+  const auto before = columns_of(output_names(plain), NameSpace::table_csv);
+  REQUIRE(header.size() > before.size());
+  CHECK(std::equal(before.begin(), before.end(), header.begin()));
+
+  // trials.csv: a measure per controller, after its other fields; blank where undeclared.
+  TrialCosts row;
+  row.point = 1;
+  row.trial = 7;
+  row.cost = {11, 21};
+  row.outcome = {with(outcome_of(10, 1, 1), 2.5, nan), with(outcome_of(20, 1, 1), 1.0, nan)};
+  const std::string line = format_trial_row(t, row);
+  const auto trial_header = columns_of(output_names(t), NameSpace::trials_csv);
+  const std::string tail = ",bhu_force_rms,bhu_work,nbhu_force_rms,nbhu_work";
+  CHECK(fmt::format("{}", fmt::join(trial_header, ",")).ends_with(tail));
+  CHECK(line.ends_with(",2.5,,1,\n"));
+  CHECK(std::count(line.begin(), line.end(), ',') + 1 == static_cast<long>(trial_header.size()));
+}
+
 // ---------------------------------------------------------------------------------------
 // Publishing
 
@@ -719,12 +813,18 @@ ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp
   s.labels = {{"A", "10000", "1"}, {"A", "5000", "1"}};
   s.controllers = {"bhu", "nbhu", "wrong"};
   s.baseline = 1;
+  // Two measures; point 1's plant declares only the first.
+  s.measures = {"force_rms", "work"};
   NormalSampler z(static_cast<std::uint64_t>(index));
   for (std::size_t j = s.range.begin; j < s.range.end; ++j) {
-    JobBlock b{static_cast<int>(j % 2), PointStats(3, 1)};
+    JobBlock b{static_cast<int>(j % 2), PointStats(3, 1, 2)};
     for (int i = 0; i < 5; ++i) {
-      const TrialOutcome o[] = {outcome_of(90 + z(), 10 + z(), 1 + 0.1 * z()), outcome_of(91 + z(), 10 + z(), 1),
-                                outcome_of(92 + z(), 10, 1 + 0.1 * z())};
+      TrialOutcome o[] = {outcome_of(90 + z(), 10 + z(), 1 + 0.1 * z()), outcome_of(91 + z(), 10 + z(), 1),
+                          outcome_of(92 + z(), 10, 1 + 0.1 * z())};
+      for (auto& x : o) {
+        x.measures[0] = 5 + z();
+        if (b.point == 0) x.measures[1] = 100 + z();
+      }
       const double x[] = {o[0].cost, o[1].cost, o[2].cost};
       b.stats.add(x, o);
     }
@@ -774,7 +874,20 @@ TEST_CASE("a shard result reads back bitwise", "[shard]") {
         CHECK(r.blocks[i].stats.part_diff[j][p].mean == s.blocks[i].stats.part_diff[j][p].mean);
         CHECK(r.blocks[i].stats.part_diff[j][p].m2 == s.blocks[i].stats.part_diff[j][p].m2);
       }
+    const bool both = s.blocks[i].point == 0;
+    for (std::size_t c = 0; c < 3; ++c)
+      for (std::size_t k = 0; k < 2; ++k) {
+        CHECK(r.blocks[i].stats.measure[c][k].stats.n == (k == 0 || both ? 5 : 0));
+        CHECK(r.blocks[i].stats.measure[c][k].stats.m2 == s.blocks[i].stats.measure[c][k].stats.m2);
+        CHECK(r.blocks[i].stats.measure[c][k].quantiles == s.blocks[i].stats.measure[c][k].quantiles);
+      }
+    for (std::size_t j = 0; j < 2; ++j)
+      for (std::size_t k = 0; k < 2; ++k) {
+        CHECK(r.blocks[i].stats.measure_diff[j][k].mean == s.blocks[i].stats.measure_diff[j][k].mean);
+        CHECK(r.blocks[i].stats.measure_lower[j][k] == s.blocks[i].stats.measure_lower[j][k]);
+      }
   }
+  CHECK(r.measures == s.measures);
   CHECK(format_shard(r) == format_shard(s));
 }
 
@@ -801,7 +914,7 @@ TEST_CASE("merge folds shards in job order and refuses mismatches", "[shard]") {
   const MergedShards m = merge_shards(all);
   REQUIRE(m.table.rows.size() == 2);
   CHECK(m.table.controllers == std::vector<std::string>{"bhu", "nbhu", "wrong"});
-  PointStats expect0(3, 1);
+  PointStats expect0(3, 1, 2);
   for (int i : {1, 2, 3})
     for (const auto& b : make_shard(i, 3, 10).blocks)
       if (b.point == 0) expect0.merge(b.stats);
@@ -811,6 +924,10 @@ TEST_CASE("merge folds shards in job order and refuses mismatches", "[shard]") {
   CHECK(m.table.rows[0].stats.parts[2][1].stats.mean == expect0.parts[2][1].stats.mean);
   CHECK(m.table.rows[0].stats.parts[0][3].quantiles == expect0.parts[0][3].quantiles);
   CHECK(m.table.rows[0].stats.part_diff[1][0].m2 == expect0.part_diff[1][0].m2);
+  CHECK(m.table.measures == std::vector<std::string>{"force_rms", "work"});
+  CHECK(m.table.rows[0].stats.measure[1][1].quantiles == expect0.measure[1][1].quantiles);
+  CHECK(m.table.rows[0].stats.measure_lower[0][0] == expect0.measure_lower[0][0]);
+  CHECK(m.table.rows[1].stats.measure[1][1].stats.n == 0);
   CHECK(format_table_csv(m.table) == [&] {
     Table t = m.table;
     t.rows[0].stats = expect0;
@@ -890,6 +1007,21 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   s.blocks[0].stats.part_diff[1][4].mean = std::numeric_limits<double>::quiet_NaN();
   write_file_atomic(file, format_shard(s));
   CHECK_THROWS_WITH(parse_shard_file(file), Contains("inconsistent"));
+  // The measures: a count that is neither the block's nor 0, a statistic beside no trials
+  // (a measure point 1's plant does not declare), a difference or a count of lower trials
+  // that does not fit the trials both controllers have.
+  for (int edit = 0; edit < 4; ++edit) {
+    INFO("measure edit " << edit);
+    s = make_shard(1, 2, 4);
+    REQUIRE(s.blocks[1].point == 1);
+    PointStats& st = s.blocks[edit == 1 ? 1 : 0].stats;
+    if (edit == 0) st.measure[0][0].stats.n = 4;
+    if (edit == 1) st.measure[2][1].stats.mean = 1.0;
+    if (edit == 2) st.measure_diff[0][1].n = 4;
+    if (edit == 3) st.measure_lower[1][0] = 6;
+    write_file_atomic(file, format_shard(s));
+    CHECK_THROWS_WITH(parse_shard_file(file), Contains("inconsistent"));
+  }
   std::string renamed = format_shard(make_shard(1, 2, 4));
   renamed.replace(renamed.find("part effort"), 11, "part efforT");
   write_file_atomic(file, with_checksum(renamed));

@@ -1682,6 +1682,12 @@ TEST_CASE("the MuJoCo plant at rest: zero input with gravity off holds still, gr
       CHECK(diagnostics[0] == 0.0);  // no torque
       CHECK(diagnostics[1] == 0.0);  // no velocity error
     }
+    // Nothing moved, so no servo did any work; no torque was spent.
+    std::array<double, 2> measures{-1.0, -1.0};
+    REQUIRE(plant->measures().size() == measures.size());
+    plant->trial_measures(measures);
+    CHECK(measures[0] == 0.0);  // torque_rms
+    CHECK(measures[1] == 0.0);  // actuator_work
   }
   SECTION("gravity on (the default): the shoulder and elbow sag, the servos push back") {
     REQUIRE(settings.mujoco.gravity);
@@ -1692,6 +1698,16 @@ TEST_CASE("the MuJoCo plant at rest: zero input with gravity off holds still, gr
     CHECK(plant->state().theta[2] > x0.theta[2] + 1e-4);
     CHECK(diagnostics[0] > 10.0);  // N m of servo torque holding the arm
     CHECK(diagnostics[1] > 0.0);
+    // The trial's torque is that step's; the servos braked the sag, which is work.
+    std::array<double, 2> measures{};
+    plant->trial_measures(measures);
+    CHECK(measures[0] == Approx(diagnostics[0]).epsilon(1e-12));
+    CHECK(measures[1] > 0.0);
+    // A new trial starts its sums afresh.
+    plant->reset(x0);
+    plant->trial_measures(measures);
+    CHECK(measures[0] == 0.0);
+    CHECK(measures[1] == 0.0);
     // The base servos hold the base against the arm's pull, to their velocity error.
     CHECK(max_abs(plant->state().base - x0.base) < 1e-4);
   }

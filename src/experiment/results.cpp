@@ -1,10 +1,12 @@
 #include "experiment/results.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
 #include "error.hpp"
+#include "plants/plant.hpp"
 
 #include <fmt/format.h>
 
@@ -21,15 +23,17 @@ double part_value(const TrialOutcome& o, Part p) {
   throw std::invalid_argument("part_value: not a Part");
 }
 
-PointStats::PointStats(std::size_t controllers, std::size_t baseline_index)
+PointStats::PointStats(std::size_t controllers, std::size_t baseline_index, std::size_t measures)
     : baseline(baseline_index), cost(controllers), cost_q(controllers), limited(controllers),
-      unreachable(controllers, 0), parts(controllers) {
+      unreachable(controllers, 0), parts(controllers), measure(controllers, std::vector<PartStats>(measures)) {
   for (std::size_t i = 0; i < controllers; ++i)
     if (i != baseline) others.push_back(i);
   diff.resize(others.size());
   diff_q.resize(others.size());
   wins.assign(others.size(), 0);
   part_diff.resize(others.size());
+  measure_diff.assign(others.size(), std::vector<RunningStats>(measures));
+  measure_lower.assign(others.size(), std::vector<std::int64_t>(measures, 0));
 }
 
 void PointStats::add(std::span<const double> costs, std::span<const TrialOutcome> outcomes) {
@@ -54,6 +58,21 @@ void PointStats::add(std::span<const double> costs, std::span<const TrialOutcome
       for (std::size_t p = 0; p < kPartCount; ++p)
         part_diff[j][p].add(part_value(outcomes[baseline], static_cast<Part>(p)) -
                             part_value(outcomes[others[j]], static_cast<Part>(p)));
+  // A measure is NaN where the point's plant does not declare it.
+  const std::size_t nm = measure.empty() ? 0 : measure.front().size();
+  for (std::size_t i = 0; i < outcomes.size(); ++i)
+    for (std::size_t k = 0; k < nm; ++k)
+      if (const double v = outcomes[i].measures[k]; !std::isnan(v)) {
+        measure[i][k].stats.add(v);
+        measure[i][k].quantiles.add(v);
+      }
+  for (std::size_t j = 0; j < others.size() && !outcomes.empty(); ++j)
+    for (std::size_t k = 0; k < nm; ++k) {
+      const double b = outcomes[baseline].measures[k], c = outcomes[others[j]].measures[k];
+      if (std::isnan(b) || std::isnan(c)) continue;
+      measure_diff[j][k].add(b - c);
+      if (c < b) ++measure_lower[j][k];
+    }
   const double b = costs[baseline];
   for (std::size_t j = 0; j < others.size(); ++j) {
     const double c = costs[others[j]];
@@ -68,6 +87,9 @@ void PointStats::merge(const PointStats& o) {
     *this = o;
     return;
   }
+  if (o.cost.size() != cost.size() || o.measure_diff.size() != measure_diff.size() ||
+      (!measure.empty() && o.measure.front().size() != measure.front().size()))
+    throw std::invalid_argument("PointStats::merge: statistics of another layout (controllers or measures)");
   for (std::size_t i = 0; i < cost.size(); ++i) {
     cost[i].merge(o.cost[i]);
     cost_q[i].merge(o.cost_q[i]);
@@ -77,13 +99,27 @@ void PointStats::merge(const PointStats& o) {
       parts[i][p].stats.merge(o.parts[i][p].stats);
       parts[i][p].quantiles.merge(o.parts[i][p].quantiles);
     }
+    for (std::size_t k = 0; k < measure[i].size(); ++k) {
+      measure[i][k].stats.merge(o.measure[i][k].stats);
+      measure[i][k].quantiles.merge(o.measure[i][k].quantiles);
+    }
   }
   for (std::size_t j = 0; j < others.size(); ++j) {
     diff[j].merge(o.diff[j]);
     diff_q[j].merge(o.diff_q[j]);
     wins[j] += o.wins[j];
     for (std::size_t p = 0; p < kPartCount; ++p) part_diff[j][p].merge(o.part_diff[j][p]);
+    for (std::size_t k = 0; k < measure_diff[j].size(); ++k) {
+      measure_diff[j][k].merge(o.measure_diff[j][k]);
+      measure_lower[j][k] += o.measure_lower[j][k];
+    }
   }
+}
+
+double PointStats::measure_lower_fraction(std::size_t other, std::size_t k) const {
+  const auto n = measure_diff[other][k].n;
+  return n == 0 ? std::numeric_limits<double>::quiet_NaN()
+                : static_cast<double>(measure_lower[other][k]) / static_cast<double>(n);
 }
 
 double PointStats::win_fraction(std::size_t other) const {
@@ -148,6 +184,15 @@ void require_finite_statistics(const Table& t) {
         if (!part_ok(s.part_diff[j][k]))
           fail(fmt::format("paired difference of the {} {} - {}", kPartNames[k], t.controllers[s.baseline],
                            t.controllers[s.others[j]]));
+    for (std::size_t i = 0; i < s.measure.size(); ++i)
+      for (std::size_t k = 0; k < s.measure[i].size(); ++k)
+        if (!part_ok(s.measure[i][k].stats))
+          fail(fmt::format("mean or variance of the {} of controller '{}'", t.measures[k], t.controllers[i]));
+    for (std::size_t j = 0; j < s.measure_diff.size(); ++j)
+      for (std::size_t k = 0; k < s.measure_diff[j].size(); ++k)
+        if (!part_ok(s.measure_diff[j][k]))
+          fail(fmt::format("paired difference of the {} {} - {}", t.measures[k], t.controllers[s.baseline],
+                           t.controllers[s.others[j]]));
   }
 }
 
@@ -158,7 +203,16 @@ Table make_layout(const Experiment& e) {
   t.baseline = e.baseline;
   for (const auto& axis : e.axes)
     if (!is_named_axis(axis.key)) t.label_header.push_back(axis.key);
+  t.measures = table_measures(e);
   return t;
+}
+
+std::vector<std::string> table_measures(const Experiment& e) {
+  std::vector<std::string> out;
+  for (const auto& gp : e.grid)
+    for (const auto& m : plant_measures(gp.settings.robot))
+      if (std::find(out.begin(), out.end(), m.name) == out.end()) out.push_back(m.name);
+  return out;
 }
 
 std::vector<std::string> point_labels(const GridPoint& gp) {
@@ -174,7 +228,7 @@ Table make_table(const Experiment& e) {
   for (const auto& gp : e.grid) {
     TableRow row;
     row.labels = point_labels(gp);
-    row.stats = PointStats(t.controllers.size(), t.baseline);
+    row.stats = PointStats(t.controllers.size(), t.baseline, t.measures.size());
     t.rows.push_back(std::move(row));
   }
   return t;

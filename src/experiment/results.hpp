@@ -50,9 +50,16 @@ struct PointStats {
   // Trials added without outcomes leave them out (so they stay empty when no trial has one).
   std::vector<std::array<PartStats, kPartCount>> parts;
   std::vector<std::array<RunningStats, kPartCount>> part_diff;
+  // The plant's per-trial measures, indexed by Table::measures: per controller each
+  // measure's statistics and quantiles, and per other controller the paired baseline -
+  // controller and the trials in which the controller's value is below the baseline's.
+  // A measure the point's plant does not declare (NaN in the outcomes) stays empty.
+  std::vector<std::vector<PartStats>> measure;
+  std::vector<std::vector<RunningStats>> measure_diff;
+  std::vector<std::vector<std::int64_t>> measure_lower;
 
   PointStats() = default;
-  PointStats(std::size_t controllers, std::size_t baseline_index);
+  PointStats(std::size_t controllers, std::size_t baseline_index, std::size_t measures = 0);
   // One trial: a cost per controller, and (when given) each controller's run outcome, one
   // per controller (another count: std::invalid_argument).
   void add(std::span<const double> costs, std::span<const TrialOutcome> outcomes = {});
@@ -60,6 +67,9 @@ struct PointStats {
   std::int64_t trials() const { return cost.empty() ? 0 : cost.front().n; }
   double win_fraction(std::size_t other) const;  // NaN without trials
   double unreachable_fraction(std::size_t controller) const;  // NaN without trials
+  // The fraction of the measure's paired trials in which controller `other` is below the
+  // baseline; NaN without any.
+  double measure_lower_fraction(std::size_t other, std::size_t measure) const;
 };
 
 struct TableRow {
@@ -72,6 +82,9 @@ struct Table {
   std::vector<std::string> label_header;
   std::vector<std::string> controllers;  // names in file order
   std::size_t baseline = 0;
+  // The plants' per-trial measures: the names any grid point's plant declares
+  // (plant_measures), in the order the grid first meets them.
+  std::vector<std::string> measures;
   std::vector<TableRow> rows;
 };
 
@@ -82,9 +95,11 @@ void require_finite_statistics(const Table& t);
 
 // The rows of an experiment's table with labels filled in and empty statistics.
 Table make_table(const Experiment& e);
-// The same without rows: the label header, the controllers and the baseline, which are
-// what the outputs' names are built from (output/names.hpp).
+// The same without rows: the label header, the controllers, the baseline and the measures,
+// which are what the outputs' names are built from (output/names.hpp).
 Table make_layout(const Experiment& e);
+// Table::measures of the experiment.
+std::vector<std::string> table_measures(const Experiment& e);
 // A grid point's labels: trajectory, Q, q, then the value of every other sweep axis.
 std::vector<std::string> point_labels(const GridPoint& gp);
 // Q as the scalar when it is a multiple of the identity, else its diagonal or full matrix.

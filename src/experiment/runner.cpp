@@ -51,10 +51,11 @@ JobRange shard_range(std::size_t jobs, Shard s) {
 std::vector<PreparedPoint> prepare_points(const Experiment& e) {
   std::vector<PreparedPoint> points;
   points.reserve(e.grid.size());
+  const std::vector<std::string> measures = table_measures(e);
   for (const auto& gp : e.grid) {
     const RunSettings& rs = gp.settings;
     PreparedPoint p{&gp, Robot::load(rs.robot), read_trajectory(rs.trajectory_file, rs.trajectory),
-                    std::nullopt, LoopSettings{}, ControllerContext{}};
+                    std::nullopt, LoopSettings{}, ControllerContext{}, {}, 0};
     if (rs.human.replay) p.replay = read_human_path(*rs.human.replay);
     p.loop.steps = rs.simulation.steps;
     p.loop.tau = rs.simulation.tau;
@@ -68,6 +69,10 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     p.context.model.sigma = rs.human.sigma();
     p.context.process = rs.human.process;
     p.context.limits = p.robot.limits();
+    for (const auto& m : plant_measures(rs.robot))
+      p.measure_slot.push_back(
+          static_cast<std::size_t>(std::find(measures.begin(), measures.end(), m.name) - measures.begin()));
+    p.table_measures = measures.size();
     points.push_back(std::move(p));
     // Every controller and the plant are built once here, so that a kind's own checks (a
     // margin wider than a joint's range, ...) fail before any job runs.
@@ -124,6 +129,11 @@ TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Con
     try {
       r.cost[i] = simulate(p.robot, plant, rs.initial, p.nominal, human, p.loop, *controllers[i],
                            traces ? &(*traces)[i] : nullptr, &r.outcome[i]);
+      // The plant's measures, in the table's order.
+      auto& m = r.outcome[i].measures;
+      const auto own = m;
+      m = TrialOutcome::nan_measures();
+      for (std::size_t k = 0; k < p.measure_slot.size(); ++k) m[p.measure_slot[k]] = own[k];
     } catch (const Error& ex) {
       std::string where;
       for (const auto& c : p.point->coordinates) where += fmt::format(", {} = {}", c.key, c.value);
@@ -150,7 +160,7 @@ JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
   JobOutput out;
   out.job = job.index;
   out.point = job.point;
-  out.stats = PointStats(controllers.size(), e.baseline);
+  out.stats = PointStats(controllers.size(), e.baseline, p.table_measures);
   const bool traces = options.traces && sink;
   std::vector<Trace> steps(traces ? controllers.size() : 0);
   std::vector<ControllerTrace> views;

@@ -116,6 +116,8 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
     o.max_position_error = std::sqrt(o.max_position_error);
     o.rms_position_error = std::sqrt(position_sq / T);
     o.rms_orientation_error = std::sqrt(orientation_sq / T);
+    const std::size_t nm = std::min(plant.measures().size(), kMaxMeasures);
+    plant.trial_measures(std::span<double>(o.measures).first(nm));
     *outcome = o;
   }
   return total;

@@ -3,6 +3,7 @@
 // Knows nothing about files, YAML or threads.
 #pragma once
 
+#include <array>
 #include <limits>
 #include <span>
 #include <string_view>
@@ -74,6 +75,14 @@ struct TrialOutcome {
   // The held reference out of reach: the position error stayed above
   // LoopSettings::unreachable_error for more than unreachable_steps consecutive steps.
   bool unreachable = false;
+  // The plant's per-trial measures (Plant::measures), in its order; NaN past them. The
+  // runner puts them in the order of the experiment's table (Table::measures).
+  std::array<double, kMaxMeasures> measures = nan_measures();
+  static std::array<double, kMaxMeasures> nan_measures() {
+    std::array<double, kMaxMeasures> a;
+    a.fill(std::numeric_limits<double>::quiet_NaN());
+    return a;
+  }
 };
 
 // Runs T steps and returns C_total = sum_{t=1..T} e(t)'Q e(t) + u(t-1)'R u(t-1), where
@@ -81,7 +90,8 @@ struct TrialOutcome {
 // limits). `plant` is reset to `initial` first; `robot` is the kinematics that turn its
 // measured state into the pose the controller observes. `human.h` must hold T+1 offsets.
 // When `trace` is given it receives T records and their diagnostics (the controller's,
-// then the plant's); when `outcome` is given it receives the run's breakdown.
+// then the plant's); when `outcome` is given it receives the run's breakdown and the
+// plant's per-trial measures.
 double simulate(const Robot& robot, Plant& plant, const RobotState& initial, const Trajectory& nominal,
                 const HumanPath& human, const LoopSettings& loop, Controller& controller,
                 Trace* trace = nullptr, TrialOutcome* outcome = nullptr);

@@ -20,6 +20,8 @@ constexpr const char* kTrialFields[] = {"tracking", "effort", "max_position_erro
 constexpr const char* kTrialFieldTexts[] = {"tracking", "effort", "max_position_error", "rms_position_error",
                                             "rms_orientation_error", "limited steps", "unreachable flag"};
 
+constexpr const char* kMeasureFields[] = {"mean", "ci95_lo", "ci95_hi", "median", "median_ci95_lo", "median_ci95_hi"};
+
 bool is_file(NameSpace s) { return s == NameSpace::steps_dir || s == NameSpace::out_dir; }
 
 std::string lower(std::string s) {
@@ -129,7 +131,7 @@ std::vector<OutputName> output_names(const Table& t) {
     // The parts of the cost (TrialOutcome), after every cost column so those keep their places.
     for (const auto& c : t.controllers)
       for (const char* p : kPartNames)
-        for (const char* f : {"mean", "ci95_lo", "ci95_hi", "median", "median_ci95_lo", "median_ci95_hi"})
+        for (const char* f : kMeasureFields)
           add(T, fmt::format("{}_{}_{}", c, p, f), c, fmt::format("the {} of the {} of {}", f, p, of(c)));
     for (std::size_t j = 0; j < m; ++j)
       for (Part p : kDiffParts) {
@@ -137,6 +139,19 @@ std::vector<OutputName> output_names(const Table& t) {
         for (const char* f : {"mean", "ci95_lo", "ci95_hi"})
           add(T, fmt::format("{}_{}_{}", diff_column(t, j), part, f), other(j),
               fmt::format("the {} of the paired {} difference {} - {}", f, part, base, other(j)));
+      }
+    // The plants' per-trial measures (Table::measures), after everything else.
+    for (const auto& c : t.controllers)
+      for (const auto& k : t.measures)
+        for (const char* f : kMeasureFields)
+          add(T, fmt::format("{}_{}_{}", c, k, f), c, fmt::format("the {} of the {} of {}", f, k, of(c)));
+    for (std::size_t j = 0; j < m; ++j)
+      for (const auto& k : t.measures) {
+        for (const char* f : {"mean", "ci95_lo", "ci95_hi"})
+          add(T, fmt::format("{}_{}_{}", diff_column(t, j), k, f), other(j),
+              fmt::format("the {} of the paired {} difference {} - {}", f, k, base, other(j)));
+        add(T, fmt::format("{}_{}_lower_fraction", other(j), k), other(j),
+            fmt::format("the fraction of trials in which the {} of {} is below {}'s", k, of(other(j)), base));
       }
   }
 
@@ -151,6 +166,8 @@ std::vector<OutputName> output_names(const Table& t) {
     for (const auto& c : t.controllers)
       for (std::size_t f = 0; f < std::size(kTrialFields); ++f)
         add(R, fmt::format("{}_{}", c, kTrialFields[f]), c, fmt::format("the {} of {}", kTrialFieldTexts[f], of(c)));
+    for (const auto& c : t.controllers)
+      for (const auto& k : t.measures) add(R, fmt::format("{}_{}", c, k), c, fmt::format("the {} of {}", k, of(c)));
   }
 
   // OUT/steps: one file per controller and the human's, per trial.

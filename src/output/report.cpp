@@ -1,6 +1,7 @@
 #include "output/report.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include <fmt/format.h>
@@ -96,17 +97,26 @@ TableCells table_cells(const Table& t) {
       cells.emplace_back(ci.lo);
       cells.emplace_back(ci.hi);
     };
+    auto mean_and_median_cells = [&](const PartStats& p) {
+      mean_cells(p.stats);
+      const Interval ci = median_confidence95(p.quantiles);
+      cells.emplace_back(p.quantiles.quantile(0.5));
+      cells.emplace_back(ci.lo);
+      cells.emplace_back(ci.hi);
+    };
     // Parts are empty only for statistics added without outcomes: blank, like a row of no trials.
     for (std::size_t i = 0; i < n; ++i)
-      for (const PartStats& p : s.parts[i]) {
-        mean_cells(p.stats);
-        const Interval ci = median_confidence95(p.quantiles);
-        cells.emplace_back(p.quantiles.quantile(0.5));
-        cells.emplace_back(ci.lo);
-        cells.emplace_back(ci.hi);
-      }
+      for (const PartStats& p : s.parts[i]) mean_and_median_cells(p);
     for (std::size_t j = 0; j < m; ++j)
       for (Part p : kDiffParts) mean_cells(s.part_diff[j][static_cast<std::size_t>(p)]);
+    // The plants' measures: blank where the point's plant declares none of that name.
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = 0; k < t.measures.size(); ++k) mean_and_median_cells(s.measure[i][k]);
+    for (std::size_t j = 0; j < m; ++j)
+      for (std::size_t k = 0; k < t.measures.size(); ++k) {
+        mean_cells(s.measure_diff[j][k]);
+        cells.emplace_back(s.measure_lower_fraction(j, k));
+      }
     out.rows.push_back(std::move(cells));
   }
   return out;
@@ -140,16 +150,24 @@ std::vector<TableCell> trial_cells(const Table& t, const TrialCosts& r) {
     cells.emplace_back(static_cast<long long>(o.limited_steps));
     cells.emplace_back(o.unreachable ? 1LL : 0LL);
   }
+  for (const TrialOutcome& o : r.outcome)
+    for (std::size_t k = 0; k < t.measures.size(); ++k) cells.emplace_back(o.measures[k]);
   return cells;
 }
 
 std::string format_trial_row(const Table& t, const TrialCosts& r) {
   // A trial's costs are finite (simulate refuses a diverged run), so every number is written
-  // with format_double, never blank.
+  // with format_double; only a measure the point's plant does not declare (NaN) is blank.
   std::string out;
+  bool first = true;
   for (const TableCell& c : trial_cells(t, r)) {
-    out += out.empty() ? "" : ",";
-    out += std::holds_alternative<double>(c) ? format_double(std::get<double>(c)) : format_table_cell(c);
+    out += first ? "" : ",";
+    first = false;
+    if (const double* x = std::get_if<double>(&c)) {
+      if (!std::isnan(*x)) out += format_double(*x);
+    } else {
+      out += format_table_cell(c);
+    }
   }
   return out + "\n";
 }

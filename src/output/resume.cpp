@@ -33,7 +33,7 @@ std::size_t count_entries(const std::filesystem::path& dir) {
 }  // namespace
 
 JobPieces::JobPieces(std::filesystem::path dir, const Experiment& e, bool resume, std::ostream& notes)
-    : dir_(std::move(dir)), e_(e), jobs_(expand_jobs(e)), done_(jobs_.size(), false) {
+    : dir_(std::move(dir)), e_(e), layout_(make_layout(e)), jobs_(expand_jobs(e)), done_(jobs_.size(), false) {
   std::error_code ec;
   const bool exists = std::filesystem::is_directory(dir_, ec);
   remove_stale_temporaries(dir_);
@@ -99,10 +99,10 @@ bool JobPieces::load(std::size_t job, std::string& problem) {
   const auto file = piece_file(job);
   std::error_code ec;
   if (!std::filesystem::exists(file, ec)) return false;
-  const Table layout = make_layout(e_);
   const Job& want = jobs_[job];
   try {
-    const JobPiece p = parse_piece_file(file, e_.grid.size(), layout.controllers.size(), layout.baseline);
+    const JobPiece p = parse_piece_file(file, e_.grid.size(), layout_.controllers.size(), layout_.baseline,
+                                        layout_.measures.size());
     if (p.fingerprint != e_.identity.fingerprint || p.job != job || p.total_jobs != jobs_.size())
       problem = "it belongs to another job or experiment";
     else if (p.block.point != want.point || p.block.stats.trials() != want.trials)
@@ -114,7 +114,7 @@ bool JobPieces::load(std::size_t job, std::string& problem) {
       for (int t = want.first_trial; t < want.first_trial + want.trials && problem.empty(); ++t) {
         const std::string stem = steps_file_stem(want.point, t);
         std::vector<std::string> names{human_steps_file_name(stem)};
-        for (const auto& c : layout.controllers) names.push_back(steps_file_name(stem, c));
+        for (const auto& c : layout_.controllers) names.push_back(steps_file_name(stem, c));
         for (const auto& n : names)
           if (!std::filesystem::exists(dir_ / "steps" / n, ec)) {
             problem = fmt::format("its per-step file steps/{} is missing", n);
@@ -146,7 +146,8 @@ Table JobPieces::assemble(const std::filesystem::path& into) const {
     if (!done_[j]) throw std::logic_error(fmt::format("JobPieces::assemble: job {} is not finished", j));
     JobPiece p;
     try {
-      p = parse_piece_file(piece_file(j), e_.grid.size(), table.controllers.size(), table.baseline);
+      p = parse_piece_file(piece_file(j), e_.grid.size(), table.controllers.size(), table.baseline,
+                           table.measures.size());
     } catch (const Error& err) {
       throw run_error("cannot read back the result of job {}: {}", j, err.what());
     }

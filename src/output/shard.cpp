@@ -22,9 +22,9 @@ namespace {
 
 // The first line; the number is the format, raised whenever the content changes (3: the
 // parts of the cost per controller and their paired differences; 4: the identity key by
-// key, and output.per_step).
+// key, and output.per_step; 5: the plants' per-trial measures).
 constexpr std::string_view kMagicPrefix = "uampc-shard ";
-constexpr const char* kMagic = "uampc-shard 4";
+constexpr const char* kMagic = "uampc-shard 5";
 
 std::string hex(double x) { return fmt::format("{:a}", x); }
 
@@ -133,13 +133,28 @@ void put_block(std::string& out, const JobBlock& b) {
     for (const auto& d : diffs) put_stats(out, d);
     out += "\n";
   }
+  // Then per controller one line per measure of the plants, and per compared controller
+  // one line per measure: the paired difference and the count of trials below the baseline.
+  for (const auto& measures : b.stats.measure)
+    for (const auto& m : measures) {
+      out += "measure";
+      put_stats(out, m.stats);
+      fmt::format_to(std::back_inserter(out), " {}\n", m.quantiles.serialize());
+    }
+  for (std::size_t j = 0; j < b.stats.measure_diff.size(); ++j)
+    for (std::size_t k = 0; k < b.stats.measure_diff[j].size(); ++k) {
+      out += "measure_diff";
+      put_stats(out, b.stats.measure_diff[j][k]);
+      fmt::format_to(std::back_inserter(out), " {}\n", b.stats.measure_lower[j][k]);
+    }
 }
 
-JobBlock read_block(Reader& r, std::size_t points, std::size_t controllers, std::size_t baseline) {
+JobBlock read_block(Reader& r, std::size_t points, std::size_t controllers, std::size_t baseline,
+                    std::size_t measures) {
   JobBlock b;
   if (!(r.expect("block") >> b.point) || b.point < 0 || static_cast<std::size_t>(b.point) >= points)
     r.fail("bad point index");
-  b.stats = PointStats(controllers, baseline);
+  b.stats = PointStats(controllers, baseline, measures);
   // The sketch is the rest of the line after the fixed fields.
   auto sketch = [&r](std::istringstream& in) {
     std::string rest;
@@ -178,6 +193,20 @@ JobBlock read_block(Reader& r, std::size_t points, std::size_t controllers, std:
     std::string rest;
     if (in >> rest) r.fail(fmt::format("unexpected text after the part differences: '{}'", rest));
   }
+  for (auto& ms : b.stats.measure)
+    for (auto& m : ms) {
+      auto in = r.expect("measure");
+      read_stats(in, r, m.stats);
+      m.quantiles = sketch(in);
+    }
+  for (std::size_t j = 0; j < b.stats.measure_diff.size(); ++j)
+    for (std::size_t k = 0; k < b.stats.measure_diff[j].size(); ++k) {
+      auto in = r.expect("measure_diff");
+      read_stats(in, r, b.stats.measure_diff[j][k]);
+      if (!(in >> b.stats.measure_lower[j][k])) r.fail("missing count of trials below the baseline");
+      std::string rest;
+      if (in >> rest) r.fail(fmt::format("unexpected text after a measure's difference: '{}'", rest));
+    }
   return b;
 }
 
@@ -197,6 +226,22 @@ bool block_consistent(const JobBlock& b) {
     for (const auto& p : parts) inconsistent = inconsistent || bad(p.stats) || p.quantiles.count() != n;
   for (const auto& diffs : b.stats.part_diff)
     for (const auto& d : diffs) inconsistent = inconsistent || bad(d);
+  // A measure has every trial, or none where the point's plant does not declare it; a
+  // difference has a trial wherever both controllers have the measure.
+  auto bad_measure = [&](const RunningStats& x) { return x.n == 0 ? x.mean != 0.0 || x.m2 != 0.0 : bad(x); };
+  for (std::size_t c = 0; c < b.stats.measure.size(); ++c)
+    for (std::size_t k = 0; k < b.stats.measure[c].size(); ++k) {
+      const PartStats& m = b.stats.measure[c][k];
+      inconsistent = inconsistent || bad_measure(m.stats) || m.quantiles.count() != m.stats.n;
+    }
+  for (std::size_t j = 0; j < b.stats.measure_diff.size(); ++j)
+    for (std::size_t k = 0; k < b.stats.measure_diff[j].size(); ++k) {
+      const RunningStats& d = b.stats.measure_diff[j][k];
+      const std::int64_t have = std::min(b.stats.measure[b.stats.baseline][k].stats.n,
+                                         b.stats.measure[b.stats.others[j]][k].stats.n);
+      inconsistent = inconsistent || bad_measure(d) || d.n != have || b.stats.measure_lower[j][k] < 0 ||
+                     b.stats.measure_lower[j][k] > d.n;
+    }
   return !inconsistent;
 }
 
@@ -264,6 +309,7 @@ ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard
   for (const auto& row : r.table.rows) s.labels.push_back(row.labels);
   s.controllers = r.table.controllers;
   s.baseline = r.table.baseline;
+  s.measures = r.table.measures;
   s.blocks = r.blocks;
   s.has_trials = e.output.trials;
   s.per_step = e.output.per_step;
@@ -290,6 +336,7 @@ std::string format_shard(const ShardResult& s) {
   for (const auto& l : s.labels) put_text(out, "label", fmt::format("{}", fmt::join(l, "\t")));
   put_text(out, "controllers", fmt::format("{}", fmt::join(s.controllers, "\t")));
   fmt::format_to(std::back_inserter(out), "baseline {}\n", s.baseline);
+  put_text(out, "measures", fmt::format("{}", fmt::join(s.measures, "\t")));
   // Per block: one line per controller (its cost statistics and quantile sketch), then one
   // per compared controller (the difference, its win count and sketch).
   fmt::format_to(std::back_inserter(out), "blocks {}\n", s.blocks.size());
@@ -329,9 +376,11 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
   s.controllers = split_tabs(r.text("controllers"));
   if (s.controllers.empty() || s.controllers.front().empty()) r.fail("no controllers");
   if (!(r.expect("baseline") >> s.baseline) || s.baseline >= s.controllers.size()) r.fail("bad baseline index");
+  if (const std::string m = r.text("measures"); !m.empty()) s.measures = split_tabs(m);
   if (!(r.expect("blocks") >> blocks)) r.fail("bad blocks line");
   if (blocks != s.range.end - s.range.begin) r.fail("block count does not match the job range");
-  for (std::size_t i = 0; i < blocks; ++i) s.blocks.push_back(read_block(r, points, s.controllers.size(), s.baseline));
+  for (std::size_t i = 0; i < blocks; ++i)
+    s.blocks.push_back(read_block(r, points, s.controllers.size(), s.baseline, s.measures.size()));
   int trials = 0;
   if (!(r.expect("trials") >> trials)) r.fail("bad trials line");
   s.has_trials = trials != 0;
@@ -401,12 +450,13 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
   m.table.label_header = first.label_header;
   m.table.controllers = first.controllers;
   m.table.baseline = first.baseline;
+  m.table.measures = first.measures;
   // The names are checked as a run checks them (load_experiment); a shard holds names that
   // clash only when it was written by a version that did not check them, or forged.
   if (const auto clash = find_name_clash(m.table))
     throw usage_error("merge: {}: {}", first.config_file, clash->message);
   for (const auto& l : first.labels)
-    m.table.rows.push_back(TableRow{l, PointStats(first.controllers.size(), first.baseline)});
+    m.table.rows.push_back(TableRow{l, PointStats(first.controllers.size(), first.baseline, first.measures.size())});
   m.has_trials = first.has_trials;
   for (const auto& s : shards) {
     for (const auto& b : s.blocks) m.table.rows[static_cast<std::size_t>(b.point)].stats.merge(b.stats);
@@ -418,7 +468,7 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
 }
 
 namespace {
-constexpr const char* kPieceMagic = "uampc-piece 1";
+constexpr const char* kPieceMagic = "uampc-piece 2";  // 2: the plants' per-trial measures
 constexpr const char* kPiecesHeaderMagic = "uampc-pieces 1";
 }  // namespace
 
@@ -457,7 +507,7 @@ std::string format_piece(const JobPiece& p) {
 }
 
 JobPiece parse_piece_file(const std::filesystem::path& file, std::size_t points, std::size_t controllers,
-                          std::size_t baseline) {
+                          std::size_t baseline, std::size_t measures) {
   std::string text = read_text(file, "job piece");
   strip_checksum(text, file, "job piece", "its job is run again");
   Reader r{file, std::istringstream(text), "job piece"};
@@ -470,7 +520,7 @@ JobPiece parse_piece_file(const std::filesystem::path& file, std::size_t points,
     p.fingerprint = std::strtoull(h.c_str(), nullptr, 16);
   }
   if (!(r.expect("job") >> p.job >> p.total_jobs) || p.job >= p.total_jobs) r.fail("bad job line");
-  p.block = read_block(r, points, controllers, baseline);
+  p.block = read_block(r, points, controllers, baseline, measures);
   int trials = 0;
   if (!(r.expect("trials") >> trials)) r.fail("bad trials line");
   p.has_trials = trials != 0;

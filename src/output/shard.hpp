@@ -26,6 +26,7 @@ struct ShardResult {
   std::vector<std::vector<std::string>> labels;  // one per grid point
   std::vector<std::string> controllers;          // names in file order
   std::size_t baseline = 0;
+  std::vector<std::string> measures;             // Table::measures
   std::vector<JobBlock> blocks;                  // per job, in job order
   std::string trial_rows;  // preformatted OUT/trials.csv rows of these jobs, or empty
   bool has_trials = false;
@@ -73,6 +74,6 @@ std::string format_pieces_header(const PiecesHeader& h);
 PiecesHeader parse_pieces_header(const std::filesystem::path& file);  // usage Error when damaged
 // Throws a usage Error naming the file when it is damaged or inconsistent.
 JobPiece parse_piece_file(const std::filesystem::path& file, std::size_t points, std::size_t controllers,
-                          std::size_t baseline);
+                          std::size_t baseline, std::size_t measures);
 
 }  // namespace uampc

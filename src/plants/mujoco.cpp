@@ -196,6 +196,22 @@ struct DataDeleter {
 
 double sinc(double x) { return std::abs(x) < 1e-4 ? 1.0 - x * x / 6.0 : std::sin(x) / x; }
 
+// The per-trial measures (Plant::measures), in the order trial_measures fills them.
+DiagnosticList mujoco_measures(const RobotSpec& settings) {
+  DiagnosticList m = {
+      {"torque_rms", "N m", "RMS over the trial's physics steps of the norm of the seven arm servos' torques"},
+      {"actuator_work", "J", "the work every servo (base and arm) does over the trial, each physics step's |force x "
+                             "velocity| x timestep summed: energy spent driving or braking"},
+  };
+  if (settings.mujoco.coupling == "spring") {
+    m.push_back({"interaction_rms", "N", "RMS over the trial's physics steps of the norm of the human's force on the tip"});
+    m.push_back({"interaction_peak", "N", "the largest norm of the human's force on the tip at any physics step"});
+    m.push_back({"human_work", "J", "the positive work the human's hand does on the board over the trial (force . hand "
+                                    "velocity, where positive, x timestep, summed)"});
+  }
+  return m;
+}
+
 class MujocoPlant final : public Plant {
  public:
   MujocoPlant(std::shared_ptr<const MujocoModel> model, const PlantLimits& limits, const RobotSpec& settings)
@@ -214,6 +230,7 @@ class MujocoPlant final : public Plant {
       diagnostics_.push_back({"interaction_z", "N", "the same along z"});
       diagnostics_.push_back({"interaction_force", "N", "RMS over the step's physics steps of the norm of the human's force on the tip"});
     }
+    measures_ = mujoco_measures(settings);
   }
 
   void human_moves(const Vec6& now, const Vec6& next) override {
@@ -229,6 +246,7 @@ class MujocoPlant final : public Plant {
     mj_kinematics(m_, d_.get());
     hand_now_ = hand_next_ = Vec3(d_->site_xpos[3 * mm_->site], d_->site_xpos[3 * mm_->site + 1],
                                   d_->site_xpos[3 * mm_->site + 2]);
+    trial_ = TrialSums{};
   }
 
   bool step(const Vec9& command_in, double tau, Vec9& executed, std::span<double> diagnostics) override {
@@ -301,6 +319,14 @@ class MujocoPlant final : public Plant {
 
   const RobotState& state() const override { return state_; }
   const DiagnosticList& diagnostics() const override { return diagnostics_; }
+  const DiagnosticList& measures() const override { return measures_; }
+
+  void trial_measures(std::span<double> out) const override {
+    const double steps = std::max<double>(1.0, static_cast<double>(trial_.steps));
+    const double values[] = {std::sqrt(trial_.torque_sq / steps), trial_.actuator_work,
+                             std::sqrt(trial_.force_sq / steps), trial_.force_peak, trial_.human_work};
+    for (std::size_t k = 0; k < out.size() && k < std::size(values); ++k) out[k] = values[k];
+  }
 
  private:
   // One semi-implicit Euler step (see the top of the file). For each servo below its limit
@@ -375,10 +401,12 @@ class MujocoPlant final : public Plant {
       held[worst] = true;
       force[worst] = std::copysign(mm_->limit[worst], worst_force);
     }
-    // The forces over the step, for the diagnostics.
+    // The forces over the step, for the diagnostics and the trial's measures.
     double torque_sq = 0.0, error_sq = 0.0;
     for (std::size_t s = 0; s < kServos; ++s) {
       const double f = held[s] ? force[s] : force[s] - mm_->kv[s] * dt * moment(s).dot(acc_);
+      const double speed = d->actuator_velocity[mm_->servo[s]] + dt * moment(s).dot(acc_);  // at the step's end
+      trial_.actuator_work += std::abs(f * speed) * dt;
       ratio_ = std::max(ratio_, std::abs(f) / mm_->limit[s]);
       limited_ = limited_ || held[s];
       if (s >= kBaseServos) {
@@ -390,10 +418,15 @@ class MujocoPlant final : public Plant {
     }
     torque_sq_ += torque_sq;
     error_sq_ += error_sq;
+    trial_.torque_sq += torque_sq;
+    ++trial_.steps;
     if (spring_) {
       const Vec3 felt = pull - dt * damping_ * (jac * acc_);  // the damper at the step's end velocity
       interaction_sum_ += felt;
       interaction_sq_ += felt.squaredNorm();
+      trial_.force_sq += felt.squaredNorm();
+      trial_.force_peak = std::max(trial_.force_peak, felt.norm());
+      trial_.human_work += std::max(0.0, felt.dot(hand_velocity_)) * dt;
     }
     for (int i = 0; i < nv; ++i) d->qvel[i] += dt * acc_[i];
     mj_integratePos(m_, d->qpos, d->qvel, dt);
@@ -412,7 +445,12 @@ class MujocoPlant final : public Plant {
   Vec3 interaction_sum_ = Vec3::Zero();
   double interaction_sq_ = 0.0;
   RobotState state_;
-  DiagnosticList diagnostics_;
+  DiagnosticList diagnostics_, measures_;
+  // The trial's sums since reset(), over its physics steps.
+  struct TrialSums {
+    long steps = 0;
+    double torque_sq = 0.0, actuator_work = 0.0, force_sq = 0.0, force_peak = 0.0, human_work = 0.0;
+  } trial_;
   // The step's work space, sized once (fixed capacity: no allocation).
   DofMatrix mass_, system_;
   DofVector rhs_, force_rhs_, acc_;
@@ -476,7 +514,7 @@ PlantKind mujoco_plant_kind() {
   return {"mujoco",
           "the robot's dynamics in MuJoCo: velocity servos within effort limits, gravity, held over each step "
           "(docs/physics.md)",
-          make_mujoco};
+          make_mujoco, mujoco_measures};
 }
 
 }  // namespace uampc

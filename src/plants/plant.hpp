@@ -43,17 +43,31 @@ class Plant {
     static const DiagnosticList none;
     return none;
   }
+  // Per-trial measures (the RMS and peak force the human feels, the servos' work, ...):
+  // what trial_measures() fills, in order, at most kMaxMeasures; the same list as the
+  // kind's PlantKind::measures gives for the plant's settings. None by default.
+  virtual const DiagnosticList& measures() const {
+    static const DiagnosticList none;
+    return none;
+  }
+  // The measures of the trial since the last reset(), after its last step: `out` holds
+  // measures().size() values.
+  virtual void trial_measures(std::span<double> out) const { (void)out; }
 };
 
 // A kind builds its plant from the kinematics (the controller's model of the robot, and
 // the kinematic plant's own) and the robot section of the config (robot.plant,
 // robot.limits, ...). The plant may keep a reference to `kinematics`.
 using PlantFactory = std::unique_ptr<Plant> (*)(const Robot& kinematics, const RobotSpec& settings);
+// The per-trial measures a plant of these settings declares, known before any plant is
+// built: the columns of trials.csv and table.csv are laid out from them.
+using PlantMeasures = DiagnosticList (*)(const RobotSpec& settings);
 
 struct PlantKind {
   std::string kind;     // the value of robot.plant
   std::string summary;  // one line
   PlantFactory make = nullptr;
+  PlantMeasures measures = nullptr;  // none declared when null
 };
 
 // Every kind, in registration order; the first is the default.
@@ -64,5 +78,8 @@ std::vector<std::string> plant_kind_names();
 
 // The plant settings.plant names; throws a usage Error for an unknown kind.
 std::unique_ptr<Plant> make_plant(const Robot& kinematics, const RobotSpec& settings);
+// The per-trial measures the plant of `settings` declares (PlantKind::measures), none for an
+// unknown kind.
+DiagnosticList plant_measures(const RobotSpec& settings);
 
 }  // namespace uampc

@@ -1,9 +1,19 @@
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "error.hpp"
 #include "plants/plant.hpp"
 
 namespace uampc {
+
+namespace {
+std::vector<std::string> names_of(const DiagnosticList& list) {
+  std::vector<std::string> out;
+  for (const auto& d : list) out.push_back(d.name);
+  return out;
+}
+}  // namespace
 
 // One line per kind: its file defines the function.
 PlantKind kinematic_plant_kind();  // plants/kinematic.cpp
@@ -40,7 +50,23 @@ std::unique_ptr<Plant> make_plant(const Robot& kinematics, const RobotSpec& sett
     throw run_error("plant kind '{}' declares {} diagnostics, more than {}", kind->kind, plant->diagnostics().size(),
                     kMaxDiagnostics);
   }
+  // The outputs are laid out from the kind's list before any plant exists: the plant must
+  // fill exactly those.
+  const DiagnosticList declared = plant_measures(settings);
+  const DiagnosticList& filled = plant->measures();
+  const bool same = declared.size() == filled.size() &&
+                    std::equal(declared.begin(), declared.end(), filled.begin(),
+                               [](const DiagnosticSpec& a, const DiagnosticSpec& b) { return a.name == b.name; });
+  if (!same || filled.size() > kMaxMeasures) {
+    throw run_error("plant kind '{}' fills the per-trial measures [{}], not the [{}] it declares (at most {})",
+                    kind->kind, fmt::join(names_of(filled), ", "), fmt::join(names_of(declared), ", "), kMaxMeasures);
+  }
   return plant;
+}
+
+DiagnosticList plant_measures(const RobotSpec& settings) {
+  const PlantKind* kind = find_plant_kind(settings.plant);
+  return kind && kind->measures ? kind->measures(settings) : DiagnosticList{};
 }
 
 }  // namespace uampc

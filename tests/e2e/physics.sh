@@ -41,16 +41,48 @@ step_file=$(find "$TMP/one" -name '*.csv' -path '*step*' | head -1)
 [ -n "$step_file" ] && head -1 "$step_file" | grep -q "servo_torque,servo_error,force_ratio" ||
   fail "the per-step file lacks the plant's diagnostics: $step_file"
 diff -r -x manifest.yaml "$TMP/one" "$TMP/two" >/dev/null || fail "1 and 2 threads differ"
-# Shards + merge: the same table as one process (two grid points, one shard each).
+# Shards + merge: the same table as one process (two grid points, one shard each: the
+# human moving only the reference, and coupled by the spring, so the per-trial measures of
+# one point are blank at the other).
+sweep='sweep={robot.mujoco.coupling: [none, spring]}'
 for i in 1 2; do
-  "$UAMPC" run "$cfg" --out "$TMP/sharded" --threads 1 "${short[@]}" --set 'sweep={human.scale: [1, 2]}' \
+  "$UAMPC" run "$cfg" --out "$TMP/sharded" --threads 1 "${short[@]}" --set "$sweep" \
     --set output.trials=true --shard $i/2 >/dev/null || fail "mujoco shard $i/2 failed"
 done
 "$UAMPC" merge "$TMP/sharded" >/dev/null || fail "merging the mujoco shards failed"
-"$UAMPC" run "$cfg" --out "$TMP/whole" --threads 2 "${short[@]}" --set 'sweep={human.scale: [1, 2]}' \
+"$UAMPC" run "$cfg" --out "$TMP/whole" --threads 2 "${short[@]}" --set "$sweep" \
   --set output.trials=true >/dev/null || fail "the unsharded mujoco run failed"
 cmp -s "$TMP/whole/table.csv" "$TMP/sharded/table.csv" || fail "merged mujoco shards differ from one run (table.csv)"
 cmp -s "$TMP/whole/trials.csv" "$TMP/sharded/trials.csv" || fail "merged mujoco shards differ from one run (trials.csv)"
+# The per-trial measures: the servos' at both points, the interaction's only where the
+# spring couples the human; paired with the baseline in table.csv.
+"$PY" - "$TMP/whole" <<'PYEOF' || fail "the per-trial measures are not where they belong"
+import csv, sys
+d = sys.argv[1]
+table = list(csv.DictReader(open(f"{d}/table.csv")))
+trials = list(csv.DictReader(open(f"{d}/trials.csv")))
+assert [r["robot.mujoco.coupling"] for r in table] == ["none", "spring"], table
+def number(x):
+    assert x != "", "blank"
+    return float(x)
+for r in table:
+    for c in ("bhu_torque_rms_mean", "nbhu_actuator_work_median", "diff_torque_rms_mean", "bhu_torque_rms_lower_fraction"):
+        number(r[c])
+none, spring = table
+for c in ("bhu_interaction_rms_mean", "diff_interaction_peak_ci95_lo", "bhu_human_work_lower_fraction"):
+    assert none[c] == "", (c, none[c])
+assert number(spring["bhu_interaction_rms_mean"]) > 0
+assert number(spring["bhu_interaction_peak_mean"]) >= number(spring["bhu_interaction_rms_mean"])
+for r in trials:
+    number(r["bhu_torque_rms"]), number(r["nbhu_actuator_work"])
+    assert (r["bhu_interaction_rms"] == "") == (r["point"] == "0"), r
+# The table's mean is the trials' mean, and its paired difference is baseline - controller.
+rows = [r for r in trials if r["point"] == "1"]
+mean = sum(float(r["bhu_interaction_rms"]) for r in rows) / len(rows)
+assert abs(mean - float(spring["bhu_interaction_rms_mean"])) <= 1e-12 * mean, (mean, spring["bhu_interaction_rms_mean"])
+gap = sum(float(r["nbhu_human_work"]) - float(r["bhu_human_work"]) for r in rows) / len(rows)
+assert abs(gap - float(spring["diff_human_work_mean"])) <= 1e-9 * (1 + abs(gap)), (gap, spring["diff_human_work_mean"])
+PYEOF
 
 # The human coupled by a spring: the interaction columns follow the plant's others.
 "$UAMPC" run "$cfg" --out "$TMP/spring" --threads 1 "${short[@]}" --set robot.mujoco.coupling=spring >/dev/null ||

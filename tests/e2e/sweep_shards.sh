@@ -70,12 +70,15 @@ expect_error 2 "missing shard(s) 2 of 3" "$UAMPC" merge "$TMP/partial"
 "$UAMPC" run "$cfg" "${mc[@]}" --set seed=99 --shard 2/3 --out "$TMP/other" --quiet >/dev/null
 cp "$TMP/other/shards/shard-0002-of-0003.txt" "$TMP/partial/shards/"
 expect_error 2 "different experiment" "$UAMPC" merge "$TMP/partial"
-# A shard of the previous format (without the identity key by key) is refused, naming the file.
+# A shard of an earlier format (here 3, without the identity key by key) is refused, naming
+# the file.
 mkdir -p "$TMP/old/shards"
 for i in 1 2 3; do
   cp "$TMP/sharded/shards/shard-000$i-of-0003.txt" "$TMP/old/shards/"
 done
-sed -i '1s/^uampc-shard 4$/uampc-shard 3/' "$TMP/old/shards/shard-0002-of-0003.txt"
+head -1 "$TMP/old/shards/shard-0002-of-0003.txt" | grep -qx 'uampc-shard [4-9][0-9]*' ||
+  fail "the shard's first line is not 'uampc-shard N' with N > 3"
+sed -i '1s/^uampc-shard [0-9]*$/uampc-shard 3/' "$TMP/old/shards/shard-0002-of-0003.txt"
 expect_error 2 "shard-0002-of-0003.txt: shard result format 'uampc-shard 3'" "$UAMPC" merge "$TMP/old"
 expect_error 2 "rerun that shard" "$UAMPC" merge "$TMP/old"
 
