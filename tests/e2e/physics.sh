@@ -90,5 +90,12 @@ PYEOF
 head -1 "$TMP/spring/steps/point000_trial00000_bhu.csv" |
   grep -q "force_ratio,interaction_x,interaction_y,interaction_z,interaction_force$" ||
   fail "the spring run's per-step file lacks the interaction columns"
+# scripts/physics_summary.py reads such a run's table (and draws the figure), and refuses,
+# with exit 2 naming what is missing, a run whose plant reports no interaction.
+"$PY" "$SRC/scripts/physics_summary.py" "$TMP/spring" --figure "$TMP/physics.png" >"$TMP/summary.md" ||
+  fail "physics_summary.py failed on a spring run"
+grep -q '^| A | 10000 | 1 | ' "$TMP/summary.md" || fail "physics_summary.py printed no row for A, 10000, 1: $(cat "$TMP/summary.md")"
+[ -s "$TMP/physics.png" ] || fail "physics_summary.py drew no figure"
+expect_error 2 "lacks" "$PY" "$SRC/scripts/physics_summary.py" "$TMP/one"
 
 finish
