@@ -3,8 +3,8 @@
 # the Fetch's effort limits (servo lag), and the human holding the board's far end and
 # pulling the tip through a spring-damper (robot.mujoco.coupling: spring). 100 trials per
 # point; trials.csv holds every trial's costs and the force the human felt.
-# `uampc run configs/physics.yaml` (about 10 min of CPU per core-pair on a 2-core machine);
-# `python3 scripts/physics_figure.py out/physics` draws the README's figure.
+# `uampc run configs/physics.yaml` (575 s of CPU, about 5 min on 2 cores);
+# `scripts/physics_summary.py out/physics out/physics_gain --figure PNG` summarises it.
 robot:
   urdf: ../data/fetch.urdf
   base_model: differential_drive

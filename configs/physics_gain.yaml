@@ -2,8 +2,8 @@
 # physics experiment (configs/physics.yaml: gravity, effort limits, the human coupled by the
 # spring) at Q = 10^4, q = 1 and 4, with every servo's gain scaled by robot.mujoco.servo_gain
 # from a quarter of the default to 16 times it. 100 trials per point.
-# `uampc run configs/physics_gain.yaml`; `python3 scripts/physics_figure.py out/physics
-# out/physics_gain` draws the README's figure.
+# `uampc run configs/physics_gain.yaml` (817 s of CPU); `scripts/physics_summary.py out/physics
+# out/physics_gain --figure PNG` summarises both and draws the README's figure.
 robot:
   urdf: ../data/fetch.urdf
   base_model: differential_drive
