@@ -594,6 +594,12 @@ TEST_CASE("the MuJoCo plant's per-trial measures are its physics, and the cost i
     hand = next;
   }
   CHECK(o1.measures[index(m, "interaction_peak")] == Approx(peak).epsilon(1e-12));
+  // ... and the norm of the joints' torques is the step's servo_torque.
+  for (std::size_t i = 0; i < t1.steps.size(); ++i) {
+    double sq = 0.0;
+    for (const auto& joint : w.robot.joints()) sq += std::pow(t1.value(i, "torque_" + joint.name), 2);
+    CHECK(std::sqrt(sq) == Approx(t1.value(i, "servo_torque")).epsilon(1e-12));
+  }
   CHECK(o1.measures[index(m, "human_work")] == Approx(work).epsilon(1e-9));
   CHECK(work > 0.0);
 

@@ -1668,7 +1668,7 @@ TEST_CASE("the MuJoCo plant at rest: zero input with gravity off holds still, gr
   x0.base << 0.4, -0.3;
   x0.theta[0] = 0.7;
   Vec9 executed;
-  std::array<double, 3> diagnostics{};
+  std::array<double, 10> diagnostics{};  // 3, then the 7 joints' torques
   SECTION("gravity off: the state is the initial one, exactly, and nothing is executed") {
     settings.mujoco.gravity = false;
     const auto plant = make_plant(robot, settings);
@@ -1698,6 +1698,17 @@ TEST_CASE("the MuJoCo plant at rest: zero input with gravity off holds still, gr
     CHECK(plant->state().theta[2] > x0.theta[2] + 1e-4);
     CHECK(diagnostics[0] > 10.0);  // N m of servo torque holding the arm
     CHECK(diagnostics[1] > 0.0);
+    // Each joint's torque: the shoulder and elbow lift against the sag (negative about y);
+    // the mean torques' norm is at most the RMS of their norm.
+    const DiagnosticList& declared = plant->diagnostics();
+    REQUIRE(declared[3].name == "torque_shoulder_pan_joint");
+    REQUIRE(declared[4].name == "torque_shoulder_lift_joint");
+    REQUIRE(declared[6].name == "torque_elbow_flex_joint");
+    CHECK(diagnostics[4] < -10.0);  // shoulder lift
+    CHECK(diagnostics[6] < 0.0);    // elbow flex
+    double sq = 0.0;
+    for (std::size_t i = 3; i < 10; ++i) sq += diagnostics[i] * diagnostics[i];
+    CHECK(std::sqrt(sq) <= diagnostics[0] * (1 + 1e-12));
     // The trial's torque is that step's; the servos braked the sag, which is work.
     std::array<double, 2> measures{};
     plant->trial_measures(measures);
@@ -1760,7 +1771,7 @@ TEST_CASE("the human coupled by a spring pulls the tip towards the hand and repo
 
   settings.mujoco.coupling = "none";
   const auto uncoupled = make_plant(robot, settings);
-  CHECK(uncoupled->diagnostics().size() == 3);
+  CHECK(uncoupled->diagnostics().size() == 3 + 7);
   uncoupled->reset(x0);
   uncoupled->human_moves(hand, hand);
   uncoupled->step(Vec9::Zero(), 0.1, executed, std::span<double>(diagnostics).first(3));
@@ -1769,9 +1780,10 @@ TEST_CASE("the human coupled by a spring pulls the tip towards the hand and repo
   settings.mujoco.coupling = "spring";
   const auto plant = make_plant(robot, settings);
   const DiagnosticList& declared = plant->diagnostics();
-  REQUIRE(declared.size() == 7);
+  REQUIRE(declared.size() == 7 + 7);
   CHECK(declared[3].name == "interaction_x");
   CHECK(declared[6].name == "interaction_force");
+  CHECK(declared[7].name == "torque_" + robot.joints()[0].name);
   plant->reset(x0);
   // Without a hand given the spring is slack: nothing moves.
   plant->step(Vec9::Zero(), 0.1, executed, diagnostics);

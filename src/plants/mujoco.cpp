@@ -214,7 +214,8 @@ DiagnosticList mujoco_measures(const RobotSpec& settings) {
 
 class MujocoPlant final : public Plant {
  public:
-  MujocoPlant(std::shared_ptr<const MujocoModel> model, const PlantLimits& limits, const RobotSpec& settings)
+  MujocoPlant(std::shared_ptr<const MujocoModel> model, const Robot& kinematics, const PlantLimits& limits,
+              const RobotSpec& settings)
       : mm_(std::move(model)), m_(mm_->model.get()), d_(mj_makeData(m_)), limits_(limits),
         enforce_limits_(settings.enforce_limits), spring_(settings.mujoco.coupling == "spring"),
         stiffness_(settings.mujoco.stiffness), damping_(settings.mujoco.damping) {
@@ -230,6 +231,11 @@ class MujocoPlant final : public Plant {
       diagnostics_.push_back({"interaction_z", "N", "the same along z"});
       diagnostics_.push_back({"interaction_force", "N", "RMS over the step's physics steps of the norm of the human's force on the tip"});
     }
+    // Then each arm joint's servo torque, after the others so that their places stay.
+    joint_torques_at_ = diagnostics_.size();
+    for (int i = 0; i < kArm; ++i)
+      diagnostics_.push_back({"torque_" + kinematics.joints()[static_cast<std::size_t>(i)].name, "N m",
+                              "the servo torque of that arm joint, mean over the step's physics steps"});
     measures_ = mujoco_measures(settings);
   }
 
@@ -273,6 +279,7 @@ class MujocoPlant final : public Plant {
     const RobotState before = state_;
     torque_sq_ = error_sq_ = ratio_ = interaction_sq_ = 0.0;
     interaction_sum_.setZero();
+    joint_torque_sum_.fill(0.0);
     limited_ = u != command_in;
     hand_velocity_ = (hand_next_ - hand_now_) / tau;
     for (int k = 0; k < n; ++k) {
@@ -314,6 +321,9 @@ class MujocoPlant final : public Plant {
       for (int i = 0; i < 3; ++i) diagnostics[static_cast<std::size_t>(3 + i)] = interaction_sum_[i] / n;
       diagnostics[6] = std::sqrt(interaction_sq_ / n);
     }
+    constexpr auto kJoints = static_cast<std::size_t>(kArm);
+    if (diagnostics.size() >= joint_torques_at_ + kJoints)
+      for (std::size_t i = 0; i < kJoints; ++i) diagnostics[joint_torques_at_ + i] = joint_torque_sum_[i] / n;
     return limited_;
   }
 
@@ -411,6 +421,7 @@ class MujocoPlant final : public Plant {
       limited_ = limited_ || held[s];
       if (s >= kBaseServos) {
         torque_sq += f * f;
+        joint_torque_sum_[s - kBaseServos] += f;
         const int dof = mm_->dof[s];  // arm joint s - 3 sits in slot s, after x, y and the heading
         const double e = command[s] - (d->qvel[dof] + dt * acc_[dof]);
         error_sq += e * e;
@@ -443,6 +454,8 @@ class MujocoPlant final : public Plant {
   Vec3 hand_now_ = Vec3::Zero(), hand_next_ = Vec3::Zero(), hand_ = Vec3::Zero(), hand_velocity_ = Vec3::Zero();
   std::array<double, 3 * kMaxDof> site_jacobian_{};
   Vec3 interaction_sum_ = Vec3::Zero();
+  std::array<double, kArm> joint_torque_sum_{};
+  std::size_t joint_torques_at_ = 0;  // the index of the first joint torque among the diagnostics
   double interaction_sq_ = 0.0;
   RobotState state_;
   DiagnosticList diagnostics_, measures_;
@@ -481,7 +494,7 @@ std::unique_ptr<Plant> make_mujoco(const Robot& kinematics, const RobotSpec& set
     throw usage_error("robot.mujoco.coupling: unknown coupling '{}': expected none or spring",
                       settings.mujoco.coupling);
   }
-  return std::make_unique<MujocoPlant>(cached_model(kinematics, settings), kinematics.limits(), settings);
+  return std::make_unique<MujocoPlant>(cached_model(kinematics, settings), kinematics, kinematics.limits(), settings);
 }
 
 }  // namespace

@@ -88,7 +88,7 @@ PYEOF
 "$UAMPC" run "$cfg" --out "$TMP/spring" --threads 1 "${short[@]}" --set robot.mujoco.coupling=spring >/dev/null ||
   fail "a short run with the spring coupling failed"
 head -1 "$TMP/spring/steps/point000_trial00000_bhu.csv" |
-  grep -q "force_ratio,interaction_x,interaction_y,interaction_z,interaction_force$" ||
+  grep -q "force_ratio,interaction_x,interaction_y,interaction_z,interaction_force,torque_shoulder_pan_joint,.*,torque_wrist_roll_joint$" ||
   fail "the spring run's per-step file lacks the interaction columns"
 # scripts/physics_summary.py reads such a run's table (and draws the figure), and refuses,
 # with exit 2 naming what is missing, a run whose plant reports no interaction.
