@@ -340,7 +340,8 @@ RobotState Robot::step_within_limits(const RobotState& x, const Vec9& u, double 
     else continue;
   }
   RobotState next = step(x, applied, tau);
-  // q + tau (limit - q) / tau may round past the limit: the limit is exact.
+  // q + tau (limit - q) / tau may round past the limit: the clamp keeps every joint within
+  // its range, never past it (a joint stopped short of its limit by rounding stays there).
   for (int j = 0; j < kArm; ++j) {
     if (!limits_.limited[static_cast<std::size_t>(j)]) continue;
     next.theta[1 + j] = std::clamp(next.theta[1 + j], limits_.lower[j], limits_.upper[j]);
