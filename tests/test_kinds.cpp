@@ -407,18 +407,26 @@ class SitePoses final : public Plant {
   void reset(const RobotState& x) override {
     inner_->reset(x);
     sites.clear();
+    hands.clear();
+    states.clear();
   }
   bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> d) override {
     const bool limited = inner_->step(u, tau, executed, d);
     sites.push_back(mujoco_site_transform(*model_, inner_->state()).translation());
     return limited;
   }
-  void human_moves(const Vec6& now, const Vec6& next) override { inner_->human_moves(now, next); }
+  void human_moves(const Vec6& now, const Vec6& next) override {
+    inner_->human_moves(now, next);
+    hands.push_back(now.head<3>());
+    states.push_back(inner_->state());
+  }
   const RobotState& state() const override { return inner_->state(); }
   const DiagnosticList& diagnostics() const override { return inner_->diagnostics(); }
   const DiagnosticList& measures() const override { return inner_->measures(); }
   void trial_measures(std::span<double> out) const override { inner_->trial_measures(out); }
   std::vector<Vec3> sites;
+  std::vector<Vec3> hands;         // where the hand was at the start of each step
+  std::vector<RobotState> states;  // the state at the start of each step
 
  private:
   std::unique_ptr<Plant> inner_;
@@ -545,13 +553,16 @@ TEST_CASE("the MuJoCo plant's per-trial measures are its physics, and the cost i
     FAIL("no measure " << name);
     return std::size_t{0};
   };
-  auto run_at = [&](double timestep, Trace& t, TrialOutcome& o, std::vector<Vec3>* sites = nullptr) {
+  auto run_at = [&](double timestep, Trace& t, TrialOutcome& o, std::vector<Vec3>* sites = nullptr,
+                    std::vector<Vec3>* hands = nullptr, std::vector<RobotState>* states = nullptr) {
     RobotSpec r = settings;
     r.mujoco.timestep = timestep;
     SitePoses plant(make_plant(w.robot, r), load_mujoco_model(w.robot, r));
     const auto ctrl = make_controller(with("ua_dare", {}), w.context);
     simulate(w.robot, plant, default_initial_state(), w.nominal, w.human, w.loop, *ctrl, &t, &o);
     if (sites) *sites = plant.sites;
+    if (hands) *hands = plant.hands;
+    if (states) *states = plant.states;
     return plant.measures();
   };
 
@@ -583,7 +594,32 @@ TEST_CASE("the MuJoCo plant's per-trial measures are its physics, and the cost i
   // with F the step's force and v_hand the hand's velocity from the trace's references.
   Trace t1;
   TrialOutcome o1;
-  run_at(w.loop.tau, t1, o1);
+  std::vector<Vec3> hands;
+  std::vector<RobotState> starts;
+  run_at(w.loop.tau, t1, o1, nullptr, &hands, &starts);
+  // The force of each (single) physics step rebuilt from the states: the spring at the
+  // step's start, K (hand - tip), and the damper at its end, B (v_hand - v_tip), with
+  // v_tip the tip's velocity at the step's end velocities (the joints move by dt times
+  // them), by central differences of uampc's kinematics.
+  REQUIRE(hands.size() == t1.steps.size());
+  REQUIRE(starts.size() == t1.steps.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i + 1 < starts.size(); ++i) {
+    const RobotState &a = starts[i], &b = starts[i + 1];
+    const double tau = w.loop.tau, h = 1e-6;
+    RobotState up = a, down = a;
+    up.theta += h * (b.theta - a.theta) / tau;
+    up.base += h * (b.base - a.base) / tau;
+    down.theta -= h * (b.theta - a.theta) / tau;
+    down.base -= h * (b.base - a.base) / tau;
+    const Vec3 v_tip = (w.robot.tip_transform(up).translation() - w.robot.tip_transform(down).translation()) / (2 * h);
+    const Vec3 tip = w.robot.tip_transform(a).translation();
+    const Vec3 v_hand = (hands[i + 1] - hands[i]) / tau;
+    const Vec3 want = settings.mujoco.stiffness * (hands[i] - tip) + settings.mujoco.damping * (v_hand - v_tip);
+    const Vec3 got(t1.value(i, "interaction_x"), t1.value(i, "interaction_y"), t1.value(i, "interaction_z"));
+    worst = std::max(worst, (got - want).norm());
+  }
+  CHECK(worst < 1e-5);
   double peak = 0.0, work = 0.0;
   Vec3 hand = w.nominal.at(0).head<3>() + w.human.h[0];
   for (std::size_t i = 0; i < t1.steps.size(); ++i) {

@@ -1010,15 +1010,19 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   // The measures: a count that is neither the block's nor 0, a statistic beside no trials
   // (a measure point 1's plant does not declare), a difference or a count of lower trials
   // that does not fit the trials both controllers have.
-  for (int edit = 0; edit < 4; ++edit) {
+  // Edits 4 and 5 are consistent in themselves: a difference of 5 trials where the
+  // measure has none, no difference where both controllers have it.
+  for (int edit = 0; edit < 6; ++edit) {
     INFO("measure edit " << edit);
     s = make_shard(1, 2, 4);
     REQUIRE(s.blocks[1].point == 1);
-    PointStats& st = s.blocks[edit == 1 ? 1 : 0].stats;
+    PointStats& st = s.blocks[edit == 1 || edit == 4 ? 1 : 0].stats;
     if (edit == 0) st.measure[0][0].stats.n = 4;
     if (edit == 1) st.measure[2][1].stats.mean = 1.0;
     if (edit == 2) st.measure_diff[0][1].n = 4;
     if (edit == 3) st.measure_lower[1][0] = 6;
+    if (edit == 4) st.measure_diff[0][1] = RunningStats{5, 1.0, 0.0};
+    if (edit == 5) st.measure_diff[1][0] = RunningStats{}, st.measure_lower[1][0] = 0;
     write_file_atomic(file, format_shard(s));
     CHECK_THROWS_WITH(parse_shard_file(file), Contains("inconsistent"));
   }

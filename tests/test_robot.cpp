@@ -1758,6 +1758,54 @@ TEST_CASE("the MuJoCo plant follows a held command at its gain's lag and reports
   CHECK(max_abs(kinematic.base - plant->state().base) < 1.5e-4);
 }
 
+TEST_CASE("a saturated MuJoCo servo pushes with its whole limit, and a joint at its range counts as limited",
+          "[robot][plant][mujoco]") {
+  const Robot robot = load();
+  RobotSpec settings = mujoco_settings(robot);
+  settings.mujoco.gravity = false;
+  Vec9 executed;
+  std::array<double, 3> diagnostics{};
+  // The wrist roll commanded far beyond what it can reach in a step: its servo is at its
+  // force limit throughout, so the motion does not depend on the gain (a saturated servo
+  // whose velocity dependence were kept would push with limit x I / (I + dt kv): much less,
+  // and less at a higher gain).
+  settings.enforce_limits = false;
+  std::vector<double> rates;
+  for (const double gain : {1.0, 4.0}) {
+    settings.mujoco.servo_gain = gain;
+    const auto plant = make_plant(robot, settings);
+    plant->reset(default_initial_state());
+    Vec9 u = Vec9::Zero();
+    u[8] = 1e4;  // rad/s
+    CHECK(plant->step(u, 0.1, executed, diagnostics));
+    CHECK(diagnostics[2] == 1.0);
+    rates.push_back(executed[8]);
+  }
+  INFO("wrist roll's mean rate over the step at gains 1 and 4: " << rates[0] << ", " << rates[1]);
+  CHECK(rates[0] > 1.0);  // rad/s: far from rest, far below the command
+  CHECK(rates[1] == Approx(rates[0]).epsilon(0.02));
+
+  // The wrist flex 2 mrad below its upper range, commanded up at 0.05 rad/s (half the
+  // 0.1 rad/s at which its servo saturates): the step reaches the range, MuJoCo's limit
+  // stops the joint, and the step reports a limit as acting; the same command mid-range
+  // reports none.
+  settings = mujoco_settings(robot);
+  settings.mujoco.gravity = false;
+  const PlantLimits limits = robot.limits();
+  REQUIRE(limits.limited[5]);
+  for (const bool at_range : {true, false}) {
+    INFO((at_range ? "at the range" : "mid-range"));
+    const auto plant = make_plant(robot, settings);
+    RobotState x0 = default_initial_state();
+    x0.theta[6] = at_range ? limits.upper[5] - 0.002 : 0.0;
+    plant->reset(x0);
+    Vec9 u = Vec9::Zero();
+    u[7] = 0.05;
+    CHECK(plant->step(u, 0.1, executed, diagnostics) == at_range);
+    CHECK(diagnostics[2] < 1.0);  // no servo at its force limit
+  }
+}
+
 TEST_CASE("the human coupled by a spring pulls the tip towards the hand and reports the force", "[robot][plant][mujoco]") {
   const Robot robot = load();
   RobotSpec settings = mujoco_settings(robot);
