@@ -414,9 +414,9 @@ class MujocoPlant final : public Plant {
     // The forces over the step, for the diagnostics and the trial's measures.
     double torque_sq = 0.0, error_sq = 0.0;
     for (std::size_t s = 0; s < kServos; ++s) {
-      const double dv = dt * moment(s).dot(acc_);  // the servo's change of speed over the step
-      const double f = held[s] ? force[s] : force[s] - mm_->kv[s] * dv;
-      trial_.actuator_work += std::abs(f * (d->actuator_velocity[mm_->servo[s]] + dv)) * dt;  // at the step's end
+      const double da = moment(s).dot(acc_);  // the servo's acceleration over the step
+      const double f = held[s] ? force[s] : force[s] - mm_->kv[s] * dt * da;
+      trial_.actuator_work += std::abs(f * (d->actuator_velocity[mm_->servo[s]] + dt * da)) * dt;  // at the step's end
       ratio_ = std::max(ratio_, std::abs(f) / mm_->limit[s]);
       limited_ = limited_ || held[s];
       if (s >= kBaseServos) {
