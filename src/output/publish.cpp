@@ -10,6 +10,7 @@
 #include "error.hpp"
 #include "output/compare.hpp"
 #include "output/output.hpp"
+#include "plants/plant.hpp"
 #include "uampc/version.hpp"
 
 namespace uampc {
@@ -114,17 +115,21 @@ OutputEstimate estimate_outputs(const Experiment& e, std::optional<JobRange> ran
   const auto jobs = expand_jobs(e);
   const JobRange r = range ? *range : JobRange{0, jobs.size()};
   const double controllers = static_cast<double>(e.controller_names.size());
+  double measure_cells = 0;  // trials x the measures of each trial's plant
   for (std::size_t j = r.begin; j < r.end && j < jobs.size(); ++j) {
     const double trials = jobs[j].trials;
-    const double steps = e.grid[static_cast<std::size_t>(jobs[j].point)].settings.simulation.steps;
+    const RunSettings& rs = e.grid[static_cast<std::size_t>(jobs[j].point)].settings;
+    const double steps = rs.simulation.steps;
     est.trials += trials;
     est.closed_loop_steps += trials * controllers * steps;
     if (e.output.per_step) {
+      const double step_bytes = kStepFileBytesPerStep + kColumnBytes * static_cast<double>(plant_step_columns(rs.robot));
       est.files += trials * (controllers + 1);
-      est.bytes += trials * (steps + 1) * (controllers * kStepFileBytesPerStep + kHumanStepFileBytesPerStep);
+      est.bytes += trials * (steps + 1) * (controllers * step_bytes + kHumanStepFileBytesPerStep);
     }
+    if (e.output.trials) measure_cells += trials * static_cast<double>(plant_measures(rs.robot).size());
   }
-  if (e.output.trials) est.bytes += est.trials * 40 * (2 * controllers + 4);
+  if (e.output.trials) est.bytes += est.trials * 40 * (2 * controllers + 4) + measure_cells * controllers * kColumnBytes;
   est.files += sharded ? 1 : (2 + (e.output.trials ? 1 : 0) + (e.output.reference ? 2 : 0));
   return est;
 }

@@ -34,7 +34,10 @@ struct RunInfo {
 // What a run (or the part `range` of its job list) will compute and write, estimated
 // before computing. A controller's per-step file is counted at kStepFileBytesPerStep bytes
 // per step (625 measured for Table I's controllers; a pose-choosing one writes two more
-// columns), the human's at kHumanStepFileBytesPerStep (61 measured).
+// columns) plus kColumnBytes per column of the plant's diagnostics (plant_step_columns; 16
+// measured for the MuJoCo plant's), the human's at kHumanStepFileBytesPerStep (61
+// measured); a trial row of trials.csv at 40 bytes per cost field, plus kColumnBytes per
+// plant measure and controller.
 struct OutputEstimate {
   double closed_loop_steps = 0;  // grid points x trials x controllers x steps
   double trials = 0;             // trials run, over all grid points
@@ -43,6 +46,7 @@ struct OutputEstimate {
 };
 inline constexpr double kStepFileBytesPerStep = 640;
 inline constexpr double kHumanStepFileBytesPerStep = 64;
+inline constexpr double kColumnBytes = 17;
 inline constexpr double kMaxOutputFiles = 100'000;
 inline constexpr double kMaxOutputBytes = 10e9;
 inline constexpr double kMaxClosedLoopSteps = 1e9;

@@ -212,6 +212,12 @@ DiagnosticList mujoco_measures(const RobotSpec& settings) {
   return m;
 }
 
+// How many per-step diagnostics the plant declares (its constructor lists them; make_plant
+// checks the two agree).
+std::size_t mujoco_step_columns(const RobotSpec& settings) {
+  return 3 + (settings.mujoco.coupling == "spring" ? 4 : 0) + static_cast<std::size_t>(kArm);
+}
+
 class MujocoPlant final : public Plant {
  public:
   MujocoPlant(std::shared_ptr<const MujocoModel> model, const Robot& kinematics, const PlantLimits& limits,
@@ -527,7 +533,7 @@ PlantKind mujoco_plant_kind() {
   return {"mujoco",
           "the robot's dynamics in MuJoCo: velocity servos within effort limits, gravity, held over each step "
           "(docs/physics.md)",
-          make_mujoco, mujoco_measures};
+          make_mujoco, mujoco_measures, mujoco_step_columns};
 }
 
 }  // namespace uampc

@@ -62,12 +62,16 @@ using PlantFactory = std::unique_ptr<Plant> (*)(const Robot& kinematics, const R
 // The per-trial measures a plant of these settings declares, known before any plant is
 // built: the columns of trials.csv and table.csv are laid out from them.
 using PlantMeasures = DiagnosticList (*)(const RobotSpec& settings);
+// How many per-step diagnostics a plant of these settings declares, known before any plant
+// is built: the output-size estimate counts their columns.
+using PlantColumns = std::size_t (*)(const RobotSpec& settings);
 
 struct PlantKind {
   std::string kind;     // the value of robot.plant
   std::string summary;  // one line
   PlantFactory make = nullptr;
   PlantMeasures measures = nullptr;  // none declared when null
+  PlantColumns step_columns = nullptr;  // none declared when null
 };
 
 // Every kind, in registration order; the first is the default.
@@ -81,5 +85,8 @@ std::unique_ptr<Plant> make_plant(const Robot& kinematics, const RobotSpec& sett
 // The per-trial measures the plant of `settings` declares (PlantKind::measures), none for an
 // unknown kind.
 DiagnosticList plant_measures(const RobotSpec& settings);
+// The number of per-step diagnostics it declares (PlantKind::step_columns), 0 for an
+// unknown kind.
+std::size_t plant_step_columns(const RobotSpec& settings);
 
 }  // namespace uampc

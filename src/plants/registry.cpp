@@ -46,9 +46,9 @@ std::unique_ptr<Plant> make_plant(const Robot& kinematics, const RobotSpec& sett
                       fmt::join(plant_kind_names(), ", "));
   }
   auto plant = kind->make(kinematics, settings);
-  if (plant->diagnostics().size() > kMaxDiagnostics) {
-    throw run_error("plant kind '{}' declares {} diagnostics, more than {}", kind->kind, plant->diagnostics().size(),
-                    kMaxDiagnostics);
+  if (plant->diagnostics().size() > kMaxDiagnostics || plant->diagnostics().size() != plant_step_columns(settings)) {
+    throw run_error("plant kind '{}' declares {} diagnostics, not the {} its kind says (at most {})", kind->kind,
+                    plant->diagnostics().size(), plant_step_columns(settings), kMaxDiagnostics);
   }
   // The outputs are laid out from the kind's list before any plant exists: the plant must
   // fill exactly those.
@@ -67,6 +67,11 @@ std::unique_ptr<Plant> make_plant(const Robot& kinematics, const RobotSpec& sett
 DiagnosticList plant_measures(const RobotSpec& settings) {
   const PlantKind* kind = find_plant_kind(settings.plant);
   return kind && kind->measures ? kind->measures(settings) : DiagnosticList{};
+}
+
+std::size_t plant_step_columns(const RobotSpec& settings) {
+  const PlantKind* kind = find_plant_kind(settings.plant);
+  return kind && kind->step_columns ? kind->step_columns(settings) : 0;
 }
 
 }  // namespace uampc

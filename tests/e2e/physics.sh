@@ -33,8 +33,9 @@ expect_error 2 "which no grid point uses" "$UAMPC" validate "$cfg" --set robot.m
 # A short physics run: the plant's diagnostics in the per-step files, the same bytes on one
 # thread and on two.
 head -n 42 "$SRC/data/trajectories/A.csv" >"$TMP/A40.csv"
-short=(--quiet --trials 2 --set robot.plant=mujoco --set simulation.steps=40 --set "trajectories={A: $TMP/A40.csv}"
+base=(--quiet --set robot.plant=mujoco --set simulation.steps=40 --set "trajectories={A: $TMP/A40.csv}"
   --set output.per_step=true)
+short=("${base[@]}" --trials 2)
 "$UAMPC" run "$cfg" --out "$TMP/one" --threads 1 "${short[@]}" >/dev/null || fail "a short mujoco run failed"
 "$UAMPC" run "$cfg" --out "$TMP/two" --threads 2 "${short[@]}" >/dev/null || fail "a short mujoco run on 2 threads failed"
 step_file=$(find "$TMP/one" -name '*.csv' -path '*step*' | head -1)
@@ -90,6 +91,20 @@ PYEOF
 head -1 "$TMP/spring/steps/point000_trial00000_bhu.csv" |
   grep -q "force_ratio,interaction_x,interaction_y,interaction_z,interaction_force,torque_shoulder_pan_joint,.*,torque_wrist_roll_joint$" ||
   fail "the spring run's per-step file lacks the interaction columns"
+# The output-size estimate counts the plant's per-step columns: 40000 trials of that run are
+# refused (more than 100 000 files) with an estimated size within 15% of 20000 times the
+# two trials' per-step files.
+actual=$(cat "$TMP/spring/steps/"*.csv | wc -c)
+msg=$("$UAMPC" run "$cfg" --out "$TMP/never" "${base[@]}" --set robot.mujoco.coupling=spring --trials 40000 2>&1 \
+  >/dev/null || true)
+gb=$(sed -n 's/.* files of about \([0-9.e+-]*\) GB.*/\1/p' <<<"$msg")
+if [ -z "$gb" ]; then
+  fail "no size estimate in: $msg"
+else
+  awk -v gb="$gb" -v a="$actual" 'BEGIN { r = gb * 1e9 / (20000 * a); exit !(r > 0.85 && r < 1.15) }' ||
+    fail "estimated $gb GB for 40000 trials of the spring run, measured $actual bytes for two"
+fi
+[ ! -e "$TMP/never" ] || fail "output written for a refused run"
 # scripts/physics_summary.py reads such a run's table (and draws the figure), and refuses,
 # with exit 2 naming what is missing, a run whose plant reports no interaction.
 "$PY" "$SRC/scripts/physics_summary.py" "$TMP/spring" --figure "$TMP/physics.png" >"$TMP/summary.md" ||
