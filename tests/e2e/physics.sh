@@ -97,13 +97,7 @@ head -1 "$TMP/spring/steps/point000_trial00000_bhu.csv" |
 actual=$(cat "$TMP/spring/steps/"*.csv | wc -c)
 msg=$("$UAMPC" run "$cfg" --out "$TMP/never" "${base[@]}" --set robot.mujoco.coupling=spring --trials 40000 2>&1 \
   >/dev/null || true)
-gb=$(sed -n 's/.* files of about \([0-9.e+-]*\) GB.*/\1/p' <<<"$msg")
-if [ -z "$gb" ]; then
-  fail "no size estimate in: $msg"
-else
-  awk -v gb="$gb" -v a="$actual" 'BEGIN { r = gb * 1e9 / (20000 * a); exit !(r > 0.85 && r < 1.15) }' ||
-    fail "estimated $gb GB for 40000 trials of the spring run, measured $actual bytes for two"
-fi
+check_estimate "$msg" "$actual" 20000
 [ ! -e "$TMP/never" ] || fail "output written for a refused run"
 # scripts/physics_summary.py reads such a run's table (and draws the figure), and refuses,
 # with exit 2 naming what is missing, a run whose plant reports no interaction.

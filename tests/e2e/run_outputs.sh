@@ -100,13 +100,7 @@ total=$(sed -n 2p "$TMP/steps/table.csv" | cut -d, -f5)
 # estimated size, which must be 40000 times one trial's per-step files within 15%.
 actual=$(cat "$TMP/steps/steps/"*.csv | wc -c)
 msg=$("$UAMPC" run "$cfg" --set output.per_step=true --trials 40000 --out "$TMP/never" --quiet 2>&1 >/dev/null || true)
-gb=$(sed -n 's/.* files of about \([0-9.e+-]*\) GB.*/\1/p' <<<"$msg")
-if [ -z "$gb" ]; then
-  fail "no size estimate in: $msg"
-else
-  awk -v gb="$gb" -v a="$actual" 'BEGIN { r = gb * 1e9 / (40000 * a); exit !(r > 0.85 && r < 1.15) }' ||
-    fail "estimated $gb GB for 40000 trials, measured $actual bytes for one"
-fi
+check_estimate "$msg" "$actual" 40000
 [ ! -e "$TMP/never" ] || fail "output written for a refused run"
 
 # no temporary files left behind

@@ -45,6 +45,20 @@ YAML
   echo "$TMP/cfg/small.yaml"
 }
 
+# check_estimate MSG BYTES SCALE: MSG is uampc's refusal of a run over the limits, which
+# states its estimated size ("... files of about X GB"); that size must be SCALE times
+# BYTES (the files of the same run at fewer trials) within 15%.
+check_estimate() {
+  local msg=$1 bytes=$2 scale=$3 gb
+  gb=$(sed -n 's/.* files of about \([0-9.e+-]*\) GB.*/\1/p' <<<"$msg")
+  if [ -z "$gb" ]; then
+    fail "no size estimate in: $msg"
+  else
+    awk -v gb="$gb" -v a="$bytes" -v k="$scale" 'BEGIN { r = gb * 1e9 / (k * a); exit !(r > 0.85 && r < 1.15) }' ||
+      fail "estimated $gb GB, against $scale times the $bytes bytes measured"
+  fi
+}
+
 finish() {
   if [ "$FAILS" -ne 0 ]; then
     echo "$FAILS check(s) failed" >&2
