@@ -155,6 +155,7 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
     e.grid.push_back(std::move(gp));
   }
   config::read_experiment_sections(first, e);
+  e.measures = table_measures(e);
   // Every name the outputs will contain is a different name (docs/config.md#controller-names):
   // refused here, before anything runs, so that run, run --shard and validate refuse alike.
   if (const auto clash = find_name_clash(make_layout(e))) {

@@ -102,6 +102,9 @@ struct Experiment {
   std::vector<GridPoint> grid;
   std::vector<std::string> controller_names;  // in file order, as in every grid point
   std::size_t baseline = 0;                   // index into controller_names (`baseline:`)
+  // The per-trial measures of the grid's plants (table_measures in experiment/results.hpp,
+  // set once by the config layer): the measure columns of trials.csv and table.csv.
+  std::vector<std::string> measures;
   OutputSettings output;
   std::string resolved;          // the resolved config as YAML, defaults marked
   // What decides the numbers and the files, key by key; set by the config layer from the

@@ -203,7 +203,7 @@ Table make_layout(const Experiment& e) {
   t.baseline = e.baseline;
   for (const auto& axis : e.axes)
     if (!is_named_axis(axis.key)) t.label_header.push_back(axis.key);
-  t.measures = table_measures(e);
+  t.measures = e.measures;
   return t;
 }
 

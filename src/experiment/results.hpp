@@ -98,7 +98,8 @@ Table make_table(const Experiment& e);
 // The same without rows: the label header, the controllers, the baseline and the measures,
 // which are what the outputs' names are built from (output/names.hpp).
 Table make_layout(const Experiment& e);
-// Table::measures of the experiment.
+// The names any grid point's plant declares as per-trial measures (plant_measures), in the
+// order the grid first meets them: what the config layer sets as Experiment::measures.
 std::vector<std::string> table_measures(const Experiment& e);
 // A grid point's labels: trajectory, Q, q, then the value of every other sweep axis.
 std::vector<std::string> point_labels(const GridPoint& gp);

@@ -51,11 +51,11 @@ JobRange shard_range(std::size_t jobs, Shard s) {
 std::vector<PreparedPoint> prepare_points(const Experiment& e) {
   std::vector<PreparedPoint> points;
   points.reserve(e.grid.size());
-  const std::vector<std::string> measures = table_measures(e);
+  const std::vector<std::string>& measures = e.measures;
   for (const auto& gp : e.grid) {
     const RunSettings& rs = gp.settings;
     PreparedPoint p{&gp, Robot::load(rs.robot), read_trajectory(rs.trajectory_file, rs.trajectory),
-                    std::nullopt, LoopSettings{}, ControllerContext{}, {}, 0};
+                    std::nullopt, LoopSettings{}, ControllerContext{}, {}};
     if (rs.human.replay) p.replay = read_human_path(*rs.human.replay);
     p.loop.steps = rs.simulation.steps;
     p.loop.tau = rs.simulation.tau;
@@ -69,10 +69,14 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
     p.context.model.sigma = rs.human.sigma();
     p.context.process = rs.human.process;
     p.context.limits = p.robot.limits();
-    for (const auto& m : plant_measures(rs.robot))
-      p.measure_slot.push_back(
-          static_cast<std::size_t>(std::find(measures.begin(), measures.end(), m.name) - measures.begin()));
-    p.table_measures = measures.size();
+    for (const auto& m : plant_measures(rs.robot)) {
+      const auto slot = std::find(measures.begin(), measures.end(), m.name);
+      if (slot == measures.end())
+        throw std::logic_error(fmt::format("prepare_points: the plant's measure '{}' is not among the experiment's "
+                                           "(Experiment::measures: table_measures)",
+                                           m.name));
+      p.measure_slot.push_back(static_cast<std::size_t>(slot - measures.begin()));
+    }
     points.push_back(std::move(p));
     // Every controller and the plant are built once here, so that a kind's own checks (a
     // margin wider than a joint's range, ...) fail before any job runs.
@@ -160,7 +164,7 @@ JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
   JobOutput out;
   out.job = job.index;
   out.point = job.point;
-  out.stats = PointStats(controllers.size(), e.baseline, p.table_measures);
+  out.stats = PointStats(controllers.size(), e.baseline, e.measures.size());
   const bool traces = options.traces && sink;
   std::vector<Trace> steps(traces ? controllers.size() : 0);
   std::vector<ControllerTrace> views;

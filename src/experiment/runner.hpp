@@ -50,10 +50,9 @@ struct PreparedPoint {
   std::optional<HumanPath> replay;
   LoopSettings loop;
   ControllerContext context;  // what the controllers' factories see at this point
-  // The plant's per-trial measure k is the table's measure measure_slot[k] (of
-  // table_measures: Table::measures, the union over the grid's plants).
+  // The plant's per-trial measure k is the experiment's measure measure_slot[k]
+  // (Experiment::measures, the union over the grid's plants).
   std::vector<std::size_t> measure_slot;
-  std::size_t table_measures = 0;
 };
 std::vector<PreparedPoint> prepare_points(const Experiment& e);
 

@@ -76,7 +76,7 @@ struct TrialOutcome {
   // LoopSettings::unreachable_error for more than unreachable_steps consecutive steps.
   bool unreachable = false;
   // The plant's per-trial measures (Plant::measures), in its order; NaN past them. The
-  // runner puts them in the order of the experiment's table (Table::measures).
+  // runner puts them in the experiment's order (Experiment::measures, Table::measures).
   std::array<double, kMaxMeasures> measures = nan_measures();
   static std::array<double, kMaxMeasures> nan_measures() {
     std::array<double, kMaxMeasures> a;

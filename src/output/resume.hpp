@@ -54,7 +54,7 @@ class JobPieces {
   bool load(std::size_t job, std::string& problem);
   std::filesystem::path dir_;
   const Experiment& e_;
-  Table layout_;  // make_layout(e_), once: it walks the grid
+  Table layout_;  // make_layout(e_)
   std::vector<Job> jobs_;
   std::vector<bool> done_;
   std::size_t resumed_ = 0;
