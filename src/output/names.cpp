@@ -20,7 +20,10 @@ constexpr const char* kTrialFields[] = {"tracking", "effort", "max_position_erro
 constexpr const char* kTrialFieldTexts[] = {"tracking", "effort", "max_position_error", "rms_position_error",
                                             "rms_orientation_error", "limited steps", "unreachable flag"};
 
-constexpr const char* kMeasureFields[] = {"mean", "ci95_lo", "ci95_hi", "median", "median_ci95_lo", "median_ci95_hi"};
+// The columns of a part or a measure per controller (mean and median with their intervals),
+// and of its paired difference (the mean with its interval).
+constexpr const char* kMeanMedianFields[] = {"mean", "ci95_lo", "ci95_hi", "median", "median_ci95_lo", "median_ci95_hi"};
+constexpr const char* kMeanFields[] = {"mean", "ci95_lo", "ci95_hi"};
 
 bool is_file(NameSpace s) { return s == NameSpace::steps_dir || s == NameSpace::out_dir; }
 
@@ -131,23 +134,23 @@ std::vector<OutputName> output_names(const Table& t) {
     // The parts of the cost (TrialOutcome), after every cost column so those keep their places.
     for (const auto& c : t.controllers)
       for (const char* p : kPartNames)
-        for (const char* f : kMeasureFields)
+        for (const char* f : kMeanMedianFields)
           add(T, fmt::format("{}_{}_{}", c, p, f), c, fmt::format("the {} of the {} of {}", f, p, of(c)));
     for (std::size_t j = 0; j < m; ++j)
       for (Part p : kDiffParts) {
         const char* part = kPartNames[static_cast<std::size_t>(p)];
-        for (const char* f : {"mean", "ci95_lo", "ci95_hi"})
+        for (const char* f : kMeanFields)
           add(T, fmt::format("{}_{}_{}", diff_column(t, j), part, f), other(j),
               fmt::format("the {} of the paired {} difference {} - {}", f, part, base, other(j)));
       }
     // The plants' per-trial measures (Table::measures), after everything else.
     for (const auto& c : t.controllers)
       for (const auto& k : t.measures)
-        for (const char* f : kMeasureFields)
+        for (const char* f : kMeanMedianFields)
           add(T, fmt::format("{}_{}_{}", c, k, f), c, fmt::format("the {} of the {} of {}", f, k, of(c)));
     for (std::size_t j = 0; j < m; ++j)
       for (const auto& k : t.measures) {
-        for (const char* f : {"mean", "ci95_lo", "ci95_hi"})
+        for (const char* f : kMeanFields)
           add(T, fmt::format("{}_{}_{}", diff_column(t, j), k, f), other(j),
               fmt::format("the {} of the paired {} difference {} - {}", f, k, base, other(j)));
         add(T, fmt::format("{}_{}_lower_fraction", other(j), k), other(j),
