@@ -79,10 +79,10 @@ JobPieces::JobPieces(std::filesystem::path dir, const Experiment& e, bool resume
   if (resume)
     notes << fmt::format("uampc: --resume: no interrupted run of this output directory to continue; running "
                          "from the start\n");
-  else if (exists && count_entries(dir_) > 0)
+  else if (const std::size_t left = exists ? count_entries(dir_) : 0; left > 0)
     notes << fmt::format("uampc: discarding the {} finished jobs an interrupted run left in {} (--resume would "
                          "have continued from them)\n",
-                         count_entries(dir_), dir_.string());
+                         left, dir_.string());
   ec.clear();
   if (exists) std::filesystem::remove_all(dir_, ec);
   if (ec) throw run_error("cannot remove {}: {}", dir_.string(), ec.message());
