@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <new>
 #include <numbers>
 #include <optional>
@@ -1868,6 +1870,26 @@ TEST_CASE("physics steps per control step: a timestep must divide tau", "[robot]
   CHECK(physics_steps_per_control_step(0.1, 0.2) == 0);
   CHECK(physics_steps_per_control_step(0.1, 0.0) == 0);
   CHECK(physics_steps_per_control_step(0.05, 0.002) == 25);
+  // More than 2^31 physics steps per control step is counted, not wrapped round (fixes
+  // #29.4: 1e-11 once gave a negative count, which ran no physics step at all).
+  CHECK(physics_steps_per_control_step(0.1, 1e-11) == 10'000'000'000LL);
+  CHECK(physics_steps_per_control_step(0.1, 5e-11) == 2'000'000'000LL);
+  CHECK(physics_steps_per_control_step(0.1, 1e-300) == 0);  // past 2^53: whether it divides is unknown
+  STATIC_REQUIRE(kMaxPhysicsStepsPerControlStep < std::numeric_limits<int>::max());
+}
+
+TEST_CASE("a stop request ends a MuJoCo control step of many physics steps (fixes #29.8)", "[robot][plant][mujoco]") {
+  const Robot robot = load();
+  RobotSpec settings = mujoco_settings(robot);
+  settings.mujoco.timestep = 1e-7;  // 10^6 physics steps per control step: seconds of computing
+  const auto plant = make_plant(robot, settings);
+  std::atomic<bool> stop{true};
+  plant->watch_stop(&stop);
+  plant->reset(default_initial_state());
+  Vec9 executed;
+  const auto start = std::chrono::steady_clock::now();
+  CHECK_THROWS_AS(plant->step(Vec9::Zero(), 0.1, executed, {}), StopRequested);
+  CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(1));  // after 1024 of them
 }
 
 TEST_CASE("a MuJoCo model that is not the robot, or not a model, is refused naming the file", "[robot][plant][mujoco]") {
@@ -1905,5 +1927,92 @@ TEST_CASE("a MuJoCo model that is not the robot, or not a model, is refused nami
   // A torso locked elsewhere is another chain than the model's.
   const Robot raised = load(BaseModel::differential_drive, kShipped, 0.1);
   CHECK_THROWS_WITH(load_mujoco_model(raised, mujoco_settings(raised)), Contains("the same locked joints"));
+
+  // A joint the description does not have, between the root and the tip, is refused
+  // naming the file and the joint (fixes #29.5: at its rest position it leaves the tip
+  // where the kinematics put it, so only the model's structure shows it).
+  const std::string roll = "<joint name=\"wrist_roll_joint\" type=\"hinge\" axis=\"1 0 0\" damping=\"5\"/>";
+  s = write("extra_hinge.xml", replace(good, roll, roll + "<joint name=\"extra_joint\" type=\"hinge\" axis=\"0 1 0\"/>"));
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("robot.mujoco.model: " + s.mujoco.model.string()) &&
+                                                     Contains("the hinge joint 'extra_joint'") &&
+                                                     Contains("the same chain"));
+  const std::string tip = "<site name=\"end_effector\"/>";
+  s = write("extra_slide.xml", replace(good, tip, "<joint name=\"slider\" type=\"slide\" axis=\"1 0 0\"/>" + tip));
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("the slide joint 'slider' (body 'gripper_link')"));
+  // Two joints of the chain in another order are another chain.
+  const std::string lift = "<joint name=\"shoulder_lift_joint\"", pan = "<joint name=\"shoulder_pan_joint\"";
+  std::string swapped = replace(replace(good, lift, "<joint name=\"PLACEHOLDER\""), pan, lift);
+  s = write("swapped.xml", replace(swapped, "<joint name=\"PLACEHOLDER\"", pan));
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("not the chain's order"));
+  // A joint off the chain (a finger beyond the tip's body) does not move the tip: accepted,
+  // the identity check having moved it at random.
+  const std::string finger = "<body name=\"finger\" pos=\"0 0.05 0\"><joint name=\"finger_joint\" type=\"slide\" "
+                             "axis=\"0 1 0\" limited=\"true\" range=\"0 0.05\"/><inertial pos=\"0 0 0\" mass=\"0.05\" "
+                             "diaginertia=\"1e-5 1e-5 1e-5\"/></body>";
+  s = write("finger.xml", replace(good, tip, tip + finger));
+  CHECK_NOTHROW(load_mujoco_model(robot, s));
+  // ... but an actuator on it is not one of the plant's servos.
+  const std::string actuators = "<actuator>";
+  s = write("finger_motor.xml", replace(replace(good, tip, tip + finger), actuators,
+                                        actuators + "<motor name=\"finger_motor\" joint=\"finger_joint\"/>"));
+  CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("the actuator 'finger_motor' is not one of the plant's servos"));
+  // A second actuator on an arm joint is refused naming both, before or after its servo.
+  const std::string servo = "<velocity name=\"elbow_flex_joint\"";
+  const std::string extra = "<velocity name=\"extra_servo\" joint=\"elbow_flex_joint\" kv=\"10\" forcelimited=\"true\" "
+                            "forcerange=\"-1 1\"/>";
+  for (const bool before : {true, false}) {
+    INFO((before ? "the extra actuator first" : "the extra actuator last"));
+    s = write("extra_actuator.xml", before ? replace(good, servo, extra + servo) : replace(good, "</actuator>", extra + "</actuator>"));
+    CHECK_THROWS_WITH(load_mujoco_model(robot, s), Contains("the joint 'elbow_flex_joint' is driven by 2 actuators") &&
+                                                       Contains("'extra_servo'") && Contains("'elbow_flex_joint'"));
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a MuJoCo error while stepping is a run Error, not MuJoCo's exit (fixes #29.9)", "[robot][plant][mujoco]") {
+  // A model whose <size nstack> suffices to load and to step in free motion, not for the
+  // constraint of a joint at its range: MuJoCo 2.2.2 calls mju_error ("stack overflow"),
+  // whose default handler prints "Press Enter to exit", reads stdin and exits the process.
+  using Catch::Matchers::Contains;
+  constexpr int kSmallNstack = 300;  // loads (about 200 needed) and steps free (156), not at a range (396)
+  const Robot robot = load();
+  const auto dir = std::filesystem::temp_directory_path() / ("uampc_nstack_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ifstream in(kMujocoModel);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string text = buffer.str();
+  const std::string compiler = "<compiler angle=\"radian\" inertiafromgeom=\"false\"/>";
+  text.replace(text.find(compiler), compiler.size(), compiler + "<size nstack=\"" + std::to_string(kSmallNstack) + "\"/>");
+  std::ofstream(dir / "small_stack.xml") << text;
+  RobotSpec settings = mujoco_settings(robot);
+  settings.mujoco.model = dir / "small_stack.xml";
+  const auto plant = make_plant(robot, settings);
+  const PlantLimits limits = robot.limits();
+  Vec9 executed;
+  Vec9 up = Vec9::Zero();
+  up[3] = 1.0;  // shoulder lift, towards its upper range (and gravity pulls it there too)
+  // Mid-range: no constraint, the stack suffices.
+  plant->reset(default_initial_state());
+  CHECK_NOTHROW(plant->step(Vec9::Zero(), 0.1, executed, {}));
+  // At the range: MuJoCo's error, as an exception naming MuJoCo, the model file and its message.
+  RobotState at_range = default_initial_state();
+  at_range.theta[2] = limits.upper[1];
+  plant->reset(at_range);
+  const auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(dir);  // where MuJoCo's default handler would write its log
+  try {
+    plant->step(up, 0.1, executed, {});
+    FAIL("no error at the joint's range");
+  } catch (const Error& e) {
+    CHECK(e.kind() == Error::Kind::run);
+    CHECK_THAT(e.what(), Contains("MuJoCo failed in mj_forward") && Contains("stack") &&
+                             Contains((dir / "small_stack.xml").string()));
+  }
+  CHECK_FALSE(std::filesystem::exists(dir / "MUJOCO_LOG.TXT"));
+  std::filesystem::current_path(cwd);
+  // The plant is reset before further use and steps again as before.
+  plant->reset(default_initial_state());
+  CHECK_NOTHROW(plant->step(Vec9::Zero(), 0.1, executed, {}));
   std::filesystem::remove_all(dir);
 }

@@ -22,10 +22,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <csetjmp>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include <Eigen/Cholesky>
 #include <fmt/format.h>
@@ -40,12 +43,79 @@ namespace {
 constexpr int kMaxDof = 16;  // the Fetch model has 10; a model with more is refused
 constexpr int kBaseServos = 3;
 constexpr int kServos = kBaseServos + kArm;
+// The physics steps between two looks at the stop flag within a control step (a power of
+// two less one: a mask).
+constexpr std::int64_t kStopCheckMask = 1023;
 using DofMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, kMaxDof, kMaxDof>;
 using DofVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
 
 // MuJoCo reports numerical trouble in mjData::warning, which the plant checks after every
 // step; its default handler would also print and write a log file.
 void quiet_warning(const char*) {}
+
+// MuJoCo's errors. MuJoCo 2.2.2 reports a fatal error (a stack overflow when a model's
+// <size nstack> is too small for its constraints, memory it cannot allocate) through
+// mju_error, which calls mju_user_error and must not continue after it: its default
+// handler prints "Press Enter to exit", waits on stdin, writes MUJOCO_LOG.TXT and exits;
+// a handler that returned would let MuJoCo go on with broken state (mj_stackAlloc hands
+// out memory past the stack). So the handler jumps (longjmp) back to the guard around the
+// plant's MuJoCo call that failed, which throws a run Error with MuJoCo's message; the
+// mjData is in no state to continue and is reset (mj_resetData) before any further use.
+// This is the way MuJoCo 2.2.2's own model compiler leaves its errors (its handler
+// longjmps too), and it is defined in C++: the frames the jump skips are MuJoCo's (C) and
+// the handler's, none holding an object with a destructor, and the guard's own frame holds
+// nothing that the jump could leave stale. Every call of the plant's that can reach
+// mju_error (mj_makeData, mj_resetData, mj_kinematics, mj_forward) runs in a guard; the
+// guard is per thread, as each worker steps its own mjData.
+struct ErrorGuard {
+  std::jmp_buf jump;
+  char message[512];
+};
+thread_local ErrorGuard* t_guard = nullptr;
+
+void on_mujoco_error(const char* message) {
+  if (ErrorGuard* g = t_guard) {
+    std::snprintf(g->message, sizeof g->message, "%s", message ? message : "(no message)");
+    std::longjmp(g->jump, 1);
+  }
+  // Outside every guard (no call of the plant's is): MuJoCo must not continue either, and
+  // an exception is the one way left (Debian's libmujoco has unwind tables throughout).
+  throw run_error("MuJoCo: {}", message ? message : "(no message)");
+}
+
+void install_handlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_warning = quiet_warning;
+    mju_user_error = on_mujoco_error;
+  });
+}
+
+// Runs call() (a MuJoCo call on plain pointers) so that a MuJoCo error throws a run Error
+// naming `what` instead of ending the process. Not inlined: the frame that calls setjmp
+// holds nothing but the guard.
+template <typename Call>
+[[gnu::noinline]] void guarded(const char* what, const Call& call) {
+  ErrorGuard guard;
+  ErrorGuard* const outer = t_guard;
+  t_guard = &guard;
+  if (setjmp(guard.jump) != 0) {
+    t_guard = outer;
+    throw run_error("MuJoCo failed in {}: {}", what, guard.message);
+  }
+  call();
+  t_guard = outer;
+}
+
+// The names of MuJoCo 2.2.2's warnings (mjtWarning, mjdata.h).
+const char* warning_name(int i) {
+  static constexpr const char* kNames[] = {
+      "a (near) singular inertia matrix", "too many contacts",      "too many constraints (the model's <size njmax>)",
+      "too many visual geoms",            "a bad number in qpos",   "a bad number in qvel",
+      "a bad number in qacc",             "a bad number in ctrl"};
+  static_assert(std::size(kNames) == mjNWARNING);
+  return i >= 0 && i < mjNWARNING ? kNames[i] : "an unknown warning";
+}
 
 std::string model_error(const std::filesystem::path& file, const std::string& problem) {
   return fmt::format("robot.mujoco.model: {}: {}", file.string(), problem);
@@ -72,9 +142,145 @@ class MujocoModel {
 
 namespace {
 
+std::string object_name(const mjModel* m, mjtObj type, int id) {
+  const char* name = mj_id2name(m, type, id);
+  return name && *name ? std::string(name) : fmt::format("#{} (unnamed)", id);
+}
+
+const char* joint_type(int type) {
+  switch (type) {
+    case mjJNT_FREE: return "free";
+    case mjJNT_BALL: return "ball";
+    case mjJNT_SLIDE: return "slide";
+    default: return "hinge";
+  }
+}
+
+// The joints between the world and the end-effector site are exactly the description's
+// chain: base_x, base_y, base_yaw, then the arm's joints in the chain's order. Another
+// joint there (a hinge, a slide, ...) would move the tip without the kinematics knowing,
+// and the cost would be scored on a pose that is not MuJoCo's tip. Joints off that path (a
+// finger beyond the tip's body, a head) do not move the tip and are allowed.
+void check_chain(const MujocoModel& mm, const Robot& kinematics, const RobotSpec& spec,
+                 const std::array<int, kArm>& arm_joints) {
+  const mjModel* m = mm.model.get();
+  std::vector<int> bodies;  // from the site's body up to the world's child
+  for (int b = m->site_bodyid[mm.site]; b > 0; b = m->body_parentid[b]) bodies.push_back(b);
+  std::reverse(bodies.begin(), bodies.end());
+  std::vector<int> path;  // the joints on them, world first, each body's in file order
+  for (const int b : bodies)
+    for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) path.push_back(j);
+  std::vector<int> expected = {mj_name2id(m, mjOBJ_JOINT, "base_x"), mj_name2id(m, mjOBJ_JOINT, "base_y"),
+                               mj_name2id(m, mjOBJ_JOINT, "base_yaw")};
+  expected.insert(expected.end(), arm_joints.begin(), arm_joints.end());
+  const auto& file = mm.file;
+  for (const int j : path) {
+    if (std::find(expected.begin(), expected.end(), j) != expected.end()) continue;
+    throw usage_error("{}", model_error(file, fmt::format("the {} joint '{}' (body '{}') lies between the root and the "
+                                                           "site 'end_effector' but is not a joint of the chain {} -> {} "
+                                                           "of {}: the model must describe the same chain (base_x, "
+                                                           "base_y, base_yaw, then the arm's joints)",
+                                                           joint_type(m->jnt_type[j]), object_name(m, mjOBJ_JOINT, j),
+                                                           object_name(m, mjOBJ_BODY, m->jnt_bodyid[j]), spec.root,
+                                                           spec.tip, spec.urdf.string())));
+  }
+  for (const int j : expected) {
+    if (std::find(path.begin(), path.end(), j) != path.end()) continue;
+    throw usage_error("{}", model_error(file, fmt::format("the joint '{}' does not lie between the root and the site "
+                                                           "'end_effector': the model must describe the same chain",
+                                                           object_name(m, mjOBJ_JOINT, j))));
+  }
+  if (path != expected) {
+    std::vector<std::string> names;
+    for (const int j : path) names.push_back(object_name(m, mjOBJ_JOINT, j));
+    std::vector<std::string> wanted = {"base_x", "base_y", "base_yaw"};
+    for (const auto& info : kinematics.joints()) wanted.push_back(info.name);
+    throw usage_error("{}", model_error(file, fmt::format("the joints from the root to the site 'end_effector' are {}, "
+                                                           "not the chain's order {}",
+                                                           fmt::join(names, ", "), fmt::join(wanted, ", "))));
+  }
+}
+
+void set_state(const MujocoModel& mm, mjData* d, const RobotState& x);
+
+struct DataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+
+std::unique_ptr<mjData, DataDeleter> make_data(const MujocoModel& mm) {
+  mjData* d = nullptr;
+  guarded("mj_makeData", [&] { d = mj_makeData(mm.model.get()); });
+  if (!d) throw run_error("MuJoCo could not allocate the data of {}", mm.file.string());
+  return std::unique_ptr<mjData, DataDeleter>(d);
+}
+
+// The same robot as the kinematics: the site where the kinematics put the tip, at the zero
+// configuration and at random ones (a fixed sequence) with every joint of the model moved,
+// those off the chain included: a joint that moves the tip and that the kinematics do not
+// have shows as a gap.
+void check_identity(const MujocoModel& mm, const Robot& kinematics, const RobotSpec& spec) {
+  const mjModel* m = mm.model.get();
+  const auto d = make_data(mm);
+  std::uint64_t state = 0x6d756a6f636f2121ULL;
+  auto uniform = [&](double lo, double hi) {  // splitmix64, to 53 bits
+    state += 0x9e3779b97f4a7c15ULL;
+    std::uint64_t z = state;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    return lo + (hi - lo) * static_cast<double>(z >> 11) * 0x1.0p-53;
+  };
+  constexpr int kConfigurations = 32;
+  for (int k = 0; k < kConfigurations; ++k) {
+    guarded("mj_resetData", [&] { mj_resetData(m, d.get()); });
+    RobotState x;
+    if (k > 0) {
+      for (int j = 0; j < m->njnt; ++j) {  // every joint, then the chain's set from x
+        double* q = d->qpos + m->jnt_qposadr[j];
+        const bool limited = m->jnt_limited[j] != 0;
+        const double lo = limited ? m->jnt_range[2 * j] : -3.0, hi = limited ? m->jnt_range[2 * j + 1] : 3.0;
+        switch (m->jnt_type[j]) {
+          case mjJNT_FREE:
+            for (int i = 0; i < 3; ++i) q[i] = uniform(-1.0, 1.0);
+            q += 3;
+            [[fallthrough]];
+          case mjJNT_BALL: {
+            double n = 0.0;
+            for (int i = 0; i < 4; ++i) {
+              q[i] = uniform(-1.0, 1.0);
+              n += q[i] * q[i];
+            }
+            for (int i = 0; i < 4; ++i) q[i] /= std::sqrt(std::max(n, 1e-12));
+            break;
+          }
+          default: q[0] = uniform(lo, hi);
+        }
+      }
+      x.theta[0] = uniform(-3.0, 3.0);
+      x.base << uniform(-2.0, 2.0), uniform(-2.0, 2.0);
+      for (int i = 0; i < kArm; ++i) {
+        const auto& info = kinematics.joints()[static_cast<std::size_t>(i)];
+        x.theta[1 + i] = info.continuous ? uniform(-3.0, 3.0) : uniform(info.lower, info.upper);
+      }
+    }
+    set_state(mm, d.get(), x);
+    guarded("mj_kinematics", [&] { mj_kinematics(m, d.get()); });
+    const double* p = d->site_xpos + 3 * mm.site;
+    const Eigen::Matrix3d r = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * mm.site);
+    const Eigen::Isometry3d b = kinematics.tip_transform(x);
+    const double gap = std::max((Eigen::Vector3d(p[0], p[1], p[2]) - b.translation()).norm(), (r - b.linear()).norm());
+    if (!(gap < 1e-9)) {
+      throw usage_error("{}", model_error(mm.file, fmt::format("its end-effector site is {:.3g} away from the tip of {} "
+                                                                "(heading, arm joints [{}], base [{}]): the model must "
+                                                                "describe the same chain, with the same locked joints",
+                                                                gap, spec.urdf.string(), fmt::join(x.theta, ", "),
+                                                                fmt::join(x.base, ", "))));
+    }
+  }
+}
+
 std::shared_ptr<MujocoModel> load_model(const Robot& kinematics, const RobotSpec& spec) {
-  static std::once_flag quiet;
-  std::call_once(quiet, [] { mju_user_warning = quiet_warning; });
+  install_handlers();
   const MujocoSpec& ms = spec.mujoco;
   const auto& file = ms.model;
   std::error_code ec;
@@ -111,6 +317,9 @@ std::shared_ptr<MujocoModel> load_model(const Robot& kinematics, const RobotSpec
     const auto& info = kinematics.joints()[static_cast<std::size_t>(i)];
     arm_joints[static_cast<std::size_t>(i)] = joint(info.name, mjJNT_HINGE, 3 + i);
   }
+  out->site = mj_name2id(m, mjOBJ_SITE, "end_effector");
+  if (out->site < 0) throw usage_error("{}", model_error(file, "no site 'end_effector' (the tip frame)"));
+  check_chain(*out, kinematics, spec, arm_joints);
 
   // A velocity servo: gain kv on ctrl, bias -kv on the transmission's velocity, a force range.
   auto servo = [&](int a, const std::string& what) {
@@ -148,39 +357,41 @@ std::shared_ptr<MujocoModel> load_model(const Robot& kinematics, const RobotSpec
   if (m->actuator_trntype[out->servo[2]] != mjTRN_JOINT || m->actuator_trnid[2 * out->servo[2]] != yaw) {
     throw usage_error("{}", model_error(file, "base_turn must drive the joint base_yaw"));
   }
+  // Each arm joint has exactly one actuator, its servo: a second one would act beside it
+  // (which one the plant took would depend on their order in the file).
   for (int i = 0; i < kArm; ++i) {
-    int found = -1;
+    std::vector<int> found;
     for (int a = 0; a < m->nu; ++a) {
       if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == arm_joints[static_cast<std::size_t>(i)])
-        found = a;
+        found.push_back(a);
     }
     const auto& name = kinematics.joints()[static_cast<std::size_t>(i)].name;
-    if (found < 0) throw usage_error("{}", model_error(file, fmt::format("no actuator drives the joint '{}'", name)));
+    if (found.empty()) throw usage_error("{}", model_error(file, fmt::format("no actuator drives the joint '{}'", name)));
+    if (found.size() > 1) {
+      std::vector<std::string> names;
+      for (const int a : found) names.push_back(fmt::format("'{}'", object_name(m, mjOBJ_ACTUATOR, a)));
+      throw usage_error("{}", model_error(file, fmt::format("the joint '{}' is driven by {} actuators ({}): the plant "
+                                                             "drives each arm joint with exactly one velocity servo",
+                                                             name, found.size(), fmt::join(names, ", "))));
+    }
     const auto slot = static_cast<std::size_t>(kBaseServos + i);
-    std::tie(out->kv[slot], out->limit[slot]) = servo(found, "joint '" + name + "'");
-    out->servo[slot] = found;
+    std::tie(out->kv[slot], out->limit[slot]) = servo(found.front(), "joint '" + name + "'");
+    out->servo[slot] = found.front();
   }
-  out->site = mj_name2id(m, mjOBJ_SITE, "end_effector");
-  if (out->site < 0) throw usage_error("{}", model_error(file, "no site 'end_effector' (the tip frame)"));
+  // Nothing acts but the plant's servos: an actuator it does not command would push with
+  // a control of 0, outside the step's treatment of the servos.
+  for (int a = 0; a < m->nu; ++a) {
+    if (std::find(out->servo.begin(), out->servo.end(), a) != out->servo.end()) continue;
+    throw usage_error("{}", model_error(file, fmt::format("the actuator '{}' is not one of the plant's servos "
+                                                           "(base_forward, base_lateral, base_turn and one per arm "
+                                                           "joint), which are all it may have",
+                                                           object_name(m, mjOBJ_ACTUATOR, a))));
+  }
 
   m->opt.timestep = ms.timestep;
   if (!ms.gravity) m->opt.gravity[0] = m->opt.gravity[1] = m->opt.gravity[2] = 0.0;
 
-  // The same robot as the kinematics: the site where the kinematics put the tip, at the
-  // zero configuration and at one with every joint moved.
-  for (const double q : {0.0, 0.4}) {
-    RobotState x;
-    x.theta.setConstant(q);
-    x.base << q, -q;
-    const Eigen::Isometry3d a = mujoco_site_transform(*out, x), b = kinematics.tip_transform(x);
-    const double gap = std::max((a.translation() - b.translation()).norm(), (a.linear() - b.linear()).norm());
-    if (!(gap < 1e-9)) {
-      throw usage_error("{}", model_error(file, fmt::format("its end-effector site is {:.3g} away from the tip of {} "
-                                                             "(joints at {}): the model must describe the same chain, "
-                                                             "with the same locked joints",
-                                                             gap, spec.urdf.string(), q)));
-    }
-  }
+  check_identity(*out, kinematics, spec);
   return out;
 }
 
@@ -189,10 +400,6 @@ void set_state(const MujocoModel& mm, mjData* d, const RobotState& x) {
   d->qpos[mm.qpos[1]] = x.base[1];
   for (int i = 0; i < kTheta; ++i) d->qpos[mm.qpos[static_cast<std::size_t>(2 + i)]] = x.theta[i];
 }
-
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
 
 double sinc(double x) { return std::abs(x) < 1e-4 ? 1.0 - x * x / 6.0 : std::sin(x) / x; }
 
@@ -212,6 +419,12 @@ DiagnosticList mujoco_measures(const RobotSpec& settings) {
   return m;
 }
 
+// Physics steps per control step, for the work estimate (0 when the timestep does not
+// divide tau, which the config refuses).
+double mujoco_physics_steps(const RobotSpec& settings, double tau) {
+  return static_cast<double>(physics_steps_per_control_step(tau, settings.mujoco.timestep));
+}
+
 // How many per-step diagnostics the plant declares (its constructor lists them; make_plant
 // checks the two agree).
 std::size_t mujoco_step_columns(const RobotSpec& settings) {
@@ -222,10 +435,9 @@ class MujocoPlant final : public Plant {
  public:
   MujocoPlant(std::shared_ptr<const MujocoModel> model, const Robot& kinematics, const PlantLimits& limits,
               const RobotSpec& settings)
-      : mm_(std::move(model)), m_(mm_->model.get()), d_(mj_makeData(m_)), limits_(limits),
+      : mm_(std::move(model)), m_(mm_->model.get()), d_(make_data(*mm_)), limits_(limits),
         enforce_limits_(settings.enforce_limits), spring_(settings.mujoco.coupling == "spring"),
         stiffness_(settings.mujoco.stiffness), damping_(settings.mujoco.damping) {
-    if (!d_) throw run_error("MuJoCo could not allocate the data of {}", mm_->file.string());
     diagnostics_ = {
         {"servo_torque", "N m", "RMS over the step's physics steps of the norm of the seven arm servos' torques"},
         {"servo_error", "rad/s", "RMS over the step's physics steps of the norm of the arm's velocity error (command - joint velocity)"},
@@ -251,11 +463,12 @@ class MujocoPlant final : public Plant {
   }
 
   void reset(const RobotState& initial) override {
-    mj_resetData(m_, d_.get());
-    set_state(*mm_, d_.get(), initial);
+    mjData* d = d_.get();
+    guarded("mj_resetData", [&] { mj_resetData(m_, d); });
+    set_state(*mm_, d, initial);
     state_ = initial;
     // Until the loop says otherwise the hand is where the tip is: no force.
-    mj_kinematics(m_, d_.get());
+    guarded("mj_kinematics", [&] { mj_kinematics(m_, d); });
     hand_now_ = hand_next_ = Vec3(d_->site_xpos[3 * mm_->site], d_->site_xpos[3 * mm_->site + 1],
                                   d_->site_xpos[3 * mm_->site + 2]);
     trial_ = TrialSums{};
@@ -265,10 +478,12 @@ class MujocoPlant final : public Plant {
     // robot.limits: enforce clips each command to its velocity limit before the servos.
     const Vec9 u = enforce_limits_ ? Vec9(command_in.cwiseMax(-limits_.max_input).cwiseMin(limits_.max_input))
                                    : command_in;
-    const int n = physics_steps_per_control_step(tau, m_->opt.timestep);
-    if (n == 0) {
-      throw run_error("robot.mujoco.timestep {} does not divide the step tau = {}", m_->opt.timestep, tau);
+    const std::int64_t n = physics_steps_per_control_step(tau, m_->opt.timestep);
+    if (n == 0 || n > kMaxPhysicsStepsPerControlStep) {
+      throw run_error("robot.mujoco.timestep {} does not divide the step tau = {} into 1 to {} physics steps",
+                      m_->opt.timestep, tau, kMaxPhysicsStepsPerControlStep);
     }
+    const double steps = static_cast<double>(n);
     double v = 0.0, w = 0.0;
     const double W = mm_->track_width;
     switch (mm_->base_model) {
@@ -288,15 +503,21 @@ class MujocoPlant final : public Plant {
     joint_torque_sum_.fill(0.0);
     limited_ = u != command_in;
     hand_velocity_ = (hand_next_ - hand_now_) / tau;
-    for (int k = 0; k < n; ++k) {
-      hand_ = hand_now_ + (static_cast<double>(k) / n) * (hand_next_ - hand_now_);
-      physics_step(command);
+    try {
+      for (std::int64_t k = 0; k < n; ++k) {
+        // A stop request ends even a control step of many physics steps (a tiny timestep).
+        if ((k & kStopCheckMask) == kStopCheckMask) throw_if_stopped(stop_flag());
+        hand_ = hand_now_ + (static_cast<double>(k) / steps) * (hand_next_ - hand_now_);
+        physics_step(command);
+      }
+    } catch (const Error& ex) {  // a MuJoCo error (guarded): where it happened
+      throw run_error("the MuJoCo plant ({}) at t = {} s: {}", mm_->file.string(), d->time, ex.what());
     }
     for (int i = 0; i < mjNWARNING; ++i) {
       if (d->warning[i].number > 0) {
-        throw run_error("the MuJoCo plant became unstable at t = {} s (MuJoCo warning {} at index {}); "
-                        "a smaller robot.mujoco.timestep may help",
-                        d->time, i, d->warning[i].lastinfo);
+        throw run_error("the MuJoCo plant became unstable at t = {} s: MuJoCo warned of {} (warning {}, "
+                        "information {}); a smaller robot.mujoco.timestep may help",
+                        d->time, warning_name(i), i, d->warning[i].lastinfo);
       }
     }
 
@@ -319,17 +540,17 @@ class MujocoPlant final : public Plant {
       case BaseModel::unicycle: executed[0] = forward, executed[1] = turn; break;
     }
     if (diagnostics.size() >= 3) {
-      diagnostics[0] = std::sqrt(torque_sq_ / n);
-      diagnostics[1] = std::sqrt(error_sq_ / n);
+      diagnostics[0] = std::sqrt(torque_sq_ / steps);
+      diagnostics[1] = std::sqrt(error_sq_ / steps);
       diagnostics[2] = ratio_;
     }
     if (spring_ && diagnostics.size() >= 7) {
-      for (int i = 0; i < 3; ++i) diagnostics[static_cast<std::size_t>(3 + i)] = interaction_sum_[i] / n;
-      diagnostics[6] = std::sqrt(interaction_sq_ / n);
+      for (int i = 0; i < 3; ++i) diagnostics[static_cast<std::size_t>(3 + i)] = interaction_sum_[i] / steps;
+      diagnostics[6] = std::sqrt(interaction_sq_ / steps);
     }
     constexpr auto kJoints = static_cast<std::size_t>(kArm);
     if (diagnostics.size() >= joint_torques_at_ + kJoints)
-      for (std::size_t i = 0; i < kJoints; ++i) diagnostics[joint_torques_at_ + i] = joint_torque_sum_[i] / n;
+      for (std::size_t i = 0; i < kJoints; ++i) diagnostics[joint_torques_at_ + i] = joint_torque_sum_[i] / steps;
     return limited_;
   }
 
@@ -352,7 +573,7 @@ class MujocoPlant final : public Plant {
   // solved again (the furthest past its limit first, one servo per round).
   void physics_step(const std::array<double, kServos>& command) {
     mjData* d = d_.get();
-    mj_forward(m_, d);
+    guarded("mj_forward", [&] { mj_forward(m_, d); });
     const int nv = m_->nv;
     const double dt = m_->opt.timestep;
     mass_.resize(nv, nv);
@@ -510,9 +731,9 @@ std::shared_ptr<const MujocoModel> load_mujoco_model(const Robot& kinematics, co
 }
 
 Eigen::Isometry3d mujoco_site_transform(const MujocoModel& mm, const RobotState& x) {
-  std::unique_ptr<mjData, DataDeleter> d(mj_makeData(mm.model.get()));
+  const auto d = make_data(mm);
   set_state(mm, d.get(), x);
-  mj_kinematics(mm.model.get(), d.get());
+  guarded("mj_kinematics", [&] { mj_kinematics(mm.model.get(), d.get()); });
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   const double* p = d->site_xpos + 3 * mm.site;
   const double* r = d->site_xmat + 9 * mm.site;
@@ -521,19 +742,19 @@ Eigen::Isometry3d mujoco_site_transform(const MujocoModel& mm, const RobotState&
   return t;
 }
 
-int physics_steps_per_control_step(double tau, double timestep) {
+std::int64_t physics_steps_per_control_step(double tau, double timestep) {
   if (!(timestep > 0.0) || !(tau > 0.0)) return 0;
   const double ratio = tau / timestep;
   const double n = std::round(ratio);
-  if (n < 1.0 || std::abs(ratio - n) > 1e-9 * n) return 0;
-  return static_cast<int>(n);
+  if (!(n >= 1.0) || !(n <= 0x1.0p53) || std::abs(ratio - n) > 1e-9 * n) return 0;
+  return static_cast<std::int64_t>(n);
 }
 
 PlantKind mujoco_plant_kind() {
   return {"mujoco",
           "the robot's dynamics in MuJoCo: velocity servos within effort limits, gravity, held over each step "
           "(docs/physics.md)",
-          make_mujoco, mujoco_measures, mujoco_step_columns};
+          make_mujoco, mujoco_measures, mujoco_step_columns, mujoco_physics_steps};
 }
 
 }  // namespace uampc

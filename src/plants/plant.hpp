@@ -8,6 +8,8 @@
 // one line in registry.cpp (docs/extending.md).
 #pragma once
 
+#include <atomic>
+#include <exception>
 #include <memory>
 #include <span>
 #include <string>
@@ -19,6 +21,20 @@
 #include "types.hpp"
 
 namespace uampc {
+
+// Thrown inside a job when a stop was requested (Ctrl-C, SIGTERM, KeyboardInterrupt): the
+// closed loop checks the flag once per control step, a plant with substeps every so many
+// of them, so that a stop ends a run within a step. The runner takes it as "interrupted",
+// not as a failure: the job is dropped unfinished, the finished ones are kept.
+class StopRequested : public std::exception {
+ public:
+  const char* what() const noexcept override { return "stopped on request"; }
+};
+
+// Throws StopRequested when `stop` is given and set (a relaxed load: cheap enough per step).
+inline void throw_if_stopped(const std::atomic<bool>* stop) {
+  if (stop && stop->load(std::memory_order_relaxed)) throw StopRequested{};
+}
 
 class Plant {
  public:
@@ -53,6 +69,15 @@ class Plant {
   // The measures of the trial since the last reset(), after its last step: `out` holds
   // measures().size() values.
   virtual void trial_measures(std::span<double> out) const { (void)out; }
+  // The run's stop flag (or none), which a plant that takes many substeps per step reads
+  // between them (throw_if_stopped); the runner hands it over before the first trial.
+  void watch_stop(const std::atomic<bool>* stop) { stop_ = stop; }
+
+ protected:
+  const std::atomic<bool>* stop_flag() const { return stop_; }
+
+ private:
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 // A kind builds its plant from the kinematics (the controller's model of the robot, and
@@ -65,6 +90,9 @@ using PlantMeasures = DiagnosticList (*)(const RobotSpec& settings);
 // How many per-step diagnostics a plant of these settings declares, known before any plant
 // is built: the output-size estimate counts their columns.
 using PlantColumns = std::size_t (*)(const RobotSpec& settings);
+// How many physics steps a plant of these settings takes per control step of tau seconds
+// (the MuJoCo plant's tau / timestep), for the work estimate; 0 for a plant without them.
+using PlantPhysicsSteps = double (*)(const RobotSpec& settings, double tau);
 
 struct PlantKind {
   std::string kind;     // the value of robot.plant
@@ -72,6 +100,7 @@ struct PlantKind {
   PlantFactory make = nullptr;
   PlantMeasures measures = nullptr;  // none declared when null
   PlantColumns step_columns = nullptr;  // none declared when null
+  PlantPhysicsSteps physics_steps = nullptr;  // none when null
 };
 
 // Every kind, in registration order; the first is the default.
@@ -88,5 +117,8 @@ DiagnosticList plant_measures(const RobotSpec& settings);
 // The number of per-step diagnostics it declares (PlantKind::step_columns), 0 for an
 // unknown kind.
 std::size_t plant_step_columns(const RobotSpec& settings);
+// The physics steps per control step of tau it takes (PlantKind::physics_steps), 0 for an
+// unknown kind or one without.
+double plant_physics_steps(const RobotSpec& settings, double tau);
 
 }  // namespace uampc

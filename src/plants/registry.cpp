@@ -74,4 +74,9 @@ std::size_t plant_step_columns(const RobotSpec& settings) {
   return kind && kind->step_columns ? kind->step_columns(settings) : 0;
 }
 
+double plant_physics_steps(const RobotSpec& settings, double tau) {
+  const PlantKind* kind = find_plant_kind(settings.plant);
+  return kind && kind->physics_steps ? kind->physics_steps(settings, tau) : 0.0;
+}
+
 }  // namespace uampc

@@ -56,12 +56,20 @@ void read_robot_experiment(const Reader& r, Experiment& e) {
     const RunSettings& s = gp.settings;
     if (s.robot.plant != "mujoco") continue;
     used = true;
-    if (physics_steps_per_control_step(s.simulation.tau, s.robot.mujoco.timestep) == 0) {
+    const std::int64_t n = physics_steps_per_control_step(s.simulation.tau, s.robot.mujoco.timestep);
+    if (n == 0 || n > kMaxPhysicsStepsPerControlStep) {
       std::string where;
       for (const auto& k : gp.coordinates) where += fmt::format("{}{} = {}", where.empty() ? " (at " : ", ", k.key, k.value);
+      if (!where.empty()) where += ")";
+      if (n == 0)
+        r.fail("robot.mujoco.timestep", r.get("robot.mujoco.timestep"),
+               "robot.mujoco.timestep = {} s must divide simulation.tau = {} s into a whole number of physics steps{}",
+               real_text(s.robot.mujoco.timestep), real_text(s.simulation.tau), where);
       r.fail("robot.mujoco.timestep", r.get("robot.mujoco.timestep"),
-             "robot.mujoco.timestep = {} s must divide simulation.tau = {} s into a whole number of physics steps{}",
-             real_text(s.robot.mujoco.timestep), real_text(s.simulation.tau), where.empty() ? "" : where + ")");
+             "robot.mujoco.timestep = {} s makes {} physics steps per control step of simulation.tau = {} s{}; at "
+             "most {} are accepted (a timestep of at least {:.3g} s)",
+             real_text(s.robot.mujoco.timestep), n, real_text(s.simulation.tau), where, kMaxPhysicsStepsPerControlStep,
+             s.simulation.tau / static_cast<double>(kMaxPhysicsStepsPerControlStep));
     }
   }
   // A robot.mujoco key that would change something where nothing reads it is refused; one
