@@ -74,7 +74,8 @@ int run(const RunArgs& a) {
   // Sharded: parallel shards share OUT and each adds its own files there.
   OutputDirectory unit(out_dir, sharded ? OutputDirectory::Mode::shared : OutputDirectory::Mode::replace);
 
-  // Ctrl-C, SIGTERM, SIGHUP or SIGQUIT: stop handing out jobs; nothing half-written stays.
+  // Ctrl-C, SIGTERM, SIGHUP or SIGQUIT: stop the jobs within a step (the unfinished ones
+  // are dropped, the finished ones kept); nothing half-written stays.
   g_stop = false;
   for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(sig, on_signal);
 
@@ -127,6 +128,10 @@ int run(const RunArgs& a) {
     throw Error(err.kind(), fmt::format("{}; the {} finished jobs are kept: run the same command with --resume to "
                                         "continue from them",
                                         as_was, pieces.count()));
+  } catch (...) {
+    // Not a uampc Error (an internal failure): the pieces go as for any failed run.
+    if (!g_stop || pieces.count() == 0) pieces.remove();
+    throw;
   }
   const Table table = pieces.assemble(unit.dir());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

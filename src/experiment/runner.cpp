@@ -1,6 +1,7 @@
 #include "experiment/runner.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <condition_variable>
 #include <exception>
 #include <map>
@@ -121,9 +122,35 @@ std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p
 
 std::unique_ptr<Plant> make_plant(const PreparedPoint& p) { return make_plant(p.robot, p.point->settings.robot); }
 
+namespace {
+
+// Every figure a trial adds to the statistics is finite: one that is not (a force that
+// overflowed, an unstable plant) is a failure of that run, named, not a statistic.
+void require_finite_outcome(const Controller& controller, const Plant& plant, const TrialOutcome& o) {
+  const std::pair<const char*, double> parts[] = {{"tracking cost", o.tracking},
+                                                  {"effort cost", o.effort},
+                                                  {"largest position error", o.max_position_error},
+                                                  {"RMS position error", o.rms_position_error},
+                                                  {"RMS orientation error", o.rms_orientation_error}};
+  for (const auto& [what, value] : parts)
+    if (!std::isfinite(value))
+      throw run_error("controller '{}': the run's {} is not finite ({})", controller.name(), what, value);
+  const DiagnosticList& declared = plant.measures();
+  for (std::size_t k = 0; k < declared.size() && k < o.measures.size(); ++k) {
+    if (!std::isfinite(o.measures[k]))
+      throw run_error("controller '{}': the plant's per-trial measure '{}' is not finite ({}); the plant's "
+                      "settings (robot.mujoco.*) may be past what it can simulate",
+                      controller.name(), declared[k].name, o.measures[k]);
+  }
+}
+
+}  // namespace
+
 TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers, Plant& plant,
-                     int trial, const HumanPath& human, std::vector<Trace>* traces) {
+                     int trial, const HumanPath& human, std::vector<Trace>* traces, const std::atomic<bool>* stop) {
   const RunSettings& rs = p.point->settings;
+  LoopSettings loop = p.loop;
+  loop.stop = stop;
   TrialCosts r;
   r.point = p.point->index;
   r.trial = trial;
@@ -131,8 +158,9 @@ TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Con
   r.outcome.resize(controllers.size());
   for (std::size_t i = 0; i < controllers.size(); ++i) {
     try {
-      r.cost[i] = simulate(p.robot, plant, rs.initial, p.nominal, human, p.loop, *controllers[i],
+      r.cost[i] = simulate(p.robot, plant, rs.initial, p.nominal, human, loop, *controllers[i],
                            traces ? &(*traces)[i] : nullptr, &r.outcome[i]);
+      require_finite_outcome(*controllers[i], plant, r.outcome[i]);
       // The plant's measures, in the table's order.
       auto& m = r.outcome[i].measures;
       const auto own = m;
@@ -161,6 +189,7 @@ JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
   const PreparedPoint& p = points[static_cast<std::size_t>(job.point)];
   const auto controllers = make_controllers(p);
   const auto plant = make_plant(p);
+  plant->watch_stop(options.stop);
   JobOutput out;
   out.job = job.index;
   out.point = job.point;
@@ -170,7 +199,7 @@ JobOutput run_job(const Experiment& e, const std::vector<PreparedPoint>& points,
   std::vector<ControllerTrace> views;
   for (int trial = job.first_trial; trial < job.first_trial + job.trials; ++trial) {
     const HumanPath human = human_for_trial(e, p, trial);
-    TrialCosts r = run_trial(p, controllers, *plant, trial, human, traces ? &steps : nullptr);
+    TrialCosts r = run_trial(p, controllers, *plant, trial, human, traces ? &steps : nullptr, options.stop);
     out.stats.add(r.cost, r.outcome);
     if (traces) {
       views.clear();
@@ -250,6 +279,10 @@ Results run_experiment(const Experiment& e, const RunOptions& options, RunSink* 
           ++emitted;
           if (options.progress) options.progress(skipped + emitted, total);
         }
+      } catch (const StopRequested&) {
+        // Stopped within the job: it stays unfinished, as the jobs not started do.
+        cv.notify_all();
+        return;
       } catch (...) {
         std::unique_lock lock(mutex);
         if (!failure) failure = std::current_exception();

@@ -71,8 +71,12 @@ std::unique_ptr<Plant> make_plant(const PreparedPoint& p);
 
 // Runs every controller on one trial's human, each on `plant` (reset per run): costs[i]
 // for controller i. traces[i] is filled when `traces` is given (sized to the controllers).
+// A figure that is not finite (a cost part, a plant measure) is a run Error naming the
+// point, the trial and the controller; a stop request (`stop`, read once per step) throws
+// StopRequested.
 TrialCosts run_trial(const PreparedPoint& p, std::span<const std::unique_ptr<Controller>> controllers, Plant& plant,
-                     int trial, const HumanPath& human, std::vector<Trace>* traces = nullptr);
+                     int trial, const HumanPath& human, std::vector<Trace>* traces = nullptr,
+                     const std::atomic<bool>* stop = nullptr);
 
 struct RunOptions {
   int threads = 0;           // 0: all cores

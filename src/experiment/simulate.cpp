@@ -73,6 +73,7 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
   int far_run = 0;  // consecutive steps with the position error above the threshold
 
   for (int t = 0; t < T; ++t) {
+    throw_if_stopped(loop.stop);
     // 1. observe s(t), h(t) and e(t); 2. plan.
     const auto ti = static_cast<std::size_t>(t);
     const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e, &robot};
@@ -85,7 +86,11 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
     const Vec6 ref_next = held_reference(nominal, human.h[ti + 1], t + 1);
     plant.human_moves(ref, ref_next);
     Vec9 executed;
-    o.limited_steps += plant.step(u, loop.tau, executed, plant_diagnostics);
+    try {
+      o.limited_steps += plant.step(u, loop.tau, executed, plant_diagnostics);
+    } catch (const Error& ex) {  // the plant failed (MuJoCo's error, an instability): in whose run, when
+      throw Error(ex.kind(), fmt::format("controller '{}' at step {}: {}", controller.name(), t, ex.what()));
+    }
     u = executed;
     robot.pose_and_jacobian(x, s, jac);
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <limits>
 #include <span>
 #include <string_view>
@@ -61,6 +62,9 @@ struct LoopSettings {
   Weights score;     // Q, R of the realised cost C_total
   double unreachable_error = 0.10; // m: a position error above this ...
   int unreachable_steps = 20;      // ... for more consecutive steps than this flags the run
+  // A stop request, read once per step: when set the run throws StopRequested
+  // (plants/plant.hpp). None by default.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // What one closed-loop run did, besides its total cost.
