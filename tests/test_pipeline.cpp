@@ -503,6 +503,52 @@ TEST_CASE("a stopped run throws and a traced run hands every controller's steps 
   CHECK(sink.seen == std::vector<std::string>{"0:0:bhu", "0:0:nbhu", "0:1:bhu", "0:1:nbhu", "0:2:bhu", "0:2:nbhu"});
 }
 
+TEST_CASE("a stop request ends a trial within a step, and a figure that is not finite fails the run (fixes "
+          "#29.8, #29.10)",
+          "[runner]") {
+  const auto dir = fresh_dir("runner_finite");
+  const Experiment e = load_experiment(small_config(dir, 5), {{"robot.plant", "mujoco"}});
+  const auto points = prepare_points(e);
+  const auto controllers = make_controllers(points[0]);
+  const HumanPath human = human_for_trial(e, points[0], 3);
+  // Stopped: within the trial, not after it.
+  std::atomic<bool> stop{true};
+  CHECK_THROWS_AS(run_trial(points[0], controllers, *make_plant(points[0]), 3, human, nullptr, &stop), StopRequested);
+  stop = false;
+  CHECK_NOTHROW(run_trial(points[0], controllers, *make_plant(points[0]), 3, human, nullptr, &stop));
+  // A plant whose servos' work overflowed: the run fails naming the point, the trial, the
+  // controller and the measure, not later in the statistics as an internal error.
+  class Overflowing final : public Plant {
+   public:
+    explicit Overflowing(std::unique_ptr<Plant> inner) : inner_(std::move(inner)) {}
+    void reset(const RobotState& x) override { inner_->reset(x); }
+    bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> d) override {
+      return inner_->step(u, tau, executed, d);
+    }
+    void human_moves(const Vec6& now, const Vec6& next) override { inner_->human_moves(now, next); }
+    const RobotState& state() const override { return inner_->state(); }
+    const DiagnosticList& diagnostics() const override { return inner_->diagnostics(); }
+    const DiagnosticList& measures() const override { return inner_->measures(); }
+    void trial_measures(std::span<double> out) const override {
+      inner_->trial_measures(out);
+      out[1] = std::numeric_limits<double>::infinity();
+    }
+
+   private:
+    std::unique_ptr<Plant> inner_;
+  };
+  Overflowing overflowing(make_plant(points[0]));
+  REQUIRE(overflowing.measures().at(1).name == "actuator_work");
+  try {
+    run_trial(points[0], controllers, overflowing, 3, human);
+    FAIL("a measure of inf was taken");
+  } catch (const Error& ex) {
+    CHECK(ex.kind() == Error::Kind::run);
+    CHECK_THAT(ex.what(), Contains("grid point 0") && Contains("trial 3") && Contains("controller 'bhu'") &&
+                              Contains("'actuator_work' is not finite (inf)"));
+  }
+}
+
 // ---------------------------------------------------------------------------------------
 // The report
 
@@ -1836,6 +1882,25 @@ TEST_CASE("runs beyond the output limits are refused with their estimate", "[uni
   // A shard estimates its own part.
   const auto jobs = expand_jobs(big).size();
   CHECK(estimate_outputs(big, shard_range(jobs, {1, 2}), true).files < many.files);
+}
+
+TEST_CASE("the work estimate counts the MuJoCo plant's physics steps (fixes #29.8)", "[unit]") {
+  const auto dir = fresh_dir("unit_physics_steps");
+  const auto cfg = small_config(dir, 20);
+  CHECK(estimate_outputs(load_experiment(cfg, {{"trials", "10"}}), std::nullopt, false).physics_steps == 0);
+  const Experiment physics = load_experiment(cfg, {{"trials", "10"}, {"robot.plant", "mujoco"}});
+  const OutputEstimate est = estimate_outputs(physics, std::nullopt, false);
+  CHECK(est.physics_steps == 10 * 2 * 20 * 50);  // 50 physics steps per control step of 0.1 s
+  CHECK_NOTHROW(check_output_limits(est));
+  // 10^5 physics steps per control step: 5000 trials are 2e10 physics steps, 2e5 closed-loop ones.
+  const Experiment fine = load_experiment(
+      cfg, {{"trials", "5000"}, {"robot.plant", "mujoco"}, {"robot.mujoco.timestep", "1e-6"}});
+  const OutputEstimate many = estimate_outputs(fine, std::nullopt, false);
+  CHECK(many.physics_steps == 5000.0 * 2 * 20 * 1e5);
+  CHECK(many.closed_loop_steps < kMaxClosedLoopSteps);
+  CHECK(usage_status([&] { check_output_limits(many); }) == 2);
+  CHECK_THROWS_WITH(check_output_limits(many), Contains("20000000000 physics steps") &&
+                                                   Contains("more than 1e+10 physics steps") && Contains("--force"));
 }
 
 TEST_CASE("the manifest records the command line and the output directory", "[publish]") {

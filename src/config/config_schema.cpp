@@ -104,6 +104,12 @@ Field experiment_boolean(Get get) {
 const auto kAny = [](double) { return true; };
 const auto kPositive = [](double v) { return v > 0; };
 const auto kNonNegative = [](double v) { return v >= 0; };
+// The MuJoCo plant's factors, bounded where a value would make its forces overflow
+// (docs/config.md): far beyond any servo or any human hold (a human arm's endpoint
+// stiffness is of the order of 10^2 to 10^3 N/m).
+constexpr double kMaxServoGain = 1e4;
+constexpr double kMaxStiffness = 1e6;
+constexpr double kMaxDamping = 1e5;
 
 // Every key of an experiment file. Order is the order of docs/config.md and of the
 // resolved dump. A key with a Field is read and dumped from this line alone.
@@ -141,17 +147,20 @@ const std::vector<KeyInfo> kKeys = {
      run_real("a number > 0 (s, the physics step; it must divide simulation.tau)", kPositive,
               [](auto& s) -> auto& { return s.robot.mujoco.timestep; })},
     {"robot.mujoco.servo_gain", K::value, true, false,
-     run_real("a number > 0 (the factor on every servo's gain kv)", kPositive,
+     run_real("a number > 0 and at most 1e4 (the factor on every servo's gain kv)",
+              [](double v) { return v > 0 && v <= kMaxServoGain; },
               [](auto& s) -> auto& { return s.robot.mujoco.servo_gain; })},
     {"robot.mujoco.gravity", K::value, true, false, run_boolean([](auto& s) -> auto& { return s.robot.mujoco.gravity; })},
     {"robot.mujoco.coupling", K::value, true, false,
      run_choice({"none", "spring"}, [](auto& s) -> auto& { return s.robot.mujoco.coupling; },
                 [](const std::string& v) { return v; }, [](const std::string& v) { return v; })},
     {"robot.mujoco.stiffness", K::value, true, false,
-     run_real("a number >= 0 (N/m, the human's spring to the tip)", kNonNegative,
+     run_real("a number between 0 and 1e6 (N/m, the human's spring to the tip)",
+              [](double v) { return v >= 0 && v <= kMaxStiffness; },
               [](auto& s) -> auto& { return s.robot.mujoco.stiffness; })},
     {"robot.mujoco.damping", K::value, true, false,
-     run_real("a number >= 0 (N s/m, the human's damper to the tip)", kNonNegative,
+     run_real("a number between 0 and 1e5 (N s/m, the human's damper to the tip)",
+              [](double v) { return v >= 0 && v <= kMaxDamping; },
               [](auto& s) -> auto& { return s.robot.mujoco.damping; })},
     {"simulation", K::section, false, false, {}},
     {"simulation.steps", K::value, true, false,

@@ -122,6 +122,7 @@ OutputEstimate estimate_outputs(const Experiment& e, std::optional<JobRange> ran
     const double steps = rs.simulation.steps;
     est.trials += trials;
     est.closed_loop_steps += trials * controllers * steps;
+    est.physics_steps += trials * controllers * steps * plant_physics_steps(rs.robot, rs.simulation.tau);
     if (e.output.per_step) {
       const double step_bytes = kStepFileBytesPerStep + kColumnBytes * static_cast<double>(plant_step_columns(rs.robot));
       est.files += trials * (controllers + 1);
@@ -140,11 +141,15 @@ void check_output_limits(const OutputEstimate& est) {
   if (est.bytes > kMaxOutputBytes) over += fmt::format("; more than {:.0f} GB", kMaxOutputBytes / 1e9);
   if (est.closed_loop_steps > kMaxClosedLoopSteps)
     over += fmt::format("; more than {:.0e} closed-loop steps", kMaxClosedLoopSteps);
+  if (est.physics_steps > kMaxPhysicsSteps)
+    over += fmt::format("; more than {:.0e} physics steps (a coarser robot.mujoco.timestep takes fewer)", kMaxPhysicsSteps);
   if (over.empty()) return;
-  throw usage_error("the run would compute {:.0f} closed-loop steps ({:.0f} trials) and write {:.0f} files of "
+  const std::string physics =
+      est.physics_steps > 0 ? fmt::format(" and {:.0f} physics steps", est.physics_steps) : std::string();
+  throw usage_error("the run would compute {:.0f} closed-loop steps{} ({:.0f} trials) and write {:.0f} files of "
                     "about {:.3g} GB{}; reduce trials, the grid or output.per_step, or pass --force "
                     "(limits: docs/outputs.md)",
-                    est.closed_loop_steps, est.trials, est.files, est.bytes / 1e9, over);
+                    est.closed_loop_steps, physics, est.trials, est.files, est.bytes / 1e9, over);
 }
 
 FileSink::FileSink(const std::filesystem::path& dir, const Table& table, bool trials, bool steps) : table_(table) {

@@ -40,6 +40,7 @@ struct RunInfo {
 // plant measure and controller.
 struct OutputEstimate {
   double closed_loop_steps = 0;  // grid points x trials x controllers x steps
+  double physics_steps = 0;      // the same x the plant's physics steps per step (MuJoCo's)
   double trials = 0;             // trials run, over all grid points
   double files = 0;              // files written
   double bytes = 0;              // their size
@@ -50,6 +51,7 @@ inline constexpr double kColumnBytes = 17;
 inline constexpr double kMaxOutputFiles = 100'000;
 inline constexpr double kMaxOutputBytes = 10e9;
 inline constexpr double kMaxClosedLoopSteps = 1e9;
+inline constexpr double kMaxPhysicsSteps = 1e10;
 OutputEstimate estimate_outputs(const Experiment& e, std::optional<JobRange> range, bool sharded);
 // Throws a usage Error with the estimate when it exceeds a limit above.
 void check_output_limits(const OutputEstimate& est);
