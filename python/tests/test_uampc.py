@@ -365,6 +365,26 @@ def test_factory_errors(source):
             uampc.run(e)
 
 
+def test_a_mujoco_error_raises_run_error_and_the_interpreter_lives_on(source, tmp_path, monkeypatch):
+    # A stack too small for the constraint of a joint at its range: MuJoCo's own handler
+    # would print "Press Enter to exit", read stdin and end the interpreter (fixes #29.9).
+    model = (source / "data/fetch_mujoco.xml").read_text()
+    compiler = '<compiler angle="radian" inertiafromgeom="false"/>'
+    assert compiler in model
+    (tmp_path / "small_stack.xml").write_text(model.replace(compiler, compiler + '<size nstack="300"/>'))
+    monkeypatch.chdir(tmp_path)
+    settings = {"sweep": {"trajectory": ["A"]}, "output.per_step": False,
+                "robot.plant": "mujoco", "robot.mujoco.model": str(tmp_path / "small_stack.xml")}
+    e = uampc.load(source / TABLE1, {**settings, "robot.initial.joints": {"shoulder_lift_joint": 1.518}})
+    with pytest.raises(uampc.RunError, match=r"grid point 0.*trial 0: controller 'bhu' at step 0: .*MuJoCo failed in "
+                                             r"mj_forward: .*[Ss]tack"):
+        uampc.run(e, trials=1, threads=1)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    # The same model away from the range runs.
+    r = uampc.run(uampc.load(source / TABLE1, settings), trials=1, threads=1)
+    assert r.table["bhu"][0] > 0
+
+
 def test_registration_rules(source):
     with pytest.raises(uampc.ConfigError, match="controller kind 'ua_dare' exists already"):
         uampc.register_controller("ua_dare", PyUaDare)
