@@ -15,7 +15,7 @@ never=$TMP/never
 refused() {  # refused 'expected text' args...: exit 2 with the text, nothing written, within 20 s
   local text=$1
   shift
-  expect_error 2 "$text" timeout 20 "$UAMPC" run "$cfg" --out "$never" "${m[@]}" "$@"
+  expect_error 2 "$text" timeout -k 5 20 "$UAMPC" run "$cfg" --out "$never" "${m[@]}" "$@"
   [ ! -e "$never" ] || { fail "output written despite the error ($*)"; rm -rf "$never"; }
 }
 
@@ -44,7 +44,7 @@ sed 's|<compiler angle="radian" inertiafromgeom="false"/>|&<size nstack="300"/>|
 grep -q 'nstack="300"' "$TMP/small_stack.xml" || fail "the test's edit did not set nstack"
 mkdir -p "$TMP/cwd"
 status=0
-(cd "$TMP/cwd" && timeout 60 "$UAMPC" run "$cfg" --out "$TMP/stack" "${m[@]}" --trials 1 \
+(cd "$TMP/cwd" && timeout -k 5 60 "$UAMPC" run "$cfg" --out "$TMP/stack" "${m[@]}" --trials 1 \
   --set "robot.mujoco.model=$TMP/small_stack.xml" --set "robot.initial.joints={shoulder_lift_joint: 1.518}" \
   </dev/null >"$TMP/stack.out" 2>"$TMP/stack.err") || status=$?
 [ "$status" -eq 1 ] || fail "a MuJoCo error exited with $status (wanted 1): $(cat "$TMP/stack.err" "$TMP/stack.out")"
