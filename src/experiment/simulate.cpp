@@ -11,6 +11,11 @@ namespace uampc {
 
 namespace {
 
+// A plant's failure, named by the run it happened in (out of line: off the step's path).
+[[noreturn, gnu::cold, gnu::noinline]] void plant_failed(const Error& ex, const Controller& controller, int t) {
+  throw Error(ex.kind(), fmt::format("controller '{}' at step {}: {}", controller.name(), t, ex.what()));
+}
+
 Vec6 held_reference(const Trajectory& nominal, const Vec3& h, int t) {
   Vec6 r = nominal.at(t);
   r.head<3>() += h;  // r(t) + D h(t)
@@ -72,8 +77,9 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
   double position_sq = 0.0, orientation_sq = 0.0;
   int far_run = 0;  // consecutive steps with the position error above the threshold
 
+  const std::atomic<bool>* const stop = loop.stop;  // read once per step
   for (int t = 0; t < T; ++t) {
-    throw_if_stopped(loop.stop);
+    throw_if_stopped(stop);
     // 1. observe s(t), h(t) and e(t); 2. plan.
     const auto ti = static_cast<std::size_t>(t);
     const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e, &robot};
@@ -89,7 +95,7 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
     try {
       o.limited_steps += plant.step(u, loop.tau, executed, plant_diagnostics);
     } catch (const Error& ex) {  // the plant failed (MuJoCo's error, an instability): in whose run, when
-      throw Error(ex.kind(), fmt::format("controller '{}' at step {}: {}", controller.name(), t, ex.what()));
+      plant_failed(ex, controller, t);
     }
     u = executed;
     robot.pose_and_jacobian(x, s, jac);

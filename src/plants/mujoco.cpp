@@ -506,7 +506,7 @@ class MujocoPlant final : public Plant {
     try {
       for (std::int64_t k = 0; k < n; ++k) {
         // A stop request ends even a control step of many physics steps (a tiny timestep).
-        if ((k & kStopCheckMask) == kStopCheckMask) throw_if_stopped(stop_flag());
+        if ((k & kStopCheckMask) == kStopCheckMask) throw_if_stopped(stop_);
         hand_ = hand_now_ + (static_cast<double>(k) / steps) * (hand_next_ - hand_now_);
         physics_step(command);
       }
@@ -557,6 +557,7 @@ class MujocoPlant final : public Plant {
   const RobotState& state() const override { return state_; }
   const DiagnosticList& diagnostics() const override { return diagnostics_; }
   const DiagnosticList& measures() const override { return measures_; }
+  void watch_stop(const std::atomic<bool>* stop) override { stop_ = stop; }
 
   void trial_measures(std::span<double> out) const override {
     const double steps = std::max<double>(1.0, static_cast<double>(trial_.steps));
@@ -675,6 +676,7 @@ class MujocoPlant final : public Plant {
   const mjModel* m_;
   std::unique_ptr<mjData, DataDeleter> d_;
   PlantLimits limits_;
+  const std::atomic<bool>* stop_ = nullptr;  // the run's stop flag (watch_stop)
   bool enforce_limits_;
   bool spring_;
   double stiffness_, damping_;

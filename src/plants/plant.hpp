@@ -31,9 +31,12 @@ class StopRequested : public std::exception {
   const char* what() const noexcept override { return "stopped on request"; }
 };
 
-// Throws StopRequested when `stop` is given and set (a relaxed load: cheap enough per step).
+// Throws StopRequested when `stop` is given and set (a relaxed load: cheap enough per step;
+// the throw kept out of line, off the step's path).
+[[noreturn, gnu::cold, gnu::noinline]] inline void throw_stopped() { throw StopRequested{}; }
 inline void throw_if_stopped(const std::atomic<bool>* stop) {
-  if (stop && stop->load(std::memory_order_relaxed)) throw StopRequested{};
+  if (stop && stop->load(std::memory_order_relaxed)) [[unlikely]]
+    throw_stopped();
 }
 
 class Plant {
@@ -70,14 +73,9 @@ class Plant {
   // measures().size() values.
   virtual void trial_measures(std::span<double> out) const { (void)out; }
   // The run's stop flag (or none), which a plant that takes many substeps per step reads
-  // between them (throw_if_stopped); the runner hands it over before the first trial.
-  void watch_stop(const std::atomic<bool>* stop) { stop_ = stop; }
-
- protected:
-  const std::atomic<bool>* stop_flag() const { return stop_; }
-
- private:
-  const std::atomic<bool>* stop_ = nullptr;
+  // between them (throw_if_stopped); the runner hands it over before the first trial. A
+  // plant whose step is one computation ignores it (the loop reads it once per step).
+  virtual void watch_stop(const std::atomic<bool>* stop) { (void)stop; }
 };
 
 // A kind builds its plant from the kinematics (the controller's model of the robot, and
