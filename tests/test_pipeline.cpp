@@ -1766,8 +1766,9 @@ TEST_CASE("a uampc output is known by its manifest and by every entry being one 
   write_text(out / "table.csv", "x\n");
   // Beside a manifest uampc did not write, its own file names are not its either.
   write_text(out / "manifest.yaml", "title: mine\n");
-  CHECK(foreign_entries(out).size() == std::size(kOutputFiles) + 3);
-  CHECK(foreign_entries(out).front() == "comparison.csv (beside no uampc manifest.yaml)");
+  const auto unmarked = foreign_entries(out);
+  REQUIRE(unmarked.size() == std::size(kOutputFiles) + 3);
+  CHECK(unmarked.front() == "comparison.csv (beside no uampc manifest.yaml)");
 
   // Files added while a run computes are found before the target is replaced.
   write_text(out / "manifest.yaml", before);
