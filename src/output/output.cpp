@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <system_error>
 
 #include <cerrno>
@@ -49,7 +51,11 @@ std::optional<long> pid_after(const std::string& name, const std::string& prefix
   if (dot == 0 || dot == std::string::npos || dot + 1 == rest.size()) return std::nullopt;
   for (std::size_t i = 0; i < rest.size(); ++i)
     if (i != dot && (rest[i] < '0' || rest[i] > '9')) return std::nullopt;
-  return std::stol(rest.substr(0, dot));
+  // Digits that are no process ID (beyond what a pid_t holds) make the name no name of ours.
+  long pid = 0;
+  const auto [end, err] = std::from_chars(rest.data(), rest.data() + dot, pid);
+  if (err != std::errc() || end != rest.data() + dot || pid > std::numeric_limits<pid_t>::max()) return std::nullopt;
+  return pid;
 }
 
 // `.X.tmp.PID.N` (AtomicFile's temporaries): the PID.
