@@ -43,6 +43,18 @@ void make_parent(const std::filesystem::path& file) {
 
 std::atomic<unsigned> g_staging_counter{0};
 
+// A staging name beside `place`, `<parent>/.<name>.staging.<pid>.<n>`, that nothing holds
+// yet. An entry of that name may be left by an earlier process that had this PID (PIDs
+// are reused) and died: it is never taken over, the next n is tried.
+std::filesystem::path unused_staging_name(const std::filesystem::path& place) {
+  for (;;) {
+    auto name = place.parent_path() / fmt::format(".{}.staging.{}.{}", place.filename().string(), ::getpid(),
+                                                  g_staging_counter++);
+    std::error_code ec;
+    if (std::filesystem::symlink_status(name, ec).type() == std::filesystem::file_type::not_found) return name;
+  }
+}
+
 // The PID of a name `<prefix><PID>.<N>`, or nothing when the name is not of that form.
 std::optional<long> pid_after(const std::string& name, const std::string& prefix) {
   if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
@@ -249,11 +261,18 @@ OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : targ
       check_writable_directory(target_);
       return;
     }
-    staging_ = parent_ / fmt::format(".{}.staging.{}.{}", name, ::getpid(), g_staging_counter++);
-    std::filesystem::create_directory(staging_, ec);
-    if (ec)
-      throw usage_error("output directory {}: cannot write in {}: {}", target_.string(), parent_.string(),
-                        ec.message());
+    // Created here, by this process, or not at all: mkdir fails on a name that exists (one a
+    // dead process with this PID left), and then the next name is tried.
+    for (int attempt = 0;; ++attempt) {
+      staging_ = unused_staging_name(place_);
+      if (::mkdir(staging_.c_str(), 0777) == 0) break;
+      const int err = errno;
+      if (err != EEXIST || attempt > 1000) {
+        staging_.clear();
+        throw usage_error("output directory {}: cannot write in {}: {}", target_.string(), parent_.string(),
+                          std::strerror(err));
+      }
+    }
   } catch (...) {
     release_lock();
     throw;
@@ -332,8 +351,7 @@ void replace_by_renames(const std::filesystem::path& fresh, const std::filesyste
                         const std::filesystem::path& shown) {
   // Named like a staging directory, so that if this process dies between the renames the
   // next run removes it (remove_stale_temporaries).
-  const auto aside = target.parent_path() / fmt::format(".{}.staging.{}.{}", target.filename().string(), ::getpid(),
-                                                        g_staging_counter++);
+  const auto aside = unused_staging_name(target);
   std::error_code ec;
   std::filesystem::rename(target, aside, ec);
   if (ec) throw run_error("cannot replace {} with the new output: {}", shown.string(), ec.message());

@@ -58,7 +58,9 @@ std::vector<std::string> foreign_entries(const std::filesystem::path& dir);
 // lifetime (exclusive for `replace`, shared for `shared` so that parallel shards share
 // the directory) and removes the stale temporaries of dead processes.
 //  - replace: every file is written into dir(), a fresh staging directory beside the
-//    target (`<parent>/.<name>.staging.<pid>.<n>`); publish() makes it the target in one
+//    target (`<parent>/.<name>.staging.<pid>.<n>`, created by this object: a directory of
+//    that name left by an earlier process with the same PID is never taken over, another
+//    n is chosen); publish() makes it the target in one
 //    rename, or one atomic exchange when the target exists (its `shards/` carried over,
 //    the old contents removed). Without publish() the staging directory is removed and
 //    the target is left as it was.
