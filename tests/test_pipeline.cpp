@@ -1820,6 +1820,94 @@ TEST_CASE("the temporaries of dead processes are removed by the next run", "[uni
                                                   "out/manifest.yaml", "out/shards"});
 }
 
+TEST_CASE("a name whose PID is no process ID is a foreign entry, never an error", "[unit]") {
+  const auto dir = fresh_dir("unit_stale_pid");
+  const auto out = dir / "out";
+  std::filesystem::create_directories(out);
+  write_text(out / "manifest.yaml", "format: uampc-output 1\n");
+  // More digits than a long holds, and more than a pid_t holds.
+  for (const std::string pid : {"99999999999999999999", "4294967297"}) {
+    const std::string temp = fmt::format(".table.csv.tmp.{}.0", pid), staging = fmt::format(".out.staging.{}.0", pid);
+    write_text(out / temp, "x\n");
+    std::filesystem::create_directories(dir / staging);
+    CHECK(foreign_entries(out) == std::vector<std::string>{temp});
+    int removed = -1;
+    CHECK_NOTHROW(removed = remove_stale_temporaries(out));
+    CHECK(removed == 0);
+    CHECK(std::filesystem::exists(out / temp));
+    CHECK(std::filesystem::is_directory(dir / staging));
+    CHECK_THROWS_WITH(OutputDirectory(out, OutputDirectory::Mode::replace),
+                      Contains("not a uampc output") && Contains(temp));
+    std::filesystem::remove(out / temp);
+    // Beside the directory it is not looked at.
+    { OutputDirectory unit(out, OutputDirectory::Mode::replace); unit.publish(); }
+    CHECK(std::filesystem::is_directory(dir / staging));
+    std::filesystem::remove(dir / staging);
+  }
+}
+
+TEST_CASE("a staging directory left by an earlier process with this PID is never taken over", "[unit]") {
+  const auto dir = fresh_dir("unit_staging_pid");
+  // PIDs are reused: a dead process that had this one left its staging directories.
+  std::vector<std::filesystem::path> stale;
+  for (int n = 0; n < 200; ++n) {
+    stale.push_back(dir / fmt::format(".out.staging.{}.{}", ::getpid(), n));
+    write_file_atomic(stale.back() / "comparison.md", "stale\n");
+  }
+  {
+    OutputDirectory unit(dir / "out", OutputDirectory::Mode::replace);
+    CHECK(std::find(stale.begin(), stale.end(), unit.dir()) == stale.end());
+    CHECK(std::filesystem::is_empty(unit.dir()));
+    write_file_atomic(unit.dir() / "table.csv", "new\n");
+    unit.publish();
+  }
+  CHECK(names_in(dir / "out") == std::vector<std::string>{"table.csv"});
+  for (const auto& s : stale) CHECK(read_text(s / "comparison.md") == "stale\n");
+}
+
+TEST_CASE("a dead process's staging directory gives back the shards and logs it carried", "[unit]") {
+  const auto dir = fresh_dir("unit_stale_carried");
+  const auto out = dir / "out";
+  std::filesystem::create_directories(out);
+  write_file_atomic(out / "manifest.yaml", "format: uampc-output 1\n");
+  // Killed between moving shards/ and logs/ into its staging directory and the exchange.
+  const auto stale = dir / ".out.staging.99999999.1";
+  write_file_atomic(stale / "shards" / "shard-0001-of-0002.txt", "shard\n");
+  write_file_atomic(stale / "logs" / "job-1.err", "log\n");
+  write_file_atomic(stale / "table.csv", "new\n");
+  CHECK(remove_stale_temporaries(out) == 1);
+  CHECK(names_in(dir) == std::vector<std::string>{"out", "out/logs", "out/logs/job-1.err", "out/manifest.yaml",
+                                                  "out/shards", "out/shards/shard-0001-of-0002.txt"});
+  // When the target holds shards/ of its own, the stale directory stays, and nothing is lost.
+  write_file_atomic(stale / "shards" / "shard-0002-of-0002.txt", "shard\n");
+  CHECK(remove_stale_temporaries(out) == 0);
+  CHECK(read_text(stale / "shards" / "shard-0002-of-0002.txt") == "shard\n");
+  CHECK(read_text(out / "shards" / "shard-0001-of-0002.txt") == "shard\n");
+}
+
+TEST_CASE("a directory brought into the outputs goes back when publishing fails", "[unit]") {
+  const auto dir = fresh_dir("unit_bring");
+  const auto out = dir / "out";
+  write_file_atomic(out / "manifest.yaml", "format: uampc-output 1\n");
+  write_file_atomic(dir / "kept" / "steps" / "point000_trial00000_human.csv", "h\n");
+  {
+    OutputDirectory unit(out, OutputDirectory::Mode::replace);
+    unit.bring(dir / "kept" / "steps", "steps");
+    write_file_atomic(unit.dir() / "manifest.yaml", "format: uampc-output 1\n");
+    write_file_atomic(out / "notes.txt", "added while it ran\n");
+    CHECK(usage_status([&] { unit.publish(); }) == 1);
+  }
+  CHECK(read_text(dir / "kept" / "steps" / "point000_trial00000_human.csv") == "h\n");
+  std::filesystem::remove(out / "notes.txt");
+  {
+    OutputDirectory unit(out, OutputDirectory::Mode::replace);
+    unit.bring(dir / "kept" / "steps", "steps");
+    unit.publish();
+  }
+  CHECK(read_text(out / "steps" / "point000_trial00000_human.csv") == "h\n");
+  CHECK_FALSE(std::filesystem::exists(dir / "kept" / "steps"));
+}
+
 TEST_CASE("runs beyond the output limits are refused with their estimate", "[unit]") {
   const auto dir = fresh_dir("unit_limits");
   const Experiment small = load_experiment(small_config(dir, 20), {{"trials", "10"}});

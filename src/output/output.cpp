@@ -111,6 +111,28 @@ bool process_alive(long pid) {
   return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
 }
 
+namespace {
+
+// Before a dead process's staging directory `stale` is removed, what it carried from the
+// target `place` (shards/, logs/: killed between those moves and the exchange) goes back
+// into `place`. False when something carried is left in it (`place` holds its own of that
+// name, or the move fails): the directory then stays.
+bool return_carried(const std::filesystem::path& stale, const std::filesystem::path& place) {
+  bool all = true;
+  for (const char* keep : {"shards", "logs"}) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(stale / keep, ec)) continue;
+    if (std::filesystem::is_directory(place, ec) && !std::filesystem::exists(place / keep, ec)) {
+      std::filesystem::rename(stale / keep, place / keep, ec);
+      if (!ec) continue;
+    }
+    all = false;
+  }
+  return all;
+}
+
+}  // namespace
+
 int remove_stale_temporaries(const std::filesystem::path& dir) {
   int removed = 0;
   std::error_code ec;
@@ -126,7 +148,9 @@ int remove_stale_temporaries(const std::filesystem::path& dir) {
   if (std::filesystem::is_directory(abs.parent_path(), ec)) {
     for (const auto& entry : std::filesystem::directory_iterator(abs.parent_path(), ec)) {
       const auto pid = pid_after(entry.path().filename().string(), prefix);
-      if (pid && !process_alive(*pid) && std::filesystem::remove_all(entry.path(), ec) > 0) ++removed;
+      if (pid && !process_alive(*pid) && return_carried(entry.path(), abs) &&
+          std::filesystem::remove_all(entry.path(), ec) > 0)
+        ++removed;
     }
   }
   return removed;
@@ -304,39 +328,59 @@ void OutputDirectory::release_lock() {
 
 OutputDirectory::~OutputDirectory() {
   std::error_code ec;
-  if (mode_ == Mode::replace && !published_ && !staging_.empty()) std::filesystem::remove_all(staging_, ec);
+  if (mode_ == Mode::replace && !published_ && !keep_staging_ && !staging_.empty())
+    std::filesystem::remove_all(staging_, ec);
   release_lock();
 }
 
 void OutputDirectory::publish() {
   if (mode_ == Mode::shared || published_) return;
   std::error_code ec;
-  if (!std::filesystem::exists(place_, ec)) {
-    std::filesystem::rename(staging_, place_, ec);
-    if (ec) throw run_error("cannot rename {} to {}: {}", staging_.string(), target_.string(), ec.message());
-    published_ = true;
-    return;
-  }
+  const bool replacing = std::filesystem::exists(place_, ec);
   // Checked again: files may have been added while the run computed.
-  refuse_foreign(Error::Kind::run, "the new outputs were not published");
-  // Shard results other runs wrote there stay with the directory (`uampc merge` reads
-  // them), and so do the job logs the scheduler scripts write there (scripts/slurm), and
-  // whatever else carry() named.
-  std::vector<std::string> carried;
-  for (const auto& keep : carried_) {
-    if (!std::filesystem::is_directory(place_ / keep) || std::filesystem::exists(staging_ / keep)) continue;
-    std::filesystem::rename(place_ / keep, staging_ / keep, ec);
-    if (ec) throw run_error("cannot move {} into the new output: {}", (place_ / keep).string(), ec.message());
-    carried.push_back(keep);
-  }
+  if (replacing) refuse_foreign(Error::Kind::run, "the new outputs were not published");
+  // What joins the new outputs: the directories brought from elsewhere (a run's per-step
+  // files, kept beside the target with its pieces) and, from the target, the shard results
+  // other runs wrote there (`uampc merge` reads them), the job logs the scheduler scripts
+  // write there (scripts/slurm) and whatever else carry() named. Every move is undone when
+  // a later one, or the publishing itself, fails: none of them is ever removed with the
+  // staging directory.
+  std::vector<std::pair<std::filesystem::path, std::filesystem::path>> moved;  // from, to
+  const auto move_in = [&](const std::filesystem::path& from, const std::string& name) {
+    std::error_code move_ec;
+    if (!std::filesystem::is_directory(from, move_ec) || std::filesystem::exists(staging_ / name, move_ec)) return;
+    std::filesystem::rename(from, staging_ / name, move_ec);
+    if (move_ec)
+      throw run_error("cannot move {} into the new output: {} (the new outputs were not published; {} is as it was)",
+                      from.string(), move_ec.message(), target_.string());
+    moved.emplace_back(from, staging_ / name);
+  };
   try {
-    exchange_directories(staging_, place_, target_);
-  } catch (const Error&) {
-    for (const auto& keep : carried) std::filesystem::rename(staging_ / keep, place_ / keep, ec);
-    throw;
+    for (const auto& [from, name] : brought_) move_in(from, name);
+    if (replacing) {
+      for (const auto& keep : carried_) move_in(place_ / keep, keep);
+      exchange_directories(staging_, place_, target_);
+    } else {
+      std::filesystem::rename(staging_, place_, ec);
+      if (ec) throw run_error("cannot rename {} to {}: {}", staging_.string(), target_.string(), ec.message());
+    }
+  } catch (const Error& err) {
+    std::string lost;
+    for (auto m = moved.rbegin(); m != moved.rend(); ++m) {
+      std::error_code back;
+      std::filesystem::rename(m->second, m->first, back);
+      if (back) lost += fmt::format("; {} could not be moved back ({})", m->first.string(), back.message());
+    }
+    if (lost.empty()) throw;
+    // What could not be put back stays, under a name no run removes.
+    const auto kept = beside(fmt::format("kept.{}.{}", ::getpid(), g_staging_counter++));
+    std::error_code keep_ec;
+    std::filesystem::rename(staging_, kept, keep_ec);
+    if (keep_ec) keep_staging_ = true;
+    throw Error(err.kind(), fmt::format("{}{}: it is kept in {}", err.what(), lost, (keep_ec ? staging_ : kept).string()));
   }
   published_ = true;
-  std::filesystem::remove_all(staging_, ec);  // now the old contents
+  if (replacing) std::filesystem::remove_all(staging_, ec);  // now the old contents
 }
 
 void exchange_directories(const std::filesystem::path& fresh, const std::filesystem::path& target,

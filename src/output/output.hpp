@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "error.hpp"
@@ -85,6 +86,14 @@ class OutputDirectory {
   // hold none of their own; shards/ and logs/ always are, `merge` adds steps/ when its
   // shards wrote per-step files there.
   void carry(std::string subdirectory) { carried_.push_back(std::move(subdirectory)); }
+  // A directory elsewhere on the same filesystem that publish() moves into the new outputs
+  // as `subdirectory` (a run's per-step files, kept with its pieces), unless they hold one
+  // of their own; it is moved back when publishing fails.
+  void bring(std::filesystem::path from, std::string subdirectory) {
+    brought_.emplace_back(std::move(from), std::move(subdirectory));
+  }
+  // Publishes the staging directory. When it throws, every directory it moved (brought or
+  // carried) is back where it was, and the target is as it was.
   void publish();
   // A hidden path beside the target, `<parent>/.<name>.<what>`, under the same lock (the
   // finished jobs an unsharded run keeps for --resume are `beside("pieces")`).
@@ -100,7 +109,9 @@ class OutputDirectory {
   Mode mode_;
   int lock_fd_ = -1;
   bool published_ = false;
+  bool keep_staging_ = false;  // it holds a moved directory that could not be put back
   std::vector<std::string> carried_{"shards", "logs"};
+  std::vector<std::pair<std::filesystem::path, std::string>> brought_;
 };
 
 // Puts the directory `fresh` in the place of the existing directory `target` (same
@@ -121,7 +132,10 @@ bool process_alive(long pid);
 
 // Removes, in `dir`, `dir/steps` and `dir/shards`, the temporaries `.X.tmp.PID.N` of
 // processes that are no longer alive, and beside `dir` its staging directories
-// `.<name>.staging.PID.N` of dead processes. Returns how many entries were removed.
+// `.<name>.staging.PID.N` of dead processes, after moving back into `dir` the shards/ and
+// logs/ such a directory carried (a process killed while publishing); one that still holds
+// either stays. A name whose PID is not a process ID (more digits than a pid_t holds) is
+// no name of uampc's. Returns how many entries were removed.
 int remove_stale_temporaries(const std::filesystem::path& dir);
 
 // This process's command line, argument by argument (from /proc/self/cmdline).
