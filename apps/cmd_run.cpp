@@ -128,14 +128,39 @@ int run(const RunArgs& a) {
                                         "continue from them",
                                         as_was, pieces.count()));
   }
-  const Table table = pieces.assemble(unit.dir());
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const std::string reference = e.output.reference ? e.output.reference->string() : std::string();
-  RunInfo info{"run", e.config_file.string(), e.resolved, reference, e.seed, wall, r.threads, "",
-               command_line(), out_dir.string(), ""};
-  if (pieces.resumed() > 0)
-    info.resumed = fmt::format("{} of {} jobs from an interrupted run", pieces.resumed(), pieces.done().size());
-  publish(unit, table, info, std::cout);
+  // Every job is finished and kept: a failure from here on (a file added to OUT while the
+  // run computed, a full disk) leaves the pieces, their per-step files with them, for --resume.
+  const auto kept = [&pieces](const Error& err) {
+    return Error(err.kind(), fmt::format("{}; the {} finished jobs are kept: once that is resolved, run the same "
+                                         "command with --resume to publish them",
+                                         err.what(), pieces.count()));
+  };
+  Table table;
+  try {
+    table = pieces.assemble(unit.dir());
+  } catch (const Error& err) {
+    throw kept(err);  // a piece that cannot be read back is dropped by --resume and its job run again
+  }
+  try {
+    require_finite_statistics(table);
+  } catch (const Error&) {
+    pieces.remove();  // resuming would fail the same way
+    throw;
+  }
+  try {
+    // The per-step files join the outputs when they are published, and stay with the
+    // pieces when publishing fails.
+    if (e.output.per_step) unit.bring(pieces.steps_dir(), "steps");
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const std::string reference = e.output.reference ? e.output.reference->string() : std::string();
+    RunInfo info{"run", e.config_file.string(), e.resolved, reference, e.seed, wall, r.threads, "",
+                 command_line(), out_dir.string(), ""};
+    if (pieces.resumed() > 0)
+      info.resumed = fmt::format("{} of {} jobs from an interrupted run", pieces.resumed(), pieces.done().size());
+    publish(unit, table, info, std::cout);
+  } catch (const Error& err) {
+    throw kept(err);
+  }
   pieces.remove();
   return 0;
 }

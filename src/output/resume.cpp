@@ -116,7 +116,7 @@ bool JobPieces::load(std::size_t job, std::string& problem) {
         std::vector<std::string> names{human_steps_file_name(stem)};
         for (const auto& c : layout_.controllers) names.push_back(steps_file_name(stem, c));
         for (const auto& n : names)
-          if (!std::filesystem::exists(dir_ / "steps" / n, ec)) {
+          if (!std::filesystem::exists(steps_dir() / n, ec)) {
             problem = fmt::format("its per-step file steps/{} is missing", n);
             break;
           }
@@ -155,12 +155,6 @@ Table JobPieces::assemble(const std::filesystem::path& into) const {
     if (trials) trials->stream() << p.trial_rows;
   }
   if (trials) trials->commit();
-  std::error_code ec;
-  if (e_.output.per_step && std::filesystem::is_directory(dir_ / "steps", ec)) {
-    std::filesystem::rename(dir_ / "steps", into / "steps", ec);
-    if (ec) throw run_error("cannot move {} to {}: {}", (dir_ / "steps").string(), into.string(), ec.message());
-  }
-  require_finite_statistics(table);
   return table;
 }
 

@@ -41,9 +41,13 @@ class JobPieces {
   void keep(std::size_t job, const JobBlock& block, const std::string& trial_rows);
 
   // Once every job is done: folds the pieces in job order into the experiment's table and,
-  // into `into`, writes trials.csv from their rows (output.trials) and moves steps/ there
-  // (output.per_step). Throws a run Error when a piece cannot be read back.
+  // into `into`, writes trials.csv from their rows (output.trials). Throws a run Error when
+  // a piece cannot be read back; the caller checks that the statistics are finite
+  // (require_finite_statistics). The per-step files stay in steps_dir(), for the output
+  // directory to bring in when it publishes (OutputDirectory::bring), so that they stay
+  // with the pieces when publishing fails.
   Table assemble(const std::filesystem::path& into) const;
+  std::filesystem::path steps_dir() const { return dir_ / "steps"; }
 
   // Removes the pieces (after the outputs are published, or when the run failed).
   void remove();
