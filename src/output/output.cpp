@@ -377,7 +377,8 @@ void OutputDirectory::publish() {
     std::error_code keep_ec;
     std::filesystem::rename(staging_, kept, keep_ec);
     if (keep_ec) keep_staging_ = true;
-    throw Error(err.kind(), fmt::format("{}{}: it is kept in {}", err.what(), lost, (keep_ec ? staging_ : kept).string()));
+    throw Error(err.kind(),
+                fmt::format("{}{}: it is kept in {}", err.what(), lost, (keep_ec ? staging_ : kept).string()));
   }
   published_ = true;
   if (replacing) std::filesystem::remove_all(staging_, ec);  // now the old contents

@@ -29,7 +29,7 @@ unmovable() {
 movable() {
   if [ "$(id -u)" -ne 0 ]; then chmod u+w "$1"; else chattr -i "$1"; fi
 }
-trap 'for d in "${frozen[@]}"; do chattr -i "$d" 2>/dev/null; done; rm -rf "$TMP"' EXIT
+trap 'for d in "${frozen[@]}"; do chattr -i "$d" 2>/dev/null; done; chmod -R u+w "$TMP" 2>/dev/null; rm -rf "$TMP"' EXIT
 
 # --- A carried directory that cannot be moved: nothing moved is lost --------------------
 "$UAMPC" run "$cfg" "${short[@]}" --trials 4 --shard 1/2 --out "$TMP/run" >/dev/null
