@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <system_error>
 
 #include <cerrno>
@@ -41,6 +43,18 @@ void make_parent(const std::filesystem::path& file) {
 
 std::atomic<unsigned> g_staging_counter{0};
 
+// A staging name beside `place`, `<parent>/.<name>.staging.<pid>.<n>`, that nothing holds
+// yet. An entry of that name may be left by an earlier process that had this PID (PIDs
+// are reused) and died: it is never taken over, the next n is tried.
+std::filesystem::path unused_staging_name(const std::filesystem::path& place) {
+  for (;;) {
+    auto name = place.parent_path() / fmt::format(".{}.staging.{}.{}", place.filename().string(), ::getpid(),
+                                                  g_staging_counter++);
+    std::error_code ec;
+    if (std::filesystem::symlink_status(name, ec).type() == std::filesystem::file_type::not_found) return name;
+  }
+}
+
 // The PID of a name `<prefix><PID>.<N>`, or nothing when the name is not of that form.
 std::optional<long> pid_after(const std::string& name, const std::string& prefix) {
   if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
@@ -49,7 +63,11 @@ std::optional<long> pid_after(const std::string& name, const std::string& prefix
   if (dot == 0 || dot == std::string::npos || dot + 1 == rest.size()) return std::nullopt;
   for (std::size_t i = 0; i < rest.size(); ++i)
     if (i != dot && (rest[i] < '0' || rest[i] > '9')) return std::nullopt;
-  return std::stol(rest.substr(0, dot));
+  // Digits that are no process ID (beyond what a pid_t holds) make the name no name of ours.
+  long pid = 0;
+  const auto [end, err] = std::from_chars(rest.data(), rest.data() + dot, pid);
+  if (err != std::errc() || end != rest.data() + dot || pid > std::numeric_limits<pid_t>::max()) return std::nullopt;
+  return pid;
 }
 
 // `.X.tmp.PID.N` (AtomicFile's temporaries): the PID.
@@ -93,6 +111,28 @@ bool process_alive(long pid) {
   return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
 }
 
+namespace {
+
+// Before a dead process's staging directory `stale` is removed, what it carried from the
+// target `place` (shards/, logs/: killed between those moves and the exchange) goes back
+// into `place`. False when something carried is left in it (`place` holds its own of that
+// name, or the move fails): the directory then stays.
+bool return_carried(const std::filesystem::path& stale, const std::filesystem::path& place) {
+  bool all = true;
+  for (const char* keep : {"shards", "logs"}) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(stale / keep, ec)) continue;
+    if (std::filesystem::is_directory(place, ec) && !std::filesystem::exists(place / keep, ec)) {
+      std::filesystem::rename(stale / keep, place / keep, ec);
+      if (!ec) continue;
+    }
+    all = false;
+  }
+  return all;
+}
+
+}  // namespace
+
 int remove_stale_temporaries(const std::filesystem::path& dir) {
   int removed = 0;
   std::error_code ec;
@@ -108,7 +148,9 @@ int remove_stale_temporaries(const std::filesystem::path& dir) {
   if (std::filesystem::is_directory(abs.parent_path(), ec)) {
     for (const auto& entry : std::filesystem::directory_iterator(abs.parent_path(), ec)) {
       const auto pid = pid_after(entry.path().filename().string(), prefix);
-      if (pid && !process_alive(*pid) && std::filesystem::remove_all(entry.path(), ec) > 0) ++removed;
+      if (pid && !process_alive(*pid) && return_carried(entry.path(), abs) &&
+          std::filesystem::remove_all(entry.path(), ec) > 0)
+        ++removed;
     }
   }
   return removed;
@@ -243,11 +285,18 @@ OutputDirectory::OutputDirectory(std::filesystem::path target, Mode mode) : targ
       check_writable_directory(target_);
       return;
     }
-    staging_ = parent_ / fmt::format(".{}.staging.{}.{}", name, ::getpid(), g_staging_counter++);
-    std::filesystem::create_directory(staging_, ec);
-    if (ec)
-      throw usage_error("output directory {}: cannot write in {}: {}", target_.string(), parent_.string(),
-                        ec.message());
+    // Created here, by this process, or not at all: mkdir fails on a name that exists (one a
+    // dead process with this PID left), and then the next name is tried.
+    for (int attempt = 0;; ++attempt) {
+      staging_ = unused_staging_name(place_);
+      if (::mkdir(staging_.c_str(), 0777) == 0) break;
+      const int err = errno;
+      if (err != EEXIST || attempt > 1000) {
+        staging_.clear();
+        throw usage_error("output directory {}: cannot write in {}: {}", target_.string(), parent_.string(),
+                          std::strerror(err));
+      }
+    }
   } catch (...) {
     release_lock();
     throw;
@@ -279,39 +328,60 @@ void OutputDirectory::release_lock() {
 
 OutputDirectory::~OutputDirectory() {
   std::error_code ec;
-  if (mode_ == Mode::replace && !published_ && !staging_.empty()) std::filesystem::remove_all(staging_, ec);
+  if (mode_ == Mode::replace && !published_ && !keep_staging_ && !staging_.empty())
+    std::filesystem::remove_all(staging_, ec);
   release_lock();
 }
 
 void OutputDirectory::publish() {
   if (mode_ == Mode::shared || published_) return;
   std::error_code ec;
-  if (!std::filesystem::exists(place_, ec)) {
-    std::filesystem::rename(staging_, place_, ec);
-    if (ec) throw run_error("cannot rename {} to {}: {}", staging_.string(), target_.string(), ec.message());
-    published_ = true;
-    return;
-  }
+  const bool replacing = std::filesystem::exists(place_, ec);
   // Checked again: files may have been added while the run computed.
-  refuse_foreign(Error::Kind::run, "the new outputs were not published");
-  // Shard results other runs wrote there stay with the directory (`uampc merge` reads
-  // them), and so do the job logs the scheduler scripts write there (scripts/slurm), and
-  // whatever else carry() named.
-  std::vector<std::string> carried;
-  for (const auto& keep : carried_) {
-    if (!std::filesystem::is_directory(place_ / keep) || std::filesystem::exists(staging_ / keep)) continue;
-    std::filesystem::rename(place_ / keep, staging_ / keep, ec);
-    if (ec) throw run_error("cannot move {} into the new output: {}", (place_ / keep).string(), ec.message());
-    carried.push_back(keep);
-  }
+  if (replacing) refuse_foreign(Error::Kind::run, "the new outputs were not published");
+  // What joins the new outputs: the directories brought from elsewhere (a run's per-step
+  // files, kept beside the target with its pieces) and, from the target, the shard results
+  // other runs wrote there (`uampc merge` reads them), the job logs the scheduler scripts
+  // write there (scripts/slurm) and whatever else carry() named. Every move is undone when
+  // a later one, or the publishing itself, fails: none of them is ever removed with the
+  // staging directory.
+  std::vector<std::pair<std::filesystem::path, std::filesystem::path>> moved;  // from, to
+  const auto move_in = [&](const std::filesystem::path& from, const std::string& name) {
+    std::error_code move_ec;
+    if (!std::filesystem::is_directory(from, move_ec) || std::filesystem::exists(staging_ / name, move_ec)) return;
+    std::filesystem::rename(from, staging_ / name, move_ec);
+    if (move_ec)
+      throw run_error("cannot move {} into the new output: {} (the new outputs were not published; {} is as it was)",
+                      from.string(), move_ec.message(), target_.string());
+    moved.emplace_back(from, staging_ / name);
+  };
   try {
-    exchange_directories(staging_, place_, target_);
-  } catch (const Error&) {
-    for (const auto& keep : carried) std::filesystem::rename(staging_ / keep, place_ / keep, ec);
-    throw;
+    for (const auto& [from, name] : brought_) move_in(from, name);
+    if (replacing) {
+      for (const auto& keep : carried_) move_in(place_ / keep, keep);
+      exchange_directories(staging_, place_, target_);
+    } else {
+      std::filesystem::rename(staging_, place_, ec);
+      if (ec) throw run_error("cannot rename {} to {}: {}", staging_.string(), target_.string(), ec.message());
+    }
+  } catch (const Error& err) {
+    std::string lost;
+    for (auto m = moved.rbegin(); m != moved.rend(); ++m) {
+      std::error_code back;
+      std::filesystem::rename(m->second, m->first, back);
+      if (back) lost += fmt::format("; {} could not be moved back ({})", m->first.string(), back.message());
+    }
+    if (lost.empty()) throw;
+    // What could not be put back stays, under a name no run removes.
+    const auto kept = beside(fmt::format("kept.{}.{}", ::getpid(), g_staging_counter++));
+    std::error_code keep_ec;
+    std::filesystem::rename(staging_, kept, keep_ec);
+    if (keep_ec) keep_staging_ = true;
+    throw Error(err.kind(),
+                fmt::format("{}{}: it is kept in {}", err.what(), lost, (keep_ec ? staging_ : kept).string()));
   }
   published_ = true;
-  std::filesystem::remove_all(staging_, ec);  // now the old contents
+  if (replacing) std::filesystem::remove_all(staging_, ec);  // now the old contents
 }
 
 void exchange_directories(const std::filesystem::path& fresh, const std::filesystem::path& target,
@@ -326,8 +396,7 @@ void replace_by_renames(const std::filesystem::path& fresh, const std::filesyste
                         const std::filesystem::path& shown) {
   // Named like a staging directory, so that if this process dies between the renames the
   // next run removes it (remove_stale_temporaries).
-  const auto aside = target.parent_path() / fmt::format(".{}.staging.{}.{}", target.filename().string(), ::getpid(),
-                                                        g_staging_counter++);
+  const auto aside = unused_staging_name(target);
   std::error_code ec;
   std::filesystem::rename(target, aside, ec);
   if (ec) throw run_error("cannot replace {} with the new output: {}", shown.string(), ec.message());
