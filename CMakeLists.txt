@@ -30,6 +30,10 @@ foreach(dir ${_mujoco_inc})
   endif()
 endforeach()
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_inc_found}")
+# TinyXML reads the files an MJCF model includes and names (plants/mujoco_files.cpp), for the
+# experiment's identity; Debian's liburdfdom-dev already depends on libtinyxml-dev.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
 
 # The version and git revision go into every manifest. The header is rewritten at every
 # build when the revision changed (cmake/version.cmake), not only at configure time.
@@ -51,7 +55,7 @@ add_dependencies(uampc_core uampc_version)
 # Eigen as a system header: its own headers warn under GCC 12.
 get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(uampc_core SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(uampc_core PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco)
+target_link_libraries(uampc_core PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco PkgConfig::TINYXML)
 find_package(Threads REQUIRED)
 target_link_libraries(uampc_core PUBLIC Threads::Threads)
 target_compile_options(uampc_core PRIVATE ${UAMPC_WARNINGS})

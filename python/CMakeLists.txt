@@ -44,7 +44,8 @@ set_target_properties(uampc_core_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(uampc_core_pic PRIVATE -fno-semantic-interposition)
 target_include_directories(uampc_core_pic PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(uampc_core_pic SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(uampc_core_pic PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco Threads::Threads)
+target_link_libraries(uampc_core_pic PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco PkgConfig::TINYXML
+                      Threads::Threads)
 target_compile_options(uampc_core_pic PRIVATE ${UAMPC_WARNINGS})
 add_dependencies(uampc_core_pic uampc_version)
 

@@ -27,6 +27,7 @@
 #include "config/config_schema.hpp"
 #include "config/expand.hpp"
 #include "controllers/registry.hpp"
+#include "plants/mujoco_files.hpp"
 #include "plants/plant.hpp"
 #include "error.hpp"
 #include "experiment/results.hpp"
@@ -1955,6 +1956,101 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
       CHECK(*digest_of(changed, key) != *digest_of(kbase, key));
     }
   }
+}
+
+TEST_CASE("an axis of another length differs in that axis and the sweep alone", "[config][identity]") {
+  Fixture f;
+  const auto cfg = f.config(f.base() + "trajectory: A\nsweep: {human.scale: [1, 2, 4], controller.R: [1, 2]}\n");
+  const Experiment base = load_experiment(cfg);
+  REQUIRE(base.grid.size() == 6);
+  const auto differ = [&](const std::string& sweep) {
+    return load_experiment(cfg, {set("sweep=" + sweep)}).identity.differences(base.identity);
+  };
+  // q loses a value (6 points become 4): every other key has its one value at every point.
+  CHECK(differ("{human.scale: [1, 2], controller.R: [1, 2]}") == std::vector<std::string>{"human.scale", "sweep"});
+  CHECK(differ("{human.scale: [1, 2, 4], controller.R: [1, 2, 3]}") == std::vector<std::string>{"controller.R", "sweep"});
+  // The same values in another order: the same keys differ, and no other.
+  CHECK(differ("{human.scale: [4, 2, 1], controller.R: [1, 2]}") == std::vector<std::string>{"human.scale", "sweep"});
+  // No sweep at all against the grid.
+  const auto one = load_experiment(cfg, {set("sweep=null")}).identity.differences(base.identity);
+  CHECK(one == std::vector<std::string>{"controller.R", "human.scale", "sweep"});
+  CHECK(std::find(one.begin(), one.end(), "seed") == one.end());
+  // The same grid is the same identity.
+  CHECK(load_experiment(cfg).identity.fingerprint == base.identity.fingerprint);
+}
+
+TEST_CASE("the files a MuJoCo model includes or names are in the experiment's identity, each by its bytes",
+          "[config][identity][mujoco]") {
+  Fixture f;
+  // fetch_mujoco.xml split in three: the actuators in sub/actuators.xml, which includes
+  // size.xml (named, as MuJoCo 2.2 resolves every include, from the model's directory).
+  const std::string model = read_file(data_file("fetch_mujoco.xml"));
+  const auto at = model.find("  <actuator>"), end = model.find("</actuator>") + std::string("</actuator>").size();
+  REQUIRE(at != std::string::npos);
+  write_file(f.dir / "m/model.xml", model.substr(0, at) + "  <include file=\"sub/actuators.xml\"/>\n" +
+                                        model.substr(end));
+  const auto actuators = f.dir / "m/sub/actuators.xml";
+  write_file(actuators, "<mujoco>\n" + model.substr(at, end - at) + "\n<include file=\"size.xml\"/>\n</mujoco>\n");
+  const auto size = f.dir / "m/size.xml";
+  write_file(size, "<mujoco><size nuser_geom=\"0\"/><!-- a --></mujoco>\n");
+  const auto cfg = f.config(f.base() + "trajectory: A\nrobot: {plant: mujoco, mujoco: {model: m/model.xml}}\n");
+  const Experiment base = load_experiment(cfg);
+  REQUIRE(digest_of(base, "robot.mujoco.model[sub/actuators.xml]") != nullptr);
+  REQUIRE(digest_of(base, "robot.mujoco.model[size.xml]") != nullptr);
+  // One byte of an included file, at any depth, is another experiment, and the key names it.
+  const std::string size_text = read_file(size);
+  write_file(size, "<mujoco><size nuser_geom=\"0\"/><!-- b --></mujoco>\n");
+  CHECK(load_experiment(cfg).identity.differences(base.identity) ==
+        std::vector<std::string>{"robot.mujoco.model[size.xml]"});
+  write_file(size, size_text);
+  const std::string actuators_text = read_file(actuators);
+  write_file(actuators, actuators_text + " ");
+  CHECK(load_experiment(cfg).identity.differences(base.identity) ==
+        std::vector<std::string>{"robot.mujoco.model[sub/actuators.xml]"});
+  write_file(actuators, actuators_text);
+  CHECK(load_experiment(cfg).identity.fingerprint == base.identity.fingerprint);
+  // The model elsewhere, with the same bytes in every file: the same experiment.
+  fs::copy(f.dir / "m", f.dir / "copy", fs::copy_options::recursive);
+  CHECK(load_experiment(cfg, {set("robot.mujoco.model=" + (f.dir / "copy/model.xml").string())}).identity.fingerprint ==
+        base.identity.fingerprint);
+  // The model's own bytes, with the mujoco plant on both sides.
+  write_file(f.dir / "other.xml", model + "<!-- another file -->\n");
+  const Experiment other = load_experiment(cfg, {set("robot.mujoco.model=" + (f.dir / "other.xml").string())});
+  CHECK(*digest_of(other, "robot.mujoco.model") != *digest_of(base, "robot.mujoco.model"));
+}
+
+TEST_CASE("mujoco_model_files lists includes and assets as MuJoCo resolves them, each once", "[mujoco]") {
+  TempDir dir;
+  // A cycle: a.xml includes b.xml, which includes a.xml and the model itself.
+  write_file(dir / "model.xml",
+             "<mujoco><compiler meshdir=\"meshes\" texturedir=\"/abs/textures\"/><include file=\"inc/a.xml\"/>\n"
+             "<asset><mesh file=\"arm.stl\"/><mesh name=\"inline\" vertex=\"0 0 0\"/><hfield file=\"/abs/h.png\"/>"
+             "<texture file=\"t.png\" fileup=\"up.png\"/></asset></mujoco>\n");
+  write_file(dir / "inc/a.xml", "<mujoco><include file=\"b.xml\"/><asset><skin file=\"../s.skn\"/></asset></mujoco>\n");
+  write_file(dir / "b.xml", "<mujoco><include file=\"inc/a.xml\"/><include file=\"model.xml\"/></mujoco>\n");
+  const auto files = mujoco_model_files(dir / "model.xml");
+  std::vector<std::string> names;
+  for (const auto& m : files) names.push_back(m.name);
+  // The includes as met, then the assets (once the compiler's directories are known);
+  // named relative to the model's directory, or by their absolute path outside it.
+  CHECK(names == std::vector<std::string>{"inc/a.xml", "b.xml", "s.skn", "meshes/arm.stl", "/abs/h.png",
+                                          "/abs/textures/t.png", "/abs/textures/up.png"});
+  REQUIRE(files.size() == 7);
+  CHECK(files[0].path == dir.path() / "inc/a.xml");
+  CHECK(files[2].path == dir.path() / "meshes/../s.skn");
+  CHECK(files[3].path == dir.path() / "meshes/arm.stl");
+  CHECK(files[4].path == fs::path("/abs/h.png"));
+  CHECK(files[6].path == fs::path("/abs/textures/up.png"));
+  // A later compiler element sets the directory; strippath drops the file's own directories.
+  write_file(dir / "late.xml",
+             "<mujoco><asset><mesh file=\"x/arm.stl\"/></asset><compiler meshdir=\"m1\"/>"
+             "<compiler meshdir=\"m2\" strippath=\"true\"/></mujoco>\n");
+  const auto late = mujoco_model_files(dir / "late.xml");
+  REQUIRE(late.size() == 1);
+  CHECK(late[0].path == dir.path() / "m2/arm.stl");
+  // A model that is not XML lists nothing.
+  write_file(dir / "bad.xml", "<mujoco><asset>");
+  CHECK(mujoco_model_files(dir / "bad.xml").empty());
 }
 
 TEST_CASE("docs/config.md documents every key of the schema and every parameter of every kind", "[config][docs]") {

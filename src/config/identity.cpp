@@ -1,5 +1,6 @@
 #include "config/identity.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <type_traits>
@@ -16,21 +17,62 @@ namespace {
 constexpr std::string_view kValue = "\x1e", kPiece = "\x1f";
 }  // namespace
 
+// Axes longer than this are not tracked (a key that varies along one alone then has the
+// digest of its values at every point): the memory stays bounded whatever the grid.
+constexpr std::size_t kTrackedAxis = std::size_t{1} << 16;
+
+void Identity::close(Entry& e) const {
+  if (!e.open) return;
+  if (e.values == 0) {
+    e.first = e.value;
+    e.tracks.resize(lengths_.size());
+    for (std::size_t a = 0; a < lengths_.size(); ++a) {
+      if (lengths_[a] > kTrackedAxis) {
+        e.tracks[a].function = false;
+        continue;
+      }
+      e.tracks[a].value.resize(lengths_[a]);
+      e.tracks[a].seen.resize(lengths_[a]);
+    }
+  } else if (e.value != e.first) {
+    e.same = false;
+  }
+  for (std::size_t a = 0; a < e.tracks.size() && a < digits_.size(); ++a) {
+    AxisTrack& t = e.tracks[a];
+    if (!t.function) continue;
+    const std::size_t d = digits_[a];
+    if (!t.seen[d]) t.seen[d] = 1, t.value[d] = e.value;
+    else if (t.value[d] != e.value) t.function = false;
+  }
+  e.sequence = fingerprint(fmt::format("{}{:016x}", kValue, e.value), e.sequence);
+  ++e.values;
+  e.open = false;
+}
+
+void Identity::next_point(std::vector<std::size_t> digits) {
+  for (auto& e : entries_) close(e);
+  digits_ = std::move(digits);
+  ++point_;
+}
+
 Identity& Identity::at(std::string_view key) {
   auto it = index_.find(key);
   if (it == index_.end()) {
     it = index_.emplace(std::string(key), entries_.size()).first;
-    entries_.push_back(Entry{std::string(key)});
+    entries_.emplace_back().key = std::string(key);
   }
   current_ = it->second;
   Entry& e = entries_[current_];
-  e.digest = fingerprint(kValue, e.digest);
+  close(e);
+  e.value = kFingerprintStart;
+  e.open = true;
+  e.point = point_;
   return *this;
 }
 
 Identity& Identity::text(std::string_view v) {
   Entry& e = entries_.at(current_);
-  e.digest = fingerprint(kPiece, fingerprint(v, e.digest));
+  e.value = fingerprint(kPiece, fingerprint(v, e.value));
   ++e.pieces;
   return *this;
 }
@@ -44,6 +86,16 @@ Identity& Identity::file(const std::filesystem::path& p) {
     it = files_.emplace(p.string(), fingerprint(s.str())).first;
   }
   return text(fmt::format("{:016x}", it->second));
+}
+
+Identity& Identity::mujoco_model(const std::filesystem::path& p) {
+  auto it = models_.find(p.string());
+  if (it == models_.end()) it = models_.emplace(p.string(), mujoco_model_files(p)).first;
+  const std::string key = entries_.at(current_).key;
+  file(p).integer(static_cast<long long>(it->second.size()));
+  for (const auto& f : it->second) text(f.name);
+  for (const auto& f : it->second) at(fmt::format("{}[{}]", key, f.name)).file(f.path);
+  return *this;
 }
 
 Identity& Identity::param(const ParamValue& v) {
@@ -72,21 +124,65 @@ std::size_t Identity::pieces(std::string_view key) const {
   return it == index_.end() ? 0 : entries_[it->second].pieces;
 }
 
+std::optional<std::uint64_t> Identity::value(std::string_view key) const {
+  const auto it = index_.find(key);
+  if (it == index_.end() || entries_[it->second].point != point_) return std::nullopt;
+  return entries_[it->second].value;
+}
+
+std::vector<std::string> Identity::keys() const {
+  std::vector<std::string> out;
+  for (const auto& e : entries_) out.push_back(e.key);
+  return out;
+}
+
+std::uint64_t Identity::digest(Entry e) const {
+  close(e);
+  // One value at every point: its digest alone.
+  if (e.same) return fingerprint(fmt::format("={:016x}", e.first));
+  // A function of one axis (the first such): its values along the axis.
+  for (std::size_t a = 0; a < e.tracks.size(); ++a) {
+    const AxisTrack& t = e.tracks[a];
+    if (!t.function || std::find(t.seen.begin(), t.seen.end(), 0) != t.seen.end()) continue;
+    std::uint64_t h = fingerprint(fmt::format("axis {}", a));
+    for (const std::uint64_t v : t.value) h = fingerprint(fmt::format("{}{:016x}", kValue, v), h);
+    return h;
+  }
+  // Else every value in grid order.
+  return fingerprint(fmt::format("*{:016x}", e.sequence));
+}
+
 ExperimentIdentity Identity::finish() const {
   ExperimentIdentity out;
   std::uint64_t h = kFingerprintStart;
-  for (const auto& e : entries_) {
-    out.keys.emplace_back(e.key, e.digest);
-    h = fingerprint(fmt::format("{} {:016x}\n", e.key, e.digest), h);
+  for (const Entry& e : entries_) {
+    const std::uint64_t d = digest(e);
+    out.keys.emplace_back(e.key, d);
+    h = fingerprint(fmt::format("{} {:016x}\n", e.key, d), h);
   }
   out.fingerprint = h;
   return out;
 }
 
-ExperimentIdentity experiment_identity(const Experiment& e) {
+ExperimentIdentity experiment_identity(const Experiment& e, std::vector<std::vector<std::string>>* canonical) {
   Identity id;
   id.at("uampc").text(kVersion);  // another version may compute other numbers
-  identify_sections(id, e);
+  if (canonical) canonical->clear();
+  identify_sections(id, e, [&](const GridPoint& gp) {
+    if (!canonical) return;
+    auto& values = canonical->emplace_back();
+    const auto keys = id.keys();
+    for (const auto& c : gp.coordinates) {
+      // The axis's own key, the keys under it (a map swept whole) and the key it lies under
+      // (an entry of robot.locked): their values at this point, as the identity writes them.
+      std::uint64_t h = kFingerprintStart;
+      for (const auto& k : keys) {
+        if (k != c.key && !is_under(k, c.key) && !is_under(c.key, k)) continue;
+        if (const auto v = id.value(k)) h = fingerprint(fmt::format("{} {:016x}\n", k, *v), h);
+      }
+      values.push_back(fmt::format("{:016x}", h));
+    }
+  });
   return id.finish();
 }
 

@@ -182,7 +182,8 @@ void identify_robot(Identity& id, std::string_view key, const Experiment&, const
     id.file(s.robot.urdf);
   } else if (key == "robot.mujoco.model") {
     // The model's bytes when a point steps it; otherwise only that it is not read.
-    if (s.robot.plant == "mujoco") id.file(s.robot.mujoco.model);
+    // The files it includes and names count too: MuJoCo reads them.
+    if (s.robot.plant == "mujoco") id.mujoco_model(s.robot.mujoco.model);
     else id.text("unused");
   } else if (key == "robot.locked") {
     id.integer(static_cast<long long>(s.robot.locked.size()));

@@ -4,6 +4,7 @@
 // config_schema.cpp.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -71,7 +72,10 @@ void read_experiment_sections(const Reader& r, Experiment& e);
 void dump_sections(Dump& d, const Experiment& e);
 // Every key of the table into `id`, grid point by grid point, but those the table marks
 // as outside the identity; throws std::logic_error for a key that writes nothing.
-void identify_sections(Identity& id, const Experiment& e);
+// `point_done`, when given, is called after each grid point's keys are written (with `id`
+// still at that point: Identity::value).
+void identify_sections(Identity& id, const Experiment& e,
+                       const std::function<void(const GridPoint&)>& point_done = nullptr);
 
 // The defaults the command line may modify before they are read (see TreeDefault).
 std::vector<TreeDefault> tree_defaults();

@@ -75,8 +75,19 @@ void dump_sections(Dump& d, const Experiment& e) {
   }
 }
 
-void identify_sections(Identity& id, const Experiment& e) {
+void identify_sections(Identity& id, const Experiment& e, const std::function<void(const GridPoint&)>& point_done) {
+  std::vector<std::size_t> lengths;
+  for (const auto& a : e.axes) lengths.push_back(a.values.size());
+  id.axes(lengths);
   for (const auto& gp : e.grid) {
+    // The point's digit on each axis (the last axis varies fastest).
+    std::vector<std::size_t> digits(lengths.size());
+    std::size_t rest = static_cast<std::size_t>(gp.index);
+    for (std::size_t k = lengths.size(); k-- > 0;) {
+      digits[k] = rest % lengths[k];
+      rest /= lengths[k];
+    }
+    id.next_point(std::move(digits));
     for (const auto& section : sections()) {
       for (const auto* k : keys_of(section)) {
         if (k->kind == KeyKind::section || !k->in_identity) continue;
@@ -92,6 +103,7 @@ void identify_sections(Identity& id, const Experiment& e) {
               k->path));
       }
     }
+    if (point_done) point_done(gp);
   }
 }
 
