@@ -1719,10 +1719,41 @@ baseline: none
   CHECK(again.grid[0].settings.human.segments == segs);
   CHECK(again.identity.fingerprint == e.identity.fingerprint);
   // The fingerprint follows the online parameters and the segments.
-  CHECK(load_experiment(f.config(text), {set("controllers.model.belief={online: {forgetting: 0.9}}")}).identity.fingerprint !=
-        e.identity.fingerprint);
-  CHECK(load_experiment(f.config(text), {set("human.segments=[{from_step: 6, mu: [-0.001, 0, 0]}]")}).identity.fingerprint !=
-        e.identity.fingerprint);
+  // Each setting changed alone (controllers.model.belief is {online: {prior: model,
+  // forgetting: 0.95}}): only its key differs, and it does.
+  const auto one_change = [&](const std::string& override_text, const std::string& key) {
+    INFO(override_text);
+    const Experiment changed = load_experiment(f.config(text), {set(override_text)});
+    CHECK(changed.identity.fingerprint != e.identity.fingerprint);
+    CHECK(changed.identity.differences(e.identity) == std::vector<std::string>{key});
+    return changed;
+  };
+  const auto belief_changed = [&](const std::string& value) {
+    const Experiment c = one_change("controllers.model.belief=" + value, "controllers.model.belief");
+    return belief_of(c.grid[0].settings.controllers[1]);
+  };
+  const BeliefSpec& model_belief = belief_of(cs[1]);
+  const BeliefSpec forgets = belief_changed("{online: {prior: model, forgetting: 0.9}}");
+  CHECK(forgets.online.forgetting == 0.9);
+  CHECK(forgets.online.prior == model_belief.online.prior);
+  CHECK(forgets.online.strength == model_belief.online.strength);
+  CHECK(forgets.source == model_belief.source);
+  const BeliefSpec stronger = belief_changed("{online: {prior: model, strength: 2, forgetting: 0.95}}");
+  CHECK(stronger.online.strength == 2.0);
+  CHECK(stronger.online.forgetting == model_belief.online.forgetting);
+  CHECK(stronger.online.prior == model_belief.online.prior);
+  const BeliefSpec no_prior = belief_changed("{online: {prior: none, forgetting: 0.95}}");
+  CHECK(no_prior.online.prior == OnlineBeliefSpec::Prior::none);
+  CHECK(no_prior.online.forgetting == model_belief.online.forgetting);
+  CHECK(no_prior.online.strength == model_belief.online.strength);
+  // The given prior's mean and covariance (controllers.given), each alone.
+  one_change("controllers.given.belief={online: {prior: {mu: [0, 0, 0.02], stddev: [1, 2, 3]}, strength: 0}}",
+             "controllers.given.belief");
+  one_change("controllers.given.belief={online: {prior: {mu: [0, 0, 0.01], stddev: [1, 2, 4]}, strength: 0}}",
+             "controllers.given.belief");
+  // One segment's start alone (both segments kept, their values as written).
+  one_change("human.segments=[{from_step: 6, mu: [-0.001, 0, 0]}, {from_step: 12, stddev: [0.02, 0.02, 0.02]}]",
+             "human.segments");
   // No segments: the dump has no segments line, as before they existed.
   CHECK_THAT(load_experiment(f.config(text), {set("human.segments=null")}).resolved, !Contains("segments"));
 }
