@@ -2560,6 +2560,66 @@ TEST_CASE("human.draws: common draws rescale one trial's normals across grid poi
                     Contains("human.draws must be one of common | independent, got shared"));
 }
 
+TEST_CASE("independent draws depend on every label of a point, each axis by its typed value", "[runner]") {
+  const auto dir = fresh_dir("draws_labels");
+  {
+    std::ifstream in(kSrc + "/data/trajectories/B.csv");
+    std::ofstream out(dir / "B.csv");
+    std::string line;
+    for (int i = 0; i < 22 && std::getline(in, line); ++i) out << line << "\n";
+  }
+  // Two values of each label: trajectory, Q, q and another axis (controller.R).
+  const auto cfg = small_config(dir, 20,
+                                "sweep: {trajectory: [A, B], controller.Q: [10000, 5000], human.scale: [1, 2], "
+                                "controller.R: [1, 2]}");
+  const std::vector<Override> both = {
+      {"trajectories", fmt::format("{{A: {}, B: {}}}", (dir / "A.csv").string(), (dir / "B.csv").string())}};
+  std::vector<Override> indep = both;
+  indep.push_back({"human.draws", "independent"});
+  const Experiment e = load_experiment(cfg, indep);
+  REQUIRE(e.grid.size() == 16);
+  // Every point its own stream: points that differ in one label only (the first, the
+  // last or one between) draw differently.
+  std::set<std::uint64_t> streams;
+  for (const auto& gp : e.grid) streams.insert(draw_stream(e, gp));
+  CHECK(streams.size() == 16);
+  const auto points = prepare_points(e);
+  // Points 0 and 8 differ in the trajectory alone, 0 and 1 in R alone.
+  REQUIRE(point_labels(e.grid[0]) == std::vector<std::string>{"A", "10000", "1", "1"});
+  REQUIRE(point_labels(e.grid[8]) == std::vector<std::string>{"B", "10000", "1", "1"});
+  REQUIRE(point_labels(e.grid[1]) == std::vector<std::string>{"A", "10000", "1", "2"});
+  CHECK(human_for_trial(e, points[0], 2).h != human_for_trial(e, points[8], 2).h);
+  CHECK(human_for_trial(e, points[0], 2).h != human_for_trial(e, points[1], 2).h);
+  // Common draws: one stream for all.
+  const Experiment common = load_experiment(cfg, both);
+  for (const auto& gp : common.grid) CHECK(draw_stream(common, gp) == 0);
+}
+
+TEST_CASE("independent draws: a one-point run reproduces its grid row however the swept value is spelt",
+          "[runner]") {
+  const auto dir = fresh_dir("draws_spelling");
+  // controller.R, a real, and simulation.unreachable_steps, an integer: axes other than Q and q.
+  const auto cfg = small_config(dir, 20, "sweep: {controller.R: [1, 0.20], simulation.unreachable_steps: [05, 7]}");
+  const Override indep{"human.draws", "independent"};
+  const Experiment grid = load_experiment(cfg, {indep});
+  REQUIRE(grid.grid.size() == 4);
+  REQUIRE(grid.grid[2].coordinates[0].value == "0.20");
+  REQUIRE(grid.grid[2].coordinates[1].value == "05");
+  const HumanPath row = human_for_trial(grid, prepare_points(grid)[2], 3);
+  for (const char* R : {"0.2", "0.20", "2e-1", "0.200"})
+    for (const char* steps : {"5", "05", "005"}) {
+      INFO("controller.R=" << R << ", simulation.unreachable_steps=" << steps);
+      const Experiment one =
+          load_experiment(cfg, {indep, {"controller.R", R}, {"simulation.unreachable_steps", steps}});
+      REQUIRE(one.grid.size() == 1);
+      CHECK(draw_stream(one, one.grid[0]) == draw_stream(grid, grid.grid[2]));
+      CHECK(human_for_trial(one, prepare_points(one)[0], 3).h == row.h);
+    }
+  // Another value draws otherwise.
+  const Experiment other = load_experiment(cfg, {indep, {"controller.R", "0.3"}, {"simulation.unreachable_steps", "5"}});
+  CHECK(human_for_trial(other, prepare_points(other)[0], 3).h != row.h);
+}
+
 TEST_CASE("a controller refused before the run names the grid point it is refused at", "[runner][errors]") {
   const auto dir = fresh_dir("prerun_point");
   // theta = 0.1 is below the last stage's breakdown at q = 1 (0.16) and above it at q = 4 (0.04).

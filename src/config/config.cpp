@@ -168,7 +168,11 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
   config::Dump dump(first, expansion.axes());
   config::dump_sections(dump, e);
   e.resolved = std::move(dump.out);
-  e.identity = config::experiment_identity(e);
+  std::vector<std::vector<std::string>> canonical;
+  e.identity = config::experiment_identity(e, &canonical);
+  for (std::size_t i = 0; i < e.grid.size(); ++i)
+    for (std::size_t k = 0; k < e.grid[i].coordinates.size(); ++k)
+      e.grid[i].coordinates[k].canonical = canonical.at(i).at(k);
   return e;
 }
 

@@ -253,7 +253,7 @@ std::vector<Overlay> Expansion::point(std::size_t index, std::vector<GridCoordin
   for (std::size_t k = 0; k < axes_.size(); ++k) {
     const Axis& a = axes_[k];
     out.push_back({a.key, values_[k][digit[k]]});
-    coordinates.push_back({a.key, a.texts[digit[k]]});
+    coordinates.push_back({a.key, a.texts[digit[k]], {}});
   }
   return out;
 }

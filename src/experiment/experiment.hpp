@@ -76,6 +76,10 @@ struct OutputSettings {
 struct GridCoordinate {
   std::string key;    // e.g. "controller.Q"
   std::string value;  // e.g. "10000"
+  // The value by its typed value, whatever its spelling (10000, 1e4, 10000.0): the digest
+  // the config layer makes of it (config/identity.hpp), which the point's independent
+  // draws depend on.
+  std::string canonical;
 };
 
 struct GridPoint {

@@ -134,12 +134,11 @@ double PointStats::unreachable_fraction(std::size_t controller) const {
                 : static_cast<double>(unreachable[controller]) / static_cast<double>(n);
 }
 
-namespace {
-
-// The axes that have their own column whether swept or not.
 bool is_named_axis(const std::string& key) {
   return key == "trajectory" || key == "controller.Q" || key == "human.scale";
 }
+
+namespace {
 
 std::string real_label(double x) { return fmt::format("{}", x); }
 

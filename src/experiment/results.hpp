@@ -103,6 +103,9 @@ Table make_layout(const Experiment& e);
 std::vector<std::string> table_measures(const Experiment& e);
 // A grid point's labels: trajectory, Q, q, then the value of every other sweep axis.
 std::vector<std::string> point_labels(const GridPoint& gp);
+// The axes that have their own column whether swept or not: trajectory, controller.Q and
+// human.scale (their labels are written from the typed settings).
+bool is_named_axis(const std::string& key);
 // Q as the scalar when it is a multiple of the identity, else its diagonal or full matrix.
 std::string format_weight(const Mat6& Q);
 

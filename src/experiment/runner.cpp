@@ -96,15 +96,24 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
 }
 
 // The stream of a point's draws: 0 (every point alike) for common draws, else a digest of
-// the point's labels, so that a one-point run with --set draws as its grid row does.
-namespace {
+// every one of the point's labels, each by its typed value (trajectory, Q and q as the
+// table writes them, every other axis by GridCoordinate::canonical), so that a one-point
+// run with --set draws as its grid row does however the value is spelt.
 std::uint64_t draw_stream(const Experiment& e, const GridPoint& gp) {
   if (e.draws == HumanDraws::common) return 0;
+  // point_labels: trajectory, Q, q, then the written value of every other axis, in order.
+  std::vector<std::string> labels = point_labels(gp);
+  std::size_t at = 3;
+  for (const auto& c : gp.coordinates) {
+    if (is_named_axis(c.key)) continue;
+    if (c.canonical.empty())
+      throw std::logic_error(fmt::format("grid point {}: the axis {} has no canonical value", gp.index, c.key));
+    labels[at++] = c.canonical;
+  }
   std::uint64_t h = kFingerprintStart;
-  for (const auto& label : point_labels(gp)) h = fingerprint("\x1f", fingerprint(label, h));
+  for (const auto& label : labels) h = fingerprint("\x1f", fingerprint(label, h));
   return h;
 }
-}  // namespace
 
 HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial) {
   if (p.replay) return *p.replay;

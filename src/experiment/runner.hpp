@@ -61,6 +61,10 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e);
 // numbers across Q, q and trajectories); with independent, on the point's labels too. A
 // one-point run from `--set` reproduces its row of the grid either way.
 HumanPath human_for_trial(const Experiment& e, const PreparedPoint& p, int trial);
+// The stream of a point's draws (derive_seed's third argument): 0 under common draws;
+// under independent ones a digest of every label of the point, each axis by its typed value
+// (GridCoordinate::canonical), not by how it was spelt.
+std::uint64_t draw_stream(const Experiment& e, const GridPoint& gp);
 
 // The controllers of one point, built from their specs, in file order.
 std::vector<std::unique_ptr<Controller>> make_controllers(const PreparedPoint& p);
