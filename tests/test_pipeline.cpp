@@ -2217,6 +2217,44 @@ TEST_CASE("one draw: the paper's cells placed among the one-trial values, ties c
                  Contains("| X | 10000 | 1 | 50.5 ["));
 }
 
+TEST_CASE("one draw: the band's edges are the 0.5th and 99.5th percentiles", "[compare]") {
+  // 200 trials; the paper: bhu = 100 q, nbhu = 200 q. Trial k's bhu is the paper's plus
+  // 0.1 (k - c), nbhu twice that (so the ratio ties the paper's in every trial: 50): c
+  // trials below the paper, one tie, the percentile 100 (c + 0.5) / 200. Just inside the
+  // band at 99.25 and 0.75, just outside at 99.75 and 0.25.
+  const std::map<std::pair<double, double>, double> below = {
+      {{10000, 1}, 198}, {{10000, 2}, 199}, {{10000, 4}, 1}, {{5000, 1}, 0}, {{5000, 2}, 100}, {{5000, 4}, 100}};
+  const auto c = one_draw_case({10000, 5000}, 200, [&](double Q, double q, int k) {
+    const double b = 100 * q + 0.1 * (k - below.at({Q, q}));
+    return std::pair{b, 2 * b};
+  });
+  std::vector<ReferenceRow> paper;
+  for (double Q : {10000.0, 5000.0})
+    for (double q : {1.0, 2.0, 4.0}) paper.push_back(ReferenceRow{"X", Q, q, 100 * q, 200 * q});
+  Comparison cmp = compare_with_reference(c.table, paper);
+  add_one_draw_figures(cmp, read_trial_pairs(c.table, cmp, c.trials_csv));
+  REQUIRE(cmp.one_draw_trials == 200);
+  auto fig = [&](const std::string& name, const std::string& controller = "", const std::string& Q = "",
+                 const std::string& q = "") {
+    const Figure* f = find_figure(cmp, "one_draw", name, controller, q.empty() ? "" : "X", Q, q);
+    REQUIRE(f != nullptr);
+    return *f;
+  };
+  for (const char* controller : {"bhu", "nbhu"}) {
+    INFO(controller);
+    CHECK(fig("cell_percentile", controller, "10000", "1").ours == Approx(99.25).epsilon(1e-12));
+    CHECK(fig("cell_percentile", controller, "10000", "2").ours == Approx(99.75).epsilon(1e-12));
+    CHECK(fig("cell_percentile", controller, "10000", "4").ours == Approx(0.75).epsilon(1e-12));
+    CHECK(fig("cell_percentile", controller, "5000", "1").ours == Approx(0.25).epsilon(1e-12));
+  }
+  CHECK(fig("ratio_percentile", "", "10000", "1").ours == 50);
+  // Outside: the two cells at 99.75 above, the two at 0.25 below; 99.25 and 0.75 are inside.
+  CHECK(fig("cells_above_band").ours == 2);
+  CHECK(fig("cells_below_band").ours == 2);
+  CHECK(fig("cells_outside_band").ours == 4);
+  CHECK(fig("cells_outside_band").n == 18);
+}
+
 TEST_CASE("one draw: claim (4) in one-trial tables, the series in which the gap rises, the paper's growth",
           "[compare]") {
   // BHU costs 100 q; the gap N-BHU - BHU is 100 (1 + g (q - 1) / 3) at Q = 10000 and
