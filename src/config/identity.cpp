@@ -130,12 +130,6 @@ std::optional<std::uint64_t> Identity::value(std::string_view key) const {
   return entries_[it->second].value;
 }
 
-std::vector<std::string> Identity::keys() const {
-  std::vector<std::string> out;
-  for (const auto& e : entries_) out.push_back(e.key);
-  return out;
-}
-
 std::uint64_t Identity::digest(Entry e) const {
   close(e);
   // One value at every point: its digest alone.
@@ -171,12 +165,12 @@ ExperimentIdentity experiment_identity(const Experiment& e, std::vector<std::vec
   identify_sections(id, e, [&](const GridPoint& gp) {
     if (!canonical) return;
     auto& values = canonical->emplace_back();
-    const auto keys = id.keys();
     for (const auto& c : gp.coordinates) {
       // The axis's own key, the keys under it (a map swept whole) and the key it lies under
       // (an entry of robot.locked): their values at this point, as the identity writes them.
       std::uint64_t h = kFingerprintStart;
-      for (const auto& k : keys) {
+      for (std::size_t i = 0; i < id.size(); ++i) {
+        const std::string& k = id.key(i);
         if (k != c.key && !is_under(k, c.key) && !is_under(c.key, k)) continue;
         if (const auto v = id.value(k)) h = fingerprint(fmt::format("{} {:016x}\n", k, *v), h);
       }

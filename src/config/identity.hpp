@@ -65,8 +65,9 @@ class Identity {
   // The digest of the value `key` was given at the current grid point; nullopt when it has
   // none there.
   std::optional<std::uint64_t> value(std::string_view key) const;
-  // The keys written so far, in order of first use.
-  std::vector<std::string> keys() const;
+  // The keys written so far, in order of first use: key(0) ... key(size() - 1).
+  std::size_t size() const { return entries_.size(); }
+  const std::string& key(std::size_t i) const { return entries_.at(i).key; }
 
   ExperimentIdentity finish() const;
 
