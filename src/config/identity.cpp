@@ -94,7 +94,13 @@ Identity& Identity::mujoco_model(const std::filesystem::path& p) {
   const std::string key = entries_.at(current_).key;
   file(p).integer(static_cast<long long>(it->second.size()));
   for (const auto& f : it->second) text(f.name);
-  for (const auto& f : it->second) at(fmt::format("{}[{}]", key, f.name)).file(f.path);
+  for (const auto& f : it->second) {
+    // A key is one line of a shard: a control character in a file's name is shown as '?'.
+    std::string name = f.name;
+    for (char& c : name)
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+    at(fmt::format("{}[{}]", key, name)).file(f.path);
+  }
   return *this;
 }
 
