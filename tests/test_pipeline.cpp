@@ -2306,6 +2306,44 @@ TEST_CASE("one draw: the paper's cells placed among the one-trial values, ties c
                  Contains("| X | 10000 | 1 | 50.5 ["));
 }
 
+TEST_CASE("one draw: the band's edges are the 0.5th and 99.5th percentiles", "[compare]") {
+  // 200 trials; the paper: bhu = 100 q, nbhu = 200 q. Trial k's bhu is the paper's plus
+  // 0.1 (k - c), nbhu twice that (so the ratio ties the paper's in every trial: 50): c
+  // trials below the paper, one tie, the percentile 100 (c + 0.5) / 200. Just inside the
+  // band at 99.25 and 0.75, just outside at 99.75 and 0.25.
+  const std::map<std::pair<double, double>, double> below = {
+      {{10000, 1}, 198}, {{10000, 2}, 199}, {{10000, 4}, 1}, {{5000, 1}, 0}, {{5000, 2}, 100}, {{5000, 4}, 100}};
+  const auto c = one_draw_case({10000, 5000}, 200, [&](double Q, double q, int k) {
+    const double b = 100 * q + 0.1 * (k - below.at({Q, q}));
+    return std::pair{b, 2 * b};
+  });
+  std::vector<ReferenceRow> paper;
+  for (double Q : {10000.0, 5000.0})
+    for (double q : {1.0, 2.0, 4.0}) paper.push_back(ReferenceRow{"X", Q, q, 100 * q, 200 * q});
+  Comparison cmp = compare_with_reference(c.table, paper);
+  add_one_draw_figures(cmp, read_trial_pairs(c.table, cmp, c.trials_csv));
+  REQUIRE(cmp.one_draw_trials == 200);
+  auto fig = [&](const std::string& name, const std::string& controller = "", const std::string& Q = "",
+                 const std::string& q = "") {
+    const Figure* f = find_figure(cmp, "one_draw", name, controller, q.empty() ? "" : "X", Q, q);
+    REQUIRE(f != nullptr);
+    return *f;
+  };
+  for (const char* controller : {"bhu", "nbhu"}) {
+    INFO(controller);
+    CHECK(fig("cell_percentile", controller, "10000", "1").ours == Approx(99.25).epsilon(1e-12));
+    CHECK(fig("cell_percentile", controller, "10000", "2").ours == Approx(99.75).epsilon(1e-12));
+    CHECK(fig("cell_percentile", controller, "10000", "4").ours == Approx(0.75).epsilon(1e-12));
+    CHECK(fig("cell_percentile", controller, "5000", "1").ours == Approx(0.25).epsilon(1e-12));
+  }
+  CHECK(fig("ratio_percentile", "", "10000", "1").ours == 50);
+  // Outside: the two cells at 99.75 above, the two at 0.25 below; 99.25 and 0.75 are inside.
+  CHECK(fig("cells_above_band").ours == 2);
+  CHECK(fig("cells_below_band").ours == 2);
+  CHECK(fig("cells_outside_band").ours == 4);
+  CHECK(fig("cells_outside_band").n == 18);
+}
+
 TEST_CASE("one draw: claim (4) in one-trial tables, the series in which the gap rises, the paper's growth",
           "[compare]") {
   // BHU costs 100 q; the gap N-BHU - BHU is 100 (1 + g (q - 1) / 3) at Q = 10000 and
@@ -2647,6 +2685,66 @@ TEST_CASE("human.draws: common draws rescale one trial's normals across grid poi
   // Another value is refused, naming the key and what it accepts.
   CHECK_THROWS_WITH(load_experiment(cfg, {{"human.draws", "shared"}}),
                     Contains("human.draws must be one of common | independent, got shared"));
+}
+
+TEST_CASE("independent draws depend on every label of a point, each axis by its typed value", "[runner]") {
+  const auto dir = fresh_dir("draws_labels");
+  {
+    std::ifstream in(kSrc + "/data/trajectories/B.csv");
+    std::ofstream out(dir / "B.csv");
+    std::string line;
+    for (int i = 0; i < 22 && std::getline(in, line); ++i) out << line << "\n";
+  }
+  // Two values of each label: trajectory, Q, q and another axis (controller.R).
+  const auto cfg = small_config(dir, 20,
+                                "sweep: {trajectory: [A, B], controller.Q: [10000, 5000], human.scale: [1, 2], "
+                                "controller.R: [1, 2]}");
+  const std::vector<Override> both = {
+      {"trajectories", fmt::format("{{A: {}, B: {}}}", (dir / "A.csv").string(), (dir / "B.csv").string())}};
+  std::vector<Override> indep = both;
+  indep.push_back({"human.draws", "independent"});
+  const Experiment e = load_experiment(cfg, indep);
+  REQUIRE(e.grid.size() == 16);
+  // Every point its own stream: points that differ in one label only (the first, the
+  // last or one between) draw differently.
+  std::set<std::uint64_t> streams;
+  for (const auto& gp : e.grid) streams.insert(draw_stream(e, gp));
+  CHECK(streams.size() == 16);
+  const auto points = prepare_points(e);
+  // Points 0 and 8 differ in the trajectory alone, 0 and 1 in R alone.
+  REQUIRE(point_labels(e.grid[0]) == std::vector<std::string>{"A", "10000", "1", "1"});
+  REQUIRE(point_labels(e.grid[8]) == std::vector<std::string>{"B", "10000", "1", "1"});
+  REQUIRE(point_labels(e.grid[1]) == std::vector<std::string>{"A", "10000", "1", "2"});
+  CHECK(human_for_trial(e, points[0], 2).h != human_for_trial(e, points[8], 2).h);
+  CHECK(human_for_trial(e, points[0], 2).h != human_for_trial(e, points[1], 2).h);
+  // Common draws: one stream for all.
+  const Experiment common = load_experiment(cfg, both);
+  for (const auto& gp : common.grid) CHECK(draw_stream(common, gp) == 0);
+}
+
+TEST_CASE("independent draws: a one-point run reproduces its grid row however the swept value is spelt",
+          "[runner]") {
+  const auto dir = fresh_dir("draws_spelling");
+  // controller.R, a real, and simulation.unreachable_steps, an integer: axes other than Q and q.
+  const auto cfg = small_config(dir, 20, "sweep: {controller.R: [1, 0.20], simulation.unreachable_steps: [05, 7]}");
+  const Override indep{"human.draws", "independent"};
+  const Experiment grid = load_experiment(cfg, {indep});
+  REQUIRE(grid.grid.size() == 4);
+  REQUIRE(grid.grid[2].coordinates[0].value == "0.20");
+  REQUIRE(grid.grid[2].coordinates[1].value == "05");
+  const HumanPath row = human_for_trial(grid, prepare_points(grid)[2], 3);
+  for (const char* R : {"0.2", "0.20", "2e-1", "0.200"})
+    for (const char* steps : {"5", "05", "005"}) {
+      INFO("controller.R=" << R << ", simulation.unreachable_steps=" << steps);
+      const Experiment one =
+          load_experiment(cfg, {indep, {"controller.R", R}, {"simulation.unreachable_steps", steps}});
+      REQUIRE(one.grid.size() == 1);
+      CHECK(draw_stream(one, one.grid[0]) == draw_stream(grid, grid.grid[2]));
+      CHECK(human_for_trial(one, prepare_points(one)[0], 3).h == row.h);
+    }
+  // Another value draws otherwise.
+  const Experiment other = load_experiment(cfg, {indep, {"controller.R", "0.3"}, {"simulation.unreachable_steps", "5"}});
+  CHECK(human_for_trial(other, prepare_points(other)[0], 3).h != row.h);
 }
 
 TEST_CASE("a controller refused before the run names the grid point it is refused at", "[runner][errors]") {
