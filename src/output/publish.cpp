@@ -29,8 +29,8 @@ std::string seed_rule(const std::string& resolved) {
   } catch (const YAML::Exception&) {
     // Not the resolved YAML of an experiment (a test's stand-in): the default rule.
   }
-  return independent ? "trial k of a grid point draws its human from derive_seed(seed, k, digest of the point's "
-                       "labels), its own at every grid point"
+  return independent ? "trial k of a grid point draws its human from derive_seed(seed, k, digest of the values of the "
+                       "point's labels), its own at every grid point"
                      : "trial k draws its human from derive_seed(seed, k), the same for every grid point";
 }
 
