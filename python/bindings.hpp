@@ -3,12 +3,18 @@
 // controllers raised during a run.
 #pragma once
 
+#include <atomic>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include "controllers/registry.hpp"
 #include "error.hpp"
+#include "experiment/experiment.hpp"
 #include "types.hpp"
 
 namespace uampc::python {
@@ -58,14 +64,34 @@ py::array_t<double> to_numpy(const Eigen::MatrixBase<Derived>& m) {
   return a;
 }
 
-// A controller's failure during a run, kept (with the GIL held) until the run returns:
-// `message` is the run Error the controller threw; `cause` the Python exception behind it,
-// or null when the controller returned something unusable.
-void remember_controller_failure(const std::string& message, py::handle cause);
-void forget_controller_failures();
-// Raises (as a Python exception, GIL held) the run Error `err`: a ControllerError from the
-// remembered Python exception when a controller's failure caused it, else a RunError.
-[[noreturn]] void raise_run_error(const Error& err);
+// What one call of run owns (module.cpp makes it, registers it for the run's length and
+// destroys it with the GIL held): the run's own copy of the experiment, whose controller
+// specs the Python controllers are built from (so that a controller finds its run, see
+// run_of), the stop flag, the Python failures of its controllers, and the Python threads
+// that are inside a Python step (those a Ctrl-C interrupts). Nothing here is shared with
+// another run, so concurrent runs keep their own failures.
+struct RunContext {
+  struct Failure {
+    std::string message;  // the run Error the controller threw
+    py::object cause;     // the Python exception behind it, or null
+  };
+  std::shared_ptr<const Experiment> experiment;
+  std::atomic<bool> stop{false};
+  std::mutex mutex;                        // guards failures
+  std::vector<Failure> failures;           // Python objects: added and dropped with the GIL held
+  std::vector<unsigned long> in_step;      // Python thread idents; read and written with the GIL held
+  bool native_done = false;                // the run's C++ threads have ended (under the runs' mutex)
+
+  void remember(const std::string& message, py::handle cause);
+  // Raises (as a Python exception, GIL held) the run Error `err`: a ControllerError from
+  // the remembered Python exception when one of this run's controllers caused it, else a
+  // RunError.
+  [[noreturn]] void raise(const Error& err);
+};
+
+// The run in progress whose experiment holds `spec` (a controller is built from its run's
+// own copy of the experiment), or null (a controller made outside a run). GIL held.
+std::shared_ptr<RunContext> run_of(const ControllerSpec& spec);
 
 void add_controllers(py::module_& m);  // controllers.cpp
 

@@ -8,6 +8,8 @@
 // Each call into Python holds the GIL for the step: the closed loops of the C++ kinds on
 // other threads keep running, and a run with several Python controllers (or several
 // threads) runs their steps one at a time. The C++ kinds never touch Python.
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -22,54 +24,33 @@
 
 #include "bindings.hpp"
 #include "controllers/registry.hpp"
+#include "plants/plant.hpp"
 
 namespace uampc::python {
 
-namespace {
-
-// A controller's failure, kept until the run that hit it raises it.
-struct Failure {
-  std::string message;
-  PyObject* cause = nullptr;  // a new reference, or null
-};
-std::mutex g_failures_mutex;
-std::vector<Failure>& failures() {
-  static auto* f = new std::vector<Failure>();  // never destroyed: it holds Python objects
-  return *f;
+void RunContext::remember(const std::string& message, py::handle cause) {
+  std::lock_guard lock(mutex);
+  failures.push_back(Failure{message, py::reinterpret_borrow<py::object>(cause)});
 }
 
-}  // namespace
-
-void remember_controller_failure(const std::string& message, py::handle cause) {
-  std::lock_guard lock(g_failures_mutex);
-  PyObject* c = cause.ptr();
-  Py_XINCREF(c);
-  failures().push_back(Failure{message, c});
-}
-
-void forget_controller_failures() {
-  std::lock_guard lock(g_failures_mutex);
-  for (auto& f : failures()) Py_XDECREF(f.cause);
-  failures().clear();
-}
-
-void raise_run_error(const Error& err) {
+void RunContext::raise(const Error& err) {
   const std::string what = err.what();
-  std::optional<Failure> found;
+  py::object cause;
+  bool found = false;
   {
-    std::lock_guard lock(g_failures_mutex);
-    for (auto& f : failures())
-      if (!found && what.find(f.message) != std::string::npos) {
-        found = f;
-        f.cause = nullptr;  // ownership moves to `found`
+    std::lock_guard lock(mutex);
+    for (auto& f : failures)
+      if (what.find(f.message) != std::string::npos) {
+        cause = std::move(f.cause);
+        found = true;
+        break;
       }
+    failures.clear();
   }
-  forget_controller_failures();
   if (!found) {
     PyErr_SetString(exceptions().run_error.ptr(), what.c_str());
     throw py::error_already_set();
   }
-  py::object cause = py::reinterpret_steal<py::object>(found->cause);
   py::object exc = py::reinterpret_borrow<py::object>(exceptions().controller_error)(what);
   if (cause) PyException_SetCause(exc.ptr(), cause.release().ptr());  // steals the reference
   PyErr_SetObject(exceptions().controller_error.ptr(), exc.ptr());
@@ -137,17 +118,12 @@ class PythonController final : public Controller {
  public:
   // With the GIL held.
   PythonController(const ControllerSpec& spec, std::shared_ptr<PythonKind> kind, const ControllerContext& c)
-      : name_(spec.name), kind_(std::move(kind)), diagnostics_(kind_->diagnostics) {
+      : name_(spec.name), kind_(std::move(kind)), diagnostics_(kind_->diagnostics), params_(spec.params),
+        run_(run_of(spec)) {
     state_ = std::make_unique<State>();
     PyContext& ctx = state_->context;
     ctx.name = spec.name;
     ctx.kind = spec.kind;
-    for (const auto& [key, value] : spec.params) {
-      if (const auto* d = std::get_if<double>(&value)) ctx.params[py::str(key)] = *d;
-      else if (const auto* i = std::get_if<long long>(&value)) ctx.params[py::str(key)] = *i;
-      else if (const auto* b = std::get_if<bool>(&value)) ctx.params[py::str(key)] = *b;
-      else if (const auto* s = std::get_if<std::string>(&value)) ctx.params[py::str(key)] = *s;
-    }
     ctx.Q = to_numpy(c.weights.Q);
     ctx.R = to_numpy(c.weights.R);
     ctx.horizon = c.horizon;
@@ -160,12 +136,12 @@ class PythonController final : public Controller {
     ctx.upper = to_numpy(c.limits.upper);
     for (auto* a : {&ctx.Q, &ctx.R, &ctx.mu, &ctx.sigma, &ctx.max_input, &ctx.lower, &ctx.upper})
       a->attr("setflags")(py::arg("write") = false);
-    state_->context_object = py::cast(ctx);
     build("while building it");  // a factory that fails, fails before the run starts
   }
   ~PythonController() override {
     py::gil_scoped_acquire gil;
     state_.reset();
+    run_.reset();  // the last reference to a run is its own (run), never this one: no Python object dies here
     if (thread_ == std::this_thread::get_id()) gil.dec_ref();  // the reference keep_thread_state took
   }
   // Keeps this thread's Python thread state (made by the acquire that built the controller)
@@ -179,7 +155,11 @@ class PythonController final : public Controller {
   const std::string& name() const override { return name_; }
   const DiagnosticList& diagnostics() const override { return diagnostics_; }
 
+  // The object built last is used by the next trial if no step has used it yet: the
+  // factory is called once per trial (and once per grid point at the start of a run, by
+  // the check that builds every controller), not once more per job.
   void reset() override {
+    if (fresh_) return;
     py::gil_scoped_acquire gil;
     build("before a trial");
   }
@@ -187,6 +167,8 @@ class PythonController final : public Controller {
   void plan(const Observation& o, Plan& out, std::span<double> diagnostics) override {
     py::gil_scoped_acquire gil;
     State& s = *state_;
+    fresh_ = false;
+    if (run_) throw_if_stopped(&run_->stop);
     if (s.nominal_source != &o.nominal) {
       const auto n = static_cast<py::ssize_t>(o.nominal.poses.size());
       s.nominal = py::array_t<double>({n, static_cast<py::ssize_t>(kPose)});
@@ -210,6 +192,7 @@ class PythonController final : public Controller {
     obs.nominal = s.nominal;
     py::object result;
     try {
+      InStep in_step(run_.get());
       result = s.plan(py::cast(std::move(obs)));
     } catch (py::error_already_set& e) {
       fail(o.t, describe_exception(e), e.value());
@@ -219,23 +202,63 @@ class PythonController final : public Controller {
 
  private:
   struct State {
-    PyContext context;
-    py::object context_object, object, plan;
+    PyContext context;  // what every factory call's context is made from (new_context)
+    py::object object, plan;
     py::array_t<double> nominal;
     const Trajectory* nominal_source = nullptr;
   };
 
+  // Marks this thread as inside a Python step of its run (GIL held throughout), so that a
+  // Ctrl-C can interrupt a step that never returns (module.cpp); on leaving, a
+  // KeyboardInterrupt sent to the step but not yet raised is withdrawn.
+  class InStep {
+   public:
+    explicit InStep(RunContext* run) : run_(run), ident_(PyThread_get_thread_ident()) {
+      if (run_) run_->in_step.push_back(ident_);
+    }
+    ~InStep() {
+      if (!run_) return;
+      auto& v = run_->in_step;
+      v.erase(std::find(v.begin(), v.end(), ident_));
+      if (run_->stop.load()) PyThreadState_SetAsyncExc(ident_, nullptr);
+    }
+    InStep(const InStep&) = delete;
+    InStep& operator=(const InStep&) = delete;
+
+   private:
+    RunContext* run_;
+    unsigned long ident_;
+  };
+
+  // A failure once the run was asked to stop (Ctrl-C interrupts the step with
+  // KeyboardInterrupt) is the stop, not a failure of the controller.
   [[noreturn]] void fail(int step, const std::string& what, py::handle cause) {
+    if (run_ && run_->stop.load()) throw StopRequested{};
     const std::string message = step >= 0 ? fmt::format("controller '{}' at step {}: {}", name_, step, what)
                                           : fmt::format("controller '{}': {}", name_, what);
-    remember_controller_failure(message, cause);
+    if (run_) run_->remember(message, cause);
     throw run_error("{}", message);
+  }
+
+  // The factory's context: a new object with a new params dict for every call, so that a
+  // controller that changes its context (ctx.params["gain"] *= 2) changes only its own.
+  py::object new_context() const {
+    PyContext ctx = state_->context;
+    ctx.params = py::dict();
+    for (const auto& [key, value] : params_) {
+      if (const auto* d = std::get_if<double>(&value)) ctx.params[py::str(key)] = *d;
+      else if (const auto* i = std::get_if<long long>(&value)) ctx.params[py::str(key)] = *i;
+      else if (const auto* b = std::get_if<bool>(&value)) ctx.params[py::str(key)] = *b;
+      else if (const auto* s = std::get_if<std::string>(&value)) ctx.params[py::str(key)] = *s;
+    }
+    return py::cast(std::move(ctx));
   }
 
   void build(const char* when) {
     State& s = *state_;
     try {
-      s.object = kind_->factory(s.context_object);
+      InStep in_step(run_.get());
+      s.object = kind_->factory(new_context());
     } catch (py::error_already_set& e) {
       fail(-1, fmt::format("the factory of kind '{}' raised {}: {}", kind_->kind, when, describe_exception(e)),
            e.value());
@@ -249,6 +272,7 @@ class PythonController final : public Controller {
                            kind_->kind, std::string(py::str(py::type::of(s.object)))),
            py::handle());
     }
+    fresh_ = true;
   }
 
   void read_decision(int t, const py::object& result, Plan& out, std::span<double> diagnostics) {
@@ -265,11 +289,11 @@ class PythonController final : public Controller {
     }
     if (u_object.is_none())
       fail(t, "plan returned None for the input; it must be 9 numbers (u = [base a, base b, dq1..dq7])", py::handle());
-    auto u = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(u_object);
-    if (!u)
+    if (!real_numbers(u_object))
       fail(t, fmt::format("plan returned {} for the input; it must be 9 numbers (u = [base a, base b, dq1..dq7])",
-                          std::string(py::str(py::type::of(u_object)))),
+                          what_it_is(u_object)),
            py::handle());
+    auto u = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(u_object);
     if (u.ndim() != 1 || u.shape(0) != kInput) {
       std::string shape;
       for (py::ssize_t i = 0; i < u.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(u.shape(i));
@@ -285,12 +309,11 @@ class PythonController final : public Controller {
     }
     out.cost = std::numeric_limits<double>::quiet_NaN();
     if (!cost.is_none()) {
-      double c = 0;
-      try {
-        c = py::float_(cost);
-      } catch (py::error_already_set& e) {
-        fail(t, "plan returned a predicted cost that is not a number: " + describe_exception(e), py::handle());
-      }
+      if (!real_number(cost))
+        fail(t, fmt::format("plan returned a predicted cost that is not a number: {}; it must be a real number (or None)",
+                            what_it_is(cost)),
+             py::handle());
+      const double c = py::float_(cost);
       if (!std::isfinite(c)) fail(t, fmt::format("plan returned a predicted cost of {}; it must be finite (or None)", c), py::handle());
       out.cost = c;
     }
@@ -310,7 +333,8 @@ class PythonController final : public Controller {
       }
       return;
     }
-    const auto values = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(diag);
+    const auto values = real_numbers(diag) ? py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(diag)
+                                           : py::array_t<double, py::array::c_style | py::array::forcecast>();
     if (!values || values.ndim() != 1 || static_cast<std::size_t>(values.shape(0)) != diagnostics_.size())
       fail(t, fmt::format("plan returned diagnostics that are not {} numbers (one per declared diagnostic) or a dict",
                           diagnostics_.size()),
@@ -319,18 +343,47 @@ class PythonController final : public Controller {
   }
 
   double number(int t, py::handle value, const std::string& what) {
+    if (!real_number(value))
+      fail(t, fmt::format("diagnostic '{}' is not a number: {}", what, what_it_is(value)), py::handle());
+    return py::float_(py::reinterpret_borrow<py::object>(value));
+  }
+
+  // Real numbers as plan returns them: bools, ints and floats (Python's or numpy's) or
+  // arrays of them. Strings ("1.5"), complex numbers and objects are refused, though
+  // float() and numpy's casts would take some of them.
+  static bool real_numbers(py::handle object) {
+    if (py::isinstance<py::str>(object) || py::isinstance<py::bytes>(object)) return false;
+    py::array a;
     try {
-      return py::float_(py::reinterpret_borrow<py::object>(value));
-    } catch (py::error_already_set& e) {
-      fail(t, fmt::format("diagnostic '{}' is not a number: {}", what, describe_exception(e)), py::handle());
+      a = py::array::ensure(object);
+    } catch (py::error_already_set&) {
+      return false;
     }
+    if (!a) {
+      PyErr_Clear();
+      return false;
+    }
+    const char kind = a.dtype().kind();
+    return kind == 'b' || kind == 'i' || kind == 'u' || kind == 'f';
+  }
+  static bool real_number(py::handle object) {
+    if (PyFloat_Check(object.ptr()) || PyLong_Check(object.ptr())) return true;
+    return py::hasattr(object, "dtype") && real_numbers(object) && py::array::ensure(object).ndim() == 0;
+  }
+  static std::string what_it_is(py::handle object) {
+    std::string type = py::str(py::type::of(object));
+    if (py::hasattr(object, "dtype")) type += " of dtype " + std::string(py::str(object.attr("dtype")));
+    return type;
   }
 
   std::string name_;
   std::shared_ptr<PythonKind> kind_;
   DiagnosticList diagnostics_;
+  ParamList params_;
+  std::shared_ptr<RunContext> run_;
   std::unique_ptr<State> state_;
   std::thread::id thread_;
+  bool fresh_ = false;  // the object was built and no step has used it
 };
 
 ParamSpec param_spec(const std::string& kind, const std::string& name, py::handle fallback) {
@@ -364,8 +417,33 @@ void register_kind(const std::string& kind, py::object factory, const std::vecto
   auto state = std::make_shared<PythonKind>();
   state->kind = kind;
   state->factory = factory;
-  for (const auto& [name, fallback] : params) state->params.push_back(param_spec(kind, name, fallback));
-  for (const auto& [name, unit, doc] : diagnostics) state->diagnostics.push_back(DiagnosticSpec{name, unit, doc});
+  // A parameter is set as controllers.NAME.<param> and a diagnostic is a column of the
+  // per-step files: each needs a name of its own that a file can spell.
+  auto check_name = [&](const std::string& name, const char* what) {
+    bool ok = !name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_');
+    for (const char ch : name) ok = ok && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '_');
+    if (!ok)
+      throw usage_error("register_controller: kind {}: the {} name '{}' is not a name of letters, digits and _ "
+                        "(not starting with a digit)",
+                        kind, what, name);
+  };
+  for (const auto& [name, fallback] : params) {
+    check_name(name, "parameter");
+    if (name == "kind")
+      throw usage_error("register_controller: kind {}: a parameter cannot be named 'kind' (controllers.NAME.kind "
+                        "names the controller's kind)",
+                        kind);
+    state->params.push_back(param_spec(kind, name, fallback));
+  }
+  for (const auto& [name, unit, doc] : diagnostics) {
+    check_name(name, "diagnostic");
+    for (const auto& d : state->diagnostics)
+      if (d.name == name)
+        throw usage_error("register_controller: kind {} declares the diagnostic '{}' twice (each is a column of the "
+                          "per-step files)",
+                          kind, name);
+    state->diagnostics.push_back(DiagnosticSpec{name, unit, doc});
+  }
   if (state->diagnostics.size() > kMaxDiagnostics)
     throw usage_error("kind {} declares {} diagnostics, more than the {} a run records", kind, state->diagnostics.size(),
                       kMaxDiagnostics);

@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -19,6 +21,7 @@
 #include "experiment/runner.hpp"
 #include "output/compare.hpp"
 #include "output/names.hpp"
+#include "output/publish.hpp"
 #include "output/report.hpp"
 #include "robot/robot.hpp"
 #include "solvers/ua_dare.hpp"
@@ -36,11 +39,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// An experiment as `uampc validate` checks it, with what it was loaded from, so that
-// run(trials=N) reloads it with `trials` overridden as `uampc run --trials N` does.
+// An experiment as `uampc validate` checks it. run uses it as it is (a copy with `trials`
+// set when trials=N is given): the file is not read again.
 struct LoadedExperiment {
-  fs::path file;
-  std::vector<Override> overrides;
   std::shared_ptr<const Experiment> experiment;
 };
 
@@ -55,13 +56,12 @@ std::shared_ptr<const Experiment> load_checked(const fs::path& file, const std::
 }
 
 LoadedExperiment load(const fs::path& file, const std::vector<std::pair<std::string, std::string>>& overrides) {
-  LoadedExperiment l{file, {}, nullptr};
+  std::vector<Override> list;
   for (const auto& [key, value] : overrides) {
     if (key.empty()) throw usage_error("an override needs a key: got '' = '{}'", value);
-    l.overrides.push_back(Override{key, value});
+    list.push_back(Override{key, value});
   }
-  l.experiment = load_checked(file, l.overrides);
-  return l;
+  return LoadedExperiment{load_checked(file, list)};
 }
 
 // Cells of one file as columns: numbers as float64 (NaN for an undefined statistic, blank
@@ -154,29 +154,127 @@ py::dict trace_arrays(const Trace& t) {
   return out;
 }
 
-// run_experiment on another thread while this one, the caller's, waits without the GIL and
-// looks for a pending signal (Ctrl-C) every 50 ms: KeyboardInterrupt sets the stop flag,
-// the workers finish their jobs and the interrupt is raised once they have.
+// Every run in progress (register_run) and whether the interpreter is exiting. Never
+// destroyed: a run's thread may still wait on `cv` when the process exits.
+struct Runs {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::vector<std::shared_ptr<RunContext>> active;
+  bool exiting = false;
+};
+Runs& runs() {
+  static auto* r = new Runs();
+  return *r;
+}
+
+}  // namespace
+
+std::shared_ptr<RunContext> run_of(const ControllerSpec& spec) {
+  Runs& r = runs();
+  std::lock_guard lock(r.mutex);
+  for (const auto& run : r.active)
+    for (const auto& gp : run->experiment->grid) {
+      const auto& specs = gp.settings.controllers;
+      if (!specs.empty() && &spec >= specs.data() && &spec < specs.data() + specs.size()) return run;
+    }
+  return nullptr;
+}
+
+namespace {
+
+// Interrupts the Python steps of `run` that are in progress (GIL held): a step that never
+// returns (a hung controller) ends with KeyboardInterrupt, which the controller takes as
+// the stop (controllers.cpp).
+void interrupt_steps(RunContext& run) {
+  for (const unsigned long ident : run.in_step) PyThreadState_SetAsyncExc(ident, PyExc_KeyboardInterrupt);
+}
+
+// atexit: the interpreter is exiting while runs are in progress (a daemon thread inside
+// run): each is stopped and this waits, without the GIL, until their C++ threads have
+// ended, so that none of them touches Python once the interpreter is finalised (a thread
+// that takes the GIL then is ended by Python, which unwinds it through C++ frames and
+// aborts the process). The threads that called run then wait forever (see run): the
+// process exits around them.
+void stop_runs_at_exit() {
+  Runs& r = runs();
+  {
+    std::lock_guard lock(r.mutex);
+    r.exiting = true;
+    for (const auto& run : r.active) {
+      run->stop = true;
+      interrupt_steps(*run);
+    }
+  }
+  py::gil_scoped_release release;
+  std::unique_lock lock(r.mutex);
+  r.cv.wait(lock, [&] {
+    return std::all_of(r.active.begin(), r.active.end(), [](const auto& run) { return run->native_done; });
+  });
+}
+
+// Checks what `uampc run` checks before computing, the size of the work and of what is kept
+// (the per-step arrays and the trial rows, counted as the files they would be).
+void check_limits(const Experiment& e) {
+  try {
+    check_output_limits(estimate_outputs(e, std::nullopt, false));
+  } catch (const Error& err) {
+    std::string text = err.what();
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"write", "keep"},
+                                   {"pass --force", "pass force=True"}})
+      if (const auto at = text.find(from); at != std::string::npos) text.replace(at, from.size(), to);
+    throw usage_error("{}", text);
+  }
+}
+
+// run_experiment on another thread while this one, the caller's, waits without the GIL
+// and, on the main thread, looks for a pending signal (Ctrl-C) every 20 ms:
+// KeyboardInterrupt sets the stop flag and interrupts the Python steps in progress, the
+// workers end their jobs within a step and the interrupt is raised once they have. A
+// thread other than the main one never takes the GIL while it waits (Python ends a thread
+// that takes it during the interpreter's exit).
 py::dict run(const LoadedExperiment& loaded, std::optional<long long> trials, std::optional<int> threads,
-             bool per_step_traces) {
-  std::shared_ptr<const Experiment> e = loaded.experiment;
+             bool per_step_traces, bool trial_rows, bool force) {
+  auto copy = std::make_shared<Experiment>(*loaded.experiment);
   if (trials) {
-    if (*trials < 1) throw usage_error("trials must be an integer >= 1, got {}", *trials);
-    std::vector<Override> overrides = loaded.overrides;
-    overrides.push_back(Override{"trials", std::to_string(*trials)});
-    e = load_checked(loaded.file, overrides);
+    if (*trials < 1 || *trials > std::numeric_limits<int>::max())
+      throw usage_error("trials must be an integer >= 1 (and at most {}), got {}", std::numeric_limits<int>::max(),
+                        *trials);
+    copy->trials = static_cast<int>(*trials);
   }
   if (threads && *threads < 0) throw usage_error("threads must be >= 1 (or 0 for all cores), got {}", *threads);
+  copy->output.per_step = per_step_traces;
+  copy->output.trials = trial_rows;
+  if (!force) check_limits(*copy);
 
+  auto context = std::make_shared<RunContext>();
+  context->experiment = copy;
+  const Experiment& e = *copy;
   CollectingSink sink;
-  std::atomic<bool> stop{false};
   RunOptions opts;
   opts.threads = threads.value_or(0);
-  opts.trials = true;
+  opts.trials = trial_rows;
   opts.traces = per_step_traces;
-  opts.stop = &stop;
+  opts.stop = &context->stop;
 
-  forget_controller_failures();
+  const bool main_thread =
+      py::module_::import("threading").attr("current_thread")().is(py::module_::import("threading").attr("main_thread")());
+  Runs& all = runs();
+  {
+    std::lock_guard lock(all.mutex);
+    if (all.exiting) throw run_error("the interpreter is exiting: no run starts");
+    all.active.push_back(context);
+  }
+  // Leaves the registry (GIL held) however run returns.
+  struct Unregister {
+    RunContext* run;
+    ~Unregister() {
+      Runs& r = runs();
+      std::lock_guard lock(r.mutex);
+      std::erase_if(r.active, [&](const auto& a) { return a.get() == run; });
+      r.cv.notify_all();
+    }
+  } unregister{context.get()};
+
   Results results;
   std::exception_ptr failure;
   bool interrupted = false;
@@ -188,7 +286,7 @@ py::dict run(const LoadedExperiment& loaded, std::optional<long long> trials, st
     bool done = false;
     std::thread runner([&] {
       try {
-        results = run_experiment(*e, opts, &sink);
+        results = run_experiment(e, opts, &sink);
       } catch (...) {
         failure = std::current_exception();
       }
@@ -196,23 +294,41 @@ py::dict run(const LoadedExperiment& loaded, std::optional<long long> trials, st
       done = true;
       cv.notify_all();
     });
+    // Nothing below throws before the join; should it, the runner is stopped and joined
+    // rather than left joinable (std::terminate).
+    struct Join {
+      std::thread& t;
+      std::atomic<bool>& stop;
+      ~Join() {
+        if (t.joinable()) {
+          stop = true;
+          t.join();
+        }
+      }
+    } join{runner, context->stop};
     for (;;) {
       {
         std::unique_lock lock(mutex);
-        if (cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; })) break;
+        if (cv.wait_for(lock, std::chrono::milliseconds(20), [&] { return done; })) break;
       }
-      if (interrupted) continue;
+      if (interrupted || !main_thread) continue;
       py::gil_scoped_acquire gil;
       if (PyErr_CheckSignals() != 0) {
         interrupted = true;
-        stop = true;
+        context->stop = true;
+        interrupt_steps(*context);
         PyErr_Fetch(&type, &value, &traceback);
       }
     }
     runner.join();
+    std::unique_lock lock(all.mutex);
+    context->native_done = true;
+    all.cv.notify_all();
+    // The interpreter is exiting (stop_runs_at_exit): taking the GIL would end this thread
+    // inside C++; it waits until the process is gone.
+    if (all.exiting) all.cv.wait(lock, [] { return false; });
   }
   if (interrupted) {
-    forget_controller_failures();
     PyErr_Restore(type, value, traceback);
     throw py::error_already_set();
   }
@@ -220,23 +336,22 @@ py::dict run(const LoadedExperiment& loaded, std::optional<long long> trials, st
     try {
       std::rethrow_exception(failure);
     } catch (const Error& err) {
-      if (err.kind() == Error::Kind::run) raise_run_error(err);
-      forget_controller_failures();
+      if (err.kind() == Error::Kind::run) context->raise(err);
       throw;
     }
   }
-  forget_controller_failures();
 
   py::dict out;
   const TableCells table = table_cells(results.table);
   out["header"] = table.header;
   out["table"] = columns(table.header, table.rows);
   const std::vector<std::string> trial_header = columns_of(output_names(results.table), NameSpace::trials_csv);
-  std::vector<std::vector<TableCell>> trial_rows;
-  trial_rows.reserve(sink.rows_.size());
-  for (const auto& r : sink.rows_) trial_rows.push_back(trial_cells(results.table, r));
+  std::vector<std::vector<TableCell>> trial_rows_cells;
+  trial_rows_cells.reserve(sink.rows_.size());
+  for (const auto& r : sink.rows_) trial_rows_cells.push_back(trial_cells(results.table, r));
   out["trial_header"] = trial_header;
-  out["trials"] = columns(trial_header, trial_rows);
+  if (trial_rows) out["trials"] = columns(trial_header, trial_rows_cells);
+  else out["trials"] = py::none();
   out["threads"] = results.threads;
   out["controllers"] = results.table.controllers;
   out["baseline"] = results.table.controllers.at(results.table.baseline);
@@ -266,6 +381,7 @@ py::dict describe(const LoadedExperiment& l) {
   d["controllers"] = e.controller_names;
   d["baseline"] = e.controller_names.at(e.baseline);
   d["per_step"] = e.output.per_step;
+  d["trial_rows"] = e.output.trials;
   d["output_directory"] = e.output.directory.string();
   py::list grid;
   for (const auto& gp : e.grid) {
@@ -330,6 +446,14 @@ py::dict ua_dare(py::handle B, py::handle ref, py::handle e0, py::handle Q, py::
   const UaDareSolver solver(w);
   Plan plan;
   solver.solve(h, plan);
+  // Finite inputs can still overflow the solve (B = 1e200): a solution with a non-finite
+  // entry is an error, not a NaN input for the caller to act on.
+  bool finite = std::isfinite(plan.cost) && std::isfinite(plan.c0) && plan.P0.allFinite() && plan.p0.allFinite();
+  for (int k = 0; k < h.H; ++k) finite = finite && plan.u[static_cast<std::size_t>(k)].allFinite();
+  if (!finite)
+    throw run_error("ua_dare: the solve overflowed (u = {}, cost = {}): B, ref, e0, Q, R or the belief are too large "
+                    "for double precision",
+                    plan.u[0](0), plan.cost);
   py::array_t<double> u({static_cast<py::ssize_t>(h.H), static_cast<py::ssize_t>(kInput)});
   for (int k = 0; k < h.H; ++k)
     for (int j = 0; j < kInput; ++j) u.mutable_data()[k * kInput + j] = plan.u[static_cast<std::size_t>(k)](j);
@@ -392,7 +516,9 @@ PYBIND11_MODULE(_uampc, m) {
       .def("describe", &describe)
       .def("validate_text", [](const LoadedExperiment& l) { return describe_experiment(*l.experiment); });
   m.def("_load", &load, py::arg("path"), py::arg("overrides"));
-  m.def("_run", &run, py::arg("experiment"), py::arg("trials"), py::arg("threads"), py::arg("per_step"));
+  m.def("_run", &run, py::arg("experiment"), py::arg("trials"), py::arg("threads"), py::arg("per_step"),
+        py::arg("trial_rows"), py::arg("force"));
+  m.def("_stop_runs_at_exit", &stop_runs_at_exit);
 
   py::class_<Robot>(m, "_Robot")
       .def(py::init(&make_robot), py::arg("urdf"), py::arg("base_model"), py::arg("root"), py::arg("tip"),

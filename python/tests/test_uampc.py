@@ -87,7 +87,8 @@ def test_overrides_and_trials_act_as_on_the_command_line(cli, source, tmp_path):
     header, rows = read_csv(tmp_path / "table.csv")
     assert_columns_equal(header, rows, r.table, r.header)
     # The same through "key=value" strings.
-    e2 = uampc.load(source / TABLE1, [f"{k}={json.dumps(v)}" for k, v in sets.items()])
+    e2 = uampc.load(source / TABLE1, ["sweep={trajectory: [B]}", "controller.Q=5000", "human.scale=2.0",
+                                      "output.per_step=false"])
     assert e2.resolved == e.resolved
 
 
@@ -270,7 +271,7 @@ uampc.register_controller("py_ua_dare", PyUaDare, params={"model": True}, diagno
 
 FOUR = {"controllers": {"bhu": {"kind": "ua_dare"}, "nbhu": {"kind": "ua_dare", "belief": "none"},
                         "pybhu": {"kind": "py_ua_dare"}, "pynbhu": {"kind": "py_ua_dare", "model": False}},
-        "baseline": "nbhu", "output.per_step": False}
+        "baseline": "nbhu", "output.per_step": False, "output.trials": True}
 
 
 def test_python_ua_dare_reproduces_bhu_and_nbhu_bit_for_bit(source):
@@ -312,7 +313,7 @@ def test_python_controller_resets_per_trial(source):
     uampc.register_controller("fresh", factory)
     e = uampc.load(source / TABLE1, {"controllers": {"still": {"kind": "fresh"}}, "baseline": "still",
                                      "sweep": {"trajectory": ["A"]}, "output.per_step": False})
-    r = uampc.run(e, trials=5, threads=1)
+    r = uampc.run(e, trials=5, threads=1, trial_rows=True)
     assert len(r.trials["still"]) == 5 and (r.trials["still"] > 0).all()
     assert len(made) >= 5
 

@@ -15,8 +15,10 @@ docs/python.md is a short tour.
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -41,22 +43,50 @@ def _data_candidates() -> list[str]:
 
 
 _uampc._set_data_dirs(_data_candidates())
+# A run in progress on a daemon thread when the interpreter exits is stopped and waited for
+# before Python is finalised (Python ends a thread that takes the GIL after that).
+atexit.register(_uampc._stop_runs_at_exit)
+
+
+# A string YAML reads back as the same string without quotes: a name such as A or
+# random_walk. Anything else (a number's text, true, null, spaces, YAML's punctuation) is
+# written quoted.
+_PLAIN = re.compile(r"[A-Za-z_][A-Za-z0-9_./-]*")
+_YAML_WORDS = {"true", "false", "yes", "no", "on", "off", "y", "n", "null", "nan", "inf"}
+
+
+def _flow(value) -> str:
+    """A Python value as YAML flow text: plain names bare, so that a sweep's labels are the
+    names themselves (A, not 'A'), as when the file lists them."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str):
+        if _PLAIN.fullmatch(value) and value.lower() not in _YAML_WORDS:
+            return value
+        return json.dumps(value)
+    if value is None:
+        return "null"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{_flow(str(k))}: {_flow(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_flow(v) for v in value) + "]"
+    raise ConfigError(f"an override's value must be a string, number, bool, list or dict, got "
+                      f"{type(value).__name__}: {value!r}")
 
 
 def _yaml_text(value) -> str:
     """An override's value as the YAML text `uampc run --set key=TEXT` would take."""
     if isinstance(value, str):
         return value
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        return repr(float(value))
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    # JSON is YAML's flow style: lists and maps as `--set` writes them.
-    return json.dumps(value)
+    return _flow(value)
 
 
 class Experiment:
@@ -64,7 +94,8 @@ class Experiment:
 
     Attributes: ``config_file``, ``seed``, ``trials``, ``controllers`` (names in file
     order), ``kinds``, ``baseline``, ``grid`` (one dict of sweep coordinates per point),
-    ``per_step``, ``output_directory`` and ``resolved`` (the resolved YAML, defaults
+    ``per_step`` and ``trial_rows`` (``output.per_step``, ``output.trials``: what ``run``
+    keeps by default), ``output_directory`` and ``resolved`` (the resolved YAML, defaults
     marked). ``str(e)`` is what ``uampc validate`` prints.
     """
 
@@ -111,8 +142,11 @@ class Results:
     - ``table``: table.csv's columns by name (``header`` in file order): labels as numpy
       string arrays, ``trials`` as int64, every statistic as float64, NaN where table.csv
       has an empty cell. The same doubles as ``uampc run`` writes.
-    - ``trials``: trials.csv's columns (``trial_header``), one row per trial.
-    - ``steps``: with ``per_step=True``, ``steps[point, trial]`` is a dict with ``"human"``
+    - ``trials``: trials.csv's columns (``trial_header``), one row per trial, when trial
+      rows were kept (``run(..., trial_rows=True)`` or the file's ``output.trials: true``);
+      else None.
+    - ``steps``: with per-step arrays kept (``per_step=True`` or the file's
+      ``output.per_step: true``), ``steps[point, trial]`` is a dict with ``"human"``
       (h(0..T), shape (T + 1, 3)) and, per controller, a dict of arrays ``t``, ``pose``,
       ``nominal``, ``reference``, ``error`` (T, 6), ``u`` (T, 9), ``stage_cost``,
       ``cumulative_cost``, ``stage_tracking``, ``stage_effort`` (T,) and ``diagnostics``
@@ -127,7 +161,7 @@ class Results:
         self.header = list(raw["header"])
         self.table = as_columns(raw["table"])
         self.trial_header = list(raw["trial_header"])
-        self.trials = as_columns(raw["trials"])
+        self.trials = None if raw["trials"] is None else as_columns(raw["trials"])
         self.steps = raw["steps"]
         self.controllers = list(raw["controllers"])
         self.baseline = raw["baseline"]
@@ -135,12 +169,14 @@ class Results:
 
     def to_pandas(self, which="table"):
         """The table (or ``which="trials"``, the trial rows) as a pandas DataFrame."""
+        if which not in ("table", "trials"):
+            raise ValueError(f"which must be 'table' or 'trials', got {which!r}")
+        if which == "trials" and self.trials is None:
+            raise ValueError("the trial rows were not kept: run(..., trial_rows=True) keeps them")
         try:
             import pandas as pd
         except ImportError as e:
             raise ImportError("Results.to_pandas needs pandas (apt-get install python3-pandas)") from e
-        if which not in ("table", "trials"):
-            raise ValueError(f"which must be 'table' or 'trials', got {which!r}")
         cols, header = (self.table, self.header) if which == "table" else (self.trials, self.trial_header)
         return pd.DataFrame({k: cols[k] for k in header}, columns=header)
 
@@ -149,25 +185,36 @@ class Results:
         return f"<uampc.Results: {n} rows, {len(self.header)} columns, controllers {', '.join(self.controllers)}>"
 
 
-def run(experiment: Experiment, trials=None, threads=None, per_step=False) -> Results:
+def run(experiment: Experiment, trials=None, threads=None, per_step=None, trial_rows=None,
+        force=False) -> Results:
     """Run an experiment as ``uampc run`` does and return its results (nothing is written).
 
     ``trials`` overrides the experiment's ``trials`` (as ``--trials``), ``threads`` the
-    worker threads (default: all cores); the numbers do not depend on it. ``per_step``
-    keeps every step of every trial in ``Results.steps``.
+    worker threads (default: all cores); the numbers do not depend on it. The experiment is
+    run as it was loaded: the file is not read again.
+
+    ``per_step`` keeps every step of every trial in ``Results.steps`` and ``trial_rows``
+    every trial's row in ``Results.trials``; each defaults to the experiment's
+    ``output.per_step`` and ``output.trials``. What would be kept and computed is checked
+    against the CLI's limits first (docs/outputs.md: 10 GB counted as the files it would
+    be, 100,000 per-step files, 1e9 closed-loop steps); a run past one raises
+    ``ConfigError`` unless ``force=True``.
 
     The GIL is released while the C++ workers run. Ctrl-C (KeyboardInterrupt) stops the run
-    cleanly: the workers finish their current jobs and KeyboardInterrupt is raised. A
-    failed run raises ``RunError``; a Python controller's failure ``ControllerError``
-    naming the grid point, trial and step, with the controller's exception as its cause.
+    within a step: the Python steps in progress are interrupted, the jobs are dropped and
+    KeyboardInterrupt is raised. A failed run raises ``RunError``; a Python controller's
+    failure ``ControllerError`` naming the grid point, trial and step, with the
+    controller's exception as its cause.
     """
     if not isinstance(experiment, Experiment):
         raise TypeError(f"run needs an Experiment from uampc.load, got {type(experiment).__name__}")
     for name, value in (("trials", trials), ("threads", threads)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))):
             raise ConfigError(f"{name} must be an integer, got {value!r}")
+    keep_steps = experiment.per_step if per_step is None else bool(per_step)
+    keep_rows = experiment.trial_rows if trial_rows is None else bool(trial_rows)
     return Results(_uampc._run(experiment._handle, None if trials is None else int(trials),
-                               None if threads is None else int(threads), bool(per_step)))
+                               None if threads is None else int(threads), keep_steps, keep_rows, bool(force)))
 
 
 class Robot:
