@@ -10,7 +10,7 @@ packages=(
   catch2 liborocos-kdl-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy python3-mpmath python3-cvxopt parallel time
   slurm-wlm munge
-  libmujoco-dev pybind11-dev python3-dev python3-pytest
+  libmujoco-dev pybind11-dev python3-dev python3-pytest python3-pandas
 )
 
 missing=()

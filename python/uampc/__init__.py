@@ -4,7 +4,7 @@ The same library as the ``uampc`` command line, called directly:
 
     import uampc
     e = uampc.load("configs/table1.yaml")          # as `uampc validate` checks it
-    r = uampc.run(e, trials=100, threads=2)        # as `uampc run` computes it
+    r = uampc.run(e, trials=100, threads=2, trial_rows=True)  # as `uampc run` computes it
     r.table["bhu"], r.table["ratio"]               # table.csv's columns, as numpy arrays
     r.trials["diff"]                               # trials.csv's columns
 
