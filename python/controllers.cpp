@@ -352,6 +352,7 @@ class PythonController final : public Controller {
   // arrays of them. Strings ("1.5"), complex numbers and objects are refused, though
   // float() and numpy's casts would take some of them.
   static bool real_numbers(py::handle object) {
+    if (py::isinstance<py::array>(object)) return real_kind(py::reinterpret_borrow<py::array>(object).dtype().kind());
     if (py::isinstance<py::str>(object) || py::isinstance<py::bytes>(object)) return false;
     py::array a;
     try {
@@ -363,9 +364,9 @@ class PythonController final : public Controller {
       PyErr_Clear();
       return false;
     }
-    const char kind = a.dtype().kind();
-    return kind == 'b' || kind == 'i' || kind == 'u' || kind == 'f';
+    return real_kind(a.dtype().kind());
   }
+  static bool real_kind(char kind) { return kind == 'b' || kind == 'i' || kind == 'u' || kind == 'f'; }
   static bool real_number(py::handle object) {
     if (PyFloat_Check(object.ptr()) || PyLong_Check(object.ptr())) return true;
     return py::hasattr(object, "dtype") && real_numbers(object) && py::array::ensure(object).ndim() == 0;
