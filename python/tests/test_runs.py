@@ -185,15 +185,20 @@ def test_ctrl_c_interrupts_a_step_that_never_returns(source):
 
 
 def test_keyboard_interrupt_stops_within_a_trial(source):
-    seen = [0, 0]  # steps, steps after the interrupt
+    # Steps each worker thread takes after Ctrl-C: fewer than one trial's (400) per
+    # thread, where waiting for the job in progress would be most of a 64-trial job.
+    seen = {"steps": 0, "after": {}}
+    lock = threading.Lock()
 
     def factory(ctx):
         def plan(obs):
-            seen[0] += 1
-            if seen[0] == 200:
-                os.kill(os.getpid(), signal.SIGINT)
-            elif seen[0] > 200:
-                seen[1] += 1
+            with lock:
+                seen["steps"] += 1
+                if seen["steps"] == 200:
+                    os.kill(os.getpid(), signal.SIGINT)
+                elif seen["steps"] > 200:
+                    me = threading.get_ident()
+                    seen["after"][me] = seen["after"].get(me, 0) + 1
             end = time.perf_counter() + 0.0005  # a 0.5 ms step
             while time.perf_counter() < end:
                 pass
@@ -205,7 +210,7 @@ def test_keyboard_interrupt_stops_within_a_trial(source):
                                      "output.per_step": False})
     with pytest.raises(KeyboardInterrupt):
         uampc.run(e, trials=64, threads=2)
-    assert seen[1] < 400  # less than one trial's steps after Ctrl-C, not the rest of a 64-trial job
+    assert max(seen["after"].values(), default=0) < 400
 
 
 # --- #32.7 and #32.8: overrides from Python values ---------------------------------------
