@@ -30,17 +30,7 @@
 #include "solvers/ua_dare.hpp"
 #include "world/random.hpp"
 
-// Heap allocations are counted while `g_count_allocations` is set (every allocation of the
-// process ends in malloc, interposed here and forwarded to glibc).
-extern "C" void* __libc_malloc(std::size_t size);
-namespace {
-bool g_count_allocations = false;
-long g_allocations = 0;
-}  // namespace
-extern "C" void* malloc(std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
-  return __libc_malloc(size);
-}
+#include "alloc_counter.hpp"  // heap allocations counted (this executable's one copy)
 
 namespace {
 
@@ -726,11 +716,9 @@ TEST_CASE("a constrained solve does not allocate once the horizon has been seen"
   Plan plan;
   const QpStats first = qp.solve(in.h, in.in, in.pos, plan);
   REQUIRE(first.active > 0);
-  g_allocations = 0;
-  g_count_allocations = true;
+  uampc::testing::AllocationCounter counter;
   for (int i = 0; i < 20; ++i) qp.solve(in.h, in.in, in.pos, plan);
-  g_count_allocations = false;
-  CHECK(g_allocations == 0);
+  CHECK(counter.stop() == 0);
 }
 
 std::string usage_message(const InputLimits& in, const PositionLimits& pos, int H = 1) {

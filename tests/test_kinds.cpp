@@ -28,17 +28,7 @@
 #include "world/human.hpp"
 #include "world/trajectory.hpp"
 
-// Heap allocations are counted while g_counting is set (every allocation of the process
-// ends in malloc, interposed here and forwarded to glibc).
-extern "C" void* __libc_malloc(std::size_t size);
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-extern "C" void* malloc(std::size_t size) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
+#include "alloc_counter.hpp"  // heap allocations counted (this executable's one copy)
 
 using namespace uampc;
 
@@ -243,11 +233,9 @@ TEST_CASE("every kind: deterministic, reset per trial, no allocation per step, d
     // No allocation in a trial once the controller has run one (the loop and the plant
     // included).
     const auto counted_plant = plant(w.robot);
-    g_allocations = 0;
-    g_counting = true;
+    uampc::testing::AllocationCounter counter;
     const double counted = simulate(w.robot, *counted_plant, default_initial_state(), w.nominal, w.human, w.loop, *ctrl);
-    g_counting = false;
-    CHECK(g_allocations == 0);
+    CHECK(counter.stop() == 0);
     CHECK(counted == cost);
 
     // Determinism across threads: controllers of the same spec on two threads at once.
@@ -496,11 +484,9 @@ TEST_CASE("every plant kind: deterministic across threads, reset per trial, no a
     }
 
     // No allocation in a trial on a plant that has run one.
-    g_allocations = 0;
-    g_counting = true;
+    uampc::testing::AllocationCounter counter;
     const double counted = run_on(*plant, w.human, *ctrl, nullptr);
-    g_counting = false;
-    CHECK(g_allocations == 0);
+    CHECK(counter.stop() == 0);
     CHECK(counted == cost);
 
     // Two plants of the same settings on two threads at once.

@@ -44,18 +44,7 @@
 #include "robot/robot.hpp"
 #include "robot/urdf.hpp"
 
-// Counts heap allocations, to show that FK and the Jacobian never allocate.
-namespace {
-std::atomic<long> g_allocations{0};
-}
-// Out of line, so the compiler pairs each delete with its new rather than with free().
-[[gnu::noinline]] void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "alloc_counter.hpp"  // heap allocations counted, to show that FK and the Jacobian never allocate
 
 using namespace uampc;
 
@@ -539,19 +528,21 @@ TEST_CASE("FK and Jacobian do not allocate", "[robot]") {
   const RobotState x = random_state(robot, e);
   Vec6 s;
   Mat69 jac;
-  const long before = g_allocations.load();
+  uampc::testing::AllocationCounter counter;
   for (int i = 0; i < 100; ++i) {
     robot.pose_and_jacobian(x, s, jac);
     s = robot.pose(x);
     const RobotState next = robot.step(x, Vec9::Constant(0.1), 0.1);
     s[0] += next.base[0];
   }
-  const long after = g_allocations.load();
-  CHECK(after - before == 0);
-  // The counter itself works.
-  auto* p = new int(3);
-  CHECK(g_allocations.load() == after + 1);
-  delete p;
+  CHECK(counter.stop() == 0);
+  // The counter itself works (operator new through a volatile pointer, so that the
+  // allocation cannot be elided).
+  void* (*volatile allocate)(std::size_t) = &::operator new;
+  uampc::testing::AllocationCounter one;
+  void* p = allocate(sizeof(int));
+  CHECK(one.stop() == 1);
+  ::operator delete(p);
 }
 
 TEST_CASE("RPY extraction inverts R = Rz(yaw) Ry(pitch) Rx(roll)", "[robot]") {
@@ -924,15 +915,22 @@ struct Outcome {
 Outcome load_in_child(const RobotSpec& spec, unsigned seconds = 10) {
   int fds[2];
   REQUIRE(::pipe(fds) == 0);
+  if constexpr (uampc::testing::kAllocatorSanitized) {
+    static bool warned = false;
+    if (!warned) WARN("built with a sanitizer: the children that load hostile URDFs run without their 2 GiB address-space limit (the sanitizer's shadow memory cannot live under it); the time limit stays");
+    warned = true;
+  }
   std::fflush(nullptr);
   const pid_t pid = ::fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
     ::close(fds[0]);
     ::alarm(seconds);
-    rlimit as{};  // unbounded growth ends as bad_alloc rather than swapping
-    as.rlim_cur = as.rlim_max = 2UL << 30;
-    ::setrlimit(RLIMIT_AS, &as);
+    if constexpr (!uampc::testing::kAllocatorSanitized) {
+      rlimit as{};  // unbounded growth ends as bad_alloc rather than swapping
+      as.rlim_cur = as.rlim_max = 2UL << 30;
+      ::setrlimit(RLIMIT_AS, &as);
+    }
     int code = 0;
     std::string message;
     try {

@@ -34,18 +34,7 @@
 #include "experiment/experiment.hpp"
 #include <Eigen/SVD>
 
-// Heap allocations are counted while `g_count_allocations` is set: every allocation of
-// the process (operator new, Eigen's aligned_malloc) ends in malloc, which this test
-// executable interposes and forwards to glibc.
-extern "C" void* __libc_malloc(std::size_t size);
-namespace {
-bool g_count_allocations = false;
-long g_allocations = 0;
-}  // namespace
-extern "C" void* malloc(std::size_t size) noexcept {
-  if (g_count_allocations) ++g_allocations;
-  return __libc_malloc(size);
-}
+#include "alloc_counter.hpp"  // heap allocations counted (this executable's one copy)
 
 namespace {
 
@@ -747,29 +736,31 @@ TEST_CASE("a solve does not allocate", "[ua_dare]") {
   Plan plan;
   RiccatiTrace trace;
   Horizon h = in.h;
-  long before = 0, after = 0;
   for (int H : {1, 5, kMaxHorizon}) {
     h.H = H;
-    g_allocations = 0;
-    g_count_allocations = true;
-    before = g_allocations;
+    uampc::testing::AllocationCounter counter;
     solver.solve(h, plan);
     solver.solve(h, plan, &trace);
     solve_textbook(in.w, h, plan);
-    after = g_allocations;
-    g_count_allocations = false;
+    const long allocations = counter.stop();
     INFO("H = " << H);
-    CHECK(after == before);
+    CHECK(allocations == 0);
   }
-  // The counter works (called through a volatile pointer so that it cannot be elided).
+  // The counter works (called through a volatile pointer so that it cannot be elided),
+  // for malloc and for an Eigen matrix of dynamic size.
   void* (*volatile allocate)(std::size_t) = std::malloc;
-  g_count_allocations = true;
-  before = g_allocations;
+  uampc::testing::AllocationCounter counter;
   void* block = allocate(64);
-  after = g_allocations;
-  g_count_allocations = false;
+  const long one = counter.stop();
   std::free(block);
-  CHECK(after == before + 1);
+  CHECK(one == 1);
+  uampc::testing::AllocationCounter eigen_counter;
+  volatile int rows = 4;
+  Eigen::MatrixXd m(rows, 3);
+  m.setZero();
+  const long eigen_one = eigen_counter.stop();
+  CHECK(eigen_one == 1);
+  CHECK(m.sum() == 0.0);
 }
 
 TEST_CASE("an online belief's update does not allocate", "[ua_dare][online]") {
@@ -791,15 +782,13 @@ TEST_CASE("an online belief's update does not allocate", "[ua_dare][online]") {
     BeliefTracker tracker(spec, c);
     tracker.reset();
     double sum = 0.0;
-    g_allocations = 0;
-    g_count_allocations = true;
+    uampc::testing::AllocationCounter counter;
     for (std::size_t t = 0; t < h.size(); ++t) {
       const Observation o{static_cast<int>(t), 0.1, state, pose, jacobian, h[t], std::span<const Vec3>(h).first(t + 1),
                           nominal, pose};
       sum += tracker.update(o).mu(0);
     }
-    g_count_allocations = false;
-    CHECK(g_allocations == 0);
+    CHECK(counter.stop() == 0);
     CHECK(std::isfinite(sum));
     CHECK(tracker.estimate().samples() == (process == HumanProcess::random_walk ? 400 : 401));
   }
@@ -1507,16 +1496,15 @@ TEST_CASE("leqg: a solve and a breakdown search do not allocate", "[leqg]") {
   for (int H : {1, 5, kMaxHorizon}) {
     h.H = H;
     const double star = solver.breakdown(h);
-    g_allocations = 0;
-    g_count_allocations = true;
+    uampc::testing::AllocationCounter counter;
     const double again = solver.breakdown(h);
     const bool ok = solver.solve(h, 0.5 * star, plan) && solver.solve(h, 0.5 * star, plan, &trace) &&
                     solver.solve(h, 0.0, plan, &trace);
-    g_count_allocations = false;
+    const long allocations = counter.stop();
     INFO("H = " << H);
     CHECK(ok);
     CHECK(again == star);
-    CHECK(g_allocations == 0);
+    CHECK(allocations == 0);
   }
 }
 
