@@ -36,17 +36,23 @@ endif()
 message(STATUS "uampc Python module: built for ${Python_EXECUTABLE} (Python ${Python_VERSION}, numpy "
                "${Python_NumPy_VERSION}, pybind11 ${pybind11_VERSION}); installs into PREFIX/${UAMPC_PYTHON_INSTALL_DIR}")
 
-# The library once more as position-independent code for the extension (a shared object),
-# so that the executable and the tests keep the library exactly as it was built before.
-add_library(uampc_core_pic STATIC ${UAMPC_SOURCES})
-set_target_properties(uampc_core_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# Calls within the library may be inlined as in the executable: nothing interposes them.
-target_compile_options(uampc_core_pic PRIVATE -fno-semantic-interposition)
-target_include_directories(uampc_core_pic PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
-target_include_directories(uampc_core_pic SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(uampc_core_pic PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco Threads::Threads)
-target_compile_options(uampc_core_pic PRIVATE ${UAMPC_WARNINGS})
-add_dependencies(uampc_core_pic uampc_version)
+if(CMAKE_POSITION_INDEPENDENT_CODE)
+  # The whole build is position-independent (the asan preset, CMakePresets.json): the
+  # library as built serves the extension too, compiled once.
+  add_library(uampc_core_pic ALIAS uampc_core)
+else()
+  # The library once more as position-independent code for the extension (a shared object),
+  # so that the executable and the tests keep the library exactly as it was built before.
+  add_library(uampc_core_pic STATIC ${UAMPC_SOURCES})
+  set_target_properties(uampc_core_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # Calls within the library may be inlined as in the executable: nothing interposes them.
+  target_compile_options(uampc_core_pic PRIVATE -fno-semantic-interposition)
+  target_include_directories(uampc_core_pic PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+  target_include_directories(uampc_core_pic SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
+  target_link_libraries(uampc_core_pic PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco Threads::Threads)
+  target_compile_options(uampc_core_pic PRIVATE ${UAMPC_WARNINGS})
+  add_dependencies(uampc_core_pic uampc_version)
+endif()
 
 set(UAMPC_PYTHON_PACKAGE ${CMAKE_CURRENT_BINARY_DIR}/uampc)
 pybind11_add_module(_uampc MODULE module.cpp controllers.cpp)
