@@ -177,6 +177,17 @@ ChainDescription read_urdf(const RobotSpec& spec) {
     }
   }
 
+  // urdfdom's links hold their children by shared_ptr: in a URDF whose joints form a cycle
+  // (refused below) the links of the cycle own one another and would outlive the model, a
+  // leak at every refusal. Cut the links' hold on one another when the model goes, however
+  // this function ends; nothing of the model is kept beyond it.
+  struct CutLinks {
+    const urdf::ModelInterfaceSharedPtr& model;
+    ~CutLinks() {
+      for (const auto& [name, link] : model->links_) link->child_links.clear();
+    }
+  } cut_links{model};
+
   std::vector<std::string> link_names, joint_names;
   for (const auto& [name, link] : model->links_) link_names.push_back(name);
   for (const auto& [name, joint] : model->joints_) joint_names.push_back(name);
