@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer: the unit tests,
 # the end-to-end scripts (which run the sanitized uampc), the MuJoCo plant and the Python
-# module. A developer command, too slow for CI (a full build at -O1 and a suite several
-# times slower than usual; on 2 cores about an hour for the build and as long for the tests).
+# module. A developer command, too slow for CI: a full build at -O1 (29 min of CPU, 85 min
+# on a shared 2-core machine) and a suite several times slower than usual (about an hour
+# there; e2e.readings, nine configurations at 200 trials, alone takes 30 min or more).
 #
 #   bash scripts/sanitize.sh                 # configure (preset asan), build, run everything
 #   bash scripts/sanitize.sh -R test_robot   # extra arguments go to the first ctest run
@@ -25,11 +26,13 @@
 # The allocation-counting tests count through ASan's allocation hook and keep their
 # assertions; the children that load hostile URDFs run without their address-space limit
 # (ASan's shadow memory cannot live under it) and say so with a Catch2 WARN.
-# The end-to-end tests run several times slower than usual: each gets --timeout 1800.
+# The end-to-end tests run several times slower than usual: each gets --timeout 3600
+# ($UAMPC_SANITIZE_TIMEOUT, in seconds).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${UAMPC_ASAN_BUILD_DIR:-$root/build-asan}
 jobs=${UAMPC_JOBS:-$(nproc)}
+timeout=${UAMPC_SANITIZE_TIMEOUT:-3600}
 
 cmake -S "$root" --preset asan -B "$build" >/dev/null
 cmake --build "$build" -j "$jobs"
@@ -42,10 +45,10 @@ fi
 with_module='^(python\.pytest|e2e\.install)$'
 
 status=0
-ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -E "$with_module" "$@" || status=1
+ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout "$timeout" -E "$with_module" "$@" || status=1
 
 libasan=$(gcc -print-file-name=libasan.so)
 libubsan=$(gcc -print-file-name=libubsan.so)
 ASAN_OPTIONS=detect_leaks=0:halt_on_error=1 LD_PRELOAD="$libasan:$libubsan" \
-  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -R "$with_module" || status=1
+  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout "$timeout" -R "$with_module" || status=1
 exit $status
