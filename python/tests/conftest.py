@@ -60,3 +60,18 @@ def assert_columns_equal(header, rows, columns, names):
                 assert value != value or abs(value) == float("inf"), (name, i, value)
             else:
                 assert bits(float(cell)) == bits(value), (name, i, cell, repr(value))
+
+
+def failing_at(step, result):
+    """A controller factory whose plan returns zeros, then `result` (or raises it) at step `step`."""
+    import numpy as np
+
+    def factory(ctx):
+        def plan(obs):
+            if obs.t == step:
+                if isinstance(result, Exception):
+                    raise result
+                return result
+            return np.zeros(9)
+        return plan
+    return factory

@@ -15,23 +15,13 @@ import numpy as np
 import pytest
 
 import uampc
-from conftest import bits
+from conftest import bits, failing_at
 
 TABLE1 = "configs/table1.yaml"
 ONE_POINT = {"sweep": {"trajectory": ["A"]}, "output.per_step": False}
 
 
-def zeros_after(step, result):
-    """A factory whose controller returns zeros, then `result` (or raises it) at `step`."""
-    def factory(ctx):
-        def plan(obs):
-            if obs.t == step:
-                if isinstance(result, Exception):
-                    raise result
-                return result
-            return np.zeros(9)
-        return plan
-    return factory
+zeros_after = failing_at
 
 
 # --- #32.1: a run's failures are its own -------------------------------------------------

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import uampc
-from conftest import assert_columns_equal, bits, read_csv
+from conftest import assert_columns_equal, bits, failing_at, read_csv
 
 TABLE1 = "configs/table1.yaml"
 
@@ -318,16 +318,7 @@ def test_python_controller_resets_per_trial(source):
     assert len(made) >= 5
 
 
-def failing(step, result):
-    def factory(ctx):
-        def plan(obs):
-            if obs.t == step:
-                if isinstance(result, Exception):
-                    raise result
-                return result
-            return np.zeros(9)
-        return plan
-    return factory
+failing = failing_at
 
 
 @pytest.mark.parametrize("name,result,message", [
