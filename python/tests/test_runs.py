@@ -189,9 +189,15 @@ def test_keyboard_interrupt_stops_within_a_trial(source):
                 elif seen["steps"] > 200:
                     me = threading.get_ident()
                     seen["after"][me] = seen["after"].get(me, 0) + 1
-            end = time.perf_counter() + 0.0005  # a 0.5 ms step
-            while time.perf_counter() < end:
-                pass
+            if seen["steps"] <= 200:
+                end = time.perf_counter() + 0.0005  # a 0.5 ms step that holds the GIL
+                while time.perf_counter() < end:
+                    pass
+            else:
+                # After Ctrl-C the steps let the main thread take the GIL and see the
+                # signal, so the count measures the stop, not how a loaded machine
+                # schedules the GIL among spinning threads.
+                time.sleep(0.002)
             return np.zeros(9)
         return plan
 
