@@ -65,15 +65,20 @@ else
   echo "skipped the unmovable carried directories: chattr +i is not permitted here"
 fi
 
+# Waits (10 s at most) until the run writing the pieces directory $1 has finished a job.
+first_piece() {
+  for _ in $(seq 1000); do
+    [ -n "$(ls "$1"/job-* 2>/dev/null | head -n 1)" ] && return 0
+    sleep 0.01
+  done
+}
+
 # --- A run refused at publishing keeps its jobs and their per-step files ----------------
 "$UAMPC" run "$cfg" "${short[@]}" "${jobs[@]}" --threads 2 --out "$TMP/ref" >/dev/null
 "$UAMPC" run "$cfg" "${short[@]}" --out "$TMP/late" >/dev/null  # an output to replace
 "$UAMPC" run "$cfg" "${short[@]}" "${jobs[@]}" --threads 1 --out "$TMP/late" >/dev/null 2>"$TMP/late.err" &
 pid=$!
-for _ in $(seq 500); do
-  [ -n "$(ls "$TMP/.late.pieces"/job-* 2>/dev/null | head -n 1)" ] && break
-  sleep 0.02
-done
+first_piece "$TMP/.late.pieces"
 kill -STOP $pid 2>/dev/null || true
 echo mine >"$TMP/late/notes.txt"  # added while it computes
 kill -CONT $pid 2>/dev/null || true
@@ -102,10 +107,7 @@ diff -rq "$TMP/ref/steps" "$TMP/late/steps" >/dev/null || fail "resumed after th
 # --- A finished job is not run again by --resume ----------------------------------------
 "$UAMPC" run "$cfg" "${short[@]}" "${jobs[@]}" --threads 1 --out "$TMP/stopped" >/dev/null 2>"$TMP/stopped.err" &
 pid=$!
-for _ in $(seq 1000); do
-  [ -n "$(ls "$TMP/.stopped.pieces"/job-* 2>/dev/null | head -n 1)" ] && break
-  sleep 0.01
-done
+first_piece "$TMP/.stopped.pieces"
 # Stopped at once, then told to end: it ends after the job it is in.
 kill -STOP $pid 2>/dev/null || true
 kill -TERM $pid 2>/dev/null || true
