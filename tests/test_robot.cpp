@@ -1894,10 +1894,7 @@ TEST_CASE("a MuJoCo model that is not the robot, or not a model, is refused nami
   const Robot robot = load();
   const auto dir = std::filesystem::temp_directory_path() / ("uampc_mujoco_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  std::ifstream in(kMujocoModel);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string good = buffer.str();
+  const std::string good = slurp(kMujocoModel);
   auto write = [&](const std::string& name, const std::string& text) {
     std::ofstream(dir / name) << text;
     RobotSpec s = mujoco_settings(robot);
@@ -1976,10 +1973,7 @@ TEST_CASE("a MuJoCo error while stepping is a run Error, not MuJoCo's exit (fixe
   const Robot robot = load();
   const auto dir = std::filesystem::temp_directory_path() / ("uampc_nstack_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  std::ifstream in(kMujocoModel);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  std::string text = buffer.str();
+  std::string text = slurp(kMujocoModel);
   const std::string compiler = "<compiler angle=\"radian\" inertiafromgeom=\"false\"/>";
   text.replace(text.find(compiler), compiler.size(), compiler + "<size nstack=\"" + std::to_string(kSmallNstack) + "\"/>");
   std::ofstream(dir / "small_stack.xml") << text;
