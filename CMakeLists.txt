@@ -145,6 +145,8 @@ if(UAMPC_BUILD_TESTS)
     get_filename_component(name ${script} NAME_WE)
     add_test(NAME e2e.${name} COMMAND bash ${script} $<TARGET_FILE:uampc> ${CMAKE_SOURCE_DIR})
   endforeach()
+  # The report in a real browser: skipped (exit 77) only when chromium is not installed.
+  set_tests_properties(e2e.report_browser PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 if(UAMPC_BUILD_BENCH)

@@ -55,7 +55,9 @@ plt = None  # matplotlib.pyplot, imported once the inputs are known to be there
 Patch = None
 
 
-def _import_matplotlib():
+def import_matplotlib():
+    """Imports matplotlib with the Agg backend (no display needed); scripts/report.py calls it
+    before drawing these figures as SVG."""
     global plt, Patch
     import matplotlib
 
@@ -411,6 +413,11 @@ def trajectory_separators(axes, table):
 
 
 def draw_table1(dest, table, paper, paper_source, ctl, written):
+    save(table1_figure(table, paper, paper_source, ctl), os.path.join(dest, "table1.png"), written)
+
+
+def table1_figure(table, paper, paper_source, ctl):
+    """The figure of table1.png (also drawn by scripts/report.py)."""
     n = len(table)
     x = np.arange(n)
     ours = {c: np.array([t["cost"][c] for t in table]) for c in ctl.names}
@@ -491,13 +498,18 @@ def draw_table1(dest, table, paper, paper_source, ctl, written):
     if paper_source:
         fig.text(0.01, 0.005, f"paper values: {paper_source}", fontsize=7, color="#555555")
     fig.tight_layout(rect=(0, 0.015, 1, 1))
-    save(fig, os.path.join(dest, "table1.png"), written)
+    return fig
 
 
 # ---------------------------------------------------------------------------- distributions
 
 
 def draw_distributions(dest, table, trials, ctl, written):
+    save(distributions_figure(table, trials, ctl), os.path.join(dest, "distributions.png"), written)
+
+
+def distributions_figure(table, trials, ctl):
+    """The figure of distributions.png (also drawn by scripts/report.py)."""
     n = len(table)
     x = np.arange(n)
     with_diff = bool(ctl.compared)
@@ -604,7 +616,7 @@ def draw_distributions(dest, table, trials, ctl, written):
     bottom.set_xlabel("grid point (trajectory, Q, q)")
     trajectory_separators([a for a in (ax, axd) if a is not None], table)
     fig.tight_layout()
-    save(fig, os.path.join(dest, "distributions.png"), written)
+    return fig
 
 
 # ---------------------------------------------------------------------------- main
@@ -660,7 +672,7 @@ def main(argv):
                       f"rerun `uampc run` with `output.trials: true` (and trials > 1)")
 
     os.makedirs(dest, exist_ok=True)
-    _import_matplotlib()
+    import_matplotlib()
     written = []
     tau_default = a.tau or manifest_tau(a.out_dir) or 0.1
     for t in rows3:

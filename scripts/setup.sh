@@ -11,6 +11,7 @@ packages=(
   python3 python3-matplotlib python3-numpy python3-mpmath python3-cvxopt parallel time
   slurm-wlm munge
   libmujoco-dev pybind11-dev python3-dev python3-pytest python3-pandas
+  python3-yaml python3-markdown python3-pil chromium
 )
 
 missing=()
