@@ -42,6 +42,7 @@ import json
 import math
 import os
 import re
+import shlex
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -265,6 +266,18 @@ def grid_x(ax, run, x):
     fg.trajectory_separators([ax], run.table)
 
 
+def symlog_if_tailed(ax, sizes):
+    """Puts ax on a symlog scale, linear within the median of `sizes`, when its range is
+    more than 30 times that: a heavy tail (a mean over trials that lost the reference)
+    would otherwise flatten every other point. True when it did."""
+    spread = float(np.median(sizes)) if len(sizes) else 0.0
+    lo, hi = ax.get_ylim()
+    if spread > 0 and max(abs(lo), abs(hi)) > 30.0 * spread:
+        ax.set_yscale("symlog", linthresh=spread)
+        return True
+    return False
+
+
 def compared_figure(F, run):
     """Each compared controller against the baseline per grid point: the paired mean
     difference with its 95% interval and the median, the win fraction with Wilson's
@@ -306,13 +319,7 @@ def compared_figure(F, run):
                                  ms=4, capsize=2, alpha=1.0 if k == 0 else 0.6,
                                  label=f"{ctl.label(c)}: {part} (Σe'Qe)" if part == "tracking"
                                  else f"{ctl.label(c)}: {part} (Σu'Ru)")
-    symlog = []
-    for ax, sizes in ((axes[0], medians), (axes[2], parts)):
-        spread = float(np.median(sizes)) if sizes else 0.0
-        lo, hi = ax.get_ylim()
-        if spread > 0 and max(abs(lo), abs(hi)) > 30.0 * spread:  # a heavy tail would flatten the rest
-            ax.set_yscale("symlog", linthresh=spread)
-            symlog.append(ax)
+    symlog = [ax for ax, sizes in ((axes[0], medians), (axes[2], parts)) if symlog_if_tailed(ax, sizes)]
     for ax in axes:
         ax.axhline(0.0, color="black", lw=0.7)
         ax.grid(True, axis="y", alpha=0.3)
@@ -570,24 +577,31 @@ def runs_figure(F, runs):
     x = np.arange(n)
     fig, ax = plt.subplots(figsize=(max(8, 0.55 * n + 3), 4.2))
     offsets, _ = fg.slots(len(runs), 0.6)
+    medians = []
     for j, r in enumerate(runs):
         c = r.ctl.compared[0]
         col = r.ctl.diff_column(c)
         m = np.array([number(row.get(col)) for row in r.rows])
         lo = np.array([number(row.get(col + "_ci95_lo")) for row in r.rows])
         hi = np.array([number(row.get(col + "_ci95_hi")) for row in r.rows])
+        med = np.array([number(row.get(col + "_median")) for row in r.rows])
+        medians += list(np.abs(med[np.isfinite(med)]))
+        colour = fg.COMPARED_COLOURS[j % len(fg.COMPARED_COLOURS)]
         ax.errorbar(x + offsets[j], m, yerr=fg.ci_errors(m, list(zip(lo, hi))), fmt="o", ms=4, capsize=3,
-                    color=fg.COMPARED_COLOURS[j % len(fg.COMPARED_COLOURS)],
-                    label=f"{r.label}: {r.ctl.label(r.ctl.baseline)} − {r.ctl.label(c)}")
+                    color=colour, label=f"{r.label}: {r.ctl.label(r.ctl.baseline)} − {r.ctl.label(c)}, mean")
+        ax.plot(x + offsets[j], med, "_", color=colour, ms=10, mew=2, label=f"{r.label}: median")
     ax.axhline(0.0, color="black", lw=0.7)
     grid_x(ax, runs[0], x)
-    ax.set_ylabel("paired cost difference\n(above 0: the compared controller costs less)", fontsize=8)
+    log = symlog_if_tailed(ax, medians)
+    ax.set_ylabel("paired cost difference" + (" (symlog)" if log else "")
+                  + "\n(above 0: the compared controller costs less)", fontsize=8)
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title("The runs on one axis", fontsize=10)
     fig.tight_layout()
     return F.svg(fig, "runs", "Each run's paired difference baseline − its first compared controller, per "
-                              "grid point, with 95% intervals where the run has more than one trial.")
+                              "grid point: the mean with its 95% interval where the run has more than one "
+                              "trial, and the median.")
 
 
 # ---------------------------------------------------------------------------- HTML pieces
@@ -678,16 +692,27 @@ def full_table(run, rid):
             + sortable(f"{rid}-table-full", run.header, body) + "</details>")
 
 
+FOLD_ENTRIES = 12  # a longer map or list (the digests of 10 000 output files) is folded
+
+
 def render_value(v):
-    """A manifest value as HTML: scalars as text, maps as nested tables, lists inline."""
+    """A manifest value as HTML: scalars as text, maps as nested tables, lists inline or
+    as items; one of more than FOLD_ENTRIES entries folded under its count."""
     if isinstance(v, dict):
         rows = "".join(f"<tr><th>{esc(k)}</th><td>{render_value(x)}</td></tr>" for k, x in v.items())
-        return f'<table class="kv nested">{rows}</table>'
-    if isinstance(v, list):
+        out = f'<table class="kv nested">{rows}</table>'
+    elif isinstance(v, list):
         if all(not isinstance(x, (dict, list)) for x in v):
-            return "<code>" + esc(" ".join(str(x) for x in v)) + "</code>"
-        return "<ol>" + "".join(f"<li>{render_value(x)}</li>" for x in v) + "</ol>"
-    return f"<code>{esc(v)}</code>"
+            out = "<code>" + esc(flow(v)) + "</code>"
+            if len(v) <= 10 * FOLD_ENTRIES:
+                return out
+        else:
+            out = "<ol start=\"0\">" + "".join(f"<li>{render_value(x)}</li>" for x in v) + "</ol>"
+    else:
+        return f"<code>{esc(v)}</code>"
+    if len(v) > FOLD_ENTRIES:
+        return f"<details><summary>{len(v)} entries</summary>{out}</details>"
+    return out
 
 
 def flow(v):
@@ -697,7 +722,11 @@ def flow(v):
 
 def experiment_section(run):
     items = [(k, v) for k, v in run.manifest.items() if k != "resolved_config"]
-    rows = "".join(f"<tr><th>{esc(k)}</th><td>{render_value(v)}</td></tr>" for k, v in items)
+    def value(k, v):  # the command line as a shell would take it
+        if k == "argv" and isinstance(v, list):
+            return f"<code>{esc(shlex.join(str(x) for x in v))}</code>"
+        return render_value(v)
+    rows = "".join(f"<tr><th>{esc(k)}</th><td>{value(k, v)}</td></tr>" for k, v in items)
     if not items:
         rows = f"<tr><td>no manifest.yaml in {esc(run.dir)}</td></tr>"
     controllers = run.resolved.get("controllers") if isinstance(run.resolved, dict) else None

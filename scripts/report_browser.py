@@ -120,6 +120,9 @@ class Browser:
         shutil.rmtree(self.profile, ignore_errors=True)
 
 
+PAINTED_JS = """document.fonts.ready.then(function () { return new Promise(function (done) {
+  requestAnimationFrame(function () { requestAnimationFrame(function () { done(0); }); }); }); })"""
+
 # Runs in the page: every figure and its size, and a sort of the first sortable table that
 # has a numeric column not already in order, by that column, clicked twice.
 CHECK_JS = r"""
@@ -220,15 +223,9 @@ def main(argv):
                {"width": a.width, "height": a.height, "deviceScaleFactor": 1, "mobile": False}, session=s)
         b.send("Page.navigate", {"url": url}, session=s)
         b.wait_event("Page.loadEventFired", time.monotonic() + LOAD_TIMEOUT_S)
-        result = b.send("Runtime.evaluate", {"expression": CHECK_JS if a.check else "0",
-                                             "returnByValue": True}, session=s)
-        if "exceptionDetails" in result:
-            raise RuntimeError(f"the check script threw: {result['exceptionDetails']}")
-        found = result["result"].get("value") or {}
-        if a.check:  # the sort moved rows: reload for the picture
-            b.send("Page.navigate", {"url": url}, session=s)
-            b.wait_event("Page.loadEventFired", time.monotonic() + LOAD_TIMEOUT_S)
-        b.send("Runtime.evaluate", {"expression": "0"}, session=s)  # collects events queued by the load
+        # The picture first, once the fonts are in and two frames have been painted (a page of
+        # large SVGs is not yet drawn at its load event), then the checks, which sort a table.
+        b.send("Runtime.evaluate", {"expression": PAINTED_JS, "awaitPromise": True}, session=s)
         if shot:
             height = a.height
             if a.full_page:
@@ -239,6 +236,12 @@ def main(argv):
                                                              "height": height, "scale": 1}}, session=s)["data"]
             with open(shot, "wb") as f:
                 f.write(base64.b64decode(png))
+        result = b.send("Runtime.evaluate", {"expression": CHECK_JS if a.check else "0",
+                                             "returnByValue": True}, session=s)
+        if "exceptionDetails" in result:
+            raise RuntimeError(f"the check script threw: {result['exceptionDetails']}")
+        found = result["result"].get("value") or {}
+        b.send("Runtime.evaluate", {"expression": "0"}, session=s)  # collects the events queued so far
     finally:
         b.close()
 

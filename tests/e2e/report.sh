@@ -44,6 +44,22 @@ for key in format uampc command argv seed_rule grid_points controllers baseline 
   grep -q "<tr><th>$key</th>" "$html" || fail "manifest key $key not shown"
 done
 grep -q 'resolved config (' "$html" || fail "no resolved config"
+grep -q "<tr><th>argv</th><td><code>$UAMPC run $SRC/configs/table1.yaml --set 'sweep=" "$html" ||
+  fail "argv not shown as a command line"
+# Keys a later manifest may add are shown as they are, nested maps as tables, long ones folded.
+cp "$a/manifest.yaml" "$TMP/manifest.yaml"
+{
+  echo "host: build-host-17"
+  echo "inputs: {config: {path: table1.yaml, sha256: 0123abcd}}"
+  echo "outputs:"
+  for i in $(seq 1 20); do echo "  f$i.csv: digest$i"; done
+} >>"$a/manifest.yaml"
+"$PY" "$REPORT" "$a" --out "$TMP/ext.html" >/dev/null || fail "report.py failed on an extended manifest"
+grep -q '<tr><th>host</th><td><code>build-host-17</code>' "$TMP/ext.html" || fail "manifest key host not shown"
+grep -q '<tr><th>sha256</th><td><code>0123abcd</code>' "$TMP/ext.html" || fail "a nested manifest map not shown"
+grep -q '<tr><th>outputs</th><td><details><summary>20 entries</summary>.*<th>f20.csv</th><td><code>digest20' \
+  "$TMP/ext.html" || fail "a long manifest map not folded with all its entries"
+cp "$TMP/manifest.yaml" "$a/manifest.yaml"
 grep -q 'claim' "$html" || fail "comparison.md not shown"
 # Self-contained: no file or address fetched, no external script or style.
 grep -Eiq '<(script|img|link|iframe)[^>]* (src|href)=' "$html" && fail "an external resource in $html"
