@@ -38,7 +38,6 @@ python3-markdown (scripts/setup.sh installs them).
 import argparse
 import html
 import io
-import json
 import math
 import os
 import re

@@ -13,9 +13,9 @@ network request other than the report itself. --check then asserts that:
     self-contained);
   - every <figure class="fig"> holds an <svg> drawn at a visible size, and each name of
     --expect-figures (the data-figure attributes) is among them;
-  - a sortable table sorts: in the first one with a numeric column whose rows are not in
-    order, a click on that column's header orders the rows ascending by it (empty cells
-    last) and marks it aria-sort=ascending, a second click descending, and the rows are
+  - a sortable table sorts: a click on the header of a numeric column whose rows are not
+    in order (one whose order as text differs from its order as numbers, when a table has
+    one) orders the rows ascending by it (empty cells last) and marks it aria-sort=ascending, a second click descending, and the rows are
     the same rows before and after;
   - the screenshot is not blank: at least 64 distinct colours, and at least 1% of its
     pixels differ from the page's background.
@@ -123,8 +123,8 @@ class Browser:
 PAINTED_JS = """document.fonts.ready.then(function () { return new Promise(function (done) {
   requestAnimationFrame(function () { requestAnimationFrame(function () { done(0); }); }); }); })"""
 
-# Runs in the page: every figure and its size, and a sort of the first sortable table that
-# has a numeric column not already in order, by that column, clicked twice.
+# Runs in the page: every figure and its size, and a sort of a sortable table by a numeric
+# column not already in order, clicked twice.
 CHECK_JS = r"""
 (function () {
   var out = {figures: [], sort: null};
@@ -141,12 +141,23 @@ CHECK_JS = r"""
     });
   }
   function ids() { return Array.prototype.map.call(body.rows, function (r) { return r.textContent; }); }
-  for (var t = 0; t < tables.length && pick < 0; t++) {
-    table = tables[t]; body = table.tBodies[0];
-    var ths = table.tHead.rows[0].cells;
-    for (var i = 0; i < ths.length && pick < 0; i++) {
-      var v = column(i).filter(function (x) { return x !== null; });
-      for (var k = 1; k < v.length; k++) if (v[k] < v[k - 1]) { pick = i; break; }
+  // A column out of order whose order as text is not its order as numbers (10562 < 17657
+  // < 136557), so that a sort of the text fails; else the first one out of order.
+  function differs(v) {
+    var n = v.slice().sort(function (a, b) { return a - b; }), t = v.slice().sort();
+    return JSON.stringify(n) !== JSON.stringify(t);
+  }
+  for (var pass = 0; pass < 2 && pick < 0; pass++) {
+    for (var t = 0; t < tables.length && pick < 0; t++) {
+      table = tables[t]; body = table.tBodies[0];
+      var ths = table.tHead.rows[0].cells;
+      for (var i = 0; i < ths.length && pick < 0; i++) {
+        var v = column(i).filter(function (x) { return x !== null; });
+        for (var k = 1; k < v.length; k++) if (v[k] < v[k - 1]) {
+          if (pass === 1 || differs(v)) pick = i;
+          break;
+        }
+      }
     }
   }
   if (pick < 0) { out.sort = {error: 'no sortable table with a numeric column out of order'}; return out; }

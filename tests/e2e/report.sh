@@ -40,11 +40,14 @@ grep -q '<section id="differences">' "$html" && fail "a config difference sectio
 grep -q 'table class="sortable" id="r0-table"' "$html" || fail "no sortable table"
 # Every row of table.csv, every manifest key, the resolved config, comparison.md.
 [ "$(sed -n '/id="r0-table"/,/<\/tbody>/p' "$html" | grep -c '^<tr><td')" -eq 4 ] || fail "the key table has not 4 rows"
+# Every mean and paired difference with its interval: 4 rows x (2 controllers + 1 compared).
+[ "$(sed -n '/id="r0-table"/,/<\/tbody>/p' "$html" | grep -o '<span class="ci">\[[-0-9.e+]*, [-0-9.e+]*\]</span>' | wc -l)" -eq 12 ] ||
+  fail "the key table lacks intervals"
 for key in format uampc command argv seed_rule grid_points controllers baseline wall_seconds reference; do
   grep -q "<tr><th>$key</th>" "$html" || fail "manifest key $key not shown"
 done
 grep -q 'resolved config (' "$html" || fail "no resolved config"
-grep -q "<tr><th>argv</th><td><code>$UAMPC run $SRC/configs/table1.yaml --set 'sweep=" "$html" ||
+grep -qF "<tr><th>argv</th><td><code>$UAMPC run $SRC/configs/table1.yaml --set &#x27;sweep={trajectory: [A, B], human.scale: [1, 2]}&#x27; --set" "$html" ||
   fail "argv not shown as a command line"
 # Keys a later manifest may add are shown as they are, nested maps as tables, long ones folded.
 cp "$a/manifest.yaml" "$TMP/manifest.yaml"
@@ -54,7 +57,7 @@ cp "$a/manifest.yaml" "$TMP/manifest.yaml"
   echo "outputs:"
   for i in $(seq 1 20); do echo "  f$i.csv: digest$i"; done
 } >>"$a/manifest.yaml"
-"$PY" "$REPORT" "$a" --out "$TMP/ext.html" >/dev/null || fail "report.py failed on an extended manifest"
+"$PY" "$REPORT" "$a" --trace 0:0 --out "$TMP/ext.html" >/dev/null || fail "report.py failed on an extended manifest"
 grep -q '<tr><th>host</th><td><code>build-host-17</code>' "$TMP/ext.html" || fail "manifest key host not shown"
 grep -q '<tr><th>sha256</th><td><code>0123abcd</code>' "$TMP/ext.html" || fail "a nested manifest map not shown"
 grep -q '<tr><th>outputs</th><td><details><summary>20 entries</summary>.*<th>f20.csv</th><td><code>digest20' \

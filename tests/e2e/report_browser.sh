@@ -42,6 +42,10 @@ one=$TMP/one.html
 # The sorting script gone: the column does not sort.
 sed 's/th.addEventListener(.click.*$//' "$one" >"$TMP/nosort.html"
 refused "$TMP/nosort.html" "did not sort ascending"
+# Numbers sorted as text (136557 before 17657).
+sed 's/return isNaN(x) ? \[1, t\] : \[0, x\];/return [1, t];/' "$one" >"$TMP/textsort.html"
+cmp -s "$one" "$TMP/textsort.html" && fail "the sort key of the page's script is no longer where this test edits it"
+refused "$TMP/textsort.html" "did not sort ascending"
 # A script that throws, and an image fetched from elsewhere.
 sed 's|<body>|<body><script>throw new Error("boom")</script>|' "$one" >"$TMP/throws.html"
 refused "$TMP/throws.html" "boom"
