@@ -15,8 +15,9 @@ network request other than the report itself. --check then asserts that:
     --expect-figures (the data-figure attributes) is among them;
   - a sortable table sorts: a click on the header of a numeric column whose rows are not
     in order (one whose order as text differs from its order as numbers, when a table has
-    one) orders the rows ascending by it (empty cells last) and marks it aria-sort=ascending, a second click descending, and the rows are
-    the same rows before and after;
+    one) orders the rows ascending by it (empty cells last) and marks it
+    aria-sort=ascending, a second click descending, and the rows are the same rows
+    before and after;
   - the screenshot is not blank: at least 64 distinct colours, and at least 1% of its
     pixels differ from the page's background.
 
