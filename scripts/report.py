@@ -446,18 +446,18 @@ def diagnostic_groups(columns):
     return groups
 
 
-def trace_figure(F, run, point, trial, why):
-    """Per-step traces of one trial: position against the references, the tracking error,
-    the stage cost, the human's offsets, each controller's inputs, and every diagnostic."""
-    ctl, plt = run.ctl, F.plt
+def read_trace(run, point, trial, why):
+    """The per-step files of one trial, read and checked (before anything is drawn):
+    (point, trial, why, {controller: (header, columns)}, the human's columns or None)."""
+    ctl = run.ctl
     order = [ctl.baseline] + ctl.compared
-    steps, headers = {}, {}
+    files = {}
     for c in order:
-        headers[c], steps[c] = read_step_file(steps_path(run, point, trial, c), fg.STEP_COLUMNS)
+        files[c] = read_step_file(steps_path(run, point, trial, c), fg.STEP_COLUMNS)
         run.traced.append(steps_path(run, point, trial, c))
-    ref = steps[ctl.baseline]
+    ref = files[ctl.baseline][1]
     for c in ctl.compared:
-        if not np.array_equal(steps[c]["t"], ref["t"]):
+        if not np.array_equal(files[c][1]["t"], ref["t"]):
             raise OutputError(f"{steps_path(run, point, trial, c)} and "
                               f"{steps_path(run, point, trial, ctl.baseline)} cover different steps")
     human_path = steps_path(run, point, trial, "human")
@@ -465,6 +465,18 @@ def trace_figure(F, run, point, trial, why):
     if os.path.isfile(human_path):
         human = read_step_file(human_path)[1]
         run.traced.append(human_path)
+    return point, trial, why, files, human
+
+
+def trace_figure(F, run, trace):
+    """Per-step traces of one trial: position against the references, the tracking error,
+    the stage cost, the human's offsets, each controller's inputs, and every diagnostic."""
+    ctl, plt = run.ctl, F.plt
+    point, trial, why, files, human = trace
+    order = [ctl.baseline] + ctl.compared
+    headers = {c: files[c][0] for c in order}
+    steps = {c: files[c][1] for c in order}
+    ref = steps[ctl.baseline]
     tau = run.table[point]["tau"] if math.isfinite(run.table[point]["tau"]) else run.tau
     time = ref["t"] * tau
     inputs = [h for h in headers[ctl.baseline] if re.fullmatch(r"u\d+", h)]
@@ -917,8 +929,8 @@ def build(runs, traces, title):
                      "scripts/figures.py draws distributions.png.")
     add("distributions", "Distributions", side_by_side(runs, [dist(r) for r in runs]))
 
-    def trace_html(r, chosen, note):
-        out = "".join(trace_figure(F, r, p, k, why) for p, k, why in chosen)
+    def trace_html(r, read, note):
+        out = "".join(trace_figure(F, r, t) for t in read)
         if note:
             out += f'<p class="muted">{esc(note)}</p>'
         return out
@@ -1020,7 +1032,10 @@ def main(argv):
         if os.path.realpath(os.path.dirname(os.path.abspath(a.out))) == os.path.realpath(r.dir):
             raise missing(f"--out {a.out}: inside the output directory {r.dir}, which `uampc run` keeps for "
                           "its own files; write the report beside it")
-    traces = [choose_traces(r, a.traces) for r in runs]  # checked before anything is drawn
+    traces = []  # every input read and checked before anything is drawn
+    for r in runs:
+        chosen, note = choose_traces(r, a.traces)
+        traces.append(([read_trace(r, p, k, why) for p, k, why in chosen], note))
     title = a.title or ("uampc report: " + " vs ".join(r.label for r in runs))
     write_atomic(a.out, build(runs, traces, title))
     print(a.out)
