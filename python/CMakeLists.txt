@@ -56,14 +56,16 @@ else()
 endif()
 
 set(UAMPC_PYTHON_PACKAGE ${CMAKE_CURRENT_BINARY_DIR}/uampc)
-pybind11_add_module(_uampc MODULE module.cpp controllers.cpp)
+pybind11_add_module(_uampc MODULE module.cpp controllers.cpp solver.cpp)
 target_link_libraries(_uampc PRIVATE uampc_core_pic Python::NumPy)
 target_compile_options(_uampc PRIVATE ${UAMPC_WARNINGS})
 set_target_properties(_uampc PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${UAMPC_PYTHON_PACKAGE})
 add_dependencies(_uampc uampc_data)
 
-# The pure-Python part, copied beside the extension at every build when it changed.
-file(GLOB UAMPC_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/uampc/*.py)
+# The pure-Python part, its type stubs and the marker that it is typed (PEP 561), copied
+# beside the extension at every build when they changed.
+file(GLOB UAMPC_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/uampc/*.py ${CMAKE_CURRENT_SOURCE_DIR}/uampc/*.pyi
+     ${CMAKE_CURRENT_SOURCE_DIR}/uampc/py.typed)
 set(_copied)
 foreach(f ${UAMPC_PYTHON_FILES})
   get_filename_component(n ${f} NAME)

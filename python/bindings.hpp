@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -64,6 +65,8 @@ py::array_t<double> to_numpy(const Eigen::MatrixBase<Derived>& m) {
   return a;
 }
 
+struct PythonKind;  // controllers.cpp
+
 // What one call of run owns (module.cpp makes it, registers it for the run's length and
 // destroys it with the GIL held): the run's own copy of the experiment, whose controller
 // specs the Python controllers are built from (so that a controller finds its run, see
@@ -76,6 +79,9 @@ struct RunContext {
     py::object cause;     // the Python exception behind it, or null
   };
   std::shared_ptr<const Experiment> experiment;
+  // The Python kinds as registered when the run started (python_kinds_now): its
+  // controllers are built from these, whatever is registered during the run.
+  std::map<std::string, std::shared_ptr<PythonKind>> kinds;
   std::atomic<bool> stop{false};
   std::mutex mutex;                        // guards failures
   std::vector<Failure> failures;           // Python objects: added and dropped with the GIL held
@@ -93,6 +99,10 @@ struct RunContext {
 // own copy of the experiment), or null (a controller made outside a run). GIL held.
 std::shared_ptr<RunContext> run_of(const ControllerSpec& spec);
 
+// The Python kinds registered now, by kind (GIL held).
+std::map<std::string, std::shared_ptr<PythonKind>> python_kinds_now();
+
 void add_controllers(py::module_& m);  // controllers.cpp
+void add_solver(py::module_& m);       // solver.cpp
 
 }  // namespace uampc::python

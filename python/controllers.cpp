@@ -23,6 +23,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "observation.hpp"
 #include "controllers/registry.hpp"
 #include "plants/plant.hpp"
 
@@ -57,20 +58,30 @@ void RunContext::raise(const Error& err) {
   throw py::error_already_set();
 }
 
-namespace {
-
-// What a Python kind is: its declarations and its factory. Shared by the registered C++
-// kind and its controllers; the factory is read and replaced only with the GIL held.
+// What a Python kind is: its declarations and its factory, as one registration made them
+// (registering again makes a new one). Shared by the registered C++ kind, the runs that
+// started with it and their controllers; read only with the GIL held.
 struct PythonKind {
   std::string kind;
   py::object factory;
   std::vector<ParamSpec> params;
   DiagnosticList diagnostics;
+  int declaration = 0;  // the same number while the kind is registered again with the same declarations
 };
+
+namespace {
 
 std::map<std::string, std::shared_ptr<PythonKind>>& python_kinds() {
   static auto* kinds = new std::map<std::string, std::shared_ptr<PythonKind>>();  // holds Python objects
   return *kinds;
+}
+
+// The registration a controller of `spec` is built from: its run's (as registered when the
+// run started), or the current one outside a run. GIL held.
+std::shared_ptr<PythonKind> kind_of(const ControllerSpec& spec, const std::shared_ptr<RunContext>& run) {
+  if (run)
+    if (auto it = run->kinds.find(spec.kind); it != run->kinds.end()) return it->second;
+  return python_kinds().at(spec.kind);
 }
 
 // What a factory receives: the controller's name and parameters and the settings of the
@@ -86,24 +97,6 @@ struct PyContext {
   py::array_t<double> max_input, lower, upper;
 };
 
-// One step's observation as numpy arrays (copies: they stay valid after the step).
-struct PyObservation {
-  int t = 0;
-  double tau = 0;
-  py::array_t<double> theta, base, pose, jacobian, h, history, error;
-  py::array_t<double> nominal;  // r(0..T), read-only, shared by the steps of a run
-  py::array_t<double> window(int H) const {
-    if (H < 0) throw usage_error("window(H) needs H >= 0, got {}", H);
-    const auto T = nominal.shape(0) - 1;
-    py::array_t<double> w({static_cast<py::ssize_t>(H) + 1, static_cast<py::ssize_t>(kPose)});
-    for (py::ssize_t k = 0; k <= H; ++k) {
-      const py::ssize_t row = std::min<py::ssize_t>(t + k, T);
-      for (int j = 0; j < kPose; ++j) w.mutable_data()[k * kPose + j] = nominal.at(row, j);
-    }
-    return w;
-  }
-};
-
 std::string describe_exception(const py::error_already_set& e) {
   std::string type = "exception";
   try {
@@ -117,9 +110,10 @@ std::string describe_exception(const py::error_already_set& e) {
 class PythonController final : public Controller {
  public:
   // With the GIL held.
-  PythonController(const ControllerSpec& spec, std::shared_ptr<PythonKind> kind, const ControllerContext& c)
+  PythonController(const ControllerSpec& spec, std::shared_ptr<PythonKind> kind, std::shared_ptr<RunContext> run,
+                   const ControllerContext& c)
       : name_(spec.name), kind_(std::move(kind)), diagnostics_(kind_->diagnostics), params_(spec.params),
-        run_(run_of(spec)) {
+        run_(std::move(run)) {
     state_ = std::make_unique<State>();
     PyContext& ctx = state_->context;
     ctx.name = spec.name;
@@ -180,15 +174,13 @@ class PythonController final : public Controller {
     PyObservation obs;
     obs.t = o.t;
     obs.tau = o.tau;
-    obs.theta = to_numpy(o.state.theta);
-    obs.base = to_numpy(o.state.base);
-    obs.pose = to_numpy(o.pose);
-    obs.jacobian = to_numpy(o.jacobian);
-    obs.h = to_numpy(o.h);
-    const auto n = static_cast<py::ssize_t>(o.history.size());
-    obs.history = py::array_t<double>({n, static_cast<py::ssize_t>(kHuman)});
-    if (n > 0) std::memcpy(obs.history.mutable_data(), o.history.data()->data(), sizeof(double) * static_cast<std::size_t>(n) * kHuman);
-    obs.error = to_numpy(o.error);
+    obs.theta = o.state.theta;
+    obs.base = o.state.base;
+    obs.pose = o.pose;
+    obs.jacobian = o.jacobian;
+    obs.h = o.h;
+    obs.history.assign(o.history.begin(), o.history.end());
+    obs.error = o.error;
     obs.nominal = s.nominal;
     py::object result;
     try {
@@ -280,7 +272,8 @@ class PythonController final : public Controller {
     if (py::isinstance<py::tuple>(result)) {
       const auto parts = result.cast<py::tuple>();
       if (parts.size() < 1 || parts.size() > 3)
-        fail(t, fmt::format("plan returned a tuple of {} items; return u, (u, cost) or (u, cost, diagnostics)",
+        fail(t, fmt::format("plan returned a tuple of {} items; a tuple is read as (u, cost) or (u, cost, "
+                            "diagnostics): return u itself as a list or a numpy array, not a tuple",
                             parts.size()),
              py::handle());
       u_object = parts[0];
@@ -449,30 +442,34 @@ void register_kind(const std::string& kind, py::object factory, const std::vecto
     throw usage_error("kind {} declares {} diagnostics, more than the {} a run records", kind, state->diagnostics.size(),
                       kMaxDiagnostics);
   auto& kinds = python_kinds();
+  static int declarations = 0;
+  const std::string text = summary.empty() ? "a controller defined in Python" : summary;
   if (auto it = kinds.find(kind); it != kinds.end()) {
-    // Registered again (a notebook cell run twice): the factory is replaced; the
-    // declarations are part of the registered kind and must stay as they were.
+    // Registered again (a notebook cell run again, perhaps edited): this registration
+    // replaces the kind for the experiments loaded and the runs started from now on. A
+    // run in progress keeps the registration it started with; an experiment loaded under
+    // other declarations is refused by run (uampc/__init__.py).
     const PythonKind& old = *it->second;
     bool same = old.params.size() == state->params.size() && old.diagnostics.size() == state->diagnostics.size();
     for (std::size_t i = 0; same && i < old.params.size(); ++i)
       same = old.params[i].name == state->params[i].name && old.params[i].type == state->params[i].type &&
              old.params[i].fallback == state->params[i].fallback;
     for (std::size_t i = 0; same && i < old.diagnostics.size(); ++i)
-      same = old.diagnostics[i].name == state->diagnostics[i].name;
-    if (!same)
-      throw usage_error("controller kind '{}' is registered already with other parameters or diagnostics; "
-                        "register the changed kind under a new name",
-                        kind);
-    it->second->factory = factory;
+      same = old.diagnostics[i].name == state->diagnostics[i].name && old.diagnostics[i].unit == state->diagnostics[i].unit;
+    state->declaration = same ? old.declaration : ++declarations;
+    redeclare_controller_kind(kind, text, state->params);
+    it->second = state;
     return;
   }
+  state->declaration = ++declarations;
   ControllerKind k;
   k.kind = kind;
-  k.summary = summary.empty() ? "a controller defined in Python" : summary;
+  k.summary = text;
   k.params = state->params;
-  k.make = [state](const ControllerSpec& spec, const ControllerContext& c) -> std::unique_ptr<Controller> {
+  k.make = [](const ControllerSpec& spec, const ControllerContext& c) -> std::unique_ptr<Controller> {
     py::gil_scoped_acquire gil;
-    auto controller = std::make_unique<PythonController>(spec, state, c);
+    auto run = run_of(spec);
+    auto controller = std::make_unique<PythonController>(spec, kind_of(spec, run), run, c);
     controller->keep_thread_state(gil);
     return controller;
   };
@@ -481,46 +478,192 @@ void register_kind(const std::string& kind, py::object factory, const std::vecto
   kinds.emplace(kind, state);
 }
 
+// An Observation made in Python, to try a controller without a run: every array is
+// copied and checked for its shape; `history` defaults to h held for steps 0..t and
+// `nominal` to t + 1 rows of zeros.
+PyObservation new_observation(int t, double tau, py::handle theta, py::handle base, py::handle pose,
+                              py::handle jacobian, py::handle h, py::handle history, py::handle error,
+                              py::handle nominal) {
+  if (t < 0) throw usage_error("Observation: t must be >= 0, got {}", t);
+  if (!(tau > 0) || !std::isfinite(tau)) throw usage_error("Observation: tau must be a finite number > 0 (s), got {}", tau);
+  PyObservation o;
+  o.t = t;
+  o.tau = tau;
+  // An array left out (None) is zeros.
+  auto fixed = [](py::handle a, auto zero, const char* what) {
+    using M = decltype(zero);
+    return a.is_none() ? M(M::Zero()) : to_fixed<M::RowsAtCompileTime, M::ColsAtCompileTime>(a, what);
+  };
+  o.theta = fixed(theta, Eigen::Matrix<double, kTheta, 1>{}, "Observation: theta (psi, q1..q7)");
+  o.base = fixed(base, Eigen::Matrix<double, 2, 1>{}, "Observation: base (x, y)");
+  o.pose = fixed(pose, Vec6{}, "Observation: pose");
+  o.jacobian = fixed(jacobian, Mat69{}, "Observation: jacobian");
+  o.h = fixed(h, Vec3{}, "Observation: h");
+  o.error = fixed(error, Vec6{}, "Observation: error");
+  bool finite = o.theta.allFinite() && o.base.allFinite() && o.pose.allFinite() && o.jacobian.allFinite() &&
+                o.h.allFinite() && o.error.allFinite();
+  auto rows = [](py::handle a, int width, const char* what) {
+    auto arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
+    if (!arr || arr.ndim() != 2 || arr.shape(1) != width)
+      throw usage_error("Observation: {} must be an array of shape (n, {})", what, width);
+    py::array_t<double> copy({arr.shape(0), static_cast<py::ssize_t>(width)});
+    std::copy(arr.data(), arr.data() + arr.size(), copy.mutable_data());
+    return copy;
+  };
+  const auto n = static_cast<py::ssize_t>(t) + 1;
+  if (history.is_none()) {
+    o.history.assign(static_cast<std::size_t>(n), o.h);
+  } else {
+    const auto given = rows(history, kHuman, "history h(0..t)");
+    if (given.shape(0) != n)
+      throw usage_error("Observation: history h(0..t) must have t + 1 = {} rows, got {}", n, given.shape(0));
+    o.history.resize(static_cast<std::size_t>(n));
+    std::memcpy(o.history.data()->data(), given.data(), sizeof(double) * static_cast<std::size_t>(n) * kHuman);
+    for (const auto& row : o.history) finite = finite && row.allFinite();
+  }
+  if (nominal.is_none()) {
+    o.nominal = py::array_t<double>({n, static_cast<py::ssize_t>(kPose)});
+    std::fill(o.nominal.mutable_data(), o.nominal.mutable_data() + o.nominal.size(), 0.0);
+  } else {
+    o.nominal = rows(nominal, kPose, "nominal r(0..T)");
+    if (o.nominal.shape(0) < n)
+      throw usage_error("Observation: nominal r(0..T) must have at least t + 1 = {} rows, got {}", n, o.nominal.shape(0));
+  }
+  if (!finite) throw usage_error("Observation: every value must be finite");
+  o.nominal.attr("setflags")(py::arg("write") = false);
+  return o;
+}
+
+// A ControllerContext made in Python, to build a controller without a run: weights as a
+// number (times I), a diagonal or a matrix.
+PyContext new_context(const std::string& name, const std::string& kind, py::handle params, py::handle Q,
+                      py::handle R, int horizon, double tau, py::handle mu, py::handle sigma,
+                      const std::string& process, py::handle max_input, py::handle lower, py::handle upper) {
+  auto weight = [](py::handle w, auto zero, const char* what) {
+    using M = decltype(zero);
+    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(w);
+    if (a && a.ndim() == 0) return M(M::Identity() * *a.data());
+    if (a && a.ndim() == 1 && a.shape(0) == M::RowsAtCompileTime) {
+      M m = M::Zero();
+      for (int i = 0; i < M::RowsAtCompileTime; ++i) m(i, i) = a.at(i);
+      return m;
+    }
+    return to_fixed<M::RowsAtCompileTime, M::ColsAtCompileTime>(w, what);
+  };
+  if (horizon < 1) throw usage_error("ControllerContext: horizon must be >= 1, got {}", horizon);
+  if (!(tau > 0) || !std::isfinite(tau)) throw usage_error("ControllerContext: tau must be a finite number > 0 (s), got {}", tau);
+  PyContext c;
+  c.name = name;
+  c.kind = kind;
+  c.params = params.is_none() ? py::dict() : py::dict(py::reinterpret_borrow<py::object>(params));
+  c.Q = to_numpy(weight(Q, Mat6{}, "ControllerContext: Q"));
+  c.R = to_numpy(weight(R, Mat9{}, "ControllerContext: R"));
+  c.horizon = horizon;
+  c.tau = tau;
+  c.mu = to_numpy(mu.is_none() ? Vec3(Vec3::Zero()) : to_fixed<kHuman, 1>(mu, "ControllerContext: mu"));
+  c.sigma = to_numpy(sigma.is_none() ? Mat3(Mat3::Zero()) : to_fixed<kHuman, kHuman>(sigma, "ControllerContext: sigma"));
+  c.process = process;
+  const PlantLimits none;
+  c.max_input = to_numpy(max_input.is_none() ? none.max_input : to_fixed<kInput, 1>(max_input, "ControllerContext: max_input"));
+  c.lower = to_numpy(lower.is_none() ? none.lower : to_fixed<kArm, 1>(lower, "ControllerContext: lower"));
+  c.upper = to_numpy(upper.is_none() ? none.upper : to_fixed<kArm, 1>(upper, "ControllerContext: upper"));
+  for (auto* a : {&c.Q, &c.R, &c.mu, &c.sigma, &c.max_input, &c.lower, &c.upper})
+    a->attr("setflags")(py::arg("write") = false);
+  return c;
+}
+
+}  // namespace
+
+std::map<std::string, std::shared_ptr<PythonKind>> python_kinds_now() { return python_kinds(); }
+
+namespace {
+// The getter of an Observation's array: made from the value when first read, then kept.
+template <typename M>
+auto array_of(M PyObservation::*value, py::object PyObservation::*array) {
+  return [value, array](PyObservation& o) {
+    if (!(o.*array)) o.*array = to_numpy(o.*value);
+    return o.*array;
+  };
+}
 }  // namespace
 
 void add_controllers(py::module_& m) {
   py::class_<PyContext>(m, "ControllerContext",
                         "What a Python controller's factory receives: the controller's name, kind and parameters, and "
                         "the settings of the grid point it runs at.")
+      .def(py::init(&new_context), py::kw_only(), py::arg("name") = "controller", py::arg("kind") = "",
+           py::arg("params") = py::none(), py::arg("Q") = 1.0, py::arg("R") = 1.0, py::arg("horizon") = 5,
+           py::arg("tau") = 0.1, py::arg("mu") = py::none(), py::arg("sigma") = py::none(),
+           py::arg("process") = "random_walk", py::arg("max_input") = py::none(), py::arg("lower") = py::none(),
+           py::arg("upper") = py::none(),
+           "A context made by hand, to build a controller without a run (a run makes its own): Q (6, 6) and R "
+           "(9, 9) as a number (times I), a diagonal or a matrix; mu (3,) and sigma (3, 3) default to zero; the "
+           "limits to none (+-inf).")
       .def_readonly("name", &PyContext::name, "the controller's name (its key under controllers:)")
-      .def_readonly("kind", &PyContext::kind)
-      .def_readonly("params", &PyContext::params, "the kind's parameters as the experiment sets them")
-      .def_readonly("Q", &PyContext::Q, "controller.Q (6x6), the weight of the pose error")
-      .def_readonly("R", &PyContext::R, "controller.R (9x9), the weight of the input")
-      .def_readonly("horizon", &PyContext::horizon, "controller.horizon, H")
-      .def_readonly("tau", &PyContext::tau, "simulation.tau, seconds per step")
-      .def_readonly("mu", &PyContext::mu, "the human model's mean step (3,), as BHU believes it")
-      .def_readonly("sigma", &PyContext::sigma, "the human model's step covariance q Sigma (3x3), as BHU believes it")
-      .def_readonly("process", &PyContext::process, "human.process")
-      .def_readonly("max_input", &PyContext::max_input, "the largest |u_i| of the plant (inf: none)")
-      .def_readonly("lower", &PyContext::lower, "the arm joints' lower position limits")
-      .def_readonly("upper", &PyContext::upper, "the arm joints' upper position limits")
+      .def_readonly("kind", &PyContext::kind, "the controller's kind")
+      .def_readonly("params", &PyContext::params, "the kind's parameters as the experiment sets them (a new dict for every factory call)")
+      .def_readonly("Q", &PyContext::Q, "controller.Q (6, 6), the weight of the pose error in e' Q e")
+      .def_readonly("R", &PyContext::R, "controller.R (9, 9), the weight of the input in u' R u")
+      .def_readonly("horizon", &PyContext::horizon, "controller.horizon, H (steps)")
+      .def_readonly("tau", &PyContext::tau, "simulation.tau, the control period (s)")
+      .def_readonly("mu", &PyContext::mu, "the human model's mean step mu (3,) (m per step), as BHU believes it")
+      .def_readonly("sigma", &PyContext::sigma, "the human model's step covariance q Sigma (3, 3) (m^2), as BHU believes it")
+      .def_readonly("process", &PyContext::process, "human.process: the process the human's offsets follow (random_walk, ...)")
+      .def_readonly("max_input", &PyContext::max_input, "the largest |u_i| of the plant (9,) (m/s or rad/s per the base model, then rad/s; inf: none)")
+      .def_readonly("lower", &PyContext::lower, "the arm joints' lower position limits (7,) (rad; -inf: none)")
+      .def_readonly("upper", &PyContext::upper, "the arm joints' upper position limits (7,) (rad; inf: none)")
       .def("__repr__", [](const PyContext& c) {
         return fmt::format("<ControllerContext {} (kind {}), H = {}, tau = {}>", c.name, c.kind, c.horizon, c.tau);
       });
   py::class_<PyObservation>(m, "Observation",
                             "The world at step t, as a C++ controller sees it (controllers/controller.hpp), as numpy "
                             "arrays.")
-      .def_readonly("t", &PyObservation::t, "step index, 0..T-1")
-      .def_readonly("tau", &PyObservation::tau, "seconds per step")
-      .def_readonly("theta", &PyObservation::theta, "heading psi and the arm joints q1..q7 (8,)")
-      .def_readonly("base", &PyObservation::base, "base position x, y (2,)")
-      .def_readonly("pose", &PyObservation::pose, "s(t) = [x, y, z, roll, pitch, yaw] (6,)")
-      .def_readonly("jacobian", &PyObservation::jacobian, "J(theta(t)) = ds/du (6, 9)")
-      .def_readonly("h", &PyObservation::h, "the human's offset h(t) (3,)")
-      .def_readonly("history", &PyObservation::history, "h(0..t) (t + 1, 3)")
-      .def_readonly("error", &PyObservation::error, "e(t) = s(t) - (r(t) + D h(t)), orientation wrapped (6,)")
-      .def_readonly("nominal", &PyObservation::nominal, "the nominal trajectory r(0..T) (T + 1, 6), read-only")
+      .def(py::init(&new_observation), py::kw_only(), py::arg("t") = 0, py::arg("tau") = 0.1,
+           py::arg("theta") = py::none(), py::arg("base") = py::none(),
+           py::arg("pose") = py::none(), py::arg("jacobian") = py::none(),
+           py::arg("h") = py::none(), py::arg("history") = py::none(),
+           py::arg("error") = py::none(), py::arg("nominal") = py::none(),
+           "An observation made by hand, to call a controller's plan without a run. Every array is copied and "
+           "checked for its shape; an array left out is zeros, history defaults to h held over steps 0..t and nominal to t + 1 rows of zeros.")
+      .def_readonly("t", &PyObservation::t, "the step t = 0..T-1 whose input u(t) plan decides (int). The per-step arrays' row t holds its "
+                    "outcome, numbered t + 1 there: u(t) and s(t + 1)")
+      .def_readonly("tau", &PyObservation::tau, "the control period tau (s)")
+      .def_property_readonly("theta", array_of(&PyObservation::theta, &PyObservation::theta_array),
+                             "theta(t) = [psi, q1..q7] (8,): the base heading and the arm joints (rad)")
+      .def_property_readonly("base", array_of(&PyObservation::base, &PyObservation::base_array),
+                             "the base position [x, y] (2,) (m)")
+      .def_property_readonly("pose", array_of(&PyObservation::pose, &PyObservation::pose_array),
+                             "s(t) = [x, y, z, roll, pitch, yaw] (6,): the gripper pose (m, rad)")
+      .def_property_readonly("jacobian", array_of(&PyObservation::jacobian, &PyObservation::jacobian_array),
+                             "J(theta(t)) = ds/du (6, 9): s(t + 1) ~ s(t) + tau J u(t)")
+      .def_property_readonly("h", array_of(&PyObservation::h, &PyObservation::h_array), "the human's offset h(t) (3,) (m)")
+      .def_property_readonly(
+          "history",
+          [](PyObservation& o) {
+            if (!o.history_array) {
+              const auto n = static_cast<py::ssize_t>(o.history.size());
+              py::array_t<double> a({n, static_cast<py::ssize_t>(kHuman)});
+              if (n > 0) std::memcpy(a.mutable_data(), o.history.data()->data(), sizeof(double) * static_cast<std::size_t>(n) * kHuman);
+              o.history_array = std::move(a);
+            }
+            return o.history_array;
+          },
+          "h(0..t) (t + 1, 3) (m): row k is h(k)")
+      .def_property_readonly("error", array_of(&PyObservation::error, &PyObservation::error_array),
+                             "e(t) = s(t) - (r(t) + D h(t)) (6,), orientation wrapped to (-pi, pi] (m, rad)")
+      .def_readonly("nominal", &PyObservation::nominal, "the nominal trajectory r(0..T) (T + 1, 6) (m, rad), read-only: row k is r(k), so the per-step "
+                    "arrays' nominal r(1..T) is nominal[1:]")
       .def("window", &PyObservation::window, py::arg("H"),
-           "r(t..t+H) (H + 1, 6), the last sample held beyond the end: the ua_dare controller's reference window")
+           "window(H) -> r(t..t+H) (H + 1, 6) (m, rad), the last row held beyond the end: the ua_dare kind's "
+           "reference window")
       .def("__repr__", [](const PyObservation& o) { return fmt::format("<Observation t = {}>", o.t); });
   m.def("_register_controller", &register_kind, py::arg("kind"), py::arg("factory"), py::arg("params"),
         py::arg("diagnostics"), py::arg("summary"));
+  m.def("_kind_declarations", [] {
+    std::map<std::string, int> out;
+    for (const auto& [kind, state] : python_kinds()) out[kind] = state->declaration;
+    return out;
+  });
   m.def("_controller_kinds", [] {
     std::vector<std::string> out;
     for (const auto& k : controller_kinds()) out.push_back(k.kind);

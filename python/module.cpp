@@ -24,7 +24,6 @@
 #include "output/publish.hpp"
 #include "output/report.hpp"
 #include "robot/robot.hpp"
-#include "solvers/ua_dare.hpp"
 #include "uampc/version.hpp"
 #include "world/data_dir.hpp"
 
@@ -248,6 +247,7 @@ py::dict run(const LoadedExperiment& loaded, std::optional<long long> trials, st
 
   auto context = std::make_shared<RunContext>();
   context->experiment = copy;
+  context->kinds = python_kinds_now();
   const Experiment& e = *copy;
   CollectingSink sink;
   RunOptions opts;
@@ -354,6 +354,7 @@ py::dict run(const LoadedExperiment& loaded, std::optional<long long> trials, st
   else out["trials"] = py::none();
   out["threads"] = results.threads;
   out["controllers"] = results.table.controllers;
+  out["measures"] = results.table.measures;
   out["baseline"] = results.table.controllers.at(results.table.baseline);
   py::dict steps;
   std::sort(sink.traces_.begin(), sink.traces_.end(),
@@ -423,48 +424,6 @@ RobotState robot_state(py::handle joints, py::handle base) {
   x.base = to_fixed<2, 1>(base, "base (x, y)");
   if (!x.theta.allFinite() || !x.base.allFinite()) throw usage_error("joints and base must be finite");
   return x;
-}
-
-py::dict ua_dare(py::handle B, py::handle ref, py::handle e0, py::handle Q, py::handle R, py::handle mu,
-                 py::handle sigma) {
-  Horizon h;
-  h.B = to_fixed<kPose, kInput>(B, "B");
-  auto window = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(ref);
-  if (!window || window.ndim() != 2 || window.shape(1) != kPose || window.shape(0) < 2 ||
-      window.shape(0) > kMaxHorizon + 1)
-    throw usage_error("ref must be the window r(0..H) as an array of shape (H + 1, 6) with 1 <= H <= {}", kMaxHorizon);
-  h.H = static_cast<int>(window.shape(0)) - 1;
-  for (int k = 0; k <= h.H; ++k)
-    for (int j = 0; j < kPose; ++j) h.ref[static_cast<std::size_t>(k)](j) = window.at(k, j);
-  h.e0 = to_fixed<kPose, 1>(e0, "e0");
-  Weights w{to_fixed<kPose, kPose>(Q, "Q"), to_fixed<kInput, kInput>(R, "R")};
-  h.human.mu = to_fixed<kHuman, 1>(mu, "mu");
-  h.human.sigma = to_fixed<kHuman, kHuman>(sigma, "sigma");
-  validate_weights(w);
-  validate_belief(h.human);
-  validate_horizon(h, "ua_dare");
-  const UaDareSolver solver(w);
-  Plan plan;
-  solver.solve(h, plan);
-  // Finite inputs can still overflow the solve (B = 1e200): a solution with a non-finite
-  // entry is an error, not a NaN input for the caller to act on.
-  bool finite = std::isfinite(plan.cost) && std::isfinite(plan.c0) && plan.P0.allFinite() && plan.p0.allFinite();
-  for (int k = 0; k < h.H; ++k) finite = finite && plan.u[static_cast<std::size_t>(k)].allFinite();
-  if (!finite)
-    throw run_error("ua_dare: the solve overflowed (u = {}, cost = {}): B, ref, e0, Q, R or the belief are too large "
-                    "for double precision",
-                    plan.u[0](0), plan.cost);
-  py::array_t<double> u({static_cast<py::ssize_t>(h.H), static_cast<py::ssize_t>(kInput)});
-  for (int k = 0; k < h.H; ++k)
-    for (int j = 0; j < kInput; ++j) u.mutable_data()[k * kInput + j] = plan.u[static_cast<std::size_t>(k)](j);
-  py::dict out;
-  out["u0"] = to_numpy(plan.u[0]);
-  out["plan"] = u;
-  out["cost"] = plan.cost;
-  out["P0"] = to_numpy(plan.P0);
-  out["p0"] = to_numpy(plan.p0);
-  out["c0"] = plan.c0;
-  return out;
 }
 
 py::handle new_exception(const char* name, const char* doc, py::handle bases) {
@@ -538,8 +497,7 @@ PYBIND11_MODULE(_uampc, m) {
            })
       .def("urdf", [](const Robot& r) { return r.spec().urdf; })
       .def("base_model", [](const Robot& r) { return std::string(to_string(r.spec().base_model)); });
-  m.def("_ua_dare", &ua_dare, py::arg("B"), py::arg("ref"), py::arg("e0"), py::arg("Q"), py::arg("R"), py::arg("mu"),
-        py::arg("sigma"));
   m.attr("_max_horizon") = kMaxHorizon;
   add_controllers(m);
+  add_solver(m);
 }

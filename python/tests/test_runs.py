@@ -223,7 +223,7 @@ def test_numpy_scalars_are_accepted_in_overrides(source):
     e = uampc.load(source / TABLE1, {"sweep": {"trajectory": ["A"], "controller.Q": [np.int64(5000), np.float32(2500)],
                                                "human.scale": np.array([1.0])},
                                      "output.per_step": np.bool_(False), "human.scale": np.float64(2)})
-    assert [g["controller.Q"] for g in e.grid] == ["5000", "2500.0"] and not e.per_step
+    assert [g["controller.Q"] for g in e.grid] == [5000, 2500.0] and not e.per_step
 
 
 # --- #32.9 and #32.10: what a Python kind declares and returns ---------------------------

@@ -96,7 +96,7 @@ def test_experiment_describes_itself_as_validate_does(cli, source):
     e = uampc.load(source / TABLE1)
     assert str(e) == cli("validate", source / TABLE1).stdout
     assert e.controllers == ["bhu", "nbhu"] and e.baseline == "nbhu" and e.seed == 1
-    assert len(e.grid) == 18 and e.grid[0] == {"trajectory": "A", "controller.Q": "10000", "human.scale": "1"}
+    assert len(e.grid) == 18 and e.grid[0] == {"trajectory": "A", "controller.Q": 10000, "human.scale": 1}
 
 
 def test_run_releases_the_gil(source):
@@ -380,8 +380,6 @@ def test_a_mujoco_error_raises_run_error_and_the_interpreter_lives_on(source, tm
 def test_registration_rules(source):
     with pytest.raises(uampc.ConfigError, match="controller kind 'ua_dare' exists already"):
         uampc.register_controller("ua_dare", PyUaDare)
-    with pytest.raises(uampc.ConfigError, match="registered already with other parameters"):
-        uampc.register_controller("py_ua_dare", PyUaDare, params={"model": False})
     with pytest.raises(uampc.ConfigError, match="the default must be a bool, an int or a float"):
         uampc.register_controller("strparam", PyUaDare, params={"x": "a"})
     # Parameters are read and checked from the experiment file like a C++ kind's.

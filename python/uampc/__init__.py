@@ -20,16 +20,20 @@ import json
 import os
 import re
 from pathlib import Path
+from typing import Any, Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _uampc
-from ._uampc import ConfigError, ControllerContext, ControllerError, Error, Observation, RunError
+from ._uampc import (ConfigError, ControllerContext, ControllerError, Error, Observation, RunError, Solution,
+                     UaDareSolver)
+from ._results import Results, label_value, paired_columns
 
 __version__ = _uampc.__version__
 
 __all__ = [
-    "load", "run", "Experiment", "Results", "Robot", "ua_dare", "Solution", "register_controller",
+    "load", "run", "Experiment", "Results", "Robot", "ua_dare", "UaDareSolver", "Solution", "register_controller",
     "controller_kinds", "Observation", "ControllerContext", "Error", "ConfigError", "RunError",
     "ControllerError",
 ]
@@ -93,7 +97,8 @@ class Experiment:
     """An experiment file, read and checked exactly as ``uampc validate`` does (``load``).
 
     Attributes: ``config_file``, ``seed``, ``trials``, ``controllers`` (names in file
-    order), ``kinds``, ``baseline``, ``grid`` (one dict of sweep coordinates per point),
+    order), ``kinds``, ``baseline``, ``grid`` (one dict of sweep coordinates per point, each value
+    typed as the table's labels are: ``{"trajectory": "A", "controller.Q": 10000, ...}``),
     ``per_step`` and ``trial_rows`` (``output.per_step``, ``output.trials``: what ``run``
     keeps by default), ``output_directory`` and ``resolved`` (the resolved YAML, defaults
     marked). ``str(e)`` is what ``uampc validate`` prints.
@@ -105,6 +110,11 @@ class Experiment:
         self.overrides = overrides
         for key, value in handle.describe().items():
             setattr(self, key, value)
+        # The declarations of the Python kinds it names, as registered when it was read.
+        declared = _uampc._kind_declarations()
+        self._declarations = {k: declared[k] for k in self.kinds if k in declared}
+        # The sweep's values typed as the table's labels are (label_value): 10000, not '10000'.
+        self.grid = [{k: label_value(v) for k, v in point.items()} for point in self.grid]
 
     def __str__(self):
         return self._handle.validate_text()
@@ -114,7 +124,7 @@ class Experiment:
                 f"controllers {', '.join(self.controllers)} (baseline {self.baseline})>")
 
 
-def load(path, overrides=None) -> Experiment:
+def load(path: Union[str, os.PathLike], overrides: Union[Mapping[str, Any], Sequence[str], None] = None) -> Experiment:
     """Read an experiment file as ``uampc validate`` does and return it.
 
     ``overrides`` are ``--set`` overrides: a dict ``{"controller.Q": 5000, ...}`` (values
@@ -136,57 +146,8 @@ def load(path, overrides=None) -> Experiment:
     return Experiment(_uampc._load(os.fspath(path), items), os.fspath(path), items)
 
 
-class Results:
-    """What ``run`` returns.
-
-    - ``table``: table.csv's columns by name (``header`` in file order): labels as numpy
-      string arrays, ``trials`` as int64, every statistic as float64, NaN where table.csv
-      has an empty cell. The same doubles as ``uampc run`` writes.
-    - ``trials``: trials.csv's columns (``trial_header``), one row per trial, when trial
-      rows were kept (``run(..., trial_rows=True)`` or the file's ``output.trials: true``);
-      else None.
-    - ``steps``: with per-step arrays kept (``per_step=True`` or the file's
-      ``output.per_step: true``), ``steps[point, trial]`` is a dict with ``"human"``
-      (h(0..T), shape (T + 1, 3)) and, per controller, a dict of arrays ``t``, ``pose``,
-      ``nominal``, ``reference``, ``error`` (T, 6), ``u`` (T, 9), ``stage_cost``,
-      ``cumulative_cost``, ``stage_tracking``, ``stage_effort`` (T,) and ``diagnostics``
-      (name -> (T,)): the columns of the per-step files.
-    - ``controllers``, ``baseline``, ``threads`` (worker threads used).
-    """
-
-    def __init__(self, raw):
-        def as_columns(cols):
-            return {k: (np.asarray(v, dtype=str) if isinstance(v, list) else v) for k, v in cols.items()}
-
-        self.header = list(raw["header"])
-        self.table = as_columns(raw["table"])
-        self.trial_header = list(raw["trial_header"])
-        self.trials = None if raw["trials"] is None else as_columns(raw["trials"])
-        self.steps = raw["steps"]
-        self.controllers = list(raw["controllers"])
-        self.baseline = raw["baseline"]
-        self.threads = raw["threads"]
-
-    def to_pandas(self, which="table"):
-        """The table (or ``which="trials"``, the trial rows) as a pandas DataFrame."""
-        if which not in ("table", "trials"):
-            raise ValueError(f"which must be 'table' or 'trials', got {which!r}")
-        if which == "trials" and self.trials is None:
-            raise ValueError("the trial rows were not kept: run(..., trial_rows=True) keeps them")
-        try:
-            import pandas as pd
-        except ImportError as e:
-            raise ImportError("Results.to_pandas needs pandas (apt-get install python3-pandas)") from e
-        cols, header = (self.table, self.header) if which == "table" else (self.trials, self.trial_header)
-        return pd.DataFrame({k: cols[k] for k in header}, columns=header)
-
-    def __repr__(self):
-        n = len(next(iter(self.table.values()))) if self.table else 0
-        return f"<uampc.Results: {n} rows, {len(self.header)} columns, controllers {', '.join(self.controllers)}>"
-
-
-def run(experiment: Experiment, trials=None, threads=None, per_step=None, trial_rows=None,
-        force=False) -> Results:
+def run(experiment: Experiment, trials: Optional[int] = None, threads: Optional[int] = None,
+        per_step: Optional[bool] = None, trial_rows: Optional[bool] = None, force: bool = False) -> Results:
     """Run an experiment as ``uampc run`` does and return its results (nothing is written).
 
     ``trials`` overrides the experiment's ``trials`` (as ``--trials``), ``threads`` the
@@ -211,6 +172,11 @@ def run(experiment: Experiment, trials=None, threads=None, per_step=None, trial_
     for name, value in (("trials", trials), ("threads", threads)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))):
             raise ConfigError(f"{name} must be an integer, got {value!r}")
+    declared = _uampc._kind_declarations()
+    for kind, declaration in experiment._declarations.items():
+        if declared.get(kind) != declaration:
+            raise ConfigError(f"controller kind '{kind}' was registered again with other parameters or diagnostics "
+                              f"after {experiment.path} was loaded: load the experiment again")
     keep_steps = experiment.per_step if per_step is None else bool(per_step)
     keep_rows = experiment.trial_rows if trial_rows is None else bool(trial_rows)
     return Results(_uampc._run(experiment._handle, None if trials is None else int(trials),
@@ -226,8 +192,9 @@ class Robot:
     ``{}`` locks none); ``track_width``: the wheel track W in metres.
     """
 
-    def __init__(self, urdf=None, base_model="differential_drive", root="base_link", tip="gripper_link",
-                 locked=None, track_width=0.37476):
+    def __init__(self, urdf: Union[str, os.PathLike, None] = None, base_model: str = "differential_drive",
+                 root: str = "base_link", tip: str = "gripper_link", locked: Optional[Mapping[str, float]] = None,
+                 track_width: float = 0.37476) -> None:
         locks = None if locked is None else [(str(k), float(v)) for k, v in dict(locked).items()]
         self._robot = _uampc._Robot(None if urdf is None else os.fspath(urdf), base_model, root, tip, locks,
                                     float(track_width))
@@ -235,55 +202,41 @@ class Robot:
         self.base_model = self._robot.base_model()
         self.joint_names = self._robot.joint_names()
 
-    def pose_and_jacobian(self, joints, base=(0.0, 0.0)):
-        """The tip pose s = [x, y, z, roll, pitch, yaw] (6,) and J = ds/du (6, 9) at
-        ``joints`` = theta = [psi, q1..q7] (8,) and ``base`` = [x, y]."""
+    def pose_and_jacobian(self, joints: ArrayLike, base: ArrayLike = (0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+        """``(s, J)``: the tip pose s = [x, y, z, roll, pitch, yaw] (6,; m, rad) and J = ds/du
+        (6, 9) at ``joints`` = theta = [psi, q1..q7] (8,; rad) and ``base`` = [x, y] (2,; m)."""
         return self._robot.pose_and_jacobian(joints, base)
 
-    def pose(self, joints, base=(0.0, 0.0)):
-        """The tip pose s (6,)."""
+    def pose(self, joints: ArrayLike, base: ArrayLike = (0.0, 0.0)) -> np.ndarray:
+        """The tip pose s = [x, y, z, roll, pitch, yaw] (6,; m, rad)."""
         return self.pose_and_jacobian(joints, base)[0]
 
-    def jacobian(self, joints, base=(0.0, 0.0)):
-        """J = ds/du (6, 9): RPY-rate rows, base columns per the base model."""
+    def jacobian(self, joints: ArrayLike, base: ArrayLike = (0.0, 0.0)) -> np.ndarray:
+        """J = ds/du (6, 9): rows x, y, z (m) and roll, pitch, yaw rates (rad) per unit input;
+        columns the two base inputs (per the base model) and the seven arm joint rates."""
         return self.pose_and_jacobian(joints, base)[1]
 
     def __repr__(self):
         return f"<uampc.Robot {self.urdf} ({self.base_model})>"
 
 
-class Solution:
-    """One ua-DARE solve: ``u0`` = u*(0) (9,), ``plan`` = u*(0..H-1) (H, 9), ``cost`` = J*(e0)
-    = e0' P0 e0 + 2 e0' p0 + c0, and ``P0``, ``p0``, ``c0``."""
-
-    def __init__(self, raw):
-        self.u0, self.plan, self.cost = raw["u0"], raw["plan"], raw["cost"]
-        self.P0, self.p0, self.c0 = raw["P0"], raw["p0"], raw["c0"]
-
-    def __repr__(self):
-        return f"<uampc.Solution H = {len(self.plan)}, cost = {self.cost!r}>"
-
-
-def _weight(value, n):
-    a = np.asarray(value, dtype=float)
-    if a.ndim == 0:
-        return float(a) * np.eye(n)
-    if a.ndim == 1 and a.shape[0] == n:
-        return np.diag(a)
-    return a
-
-
-def ua_dare(B, ref, e0, Q=1.0, R=1.0, mu=None, sigma=None) -> Solution:
+def ua_dare(B: ArrayLike, ref: ArrayLike, e0: ArrayLike, Q: ArrayLike = 1.0, R: ArrayLike = 1.0,
+            mu: Optional[ArrayLike] = None, sigma: Optional[ArrayLike] = None) -> Solution:
     """One solve of the horizon problem (paper Theorem 1 as corrected in docs): the
     library's ua-DARE, the solver of the ``ua_dare`` controller kind.
 
-    ``B`` (6, 9) = tau J(theta); ``ref`` = the reference window r(0..H) (H + 1, 6); ``e0``
-    = e(0) (6,); ``Q``, ``R``: a scalar (times I), a diagonal or a full matrix; ``mu`` (3,)
-    and ``sigma`` (3, 3): the belief about the human's step (default zero: N-BHU).
+    ``B`` (6, 9) = tau J(theta); ``ref`` = the reference window r(0..H) (H + 1, 6; m and
+    rad); ``e0`` = e(0) (6,); ``Q``, ``R``: a scalar (times I), a diagonal or a full matrix;
+    ``mu`` (3,) and ``sigma`` (3, 3): the belief about the human's step (default zero:
+    N-BHU). Returns a ``Solution`` (u0, plan, cost, P0, p0, c0). A controller that solves
+    every step should make a ``UaDareSolver`` once instead (the weights are checked and
+    factored once).
     """
-    mu = np.zeros(3) if mu is None else mu
-    sigma = np.zeros((3, 3)) if sigma is None else sigma
-    return Solution(_uampc._ua_dare(B, ref, e0, _weight(Q, 6), _weight(R, 9), mu, sigma))
+    window = np.asarray(ref, dtype=float)
+    if window.ndim != 2 or window.shape[1] != 6 or not 2 <= window.shape[0] <= _uampc._max_horizon + 1:
+        raise ConfigError(f"ref must be the window r(0..H) as an array of shape (H + 1, 6) with 1 <= H <= "
+                          f"{_uampc._max_horizon}, got shape {window.shape}")
+    return UaDareSolver(Q, R, window.shape[0] - 1).solve(B, window, e0, mu, sigma)
 
 
 def _diagnostic(d):
@@ -293,7 +246,9 @@ def _diagnostic(d):
     return (str(name), str(unit), str(doc))
 
 
-def register_controller(kind, factory, params=None, diagnostics=None, summary=""):
+def register_controller(kind: str, factory: Callable[[ControllerContext], Any],
+                        params: Optional[Mapping[str, Union[bool, int, float]]] = None,
+                        diagnostics: Optional[Sequence[Union[str, Sequence[str]]]] = None, summary: str = "") -> None:
     """Add a controller kind whose decision is Python code; experiments loaded afterwards may
     name it in ``controllers:`` (``{mine: {kind: mine, gain: 2.0}}``) like any kind.
 
@@ -301,7 +256,15 @@ def register_controller(kind, factory, params=None, diagnostics=None, summary=""
     ``ControllerContext`` (name, params, Q, R, horizon, tau, mu, sigma, limits) and returns
     either an object with ``plan(observation)`` or a plain callable. Each step it receives an
     ``Observation`` (t, tau, theta, base, pose, jacobian, h, history, error, nominal,
-    window(H)) and returns u (9 numbers), ``(u, cost)`` or ``(u, cost, diagnostics)``.
+    window(H)) and returns its decision in one of three forms:
+
+    - ``u``: 9 real numbers as a list or numpy array (m/s or rad/s for the two base inputs,
+      per the base model, then rad/s for the arm joints);
+    - ``(u, cost)``: with the predicted cost (a real number, or None);
+    - ``(u, cost, diagnostics)``: with the declared diagnostics, as a list in declaration
+      order or a dict by name.
+
+    A tuple is always read as one of the last two forms, so u itself must not be a tuple.
 
     ``params``: ``{name: default}`` with a bool, int or float default, read, checked and
     swept from the experiment file like a C++ kind's. ``diagnostics``: names (or (name,
@@ -309,7 +272,12 @@ def register_controller(kind, factory, params=None, diagnostics=None, summary=""
 
     Threads: every step of a Python controller holds the GIL, so Python steps run one at a
     time; the C++ controllers of the same run keep running on the other threads.
-    Registering a kind again replaces its factory (its params and diagnostics must stay).
+    Registering a kind again (a notebook cell run again, edited or not) replaces it: the
+    experiments loaded and the runs started afterwards use the new factory, parameters and
+    diagnostics. A run in progress keeps the registration it started with. An experiment
+    loaded before parameters or diagnostics changed must be loaded again (``run`` raises
+    ``ConfigError`` saying so); one loaded before a change of the factory alone runs the new
+    factory. The library's own kinds (``ua_dare``, ...) cannot be replaced.
     """
     if not isinstance(kind, str) or not kind.isidentifier():
         raise ConfigError(f"a controller kind is a name of letters, digits and _, got {kind!r}")

@@ -21,6 +21,7 @@ namespace {
 struct Registry {
   std::mutex mutex;
   std::deque<ControllerKind> kinds{ua_dare_kind(), ua_mpc_box_kind(), leqg_kind()};
+  std::size_t built_in = kinds.size();
 };
 
 Registry& registry() {
@@ -47,6 +48,18 @@ const ControllerKind& register_controller_kind(ControllerKind kind) {
     if (k.kind == kind.kind) throw usage_error("controller kind '{}' exists already; choose another name", kind.kind);
   if (!kind.make) throw std::invalid_argument("controller kind " + kind.kind + " has no factory");
   return r.kinds.emplace_back(std::move(kind));
+}
+
+void redeclare_controller_kind(const std::string& kind, std::string summary, std::vector<ParamSpec> params) {
+  Registry& r = registry();
+  std::lock_guard lock(r.mutex);
+  for (std::size_t i = r.built_in; i < r.kinds.size(); ++i)
+    if (r.kinds[i].kind == kind) {
+      r.kinds[i].summary = std::move(summary);
+      r.kinds[i].params = std::move(params);
+      return;
+    }
+  throw usage_error("controller kind '{}' was not added by register_controller_kind: it cannot be declared again", kind);
 }
 
 HumanBelief resolve_belief(const BeliefSpec& spec, const HumanBelief& model) {

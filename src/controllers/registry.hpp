@@ -74,6 +74,10 @@ const ControllerKind* find_controller_kind(std::string_view kind);
 // concurrently with reading an experiment (controller_kinds() is iterated unlocked); they
 // may run while a run is under way. A kind of that name already registered is a usage Error.
 const ControllerKind& register_controller_kind(ControllerKind kind);
+// Replaces the summary and parameter table of a kind added by register_controller_kind (a
+// Python kind registered again with other parameters); its factory stays. Experiments read
+// afterwards read the new table. Not concurrently with reading an experiment.
+void redeclare_controller_kind(const std::string& kind, std::string summary, std::vector<ParamSpec> params);
 
 // The belief a controller holds at a grid point whose human model is `model`. An online
 // belief changes every step: kinds hold it in a BeliefTracker (controllers/online_belief.hpp),
