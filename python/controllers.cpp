@@ -481,9 +481,9 @@ void register_kind(const std::string& kind, py::object factory, const std::vecto
 // An Observation made in Python, to try a controller without a run: every array is
 // copied and checked for its shape; `history` defaults to h held for steps 0..t and
 // `nominal` to t + 1 rows of zeros.
-PyObservation new_observation(int t, double tau, py::handle theta, py::handle base, py::handle pose,
-                              py::handle jacobian, py::handle h, py::handle history, py::handle error,
-                              py::handle nominal) {
+PyObservation new_observation(int t, double tau, const py::object& theta, const py::object& base, const py::object& pose,
+                              const py::object& jacobian, const py::object& h, const py::object& history, const py::object& error,
+                              const py::object& nominal) {
   if (t < 0) throw usage_error("Observation: t must be >= 0, got {}", t);
   if (!(tau > 0) || !std::isfinite(tau)) throw usage_error("Observation: tau must be a finite number > 0 (s), got {}", tau);
   PyObservation o;
@@ -536,9 +536,9 @@ PyObservation new_observation(int t, double tau, py::handle theta, py::handle ba
 
 // A ControllerContext made in Python, to build a controller without a run: weights as a
 // number (times I), a diagonal or a matrix.
-PyContext new_context(const std::string& name, const std::string& kind, py::handle params, py::handle Q,
-                      py::handle R, int horizon, double tau, py::handle mu, py::handle sigma,
-                      const std::string& process, py::handle max_input, py::handle lower, py::handle upper) {
+PyContext new_context(const std::string& name, const std::string& kind, const py::object& params, const py::object& Q,
+                      const py::object& R, int horizon, double tau, const py::object& mu, const py::object& sigma,
+                      const std::string& process, const py::object& max_input, const py::object& lower, const py::object& upper) {
   auto weight = [](py::handle w, auto zero, const char* what) {
     using M = decltype(zero);
     auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(w);

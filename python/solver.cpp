@@ -87,7 +87,7 @@ struct Solution {
 
 class PreparedSolver {
  public:
-  PreparedSolver(py::handle Q, py::handle R, int H) : solver_(checked(Q, R)), H_(H) {
+  PreparedSolver(const py::object& Q, const py::object& R, int H) : solver_(checked(Q, R)), H_(H) {
     if (H < 1 || H > kMaxHorizon) throw usage_error("UaDareSolver: H must be an integer in 1..{}, got {}", kMaxHorizon, H);
     h_.H = H;
   }
@@ -96,7 +96,8 @@ class PreparedSolver {
 
   // The solve of model.md's horizon problem with B (6, 9), the window ref = r(0..H)
   // (H + 1, 6), e0 (6,) and the belief mu (3,), sigma (3, 3) (None: zero, N-BHU).
-  Solution solve(py::handle B, py::handle ref, py::handle e0, py::handle mu, py::handle sigma) {
+  Solution solve(const py::object& B, const py::object& ref, const py::object& e0, const py::object& mu,
+                 const py::object& sigma) {
     py::object b, r, e;  // conversions, when an argument needs one (a default array_t would be a new array)
     const double* bd = exactly(B, b, kPose, kInput, "B", "(6, 9)");
     const double* rd = exactly(ref, r, H_ + 1, kPose, "ref (the window r(0..H))", nullptr);
@@ -110,7 +111,7 @@ class PreparedSolver {
 
   // The step of the ua_dare kind: B = obs.tau * obs.jacobian, ref = obs.window(H) (the
   // nominal's last row held past its end), e0 = obs.error.
-  Solution plan(py::handle obs, py::handle mu, py::handle sigma) {
+  Solution plan(const py::object& obs, const py::object& mu, const py::object& sigma) {
     if (py::isinstance<PyObservation>(obs)) {
       // The values themselves, without the arrays.
       const auto& o = obs.cast<const PyObservation&>();
@@ -241,7 +242,7 @@ void add_solver(py::module_& m) {
   py::class_<PreparedSolver>(m, "UaDareSolver",
                              "The ua-DARE solver of the ua_dare kind, prepared for the weights Q (6, 6) and R (9, 9) "
                              "and the horizon H: construct it once (in a controller's factory), solve every step.")
-      .def(py::init<py::handle, py::handle, int>(), py::arg("Q"), py::arg("R"), py::arg("H"),
+      .def(py::init<const py::object&, const py::object&, int>(), py::arg("Q"), py::arg("R"), py::arg("H"),
            "Q, R: a number (times I), a diagonal or a matrix (Q symmetric positive semidefinite, R symmetric "
            "positive definite); H: the horizon, 1..64 steps. A bad weight raises ConfigError.")
       .def("solve", &PreparedSolver::solve, py::arg("B"), py::arg("ref"), py::arg("e0"), py::arg("mu") = py::none(),

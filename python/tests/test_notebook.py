@@ -158,8 +158,7 @@ def test_the_observation_at_step_t_and_the_per_step_rows(source):
 
         def plan(self, obs):
             s = self.solver.plan(obs, self.ctx.mu, self.ctx.sigma)
-            seen.append({"t": obs.t, "pose": obs.pose, "error": obs.error, "h": obs.h, "nominal": obs.nominal,
-                         "u": s.u0})
+            seen.append({"obs": obs, "t": obs.t, "nominal": obs.nominal, "u": s.u0})
             return s.u0, s.cost
 
     uampc.register_controller("recording", Recording)
@@ -168,6 +167,11 @@ def test_the_observation_at_step_t_and_the_per_step_rows(source):
     r = uampc.run(e, trials=1, threads=1, per_step=True)
     seen = seen[-400:]  # the trial's steps (the check before the run builds, never steps)
     steps, human = r.steps[0, 0]["rec"], r.steps[0, 0]["human"]
+    # The observations kept and read after their steps (their arrays are made when read).
+    for o in seen:
+        o.update(pose=o["obs"].pose, error=o["obs"].error, h=o["obs"].h, history=o["obs"].history)
+    assert seen[9]["obs"].pose is seen[9]["pose"]  # made once, then the same array
+    assert same_bits(seen[-1]["history"], human[:400]) and seen[3]["history"].shape == (4, 3)
     T = len(steps["t"])
     assert [o["t"] for o in seen] == list(range(T)) and list(steps["t"]) == list(range(1, T + 1))
     # Row i of the per-step arrays is step t = i + 1: u(t - 1), decided at obs.t == i ...
@@ -319,6 +323,13 @@ def test_the_prepared_solver_gives_the_one_solve_bits():
         assert s.plan.shape == (5, 9) and np.array_equal(s.u0, s.plan[0]) and s.H == 5
     n = solver.solve(B, ref, e0)
     assert same_bits(n.u0, uampc.ua_dare(B, ref, e0, Q=10000, R=1).u0)
+    # Arrays numpy must convert (Fortran order, a strided view, other dtypes, lists) give the same bits.
+    wide = np.zeros((6, 18))
+    wide[:, ::2] = B
+    for b, r in ((np.asfortranarray(B), np.asfortranarray(ref)), (wide[:, ::2], ref.tolist()),
+                 (B.astype(np.longdouble), ref)):
+        other = solver.solve(b, r, list(e0), mu.tolist(), np.asfortranarray(sigma))
+        assert same_bits(other.plan, solver.solve(B, ref, e0, mu, sigma).plan)
     obs = uampc.Observation(t=2, tau=0.1, jacobian=B, error=e0, nominal=np.vstack([ref, ref[-1] + 0.01]))
     via_obs, direct = solver.plan(obs, mu, sigma), solver.solve(0.1 * B, obs.window(5), e0, mu, sigma)
     assert same_bits(via_obs.plan, direct.plan) and bits(via_obs.cost) == bits(direct.cost)
