@@ -135,6 +135,9 @@ class PythonController final : public Controller {
   ~PythonController() override {
     py::gil_scoped_acquire gil;
     state_.reset();
+    // The kind registered again since this controller was built may die here (its factory
+    // is a Python object): with the GIL held.
+    kind_.reset();
     run_.reset();  // the last reference to a run is its own (run), never this one: no Python object dies here
     if (thread_ == std::this_thread::get_id()) gil.dec_ref();  // the reference keep_thread_state took
   }

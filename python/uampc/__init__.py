@@ -35,7 +35,7 @@ __version__ = _uampc.__version__
 __all__ = [
     "load", "run", "Experiment", "Results", "Robot", "ua_dare", "UaDareSolver", "Solution", "register_controller",
     "controller_kinds", "Observation", "ControllerContext", "Error", "ConfigError", "RunError",
-    "ControllerError",
+    "ControllerError", "label_value", "paired_columns",
 ]
 
 
