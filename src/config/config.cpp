@@ -17,6 +17,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "config/expand.hpp"
+#include "config/config_schema.hpp"
 #include "config/identity.hpp"
 #include "config/sections/sections.hpp"
 #include "config/yaml_reader.hpp"
@@ -176,6 +177,39 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
   return e;
 }
 
+RunSettings load_robot_options(const std::vector<RobotOption>& options) {
+  Tree tree;
+  tree.root = YAML::Node(YAML::NodeType::Map);
+  for (const auto& o : options) {
+    const std::string origin =
+        o.option == "--set" ? fmt::format("--set {}={}", o.key, o.value) : fmt::format("{} {}", o.option, o.value);
+    const auto parts = config::split_path(o.key);
+    if (parts.size() < 2 || parts.front() != "robot" || (!config::find_key(o.key) && !config::named_entry_parent(o.key)))
+      throw usage_error("{}: {} is not a key of the robot section{}", origin, o.key,
+                        config::unknown_path_hint(o.key, false));
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.value);
+    } catch (const YAML::Exception& ex) {
+      throw usage_error("{}: not a valid YAML value: {}", origin, ex.msg);
+    }
+    // The maps on the way, made as needed (reset rebinds `at`; assigning would overwrite).
+    YAML::Node at = tree.root;
+    for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+      if (!at[parts[i]].IsMap()) at[parts[i]] = YAML::Node(YAML::NodeType::Map);
+      at.reset(at[parts[i]]);
+    }
+    at[parts.back()] = value;
+    tree.origin[o.key] = origin;
+  }
+  const Reader r("the command line", fs::current_path(), std::move(tree));
+  config::Caches caches;
+  RunSettings s;
+  s.initial = default_initial_state();
+  config::read_robot_section(r, caches, s);
+  return s;
+}
+
 namespace {
 std::string trim_right(std::string s) {
   s.erase(s.find_last_not_of(' ') + 1);
@@ -186,8 +220,9 @@ std::string trim_right(std::string s) {
 std::string describe_experiment(const Experiment& e) {
   std::string out = fmt::format(
       "# experiment {}, fully resolved\n"
-      "# \"# default\": not given, the default; \"# swept\": a sweep axis (grid point 0 shown);\n"
-      "# \"# --set\": given on the command line\n",
+      "# \"# default\": not given, the default; \"# preset NAME\": not given, the robot preset's;\n"
+      "# \"# from the URDF\": not given, read from robot.urdf; \"# swept\": a sweep axis (grid point 0\n"
+      "# shown); \"# --set\": given on the command line\n",
       e.config_file.string());
   out += e.resolved;
   std::string axes;

@@ -115,6 +115,9 @@ constexpr double kMaxDamping = 1e5;
 // resolved dump. A key with a Field is read and dumped from this line alone.
 const std::vector<KeyInfo> kKeys = {
     {"robot", K::section, false, false, {}},
+    // The robot's defaults (config/presets.hpp): decided by the keys below, so not itself
+    // part of the identity.
+    {"robot.preset", K::value, false, false, {}, false},
     {"robot.urdf", K::value, true, true, {}},
     {"robot.root", K::value, true, false, run_name([](auto& s) -> auto& { return s.robot.root; })},
     {"robot.tip", K::value, true, false, run_name([](auto& s) -> auto& { return s.robot.tip; })},

@@ -188,10 +188,11 @@ class Reader {
       }
       if (p.empty()) break;
     }
-    if (node.IsDefined()) return mark_text(file(), tree().mark_of(node));
+    // A node made in code (by a command's options) has no place in the file: never "0:0".
+    if (node.IsDefined() && !tree().mark_of(node).is_null()) return mark_text(file(), tree().mark_of(node));
     // A default: point at the nearest section the user did write.
     for (std::string p(config::parent_of(path)); !p.empty(); p = std::string(config::parent_of(p))) {
-      if (const auto n = get(p); n.IsDefined()) return where(p, n);
+      if (const auto n = get(p); n.IsDefined() && !tree().mark_of(n).is_null()) return where(p, n);
     }
     return file();
   }

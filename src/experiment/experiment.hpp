@@ -14,6 +14,7 @@
 #include "robot/robot.hpp"
 #include "solvers/horizon.hpp"
 #include "world/human.hpp"
+#include "world/trajectory_shapes.hpp"
 
 namespace uampc {
 
@@ -51,10 +52,19 @@ struct HumanSettings {
   }
 };
 
+// Where the robot settings of a run came from (config/sections/robot.cpp), for the
+// resolved dump: the preset applied ("none" for none) and, per robot.* key the config did
+// not give, "preset NAME" or "from the URDF" (a key absent here took the built-in default).
+struct RobotOrigins {
+  std::string preset = "none";
+  std::map<std::string, std::string> of;
+};
+
 // One fully resolved run configuration: one grid point of the sweep.
 struct RunSettings {
   RobotSpec robot;
   RobotState initial;                    // theta(0) and base(0)
+  RobotOrigins robot_origins;
   SimulationSettings simulation;
   ControllerSettings controller;
   // The `controllers:` section at this grid point, in file order (their keys may be swept;
@@ -62,7 +72,10 @@ struct RunSettings {
   std::vector<ControllerSpec> controllers;
   HumanSettings human;
   std::string trajectory;                // name, a key of `trajectories`
-  std::filesystem::path trajectory_file; // resolved path of that trajectory
+  std::filesystem::path trajectory_file; // resolved path of that trajectory ("" for a shape)
+  // Set when that trajectory is a shipped shape placed at the robot's start (trajectories.
+  // NAME: {shape: ...}); the run makes it with simulation.steps and tau.
+  std::optional<ShapePlacement> trajectory_shape;
 };
 
 struct OutputSettings {

@@ -55,7 +55,10 @@ std::vector<PreparedPoint> prepare_points(const Experiment& e) {
   const std::vector<std::string>& measures = e.measures;
   for (const auto& gp : e.grid) {
     const RunSettings& rs = gp.settings;
-    PreparedPoint p{&gp, Robot::load(rs.robot), read_trajectory(rs.trajectory_file, rs.trajectory),
+    PreparedPoint p{&gp, Robot::load(rs.robot),
+                    rs.trajectory_shape ? placed_trajectory(*rs.trajectory_shape, rs.trajectory, rs.simulation.steps,
+                                                            rs.simulation.tau)
+                                        : read_trajectory(rs.trajectory_file, rs.trajectory),
                     std::nullopt, LoopSettings{}, ControllerContext{}, {}};
     if (rs.human.replay) p.replay = read_human_path(*rs.human.replay);
     p.loop.steps = rs.simulation.steps;

@@ -132,18 +132,18 @@ int xml_nesting_depth(const std::string& text, int limit) {
   return deepest;
 }
 
-}  // namespace
-
-ChainDescription read_urdf(const RobotSpec& spec) {
-  const std::string file = spec.urdf.string();
+// The URDF at `path` parsed by urdfdom, after the checks that keep bad input from it;
+// throws a usage Error naming the file (missing, unreadable, too deeply nested, malformed).
+urdf::ModelInterfaceSharedPtr parse_urdf_file(const std::filesystem::path& path) {
+  const std::string file = path.string();
   std::error_code ec;
-  if (!std::filesystem::exists(spec.urdf, ec)) {
+  if (!std::filesystem::exists(path, ec)) {
     throw usage_error("{}: robot URDF file does not exist", file);
   }
-  if (!std::filesystem::is_regular_file(spec.urdf, ec)) {
+  if (!std::filesystem::is_regular_file(path, ec)) {
     throw usage_error("{}: robot URDF is not a regular file", file);
   }
-  std::ifstream in(spec.urdf, std::ios::binary);
+  std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
   if (!in) throw usage_error("{}: cannot read the robot URDF", file);
@@ -176,6 +176,14 @@ ChainDescription read_urdf(const RobotSpec& spec) {
       throw usage_error("{}: malformed URDF: {}", file, why.empty() ? "the parser rejected it" : why);
     }
   }
+  return model;
+}
+
+}  // namespace
+
+ChainDescription read_urdf(const RobotSpec& spec) {
+  const std::string file = spec.urdf.string();
+  const urdf::ModelInterfaceSharedPtr model = parse_urdf_file(spec.urdf);
 
   // urdfdom's links hold their children by shared_ptr: in a URDF whose joints form a cycle
   // (refused below) the links of the cycle own one another and would outlive the model, a
@@ -364,6 +372,17 @@ ChainDescription read_urdf(const RobotSpec& spec) {
   d.tip_rotation = pending.r;
   d.tip_translation = pending.p;
   return d;
+}
+
+UrdfTree read_urdf_tree(const std::filesystem::path& urdf) {
+  const urdf::ModelInterfaceSharedPtr model = parse_urdf_file(urdf);
+  UrdfTree tree;
+  for (const auto& [name, link] : model->links_) tree.links.push_back(name);
+  for (const auto& [name, joint] : model->joints_) tree.parent.emplace(joint->child_link_name, joint->parent_link_name);
+  if (const auto root = model->getRoot()) tree.root = root->name;
+  // As in read_urdf: the links' hold on one another goes with the model.
+  for (const auto& [name, link] : model->links_) link->child_links.clear();
+  return tree;
 }
 
 }  // namespace uampc

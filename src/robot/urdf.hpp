@@ -3,6 +3,10 @@
 // into a ChainDescription with the locked joints at their values.
 #pragma once
 
+#include <map>
+#include <string>
+#include <vector>
+
 #include "robot/description.hpp"
 #include "robot/robot.hpp"
 
@@ -13,5 +17,15 @@ namespace uampc {
 // root/tip, locked joint not on the chain, a chain without exactly kArm actuated joints,
 // ...), or an InputError naming the setting at fault.
 ChainDescription read_urdf(const RobotSpec& spec);
+
+// The link tree of a URDF, for choosing a chain in it: its links, each link's parent link
+// (links without a parent joint absent) and the root link urdfdom finds. Throws a usage
+// Error for a file read_urdf would refuse before it looks at the chain (missing, malformed).
+struct UrdfTree {
+  std::string root;
+  std::vector<std::string> links;
+  std::map<std::string, std::string> parent;
+};
+UrdfTree read_urdf_tree(const std::filesystem::path& urdf);
 
 }  // namespace uampc

@@ -1,5 +1,7 @@
 #include "world/trajectory_shapes.hpp"
 
+#include <cmath>
+
 #include "error.hpp"
 
 namespace uampc {
@@ -41,19 +43,33 @@ Vec3 displacement(const std::string& name, double t, double duration) {
 
 }  // namespace
 
-Trajectory shipped_trajectory(const std::string& name, const Vec6& start, int steps, double tau) {
+Trajectory placed_trajectory(const ShapePlacement& p, const std::string& name, int steps, double tau) {
   if (steps < 1) throw usage_error("a trajectory needs at least 1 step, got {}", steps);
   if (!(tau > 0.0)) throw usage_error("the time step must be > 0, got {}", tau);
+  if (!(p.scale > 0.0) || !std::isfinite(p.scale)) throw usage_error("a shape's scale must be > 0, got {}", p.scale);
   Trajectory traj;
   traj.name = name;
   traj.poses.resize(static_cast<std::size_t>(steps) + 1);
   const double duration = steps * tau;
+  const double c = std::cos(p.heading), s = std::sin(p.heading);
   for (int k = 0; k <= steps; ++k) {
-    Vec6 r = Vec6::Zero();  // roll = pitch = yaw = 0
-    r.head<3>() = start.head<3>() + displacement(name, k * tau, duration);
+    Vec3 d = displacement(p.shape, k * tau, duration);
+    if (p.scale != 1.0) d *= p.scale;
+    if (p.heading != 0.0) d.head<2>() = Vec2(c * d(0) - s * d(1), s * d(0) + c * d(1)).eval();
+    Vec6 r = Vec6::Zero();  // level: roll = pitch = yaw = 0
+    if (p.hold_orientation) r.tail<3>() = p.start.tail<3>();
+    r.head<3>() = p.start.head<3>() + d;
     traj.poses[static_cast<std::size_t>(k)] = r;
   }
   return traj;
+}
+
+Trajectory shipped_trajectory(const std::string& name, const Vec6& start, int steps, double tau) {
+  ShapePlacement p;
+  p.shape = name;
+  p.hold_orientation = false;
+  p.start = start;
+  return placed_trajectory(p, name, steps, tau);
 }
 
 }  // namespace uampc

@@ -26,4 +26,17 @@ double minimum_jerk(double t, double t0, double t1);
 Trajectory shipped_trajectory(const std::string& name, const Vec6& start,
                               int steps = kShippedSteps, double tau = kShippedTau);
 
+// A shipped shape placed for any robot: its displacement times `scale`, turned by
+// `heading` about the vertical (the frame of the robot's start heading), added to the
+// start position; the orientation is the start's throughout (`hold_orientation`) or zero
+// (level, as the shipped files). Scale 1, heading 0 and level give shipped_trajectory.
+struct ShapePlacement {
+  std::string shape;  // A, B or C
+  double scale = 1.0;
+  double heading = 0.0;  // rad
+  bool hold_orientation = true;
+  Vec6 start = Vec6::Zero();  // the robot's tip pose at its initial state
+};
+Trajectory placed_trajectory(const ShapePlacement& p, const std::string& name, int steps, double tau);
+
 }  // namespace uampc

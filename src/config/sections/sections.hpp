@@ -13,23 +13,29 @@
 
 #include "config/expand.hpp"
 #include "config/identity.hpp"
+#include "config/presets.hpp"
 #include "config/yaml_reader.hpp"
 #include "experiment/experiment.hpp"
 #include "robot/robot.hpp"
+#include "robot/urdf.hpp"
 
 namespace uampc::config {
 
 // What reading a grid point may keep for the next: loaded robots, rows of files.
 struct Caches {
-  std::optional<fs::path> default_urdf;  // fetch.urdf of the data directory, searched once
-  std::optional<fs::path> default_mujoco_model;  // fetch_mujoco.xml of the data directory
+  std::map<std::string, Preset> presets;                       // by name
+  std::map<std::string, std::optional<std::string>> urdf_presets;  // URDF path -> the preset of its bytes
+  std::map<std::string, UrdfTree> urdf_trees;                  // by URDF path
   std::map<std::string, Robot> robots;
+  const Robot* robot = nullptr;  // the robot of the point being read (read_robot sets it)
   std::map<std::string, int> trajectory_steps;
   std::map<std::string, std::size_t> replay_rows;
 };
 
 // The resolved experiment as YAML, key by key: every key with its value, marked
-// `# default` (not given), `# swept` (an axis; grid point 0 shown) or `# --set`.
+// `# default` (not given), `# preset NAME` or `# from the URDF` (a robot value not given,
+// taken from the robot preset or read from the URDF), `# swept` (an axis; grid point 0
+// shown) or `# --set`.
 class Dump {
  public:
   Dump(const Reader& r, const std::vector<Axis>& swept) : reader(r), axes(swept) {}
@@ -42,6 +48,9 @@ class Dump {
 
   const Reader& reader;             // the tree of grid point 0
   const std::vector<Axis>& axes;
+  // Where the robot values the file does not give came from, at grid point 0: their mark
+  // ("# preset fetch", "# from the URDF") in place of "# default".
+  const RobotOrigins* robot_origins = nullptr;
   std::string out;
 };
 
@@ -68,6 +77,8 @@ const std::vector<Section>& sections();
 
 // Reads one grid point / the whole experiment, section by section; and dumps it all.
 void read_run_sections(const Reader& r, Caches& c, RunSettings& s);
+// The robot section alone, as read_run_sections reads it.
+void read_robot_section(const Reader& r, Caches& c, RunSettings& s);
 void read_experiment_sections(const Reader& r, Experiment& e);
 void dump_sections(Dump& d, const Experiment& e);
 // Every key of the table into `id`, grid point by grid point, but those the table marks

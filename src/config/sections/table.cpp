@@ -53,6 +53,14 @@ void read_run_sections(const Reader& r, Caches& c, RunSettings& s) {
   }
 }
 
+void read_robot_section(const Reader& r, Caches& c, RunSettings& s) {
+  const Section& robot = sections().front();
+  for (const auto* k : keys_of(robot)) {
+    if (k->field.read_run) k->field.read_run(r, k->path, s);
+  }
+  robot.read_run(r, c, s);
+}
+
 void read_experiment_sections(const Reader& r, Experiment& e) {
   for (const auto& section : sections()) {
     for (const auto* k : keys_of(section)) {
@@ -64,6 +72,7 @@ void read_experiment_sections(const Reader& r, Experiment& e) {
 
 void dump_sections(Dump& d, const Experiment& e) {
   const RunSettings& s = e.grid.front().settings;
+  d.robot_origins = &s.robot_origins;
   for (const auto& section : sections()) {
     for (const auto* k : keys_of(section)) {
       const std::string key(k->path);
@@ -116,7 +125,12 @@ bool Dump::swept(const std::string& key) const {
 
 std::string Dump::mark(const std::string& key) const {
   if (swept(key)) return "  # swept";
-  if (!reader.given(key)) return "  # default";
+  if (!reader.given(key)) {
+    if (robot_origins) {
+      if (const auto it = robot_origins->of.find(key); it != robot_origins->of.end()) return "  # " + it->second;
+    }
+    return "  # default";
+  }
   if (reader.command_line_origin(key)) return "  # --set";
   return "";
 }
