@@ -36,6 +36,7 @@
 #include "suggest.hpp"
 #include "world/data_dir.hpp"
 #include "world/trajectory.hpp"
+#include "robot/robot.hpp"
 
 namespace fs = std::filesystem;
 using namespace uampc;
@@ -575,7 +576,8 @@ TEST_CASE("files, trajectories, joints and replays are checked", "[config][error
   }
   SECTION("no trajectories at all") {
     CHECK(error_of(f.config("seed: 3\n")) ==
-          f.file() + ": trajectories must name at least one trajectory CSV file (e.g. trajectories: {A: A.csv})");
+          f.file() + ": trajectories must name at least one trajectory CSV file (e.g. trajectories: {A: A.csv}) or "
+                     "placed shape (e.g. trajectories: {A: {shape: A, scale: 0.1}})");
   }
   SECTION("a missing URDF") {
     const std::string text = base + "trajectory: A\nrobot: {urdf: nowhere/robot.urdf}\n";
@@ -606,7 +608,9 @@ TEST_CASE("files, trajectories, joints and replays are checked", "[config][error
     CHECK(error_of(f.config(root)) == at(root, "bse_link") + "robot: " + urdf +
                                           ": robot.root 'bse_link' is not a link of the URDF (did you mean 'base_link'?)");
     const std::string tip = base + "trajectory: A\nrobot: {tip: hand}\n";
-    CHECK(error_of(f.config(tip)) == at(tip, "hand") + "robot: " + urdf + ": robot.tip 'hand' is not a link of the URDF");
+    CHECK(error_of(f.config(tip)) == at(tip, "hand") + "robot: " + urdf +
+                                         ": robot.tip 'hand' is not a link of the URDF; robot.tip must be a link below "
+                                         "robot.root 'base_link' (links that end a chain below it: gripper_link)");
     const std::string chain = base + "trajectory: A\nrobot: {locked: {}}\n";
     CHECK_THAT(error_of(f.config(chain)),
                StartsWith(at(chain, "{}") + "robot: " + urdf + ": the chain base_link -> gripper_link has 8 actuated joints"));
@@ -664,6 +668,182 @@ TEST_CASE("sweep axes are checked", "[config][errors][sweep]") {
                                     "overlap; sweep one of them");
 }
 
+// A hand-written 7R arm on a base link, with a hand and a finger below its last link (fixed
+// joints), and joint 4 limited to [-3, -0.1] (zero is outside) and joint 6 to [0.2, 3.7].
+std::string arm7_urdf() {
+  const char* axes[] = {"0 0 1", "0 1 0", "0 0 1", "0 -1 0", "0 0 1", "0 -1 0", "0 0 1"};
+  const double lower[] = {-2.9, -1.8, -2.9, -3.0, -2.9, 0.2, -2.9};
+  const double upper[] = {2.9, 1.8, 2.9, -0.1, 2.9, 3.7, 2.9};
+  std::string s = "<robot name=\"arm7\">\n  <link name=\"base\"/>\n";
+  for (int i = 1; i <= 7; ++i) s += fmt::format("  <link name=\"l{}\"/>\n", i);
+  s += "  <link name=\"hand\"/>\n  <link name=\"finger\"/>\n";
+  for (int i = 0; i < 7; ++i)
+    s += fmt::format("  <joint name=\"j{}\" type=\"revolute\"><parent link=\"{}\"/><child link=\"l{}\"/>"
+                     "<origin xyz=\"0 0 0.15\"/><axis xyz=\"{}\"/><limit lower=\"{}\" upper=\"{}\" velocity=\"2\" "
+                     "effort=\"10\"/></joint>\n",
+                     i + 1, i == 0 ? std::string("base") : fmt::format("l{}", i), i + 1, axes[i], lower[i], upper[i]);
+  s += "  <joint name=\"hand_joint\" type=\"fixed\"><parent link=\"l7\"/><child link=\"hand\"/>"
+       "<origin xyz=\"0 0 0.1\"/></joint>\n"
+       "  <joint name=\"finger_joint\" type=\"fixed\"><parent link=\"hand\"/><child link=\"finger\"/>"
+       "<origin xyz=\"0 0 0.05\"/></joint>\n</robot>\n";
+  return s;
+}
+
+TEST_CASE("the Fetch is the default preset, marked in the dump", "[config][robot]") {
+  Fixture f;
+  const Experiment e = load_experiment(f.config(f.base() + "trajectory: A\n"));
+  const RunSettings& s = e.grid.at(0).settings;
+  CHECK(s.robot_origins.preset == "fetch");
+  CHECK(s.initial.theta == default_initial_state().theta);
+  CHECK(s.robot.mujoco.model == data_file("fetch_mujoco.xml").lexically_normal());
+  for (const char* line : {"  preset: fetch  # default\n", "  urdf: ", "  root: base_link  # preset fetch\n",
+                           "  tip: gripper_link  # preset fetch\n", "  locked: {torso_lift_joint: 0}  # preset fetch\n",
+                           "  base_model: differential_drive  # preset fetch\n", "  track_width: 0.37476  # preset fetch\n",
+                           "  max_wheel_speed: 1  # preset fetch\n", "  limits: enforce  # default\n",
+                           "    heading: 0  # default\n", "    joints: [0, 0.3, 0, 0.7, 0, -1, 0]  # preset fetch\n"})
+    CHECK_THAT(e.resolved, Contains(line));
+  CHECK_THAT(e.resolved, Contains(fmt::format("  urdf: {}  # preset fetch\n", data_file("fetch.urdf").lexically_normal().string())));
+  // A given value has no mark; a partial map of joints still takes the rest from the preset.
+  const Experiment g = load_experiment(f.config(f.base() + "trajectory: A\nrobot: {track_width: 0.4, initial: {joints: "
+                                                           "{elbow_flex_joint: 0.5}}}\n"));
+  CHECK_THAT(g.resolved, Contains("  track_width: 0.4\n"));
+  CHECK(g.grid.at(0).settings.initial.theta(4) == 0.5);
+  CHECK(g.grid.at(0).settings.initial.theta(2) == 0.3);
+  // The preset named, and the Fetch's URDF by its bytes in another place: the same robot.
+  const Experiment named = load_experiment(f.config(f.base() + "trajectory: A\nrobot: {preset: fetch}\n"));
+  CHECK_THAT(named.resolved, Contains("  preset: fetch\n"));
+  write_file(f.dir / "copy/fetch.urdf", read_file(data_file("fetch.urdf")));
+  const Experiment copy = load_experiment(f.config(f.base() + "trajectory: A\nrobot: {urdf: copy/fetch.urdf}\n"));
+  CHECK_THAT(copy.resolved, Contains("  preset: fetch  # from the URDF\n"));
+  CHECK_THAT(copy.resolved, Contains("  tip: gripper_link  # preset fetch\n"));
+  CHECK(copy.grid.at(0).settings.robot.locked.size() == 1);
+  CHECK(copy.identity.fingerprint == named.identity.fingerprint);
+}
+
+TEST_CASE("another URDF takes no Fetch value: its own, or given", "[config][robot]") {
+  Fixture f;
+  write_file(f.dir / "arm7.urdf", arm7_urdf());
+  const std::string robot = "trajectory: A\nrobot:\n  urdf: arm7.urdf\n  tip: finger\n  track_width: 0.5\n"
+                            "  max_wheel_speed: 0.8\n";
+  const Experiment e = load_experiment(f.config(f.base() + robot));
+  const RunSettings& s = e.grid.at(0).settings;
+  CHECK(s.robot_origins.preset == "none");
+  CHECK(s.robot.root == "base");
+  CHECK(s.robot.locked.empty());
+  CHECK(s.robot.track_width == 0.5);
+  CHECK(s.robot.mujoco.model.empty());
+  Vec7 q;
+  q << 0, 0, 0, -0.1, 0, 0.2, 0;  // zero clipped into each joint's limits
+  CHECK(s.initial.theta.tail<7>() == q);
+  for (const char* line : {"  preset: none  # default\n", "  root: base  # from the URDF\n", "  tip: finger\n",
+                           "  locked: {}  # default\n", "    joints: [0, 0, 0, -0.1, 0, 0.2, 0]  # from the URDF\n",
+                           "    model: null  # default\n"})
+    CHECK_THAT(e.resolved, Contains(line));
+
+  const auto at = [&](const std::string& text, const std::string& needle) {
+    return f.file() + ":" + pos(text, needle) + ": ";
+  };
+  SECTION("no tip") {
+    const std::string text = f.base() + "trajectory: A\nrobot: {urdf: arm7.urdf, track_width: 0.5}\n";
+    CHECK(error_of(f.config(text)) ==
+          at(text, "{urdf: arm7") + "robot.tip must be given, the link that ends the arm chain below robot.root 'base' "
+                                   "(links that end a chain below it: finger): no robot preset names one for " +
+              (f.dir / "arm7.urdf").string());
+  }
+  SECTION("a tip not below the root") {
+    const std::string text = f.base() + "trajectory: A\nrobot: {urdf: arm7.urdf, track_width: 0.5, max_wheel_speed: 1, "
+                                        "root: hand, tip: l3}\n";
+    CHECK(error_of(f.config(text)) ==
+          at(text, "l3}") + "robot: " + (f.dir / "arm7.urdf").string() +
+              ": robot.tip 'l3' is not below the root 'hand' in the URDF tree; robot.tip must be a link below "
+              "robot.root 'hand' (links that end a chain below it: finger)");
+  }
+  SECTION("no track width, no wheel speed") {
+    const std::string text = f.base() + "trajectory: A\nrobot: {urdf: arm7.urdf, tip: finger}\n";
+    CHECK(error_of(f.config(text)) == at(text, "{urdf: arm7") +
+                                          "robot.track_width must be given for the base model differential_drive, a "
+                                          "number > 0, the metres between the wheels: no robot preset gives one for " +
+                                          (f.dir / "arm7.urdf").string());
+    CHECK_THAT(error_of(f.config(text), {set("robot.track_width=0.3")}),
+               Contains("robot.max_wheel_speed must be given for the base model differential_drive"));
+  }
+  SECTION("no MuJoCo model for the mujoco plant") {
+    CHECK_THAT(error_of(f.config(f.base() + robot + "  plant: mujoco\n")),
+               Contains("robot.mujoco.model must be given for robot.plant: mujoco, an MJCF file of the robot of "
+                        "robot.urdf (docs/physics.md): no robot preset gives one for "));
+  }
+  SECTION("a joint given outside its limits names where it was given") {
+    const std::string text = f.base() + robot + "  initial: {joints: {j4: 0}}\n";
+    CHECK(error_of(f.config(text)) ==
+          at(text, "0}}") + "robot.initial.joints: j4 = 0 is outside the joint's limits [-3, -0.1]");
+  }
+}
+
+TEST_CASE("a bad preset is refused naming robot.preset and what is accepted", "[config][robot]") {
+  Fixture f;
+  const std::string text = f.base() + "trajectory: A\nrobot: {preset: fetsh}\n";
+  CHECK(error_of(f.config(text)) ==
+        f.file() + ":" + pos(text, "fetsh") + ": robot.preset 'fetsh' is not a robot preset; did you mean 'fetch'? "
+                                               "(presets found in " + (data_dir() / "presets").string() +
+            ": fetch; or none, for a robot described by robot.urdf and the robot keys alone)");
+  CHECK_THAT(error_of(f.config(f.base() + "trajectory: A\nrobot: {preset: none}\n")),
+             Contains("robot.urdf must be given with robot.preset: none (the URDF file of the robot; or name a "
+                      "preset: fetch)"));
+  // The Fetch's values on a URDF of the Fetch whose shoulder lift cannot reach the preset's
+  // start: the error says the position is the preset's, where the preset says it, and what
+  // to give; not the 0:0 of a value nobody wrote.
+  std::string urdf = read_file(data_file("fetch.urdf"));
+  const auto joint = urdf.find("name=\"shoulder_lift_joint\"");
+  REQUIRE(joint != std::string::npos);
+  const auto limit = urdf.find("lower=\"", joint);
+  const auto end = urdf.find('"', limit + 7);
+  urdf.replace(limit, end + 1 - limit, "lower=\"0.5\"");
+  write_file(f.dir / "narrow.urdf", urdf);
+  const auto preset_file = (data_dir() / "presets/fetch.yaml").lexically_normal();
+  const std::string preset_text = read_file(preset_file);
+  const std::string narrow = f.base() + "trajectory: A\nrobot: {preset: fetch, urdf: narrow.urdf}\n";
+  const std::string msg = error_of(f.config(narrow));
+  CHECK_THAT(msg, StartsWith(f.file() + ": robot.initial.joints: shoulder_lift_joint = 0.3 is outside the joint's "
+                                        "limits [0.5, "));
+  CHECK_THAT(msg, Contains("not given, the position is the preset fetch's (" + preset_file.string() + ":" +
+                           pos(preset_text, "shoulder_pan_joint: 0") + "); give robot.initial.joints"));
+  CHECK_THAT(msg, !Contains(":0:0"));
+}
+
+TEST_CASE("a placed shape starts at the robot's tip and holds its orientation", "[config][trajectory]") {
+  Fixture f;
+  const std::string robot = "robot: {initial: {heading: 0.5, joints: {wrist_flex_joint: -0.5}}}\n";
+  const std::string text = "simulation: {steps: 40}\ntrajectories: {reach: {shape: B, scale: 0.1}}\n" + robot;
+  const Experiment e = load_experiment(f.config(text));
+  const RunSettings& s = e.grid.at(0).settings;
+  REQUIRE(s.trajectory_shape);
+  CHECK(s.trajectory_file.empty());
+  const Vec6 start = Robot::load(s.robot).pose(s.initial);
+  CHECK(s.trajectory_shape->start == start);
+  CHECK(s.trajectory_shape->heading == 0.5);
+  CHECK(s.trajectory_shape->scale == 0.1);
+  CHECK(s.trajectory_shape->hold_orientation);
+  CHECK(start(4) != 0.0);  // the wrist bent: a pitch the level shape would lose
+  CHECK_THAT(e.resolved, Contains("  reach: {shape: B, scale: 0.1, orientation: start}\n"));
+  // level: the shipped files' orientation; the file of the shape made from the same start.
+  const Experiment level = load_experiment(f.config(text), {set("trajectories.reach.orientation=level")});
+  CHECK_FALSE(level.grid.at(0).settings.trajectory_shape->hold_orientation);
+  CHECK(level.identity.fingerprint != e.identity.fingerprint);
+  CHECK(load_experiment(f.config(text), {set("trajectories.reach.scale=0.2")}).identity.fingerprint !=
+        e.identity.fingerprint);
+  const auto at = [&](const std::string& t, const std::string& needle) { return f.file() + ":" + pos(t, needle) + ": "; };
+  const std::string bad_shape = "simulation: {steps: 40}\ntrajectories: {reach: {shape: D}}\n";
+  CHECK(error_of(f.config(bad_shape)) == at(bad_shape, "D}") + "trajectories.reach.shape must be one of A | B | C, got D");
+  const std::string bad_scale = "simulation: {steps: 40}\ntrajectories: {reach: {shape: A, scale: 0}}\n";
+  CHECK(error_of(f.config(bad_scale)) ==
+        at(bad_scale, "0}}") + "trajectories.reach.scale must be a number > 0 (the factor on the shape's displacement), got 0");
+  const std::string no_shape = "simulation: {steps: 40}\ntrajectories: {reach: {scale: 0.1}}\n";
+  CHECK_THAT(error_of(f.config(no_shape)), Contains("trajectories.reach must name its shape: trajectories.reach.shape"));
+  const std::string typo = "simulation: {steps: 40}\ntrajectories: {reach: {shape: A, scal: 0.1}}\n";
+  CHECK(error_of(f.config(typo)) == at(typo, "scal:") + "unknown key 'scal' in trajectories.reach; did you mean 'scale'? "
+                                                         "(a placed shape has shape, scale and orientation)");
+}
+
 TEST_CASE("the resolved dump loads back to the same experiment", "[config]") {
   Fixture f;
   const std::string text = f.base() + R"(robot: {initial: {joints: {elbow_flex_joint: -1.4}}}
@@ -698,7 +878,7 @@ output: {directory: out}
   }
   CHECK(e.grid.at(0).settings.controller.horizon == 4);
   CHECK_THAT(e.resolved, Contains("  horizon: 4  # --set\n"));
-  CHECK_THAT(e.resolved, Contains("  root: base_link  # default\n"));
+  CHECK_THAT(e.resolved, Contains("  root: base_link  # preset fetch\n"));
   CHECK_THAT(e.resolved, Contains("seed: 12345\n"));
 }
 
@@ -1877,7 +2057,8 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
   // Per key of the schema: --set overrides that give it another valid value. A key added
   // to the schema fails this test until it has a line here (or in `exempt`).
   const std::map<std::string, std::vector<std::string>> alternatives = {
-      {"robot.urdf", {"robot.urdf=" + urdf.string()}},
+      // Other bytes are another robot, of no preset: the Fetch's values named by robot.preset.
+      {"robot.urdf", {"robot.urdf=" + urdf.string(), "robot.preset=fetch"}},
       {"robot.root", {"robot.root=torso_lift_link", "robot.locked={}"}},
       {"robot.tip", {"robot.tip=wrist_roll_link"}},
       {"robot.locked", {"robot.locked={torso_lift_joint: 0.1}"}},
@@ -1925,6 +2106,7 @@ TEST_CASE("every key of the schema and every controller parameter moves the expe
   // Keys that cannot change what a run computes or writes, and why.
   const std::map<std::string, std::string> exempt = {
       {"output.directory", "where the files go: shards share OUT through --out paths that may differ"},
+      {"robot.preset", "the robot's defaults: what they decide is in the identity through the keys they fill"},
   };
 
   // Keys in the identity with one accepted value today: nothing to change them to yet

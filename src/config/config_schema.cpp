@@ -311,6 +311,9 @@ bool is_settable(std::string_view path) {
     if (part.empty()) return false;
   }
   if (find_key(path) || named_entry_parent(path)) return true;
+  if (const auto parts = split_path(path); parts.size() == 3 && parts[0] == "trajectories" &&
+                                           (parts[2] == "shape" || parts[2] == "scale" || parts[2] == "orientation"))
+    return true;  // a key of a placed shape (sections/trajectories.cpp checks the rest)
   if (path.substr(0, 12) == "controllers.") return true;  // checked against the kind when read
   if (path.substr(0, 6) == "sweep.") {
     // Known keys that cannot be swept are let through to the axis check, which says why.

@@ -368,8 +368,9 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
     const auto& info = robot.joints()[static_cast<std::size_t>(j)];
     const double q = x.theta(1 + j);
     if (info.continuous || (q >= info.lower && q <= info.upper)) continue;
+    // (A default-made YAML::Node is defined, a null: whether the file wrote it is origin's.)
     const auto& node = written[static_cast<std::size_t>(j)];
-    if (node.IsDefined())
+    if (origin[static_cast<std::size_t>(j)] == From::config)
       r.fail("robot.initial.joints", node, "robot.initial.joints: {} = {} is outside the joint's limits [{}, {}]",
              info.name, real_text(q), real_text(info.lower), real_text(info.upper));
     // Only a preset's position can be out of range (the URDF's is clipped into it): say
