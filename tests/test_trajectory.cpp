@@ -246,3 +246,93 @@ TEST_CASE("uampc trajectories reproduces the shipped files byte for byte",
   CHECK(entries == 3);
   fs::remove_all(dir);
 }
+
+TEST_CASE("a placed shape: scaled, turned with the start heading, the start's orientation held",
+          "[trajectory][placed]") {
+  Vec6 start;
+  start << 0.4, -0.2, 0.6, 0.1, 1.2, -0.3;
+  ShapePlacement p;
+  p.shape = "B";
+  p.scale = 0.1;
+  p.heading = 0.5;
+  p.start = start;
+  const Trajectory placed = placed_trajectory(p, "reach", 40, 0.1);
+  const Trajectory shipped = shipped_trajectory("B", Vec6::Zero(), 40, 0.1);  // the displacement alone
+  REQUIRE(placed.poses.size() == shipped.poses.size());
+  const double c = std::cos(0.5), s = std::sin(0.5);
+  for (std::size_t k = 0; k < placed.poses.size(); ++k) {
+    const Vec3 d = 0.1 * shipped.poses[k].head<3>();
+    const Vec3 want(start(0) + c * d(0) - s * d(1), start(1) + s * d(0) + c * d(1), start(2) + d(2));
+    CHECK((placed.poses[k].head<3>() - want).cwiseAbs().maxCoeff() < 1e-15);
+    CHECK(placed.poses[k].tail<3>() == start.tail<3>());
+  }
+  // level: the orientation of the shipped files; scale 1 and heading 0: their positions.
+  p.hold_orientation = false;
+  p.scale = 1.0;
+  p.heading = 0.0;
+  for (const std::string& name : shipped_trajectory_names()) {
+    p.shape = name;
+    CHECK(format_trajectory(placed_trajectory(p, name, kShippedSteps, kShippedTau)) ==
+          format_trajectory(shipped_trajectory(name, start)));
+  }
+  p.scale = 0.0;
+  CHECK_THROWS_WITH(placed_trajectory(p, "x", 10, 0.1), Catch::Contains("scale must be > 0"));
+}
+
+TEST_CASE("uampc trajectories places the shapes for another robot from its chain options",
+          "[trajectory][placed][cli]") {
+  const fs::path dir = fresh_dir("arm");
+  // A hand-written arm of 7 revolute joints, pitch and yaw axes alternating, 0.2 m apart.
+  std::string urdf = "<robot name=\"arm\">\n  <link name=\"base\"/>\n";
+  for (int i = 1; i <= 8; ++i) urdf += fmt::format("  <link name=\"l{}\"/>\n", i);
+  for (int i = 1; i <= 7; ++i)
+    urdf += fmt::format("  <joint name=\"j{}\" type=\"revolute\"><parent link=\"{}\"/><child link=\"l{}\"/>"
+                        "<origin xyz=\"0 0 0.2\"/><axis xyz=\"{}\"/><limit lower=\"-2\" upper=\"2\" velocity=\"1\" "
+                        "effort=\"1\"/></joint>\n",
+                        i, i == 1 ? std::string("base") : fmt::format("l{}", i - 1), i, i % 2 ? "0 0 1" : "0 1 0");
+  urdf += "  <joint name=\"tool\" type=\"fixed\"><parent link=\"l7\"/><child link=\"l8\"/><origin xyz=\"0 0 0.1\"/>"
+          "</joint>\n</robot>\n";
+  write_text(dir / "arm.urdf", urdf);
+  const auto run = [&](const std::string& args) {
+    const std::string cmd = fmt::format("cd '{}' && '{}' trajectories {} > out.txt 2> err.txt", dir.string(),
+                                        UAMPC_BINARY, args);
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  // Without a tip, and with a preset that does not exist: exit 2, naming the key, nothing written.
+  CHECK(run("--urdf arm.urdf --out none") == 2);
+  CHECK_THAT(read_text(dir / "err.txt"), Catch::Contains("robot.tip must be given"));
+  CHECK_THAT(read_text(dir / "err.txt"), Catch::Contains("links that end a chain below it: l8"));
+  CHECK(run("--preset nothing --out none") == 2);
+  CHECK_THAT(read_text(dir / "err.txt"), Catch::Contains("--preset nothing: robot.preset 'nothing' is not a robot preset"));
+  CHECK_FALSE(fs::exists(dir / "none"));
+
+  const std::string joints = "[0, 0.6, 0, 0.8, 0, 0.5, 0]";
+  REQUIRE(run("--urdf arm.urdf --tip l8 --set robot.track_width=0.4 --set robot.max_wheel_speed=1 "
+              "--set 'robot.initial.joints=" + joints + "' --scale 0.1 --out placed") == 0);
+  RobotSpec spec;
+  spec.urdf = dir / "arm.urdf";
+  spec.root = "base";
+  spec.tip = "l8";
+  spec.locked.clear();
+  spec.track_width = 0.4;
+  RobotState x;
+  x.theta << 0, 0, 0.6, 0, 0.8, 0, 0.5, 0;
+  const Vec6 start = Robot::load(spec).pose(x);
+  REQUIRE(start(4) != 0.0);  // pitched: held, not levelled
+  for (const std::string& name : shipped_trajectory_names()) {
+    INFO("trajectory " << name);
+    const Trajectory tr = read_trajectory(dir / "placed" / (name + ".csv"), name);
+    const Trajectory shape = shipped_trajectory(name, Vec6::Zero());
+    REQUIRE(tr.poses.size() == shape.poses.size());
+    for (std::size_t k = 0; k < tr.poses.size(); ++k) {
+      CHECK((tr.poses[k].head<3>() - (start.head<3>() + 0.1 * shape.poses[k].head<3>())).cwiseAbs().maxCoeff() < 1e-12);
+      CHECK((tr.poses[k].tail<3>() - start.tail<3>()).cwiseAbs().maxCoeff() < 1e-12);
+    }
+  }
+  // The Fetch named by its preset, levelled or held (its start is level): the shipped files.
+  REQUIRE(run("--preset fetch --orientation level --out fetch") == 0);
+  for (const std::string& name : shipped_trajectory_names())
+    CHECK(read_text(dir / "fetch" / (name + ".csv")) == read_text(kShipped / (name + ".csv")));
+  fs::remove_all(dir);
+}

@@ -75,6 +75,38 @@ expect_error 2 "write human: {scale: 7}" "$UAMPC" run "$TMP/cfg/dotted.yaml" --o
 bad "got '50' (a quoted string; write the number without quotes)" --set 'simulation.steps="50"'
 [ ! -e "$out" ] || fail "output written for a dotted key"
 
+# A robot of another URDF takes none of the Fetch's values: what it lacks is named, with
+# what is accepted, and nothing is written. The arm: 7 revolute joints, a fixed tool link.
+{
+  echo '<robot name="arm"><link name="base"/>'
+  for i in 1 2 3 4 5 6 7 8; do echo "<link name=\"l$i\"/>"; done
+  parent=base
+  for i in 1 2 3 4 5 6 7; do
+    echo "<joint name=\"j$i\" type=\"revolute\"><parent link=\"$parent\"/><child link=\"l$i\"/>"
+    echo "<origin xyz=\"0 0 0.2\"/><axis xyz=\"0 1 0\"/><limit lower=\"-2\" upper=\"2\" velocity=\"1\" effort=\"1\"/></joint>"
+    parent=l$i
+  done
+  echo '<joint name="tool" type="fixed"><parent link="l7"/><child link="l8"/></joint></robot>'
+} >"$TMP/arm.urdf"
+arm=(--set "robot.urdf=$TMP/arm.urdf")
+wheels=(--set robot.track_width=0.4 --set robot.max_wheel_speed=1)
+bad "robot.tip must be given, the link that ends the arm chain below robot.root 'base' (links that end a chain below it: l8)" "${arm[@]}"
+bad "robot.track_width must be given for the base model differential_drive" "${arm[@]}" --set robot.tip=l8
+bad "robot.tip 'l2' is not below the root 'l5' in the URDF tree; robot.tip must be a link below robot.root 'l5'" \
+  "${arm[@]}" "${wheels[@]}" --set robot.root=l5 --set robot.tip=l2
+bad "robot.preset 'fetsh' is not a robot preset; did you mean 'fetch'? (presets found in" --set robot.preset=fetsh
+bad "robot.mujoco.model must be given for robot.plant: mujoco" "${arm[@]}" "${wheels[@]}" --set robot.tip=l8 \
+  --set robot.plant=mujoco
+expect_error 2 "robot.tip must be given" "$UAMPC" validate "$cfg" "${arm[@]}"
+# Given what it lacks, it runs; validate says where each value came from.
+"$UAMPC" validate "$cfg" "${arm[@]}" "${wheels[@]}" --set robot.tip=l8 >"$TMP/arm.txt" 2>&1 ||
+  fail "the arm with its tip and wheels given did not validate: $(cat "$TMP/arm.txt")"
+for line in "  preset: none  # default" "  root: base  # from the URDF" "  tip: l8  # --set" "  locked: {}  # default" \
+  "    joints: [0, 0, 0, 0, 0, 0, 0]  # from the URDF"; do
+  grep -qxF "$line" "$TMP/arm.txt" || fail "validate of the arm lacks '$line': $(grep -A20 '^robot:' "$TMP/arm.txt")"
+done
+grep -qxF "  root: base_link  # preset fetch" <("$UAMPC" validate "$cfg") || fail "the Fetch's root is not marked as the preset's"
+
 # A malformed trajectory file names the file and the line.
 { head -n 10 "$SRC/data/trajectories/A.csv"; echo "9,1,2"; } >"$TMP/short.csv"
 bad "short.csv:11" --set "trajectories={A: $TMP/short.csv}"
