@@ -26,7 +26,7 @@ share=$(dirname "$UAMPC")/share/uampc
 grep -q 'the build copies `fetch.urdf`, `trajectories/`, `paper/` and `configs/`' "$SRC/README.md" ||
   fail "README no longer says what the build copies; update this test with it"
 [ -f "$share/fetch.urdf" ] || fail "no $share/fetch.urdf"
-for d in trajectories paper; do
+for d in trajectories paper presets; do
   for f in "$SRC/data/$d"/*; do [ -f "$share/$d/$(basename "$f")" ] || fail "no $share/$d/$(basename "$f")"; done
 done
 n=0

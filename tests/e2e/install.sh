@@ -7,11 +7,12 @@ prefix=$TMP/prefix
 
 cmake --install "$build" --prefix "$prefix" >"$TMP/install.log" 2>&1 || fail "cmake --install: $(cat "$TMP/install.log")"
 [ -x "$prefix/bin/uampc" ] || fail "no bin/uampc"
-for f in fetch.urdf fetch_mujoco.xml trajectories/A.csv trajectories/B.csv trajectories/C.csv paper/table1.csv configs/example.yaml; do
+for f in fetch.urdf fetch_mujoco.xml presets/fetch.yaml trajectories/A.csv trajectories/B.csv trajectories/C.csv paper/table1.csv configs/example.yaml; do
   [ -f "$prefix/share/uampc/$f" ] || fail "no share/uampc/$f"
 done
 cmp -s "$SRC/data/fetch.urdf" "$prefix/share/uampc/fetch.urdf" || fail "installed fetch.urdf differs"
 cmp -s "$SRC/data/fetch_mujoco.xml" "$prefix/share/uampc/fetch_mujoco.xml" || fail "installed fetch_mujoco.xml differs"
+cmp -s "$SRC/data/presets/fetch.yaml" "$prefix/share/uampc/presets/fetch.yaml" || fail "installed presets/fetch.yaml differs"
 
 # The example config, copied out of the source tree with its trajectories but without
 # robot.urdf: the default robot is the installed one. Run from an unrelated directory,
