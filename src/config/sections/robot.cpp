@@ -1,7 +1,7 @@
-// robot: the URDF, the arm chain, the base model and the initial state.
+// robot: the URDF, the arm chain, the base model and the initial state; each value the
+// config does not give from the robot preset (config/presets.hpp) or the URDF, or refused.
 #include "config/sections/sections.hpp"
 #include "plants/mujoco.hpp"
-#include "world/data_dir.hpp"
 
 #include <algorithm>
 #include <array>
