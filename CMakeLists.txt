@@ -34,6 +34,9 @@ set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "$
 # experiment's identity; Debian's liburdfdom-dev already depends on libtinyxml-dev.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+# SHA-256 of the files a run reads and writes (its manifest) and of shard results
+# (src/sha256.cpp); Debian's libssl-dev.
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 
 # The version and git revision go into every manifest. The header is rewritten at every
 # build when the revision changed (cmake/version.cmake), not only at configure time.
@@ -45,6 +48,16 @@ add_custom_target(uampc_version
   COMMAND ${CMAKE_COMMAND} ${UAMPC_VERSION_ARGS}
   BYPRODUCTS ${UAMPC_VERSION_HEADER}
   COMMENT "Checking the git revision")
+# What the manifest says of the build (src/output/provenance.cpp): the build type and the
+# versions of the libraries that only CMake knows (the others come from their headers).
+# urdfdom's CMake package states no version; its pkg-config file does.
+pkg_check_modules(URDFDOM_PC QUIET urdfdom urdfdom_headers)
+set(UAMPC_URDFDOM_VERSION ${urdfdom_VERSION})
+if(NOT UAMPC_URDFDOM_VERSION)
+  set(UAMPC_URDFDOM_VERSION ${URDFDOM_PC_urdfdom_VERSION})
+endif()
+set(UAMPC_URDFDOM_HEADERS_VERSION ${URDFDOM_PC_urdfdom_headers_VERSION})
+configure_file(${CMAKE_SOURCE_DIR}/src/build_info.hpp.in ${CMAKE_BINARY_DIR}/generated/uampc/build_info.hpp @ONLY)
 
 set(UAMPC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 
@@ -55,7 +68,8 @@ add_dependencies(uampc_core uampc_version)
 # Eigen as a system header: its own headers warn under GCC 12.
 get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(uampc_core SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(uampc_core PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco PkgConfig::TINYXML)
+target_link_libraries(uampc_core PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco PkgConfig::TINYXML
+                      OpenSSL::Crypto)
 find_package(Threads REQUIRED)
 target_link_libraries(uampc_core PUBLIC Threads::Threads)
 target_compile_options(uampc_core PRIVATE ${UAMPC_WARNINGS})

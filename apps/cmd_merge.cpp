@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "error.hpp"
 #include "output/output.hpp"
+#include "output/provenance.hpp"
 #include "output/publish.hpp"
 #include "output/shard.hpp"
 
@@ -37,6 +38,7 @@ std::filesystem::path default_out(const std::string& first) {
 
 int merge(const MergeArgs& a) {
   const auto start = std::chrono::steady_clock::now();
+  const std::string started = utc_now();
   for (const auto& in : a.inputs)
     if (!std::filesystem::exists(in))
       throw usage_error("merge: {} does not exist (give output directories or shard-*.txt files)", in);
@@ -44,6 +46,7 @@ int merge(const MergeArgs& a) {
   // The merged outputs replace OUT as one unit (its shards/ stay), under OUT's lock.
   OutputDirectory unit(out, OutputDirectory::Mode::replace);
   std::vector<ShardResult> shards;
+  std::vector<InputFile> shard_files;  // what the merge read, beside what its shards read
   for (const auto& in : a.inputs) {
     std::filesystem::path p(in);
     if (std::filesystem::is_directory(p / "shards")) p /= "shards";
@@ -55,10 +58,18 @@ int merge(const MergeArgs& a) {
       if (files.empty()) throw usage_error("merge: {} holds no shard results (shard-*.txt)", p.string());
       std::sort(files.begin(), files.end());
       for (const auto& f : files) shards.push_back(parse_shard_file(f));
+      for (std::size_t k = 0; k < files.size(); ++k)
+        shard_files.push_back(InputFile{"shard", files[k], shards[shards.size() - files.size() + k].file_sha256});
     } else {
       shards.push_back(parse_shard_file(p));
+      shard_files.push_back(InputFile{"shard", p, shards.back().file_sha256});
     }
   }
+  std::vector<std::pair<std::string, RunPlace>> places;
+  for (const auto& s : shards) places.emplace_back(fmt::format("{}/{}", s.shard.index, s.shard.count), s.place);
+  std::sort(places.begin(), places.end(), [](const auto& x, const auto& y) {
+    return std::stoi(x.first) < std::stoi(y.first);
+  });
   MergedShards m = merge_shards(std::move(shards));
   // The per-step files the shards wrote into OUT/steps/ (output.per_step; it is part of the
   // identity every shard shares) stay with the merged table.
@@ -66,6 +77,12 @@ int merge(const MergeArgs& a) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   RunInfo info{"merge", m.first.config_file, m.first.resolved, m.first.reference, 0, wall, 0,
                fmt::format("{} shards merged", m.first.shard.count), command_line(), out.string(), ""};
+  // The experiment's files as the first shard read them (every shard read the same bytes:
+  // their identities, which hold each file's digest, agree), then the shard results.
+  info.inputs = m.first.inputs;
+  info.inputs.insert(info.inputs.end(), shard_files.begin(), shard_files.end());
+  info.started = started;
+  info.shard_runs = std::move(places);
   publish(unit, m.table, info, std::cout,
           m.has_trials ? std::optional(trials_csv_header(m.table) + m.trial_rows) : std::nullopt);
   return 0;

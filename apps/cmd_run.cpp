@@ -15,6 +15,7 @@
 #include "experiment/runner.hpp"
 #include "output/compare.hpp"
 #include "output/output.hpp"
+#include "output/provenance.hpp"
 #include "output/publish.hpp"
 #include "output/resume.hpp"
 #include "output/shard.hpp"
@@ -43,6 +44,7 @@ struct RunArgs {
 
 int run(const RunArgs& a) {
   const auto start = std::chrono::steady_clock::now();
+  const std::string started = utc_now();
   std::vector<Override> overrides;
   for (const auto& s : a.sets) overrides.push_back(parse_override(s));
   if (a.trials_given) {
@@ -104,7 +106,8 @@ int run(const RunArgs& a) {
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const auto file = shard_file_name(out_dir, shard);
-    write_file_atomic(file, format_shard(make_shard_result(e, r, shard, sink.take_rows())));
+    write_file_atomic(file, format_shard(make_shard_result(e, r, shard, sink.take_rows(),
+                                                           RunPlace{host_name(), os_description(), started, utc_now()})));
     std::cout << fmt::format("wrote {} (jobs {}..{} of {}) in {:.2f} s\n", file.string(), r.first_job, r.end_job,
                              r.total_jobs, wall);
     return 0;
@@ -160,6 +163,8 @@ int run(const RunArgs& a) {
     const std::string reference = e.output.reference ? e.output.reference->string() : std::string();
     RunInfo info{"run", e.config_file.string(), e.resolved, reference, e.seed, wall, r.threads, "",
                  command_line(), out_dir.string(), ""};
+    info.inputs = e.inputs;
+    info.started = started;
     if (pieces.resumed() > 0)
       info.resumed = fmt::format("{} of {} jobs from an interrupted run", pieces.resumed(), pieces.done().size());
     publish(unit, table, info, std::cout);

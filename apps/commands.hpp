@@ -21,5 +21,6 @@ Command add_validate(CLI::App& root);
 Command add_estimate(CLI::App& root);
 Command add_trajectories(CLI::App& root);
 Command add_merge(CLI::App& root);
+Command add_verify(CLI::App& root);
 
 }  // namespace uampc::app

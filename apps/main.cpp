@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
   std::vector<app::Command> commands = {
       app::add_run(root),     app::add_validate(root),     app::add_kinematics(root),
       app::add_estimate(root), app::add_trajectories(root), app::add_merge(root),
+      app::add_verify(root),
   };
   use_number_grammar(root);
 

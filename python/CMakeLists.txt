@@ -50,7 +50,7 @@ else()
   target_include_directories(uampc_core_pic PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
   target_include_directories(uampc_core_pic SYSTEM PUBLIC ${_eigen_inc} ${urdfdom_INCLUDE_DIRS})
   target_link_libraries(uampc_core_pic PUBLIC yaml-cpp fmt::fmt ${urdfdom_LIBRARIES} mujoco::mujoco PkgConfig::TINYXML
-                        Threads::Threads)
+                        OpenSSL::Crypto Threads::Threads)
   target_compile_options(uampc_core_pic PRIVATE ${UAMPC_WARNINGS})
   add_dependencies(uampc_core_pic uampc_version)
 endif()

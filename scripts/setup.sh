@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ git pkg-config
   libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev
-  liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev
+  liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev libssl-dev
   catch2 liborocos-kdl-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy python3-mpmath python3-cvxopt parallel time
   slurm-wlm munge

@@ -27,6 +27,7 @@
 #include "output/publish.hpp"
 #include "output/report.hpp"
 #include "output/shard.hpp"
+#include "sha256.hpp"
 #include "specs.hpp"
 #include "test_files.hpp"
 #include "world/random.hpp"
@@ -1011,8 +1012,8 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   // Any edit is caught by the checksum, and what a correct run cannot write is refused
   // even with a matching checksum.
   const auto with_checksum = [](std::string content) {
-    content.resize(content.rfind("checksum "));
-    return content + fmt::format("checksum {:016x}\n", fingerprint(content));
+    content.resize(content.rfind("sha256 "));
+    return content + "sha256 " + sha256_hex(content) + "\n";
   };
   std::string edited = format_shard(make_shard(1, 2, 4));
   edited.replace(edited.find("qsketch1"), 8, "qsketch9");

@@ -23,6 +23,7 @@
 #include "error.hpp"
 #include "experiment/results.hpp"
 #include "output/names.hpp"
+#include "sha256.hpp"
 
 namespace uampc {
 
@@ -134,7 +135,8 @@ Override parse_override(const std::string& text) {
 Experiment load_experiment(const fs::path& file, const std::vector<Override>& overrides) {
   const std::string name = file.string();
   const fs::path dir = fs::absolute(file).parent_path().lexically_normal();
-  Tree tree = parse(name, read_text(file));
+  const std::string text = read_text(file);
+  Tree tree = parse(name, text);
   // The file alone first, so that its own mistakes are reported at their place.
   config::check_section(Reader(name, dir, tree), tree.root, "");
   const config::Expansion expansion(name, dir, std::move(tree), overrides, config::tree_defaults());
@@ -169,7 +171,8 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
   config::dump_sections(dump, e);
   e.resolved = std::move(dump.out);
   std::vector<std::vector<std::string>> canonical;
-  e.identity = config::experiment_identity(e, &canonical);
+  e.inputs = {InputFile{"config", file, sha256_hex(text)}};
+  e.identity = config::experiment_identity(e, &canonical, &e.inputs);
   for (std::size_t i = 0; i < e.grid.size(); ++i)
     for (std::size_t k = 0; k < e.grid[i].coordinates.size(); ++k)
       e.grid[i].coordinates[k].canonical = canonical.at(i).at(k);

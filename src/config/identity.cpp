@@ -1,12 +1,14 @@
 #include "config/identity.hpp"
 
 #include <algorithm>
+#include <array>
 #include <fstream>
 #include <sstream>
 #include <type_traits>
 #include <variant>
 
 #include "config/sections/sections.hpp"
+#include "sha256.hpp"
 #include "uampc/version.hpp"
 
 namespace uampc::config {
@@ -80,10 +82,22 @@ Identity& Identity::text(std::string_view v) {
 Identity& Identity::file(const std::filesystem::path& p) {
   auto it = files_.find(p.string());
   if (it == files_.end()) {
+    // In blocks, for both digests at once: a large file is never held whole.
     std::ifstream in(p, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    it = files_.emplace(p.string(), fingerprint(s.str())).first;
+    const bool opened = in.is_open();
+    std::uint64_t h = kFingerprintStart;
+    Sha256 sha;
+    std::array<char, 1 << 16> block;
+    while (in) {
+      in.read(block.data(), static_cast<std::streamsize>(block.size()));
+      const std::string_view got(block.data(), static_cast<std::size_t>(in.gcount()));
+      h = fingerprint(got, h);
+      sha.update(got);
+    }
+    it = files_.emplace(p.string(), h).first;
+    // A file that cannot be read has no digest to record (its reader refuses it before this).
+    if (opened && !in.bad())
+      inputs_.push_back(InputFile{entries_.at(current_).key, p, sha.hex()});
   }
   return text(fmt::format("{:016x}", it->second));
 }
@@ -164,7 +178,8 @@ ExperimentIdentity Identity::finish() const {
   return out;
 }
 
-ExperimentIdentity experiment_identity(const Experiment& e, std::vector<std::vector<std::string>>* canonical) {
+ExperimentIdentity experiment_identity(const Experiment& e, std::vector<std::vector<std::string>>* canonical,
+                                       std::vector<InputFile>* inputs) {
   Identity id;
   id.at("uampc").text(kVersion);  // another version may compute other numbers
   if (canonical) canonical->clear();
@@ -183,6 +198,10 @@ ExperimentIdentity experiment_identity(const Experiment& e, std::vector<std::vec
       values.push_back(fmt::format("{:016x}", h));
     }
   });
+  if (inputs)
+    for (const InputFile& f : id.inputs())
+      if (std::none_of(inputs->begin(), inputs->end(), [&](const InputFile& g) { return g.path == f.path; }))
+        inputs->push_back(f);
   return id.finish();
 }
 

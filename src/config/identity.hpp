@@ -44,7 +44,8 @@ class Identity {
     for (Eigen::Index i = 0; i < m.size(); ++i) real(m.data()[i]);
     return text(fmt::format("{}x{}", m.rows(), m.cols()));
   }
-  // A file by the digest of its bytes: where it lies decides nothing (each file read once).
+  // A file by the digest of its bytes: where it lies decides nothing (each file read once,
+  // in blocks). The file joins inputs() under the current key with its SHA-256.
   Identity& file(const std::filesystem::path& p);
   // An MJCF model: its own bytes and the names of the files it includes or names
   // (plants/mujoco_files.hpp); each of those by its bytes under a key of its own,
@@ -70,6 +71,8 @@ class Identity {
   const std::string& key(std::size_t i) const { return entries_.at(i).key; }
 
   ExperimentIdentity finish() const;
+  // The files file() read, each once (by its path as given), in the order first read.
+  const std::vector<InputFile>& inputs() const { return inputs_; }
 
  private:
   // Whether a key's value is a function of one axis: its value at each of the axis's
@@ -97,6 +100,7 @@ class Identity {
   std::size_t current_ = 0, point_ = 0;
   std::vector<std::size_t> lengths_, digits_;
   std::map<std::string, std::uint64_t> files_;
+  std::vector<InputFile> inputs_;
   std::map<std::string, std::vector<MujocoModelFile>> models_;
 };
 
@@ -106,6 +110,9 @@ class Identity {
 // digest, as text, of the values that the keys at or under the axis (or the key it lies
 // under) have at that point, however the value was spelt (0.2, 0.20, 2e-1): what the
 // independent draws of a point depend on (GridCoordinate::canonical).
-ExperimentIdentity experiment_identity(const Experiment& e, std::vector<std::vector<std::string>>* canonical = nullptr);
+// With `inputs`, the files the identity read are appended to it (Identity::inputs), those
+// already in it by their path left out.
+ExperimentIdentity experiment_identity(const Experiment& e, std::vector<std::vector<std::string>>* canonical = nullptr,
+                                       std::vector<InputFile>* inputs = nullptr);
 
 }  // namespace uampc::config

@@ -114,6 +114,9 @@ struct Experiment {
   // What decides the numbers and the files, key by key; set by the config layer from the
   // settings above (config/identity.hpp), compared by `uampc merge`.
   ExperimentIdentity identity;
+  // Every file the experiment read, each once, in the order first read: the config file,
+  // then the files its keys name (config/identity.hpp), by the SHA-256 of their bytes.
+  std::vector<InputFile> inputs;
 };
 
 }  // namespace uampc

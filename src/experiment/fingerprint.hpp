@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -25,6 +26,14 @@ struct ExperimentIdentity {
 
   // The keys whose digests differ from `other`'s, or that only one of the two holds.
   std::vector<std::string> differences(const ExperimentIdentity& other) const;
+};
+
+// A file the experiment read, by the SHA-256 of its bytes: what the manifest's `inputs`
+// lists (docs/outputs.md).
+struct InputFile {
+  std::string role;             // the key that names it: config, robot.urdf, trajectories, ...
+  std::filesystem::path path;   // as the experiment names it
+  std::string sha256;           // 64 hexadecimal digits
 };
 
 }  // namespace uampc

@@ -83,13 +83,6 @@ std::string temp_of(const std::string& name) {
   return temp_pid(name) ? name.substr(1, name.rfind(".tmp.") - 1) : std::string();
 }
 
-// The figures scripts/figures.py draws into an output directory unless told otherwise:
-// drawn from its files, so stale once they are replaced, and replaced with them.
-bool is_figure_name(const std::string& name) {
-  return name == "table1.png" || name == "distributions.png" ||
-         (name.size() > 9 && name.rfind("fig3_", 0) == 0 && name.compare(name.size() - 4, 4, ".png") == 0);
-}
-
 std::filesystem::file_type type_of(const std::filesystem::directory_entry& entry) {
   std::error_code ec;
   return entry.symlink_status(ec).type();
@@ -104,6 +97,13 @@ std::filesystem::path absolute_dir(const std::filesystem::path& p) {
 }
 
 }  // namespace
+
+// Drawn from an output directory's files, so stale once they are replaced, and replaced
+// with them.
+bool is_figure_name(const std::string& name) {
+  return name == "table1.png" || name == "distributions.png" ||
+         (name.size() > 9 && name.rfind("fig3_", 0) == 0 && name.compare(name.size() - 4, 4, ".png") == 0);
+}
 
 bool process_alive(long pid) {
   if (pid <= 0) return true;  // never take a name we cannot read for a dead process's
@@ -331,6 +331,53 @@ OutputDirectory::~OutputDirectory() {
   if (mode_ == Mode::replace && !published_ && !keep_staging_ && !staging_.empty())
     std::filesystem::remove_all(staging_, ec);
   release_lock();
+}
+
+namespace {
+
+// The regular files under `root`, as `prefix` + their '/'-separated path below it.
+void list_files(const std::filesystem::path& root, const std::string& prefix,
+                std::vector<std::pair<std::string, std::filesystem::path>>& out) {
+  std::error_code ec;
+  for (auto it = std::filesystem::recursive_directory_iterator(root, ec);
+       !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec))
+    if (it->symlink_status(ec).type() == std::filesystem::file_type::regular)
+      out.emplace_back(prefix + it->path().lexically_relative(root).generic_string(), it->path());
+  if (ec) throw run_error("cannot list the files of {}: {}", root.string(), ec.message());
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::filesystem::path>> OutputDirectory::files_to_publish() const {
+  std::vector<std::pair<std::string, std::filesystem::path>> out;
+  std::error_code ec;
+  const auto kept_apart = [](const std::string& name) { return name == "shards" || name == "logs"; };
+  for (const auto& entry : std::filesystem::directory_iterator(dir(), ec)) {
+    const std::string name = entry.path().filename().string();
+    if (kept_apart(name)) continue;
+    const auto type = entry.symlink_status(ec).type();
+    if (type == std::filesystem::file_type::regular) out.emplace_back(name, entry.path());
+    else if (type == std::filesystem::file_type::directory) list_files(entry.path(), name + "/", out);
+  }
+  if (ec) throw run_error("cannot list the files of {}: {}", dir().string(), ec.message());
+  if (mode_ == Mode::replace) {
+    // As publish() moves them in: what is brought first, then what is carried, each only
+    // where the new outputs hold no directory of that name.
+    std::vector<std::string> taken;
+    const auto add = [&](const std::filesystem::path& from, const std::string& name) {
+      std::error_code e;
+      if (kept_apart(name) || !std::filesystem::is_directory(from, e) || std::filesystem::exists(staging_ / name, e) ||
+          std::find(taken.begin(), taken.end(), name) != taken.end())
+        return;
+      taken.push_back(name);
+      list_files(from, name + "/", out);
+    };
+    for (const auto& [from, name] : brought_) add(from, name);
+    if (std::filesystem::exists(place_, ec))
+      for (const auto& keep : carried_) add(place_ / keep, keep);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 void OutputDirectory::publish() {

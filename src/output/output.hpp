@@ -38,9 +38,14 @@ class AtomicFile {
 // Error naming the directory otherwise (before a run computes anything).
 void check_writable_directory(const std::filesystem::path& dir);
 
-// The first key of every manifest.yaml uampc writes, `format: uampc-output 1`: what marks a
-// directory as uampc's output (docs/outputs.md).
-inline constexpr std::string_view kManifestFormat = "uampc-output 1";
+// The first key of every manifest.yaml uampc writes, `format: uampc-output 2`: what marks a
+// directory as uampc's output (docs/outputs.md). 2: the manifest holds the provenance and
+// the digests of the outputs (`outputs`, what `uampc verify` checks).
+inline constexpr std::string_view kManifestFormat = "uampc-output 2";
+
+// The figures scripts/figures.py draws into an output directory unless told otherwise
+// (table1.png, distributions.png, fig3_*.png).
+bool is_figure_name(const std::string& name);
 
 // True when `file` is a manifest uampc wrote: YAML whose `format` is `uampc-output N`, or,
 // from a version before that key, a `uampc: {version, git_revision}` map with `command`
@@ -92,6 +97,12 @@ class OutputDirectory {
   void bring(std::filesystem::path from, std::string subdirectory) {
     brought_.emplace_back(std::move(from), std::move(subdirectory));
   }
+  // The files publish() will make the outputs, each by its name under the output directory
+  // ('/'-separated: table.csv, steps/...) and where it lies now: every file written into
+  // dir() and every file of the directories it brings or carries in, but none under
+  // shards/ or logs/ (shard results and the scheduler's logs, written by other processes
+  // and, for logs, still being written). Sorted by name.
+  std::vector<std::pair<std::string, std::filesystem::path>> files_to_publish() const;
   // Publishes the staging directory. When it throws, every directory it moved (brought or
   // carried) is back where it was, and the target is as it was.
   void publish();

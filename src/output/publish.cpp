@@ -36,7 +36,7 @@ std::string seed_rule(const std::string& resolved) {
 
 }  // namespace
 
-std::string format_manifest(const Table& table, const RunInfo& info) {
+std::string format_manifest(const Table& table, const RunInfo& info, const std::vector<FileDigest>& outputs) {
   YAML::Emitter y;
   y << YAML::BeginMap;
   y << YAML::Key << "format" << YAML::Value << std::string(kManifestFormat);
@@ -58,7 +58,39 @@ std::string format_manifest(const Table& table, const RunInfo& info) {
   if (!info.resumed.empty()) y << YAML::Key << "resumed" << YAML::Value << info.resumed;
   y << YAML::Key << "wall_seconds" << YAML::Value << fmt::format("{:.3f}", info.wall_seconds);
   if (!info.reference.empty()) y << YAML::Key << "reference" << YAML::Value << info.reference;
+  // Where, when and by what build it ran (the keys that differ between identical runs are
+  // listed in docs/outputs.md).
+  if (!info.started.empty()) y << YAML::Key << "started" << YAML::Value << info.started;
+  if (!info.finished.empty()) y << YAML::Key << "finished" << YAML::Value << info.finished;
+  y << YAML::Key << "host" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "name" << YAML::Value << host_name();
+  y << YAML::Key << "os" << YAML::Value << os_description();
+  y << YAML::EndMap;
+  const BuildDescription& build = build_description();
+  y << YAML::Key << "build" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "compiler" << YAML::Value << build.compiler;
+  y << YAML::Key << "build_type" << YAML::Value << build.build_type;
+  y << YAML::Key << "libraries" << YAML::Value << YAML::BeginMap;
+  for (const auto& [name, version] : build.libraries) y << YAML::Key << name << YAML::Value << version;
+  y << YAML::EndMap << YAML::EndMap;
+  if (!info.shard_runs.empty()) {
+    y << YAML::Key << "shard_runs" << YAML::Value << YAML::BeginSeq;
+    for (const auto& [shard, place] : info.shard_runs)
+      y << YAML::Flow << YAML::BeginMap << YAML::Key << "shard" << YAML::Value << shard << YAML::Key << "host"
+        << YAML::Value << place.host << YAML::Key << "os" << YAML::Value << place.os << YAML::Key << "started"
+        << YAML::Value << place.started << YAML::Key << "finished" << YAML::Value << place.finished << YAML::EndMap;
+    y << YAML::EndSeq;
+  }
+  y << YAML::Key << "inputs" << YAML::Value << YAML::BeginSeq;
+  for (const InputFile& f : info.inputs)
+    y << YAML::Flow << YAML::BeginMap << YAML::Key << "role" << YAML::Value << f.role << YAML::Key << "path"
+      << YAML::Value << f.path.string() << YAML::Key << "sha256" << YAML::Value << f.sha256 << YAML::EndMap;
+  y << YAML::EndSeq;
   y << YAML::Key << "resolved_config" << YAML::Value << YAML::Literal << info.resolved;
+  // Last, since a large run lists every per-step file: what `uampc verify` checks.
+  y << YAML::Key << "outputs" << YAML::Value << YAML::BeginMap;
+  for (const FileDigest& d : outputs) y << YAML::Key << d.name << YAML::Value << d.sha256;
+  y << YAML::EndMap;
   y << YAML::EndMap;
   return std::string(y.c_str()) + "\n";
 }
@@ -79,7 +111,6 @@ void publish(OutputDirectory& unit, const Table& table, const RunInfo& info, std
              const std::optional<std::string>& trials_csv) {
   // Build every text first, then write: a failure in one never leaves the others stale.
   const std::string table_csv = format_table_csv(table);
-  const std::string manifest = format_manifest(table, info);
   std::optional<Comparison> comparison;
   if (!info.reference.empty()) {
     comparison = compare_with_reference(table, read_reference_table(info.reference));
@@ -98,7 +129,12 @@ void publish(OutputDirectory& unit, const Table& table, const RunInfo& info, std
     write_file_atomic(dir / "comparison.md", format_comparison_md(*comparison));
     write_file_atomic(dir / "comparison_figures.csv", format_figures_csv(*comparison));
   }
-  write_file_atomic(dir / "manifest.yaml", manifest);
+  // The manifest last, with the digests of every other file the outputs will hold.
+  std::vector<std::pair<std::string, std::filesystem::path>> files = unit.files_to_publish();
+  std::erase_if(files, [](const auto& f) { return f.first == "manifest.yaml"; });
+  RunInfo done = info;
+  if (done.finished.empty()) done.finished = utc_now();
+  write_file_atomic(dir / "manifest.yaml", format_manifest(table, done, digest_files(std::move(files), info.threads)));
   unit.publish();
 
   if (comparison) {

@@ -13,6 +13,7 @@
 #include "experiment/results.hpp"
 #include "experiment/runner.hpp"
 #include "output/output.hpp"
+#include "output/provenance.hpp"
 #include "output/report.hpp"
 
 namespace uampc {
@@ -29,6 +30,14 @@ struct RunInfo {
   std::vector<std::string> argv;  // the full command line, or empty
   std::string output_directory;   // where the outputs were published, or empty
   std::string resumed;            // e.g. "120 of 288 jobs from an interrupted run", or empty
+  // Provenance (docs/outputs.md): the files read (a merge: the experiment's, as its first
+  // shard read them, then the shard results), when this process started (utc_time) and
+  // finished (publish() takes the time when empty), and for a merge where and when each
+  // shard ran ("i/n" and its place).
+  // (Initialised here, so that the callers' shorter initialiser lists stay complete.)
+  std::vector<InputFile> inputs{};
+  std::string started{}, finished{};
+  std::vector<std::pair<std::string, RunPlace>> shard_runs{};
 };
 
 // What a run (or the part `range` of its job list) will compute and write, estimated
@@ -56,16 +65,20 @@ OutputEstimate estimate_outputs(const Experiment& e, std::optional<JobRange> ran
 // Throws a usage Error with the estimate when it exceeds a limit above.
 void check_output_limits(const OutputEstimate& est);
 
-// The end of `run` and of `merge`, one path for both: writes table.csv, manifest.yaml,
-// when a reference is named comparison.csv, comparison.md and comparison_figures.csv, and
-// trials.csv from `trials_csv` when given (merge; a run streams its own through FileSink)
-// into the unit's staging directory, publishes the unit, then prints a summary (or the
-// comparison) to `console`, naming the published table. Throws a run Error when a file
-// cannot be written or the unit cannot be published (the target then stays as it was).
+// The end of `run` and of `merge`, one path for both: writes table.csv, when a reference
+// is named comparison.csv, comparison.md and comparison_figures.csv, and trials.csv from
+// `trials_csv` when given (merge; a run streams its own through FileSink) into the unit's
+// staging directory, then manifest.yaml with the SHA-256 of every file the unit will
+// publish (OutputDirectory::files_to_publish, on info.threads threads), publishes the
+// unit, then prints a summary (or the comparison) to `console`, naming the published
+// table. Throws a run Error when a file cannot be written or the unit cannot be published
+// (the target then stays as it was).
 void publish(OutputDirectory& unit, const Table& table, const RunInfo& info, std::ostream& console,
              const std::optional<std::string>& trials_csv = std::nullopt);
 
-std::string format_manifest(const Table& table, const RunInfo& info);
+// The manifest: the run's settings and provenance, then the resolved experiment, then
+// `outputs`, the digests of the files it wrote (manifest.yaml itself is not among them).
+std::string format_manifest(const Table& table, const RunInfo& info, const std::vector<FileDigest>& outputs = {});
 
 // The files a run writes while it proceeds: OUT/trials.csv (streamed, renamed into place
 // by commit()) and, per trial, OUT/steps/<stem>_<controller>.csv with <stem>_human.csv

@@ -15,6 +15,7 @@
 #include "experiment/fingerprint.hpp"
 #include "numbers.hpp"
 #include "output/names.hpp"
+#include "sha256.hpp"
 
 namespace uampc {
 
@@ -22,9 +23,10 @@ namespace {
 
 // The first line; the number is the format, raised whenever the content changes (3: the
 // parts of the cost per controller and their paired differences; 4: the identity key by
-// key, and output.per_step; 5: the plants' per-trial measures).
+// key, and output.per_step; 5: the plants' per-trial measures; 6: the files read by their
+// SHA-256, where and when the shard ran, and a SHA-256 checksum in place of FNV-1a).
 constexpr std::string_view kMagicPrefix = "uampc-shard ";
-constexpr const char* kMagic = "uampc-shard 5";
+constexpr const char* kMagic = "uampc-shard 6";
 
 std::string hex(double x) { return fmt::format("{:a}", x); }
 
@@ -253,22 +255,45 @@ std::string read_text(const std::filesystem::path& file, std::string_view what) 
   return buf.str();
 }
 
-// Strips the last line "checksum H" from the text of `file`, which must be the checksum of
-// every byte before it; `what` names the kind of file and `rerun` the remedy in the error.
+// The last line of every shard result, piece and record of pieces: "sha256 H", H the
+// SHA-256 of every byte before it.
+constexpr std::string_view kChecksumKey = "sha256 ";
+
+// Strips the checksum line from the text of `file`, which must be the SHA-256 of every byte
+// before it; `what` names the kind of file and `rerun` the remedy in the error.
 void strip_checksum(std::string& text, const std::filesystem::path& file, std::string_view what,
                     std::string_view rerun) {
-  const auto at = text.rfind("checksum ");
-  std::uint64_t want = 0;
-  const bool has = at != std::string::npos && (at == 0 || text[at - 1] == '\n') && text.back() == '\n';
-  if (has) want = std::strtoull(text.c_str() + at + 9, nullptr, 16);
-  if (!has || fingerprint(std::string_view(text).substr(0, at)) != want)
+  const auto at = text.rfind(kChecksumKey);
+  const bool has = at != std::string::npos && (at == 0 || text[at - 1] == '\n') &&
+                   text.size() == at + kChecksumKey.size() + 65 && text.back() == '\n';
+  const std::string_view want = has ? std::string_view(text).substr(at + kChecksumKey.size(), 64) : "";
+  if (!has || sha256_hex(std::string_view(text).substr(0, at)) != want)
     throw usage_error("{}: not a valid uampc {}: its checksum does not match its content (edited, truncated or "
                       "damaged); {}",
                       file.string(), what, rerun);
   text.resize(at);
 }
 
-void put_checksum(std::string& out) { fmt::format_to(std::back_inserter(out), "checksum {:016x}\n", fingerprint(out)); }
+void put_checksum(std::string& out) {
+  const std::string digest = sha256_hex(out);
+  out += kChecksumKey;
+  out += digest;
+  out += '\n';
+}
+
+// A file of another format than `magic` (of the family `prefix`) is refused first, naming
+// the file, the two formats and `rerun`; formats up to `last_fnv` had an FNV-1a checksum.
+void refuse_other_format(const std::string& text, const std::filesystem::path& file, std::string_view prefix,
+                         std::string_view magic, int last_fnv, std::string_view what, std::string_view rerun) {
+  const std::string_view first = std::string_view(text).substr(0, text.find('\n'));
+  if (!first.starts_with(prefix) || first == magic) return;
+  const auto number = parse_integer<long long>(first.substr(prefix.size()));
+  throw usage_error("{}: {} format '{}' is not '{}', the one this uampc reads (it was written by another version{}); "
+                    "{}",
+                    file.string(), what, first, magic,
+                    number && *number <= last_fnv ? ", with an FNV-1a checksum where this version checks SHA-256" : "",
+                    rerun);
+}
 
 void put_identity(std::string& out, const ExperimentIdentity& id) {
   fmt::format_to(std::back_inserter(out), "fingerprint {:016x}\nidentity {}\n", id.fingerprint, id.keys.size());
@@ -296,8 +321,11 @@ ExperimentIdentity read_identity(Reader& r) {
 
 }  // namespace
 
-ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows) {
+ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows,
+                              RunPlace place) {
   ShardResult s;
+  s.inputs = e.inputs;
+  s.place = std::move(place);
   s.identity = e.identity;
   s.shard = shard;
   s.total_jobs = r.total_jobs;
@@ -337,6 +365,14 @@ std::string format_shard(const ShardResult& s) {
   put_text(out, "controllers", fmt::format("{}", fmt::join(s.controllers, "\t")));
   fmt::format_to(std::back_inserter(out), "baseline {}\n", s.baseline);
   put_text(out, "measures", fmt::format("{}", fmt::join(s.measures, "\t")));
+  // The files the experiment read (role, digest, path: tab-separated), then where and when
+  // the shard ran.
+  fmt::format_to(std::back_inserter(out), "inputs {}\n", s.inputs.size());
+  for (const InputFile& f : s.inputs) put_text(out, "input", fmt::format("{}\t{}\t{}", f.role, f.sha256, f.path.string()));
+  put_text(out, "host", s.place.host);
+  put_text(out, "os", s.place.os);
+  put_text(out, "started", s.place.started);
+  put_text(out, "finished", s.place.finished);
   // Per block: one line per controller (its cost statistics and quantile sketch), then one
   // per compared controller (the difference, its win count and sketch).
   fmt::format_to(std::back_inserter(out), "blocks {}\n", s.blocks.size());
@@ -351,17 +387,12 @@ std::string format_shard(const ShardResult& s) {
 
 ShardResult parse_shard_file(const std::filesystem::path& file) {
   std::string text = read_text(file, "shard result");
-  {
-    // Another format is refused before anything else, with what to do about it.
-    const std::string_view first = std::string_view(text).substr(0, text.find('\n'));
-    if (first.starts_with(kMagicPrefix) && first != kMagic)
-      throw usage_error("{}: shard result format '{}' is not '{}', the one this uampc reads (it was written by "
-                        "another version); rerun that shard with this version",
-                        file.string(), first, kMagic);
-  }
+  // Another format is refused before anything else, with what to do about it.
+  refuse_other_format(text, file, kMagicPrefix, kMagic, 5, "shard result", "rerun that shard with this version");
+  ShardResult s;
+  s.file_sha256 = sha256_hex(text);
   strip_checksum(text, file, "shard result", "rerun that shard");
   Reader r{file, std::istringstream(text), "shard result"};
-  ShardResult s;
   if (r.next_line() != kMagic) r.fail(fmt::format("the first line must be '{}'", kMagic));
   s.identity = read_identity(r);
   if (!(r.expect("shard") >> s.shard.index >> s.shard.count)) r.fail("bad shard line");
@@ -377,6 +408,19 @@ ShardResult parse_shard_file(const std::filesystem::path& file) {
   if (s.controllers.empty() || s.controllers.front().empty()) r.fail("no controllers");
   if (!(r.expect("baseline") >> s.baseline) || s.baseline >= s.controllers.size()) r.fail("bad baseline index");
   if (const std::string m = r.text("measures"); !m.empty()) s.measures = split_tabs(m);
+  std::size_t inputs = 0;
+  if (!(r.expect("inputs") >> inputs)) r.fail("bad inputs line");
+  for (std::size_t i = 0; i < inputs; ++i) {
+    const std::string line = r.text("input");
+    const auto tab1 = line.find('\t'), tab2 = tab1 == std::string::npos ? tab1 : line.find('\t', tab1 + 1);
+    if (tab2 == std::string::npos || !is_sha256_hex(line.substr(tab1 + 1, tab2 - tab1 - 1)))
+      r.fail("bad input: expected ROLE, SHA-256 and PATH separated by tabs");
+    s.inputs.push_back(InputFile{line.substr(0, tab1), line.substr(tab2 + 1), line.substr(tab1 + 1, tab2 - tab1 - 1)});
+  }
+  s.place.host = r.text("host");
+  s.place.os = r.text("os");
+  s.place.started = r.text("started");
+  s.place.finished = r.text("finished");
   if (!(r.expect("blocks") >> blocks)) r.fail("bad blocks line");
   if (blocks != s.range.end - s.range.begin) r.fail("block count does not match the job range");
   for (std::size_t i = 0; i < blocks; ++i)
@@ -468,8 +512,9 @@ MergedShards merge_shards(std::vector<ShardResult> shards) {
 }
 
 namespace {
-constexpr const char* kPieceMagic = "uampc-piece 2";  // 2: the plants' per-trial measures
-constexpr const char* kPiecesHeaderMagic = "uampc-pieces 1";
+// 2: the plants' per-trial measures; 3 (and pieces 2): a SHA-256 checksum in place of FNV-1a.
+constexpr const char* kPieceMagic = "uampc-piece 3";
+constexpr const char* kPiecesHeaderMagic = "uampc-pieces 2";
 }  // namespace
 
 std::string format_pieces_header(const PiecesHeader& h) {
@@ -484,6 +529,8 @@ std::string format_pieces_header(const PiecesHeader& h) {
 
 PiecesHeader parse_pieces_header(const std::filesystem::path& file) {
   std::string text = read_text(file, "record of finished jobs");
+  refuse_other_format(text, file, "uampc-pieces ", kPiecesHeaderMagic, 1, "record of finished jobs",
+                      "run without --resume");
   strip_checksum(text, file, "record of finished jobs", "run without --resume");
   Reader r{file, std::istringstream(text), "record of finished jobs"};
   PiecesHeader h;
@@ -509,6 +556,7 @@ std::string format_piece(const JobPiece& p) {
 JobPiece parse_piece_file(const std::filesystem::path& file, std::size_t points, std::size_t controllers,
                           std::size_t baseline, std::size_t measures) {
   std::string text = read_text(file, "job piece");
+  refuse_other_format(text, file, "uampc-piece ", kPieceMagic, 2, "job piece", "its job is run again");
   strip_checksum(text, file, "job piece", "its job is run again");
   Reader r{file, std::istringstream(text), "job piece"};
   JobPiece p;

@@ -11,6 +11,7 @@
 #include "experiment/fingerprint.hpp"
 #include "experiment/results.hpp"
 #include "experiment/runner.hpp"
+#include "output/provenance.hpp"
 
 namespace uampc {
 
@@ -31,13 +32,18 @@ struct ShardResult {
   std::string trial_rows;  // preformatted OUT/trials.csv rows of these jobs, or empty
   bool has_trials = false;
   bool per_step = false;   // output.per_step: the shard wrote per-step files into OUT/steps
+  std::vector<InputFile> inputs;  // the files the shard's experiment read (Experiment::inputs)
+  RunPlace place;                 // where and when the shard ran
+  std::string file_sha256;        // parse_shard_file: the SHA-256 of the file's bytes
 };
 
 // The shard result of a run over part of the job list.
-ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows);
+ShardResult make_shard_result(const Experiment& e, const Results& r, Shard shard, std::string trial_rows,
+                              RunPlace place = {});
 
 std::string format_shard(const ShardResult& s);
-// Throws a usage Error naming the file on anything malformed.
+// Throws a usage Error naming the file on anything malformed, or written in another
+// format (an older uampc's, its checksum FNV-1a: format 5 and before), saying to rerun it.
 ShardResult parse_shard_file(const std::filesystem::path& file);
 std::filesystem::path shard_file_name(const std::filesystem::path& dir, Shard s);
 
@@ -54,7 +60,7 @@ MergedShards merge_shards(std::vector<ShardResult> shards);
 
 // A piece: one finished job of an unsharded run, kept beside its output directory so that
 // an interrupted run can continue (output/resume.hpp). The same exact form as a shard's
-// block, with the job's trial rows and a checksum.
+// block, with the job's trial rows and a checksum (SHA-256).
 struct JobPiece {
   std::uint64_t fingerprint = 0;  // of the experiment's identity
   std::size_t job = 0, total_jobs = 0;
