@@ -879,12 +879,37 @@ ShardResult make_shard(int index, int count, std::size_t total, std::uint64_t fp
   }
   s.has_trials = true;
   s.per_step = true;
+  s.inputs = {InputFile{"config", "x.yaml", sha256_hex("x")},
+              InputFile{"robot.mujoco.model[parts/a b.xml]", "/d/parts/a b.xml", sha256_hex("y")}};
+  s.place = RunPlace{"node7", "Linux 6.1 #1 SMP x86_64", "2026-01-02T03:04:05.006Z", "2026-01-02T03:04:06.007Z"};
   for (std::size_t j = s.range.begin; j < s.range.end; ++j)
     for (int i = 0; i < 5; ++i) s.trial_rows += fmt::format("0,A,10000,1,{},1.5,2.5,3,1,-0.5\n", index);
   return s;
 }
 
 }  // namespace
+
+TEST_CASE("SHA-256 gives the digests of FIPS 180-4's examples, of a file read in blocks too", "[digest]") {
+  CHECK(sha256_hex("") == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  CHECK(sha256_hex("abc") == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  const std::string two_blocks = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
+  CHECK(sha256_hex(two_blocks) == "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  // The same data in pieces that split its 64-byte blocks anywhere.
+  Sha256 pieces;
+  pieces.update(two_blocks.substr(0, 3)).update("").update(two_blocks.substr(3, 60)).update(two_blocks.substr(63));
+  CHECK(pieces.hex() == sha256_hex(two_blocks));
+  CHECK_THROWS_WITH(pieces.hex(), Contains("already taken"));
+  // A million 'a': a file longer than the blocks sha256_file reads.
+  const auto dir = fresh_dir("sha256");
+  write_text(dir / "a.txt", std::string(1'000'000, 'a'));
+  CHECK(sha256_file(dir / "a.txt") == "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  write_text(dir / "empty.txt", "");
+  CHECK(sha256_file(dir / "empty.txt") == sha256_hex(""));
+  CHECK_THROWS_WITH(sha256_file(dir / "none.txt"), Contains("none.txt") && Contains("cannot read"));
+  CHECK(is_sha256_hex(sha256_hex("abc")));
+  CHECK_FALSE(is_sha256_hex(sha256_hex("abc").substr(1)));
+  CHECK_FALSE(is_sha256_hex(std::string(64, 'A')));
+}
 
 TEST_CASE("a shard result reads back bitwise", "[shard]") {
   const ShardResult s = make_shard(2, 3, 10);
@@ -935,6 +960,17 @@ TEST_CASE("a shard result reads back bitwise", "[shard]") {
       }
   }
   CHECK(r.measures == s.measures);
+  REQUIRE(r.inputs.size() == s.inputs.size());
+  for (std::size_t i = 0; i < r.inputs.size(); ++i) {
+    CHECK(r.inputs[i].role == s.inputs[i].role);
+    CHECK(r.inputs[i].path == s.inputs[i].path);
+    CHECK(r.inputs[i].sha256 == s.inputs[i].sha256);
+  }
+  CHECK(r.place.host == "node7");
+  CHECK(r.place.os == s.place.os);
+  CHECK(r.place.started == s.place.started);
+  CHECK(r.place.finished == s.place.finished);
+  CHECK(r.file_sha256 == sha256_hex(read_text(file)));
   CHECK(format_shard(r) == format_shard(s));
 }
 
@@ -1095,6 +1131,17 @@ TEST_CASE("a damaged shard file is refused with its name and line", "[shard]") {
   } catch (const Error& ex) {
     CHECK(ex.exit_status() == 2);
   }
+  // The last format with an FNV-1a checksum, its checksum line as it wrote it: refused
+  // with what changed and what to do.
+  std::string fnv = format_shard(make_shard(1, 2, 4));
+  fnv.replace(0, fnv.find('\n'), "uampc-shard 5");
+  fnv.resize(fnv.rfind("sha256 "));
+  fnv += fmt::format("checksum {:016x}\n", fingerprint(fnv));
+  write_file_atomic(file, fnv);
+  CHECK_THROWS_WITH(parse_shard_file(file), Contains("bad.txt: shard result format 'uampc-shard 5' is not "
+                                                     "'uampc-shard 6'") &&
+                                                Contains("FNV-1a checksum where this version checks SHA-256") &&
+                                                Contains("rerun that shard"));
   // A range that starts right but runs into the next part (its blocks counted to match).
   s = make_shard(1, 2, 4);
   s.range.end += 1;
