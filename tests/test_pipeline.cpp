@@ -894,9 +894,9 @@ TEST_CASE("SHA-256 gives the digests of FIPS 180-4's examples, of a file read in
   CHECK(sha256_hex("abc") == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   const std::string two_blocks = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
   CHECK(sha256_hex(two_blocks) == "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
-  // The same data in pieces that split its 64-byte blocks anywhere.
+  // The same data in pieces, split anywhere.
   Sha256 pieces;
-  pieces.update(two_blocks.substr(0, 3)).update("").update(two_blocks.substr(3, 60)).update(two_blocks.substr(63));
+  pieces.update(two_blocks.substr(0, 3)).update("").update(two_blocks.substr(3, 40)).update(two_blocks.substr(43));
   CHECK(pieces.hex() == sha256_hex(two_blocks));
   CHECK_THROWS_WITH(pieces.hex(), Contains("already taken"));
   // A million 'a': a file longer than the blocks sha256_file reads.

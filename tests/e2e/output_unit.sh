@@ -122,7 +122,7 @@ sed -i '/^format: /d' "$TMP/steps/out/manifest.yaml"
 [ "$(cd "$TMP/steps/out" && ls -A | tr '\n' ' ')" = "manifest.yaml table.csv " ] ||
   fail "not replaced: $(ls -A "$TMP/steps/out")"
 first=$(head -n 1 "$TMP/steps/out/manifest.yaml")
-[ "$first" = "format: uampc-output 1" ] || fail "the manifest begins: $first"
+[ "$first" = "format: uampc-output 2" ] || fail "the manifest begins: $first"
 
 # --out naming a link: followed. The outputs go into the directory it names, the lock
 # beside that directory, the link stays a link, and a later run replaces what is there.
