@@ -17,9 +17,20 @@ struct Sha256::State {
   bool done = false;
 };
 
+namespace {
+
+// Fetched once: OpenSSL 3 looks the algorithm up among its providers at every implicit
+// fetch (EVP_sha256() in EVP_DigestInit_ex), which costs more than hashing a small file.
+const EVP_MD* sha256_method() {
+  static EVP_MD* const md = EVP_MD_fetch(nullptr, "SHA256", nullptr);
+  return md;
+}
+
+}  // namespace
+
 Sha256::Sha256() : state_(std::make_unique<State>()) {
   state_->ctx = EVP_MD_CTX_new();
-  if (!state_->ctx || EVP_DigestInit_ex(state_->ctx, EVP_sha256(), nullptr) != 1) {
+  if (!state_->ctx || !sha256_method() || EVP_DigestInit_ex(state_->ctx, sha256_method(), nullptr) != 1) {
     EVP_MD_CTX_free(state_->ctx);
     throw run_error("SHA-256: OpenSSL's libcrypto cannot start a digest");
   }
