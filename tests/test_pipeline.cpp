@@ -14,6 +14,7 @@
 #include <fstream>
 
 #include <Eigen/Cholesky>
+#include <yaml-cpp/yaml.h>
 
 #include "config/config.hpp"
 #include "controllers/horizon_parts.hpp"
@@ -1808,6 +1809,26 @@ TEST_CASE("a uampc output is known by its manifest and by every entry being one 
   RunInfo run;
   run.command = "run";
   CHECK(known(format_manifest(layout, run)));
+  // The outputs, read back line by line as yaml-cpp wrote them, names that need quotes too.
+  const std::vector<FileDigest> digests = {{"steps/a: b.csv", sha256_hex("1")}, {"#x", sha256_hex("2")},
+                                           {"table.csv", sha256_hex("3")}, {"'q'", sha256_hex("4")}};
+  const std::string with_outputs = format_manifest(layout, run, digests);
+  CHECK(known(with_outputs));
+  const ManifestText split = split_manifest(with_outputs);
+  REQUIRE(split.has_outputs);
+  CHECK(YAML::Load(split.head)["format"].as<std::string>() == "uampc-output 2");
+  const auto listed = manifest_outputs(split, "m.yaml");
+  REQUIRE(listed.size() == digests.size());
+  for (std::size_t i = 0; i < listed.size(); ++i) {
+    CHECK(listed[i].first == digests[i].name);
+    CHECK(listed[i].second == digests[i].sha256);
+  }
+  CHECK(YAML::Load(with_outputs)["outputs"]["steps/a: b.csv"].as<std::string>() == sha256_hex("1"));
+  CHECK_FALSE(split_manifest(format_manifest(layout, run)).outputs.size());
+  CHECK(split_manifest(format_manifest(layout, run)).has_outputs);
+  ManifestText odd = split;
+  odd.outputs.push_back("  table.csv: {a: b}");
+  CHECK_THROWS_WITH(manifest_outputs(odd, "m.yaml"), Contains("m.yaml:") && Contains("expected '  NAME: SHA256'"));
   CHECK(known("format: uampc-output 2\n"));
   CHECK(known(before));
   CHECK_FALSE(known("format: uampc-output\n" + before));

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <optional>
+#include <sstream>
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -156,10 +157,81 @@ int remove_stale_temporaries(const std::filesystem::path& dir) {
   return removed;
 }
 
+ManifestText split_manifest(std::string text) {
+  ManifestText m;
+  std::size_t at = std::string::npos;
+  for (std::size_t from = 0;;) {  // the last line that is `outputs:` or `outputs: {}`
+    const auto found = text.find("outputs:", from);
+    if (found == std::string::npos) break;
+    const auto eol = text.find('\n', found);
+    const std::string_view rest(text.data() + found + 8, (eol == std::string::npos ? text.size() : eol) - found - 8);
+    if ((found == 0 || text[found - 1] == '\n') && (rest.empty() || rest == " {}")) at = found;
+    from = found + 8;
+  }
+  if (at == std::string::npos) {
+    m.head = std::move(text);
+    return m;
+  }
+  m.has_outputs = true;
+  m.outputs_line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+  const auto eol = text.find('\n', at);
+  for (std::size_t bol = eol == std::string::npos ? text.size() : eol + 1; bol < text.size();) {
+    const auto end = text.find('\n', bol);
+    m.outputs.push_back(text.substr(bol, (end == std::string::npos ? text.size() : end) - bol));
+    bol = end == std::string::npos ? text.size() : end + 1;
+  }
+  // An empty map, as yaml-cpp writes it below its key.
+  if (m.outputs.size() == 1 && m.outputs.front() == "  {}") m.outputs.clear();
+  text.resize(at);
+  m.head = std::move(text);
+  return m;
+}
+
+std::vector<std::pair<std::string, std::string>> manifest_outputs(const ManifestText& m,
+                                                                  const std::filesystem::path& file) {
+  std::vector<std::pair<std::string, std::string>> out;
+  out.reserve(m.outputs.size());
+  for (std::size_t i = 0; i < m.outputs.size(); ++i) {
+    const std::string& line = m.outputs[i];
+    const int number = m.outputs_line + 1 + static_cast<int>(i);
+    const auto bad = [&] {
+      return usage_error("{}:{}: outputs: expected '  NAME: SHA256' (a file name, then its SHA-256 digest), got '{}'",
+                         file.string(), number, line);
+    };
+    if (line.size() < 2 || line.compare(0, 2, "  ") != 0 || line.size() < 2 + 66) throw bad();
+    const std::string digest = line.substr(line.size() - 64);
+    const std::string key = line.substr(2, line.size() - 2 - 66);
+    if (line.compare(line.size() - 66, 2, ": ") != 0 || key.empty()) throw bad();
+    if (key.front() == '"' || key.front() == '\'') {
+      // Quoted as yaml-cpp quotes a key that needs it: read as YAML.
+      try {
+        const YAML::Node k = YAML::Load(key);
+        if (!k.IsScalar()) throw bad();
+        out.emplace_back(k.Scalar(), digest);
+      } catch (const YAML::Exception&) {
+        throw bad();
+      }
+    } else {
+      if (key.find(": ") != std::string::npos || key.find(" #") != std::string::npos) throw bad();
+      out.emplace_back(key, digest);
+    }
+  }
+  return out;
+}
+
 bool is_uampc_manifest(const std::filesystem::path& file) {
+  // The head only: `outputs`, the last key, may list every per-step file.
+  std::string content;
+  {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return false;
+    std::ostringstream s;
+    s << in.rdbuf();
+    content = s.str();
+  }
   YAML::Node loaded;
   try {
-    loaded = YAML::LoadFile(file.string());
+    loaded = YAML::Load(split_manifest(std::move(content)).head);
   } catch (const YAML::Exception&) {
     return false;
   }

@@ -47,6 +47,22 @@ inline constexpr std::string_view kManifestFormat = "uampc-output 2";
 // (table1.png, distributions.png, fig3_*.png).
 bool is_figure_name(const std::string& name);
 
+// A manifest's text split at its last key, `outputs` (format 2 on): the head, for yaml-cpp,
+// and the lines of the `outputs` map, read one by one (manifest_outputs), since a large run
+// lists ~100,000 files there, which yaml-cpp takes many seconds to read.
+struct ManifestText {
+  std::string head;                  // everything before the line `outputs:`
+  bool has_outputs = false;          // that line is there
+  int outputs_line = 0;              // its line number (1-based)
+  std::vector<std::string> outputs;  // the lines after it
+};
+ManifestText split_manifest(std::string text);
+// The file name and digest of each line of `m.outputs` (`  NAME: DIGEST`, NAME as
+// yaml-cpp emits a key: plain, or quoted when it must be), in order. Throws a usage Error
+// naming `file`, the line and what is accepted when a line is of another form.
+std::vector<std::pair<std::string, std::string>> manifest_outputs(const ManifestText& m,
+                                                                  const std::filesystem::path& file);
+
 // True when `file` is a manifest uampc wrote: YAML whose `format` is `uampc-output N`, or,
 // from a version before that key, a `uampc: {version, git_revision}` map with `command`
 // run or merge and `resolved_config`.

@@ -1,7 +1,9 @@
 #include "output/verify.hpp"
 
 #include <algorithm>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -79,14 +81,22 @@ Verification verify_outputs(const std::filesystem::path& dir, int threads) {
       !is_uampc_manifest(manifest))
     throw usage_error("verify: {} is not a uampc output directory: it holds no manifest.yaml that uampc wrote",
                       dir.string());
+  std::string text;
+  {
+    std::ifstream in(manifest, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    if (!in) throw run_error("verify: cannot read {}", manifest.string());
+    text = s.str();
+  }
+  const ManifestText split = split_manifest(std::move(text));
   YAML::Node root;
   try {
-    root = YAML::LoadFile(manifest.string());
+    root = YAML::Load(split.head);
   } catch (const YAML::Exception& ex) {
     throw usage_error("verify: {}: not valid YAML: {}", manifest.string(), ex.what());
   }
-  const YAML::Node outputs = root["outputs"];
-  if (!outputs) {
+  if (!split.has_outputs) {
     const std::string format = root["format"] && root["format"].IsScalar() ? root["format"].Scalar() : "";
     throw usage_error("verify: {} records no digests of the outputs (no `outputs` key): {}; nothing to verify "
                       "(run the experiment again with this uampc to have them)",
@@ -96,19 +106,19 @@ Verification verify_outputs(const std::filesystem::path& dir, int threads) {
                           : fmt::format("it was written by an older uampc ({}), before manifests held them",
                                         format.empty() ? "no format key" : "format " + format));
   }
-  if (!outputs.IsMap())
-    throw usage_error("verify: {}: outputs must be a map of file names to SHA-256 digests", manifest.string());
   std::map<std::string, std::string> want;
-  for (const auto& entry : outputs) {
-    const std::string name = entry.first.IsScalar() ? entry.first.Scalar() : std::string();
-    const std::string digest = entry.second.IsScalar() ? entry.second.Scalar() : std::string();
+  int line = split.outputs_line;
+  for (const auto& [name, digest] : manifest_outputs(split, manifest)) {
+    ++line;
     if (!is_inside_name(name) || name == "manifest.yaml")
       throw usage_error("verify: {}:{}: outputs: '{}' is not the name of a file under the output directory",
-                        manifest.string(), entry.first.Mark().line + 1, name);
+                        manifest.string(), line, name);
     if (!is_sha256_hex(digest))
-      throw usage_error("verify: {}:{}: outputs.{} must be a SHA-256 digest (64 hexadecimal digits), got '{}'",
-                        manifest.string(), entry.second.Mark().line + 1, name, digest);
-    want.emplace(name, digest);
+      throw usage_error("verify: {}:{}: outputs.{} must be a SHA-256 digest (64 lowercase hexadecimal digits), "
+                        "got '{}'",
+                        manifest.string(), line, name, digest);
+    if (!want.emplace(name, digest).second)
+      throw usage_error("verify: {}:{}: outputs: '{}' is listed twice", manifest.string(), line, name);
   }
 
   Verification v;
