@@ -102,7 +102,7 @@ std::vector<FileDigest> digest_files(std::vector<std::pair<std::string, std::fil
     }
   };
   unsigned n = threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
-  n = static_cast<unsigned>(std::min<std::size_t>(n, (files.size() + 63) / 64));  // a thread per 64 files at most
+  n = static_cast<unsigned>(std::min<std::size_t>(n, (files.size() + 7) / 8));  // a thread per 8 files at most
   std::vector<std::thread> pool;
   for (unsigned k = 1; k < n; ++k) pool.emplace_back(work);
   work();
