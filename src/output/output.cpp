@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <optional>
+#include <sstream>
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -83,13 +84,6 @@ std::string temp_of(const std::string& name) {
   return temp_pid(name) ? name.substr(1, name.rfind(".tmp.") - 1) : std::string();
 }
 
-// The figures scripts/figures.py draws into an output directory unless told otherwise:
-// drawn from its files, so stale once they are replaced, and replaced with them.
-bool is_figure_name(const std::string& name) {
-  return name == "table1.png" || name == "distributions.png" ||
-         (name.size() > 9 && name.rfind("fig3_", 0) == 0 && name.compare(name.size() - 4, 4, ".png") == 0);
-}
-
 std::filesystem::file_type type_of(const std::filesystem::directory_entry& entry) {
   std::error_code ec;
   return entry.symlink_status(ec).type();
@@ -104,6 +98,13 @@ std::filesystem::path absolute_dir(const std::filesystem::path& p) {
 }
 
 }  // namespace
+
+// Drawn from an output directory's files, so stale once they are replaced, and replaced
+// with them.
+bool is_figure_name(const std::string& name) {
+  return name == "table1.png" || name == "distributions.png" ||
+         (name.size() > 9 && name.rfind("fig3_", 0) == 0 && name.compare(name.size() - 4, 4, ".png") == 0);
+}
 
 bool process_alive(long pid) {
   if (pid <= 0) return true;  // never take a name we cannot read for a dead process's
@@ -156,10 +157,81 @@ int remove_stale_temporaries(const std::filesystem::path& dir) {
   return removed;
 }
 
+ManifestText split_manifest(std::string text) {
+  ManifestText m;
+  std::size_t at = std::string::npos;
+  for (std::size_t from = 0;;) {  // the last line that is `outputs:` or `outputs: {}`
+    const auto found = text.find("outputs:", from);
+    if (found == std::string::npos) break;
+    const auto eol = text.find('\n', found);
+    const std::string_view rest(text.data() + found + 8, (eol == std::string::npos ? text.size() : eol) - found - 8);
+    if ((found == 0 || text[found - 1] == '\n') && (rest.empty() || rest == " {}")) at = found;
+    from = found + 8;
+  }
+  if (at == std::string::npos) {
+    m.head = std::move(text);
+    return m;
+  }
+  m.has_outputs = true;
+  m.outputs_line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+  const auto eol = text.find('\n', at);
+  for (std::size_t bol = eol == std::string::npos ? text.size() : eol + 1; bol < text.size();) {
+    const auto end = text.find('\n', bol);
+    m.outputs.push_back(text.substr(bol, (end == std::string::npos ? text.size() : end) - bol));
+    bol = end == std::string::npos ? text.size() : end + 1;
+  }
+  // An empty map, as yaml-cpp writes it below its key.
+  if (m.outputs.size() == 1 && m.outputs.front() == "  {}") m.outputs.clear();
+  text.resize(at);
+  m.head = std::move(text);
+  return m;
+}
+
+std::vector<std::pair<std::string, std::string>> manifest_outputs(const ManifestText& m,
+                                                                  const std::filesystem::path& file) {
+  std::vector<std::pair<std::string, std::string>> out;
+  out.reserve(m.outputs.size());
+  for (std::size_t i = 0; i < m.outputs.size(); ++i) {
+    const std::string& line = m.outputs[i];
+    const int number = m.outputs_line + 1 + static_cast<int>(i);
+    const auto bad = [&] {
+      return usage_error("{}:{}: outputs: expected '  NAME: SHA256' (a file name, then its SHA-256 digest), got '{}'",
+                         file.string(), number, line);
+    };
+    if (line.size() < 2 || line.compare(0, 2, "  ") != 0 || line.size() < 2 + 66) throw bad();
+    const std::string digest = line.substr(line.size() - 64);
+    const std::string key = line.substr(2, line.size() - 2 - 66);
+    if (line.compare(line.size() - 66, 2, ": ") != 0 || key.empty()) throw bad();
+    if (key.front() == '"' || key.front() == '\'') {
+      // Quoted as yaml-cpp quotes a key that needs it: read as YAML.
+      try {
+        const YAML::Node k = YAML::Load(key);
+        if (!k.IsScalar()) throw bad();
+        out.emplace_back(k.Scalar(), digest);
+      } catch (const YAML::Exception&) {
+        throw bad();
+      }
+    } else {
+      if (key.find(": ") != std::string::npos || key.find(" #") != std::string::npos) throw bad();
+      out.emplace_back(key, digest);
+    }
+  }
+  return out;
+}
+
 bool is_uampc_manifest(const std::filesystem::path& file) {
+  // The head only: `outputs`, the last key, may list every per-step file.
+  std::string content;
+  {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return false;
+    std::ostringstream s;
+    s << in.rdbuf();
+    content = s.str();
+  }
   YAML::Node loaded;
   try {
-    loaded = YAML::LoadFile(file.string());
+    loaded = YAML::Load(split_manifest(std::move(content)).head);
   } catch (const YAML::Exception&) {
     return false;
   }
@@ -331,6 +403,53 @@ OutputDirectory::~OutputDirectory() {
   if (mode_ == Mode::replace && !published_ && !keep_staging_ && !staging_.empty())
     std::filesystem::remove_all(staging_, ec);
   release_lock();
+}
+
+namespace {
+
+// The regular files under `root`, as `prefix` + their '/'-separated path below it.
+void list_files(const std::filesystem::path& root, const std::string& prefix,
+                std::vector<std::pair<std::string, std::filesystem::path>>& out) {
+  std::error_code ec;
+  for (auto it = std::filesystem::recursive_directory_iterator(root, ec);
+       !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec))
+    if (it->symlink_status(ec).type() == std::filesystem::file_type::regular)
+      out.emplace_back(prefix + it->path().lexically_relative(root).generic_string(), it->path());
+  if (ec) throw run_error("cannot list the files of {}: {}", root.string(), ec.message());
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::filesystem::path>> OutputDirectory::files_to_publish() const {
+  std::vector<std::pair<std::string, std::filesystem::path>> out;
+  std::error_code ec;
+  const auto kept_apart = [](const std::string& name) { return name == "shards" || name == "logs"; };
+  for (const auto& entry : std::filesystem::directory_iterator(dir(), ec)) {
+    const std::string name = entry.path().filename().string();
+    if (kept_apart(name)) continue;
+    const auto type = entry.symlink_status(ec).type();
+    if (type == std::filesystem::file_type::regular) out.emplace_back(name, entry.path());
+    else if (type == std::filesystem::file_type::directory) list_files(entry.path(), name + "/", out);
+  }
+  if (ec) throw run_error("cannot list the files of {}: {}", dir().string(), ec.message());
+  if (mode_ == Mode::replace) {
+    // As publish() moves them in: what is brought first, then what is carried, each only
+    // where the new outputs hold no directory of that name.
+    std::vector<std::string> taken;
+    const auto add = [&](const std::filesystem::path& from, const std::string& name) {
+      std::error_code e;
+      if (kept_apart(name) || !std::filesystem::is_directory(from, e) || std::filesystem::exists(staging_ / name, e) ||
+          std::find(taken.begin(), taken.end(), name) != taken.end())
+        return;
+      taken.push_back(name);
+      list_files(from, name + "/", out);
+    };
+    for (const auto& [from, name] : brought_) add(from, name);
+    if (std::filesystem::exists(place_, ec))
+      for (const auto& keep : carried_) add(place_ / keep, keep);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 void OutputDirectory::publish() {
