@@ -7,6 +7,7 @@
 // sections/<section>.cpp.
 #include "config/config.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -174,6 +175,15 @@ Experiment load_experiment(const fs::path& file, const std::vector<Override>& ov
   std::vector<std::vector<std::string>> canonical;
   e.inputs = {InputFile{"config", file, sha256_hex(text)}};
   e.identity = config::experiment_identity(e, &canonical, &e.inputs);
+  // The robot presets the grid's points took values from: their values are in the resolved
+  // config (and so in the identity), their files are inputs like any other.
+  for (const GridPoint& g : e.grid) {
+    const std::string& name = g.settings.robot_origins.preset;
+    if (name == "none") continue;
+    const fs::path file = config::load_preset(name).file;
+    if (std::none_of(e.inputs.begin(), e.inputs.end(), [&](const InputFile& f) { return f.path == file; }))
+      e.inputs.push_back(InputFile{"robot.preset", file, sha256_file(file)});
+  }
   for (std::size_t i = 0; i < e.grid.size(); ++i)
     for (std::size_t k = 0; k < e.grid[i].coordinates.size(); ++k)
       e.grid[i].coordinates[k].canonical = canonical.at(i).at(k);

@@ -20,6 +20,7 @@ awk '/<actuator>/ { print "  <include file=\"parts/actuators.xml\"/>"; skip = 1 
 } >"$TMP/in/human.csv"
 cat >"$TMP/in/run.yaml" <<YAML
 robot:
+  preset: fetch
   urdf: fetch.urdf
   plant: mujoco
   mujoco: {model: model/fetch.xml}
@@ -49,8 +50,13 @@ for f in "${files[@]}"; do
 done
 grep -q "^  - {role: \"robot.mujoco.model\[parts/actuators.xml\]\", path: .*parts/actuators.xml, sha256: " \
   "$TMP/base/manifest.yaml" || fail "the included file is not listed under its key"
-[ "$(sed -n '/^inputs:/,/^resolved_config:/p' "$TMP/base/manifest.yaml" | grep -c '^  - ')" -eq ${#files[@]} ] ||
-  fail "the manifest lists other inputs than the ${#files[@]} files: $(sed -n '/^inputs:/,/^resolved_config:/p' "$TMP/base/manifest.yaml")"
+# The preset the robot's values came from is an input too, by its installed file.
+preset=$(sed -n 's|^  - {role: robot.preset, path: \([^,]*presets/fetch.yaml\), sha256: [0-9a-f]*}$|\1|p' "$TMP/base/manifest.yaml")
+[ -n "$preset" ] && [ -f "$preset" ] || fail "the preset fetch is not listed as an input: $(grep -A9 '^inputs:' "$TMP/base/manifest.yaml")"
+[ -z "$preset" ] || [ "$(digest "$TMP/base" "$preset")" = "$(sha256sum "$preset" | cut -d' ' -f1)" ] ||
+  fail "the manifest's digest of $preset is not sha256sum's"
+[ "$(sed -n '/^inputs:/,/^resolved_config:/p' "$TMP/base/manifest.yaml" | grep -c '^  - ')" -eq $((${#files[@]} + 1)) ] ||
+  fail "the manifest lists other inputs than the ${#files[@]} files and the preset: $(sed -n '/^inputs:/,/^resolved_config:/p' "$TMP/base/manifest.yaml")"
 
 # One byte of each file; its digest moves, the others' stay.
 edits=(
