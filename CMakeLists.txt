@@ -67,7 +67,7 @@ target_compile_options(uampc_core PRIVATE ${UAMPC_WARNINGS})
 set(UAMPC_SHARE_DIR ${CMAKE_BINARY_DIR}/share/uampc)
 file(GLOB_RECURSE UAMPC_DATA_FILES CONFIGURE_DEPENDS
   ${CMAKE_SOURCE_DIR}/data/fetch.urdf ${CMAKE_SOURCE_DIR}/data/fetch_mujoco.xml ${CMAKE_SOURCE_DIR}/data/trajectories/*
-  ${CMAKE_SOURCE_DIR}/data/paper/*)
+  ${CMAKE_SOURCE_DIR}/data/paper/* ${CMAKE_SOURCE_DIR}/data/robots/*)
 # configs/ with its subdirectories (configs/readings/), as the README says.
 file(GLOB_RECURSE UAMPC_CONFIG_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/configs/*.yaml)
 set(_staged)

@@ -88,17 +88,22 @@ int run_kinematics(const KinematicsOptions& o) {
   if (!std::isfinite(o.track_width)) {
     throw usage_error("--track-width is {}; values must be finite", o.track_width);
   }
-  if (o.joints.empty()) throw usage_error("--joints is required: psi,q1,...,q7");
-  const std::vector<double> theta = parse_list(o.joints, "--joints", kTheta, "psi,q1,...,q7");
+  const bool fixed = spec.base_model == BaseModel::fixed;
+  if (o.joints.empty()) throw usage_error("--joints is required: {}", fixed ? "q1,...,qn" : "psi,q1,...,qn");
   const std::vector<double> base = parse_list(o.base, "--base", 2, "x,y");
 
   const Robot robot = Robot::load(spec);
-  RobotState x;
-  for (int i = 0; i < kTheta; ++i) x.theta[i] = theta[i];
+  // A fixed base has no heading: --joints gives the joints alone.
+  const int n = robot.dims().joints;
+  const std::string layout = fixed ? fmt::format("q1,...,q{}", n) : fmt::format("psi,q1,...,q{}", n);
+  const std::vector<double> theta =
+      parse_list(o.joints, "--joints", static_cast<std::size_t>(fixed ? n : n + 1), layout.c_str());
+  RobotState x = robot.rest_state();
+  for (std::size_t i = 0; i < theta.size(); ++i) x.theta[static_cast<Eigen::Index>(i + (fixed ? 1 : 0))] = theta[i];
   x.base << base[0], base[1];
 
   Vec6 s;
-  Mat69 jac;
+  Mat6U jac;
   robot.pose_and_jacobian(x, s, jac);
 
   std::string out = "{\"pose\": [";
@@ -106,7 +111,7 @@ int run_kinematics(const KinematicsOptions& o) {
   out += "], \"jacobian\": [";
   for (int r = 0; r < kPose; ++r) {
     out += r ? ", [" : "[";
-    for (int c = 0; c < kInput; ++c) out += (c ? ", " : "") + json_number(jac(r, c));
+    for (int c = 0; c < jac.cols(); ++c) out += (c ? ", " : "") + json_number(jac(r, c));
     out += "]";
   }
   out += "]}\n";
@@ -121,12 +126,13 @@ Command add_kinematics(CLI::App& root) {
   auto* sub = root.add_subcommand(
       "kinematics", "Print the tip pose and the Jacobian ds/du of one configuration as JSON");
   sub->add_option("--robot", options->robot, "Robot URDF file (default: fetch.urdf of the data directory)");
-  sub->add_option("--joints", options->joints, "theta = psi,q1,...,q7 (rad; prismatic joints in m)")
+  sub->add_option("--joints", options->joints,
+                  "theta = psi,q1,...,qn (rad; prismatic joints in m); q1,...,qn for --base-model fixed")
       ->required();
   sub->add_option("--base", options->base, "Base position x,y in the world (m)")
       ->capture_default_str();
   sub->add_option("--base-model", options->base_model,
-                  "differential_drive | unicycle | heading_only")
+                  "differential_drive | unicycle | heading_only | fixed | holonomic")
       ->capture_default_str();
   sub->add_option("--root", options->root, "Root link of the arm chain")->capture_default_str();
   sub->add_option("--tip", options->tip, "Tip link of the arm chain")->capture_default_str();

@@ -140,7 +140,7 @@ void BM_PoseDecision(benchmark::State& state) {
   PoseSelector selector(settings, s.context.weights, 0.1);
   const RobotState x = default_initial_state();
   Vec6 pose;
-  Mat69 J;
+  Mat6U J;
   s.robot.pose_and_jacobian(x, pose, J);
   const Vec6 e = pose_difference(pose, s.nominal.at(0));
   const Vec3 h = Vec3::Zero();
@@ -159,7 +159,7 @@ void BM_PoseCandidatesOnly(benchmark::State& state) {
   const Setup& s = setup();
   const RobotState x = default_initial_state();
   Vec6 pose;
-  Mat69 J;
+  Mat6U J;
   s.robot.pose_and_jacobian(x, pose, J);
   std::array<PoseCandidate, kMaxPoseCandidates + 1> out;
   const int K = static_cast<int>(state.range(0));

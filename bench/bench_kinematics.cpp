@@ -16,6 +16,7 @@
 #include "kdl_chain.hpp"
 #include "world/random.hpp"
 #include "robot/robot.hpp"
+#include "fetch_sizes.hpp"
 #include "robot/trig.hpp"
 
 namespace {
@@ -50,7 +51,7 @@ void BM_uampc_pose_and_jacobian(benchmark::State& state) {
   const Robot robot = Robot::load(spec());
   const auto xs = random_states(robot);
   Vec6 s;
-  Mat69 jac;
+  Mat6U jac;
   std::size_t i = 0;
   for (auto _ : state) {
     robot.pose_and_jacobian(xs[i++ % kConfigs], s, jac);

@@ -32,8 +32,8 @@ Exceptions& exceptions();
 
 // A numpy array (or anything numpy converts) of exactly R x C numbers, or R numbers when
 // C == 1; otherwise a ConfigError naming `what` and the shape it got.
-template <int R, int C>
-Eigen::Matrix<double, R, C> to_fixed(py::handle object, const std::string& what) {
+template <typename Plain>
+Plain to_matrix(py::handle object, const std::string& what, int R, int C) {
   auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(object);
   if (!a) throw usage_error("{} must be an array of numbers, got {}", what, std::string(py::str(py::type::of(object))));
   const bool vector_ok = C == 1 && a.ndim() == 1 && a.shape(0) == R;
@@ -46,11 +46,20 @@ Eigen::Matrix<double, R, C> to_fixed(py::handle object, const std::string& what)
                       C == 1 ? "(" + std::to_string(R) + ",)" : "(" + std::to_string(R) + ", " + std::to_string(C) + ")",
                       shape);
   }
-  Eigen::Matrix<double, R, C> m;
+  Plain m(R, C);
   const double* d = a.data();
   for (int r = 0; r < R; ++r)
     for (int c = 0; c < C; ++c) m(r, c) = d[r * C + c];
   return m;
+}
+template <int R, int C>
+Eigen::Matrix<double, R, C> to_fixed(py::handle object, const std::string& what) {
+  return to_matrix<Eigen::Matrix<double, R, C>>(object, what, R, C);
+}
+// The leading dimension of an array (0 when it is none), for sizes the caller takes from it.
+inline int leading_size(py::handle object) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(object);
+  return a && a.ndim() >= 1 ? static_cast<int>(a.shape(0)) : 0;
 }
 
 // A fixed-size matrix as a new numpy array: shape (R,) for a vector, (R, C) otherwise.

@@ -197,7 +197,7 @@ class PythonController final : public Controller {
     } catch (py::error_already_set& e) {
       fail(o.t, describe_exception(e), e.value());
     }
-    read_decision(o.t, result, out, diagnostics);
+    read_decision(o.t, static_cast<int>(o.jacobian.cols()), result, out, diagnostics);
   }
 
  private:
@@ -275,7 +275,7 @@ class PythonController final : public Controller {
     fresh_ = true;
   }
 
-  void read_decision(int t, const py::object& result, Plan& out, std::span<double> diagnostics) {
+  void read_decision(int t, int m, const py::object& result, Plan& out, std::span<double> diagnostics) {
     py::object u_object = result, cost = py::none(), diag = py::none();
     if (py::isinstance<py::tuple>(result)) {
       const auto parts = result.cast<py::tuple>();
@@ -287,22 +287,20 @@ class PythonController final : public Controller {
       if (parts.size() > 1) cost = parts[1];
       if (parts.size() > 2) diag = parts[2];
     }
-    if (u_object.is_none())
-      fail(t, "plan returned None for the input; it must be 9 numbers (u = [base a, base b, dq1..dq7])", py::handle());
+    const std::string layout = fmt::format("{} numbers (u = [the base's inputs, dq1..dqn], the Jacobian's columns)", m);
+    if (u_object.is_none()) fail(t, fmt::format("plan returned None for the input; it must be {}", layout), py::handle());
     if (!real_numbers(u_object))
-      fail(t, fmt::format("plan returned {} for the input; it must be 9 numbers (u = [base a, base b, dq1..dq7])",
-                          what_it_is(u_object)),
-           py::handle());
+      fail(t, fmt::format("plan returned {} for the input; it must be {}", what_it_is(u_object), layout), py::handle());
     auto u = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(u_object);
-    if (u.ndim() != 1 || u.shape(0) != kInput) {
+    if (u.ndim() != 1 || u.shape(0) != m) {
       std::string shape;
       for (py::ssize_t i = 0; i < u.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(u.shape(i));
       if (u.ndim() == 1) shape += ",";
-      fail(t, fmt::format("plan returned an input of shape ({}); it must have shape (9,) (u = [base a, base b, dq1..dq7])",
-                          shape),
+      fail(t, fmt::format("plan returned an input of shape ({}); it must have shape ({},): {}", shape, m, layout),
            py::handle());
     }
-    for (int j = 0; j < kInput; ++j) {
+    out.u[0].resize(m);
+    for (int j = 0; j < m; ++j) {
       const double v = u.at(j);
       if (!std::isfinite(v)) fail(t, fmt::format("plan returned u[{}] = {}; every input must be finite", j, v), py::handle());
       out.u[0](j) = v;
@@ -511,7 +509,7 @@ void add_controllers(py::module_& m) {
       .def_readonly("theta", &PyObservation::theta, "heading psi and the arm joints q1..q7 (8,)")
       .def_readonly("base", &PyObservation::base, "base position x, y (2,)")
       .def_readonly("pose", &PyObservation::pose, "s(t) = [x, y, z, roll, pitch, yaw] (6,)")
-      .def_readonly("jacobian", &PyObservation::jacobian, "J(theta(t)) = ds/du (6, 9)")
+      .def_readonly("jacobian", &PyObservation::jacobian, "J(theta(t)) = ds/du (6, m), m the robot's inputs")
       .def_readonly("h", &PyObservation::h, "the human's offset h(t) (3,)")
       .def_readonly("history", &PyObservation::history, "h(0..t) (t + 1, 3)")
       .def_readonly("error", &PyObservation::error, "e(t) = s(t) - (r(t) + D h(t)), orientation wrapped (6,)")

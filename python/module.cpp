@@ -136,7 +136,7 @@ py::dict trace_arrays(const Trace& t) {
   vec("nominal", &StepRecord::nominal, kPose);
   vec("reference", &StepRecord::reference, kPose);
   vec("error", &StepRecord::error, kPose);
-  vec("u", &StepRecord::u, kInput);
+  vec("u", &StepRecord::u, t.steps.empty() ? 0 : static_cast<int>(t.steps.front().u.size()));
   auto scalar = [&](const char* name, double StepRecord::*member) {
     out[name] = per_step(t, 0, [member](const StepRecord& r, double* d) { *d = r.*member; });
   };
@@ -417,9 +417,10 @@ Robot make_robot(std::optional<fs::path> urdf, const std::string& base_model, co
   return Robot::load(spec);
 }
 
-RobotState robot_state(py::handle joints, py::handle base) {
+RobotState robot_state(const Robot& robot, py::handle joints, py::handle base) {
   RobotState x;
-  x.theta = to_fixed<kTheta, 1>(joints, "joints (psi, q1, ..., q7)");
+  const int n = robot.dims().joints;
+  x.theta = to_matrix<VecQ>(joints, fmt::format("joints (psi, q1, ..., q{})", n), n + 1, 1);
   x.base = to_fixed<2, 1>(base, "base (x, y)");
   if (!x.theta.allFinite() || !x.base.allFinite()) throw usage_error("joints and base must be finite");
   return x;
@@ -428,7 +429,9 @@ RobotState robot_state(py::handle joints, py::handle base) {
 py::dict ua_dare(py::handle B, py::handle ref, py::handle e0, py::handle Q, py::handle R, py::handle mu,
                  py::handle sigma) {
   Horizon h;
-  h.B = to_fixed<kPose, kInput>(B, "B");
+  const int m = leading_size(R);  // R is m x m; B must be 6 x m
+  if (m < 1 || m > kMaxInput) throw usage_error("R must be an m x m array with 1 <= m <= {}", kMaxInput);
+  h.B = to_matrix<Mat6U>(B, "B", kPose, m);
   auto window = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(ref);
   if (!window || window.ndim() != 2 || window.shape(1) != kPose || window.shape(0) < 2 ||
       window.shape(0) > kMaxHorizon + 1)
@@ -437,7 +440,7 @@ py::dict ua_dare(py::handle B, py::handle ref, py::handle e0, py::handle Q, py::
   for (int k = 0; k <= h.H; ++k)
     for (int j = 0; j < kPose; ++j) h.ref[static_cast<std::size_t>(k)](j) = window.at(k, j);
   h.e0 = to_fixed<kPose, 1>(e0, "e0");
-  Weights w{to_fixed<kPose, kPose>(Q, "Q"), to_fixed<kInput, kInput>(R, "R")};
+  Weights w{to_fixed<kPose, kPose>(Q, "Q"), to_matrix<MatU>(R, "R", m, m)};
   h.human.mu = to_fixed<kHuman, 1>(mu, "mu");
   h.human.sigma = to_fixed<kHuman, kHuman>(sigma, "sigma");
   validate_weights(w);
@@ -454,9 +457,9 @@ py::dict ua_dare(py::handle B, py::handle ref, py::handle e0, py::handle Q, py::
     throw run_error("ua_dare: the solve overflowed (u = {}, cost = {}): B, ref, e0, Q, R or the belief are too large "
                     "for double precision",
                     plan.u[0](0), plan.cost);
-  py::array_t<double> u({static_cast<py::ssize_t>(h.H), static_cast<py::ssize_t>(kInput)});
+  py::array_t<double> u({static_cast<py::ssize_t>(h.H), static_cast<py::ssize_t>(m)});
   for (int k = 0; k < h.H; ++k)
-    for (int j = 0; j < kInput; ++j) u.mutable_data()[k * kInput + j] = plan.u[static_cast<std::size_t>(k)](j);
+    for (int j = 0; j < m; ++j) u.mutable_data()[k * m + j] = plan.u[static_cast<std::size_t>(k)](j);
   py::dict out;
   out["u0"] = to_numpy(plan.u[0]);
   out["plan"] = u;
@@ -526,8 +529,8 @@ PYBIND11_MODULE(_uampc, m) {
       .def("pose_and_jacobian",
            [](const Robot& r, py::handle joints, py::handle base) {
              Vec6 s;
-             Mat69 jac;
-             r.pose_and_jacobian(robot_state(joints, base), s, jac);
+             Mat6U jac;
+             r.pose_and_jacobian(robot_state(r, joints, base), s, jac);
              return py::make_tuple(to_numpy(s), to_numpy(jac));
            })
       .def("joint_names",

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "error.hpp"
+#include "fetch_sizes.hpp"
 #include "robot/robot.hpp"
 #include "solvers/box_qp.hpp"
 #include "solvers/ua_dare.hpp"
@@ -98,7 +99,7 @@ Instance random_problem(std::uint64_t seed, bool use_fetch, int max_H = 8) {
       x.theta(j + 1) = ji.continuous ? r.uniform(-kPi, kPi) : r.uniform(ji.lower, ji.upper);
     }
     Vec6 s;
-    Mat69 J;
+    Mat6U J;
     fetch().pose_and_jacobian(x, s, J);
     in.h.B = 0.1 * J;
     in.w.Q = (r.uniform() < 0.5 ? 5000.0 : 10000.0) * Mat6::Identity();

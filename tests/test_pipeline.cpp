@@ -20,6 +20,7 @@
 #include "controllers/online_belief.hpp"
 #include "controllers/registry.hpp"
 #include "error.hpp"
+#include "fetch_sizes.hpp"
 #include "experiment/fingerprint.hpp"
 #include "experiment/runner.hpp"
 #include "output/compare.hpp"
@@ -155,7 +156,7 @@ TEST_CASE("the closed loop shows each controller the observed world at every ste
     CHECK(rec.hs[i] == w.human.h[i]);
     CHECK(rec.states[i].theta == x.theta);
     Vec6 s;
-    Mat69 J;
+    Mat6U J;
     w.robot.pose_and_jacobian(x, s, J);
     CHECK(rec.poses[i] == s);
     CHECK(rec.jacobians[i] == J);
@@ -248,7 +249,7 @@ TEST_CASE("preview none plans on the current error without the nominal feed-forw
   c.tau = w.loop.tau;
   c.model.mu = Vec3(0.0052, 0.0047, 0.0021);
   Vec6 s;
-  Mat69 J;
+  Mat6U J;
   const RobotState x0 = default_initial_state();
   w.robot.pose_and_jacobian(x0, s, J);
   const Vec6 e0 = pose_difference(s, held(w, 0));
@@ -1382,7 +1383,7 @@ TEST_CASE("the closed loop advances the plant by the executed input and scores t
   double effort = 0.0;
   for (const auto& r : trace) {
     for (int i = 0; i < kInput; ++i) CHECK(std::abs(r.u[i]) <= l.max_input[i] * (1 + 1e-12));
-    Vec9 again;
+    VecU again;
     x = w.robot.step_within_limits(x, r.u, w.loop.tau, again);
     CHECK(again == r.u);  // executed inputs execute unchanged
     CHECK(pose_difference(w.robot.pose(x), r.pose).cwiseAbs().maxCoeff() < 1e-12);
@@ -1571,7 +1572,7 @@ TEST_CASE("each pose parameter reaches the setting it names", "[controllers][pos
     for (int t = 0; t < 10; ++t) {
       INFO("step " << t);
       Vec6 s;
-      Mat69 J;
+      Mat6U J;
       w.robot.pose_and_jacobian(x, s, J);
       history.push_back(w.human.h[static_cast<std::size_t>(t)]);
       const Vec6 e = pose_difference(s, held(w, t));
@@ -1602,7 +1603,7 @@ TEST_CASE("the null-space drive leaves the end effector unmoved to first order",
   const ControllerSpec pose = with_params(plain, {{"pose.score", std::string("manipulability")}, {"pose.reach", 0.4}});
   const RobotState x = default_initial_state();
   Vec6 s;
-  Mat69 J;
+  Mat6U J;
   w.robot.pose_and_jacobian(x, s, J);
   const Vec6 e = pose_difference(s, held(w, 0));
   const std::vector<Vec3> history = {w.human.h[0]};
@@ -2864,4 +2865,92 @@ TEST_CASE("a run is flagged unreachable after more than unreachable_steps far st
   TrialOutcome o;
   simulate(w.robot, *kinematic(w.robot), default_initial_state(), split, still, loop, idle, nullptr, &o);
   CHECK_FALSE(o.unreachable);
+}
+
+// ---------------------------------------------------------------------------------------
+// Any robot: the example fixed-base arms of configs/robots/ through the whole loop
+
+namespace {
+// The kinematic plant of a point, recording that the base never moves.
+class BaseWatch final : public Plant {
+ public:
+  explicit BaseWatch(std::unique_ptr<Plant> inner) : inner_(std::move(inner)) {}
+  void reset(const RobotState& initial) override {
+    inner_->reset(initial);
+    start_ = initial;
+  }
+  bool step(const VecU& u, double tau, VecU& executed, std::span<double> d) override {
+    inputs_ = static_cast<int>(u.size());
+    const bool limited = inner_->step(u, tau, executed, d);
+    moved_ = moved_ || state().theta[0] != start_.theta[0] || state().base != start_.base;
+    joints_moved_ = joints_moved_ || state().theta.tail(state().theta.size() - 1) != start_.theta.tail(start_.theta.size() - 1);
+    return limited;
+  }
+  const RobotState& state() const override { return inner_->state(); }
+  bool moved_ = false, joints_moved_ = false;
+  int inputs_ = 0;
+
+ private:
+  std::unique_ptr<Plant> inner_;
+  RobotState start_;
+};
+}  // namespace
+
+TEST_CASE("a 7-joint and a 6-joint fixed-base arm run the BHU/N-BHU comparison and never move their base",
+          "[loop][shapes]") {
+  struct Arm {
+    const char* config;
+    int joints;
+  };
+  for (const Arm arm : {Arm{"panda", 7}, Arm{"ur5", 6}}) {
+    CAPTURE(arm.config);
+    const Experiment e = load_experiment(kSrc + "/configs/robots/" + arm.config + ".yaml",
+                                         {{"trials", "4"}});
+    const auto points = prepare_points(e);
+    REQUIRE(points.size() == 6);  // Q x q; point 0: Q = 10000, q = 1
+    REQUIRE(points[0].robot.dims() == (RobotDims{0, arm.joints}));
+    REQUIRE(e.grid[0].settings.controller.weights.R.rows() == arm.joints);
+    const auto controllers = make_controllers(points[0]);
+    REQUIRE(controllers.size() == 2);  // bhu, nbhu
+    double bhu = 0.0, nbhu = 0.0;
+    for (int t = 0; t < 4; ++t) {
+      const HumanPath h = human_for_trial(e, points[0], t);
+      for (std::size_t c = 0; c < 2; ++c) {
+        BaseWatch plant(make_plant(points[0]));
+        Trace trace;
+        TrialOutcome o;
+        const double cost = simulate(points[0].robot, plant, e.grid[0].settings.initial, points[0].nominal, h,
+                                     points[0].loop, *controllers[c], &trace, &o);
+        CHECK(std::isfinite(cost));
+        CHECK_FALSE(o.unreachable);
+        CHECK(o.max_position_error < 0.05);  // the transport stays within reach
+        CHECK(plant.inputs_ == arm.joints);
+        CHECK_FALSE(plant.moved_);
+        CHECK(plant.joints_moved_);
+        CHECK(trace.inputs == arm.joints);
+        REQUIRE(trace.steps.size() == static_cast<std::size_t>(points[0].loop.steps));
+        CHECK(trace.steps.back().u.size() == arm.joints);
+        (c == 0 ? bhu : nbhu) += cost;
+      }
+    }
+    CHECK(bhu < nbhu);  // the paper's claim holds on the arm too
+    // The per-step file has u1..un and no more.
+    const std::string csv = format_steps_csv([&] {
+      Trace trace;
+      BaseWatch plant(make_plant(points[0]));
+      simulate(points[0].robot, plant, e.grid[0].settings.initial, points[0].nominal, human_for_trial(e, points[0], 0),
+               points[0].loop, *controllers[0], &trace);
+      return trace;
+    }());
+    const std::string header = csv.substr(0, csv.find('\n'));
+    CHECK_THAT(header, Catch::Contains(fmt::format(",u{},stage_cost", arm.joints)));
+    CHECK_THAT(header, !Catch::Contains(fmt::format(",u{},", arm.joints + 1)));
+  }
+}
+
+TEST_CASE("the Fetch's per-step header keeps u1..u9", "[report][shapes]") {
+  Trace trace;
+  trace.inputs = 9;
+  const std::string csv = format_steps_csv(trace);
+  CHECK_THAT(csv, Catch::Contains(",e_yaw,u1,u2,u3,u4,u5,u6,u7,u8,u9,stage_cost,"));
 }

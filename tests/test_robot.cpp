@@ -37,6 +37,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "error.hpp"
+#include "fetch_sizes.hpp"
 #include "kdl_chain.hpp"
 #include "world/random.hpp"
 #include "experiment/experiment.hpp"
@@ -78,14 +79,16 @@ double uniform(Engine& e, double lo, double hi) { return lo + (hi - lo) * e.unif
 
 // A configuration within the joint limits (continuous joints over one turn either way)
 // and a base anywhere in a 10 m square.
+// A fixed base stays at the origin with heading 0.
 RobotState random_state(const Robot& robot, Engine& e) {
-  RobotState x;
-  x.theta[0] = uniform(e, -kPi, kPi);
-  for (int i = 0; i < kArm; ++i) {
-    const JointInfo& j = robot.joints()[i];
+  RobotState x = robot.rest_state();
+  const bool fixed = robot.spec().base_model == BaseModel::fixed;
+  x.theta[0] = fixed ? 0.0 : uniform(e, -kPi, kPi);
+  for (int i = 0; i < robot.dims().joints; ++i) {
+    const JointInfo& j = robot.joints()[static_cast<std::size_t>(i)];
     x.theta[i + 1] = j.continuous ? uniform(e, -2 * kPi, 2 * kPi) : uniform(e, j.lower, j.upper);
   }
-  x.base << uniform(e, -5, 5), uniform(e, -5, 5);
+  if (!fixed) x.base << uniform(e, -5, 5), uniform(e, -5, 5);
   return x;
 }
 
@@ -116,8 +119,8 @@ double max_abs(const Eigen::MatrixXd& m) { return m.cwiseAbs().maxCoeff(); }
 // ---- The reference: KDL's FK and Jacobian, mapped to the world, RPY rates and u here,
 // with trigonometry from KDL's own RPY angles (independent of robot.cpp's mapping).
 struct KdlModel {
-  explicit KdlModel(const std::filesystem::path& urdf)
-      : c(testing::make_kdl_chain(urdf, "base_link", "gripper_link")), fk(c.chain), jac(c.chain) {}
+  explicit KdlModel(const std::filesystem::path& urdf, const std::string& tip = "gripper_link")
+      : c(testing::make_kdl_chain(urdf, "base_link", tip)), fk(c.chain), jac(c.chain) {}
   testing::KdlChain c;
   KDL::ChainFkSolverPos_recursive fk;
   KDL::ChainJntToJacSolver jac;
@@ -127,18 +130,19 @@ struct KdlResult {
   Mat3 rotation;
   Vec3 position;
   Vec3 rpy;
-  Mat69 jacobian;
+  Eigen::MatrixXd jacobian;
 };
 
 KdlResult kdl_evaluate(KdlModel& m, const Robot& robot, const RobotState& x) {
   const unsigned n = m.c.chain.getNrOfJoints();
   KDL::JntArray q(n);
   std::vector<int> column(n, -1);  // u column of each KDL joint, -1 when locked
+  const int b = robot.dims().base;
   for (unsigned k = 0; k < n; ++k) {
     const int idx = robot.joint_index(m.c.joint_names[k]);
     if (idx >= 0) {
       q(k) = x.theta[idx + 1];
-      column[k] = idx + 2;
+      column[k] = idx + b;
     } else {
       bool found = false;
       for (const auto& l : robot.spec().locked) {
@@ -168,7 +172,7 @@ KdlResult kdl_evaluate(KdlModel& m, const Robot& robot, const RobotState& x) {
   r.rpy << roll, pitch, yaw;
 
   // Twist columns [v; omega] per u, before the RPY mapping.
-  Eigen::Matrix<double, 6, 9> twist = Eigen::Matrix<double, 6, 9>::Zero();
+  Eigen::MatrixXd twist = Eigen::MatrixXd::Zero(6, robot.inputs());
   for (unsigned k = 0; k < n; ++k) {
     if (column[k] < 0) continue;
     for (int i = 0; i < 6; ++i) twist(i, column[k]) = jk(i, k);
@@ -190,10 +194,17 @@ KdlResult kdl_evaluate(KdlModel& m, const Robot& robot, const RobotState& x) {
       twist.col(0) = -turn / w;
       twist.col(1) = turn / w;
       break;
+    case BaseModel::holonomic:  // (v_x, v_y) in the base frame, then the turn rate
+      twist.col(0) = drive;
+      twist.col(1) << -std::sin(psi), std::cos(psi), 0, 0, 0, 0;
+      twist.col(2) = turn;
+      break;
+    case BaseModel::fixed: break;
   }
   Mat3 e_inv;  // d(rpy)/dt = E^-1 omega, ZYX
   const double cp = std::cos(pitch), sp = std::sin(pitch), cy = std::cos(yaw), sy = std::sin(yaw);
   e_inv << cy / cp, sy / cp, 0, -sy, cy, 0, cy * sp / cp, sy * sp / cp, 1;
+  r.jacobian.resize(6, robot.inputs());
   r.jacobian.topRows<3>() = twist.topRows<3>();
   r.jacobian.bottomRows<3>() = e_inv * twist.bottomRows<3>();
   return r;
@@ -205,7 +216,7 @@ void check_against_kdl(KdlModel& kdl, const Robot& robot, const RobotState& x) {
   const KdlResult ref = kdl_evaluate(kdl, robot, x);
   const Eigen::Isometry3d t = robot.tip_transform(x);
   Vec6 s;
-  Mat69 jac;
+  Mat6U jac;
   robot.pose_and_jacobian(x, s, jac);
   CHECK(max_abs(t.translation() - ref.position) < 1e-12);
   CHECK(max_abs(t.linear() - ref.rotation) < 1e-12);
@@ -351,7 +362,7 @@ TEST_CASE("the Jacobian equals central finite differences of FK", "[robot][fd]")
   for_random_states(robot, 100, config_count(), [&](const RobotState& x, std::uint64_t seed) {
     CAPTURE(seed, model_name);
     Vec6 s;
-    Mat69 jac;
+    Mat6U jac;
     robot.pose_and_jacobian(x, s, jac);
     CHECK(max_abs(pose_difference(s, robot.pose(x))) == 0.0);
 
@@ -399,7 +410,7 @@ TEST_CASE("the Jacobian equals finite differences of the plant's own integration
   for_random_states(robot, 200, config_count(), [&](const RobotState& x, std::uint64_t seed) {
     CAPTURE(seed, model_name);
     Vec6 s;
-    Mat69 jac;
+    Mat6U jac;
     robot.pose_and_jacobian(x, s, jac);
     for (int k = 0; k < kInput; ++k) {
       CAPTURE(k);
@@ -515,7 +526,7 @@ TEST_CASE("the shipped URDF and the official Fetch URDF give identical kinematic
     for_random_states(ours, 500, config_count() / 3 + 1, [&](const RobotState& x, std::uint64_t seed) {
       CAPTURE(seed, torso);
       Vec6 s1, s2;
-      Mat69 j1, j2;
+      Mat6U j1, j2;
       ours.pose_and_jacobian(x, s1, j1);
       official.pose_and_jacobian(x, s2, j2);
       CHECK(max_abs(pose_difference(s1, s2)) < 1e-12);
@@ -524,12 +535,164 @@ TEST_CASE("the shipped URDF and the official Fetch URDF give identical kinematic
   }
 }
 
+// ---- Any robot: the project's hand-written fixture chains (tests/fixtures/), each shape
+// with its instantiation of the kinematics (6, 7, 8 joints) on the base models that give it
+// m inputs (types.hpp, input_shape: 6, 7, 9, 10 and the bounded fallback).
+struct Shape {
+  const char* urdf;
+  const char* tip;
+  BaseModel base;
+  int joints;
+};
+const Shape kShapes[] = {
+    {"arm6r.urdf", "tool", BaseModel::fixed, 6},                   // m = 6
+    {"arm7r.urdf", "tool", BaseModel::fixed, 7},                   // m = 7
+    {"arm7r.urdf", "tool", BaseModel::holonomic, 7},               // m = 10
+    {"arm6r.urdf", "tool", BaseModel::differential_drive, 6},      // m = 8, the fallback
+    {"mobile8.urdf", "tool", BaseModel::differential_drive, 8},    // m = 10, a prismatic torso
+    {"mobile8.urdf", "tool", BaseModel::holonomic, 8},             // m = 11, the fallback
+    {"mobile8.urdf", "tool", BaseModel::unicycle, 8},
+};
+
+Robot load_shape(const Shape& shape) {
+  RobotSpec spec;
+  spec.urdf = std::filesystem::path(UAMPC_SOURCE_DIR "/tests/fixtures") / shape.urdf;
+  spec.tip = shape.tip;
+  spec.locked.clear();
+  spec.base_model = shape.base;
+  return Robot::load(spec);
+}
+
+TEST_CASE("every supported shape's pose and Jacobian agree with orocos-kdl: 6R, 7R fixed, base + 8 with a prismatic joint",
+          "[robot][kdl][shapes]") {
+  for (const Shape& shape : kShapes) {
+    const Robot robot = load_shape(shape);
+    CAPTURE(shape.urdf, to_string(shape.base));
+    REQUIRE(robot.dims().joints == shape.joints);
+    REQUIRE(robot.inputs() == base_inputs(shape.base) + shape.joints);
+    KdlModel kdl(robot.spec().urdf, shape.tip);
+    REQUIRE(kdl.c.joint_names.size() == static_cast<std::size_t>(shape.joints));
+    for_random_states(robot, 970 + static_cast<std::uint64_t>(shape.joints), config_count() / 4 + 1,
+                      [&](const RobotState& x, std::uint64_t seed) {
+                        CAPTURE(seed);
+                        check_against_kdl(kdl, robot, x);
+                      });
+  }
+}
+
+TEST_CASE("every supported shape's Jacobian equals finite differences of the plant's integration of u",
+          "[robot][fd][shapes]") {
+  const double h = 1e-6;
+  for (const Shape& shape : kShapes) {
+    const Robot robot = load_shape(shape);
+    CAPTURE(shape.urdf, to_string(shape.base));
+    for_random_states(robot, 980 + static_cast<std::uint64_t>(shape.joints), config_count() / 4 + 1,
+                      [&](const RobotState& x, std::uint64_t seed) {
+                        CAPTURE(seed);
+                        Vec6 s;
+                        Mat6U jac;
+                        robot.pose_and_jacobian(x, s, jac);
+                        REQUIRE(jac.cols() == robot.inputs());
+                        for (int k = 0; k < robot.inputs(); ++k) {
+                          CAPTURE(k);
+                          const VecU u = VecU::Unit(robot.inputs(), k);
+                          const Vec6 d = pose_difference(robot.pose(robot.step(x, u, h)),
+                                                         robot.pose(robot.step(x, -u, h))) / (2 * h);
+                          CHECK(max_abs(d - jac.col(k)) < 1e-6);
+                        }
+                      });
+  }
+}
+
+TEST_CASE("a fixed base never moves: no heading, no base position, u is the joint rates", "[robot][step][shapes]") {
+  const Robot robot = load_shape(kShapes[1]);  // the 7R arm
+  REQUIRE(robot.dims() == (RobotDims{0, 7}));
+  REQUIRE(robot.limits().max_input.size() == 7);
+  CHECK(robot.limits().max_input[0] == 2.2);  // the first joint's URDF velocity, not a wheel's
+  Engine e(derive_seed(base_seed(), 990));
+  RobotState x = random_state(robot, e);
+  for (int t = 0; t < 50; ++t) {
+    VecU u(7);
+    for (int k = 0; k < 7; ++k) u[k] = uniform(e, -5.0, 5.0);
+    VecU applied;
+    const RobotState next = robot.step_within_limits(x, u, 0.1, applied);
+    CHECK(next.theta[0] == 0.0);
+    CHECK(next.base == Vec2::Zero());
+    const RobotState free = robot.step(x, u, 0.1);
+    CHECK(free.theta[0] == 0.0);
+    CHECK(free.base == Vec2::Zero());
+    CHECK(free.theta.tail(7) == x.theta.tail(7) + 0.1 * u);
+    x = next;
+  }
+}
+
+TEST_CASE("a holonomic base drives along and across its heading while it turns", "[robot][step][shapes]") {
+  const Robot robot = load_shape(kShapes[2]);  // the 7R arm on a holonomic base, m = 10
+  REQUIRE(robot.inputs() == 10);
+  RobotState x = robot.rest_state();
+  x.theta[0] = 0.5;
+  VecU u = VecU::Zero(10);
+  u[1] = 0.2;  // sideways, no turn: a straight line to the left of the heading
+  RobotState y = robot.step(x, u, 2.0);
+  CHECK(y.base[0] == Approx(-0.4 * std::sin(0.5)).margin(1e-15));
+  CHECK(y.base[1] == Approx(0.4 * std::cos(0.5)).margin(1e-15));
+  CHECK(y.theta[0] == 0.5);
+  // Forward at v while turning at w for a full turn comes back to the start.
+  u.setZero();
+  u[0] = 0.3;
+  u[2] = 2 * kPi / 4.0;
+  y = robot.step(x, u, 4.0);
+  CHECK(std::abs(y.base[0]) < 1e-15);
+  CHECK(std::abs(y.base[1]) < 1e-15);
+  // The chained steps give the single step's arc (the velocity is held in the base frame).
+  u[1] = -0.1;
+  const RobotState once = robot.step(x, u, 0.2);
+  const RobotState twice = robot.step(robot.step(x, u, 0.1), u, 0.1);
+  CHECK((once.base - twice.base).cwiseAbs().maxCoeff() < 1e-15);
+}
+
+TEST_CASE("chains of 1 to 12 joints load; none or more than 12 are refused naming the maximum", "[robot][errors][shapes]") {
+  auto chain = [](int n) {
+    std::string urdf = "<robot name='c'><link name='base_link'/>";
+    for (int i = 0; i < n; ++i) {
+      urdf += fmt::format("<link name='l{0}'/><joint name='j{0}' type='revolute'><parent link='{1}'/>"
+                          "<child link='l{0}'/><origin xyz='0.1 0 0.05'/><axis xyz='0 {2} {3}'/>"
+                          "<limit lower='-2' upper='2' velocity='1' effort='1'/></joint>",
+                          i, i == 0 ? "base_link" : fmt::format("l{}", i - 1), i % 2, (i + 1) % 2);
+    }
+    urdf += fmt::format("<link name='tool'/><joint name='t' type='fixed'><parent link='{}'/><child link='tool'/>"
+                        "</joint></robot>",
+                        n == 0 ? "base_link" : fmt::format("l{}", n - 1));
+    RobotSpec spec;
+    spec.urdf = write_file(fmt::format("chain{}.urdf", n), urdf);
+    spec.tip = "tool";
+    spec.locked.clear();
+    spec.base_model = BaseModel::fixed;
+    return spec;
+  };
+  for (int n : {1, 5, 9, 12}) {
+    const Robot robot = Robot::load(chain(n));
+    CHECK(robot.dims().joints == n);
+    Vec6 s;
+    Mat6U jac;
+    robot.pose_and_jacobian(robot.rest_state(), s, jac);
+    CHECK(jac.cols() == n);
+  }
+  const auto too_many = load_error(chain(13));
+  REQUIRE(too_many);
+  CHECK_THAT(*too_many, Catch::Contains("has 13 actuated joints") && Catch::Contains("at most 12 are supported") &&
+                            Catch::Contains("lock the others"));
+  const auto none = load_error(chain(0));
+  REQUIRE(none);
+  CHECK_THAT(*none, Catch::Contains("no actuated joint") && !Catch::Contains("lock the others"));
+}
+
 TEST_CASE("FK and Jacobian do not allocate", "[robot]") {
   const Robot robot = load();
   Engine e(derive_seed(base_seed(), 600));
   const RobotState x = random_state(robot, e);
   Vec6 s;
-  Mat69 jac;
+  Mat6U jac;
   uampc::testing::AllocationCounter counter;
   for (int i = 0; i < 100; ++i) {
     robot.pose_and_jacobian(x, s, jac);
@@ -593,7 +756,7 @@ TEST_CASE("base models parse by name", "[robot]") {
   } catch (const Error& e) {
     CHECK(e.kind() == Error::Kind::usage);
     CHECK_THAT(e.what(), Catch::Contains("unknown base model 'tank'") &&
-                             Catch::Contains("differential_drive, unicycle or heading_only"));
+                             Catch::Contains("differential_drive, unicycle, heading_only, fixed or holonomic"));
   }
 }
 
@@ -660,14 +823,15 @@ TEST_CASE("bad robot descriptions give one-line usage errors naming file and pro
     spec.locked.push_back({"gripper_axis", 0.0});
     expect(load_error(spec), "locked joint 'gripper_axis' is fixed");
   }
-  SECTION("eight actuated joints") {
+  SECTION("eight and six actuated joints load: the sizes come from the chain") {
     spec.locked.clear();
-    expect(load_error(spec), file + ": the chain base_link -> gripper_link has 8 actuated joints");
+    CHECK(Robot::load(spec).dims() == (RobotDims{2, 8}));
+    spec.locked = {{"torso_lift_joint", 0.0}, {"wrist_roll_joint", 0.0}};
+    CHECK(Robot::load(spec).dims() == (RobotDims{2, 6}));
   }
-  SECTION("six actuated joints") {
-    spec.locked.push_back({"wrist_roll_joint", 0.0});
-    expect(load_error(spec), "has 6 actuated joints");
-    expect(load_error(spec), "exactly 7 are needed");
+  SECTION("every joint locked") {
+    spec.tip = "torso_lift_link";
+    expect(load_error(spec), file + ": the chain base_link -> torso_lift_link has no actuated joint");
   }
   SECTION("track width") {
     spec.track_width = GENERATE(0.0, -0.3, std::numeric_limits<double>::quiet_NaN());
@@ -693,7 +857,7 @@ TEST_CASE("another robot needs only another description", "[robot]") {
     CAPTURE(seed);
     const KdlResult ref = kdl_evaluate(kdl, robot, x);
     Vec6 s;
-    Mat69 jac;
+    Mat6U jac;
     robot.pose_and_jacobian(x, s, jac);
     CHECK(max_abs(s.head<3>() - ref.position) < 1e-12);
     CHECK(max_abs(jac - ref.jacobian) < 1e-9);
@@ -774,12 +938,41 @@ TEST_CASE("uampc kinematics prints the pose and Jacobian in full precision", "[r
   REQUIRE(pose.size() == 6);
   REQUIRE(jac.size() == 54);
   Vec6 s;
-  Mat69 j;
+  Mat6U j;
   robot.pose_and_jacobian(x, s, j);
   for (int i = 0; i < 6; ++i) CHECK(pose[i] == s[i]);  // 17 digits round-trip exactly
   for (int row = 0; row < 6; ++row) {
     for (int c = 0; c < 9; ++c) CHECK(jac[row * 9 + c] == j(row, c));
   }
+}
+
+TEST_CASE("uampc kinematics of a fixed base takes the joints without a heading", "[robot][cli][shapes]") {
+  const std::string arm = UAMPC_SOURCE_DIR "/tests/fixtures/arm7r.urdf";
+  const Run r = run_uampc("kinematics --robot '" + arm + "' --tip tool --lock none --base-model fixed "
+                          "--joints 0.1,-0.2,0.3,-1.5,0.5,1.2,-0.7");
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  RobotSpec spec;
+  spec.urdf = arm;
+  spec.tip = "tool";
+  spec.locked.clear();
+  spec.base_model = BaseModel::fixed;
+  const Robot robot = Robot::load(spec);
+  RobotState x = robot.rest_state();
+  x.theta << 0.0, 0.1, -0.2, 0.3, -1.5, 0.5, 1.2, -0.7;
+  Vec6 s;
+  Mat6U j;
+  robot.pose_and_jacobian(x, s, j);
+  REQUIRE(j.cols() == 7);
+  std::string want = "{\"pose\": [";
+  for (int i = 0; i < 6; ++i) want += fmt::format("{}{:.17g}", i ? ", " : "", s[i]);
+  want += "], \"jacobian\": [";
+  for (int row = 0; row < 6; ++row) {
+    want += row ? ", [" : "[";
+    for (int c = 0; c < 7; ++c) want += fmt::format("{}{:.17g}", c ? ", " : "", j(row, c));
+    want += "]";
+  }
+  CHECK(r.out == want + "]}\n");
 }
 
 TEST_CASE("uampc kinematics rejects bad input with one line and exit status 2", "[robot][cli]") {
@@ -794,7 +987,8 @@ TEST_CASE("uampc kinematics rejects bad input with one line and exit status 2", 
       {"--root nowhere " + zeros, ": root 'nowhere' is not a link of the URDF"},
       {"--tip grippr_link " + zeros, ": tip 'grippr_link' is not a link of the URDF (did you mean 'gripper_link'?)"},
       {"--lock torso_lift_joint=0 --lock bogus_joint=1 " + zeros, "locked joint 'bogus_joint' is not a joint of the URDF"},
-      {"--lock none " + zeros, "has 8 actuated joints"},
+      {"--lock none " + zeros, "--joints needs 9 comma-separated values (psi,q1,...,q8), got 8"},
+      {"--base-model fixed " + zeros, "--joints needs 7 comma-separated values (q1,...,q7), got 8"},
       {"--joints 0,0,0", "--joints needs 8 comma-separated values (psi,q1,...,q7), got 3"},
       {"--joints 0,0,0,0,0,0,0,0,0", "--joints needs 8 comma-separated values (psi,q1,...,q7), got 9"},
       {"--joints 0,0,nan,0,0,0,0,0", "--joints value 3 is nan; values must be finite"},
@@ -838,7 +1032,7 @@ TEST_CASE("the plant within its limits clips inputs and stops joints exactly at 
   const double tau = 0.1;
   SECTION("no limit acting: exactly the unlimited step") {
     const Vec9 u = Vec9::Constant(0.05);
-    Vec9 applied;
+    VecU applied;
     const RobotState a = robot.step_within_limits(x, u, tau, applied);
     const RobotState b = robot.step(x, u, tau);
     CHECK(applied == u);
@@ -851,7 +1045,7 @@ TEST_CASE("the plant within its limits clips inputs and stops joints exactly at 
     u[1] = -2.0;   // wheel b
     u[2] = -5.0;   // shoulder pan, limit 1.256 rad/s
     u[4] = 9.0;    // upperarm roll (continuous), limit 1.571 rad/s
-    Vec9 applied;
+    VecU applied;
     const RobotState next = robot.step_within_limits(x, u, tau, applied);
     CHECK(applied[0] == 1.0);
     CHECK(applied[1] == -1.0);
@@ -863,7 +1057,7 @@ TEST_CASE("the plant within its limits clips inputs and stops joints exactly at 
     x.theta[1] = 1.6;  // shoulder pan, 0.0056 rad below its upper limit
     Vec9 u = Vec9::Zero();
     u[2] = 1.0;
-    Vec9 applied;
+    VecU applied;
     RobotState next = robot.step_within_limits(x, u, tau, applied);
     CHECK(next.theta[1] == 1.6056);
     CHECK(applied[2] == Approx((1.6056 - 1.6) / tau));
@@ -888,7 +1082,7 @@ TEST_CASE("the plant within its limits clips inputs and stops joints exactly at 
       Vec9 u = Vec9::Zero();
       u[2] = (up ? 1.0 : -1.0) * uniform(e, 0.5, 1.256);
       const double t = distance / std::abs(u[2]) * uniform(e, 1.01, 3.0);  // past the limit within the step
-      Vec9 applied;
+      VecU applied;
       const RobotState next = robot.step_within_limits(x, u, t, applied);
       CHECK(next.theta[1] <= l.upper[0]);
       CHECK(next.theta[1] >= l.lower[0]);
@@ -1166,7 +1360,7 @@ TEST_CASE("pose candidates hold the end-effector pose to 1e-9 and stay within en
   for_random_states(robot, 300, count, [&](const RobotState& x, std::uint64_t seed) {
     CAPTURE(seed, model_name);
     Vec6 s;
-    Mat69 J;
+    Mat6U J;
     robot.pose_and_jacobian(x, s, J);
     const int n = pose_candidates(robot, x, s, J, K, reach, out);
     REQUIRE(n >= 1);
@@ -1178,7 +1372,7 @@ TEST_CASE("pose candidates hold the end-effector pose to 1e-9 and stay within en
       // The pose is held: by fresh forward kinematics, not only by the candidate's own record.
       CHECK(max_abs(pose_difference(robot.pose(c.state), s)) < 1e-9);
       Vec6 sc;
-      Mat69 Jc;
+      Mat6U Jc;
       robot.pose_and_jacobian(c.state, sc, Jc);
       CHECK(sc == c.pose);
       CHECK(Jc == c.jacobian);
@@ -1208,7 +1402,7 @@ TEST_CASE("pose candidates are the same for the same configuration, and those pa
   Engine e(derive_seed(base_seed(), 301));
   const RobotState x = random_state(robot, e);
   Vec6 s;
-  Mat69 J;
+  Mat6U J;
   robot.pose_and_jacobian(x, s, J);
   std::array<PoseCandidate, 17> a, b;
   const int na = pose_candidates(robot, x, s, J, 16, 0.25, a);
@@ -1243,7 +1437,7 @@ TEST_CASE("a step through the null space moves the end effector only to second o
   for_random_states(robot, 302, std::min(config_count(), 200), [&](const RobotState& x, std::uint64_t seed) {
     CAPTURE(seed);
     Vec6 s;
-    Mat69 J;
+    Mat6U J;
     robot.pose_and_jacobian(x, s, J);
     Engine e(seed ^ 0x5eed);
     Vec9 u, g;  // an MPC input, and a joint-space pull toward some target
@@ -1285,7 +1479,7 @@ TEST_CASE("manipulability is Yoshikawa's measure of the position rows", "[robot]
   for_random_states(robot, 303, 50, [&](const RobotState& x, std::uint64_t seed) {
     CAPTURE(seed);
     Vec6 s;
-    Mat69 Jx;
+    Mat6U Jx;
     robot.pose_and_jacobian(x, s, Jx);
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jx.topRows<3>());
     const auto sv = svd.singularValues();
@@ -1446,7 +1640,7 @@ TEST_CASE("a Robot built from a hand-written description, without a URDF, has th
       CHECK(max_abs(got.translation() - want.translation()) < 1e-12);
       CHECK(max_abs(got.linear() - want.linear()) < 1e-12);
       Vec6 s;
-      Mat69 jac;
+      Mat6U jac;
       robot.pose_and_jacobian(x, s, jac);
       const double h = 1e-6;
       for (int k = 0; k < kInput; ++k) {
@@ -1460,9 +1654,9 @@ TEST_CASE("a Robot built from a hand-written description, without a URDF, has th
   }
   SECTION("a description it cannot use is refused") {
     ChainDescription d = planar_arm();
-    d.joints.pop_back();
+    d.joints.clear();
     CHECK_THROWS_WITH(Robot::from_description(d, spec),
-                      "the chain base -> hand has 6 actuated joints; exactly 7 are needed");
+                      "the chain base -> hand has no actuated joint; at least 1 is needed (at most 12)");
     d = planar_arm();
     d.joints[2].axis = Vec3(0.0, 0.0, 2.0);
     CHECK_THROWS_WITH(Robot::from_description(d, spec), Catch::Contains("joint 'q3' needs a unit axis"));
@@ -1491,7 +1685,7 @@ TEST_CASE("the description read from data/fetch.urdf builds the Robot that Robot
       [&](const RobotState& x, std::uint64_t seed) {
         CAPTURE(seed);
         Vec6 sa, sb;
-        Mat69 ja, jb;
+        Mat6U ja, jb;
         built.pose_and_jacobian(x, sa, ja);
         loaded.pose_and_jacobian(x, sb, jb);
         CHECK(sa == sb);  // bit for bit
@@ -1527,7 +1721,7 @@ TEST_CASE("the kinematic plant with limits ignored is Robot::step bit for bit", 
         for (int t = 0; t < 5; ++t) {
           Vec9 u;
           for (int k = 0; k < kInput; ++k) u[k] = uniform(e, -4.0, 4.0);  // past every limit
-          Vec9 executed = Vec9::Constant(std::numeric_limits<double>::quiet_NaN());
+          VecU executed = VecU::Constant(kInput, std::numeric_limits<double>::quiet_NaN());
           CHECK_FALSE(plant->step(u, 0.1, executed, {}));
           x = robot.step(x, u, 0.1);
           CHECK(executed == u);
@@ -1545,7 +1739,7 @@ TEST_CASE("the kinematic plant with limits enforced advances by the executed inp
   const double tau = 0.1;
   RobotState x0 = default_initial_state();
   x0.theta[1] = 1.6;  // shoulder pan, 0.0056 rad below its upper limit 1.6056
-  Vec9 executed;
+  VecU executed;
 
   SECTION("an arm joint: clipped to its velocity limit, then stopped at its position limit") {
     Vec9 u = Vec9::Zero();
@@ -1600,7 +1794,7 @@ TEST_CASE("a plant's reset restores the initial state, and the same inputs give 
   CHECK(plant->state().theta == x0.theta);
   CHECK(plant->state().base == x0.base);
   const Vec9 u = (Vec9() << 2.0, -1.5, 0.8, -0.4, 2.0, 0.3, -0.7, 0.2, 0.5).finished();
-  Vec9 executed;
+  VecU executed;
   std::vector<RobotState> first;
   for (int t = 0; t < 20; ++t) {
     plant->step(u, 0.1, executed, {});
@@ -1667,7 +1861,7 @@ TEST_CASE("the MuJoCo plant at rest: zero input with gravity off holds still, gr
   RobotState x0 = default_initial_state();
   x0.base << 0.4, -0.3;
   x0.theta[0] = 0.7;
-  Vec9 executed;
+  VecU executed;
   std::array<double, 10> diagnostics{};  // 3, then the 7 joints' torques
   SECTION("gravity off: the state is the initial one, exactly, and nothing is executed") {
     settings.mujoco.gravity = false;
@@ -1734,7 +1928,7 @@ TEST_CASE("the MuJoCo plant follows a held command at its gain's lag and reports
   u[0] = 0.2, u[1] = 0.3;  // forward 0.25 m/s, turning at 0.1 / W
   u[2] = 0.05;             // shoulder pan
   u[4] = 0.05;             // upper-arm roll
-  Vec9 executed;
+  VecU executed;
   std::array<double, 3> diagnostics{};
   const auto plant = make_plant(robot, settings);
   plant->reset(x0);
@@ -1763,7 +1957,7 @@ TEST_CASE("a saturated MuJoCo servo pushes with its whole limit, and a joint at 
   const Robot robot = load();
   RobotSpec settings = mujoco_settings(robot);
   settings.mujoco.gravity = false;
-  Vec9 executed;
+  VecU executed;
   std::array<double, 3> diagnostics{};
   // The wrist roll commanded far beyond what it can reach in a step: its servo is at its
   // force limit throughout, so the motion does not depend on the gain (a saturated servo
@@ -1814,7 +2008,7 @@ TEST_CASE("the human coupled by a spring pulls the tip towards the hand and repo
   const Vec6 tip = robot.pose(x0);
   Vec6 hand = tip;
   hand[0] += 0.01;  // 1 cm ahead of the tip, held there
-  Vec9 executed;
+  VecU executed;
   std::array<double, 7> diagnostics{};
 
   settings.mujoco.coupling = "none";
@@ -1884,7 +2078,7 @@ TEST_CASE("a stop request ends a MuJoCo control step of many physics steps (fixe
   std::atomic<bool> stop{true};
   plant->watch_stop(&stop);
   plant->reset(default_initial_state());
-  Vec9 executed;
+  VecU executed;
   const auto start = std::chrono::steady_clock::now();
   CHECK_THROWS_AS(plant->step(Vec9::Zero(), 0.1, executed, {}), StopRequested);
   CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(1));  // after 1024 of them
@@ -1981,7 +2175,7 @@ TEST_CASE("a MuJoCo error while stepping is a run Error, not MuJoCo's exit (fixe
   settings.mujoco.model = dir / "small_stack.xml";
   const auto plant = make_plant(robot, settings);
   const PlantLimits limits = robot.limits();
-  Vec9 executed;
+  VecU executed;
   Vec9 up = Vec9::Zero();
   up[3] = 1.0;  // shoulder lift, towards its upper range (and gravity pulls it there too)
   // Mid-range: no constraint, the stack suffices.

@@ -24,6 +24,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "error.hpp"
+#include "fetch_sizes.hpp"
 #include "world/random.hpp"
 #include "solvers/leqg.hpp"
 #include "solvers/ua_dare.hpp"
@@ -948,6 +949,9 @@ TEST_CASE("validation names what is wrong", "[ua_dare][validation]") {
 namespace uampc {
 // Reaches the solver's forced paths, so that both recursions are tested on purpose.
 struct UaDareSolverTestAccess {
+  static bool forced(const UaDareSolver& s, const Horizon& h, Plan& out, FormChoice choice) {
+    return s.solve_path(h, out, nullptr, choice);
+  }
   static bool general(const UaDareSolver& s, const Horizon& h, Plan& out, RiccatiTrace* t) {
     return s.solve_path(h, out, t, FormChoice::general);
   }
@@ -1617,7 +1621,7 @@ TEST_CASE("a pose candidate's predicted cost is the ua-DARE's J* computed direct
     for (const PoseCandidate& c : cands) {
       INFO("candidate " << c.index);
       Vec6 s;
-      Mat69 J;
+      Mat6U J;
       pc.robot.pose_and_jacobian(c.state, s, J);
       Horizon direct = before;
       direct.B = 0.1 * J;
@@ -1791,7 +1795,7 @@ TEST_CASE("the null-space drive moves the arm toward the chosen pose, at the rat
       x = pc.robot.step(x, u, 0.1);
       distance.push_back(arm_distance(x, target));
       Vec6 s;
-      Mat69 J;
+      Mat6U J;
       pc.robot.pose_and_jacobian(x, s, J);
       const Observation o{t, 0.1, x, s, J, pc.h, std::span<const Vec3>(pc.history), pc.nominal, pc.e, &pc.robot};
       u = d.selector.step(o, d.h, std::numeric_limits<double>::quiet_NaN());
@@ -1834,7 +1838,7 @@ TEST_CASE("every, candidates, reach and transition each change what they name", 
       INFO("t " << t);
       x = pc.robot.step(x, u + Vec9::Constant(0.02), 0.1);  // a state that moves each step
       Vec6 s;
-      Mat69 J;
+      Mat6U J;
       pc.robot.pose_and_jacobian(x, s, J);
       const double before = d.selector.chosen_score();
       const Observation o{t, 0.1, x, s, J, pc.h, std::span<const Vec3>(pc.history), pc.nominal, pc.e, &pc.robot};
@@ -1890,5 +1894,69 @@ TEST_CASE("every, candidates, reach and transition each change what they name", 
     settings.transition = 1e9;
     const Decision dear(pc, settings);
     CHECK(dear.selector.chosen() == 0);
+  }
+}
+
+// The instantiation for m = 9 (the Fetch) and the bounded-dynamic fallback are two
+// compilations of one template: on the same problems they give the same numbers to rounding
+// (the fallback's products over m may sum in another order), in both forms of the recursion.
+TEST_CASE("the bounded-dynamic fallback gives the fixed instantiation's numbers on the Fetch's shape to 1e-12",
+          "[ua_dare][shapes]") {
+  using Access = UaDareSolverTestAccess;
+  int compared = 0;
+  for (int i = 0; i < instance_count(); ++i) {
+    const Instance in = random_instance(instance_seed(31, i));
+    INFO(describe(in));
+    const UaDareSolver fixed(in.w), fallback(in.w, true);
+    REQUIRE(fixed.inputs() == 9);
+    REQUIRE_FALSE(fixed.fallback());
+    REQUIRE(fallback.fallback());
+    for (FormChoice choice : {FormChoice::automatic, FormChoice::general, FormChoice::transformed}) {
+      Plan a, b;
+      CHECK(Access::forced(fixed, in.h, a, choice) == Access::forced(fallback, in.h, b, choice));
+      const double scale = std::max({1.0, a.P0.cwiseAbs().maxCoeff(), std::abs(a.c0)});
+      CHECK((a.P0 - b.P0).cwiseAbs().maxCoeff() <= 1e-12 * scale);
+      CHECK((a.p0 - b.p0).cwiseAbs().maxCoeff() <= 1e-12 * std::max(1.0, a.p0.cwiseAbs().maxCoeff()));
+      CHECK(std::abs(a.cost - b.cost) <= 1e-12 * std::max(1.0, std::abs(a.cost)));
+      double u_scale = 1.0;
+      for (int k = 0; k < in.h.H; ++k) u_scale = std::max(u_scale, a.u[static_cast<std::size_t>(k)].cwiseAbs().maxCoeff());
+      for (int k = 0; k < in.h.H; ++k) {
+        const auto K = static_cast<std::size_t>(k);
+        REQUIRE(b.u[K].size() == 9);
+        CHECK((a.u[K] - b.u[K]).cwiseAbs().maxCoeff() <= 1e-12 * u_scale);
+      }
+      ++compared;
+    }
+  }
+  CHECK(compared == 3 * instance_count());
+}
+
+// A robot with fewer inputs than the task's 6 dimensions (a 5-joint fixed arm): B is rank
+// deficient, the general form runs, and the plan has m = 5 inputs that reduce the cost
+// against doing nothing; the fixed instantiations of 6 and 7 inputs match the fallback.
+TEST_CASE("the solver sizes itself from R: 5, 6, 7, 10 and 13 inputs, each against the fallback", "[ua_dare][shapes]") {
+  for (int m : {5, 6, 7, 10, 13}) {
+    CAPTURE(m);
+    Random r(instance_seed(37, m));
+    Weights w;
+    w.Q = 1e3 * Mat6::Identity();
+    w.R = MatU::Identity(m, m);
+    Horizon h;
+    h.H = 5;
+    h.B = Mat6U::Zero(6, m);
+    for (int c = 0; c < m; ++c)
+      for (int row = 0; row < 6; ++row) h.B(row, c) = 0.1 * (2 * r.uniform() - 1);
+    for (int k = 0; k <= h.H; ++k) h.ref[static_cast<std::size_t>(k)] = 0.01 * k * Vec6::Ones();
+    h.e0 = 0.05 * Vec6::Ones();
+    const UaDareSolver fixed(w), fallback(w, true);
+    Plan a, b, textbook;
+    fixed.solve(h, a);
+    fallback.solve(h, b);
+    solve_textbook(w, h, textbook);
+    REQUIRE(a.u[0].size() == m);
+    CHECK((a.u[0] - b.u[0]).cwiseAbs().maxCoeff() <= 1e-12 * a.u[0].cwiseAbs().maxCoeff());
+    CHECK(std::abs(a.cost - b.cost) <= 1e-12 * a.cost);
+    CHECK(std::abs(a.cost - textbook.cost) <= 1e-9 * a.cost);
+    CHECK((a.u[0] - textbook.u[0]).cwiseAbs().maxCoeff() <= 1e-9 * textbook.u[0].cwiseAbs().maxCoeff());
   }
 }

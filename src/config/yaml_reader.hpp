@@ -324,9 +324,13 @@ class Reader {
   // Q and R: a scalar times the identity, a diagonal, or a full N x N list of lists.
   template <int N>
   Eigen::Matrix<double, N, N> weight_at(std::string_view path, bool allow_short_forms) const {
-    using Mat = Eigen::Matrix<double, N, N>;
+    return weight_at<Eigen::Matrix<double, N, N>>(path, allow_short_forms, N);
+  }
+  // The same for a size known at run time (R: m x m, the robot's input count).
+  template <typename Mat>
+  Mat weight_at(std::string_view path, bool allow_short_forms, int N) const {
     const auto n = get(path);
-    if (!n.IsDefined()) return Mat::Identity();
+    if (!n.IsDefined()) return Mat::Identity(N, N);
     const std::string accepted =
         allow_short_forms
             ? fmt::format("a number (times the {0}x{0} identity), a list of {0} numbers (the "
@@ -334,18 +338,18 @@ class Reader {
                           N)
             : fmt::format("a {0}x{0} list of lists", N);
     if (allow_short_forms && n.IsScalar())
-      return real(path, n, std::string(path), accepted) * Mat::Identity();
-    if (!n.IsSequence() || n.size() != N) fail(path, n, "{} must be {}, got {}", path, accepted, value_text(n));
+      return real(path, n, std::string(path), accepted) * Mat::Identity(N, N);
+    if (!n.IsSequence() || n.size() != static_cast<std::size_t>(N)) fail(path, n, "{} must be {}, got {}", path, accepted, value_text(n));
     const bool rows = n[0].IsSequence();
     if (!rows && !allow_short_forms) fail(path, n, "{} must be {}, got {}", path, accepted, value_text(n));
-    Mat m = Mat::Zero();
+    Mat m = Mat::Zero(N, N);
     for (int i = 0; i < N; ++i) {
       const YAML::Node row = n[i];
       if (!rows) {
         m(i, i) = real(path, row, fmt::format("{}[{}]", path, i), "a number");
         continue;
       }
-      if (!row.IsSequence() || row.size() != N)
+      if (!row.IsSequence() || row.size() != static_cast<std::size_t>(N))
         fail(path, row, "{}[{}] must be a row of {} numbers, got {}", path, i, N, value_text(row));
       for (int j = 0; j < N; ++j) m(i, j) = real(path, row[j], fmt::format("{}[{}][{}]", path, i, j), "a number");
     }

@@ -23,7 +23,7 @@ struct Observation {
   double tau = 0.1;                 // seconds per step
   const RobotState& state;          // heading psi, base position, arm joints
   const Vec6& pose;                 // s(t), from exact forward kinematics
-  const Mat69& jacobian;            // J(theta(t)) of s with respect to u
+  const Mat6U& jacobian;            // J(theta(t)) of s with respect to u, 6 x m
   const Vec3& h;                    // the human's offset h(t)
   std::span<const Vec3> history;    // h(0..t), the human so far
   const Trajectory& nominal;        // r(0..T), the last sample held beyond the end

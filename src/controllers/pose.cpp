@@ -21,7 +21,7 @@ constexpr double kGoldenAngle = 2.399963229728653;  // pi (3 - sqrt 5)
 // products (a 6x9 by 9x6 product otherwise takes Eigen's blocked GEMM path) and the 6x6
 // Cholesky kernel of the solvers, with Eigen's LDLT as the fallback for a (nearly)
 // singular J.
-Vec9 least_norm(const Mat69& J, const Vec6& v) {
+VecU least_norm(const Mat6U& J, const Vec6& v) {
   Mat6 L;
   L.noalias() = J.lazyProduct(J.transpose());
   if (kernels6::cholesky6(L)) {
@@ -35,7 +35,7 @@ Vec9 least_norm(const Mat69& J, const Vec6& v) {
       for (int i = j + 1; i < 6; ++i) t -= L(i, j) * y(i);
       y(j) = t / L(j, j);
     }
-    Vec9 u;
+    VecU u(J.cols());
     u.noalias() = J.transpose().lazyProduct(y);
     return u;
   }
@@ -58,7 +58,7 @@ Vec3 ball_point(int k, int K) {
 bool within_limits(const Robot& robot, const RobotState& x) {
   if (!robot.spec().enforce_limits) return true;
   const PlantLimits& l = robot.limits();
-  for (int j = 0; j < kArm; ++j) {
+  for (int j = 0; j < robot.dims().joints; ++j) {
     if (!l.limited[static_cast<std::size_t>(j)]) continue;
     const double q = x.theta[1 + j];
     if (q < l.lower[j] || q > l.upper[j]) return false;
@@ -90,15 +90,18 @@ const ParamTable<PoseSettings>& pose_table() {
   return table;
 }
 
-Eigen::Matrix<double, kInput, 3> null_space_basis(const Mat69& J) {
-  // J' = Q R with Q orthogonal 9x9: the last three columns of Q are orthogonal to the
-  // range of J', that is, they span J's null space when J has rank 6 (and lie in it
-  // always). A Householder QR is several times cheaper than an SVD here.
-  const Eigen::HouseholderQR<Mat96> qr(J.transpose());
-  Eigen::Matrix<double, kInput, 3> last = Eigen::Matrix<double, kInput, 3>::Zero();
+MatU3 null_space_basis(const Mat6U& J) {
+  // J' = Q R with Q orthogonal m x m: the columns of Q past the 6th are orthogonal to the
+  // range of J', that is, they span J's null space when J has rank 6. A Householder QR is
+  // several times cheaper than an SVD here. The basis is the last three of them; with
+  // 6 < m < 9 there are only m - 6, and the columns for the missing ones are zero.
+  const Eigen::Index m = J.cols();
+  const Eigen::HouseholderQR<MatU6> qr(J.transpose());
+  MatU3 last = MatU3::Zero(m, 3);
   last.bottomRows<3>().setIdentity();
-  Eigen::Matrix<double, kInput, 3> n = qr.householderQ() * last;
+  MatU3 n = qr.householderQ() * last;
   for (int c = 0; c < 3; ++c) {
+    if (m - 3 + c < kPose) n.col(c).setZero();
     Eigen::Index i = 0;
     n.col(c).cwiseAbs().maxCoeff(&i);
     if (n(i, c) < 0.0) n.col(c) = -n.col(c);
@@ -106,17 +109,17 @@ Eigen::Matrix<double, kInput, 3> null_space_basis(const Mat69& J) {
   return n;
 }
 
-Mat9 null_space_projector(const Mat69& J) {
+MatU null_space_projector(const Mat6U& J) {
   const Mat6 JJt = J * J.transpose();
-  return Mat9::Identity() - J.transpose() * JJt.ldlt().solve(J);
+  return MatU::Identity(J.cols(), J.cols()) - J.transpose() * JJt.ldlt().solve(J);
 }
 
-double manipulability(const Mat69& J) {
-  const Eigen::Matrix<double, 3, kInput> Jp = J.topRows<3>();
+double manipulability(const Mat6U& J) {
+  const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxInput> Jp = J.topRows<3>();
   return std::sqrt(std::max(0.0, (Jp * Jp.transpose()).determinant()));
 }
 
-bool project_to_pose(const Robot& robot, const Vec6& target, RobotState& x, Vec6& s, Mat69& J, Vec9& displacement,
+bool project_to_pose(const Robot& robot, const Vec6& target, RobotState& x, Vec6& s, Mat6U& J, VecU& displacement,
                      int iterations) {
   robot.pose_and_jacobian(x, s, J);
   for (int i = 0;; ++i) {
@@ -125,7 +128,7 @@ bool project_to_pose(const Robot& robot, const Vec6& target, RobotState& x, Vec6
     // s is the exact FK of the state returned, so the tolerance holds for the candidate itself.
     if (r.cwiseAbs().maxCoeff() < kPoseTolerance) return true;
     if (i == iterations) return false;
-    const Vec9 delta = -least_norm(J, r);
+    const VecU delta = -least_norm(J, r);
     if (!delta.allFinite()) return false;
     x = robot.step(x, delta, 1.0);
     displacement += delta;
@@ -133,7 +136,7 @@ bool project_to_pose(const Robot& robot, const Vec6& target, RobotState& x, Vec6
   }
 }
 
-int pose_candidates(const Robot& robot, const RobotState& x, const Vec6& s, const Mat69& J, int K, double reach,
+int pose_candidates(const Robot& robot, const RobotState& x, const Vec6& s, const Mat6U& J, int K, double reach,
                     std::span<PoseCandidate> out) {
   if (out.empty()) return 0;
   PoseCandidate& current = out[0];
@@ -142,7 +145,7 @@ int pose_candidates(const Robot& robot, const RobotState& x, const Vec6& s, cons
   current.pose = s;
   current.jacobian = J;
   int count = 1;
-  const Eigen::Matrix<double, kInput, 3> basis = null_space_basis(J);
+  const MatU3 basis = null_space_basis(J);
   for (int k = 0; k < K && static_cast<std::size_t>(count) < out.size(); ++k) {
     PoseCandidate& c = out[static_cast<std::size_t>(count)];
     c = PoseCandidate{};
@@ -156,20 +159,27 @@ int pose_candidates(const Robot& robot, const RobotState& x, const Vec6& s, cons
   return count;
 }
 
-double predicted_cost(const UaDareSolver& solver, Horizon& h, const Mat69& J, double tau, Plan& scratch) {
-  const Mat69 B = h.B;
+double predicted_cost(const UaDareSolver& solver, Horizon& h, const Mat6U& J, double tau, Plan& scratch) {
+  const Mat6U B = h.B;
   h.B = tau * J;
   const double cost = solver.predicted_cost(h, scratch);  // the backward half only: J* needs no controls
   h.B = B;
   return cost;
 }
 
-double transition_effort(const Vec9& delta, const Mat9& R, double gain, double tau) {
+double transition_effort(const VecU& delta, const MatU& R, double gain, double tau) {
   return gain * delta.dot(R * delta) / (2.0 * tau);
 }
 
 PoseSelector::PoseSelector(const PoseSettings& settings, const Weights& weights, double tau)
-    : settings_(settings), weights_(weights), tau_(tau), solver_(weights) {}
+    : settings_(settings), weights_(weights), tau_(tau), solver_(weights) {
+  if (active() && weights.R.rows() <= kPose) {
+    throw usage_error(
+        "pose.score: choosing the pose needs a null space, more inputs than the task's 6 dimensions; this robot has "
+        "m = {} (its base inputs and joints), so pose.score must be none",
+        weights.R.rows());
+  }
+}
 
 void PoseSelector::reset() {
   count_ = 0;
@@ -197,19 +207,20 @@ void PoseSelector::decide(const Observation& o, Horizon& h, double current_cost)
     }
   }
   const PoseCandidate& b = candidates_[static_cast<std::size_t>(best)];
-  target_ = b.state.theta.tail<kArm>();
+  target_ = b.state.theta.tail(b.state.theta.size() - 1);
   has_target_ = true;
   chosen_ = b.index;
   chosen_score_ = b.score;
 }
 
-Vec9 PoseSelector::step(const Observation& o, Horizon& h, double current_cost) {
+VecU PoseSelector::step(const Observation& o, Horizon& h, double current_cost) {
   if (o.t % settings_.every == 0) decide(o, h, current_cost);
-  if (!has_target_ || settings_.gain == 0.0) return Vec9::Zero();
+  const Eigen::Index m = o.jacobian.cols(), n = target_.size();
+  if (!has_target_ || settings_.gain == 0.0) return VecU::Zero(m);
   // Gradient descent on V = |q_target - q|^2 / 2 within J's null space: u = -k N grad_u V,
-  // and grad_u V is zero in the two base rows, (q - q_target) in the arm rows.
-  Vec9 g = Vec9::Zero();
-  g.tail<kArm>() = target_ - o.state.theta.tail<kArm>();
+  // and grad_u V is zero in the base rows, (q - q_target) in the joint rows.
+  VecU g = VecU::Zero(m);
+  g.tail(n) = target_ - o.state.theta.tail(n);
   return settings_.gain * (g - least_norm(o.jacobian, o.jacobian * g));
 }
 

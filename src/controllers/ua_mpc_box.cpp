@@ -28,12 +28,17 @@ class UaMpcBoxController final : public Controller {
       : name_(std::move(name)), solver_(c.weights), parts_(s, c) {
     parts_.declare(diagnostics_);
     const double margin = s.margin;
+    const int m = static_cast<int>(c.limits.max_input.size());
+    joints_ = static_cast<int>(c.limits.lower.size());
+    base_ = m - joints_;  // the joints' inputs follow the base's
     inputs_.lower = -c.limits.max_input;
     inputs_.upper = c.limits.max_input;
+    positions_.position = positions_.lower = positions_.upper = VecU::Zero(m);
+    lower_ = upper_ = VecJ::Zero(joints_);
     positions_.tau = c.tau;
-    for (int j = 0; j < kArm; ++j) {
+    for (int j = 0; j < joints_; ++j) {
       const auto J = static_cast<std::size_t>(j);
-      positions_.limited[J + 2] = c.limits.limited[J];
+      positions_.limited[J + static_cast<std::size_t>(base_)] = c.limits.limited[J];
       if (!c.limits.limited[J]) continue;
       lower_[j] = c.limits.lower[j] + margin;
       upper_[j] = c.limits.upper[j] - margin;
@@ -45,14 +50,15 @@ class UaMpcBoxController final : public Controller {
 
   void plan(const Observation& o, Plan& out, std::span<double> diagnostics) override {
     const Horizon& h = parts_.prepare(o);
-    for (int j = 0; j < kArm; ++j) {
-      if (!positions_.limited[static_cast<std::size_t>(j + 2)]) continue;
+    const int b = base_;
+    for (int j = 0; j < joints_; ++j) {
+      if (!positions_.limited[static_cast<std::size_t>(j + b)]) continue;
       // A joint inside the margin (it started there, or the plant stopped it at its limit)
       // may stay where it is but not move further out: the QP stays feasible with u = 0.
       const double q = o.state.theta[1 + j];
-      positions_.position[2 + j] = q;
-      positions_.lower[2 + j] = std::min(lower_[j], q);
-      positions_.upper[2 + j] = std::max(upper_[j], q);
+      positions_.position[b + j] = q;
+      positions_.lower[b + j] = std::min(lower_[j], q);
+      positions_.upper[b + j] = std::max(upper_[j], q);
     }
     solver_.solve(h, inputs_, positions_, out);
     // The QP's cost is not the ua-DARE's J*, so the selector scores the current pose itself;
@@ -69,13 +75,14 @@ class UaMpcBoxController final : public Controller {
   HorizonParts parts_;
   InputLimits inputs_;
   PositionLimits positions_;
-  Vec7 lower_ = Vec7::Zero(), upper_ = Vec7::Zero();
+  int base_ = 2, joints_ = 7;
+  VecJ lower_, upper_;
   DiagnosticList diagnostics_;
 };
 
 std::unique_ptr<Controller> make(const std::string& name, const BoxSettings& s, const ControllerContext& c) {
   const double margin = s.margin;
-  for (int j = 0; j < kArm; ++j) {
+  for (int j = 0; j < c.limits.lower.size(); ++j) {
     if (!c.limits.limited[static_cast<std::size_t>(j)]) continue;
     if (c.limits.lower[j] + margin >= c.limits.upper[j] - margin)
       throw usage_error("controllers.{}.margin: {} leaves no range for arm joint {} (limits [{}, {}] rad); it must be "
@@ -83,7 +90,7 @@ std::unique_ptr<Controller> make(const std::string& name, const BoxSettings& s, 
                         name, margin, j + 1, c.limits.lower[j], c.limits.upper[j],
                         0.5 * (c.limits.upper[j] - c.limits.lower[j]));
   }
-  for (int i = 0; i < kInput; ++i) {
+  for (int i = 0; i < c.limits.max_input.size(); ++i) {
     if (!(c.limits.max_input[i] > 0.0))
       throw usage_error("controllers.{}: input {} has a zero-width velocity range; the constrained MPC needs every "
                         "input limit > 0 (robot.max_wheel_speed, the URDF's joint velocities)",

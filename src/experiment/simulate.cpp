@@ -24,10 +24,20 @@ Vec6 held_reference(const Trajectory& nominal, const Vec3& h, int t) {
 
 }  // namespace
 
-double simulate(const Robot& robot, Plant& plant, const RobotState& initial, const Trajectory& nominal,
-                const HumanPath& human, const LoopSettings& loop, Controller& controller,
-                Trace* trace, TrialOutcome* outcome) {
+namespace {
+
+// The loop for M = m inputs (types.hpp, input_shape): u and R at their fixed size, so that
+// the Fetch's scores are the arithmetic of a 9-input loop.
+template <int M>
+double simulate_m(const Robot& robot, Plant& plant, const RobotState& initial, const Trajectory& nominal,
+                  const HumanPath& human, const LoopSettings& loop, Controller& controller, Trace* trace,
+                  TrialOutcome* outcome) {
   const int T = loop.steps;
+  const int m = robot.inputs();
+  if (loop.score.R.rows() != m || loop.score.R.cols() != m) {
+    throw run_error("the score's R is {} x {}; the robot has {} inputs", loop.score.R.rows(), loop.score.R.cols(), m);
+  }
+  robot.check_state(initial);
   if (static_cast<int>(human.h.size()) < T + 1) {
     throw run_error("the human path holds {} offsets, the run needs {}", human.h.size(), T + 1);
   }
@@ -48,6 +58,7 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
   const std::span<double> row(values.data(), nd + np);
   const std::span<double> diag = row.first(nd), plant_diagnostics = row.subspan(nd);
   if (trace) {
+    trace->inputs = m;
     trace->steps.clear();
     trace->steps.reserve(static_cast<std::size_t>(T));
     trace->columns = declared;
@@ -63,12 +74,12 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
   plant.reset(initial);
 
   const Mat6& Q = loop.score.Q;
-  const Mat9& R = loop.score.R;
+  const auto& R = sized<M, M>(loop.score.R);
   const std::span<const Vec3> offsets(human.h);
   const RobotState& x = plant.state();  // what the plant measures; follows every step
   Plan plan;
   Vec6 s;
-  Mat69 jac;
+  Mat6U jac;
   robot.pose_and_jacobian(x, s, jac);
   Vec6 ref = held_reference(nominal, human.h[0], 0);  // r(t) + D h(t), where the human holds the board
   Vec6 e = pose_difference(s, ref);                    // e(0)
@@ -85,13 +96,15 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
     const Observation obs{t, loop.tau, x, s, jac, human.h[ti], offsets.first(ti + 1), nominal, e, &robot};
     std::fill(row.begin(), row.end(), std::numeric_limits<double>::quiet_NaN());
     controller.plan(obs, plan, diag);
-    Vec9 u = plan.first();
+    VecU u = plan.first();
+    if (u.size() != m) [[unlikely]]
+      throw run_error("controller '{}' returned {} inputs; the robot has {}", controller.name(), u.size(), m);
 
     // 3. plant: u held over tau; the cost scores what it executed; exact FK of what it measures.
     // A plant that couples the human to the robot sees where the human's hand goes meanwhile.
     const Vec6 ref_next = held_reference(nominal, human.h[ti + 1], t + 1);
     plant.human_moves(ref, ref_next);
-    Vec9 executed;
+    VecU executed;
     try {
       o.limited_steps += plant.step(u, loop.tau, executed, plant_diagnostics);
     } catch (const Error& ex) {  // the plant failed (MuJoCo's error, an instability): in whose run, when
@@ -103,7 +116,8 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
     // 4. the human has moved to h(t+1); 5. score e(t+1), which the next step observes.
     e = pose_difference(s, ref_next);
     ref = ref_next;
-    const double tracking = e.dot(Q * e), effort = u.dot(R * u);
+    const auto& us = sized<M, 1>(u);
+    const double tracking = e.dot(Q * e), effort = us.dot(R * us);
     const double stage = tracking + effort;
     total += stage;
     o.tracking += tracking;
@@ -132,6 +146,16 @@ double simulate(const Robot& robot, Plant& plant, const RobotState& initial, con
     *outcome = o;
   }
   return total;
+}
+
+}  // namespace
+
+double simulate(const Robot& robot, Plant& plant, const RobotState& initial, const Trajectory& nominal,
+                const HumanPath& human, const LoopSettings& loop, Controller& controller, Trace* trace,
+                TrialOutcome* outcome) {
+  return input_shape(robot.inputs(), false, [&](auto shape) {
+    return simulate_m<decltype(shape)::value>(robot, plant, initial, nominal, human, loop, controller, trace, outcome);
+  });
 }
 
 }  // namespace uampc

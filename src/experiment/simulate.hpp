@@ -27,7 +27,7 @@ struct StepRecord {
   Vec6 nominal;    // r(t)
   Vec6 reference;  // r(t) + D h(t): where the human holds the board
   Vec6 error;      // e(t) = s(t) - reference, orientation wrapped
-  Vec9 u;          // u(t-1)
+  VecU u;          // u(t-1), m inputs
   double stage_cost = 0.0;       // stage_tracking + stage_effort
   double cumulative_cost = 0.0;
   double stage_tracking = 0.0;   // e(t)' Q e(t)
@@ -38,6 +38,7 @@ struct StepRecord {
 // (Controller::diagnostics), one row of columns.size() values per record, as it filled
 // them when it planned u(t-1). The loop copies them without knowing what they mean.
 struct Trace {
+  int inputs = 9;  // m, the robot's inputs: each record's u holds m values
   std::vector<StepRecord> steps;
   DiagnosticList columns;
   std::vector<double> values;  // steps.size() x columns.size(), row by row

@@ -179,8 +179,9 @@ std::string format_steps_csv(const Trace& trace) {
       "t,x,y,z,roll,pitch,yaw,"
       "nominal_x,nominal_y,nominal_z,nominal_roll,nominal_pitch,nominal_yaw,"
       "ref_x,ref_y,ref_z,ref_roll,ref_pitch,ref_yaw,"
-      "e_x,e_y,e_z,e_roll,e_pitch,e_yaw,"
-      "u1,u2,u3,u4,u5,u6,u7,u8,u9,stage_cost,cumulative_cost,stage_tracking,stage_effort";
+      "e_x,e_y,e_z,e_roll,e_pitch,e_yaw";
+  for (int i = 1; i <= trace.inputs; ++i) fmt::format_to(std::back_inserter(out), ",u{}", i);  // u1..um
+  out += ",stage_cost,cumulative_cost,stage_tracking,stage_effort";
   // The controller's declared diagnostics follow, named as it declared them; a controller
   // that declares none writes exactly these columns.
   for (const auto& d : trace.columns) out += "," + d.name;

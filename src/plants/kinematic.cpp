@@ -11,9 +11,12 @@ class KinematicPlant final : public Plant {
  public:
   KinematicPlant(const Robot& robot, bool enforce_limits) : robot_(robot), enforce_limits_(enforce_limits) {}
 
-  void reset(const RobotState& initial) override { state_ = initial; }
+  void reset(const RobotState& initial) override {
+    robot_.check_state(initial);
+    state_ = initial;
+  }
 
-  bool step(const Vec9& u, double tau, Vec9& executed, std::span<double>) override {
+  bool step(const VecU& u, double tau, VecU& executed, std::span<double>) override {
     if (!enforce_limits_) {
       state_ = robot_.step(state_, u, tau);
       executed = u;

@@ -40,6 +40,10 @@ namespace uampc {
 
 namespace {
 
+// The plant steps the Fetch's shape only for now: a two-input base (differential_drive,
+// unicycle, heading_only) and a chain of 7 hinge joints; load_model refuses any other.
+constexpr int kArm = 7;
+constexpr int kTheta = 1 + kArm;
 constexpr int kMaxDof = 16;  // the Fetch model has 10; a model with more is refused
 constexpr int kBaseServos = 3;
 constexpr int kServos = kBaseServos + kArm;
@@ -280,6 +284,12 @@ void check_identity(const MujocoModel& mm, const Robot& kinematics, const RobotS
 }
 
 std::shared_ptr<MujocoModel> load_model(const Robot& kinematics, const RobotSpec& spec) {
+  if (kinematics.dims() != RobotDims{2, kArm} || spec.base_model == BaseModel::holonomic) {
+    throw usage_error(
+        "robot.plant: mujoco steps a robot with a two-input base (robot.base_model differential_drive, unicycle or "
+        "heading_only) and {} joints only; this robot has base model {} and {} joints: use robot.plant: kinematic",
+        kArm, to_string(spec.base_model), kinematics.dims().joints);
+  }
   install_handlers();
   const MujocoSpec& ms = spec.mujoco;
   const auto& file = ms.model;
@@ -474,10 +484,11 @@ class MujocoPlant final : public Plant {
     trial_ = TrialSums{};
   }
 
-  bool step(const Vec9& command_in, double tau, Vec9& executed, std::span<double> diagnostics) override {
+  bool step(const VecU& command_in, double tau, VecU& executed, std::span<double> diagnostics) override {
     // robot.limits: enforce clips each command to its velocity limit before the servos.
-    const Vec9 u = enforce_limits_ ? Vec9(command_in.cwiseMax(-limits_.max_input).cwiseMin(limits_.max_input))
+    const VecU u = enforce_limits_ ? VecU(command_in.cwiseMax(-limits_.max_input).cwiseMin(limits_.max_input))
                                    : command_in;
+    executed.resize(u.size());
     const std::int64_t n = physics_steps_per_control_step(tau, m_->opt.timestep);
     if (n == 0 || n > kMaxPhysicsStepsPerControlStep) {
       throw run_error("robot.mujoco.timestep {} does not divide the step tau = {} into 1 to {} physics steps",
@@ -490,6 +501,8 @@ class MujocoPlant final : public Plant {
       case BaseModel::differential_drive: v = 0.5 * (u[0] + u[1]), w = (u[1] - u[0]) / W; break;
       case BaseModel::unicycle: v = u[0], w = u[1]; break;
       case BaseModel::heading_only: w = (u[1] - u[0]) / W; break;
+      case BaseModel::fixed:
+      case BaseModel::holonomic: break;  // refused by load_model
     }
     mjData* d = d_.get();
     std::array<double, kServos> command{};
@@ -538,6 +551,8 @@ class MujocoPlant final : public Plant {
         executed[1] = forward + 0.5 * W * turn;
         break;
       case BaseModel::unicycle: executed[0] = forward, executed[1] = turn; break;
+      case BaseModel::fixed:
+      case BaseModel::holonomic: break;  // refused by load_model
     }
     if (diagnostics.size() >= 3) {
       diagnostics[0] = std::sqrt(torque_sq_ / steps);

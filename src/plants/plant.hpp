@@ -44,11 +44,11 @@ class Plant {
   virtual ~Plant() = default;
   // Starts a trial at `initial`, every internal state (velocities, forces) at rest.
   virtual void reset(const RobotState& initial) = 0;
-  // Holds u over tau. `executed` receives the input actually executed (the mean rate over
+  // Holds u (m inputs, the robot's) over tau. `executed` receives the input actually executed (the mean rate over
   // the step: u itself, or u clipped and stopped by the limits), which the cost scores;
   // `diagnostics` holds diagnostics().size() values and receives this step's. Returns
   // true when a limit acted on the input.
-  virtual bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> diagnostics) = 0;
+  virtual bool step(const VecU& u, double tau, VecU& executed, std::span<double> diagnostics) = 0;
   // Where the human holds their side of the task at the start and the end of the next
   // step (r(t) + D h(t) and r(t+1) + D h(t+1)), given before every step. A plant that
   // couples the human to the robot (robot.mujoco.coupling) reads it; others ignore it.

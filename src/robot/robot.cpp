@@ -1,6 +1,6 @@
-// The kinematics: a ChainDescription (robot/description.hpp) turned into seven joint
-// segments, so that forward kinematics and the Jacobian are one pass over fixed-size
-// data; and the plant step. URDF reading is robot/urdf.cpp.
+// The kinematics: a ChainDescription (robot/description.hpp) turned into n joint segments,
+// so that forward kinematics and the Jacobian are one pass over fixed-size data; and the
+// plant step. URDF reading is robot/urdf.cpp.
 #include "robot/robot.hpp"
 
 #include <algorithm>
@@ -33,28 +33,49 @@ const char* to_string(BaseModel m) {
     case BaseModel::differential_drive: return "differential_drive";
     case BaseModel::unicycle: return "unicycle";
     case BaseModel::heading_only: return "heading_only";
+    case BaseModel::fixed: return "fixed";
+    case BaseModel::holonomic: return "holonomic";
   }
   return "unknown";
 }
 
 BaseModel parse_base_model(const std::string& name) {
-  for (BaseModel m : {BaseModel::differential_drive, BaseModel::unicycle, BaseModel::heading_only}) {
+  for (BaseModel m : {BaseModel::differential_drive, BaseModel::unicycle, BaseModel::heading_only, BaseModel::fixed,
+                      BaseModel::holonomic}) {
     if (name == to_string(m)) return m;
   }
-  throw usage_error("unknown base model '{}': expected differential_drive, unicycle or heading_only",
-                    name);
+  throw usage_error(
+      "unknown base model '{}': expected differential_drive, unicycle, heading_only, fixed or holonomic", name);
+}
+
+int base_inputs(BaseModel m) {
+  switch (m) {
+    case BaseModel::fixed: return 0;
+    case BaseModel::holonomic: return 3;
+    default: return 2;
+  }
 }
 
 namespace {
 
-PlantLimits plant_limits(const RobotSpec& spec, const std::array<JointInfo, kArm>& joints) {
+PlantLimits plant_limits(const RobotSpec& spec, const RobotDims& dims, const std::array<JointInfo, kMaxJoints>& joints) {
   PlantLimits l;
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  l.max_input = VecU::Constant(dims.inputs(), inf);
+  l.lower = VecJ::Constant(dims.joints, -inf);
+  l.upper = VecJ::Constant(dims.joints, inf);
   const double v = spec.max_wheel_speed;
-  l.max_input[0] = v;
-  l.max_input[1] = spec.base_model == BaseModel::unicycle ? 2.0 * v / spec.track_width : v;
-  for (int j = 0; j < kArm; ++j) {
+  const double turn = 2.0 * v / spec.track_width;
+  switch (spec.base_model) {
+    case BaseModel::fixed: break;
+    case BaseModel::unicycle: l.max_input[0] = v, l.max_input[1] = turn; break;
+    case BaseModel::holonomic: l.max_input[0] = v, l.max_input[1] = v, l.max_input[2] = turn; break;
+    default: l.max_input[0] = v, l.max_input[1] = v; break;
+  }
+  const int b = dims.base;
+  for (int j = 0; j < dims.joints; ++j) {
     const JointInfo& info = joints[static_cast<std::size_t>(j)];
-    if (info.max_velocity > 0.0) l.max_input[2 + j] = info.max_velocity;
+    if (info.max_velocity > 0.0) l.max_input[b + j] = info.max_velocity;
     l.limited[static_cast<std::size_t>(j)] = !info.continuous && std::isfinite(info.lower) && std::isfinite(info.upper);
     l.lower[j] = info.lower;
     l.upper[j] = info.upper;
@@ -70,13 +91,18 @@ Robot Robot::from_description(const ChainDescription& d, const RobotSpec& spec) 
     throw InputError::about("track_width", fmt::format("must be a finite number > 0 (metres), got {}", spec.track_width),
                             file);
   }
-  if (d.joints.size() != static_cast<std::size_t>(kArm)) {
-    throw usage_error("{}{}the chain {} -> {} has {} actuated joints; exactly {} are needed", file,
-                      file.empty() ? "" : ": ", d.root, d.tip, d.joints.size(), kArm);
+  if (d.joints.empty() || d.joints.size() > static_cast<std::size_t>(kMaxJoints)) {
+    const std::string problem =
+        d.joints.empty()
+            ? fmt::format("{} -> {} has no actuated joint; at least 1 is needed (at most {})", d.root, d.tip, kMaxJoints)
+            : fmt::format("{} -> {} has {} actuated joints; at most {} are supported", d.root, d.tip, d.joints.size(),
+                          kMaxJoints);
+    throw InputError("chain", problem, fmt::format("{}{}the chain {}", file, file.empty() ? "" : ": ", problem));
   }
   Robot robot;
   robot.spec_ = spec;
-  for (int n = 0; n < kArm; ++n) {
+  robot.dims_ = RobotDims{base_inputs(spec.base_model), static_cast<int>(d.joints.size())};
+  for (int n = 0; n < robot.dims_.joints; ++n) {
     const ChainJoint& j = d.joints[static_cast<std::size_t>(n)];
     if (!(std::abs(j.axis.norm() - 1.0) < 1e-12)) {
       throw usage_error("{}{}joint '{}' needs a unit axis, got ({}, {}, {})", file, file.empty() ? "" : ": ", j.name,
@@ -105,15 +131,28 @@ Robot Robot::from_description(const ChainDescription& d, const RobotSpec& spec) 
   robot.tip_rotation_ = d.tip_rotation;
   robot.tip_translation_ = d.tip_translation;
   robot.tip_rotation_identity_ = d.tip_rotation == Mat3::Identity();
-  robot.limits_ = plant_limits(spec, robot.joints_);
+  robot.limits_ = plant_limits(spec, robot.dims_, robot.joints_);
   return robot;
+}
+
+RobotState Robot::rest_state() const {
+  RobotState x;
+  x.theta = VecQ::Zero(dims_.theta());
+  return x;
+}
+
+void Robot::check_state(const RobotState& x) const {
+  if (x.theta.size() != dims_.theta()) {
+    throw usage_error("the robot state holds {} values of theta, the robot {} (the heading and {} joints)",
+                      x.theta.size(), dims_.theta(), dims_.joints);
+  }
 }
 
 Robot Robot::load(const RobotSpec& spec) { return from_description(read_urdf(spec), spec); }
 
 int Robot::joint_index(const std::string& name) const {
-  for (int i = 0; i < kArm; ++i) {
-    if (joints_[i].name == name) return i;
+  for (int i = 0; i < dims_.joints; ++i) {
+    if (joints_[static_cast<std::size_t>(i)].name == name) return i;
   }
   return -1;
 }
@@ -127,11 +166,24 @@ Mat3 Robot::Frames::tip_rotation() const {
 // World frame: base_link at (x_b, y_b, 0), turned by psi about z; then the chain.
 // The running frame is four padded columns (rotation x, y, z and the origin) that
 // stay in registers; a joint about a frame axis changes two of them.
-void Robot::forward(const RobotState& x, Frames& f) const {
+template <int N>
+void Robot::forward_n(const RobotState& x, Frames& f) const {
   // All the trigonometry first, as one branch-free batch (a prismatic joint's pair is
-  // computed and not used).
-  std::array<double, kTheta> c, s;
-  sincos_batch<kTheta>(x.theta.data(), s.data(), c.data());
+  // computed and not used). Pairs: an odd count gets a zero beside it.
+  constexpr int kPairs = N == Eigen::Dynamic ? kMaxTheta + 1 : (N + 2) / 2 * 2;
+  const int n = N == Eigen::Dynamic ? dims_.joints : N;
+  std::array<double, kPairs> c, s;
+  if constexpr (N != Eigen::Dynamic && (N + 1) % 2 == 0) {
+    sincos_batch<kPairs>(x.theta.data(), s.data(), c.data());
+  } else {
+    std::array<double, kPairs> th{};
+    std::copy_n(x.theta.data(), n + 1, th.data());
+    if constexpr (N == Eigen::Dynamic) {
+      for (int i = 0; i <= n; i += 2) sincos_batch<2>(th.data() + i, s.data() + i, c.data() + i);
+    } else {
+      sincos_batch<kPairs>(th.data(), s.data(), c.data());
+    }
+  }
   f.heading_cos = c[0];
   f.heading_sin = s[0];
 
@@ -150,14 +202,14 @@ void Robot::forward(const RobotState& x, Frames& f) const {
     b = ci * b - si * a;
     a = na;
   };
-  for (int i = 0; i < kArm; ++i) {
-    const Segment& g = segments_[i];
+  for (int i = 0; i < n; ++i) {
+    const Segment& g = segments_[static_cast<std::size_t>(i)];
     const Vec3& t = g.translation;
     p += t[0] * ex + t[1] * ey + t[2] * ez;
     if (!g.rotation_identity) turn(g.rotation);
 
     const double sign = g.axis_sign;
-    Col& axis = f.joint_axis[i];
+    Col& axis = f.joint_axis[static_cast<std::size_t>(i)];
     switch (g.axis_kind) {
       case Axis::x: axis = sign * ex; break;
       case Axis::y: axis = sign * ey; break;
@@ -165,7 +217,7 @@ void Robot::forward(const RobotState& x, Frames& f) const {
       case Axis::general: axis = g.axis[0] * ex + g.axis[1] * ey + g.axis[2] * ez; break;
     }
     if (g.prismatic) p += x.theta[i + 1] * axis;
-    f.joint_position[i] = p;
+    f.joint_position[static_cast<std::size_t>(i)] = p;
     if (g.prismatic) continue;
     const double ci = c[i + 1];
     const double si = sign * s[i + 1];
@@ -183,6 +235,17 @@ void Robot::forward(const RobotState& x, Frames& f) const {
   f.tip_y = ey;
   f.tip_z = ez;
   f.tip_position = p;
+}
+
+// The chains with a pass of their own (the Fetch's 7, the common arms' 6 and 8); any other
+// length runs the bounded loop.
+void Robot::forward(const RobotState& x, Frames& f) const {
+  switch (dims_.joints) {
+    case 7: return forward_n<7>(x, f);
+    case 6: return forward_n<6>(x, f);
+    case 8: return forward_n<8>(x, f);
+    default: return forward_n<Eigen::Dynamic>(x, f);
+  }
 }
 
 namespace {
@@ -227,7 +290,7 @@ Eigen::Isometry3d Robot::tip_transform(const RobotState& x) const {
   return t;
 }
 
-void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
+void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat6U& jac) const {
   Frames f;
   forward(x, f);
   const Col& ex = f.tip_x;  // first column of the tip rotation r
@@ -256,14 +319,17 @@ void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
     jac(5, col) = wz + sp * droll;
   };
 
-  for (int i = 0; i < kArm; ++i) {
-    const Col& z = f.joint_axis[i];
-    if (segments_[i].prismatic) {
-      set_column(i + 2, z.head<3>(), 0.0, 0.0, 0.0);
+  jac.resize(6, dims_.inputs());
+  const int b = dims_.base;
+  for (int i = 0; i < dims_.joints; ++i) {
+    const auto I = static_cast<std::size_t>(i);
+    const Col& z = f.joint_axis[I];
+    if (segments_[I].prismatic) {
+      set_column(i + b, z.head<3>(), 0.0, 0.0, 0.0);
     } else {
-      const Col d = p - f.joint_position[i];  // z x d, written out for the padded vectors
+      const Col d = p - f.joint_position[I];  // z x d, written out for the padded vectors
       const Vec3 lin(z[1] * d[2] - z[2] * d[1], z[2] * d[0] - z[0] * d[2], z[0] * d[1] - z[1] * d[0]);
-      set_column(i + 2, lin, z[0], z[1], z[2]);
+      set_column(i + b, lin, z[0], z[1], z[2]);
     }
   }
 
@@ -285,6 +351,14 @@ void Robot::pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const {
       set_column(0, -w_inv * turn, 0.0, 0.0, -w_inv);
       set_column(1, w_inv * turn, 0.0, 0.0, w_inv);
       break;
+    case BaseModel::holonomic: {  // u = [v_x, v_y, dpsi], the velocity in the base frame
+      const Vec3 left(-f.heading_sin, f.heading_cos, 0.0);
+      set_column(0, drive, 0.0, 0.0, 0.0);
+      set_column(1, left, 0.0, 0.0, 0.0);
+      set_column(2, turn, 0.0, 0.0, 1.0);
+      break;
+    }
+    case BaseModel::fixed: break;  // no base columns
   }
 }
 
@@ -301,8 +375,11 @@ double sinc(double x) {
 //   sin(psi + tau w) - sin psi =  2 cos(psi + tau w/2) sin(tau w/2),
 //   cos(psi + tau w) - cos psi = -2 sin(psi + tau w/2) sin(tau w/2),
 // which equals model.md's v/w form and stays accurate as w -> 0 (straight line).
-RobotState Robot::step(const RobotState& x, const Vec9& u, double tau) const {
-  double v = 0.0, w = 0.0;
+// A holonomic base's velocity (v_x, v_y) is held in the base frame while it turns at w, so
+// it runs along the same arc turned by the velocity's own angle: the displacement is
+// tau sinc(tau w / 2) R(psi + tau w / 2) (v_x, v_y).
+RobotState Robot::step(const RobotState& x, const VecU& u, double tau) const {
+  double v = 0.0, w = 0.0, v_left = 0.0;
   switch (spec_.base_model) {
     case BaseModel::differential_drive:
       v = 0.5 * (u[0] + u[1]);
@@ -315,34 +392,52 @@ RobotState Robot::step(const RobotState& x, const Vec9& u, double tau) const {
     case BaseModel::heading_only:
       w = (u[1] - u[0]) / spec_.track_width;
       break;
+    case BaseModel::holonomic:
+      v = u[0];
+      v_left = u[1];
+      w = u[2];
+      break;
+    case BaseModel::fixed: {  // the joints only: the base has nothing to move
+      RobotState next = x;
+      next.theta.tail(dims_.joints) += tau * u.tail(dims_.joints);
+      return next;
+    }
   }
   RobotState next = x;
   const double half = 0.5 * tau * w;
   const double mid = x.theta[0] + half;
-  const double distance = v * tau * sinc(half);
-  next.base[0] += distance * std::cos(mid);
-  next.base[1] += distance * std::sin(mid);
+  if (spec_.base_model == BaseModel::holonomic) {
+    const double arc = tau * sinc(half);
+    const double c = std::cos(mid), s = std::sin(mid);
+    next.base[0] += arc * (v * c - v_left * s);
+    next.base[1] += arc * (v * s + v_left * c);
+  } else {
+    const double distance = v * tau * sinc(half);
+    next.base[0] += distance * std::cos(mid);
+    next.base[1] += distance * std::sin(mid);
+  }
   next.theta[0] += tau * w;
-  next.theta.tail<kArm>() += tau * u.tail<kArm>();
+  next.theta.tail(dims_.joints) += tau * u.tail(dims_.joints);
   return next;
 }
 
-RobotState Robot::step_within_limits(const RobotState& x, const Vec9& u, double tau, Vec9& applied) const {
+RobotState Robot::step_within_limits(const RobotState& x, const VecU& u, double tau, VecU& applied) const {
   applied = u.cwiseMax(-limits_.max_input).cwiseMin(limits_.max_input);
-  for (int j = 0; j < kArm; ++j) {
+  const int b = dims_.base;
+  for (int j = 0; j < dims_.joints; ++j) {
     if (!limits_.limited[static_cast<std::size_t>(j)]) continue;
     // A joint that reaches its limit within the step stops there: its mean rate over the
     // step is what moved it to the limit.
     const double q = x.theta[1 + j];
-    const double next = q + tau * applied[2 + j];
-    if (next > limits_.upper[j]) applied[2 + j] = (limits_.upper[j] - q) / tau;
-    else if (next < limits_.lower[j]) applied[2 + j] = (limits_.lower[j] - q) / tau;
+    const double next = q + tau * applied[b + j];
+    if (next > limits_.upper[j]) applied[b + j] = (limits_.upper[j] - q) / tau;
+    else if (next < limits_.lower[j]) applied[b + j] = (limits_.lower[j] - q) / tau;
     else continue;
   }
   RobotState next = step(x, applied, tau);
   // q + tau (limit - q) / tau may round past the limit: the clamp keeps every joint within
   // its range, never past it (a joint stopped short of its limit by rounding stays there).
-  for (int j = 0; j < kArm; ++j) {
+  for (int j = 0; j < dims_.joints; ++j) {
     if (!limits_.limited[static_cast<std::size_t>(j)]) continue;
     next.theta[1 + j] = std::clamp(next.theta[1 + j], limits_.lower[j], limits_.upper[j]);
   }

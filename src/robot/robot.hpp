@@ -1,12 +1,13 @@
-// The robot: a serial arm chain (robot/description.hpp, read from a URDF by robot/urdf.hpp)
-// mounted on a planar mobile base, its kinematics and its plant step. Everything
-// robot-specific is data here; another mobile manipulator with a 7-joint arm needs only
-// another RobotSpec, not code.
+// The robot: a serial chain of n actuated joints (robot/description.hpp, read from a URDF by
+// robot/urdf.hpp), on a planar mobile base or on a fixed one, its kinematics and its plant
+// step. Everything robot-specific is data here: its sizes (RobotDims) come from the chain
+// and the base model, so another robot needs only another RobotSpec, not code.
 #pragma once
 
 #include <array>
 #include <filesystem>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -16,15 +17,31 @@
 
 namespace uampc {
 
-// How the two base inputs u(0), u(1) move the base (model.md decision 3).
+// How the base inputs u(0..b-1) move the base (model.md decision 3).
 enum class BaseModel {
   differential_drive,  // u = [v_a, v_b, ...]: v = (v_a + v_b)/2, dpsi = (v_b - v_a)/W
   unicycle,            // u = [v, dpsi, ...]
   heading_only,        // wheel inputs as differential_drive, but the base never translates
+  fixed,               // no base inputs: u = the joint rates; no heading, the base never moves
+  holonomic,           // u = [v_x, v_y, dpsi, ...], v_x, v_y in the base frame (along and left of the heading)
 };
 const char* to_string(BaseModel m);
-// Parses "differential_drive" | "unicycle" | "heading_only"; throws a usage Error otherwise.
+// Parses "differential_drive" | "unicycle" | "heading_only" | "fixed" | "holonomic"; throws a
+// usage Error otherwise.
 BaseModel parse_base_model(const std::string& name);
+// The base inputs b of a base model: 0 (fixed), 2 (differential_drive, unicycle,
+// heading_only) or 3 (holonomic).
+int base_inputs(BaseModel m);
+
+// The sizes of a robot: b base inputs, n actuated joints, m = b + n inputs; the state's
+// theta = [psi, q1..qn] holds 1 + n values (psi stays 0 on a fixed base).
+struct RobotDims {
+  int base = 2;
+  int joints = 7;
+  int inputs() const { return base + joints; }
+  int theta() const { return 1 + joints; }
+  bool operator==(const RobotDims&) const = default;
+};
 
 struct LockedJoint {
   std::string name;
@@ -66,13 +83,13 @@ struct RobotSpec {
 
 // What the plant can do (robot.limits): the largest |u_i| and the joint position range.
 struct PlantLimits {
-  // Per input: the wheel speeds (differential_drive, heading_only) or v and the turn rate
-  // 2 max_wheel_speed / W (unicycle), then each arm joint's URDF velocity limit (a URDF
-  // velocity of 0 or none means no limit). +inf where there is none.
-  Vec9 max_input = Vec9::Constant(std::numeric_limits<double>::infinity());
-  std::array<bool, kArm> limited{};  // joints with a position range (not continuous)
-  Vec7 lower = Vec7::Constant(-std::numeric_limits<double>::infinity());
-  Vec7 upper = Vec7::Constant(std::numeric_limits<double>::infinity());
+  // Per input (m of them): the wheel speeds (differential_drive, heading_only), v and the
+  // turn rate 2 max_wheel_speed / W (unicycle), v_x, v_y and that turn rate (holonomic),
+  // none (fixed), then each joint's URDF velocity limit (a URDF velocity of 0 or none means
+  // no limit). +inf where there is none.
+  VecU max_input;
+  std::array<bool, kMaxJoints> limited{};  // joints with a position range (not continuous)
+  VecJ lower, upper;                       // per joint (n); +-inf where there is none
 };
 
 struct JointInfo {
@@ -82,9 +99,11 @@ struct JointInfo {
   double max_velocity = 0.0;        // rad/s, from the URDF <limit velocity=...>
 };
 
-// theta = [psi, q1..q7] and the base position in the world plane.
+// theta = [psi, q1..qn] and the base position in the world plane. A default state has room
+// for 7 joints; Robot::rest_state() gives one of the robot's own size, and the plant and
+// the kinematics refuse a state of another size (Robot::check_state).
 struct RobotState {
-  Vec8 theta = Vec8::Zero();
+  VecQ theta = VecQ::Zero(8);
   Vec2 base = Vec2::Zero();  // (x_b, y_b), metres
 };
 
@@ -93,34 +112,40 @@ class Robot {
   // Reads and checks the URDF (read_urdf, robot/urdf.hpp) and builds the kinematics of
   // its chain (from_description); throws a usage Error naming the file and the problem
   // (missing file, malformed URDF, unknown root/tip, locked joint not on the chain,
-  // a chain without exactly kArm actuated joints, ...).
+  // a chain without actuated joints or with more than kMaxJoints, ...).
   static Robot load(const RobotSpec& spec);
-  // The kinematics of a chain of exactly kArm actuated joints with unit axes, on the base
+  // The kinematics of a chain of 1..kMaxJoints actuated joints with unit axes, on the base
   // of spec (base_model, track_width, max_wheel_speed; spec.urdf, root, tip and locked are
-  // not read). Throws a usage Error otherwise.
+  // not read). Throws a usage Error otherwise (subject "chain" for the joint count).
   static Robot from_description(const ChainDescription& chain, const RobotSpec& spec);
 
   const RobotSpec& spec() const { return spec_; }
-  const std::array<JointInfo, kArm>& joints() const { return joints_; }
-  // Index 0..6 of an arm joint by name, or -1.
+  const RobotDims& dims() const { return dims_; }
+  int inputs() const { return dims_.inputs(); }
+  std::span<const JointInfo> joints() const { return {joints_.data(), static_cast<std::size_t>(dims_.joints)}; }
+  // Index 0..n-1 of a joint by name, or -1.
   int joint_index(const std::string& name) const;
+  // theta = 0 (heading and joints), base at the origin, sized for this robot.
+  RobotState rest_state() const;
+  // Throws a usage Error when x.theta does not hold 1 + n values.
+  void check_state(const RobotState& x) const;
 
   // Tip pose s = [x, y, z, roll, pitch, yaw] in the world frame (URDF RPY).
   Vec6 pose(const RobotState& x) const;
-  // Pose and J = ds/du (6x9): RPY-rate rows, base columns per the base model.
-  // Analytic, allocation free.
-  void pose_and_jacobian(const RobotState& x, Vec6& s, Mat69& jac) const;
+  // Pose and J = ds/du (6 x m, resized): RPY-rate rows, base columns per the base model
+  // (none for a fixed base), then one column per joint. Analytic, allocation free.
+  void pose_and_jacobian(const RobotState& x, Vec6& s, Mat6U& jac) const;
   // Tip transform in the world frame (for tests against other kinematics).
   Eigen::Isometry3d tip_transform(const RobotState& x) const;
 
   // Plant: the input held over tau and integrated exactly (model.md step 3).
-  RobotState step(const RobotState& x, const Vec9& u, double tau) const;
+  RobotState step(const RobotState& x, const VecU& u, double tau) const;
   // The same within the limits: each input clipped to its limit; a joint whose motion
   // would pass a position limit within the step stops at the limit and rests there for
   // the rest of the step. `applied` receives the input the plant actually executed (the
   // mean rate over the step: the clipped input, or (limit - q) / tau for a stopped joint);
   // returns true when any limit acted. Exactly step() when none does.
-  RobotState step_within_limits(const RobotState& x, const Vec9& u, double tau, Vec9& applied) const;
+  RobotState step_within_limits(const RobotState& x, const VecU& u, double tau, VecU& applied) const;
   const PlantLimits& limits() const { return limits_; }
 
  private:
@@ -145,17 +170,22 @@ class Robot {
   struct Frames {
     Col tip_x, tip_y, tip_z;  // columns of the tip rotation
     Col tip_position;
-    std::array<Col, kArm> joint_position;
-    std::array<Col, kArm> joint_axis;
+    std::array<Col, kMaxJoints> joint_position;
+    std::array<Col, kMaxJoints> joint_axis;
     double heading_cos, heading_sin;
     Mat3 tip_rotation() const;
   };
+  // The pass over the chain, for N = n joints (a fixed N for the common chains, Dynamic for
+  // any other); forward() picks it from n.
+  template <int N>
+  void forward_n(const RobotState& x, Frames& f) const;
   void forward(const RobotState& x, Frames& f) const;
 
   RobotSpec spec_;
+  RobotDims dims_;
   PlantLimits limits_;
-  std::array<JointInfo, kArm> joints_{};
-  std::array<Segment, kArm> segments_{};
+  std::array<JointInfo, kMaxJoints> joints_{};
+  std::array<Segment, kMaxJoints> segments_{};
   Mat3 tip_rotation_ = Mat3::Identity();     // after the last joint
   Vec3 tip_translation_ = Vec3::Zero();
   bool tip_rotation_identity_ = true;

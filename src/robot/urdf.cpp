@@ -302,7 +302,7 @@ ChainDescription read_urdf(const RobotSpec& spec) {
     return nullptr;
   };
 
-  // Actuated joints must be exactly kArm; count and name them before building.
+  // 1..kMaxJoints actuated joints; count and name them before building.
   std::vector<std::string> actuated;
   for (const auto& j : chain) {
     if (j->type == urdf::Joint::FIXED || locked_value(j->name)) continue;
@@ -314,14 +314,17 @@ ChainDescription read_urdf(const RobotSpec& spec) {
     }
     actuated.push_back(j->name);
   }
-  if (actuated.size() != static_cast<std::size_t>(kArm)) {
+  if (actuated.empty() || actuated.size() > static_cast<std::size_t>(kMaxJoints)) {
     const auto problem =
-        fmt::format("{} -> {} has {} actuated joints ({}); exactly {} are needed", spec.root, spec.tip,
-                    actuated.size(),
-                    actuated.empty() ? std::string("none") : fmt::format("{}", fmt::join(actuated, ", ")), kArm);
-    throw InputError("chain", problem, fmt::format("{}: the chain {} (lock the others)", file, problem));
+        actuated.empty()
+            ? fmt::format("{} -> {} has no actuated joint (every joint on it is fixed or locked); at least 1 is "
+                          "needed: choose another robot.root or robot.tip, or unlock a joint",
+                          spec.root, spec.tip)
+            : fmt::format("{} -> {} has {} actuated joints ({}); at most {} are supported: lock the others with "
+                          "robot.locked",
+                          spec.root, spec.tip, actuated.size(), fmt::join(actuated, ", "), kMaxJoints);
+    throw InputError("chain", problem, fmt::format("{}: the chain {}", file, problem));
   }
-
 
   ChainDescription d;
   d.source = spec.urdf;

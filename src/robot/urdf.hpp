@@ -10,7 +10,7 @@ namespace uampc {
 
 // Reads spec.urdf and the chain spec.root -> spec.tip with spec.locked held; throws a
 // usage Error naming the file and the problem (missing file, malformed URDF, unknown
-// root/tip, locked joint not on the chain, a chain without exactly kArm actuated joints,
+// root/tip, locked joint not on the chain, a chain without actuated joints or with more than kMaxJoints,
 // ...), or an InputError naming the setting at fault.
 ChainDescription read_urdf(const RobotSpec& spec);
 

@@ -44,6 +44,7 @@ struct BoxQpSolver::Normal {
 
 BoxQpSolver::BoxQpSolver(const Weights& w)
     : dare_(w),
+      m_(static_cast<int>(w.R.rows())),
       R_(w.R),
       Q_(w.Q),
       r_diagonal_(w.R.isDiagonal(0.0)),
@@ -56,10 +57,12 @@ Vec6 BoxQpSolver::q_times(const Vec6& x) const {
   y.noalias() = Q_.lazyProduct(x);
   return y;
 }
-Vec9 BoxQpSolver::r_times(const Vec9& x) const {
-  if (r_diagonal_) return R_.diagonal().cwiseProduct(x);
-  Vec9 y;
-  y.noalias() = R_.lazyProduct(x);
+template <int M>
+VecM<M> BoxQpSolver::r_times(const VecM<M>& x) const {
+  const auto& R = sized<M, M>(R_);
+  if (r_diagonal_) return R.diagonal().cwiseProduct(x);
+  VecM<M> y(x.size());
+  y.noalias() = R.lazyProduct(x);
   return y;
 }
 
@@ -91,13 +94,13 @@ void BoxQpSolver::set_horizon(int H) {
 }
 
 void BoxQpSolver::ensure_capacity(int H) {
-  const int n = 9 * H;
+  const int n = m_ * H;
   if (n <= capacity_) return;
   capacity_ = n;
   const auto nn = static_cast<std::size_t>(n);
   W_.assign((nn + 1) * nn, 0.0);
   L_.assign((nn + 1) * (nn + 1), 0.0);
-  work_.assign(6 * nn + 4 * 9 * (nn / 9 + 1), 0.0);
+  work_.assign(6 * nn + 4 * kMaxInput * (nn / static_cast<std::size_t>(m_) + 1), 0.0);
   active_.assign(nn + 1, QpConstraint{});
   rhs_.assign(nn + 1, 0.0);
 }
@@ -108,44 +111,48 @@ void BoxQpSolver::ensure_capacity(int H) {
 // root and a division per pivot) run side by side and the loops vectorise. Written out
 // because Eigen's general LLT and triangular solves cost several times the arithmetic at
 // 9x9. Every S_a is SPD (R > 0, lambda_a > 0, B'QB >= 0), so every pivot is positive.
+template <int M>
 void BoxQpSolver::prepare_factors(const Horizon& h) {
+  const int mi = M == Eigen::Dynamic ? m_ : M;
+  const auto& B = sized<6, M>(h.B);
+  const auto& R = sized<M, M>(R_);
   const int H = h.H;
   const int Hp = padded(H);
-  Mat69 QB;
+  Mat6M<M> QB;
   if (q_diagonal_) {
-    QB.noalias() = Q_.diagonal().asDiagonal() * h.B;
+    QB.noalias() = Q_.diagonal().asDiagonal() * B;
   } else {
-    QB.noalias() = Q_.lazyProduct(h.B);
+    QB.noalias() = Q_.lazyProduct(B);
   }
   // Lower triangle of S_a = R + lambda_a B'QB (cholesky reads no more): entry (m, c) of
   // B'QB is column m of B against column c of QB.
   const double* lam = lambda_pad_.data();
-  for (int c = 0; c < 9; ++c) {
-    for (int m = c; m < 9; ++m) {
-      double* f = factor_[static_cast<std::size_t>(9 * m + c)].data();
-      const double r = R_(m, c), mm = h.B.col(m).dot(QB.col(c));
+  for (int c = 0; c < mi; ++c) {
+    for (int m = c; m < mi; ++m) {
+      double* f = factor_[static_cast<std::size_t>(mi * m + c)].data();
+      const double r = R(m, c), mm = B.col(m).dot(QB.col(c));
       for (int a0 = 0; a0 < Hp; a0 += kLanes)
         for (int a = a0; a < a0 + kLanes; ++a) f[a] = r + lam[a] * mm;
     }
   }
-  for (int j = 0; j < 9; ++j) {
-    double* fjj = factor_[static_cast<std::size_t>(10 * j)].data();
+  for (int j = 0; j < mi; ++j) {
+    double* fjj = factor_[static_cast<std::size_t>((mi + 1) * j)].data();
     double* inv = inv_diag_[static_cast<std::size_t>(j)].data();
     for (int a0 = 0; a0 < Hp; a0 += kLanes)
       for (int a = a0; a < a0 + kLanes; ++a) {
         fjj[a] = std::sqrt(fjj[a]);
         inv[a] = 1.0 / fjj[a];
       }
-    for (int m = j + 1; m < 9; ++m) {
-      double* fmj = factor_[static_cast<std::size_t>(9 * m + j)].data();
+    for (int m = j + 1; m < mi; ++m) {
+      double* fmj = factor_[static_cast<std::size_t>(mi * m + j)].data();
       for (int a0 = 0; a0 < Hp; a0 += kLanes)
         for (int a = a0; a < a0 + kLanes; ++a) fmj[a] *= inv[a];
     }
-    for (int c = j + 1; c < 9; ++c) {
-      const double* fcj = factor_[static_cast<std::size_t>(9 * c + j)].data();
-      for (int m = c; m < 9; ++m) {
-        double* fmc = factor_[static_cast<std::size_t>(9 * m + c)].data();
-        const double* fmj = factor_[static_cast<std::size_t>(9 * m + j)].data();
+    for (int c = j + 1; c < mi; ++c) {
+      const double* fcj = factor_[static_cast<std::size_t>(mi * c + j)].data();
+      for (int m = c; m < mi; ++m) {
+        double* fmc = factor_[static_cast<std::size_t>(mi * m + c)].data();
+        const double* fmj = factor_[static_cast<std::size_t>(mi * m + j)].data();
         for (int a0 = 0; a0 < Hp; a0 += kLanes)
           for (int a = a0; a < a0 + kLanes; ++a) fmc[a] -= fcj[a] * fmj[a];
       }
@@ -156,32 +163,34 @@ void BoxQpSolver::prepare_factors(const Horizon& h) {
 
 // Column i of every block inverse, S_a^-1 e_i = L_a^-T L_a^-1 e_i, on first use in a
 // solve; the forward solve starts at row i. Same layout as the factors.
+template <int M>
 void BoxQpSolver::ensure_column(int i) {
+  const int mi = M == Eigen::Dynamic ? m_ : M;
   const auto I = static_cast<std::size_t>(i);
   if (col_ready_[I]) return;
   const int Hp = padded(cached_H_);
   auto& x = column_[I];  // x[m][a]
-  for (int m = 0; m < 9; ++m) std::fill_n(x[static_cast<std::size_t>(m)].data(), Hp, 0.0);
+  for (int m = 0; m < mi; ++m) std::fill_n(x[static_cast<std::size_t>(m)].data(), Hp, 0.0);
   std::copy_n(inv_diag_[I].data(), Hp, x[I].data());
-  for (int j = i; j < 9; ++j) {
+  for (int j = i; j < mi; ++j) {
     double* xj = x[static_cast<std::size_t>(j)].data();
     if (j > i) {
       const double* inv = inv_diag_[static_cast<std::size_t>(j)].data();
       for (int a0 = 0; a0 < Hp; a0 += kLanes)
         for (int a = a0; a < a0 + kLanes; ++a) xj[a] *= inv[a];
     }
-    for (int m = j + 1; m < 9; ++m) {
+    for (int m = j + 1; m < mi; ++m) {
       double* xm = x[static_cast<std::size_t>(m)].data();
-      const double* fmj = factor_[static_cast<std::size_t>(9 * m + j)].data();
+      const double* fmj = factor_[static_cast<std::size_t>(mi * m + j)].data();
       for (int a0 = 0; a0 < Hp; a0 += kLanes)
         for (int a = a0; a < a0 + kLanes; ++a) xm[a] -= fmj[a] * xj[a];
     }
   }
-  for (int j = 8; j >= 0; --j) {
+  for (int j = mi - 1; j >= 0; --j) {
     double* xj = x[static_cast<std::size_t>(j)].data();
-    for (int m = j + 1; m < 9; ++m) {
+    for (int m = j + 1; m < mi; ++m) {
       const double* xm = x[static_cast<std::size_t>(m)].data();
-      const double* fmj = factor_[static_cast<std::size_t>(9 * m + j)].data();
+      const double* fmj = factor_[static_cast<std::size_t>(mi * m + j)].data();
       for (int a0 = 0; a0 < Hp; a0 += kLanes)
         for (int a = a0; a < a0 + kLanes; ++a) xj[a] -= fmj[a] * xm[a];
     }
@@ -194,41 +203,59 @@ void BoxQpSolver::ensure_column(int i) {
 
 // w = G^-1 n = (V (x) I) blockdiag(S_a^-1) (V'v (x) e_i): entry m of block k of w is
 // sum_a V(k, a) (V'v)_a (S_a^-1 e_i)_m.
+template <int M>
 void BoxQpSolver::apply_inverse(const Normal& n, double* w) {
+  const int mi = M == Eigen::Dynamic ? m_ : M;
   const int H = cached_H_;
-  ensure_column(n.input);
+  ensure_column<M>(n.input);
   const bool position = is_position(n.kind);
   const double s = position ? n.sign * n.tau : n.sign;
   std::array<double, kMaxHorizon> c{};  // zero in the padding lanes
   for (int a = 0; a < H; ++a)
     c[static_cast<std::size_t>(a)] = s * (position ? Vsum_(n.step - 1, a) : V_(n.step, a));
   const auto& x = column_[static_cast<std::size_t>(n.input)];
-  std::array<Vec9, kMaxHorizon> t;  // t_a = (V'v)_a S_a^-1 e_i
+  std::array<VecM<M>, kMaxHorizon> t;  // t_a = (V'v)_a S_a^-1 e_i
   for (int a = 0; a < H; ++a) {
     const auto A = static_cast<std::size_t>(a);
-    for (int m = 0; m < 9; ++m) t[A](m) = c[A] * x[static_cast<std::size_t>(m)][A];
+    t[A].resize(mi);
+    for (int m = 0; m < mi; ++m) t[A](m) = c[A] * x[static_cast<std::size_t>(m)][A];
   }
   for (int k = 0; k < H; ++k) {
     const double* v = vrow_[static_cast<std::size_t>(k)].data();
-    Vec9 acc = v[0] * t[0];
+    VecM<M> acc = v[0] * t[0];
     for (int a = 1; a < H; ++a) acc += v[a] * t[static_cast<std::size_t>(a)];
-    Eigen::Map<Vec9>(w + 9 * k) = acc;
+    Eigen::Map<VecM<M>>(w + mi * k, mi) = acc;
   }
 }
 
 double BoxQpSolver::dot_normal(const Normal& n, const double* x) const {
-  if (!is_position(n.kind)) return n.sign * x[9 * n.step + n.input];
+  if (!is_position(n.kind)) return n.sign * x[m_ * n.step + n.input];
   double sum = 0.0;
-  for (int m = 0; m < n.step; ++m) sum += x[9 * m + n.input];
+  for (int m = 0; m < n.step; ++m) sum += x[m_ * m + n.input];
   return n.sign * n.tau * sum;
 }
 
 double BoxQpSolver::slack(const Normal& n, const double* U) const { return dot_normal(n, U) - n.b; }
 
-QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const PositionLimits& pos,
-                           Plan& out) {
+QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const PositionLimits& pos, Plan& out) {
+  if (in.lower.size() != m_ || in.upper.size() != m_ || pos.position.size() != m_ || pos.lower.size() != m_ ||
+      pos.upper.size() != m_ || h.B.cols() != m_) {
+    throw run_error("box_qp: the limits and B must have {} inputs (R's size)", m_);
+  }
+  return input_shape(m_, dare_.fallback(), [&](auto shape) { return solve_m<decltype(shape)::value>(h, in, pos, out); });
+}
+
+template <int M>
+QpStats BoxQpSolver::solve_m(const Horizon& h, const InputLimits& in_limits, const PositionLimits& pos, Plan& out) {
+  const int mi = M == Eigen::Dynamic ? m_ : M;
+  const auto& in_lower = sized<M, 1>(in_limits.lower);
+  const auto& in_upper = sized<M, 1>(in_limits.upper);
+  const auto& pos_position = sized<M, 1>(pos.position);
+  const auto& pos_lower = sized<M, 1>(pos.lower);
+  const auto& pos_upper = sized<M, 1>(pos.upper);
+  const auto& B = sized<6, M>(h.B);
   const int H = h.H;
-  const int n = 9 * H;
+  const int n = mi * H;
   QpStats stats;
   dare_.solve(h, out);
   ensure_capacity(H);
@@ -239,23 +266,23 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   double* wp = nullptr;      // G^-1 n_p, the slot after the active ones
   double* r = z + n;         // dual step of the active multipliers
   double* q = r + n;         // N_A' G^-1 n_p
-  for (int k = 0; k < H; ++k) std::copy_n(out.u[static_cast<std::size_t>(k)].data(), 9, x + 9 * k);
+  for (int k = 0; k < H; ++k) std::copy_n(out.u[static_cast<std::size_t>(k)].data(), mi, x + mi * k);
 
   // Every constraint with a finite right-hand side, as a normal.
   auto make = [&](QpConstraint::Kind kind, int i, int k) {
     Normal nm{kind, i, k, is_lower(kind) ? 1.0 : -1.0, 0.0, pos.tau};
     switch (kind) {
       case QpConstraint::Kind::input_lower:
-        nm.b = in.lower(i);
+        nm.b = in_lower(i);
         break;
       case QpConstraint::Kind::input_upper:
-        nm.b = -in.upper(i);
+        nm.b = -in_upper(i);
         break;
       case QpConstraint::Kind::position_lower:
-        nm.b = pos.lower(i) - pos.position(i);
+        nm.b = pos_lower(i) - pos_position(i);
         break;
       case QpConstraint::Kind::position_upper:
-        nm.b = pos.position(i) - pos.upper(i);
+        nm.b = pos_position(i) - pos_upper(i);
         break;
     }
     return nm;
@@ -272,16 +299,16 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   // The most violated constraint (slack scaled by |n|_2) not in the active set. Slacks are
   // formed inline; a Normal is built only for a violated constraint. Position bounds as
   // moved >= blo and -moved >= bhi, moved = tau sum_{m<k} u(m); -inf where not limited.
-  const Vec9 lo_abs = in.lower.cwiseAbs(), hi_abs = in.upper.cwiseAbs();
-  Vec9 blo = Vec9::Constant(-kInf), bhi = Vec9::Constant(-kInf);
+  const VecM<M> lo_abs = in_lower.cwiseAbs(), hi_abs = in_upper.cwiseAbs();
+  VecM<M> blo = VecM<M>::Constant(mi, -kInf), bhi = VecM<M>::Constant(mi, -kInf);
   bool any_position = false;
-  for (int i = 0; i < 9; ++i) {
+  for (int i = 0; i < mi; ++i) {
     if (!pos.limited[static_cast<std::size_t>(i)]) continue;
-    blo(i) = pos.lower(i) - pos.position(i);
-    bhi(i) = pos.position(i) - pos.upper(i);
+    blo(i) = pos_lower(i) - pos_position(i);
+    bhi(i) = pos_position(i) - pos_upper(i);
     any_position = true;
   }
-  const Vec9 blo_abs = blo.cwiseAbs(), bhi_abs = bhi.cwiseAbs();
+  const VecM<M> blo_abs = blo.cwiseAbs(), bhi_abs = bhi.cwiseAbs();
   auto most_violated = [&](Normal& best) {
     double umax = 0.0;
     for (int j = 0; j < n; ++j) umax = std::max(umax, std::abs(x[j]));
@@ -300,28 +327,28 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
     // Whole 9-vectors per step: an absent bound is +-inf, whose slack is +inf and whose
     // threshold is -inf, so it never counts, with no branch.
     using K = QpConstraint::Kind;
-    const Vec9 thr_lo = -tol * (lo_abs + Vec9::Constant(umax));
-    const Vec9 thr_hi = -tol * (hi_abs + Vec9::Constant(umax));
-    Vec9 sum = Vec9::Zero();
+    const VecM<M> thr_lo = -tol * (lo_abs + VecM<M>::Constant(mi, umax));
+    const VecM<M> thr_hi = -tol * (hi_abs + VecM<M>::Constant(mi, umax));
+    VecM<M> sum = VecM<M>::Zero(mi);
     for (int k = 0; k < H; ++k) {
-      const Eigen::Map<const Vec9> u(x + 9 * k);
-      const Vec9 s_lo = u - in.lower, s_hi = in.upper - u;
+      const Eigen::Map<const VecM<M>> u(x + mi * k, mi);
+      const VecM<M> s_lo = u - in_lower, s_hi = in_upper - u;
       if ((s_lo.array() < thr_lo.array()).any() || (s_hi.array() < thr_hi.array()).any()) {
-        for (int i = 0; i < 9; ++i) {
+        for (int i = 0; i < mi; ++i) {
           if (s_lo(i) < thr_lo(i)) consider(K::input_lower, i, k, s_lo(i), 1.0);
           if (s_hi(i) < thr_hi(i)) consider(K::input_upper, i, k, s_hi(i), 1.0);
         }
       }
       if (!any_position) continue;
       sum += u;
-      const Vec9 moved = pos.tau * sum;
+      const VecM<M> moved = pos.tau * sum;
       const double n1 = pos.tau * (k + 1) * umax;
-      const Vec9 p_lo = moved - blo, p_hi = -moved - bhi;
-      const Vec9 tp_lo = -tol * (blo_abs + Vec9::Constant(n1));
-      const Vec9 tp_hi = -tol * (bhi_abs + Vec9::Constant(n1));
+      const VecM<M> p_lo = moved - blo, p_hi = -moved - bhi;
+      const VecM<M> tp_lo = -tol * (blo_abs + VecM<M>::Constant(mi, n1));
+      const VecM<M> tp_hi = -tol * (bhi_abs + VecM<M>::Constant(mi, n1));
       if ((p_lo.array() < tp_lo.array()).any() || (p_hi.array() < tp_hi.array()).any()) {
         const double inv = 1.0 / (pos.tau * std::sqrt(static_cast<double>(k + 1)));
-        for (int i = 0; i < 9; ++i) {
+        for (int i = 0; i < mi; ++i) {
           if (p_lo(i) < tp_lo(i)) consider(K::position_lower, i, k + 1, p_lo(i), inv);
           if (p_hi(i) < tp_hi(i)) consider(K::position_upper, i, k + 1, p_hi(i), inv);
         }
@@ -385,12 +412,12 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
     stats.constrained = true;
     if (!factors_ready) {
       set_horizon(H);
-      prepare_factors(h);
+      prepare_factors<M>(h);
       factors_ready = true;
     }
     double mu_p = 0.0;  // multiplier of p (in the 1/2 U'GU + g'U convention)
     wp = w_slot(n_active_);
-    apply_inverse(p, wp);
+    apply_inverse<M>(p, wp);
     const double npwp = dot_normal(p, wp);
     for (;;) {
       if (++stats.iterations > max_iterations) {
@@ -462,7 +489,7 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   // Results: the plan, its multipliers for J (twice those of 1/2 U'GU + g'U) and cost.
   if (stats.constrained) {
     for (int k = 0; k < H; ++k)
-      std::copy_n(x + 9 * k, 9, out.u[static_cast<std::size_t>(k)].data());
+      std::copy_n(x + mi * k, mi, out.u[static_cast<std::size_t>(k)].data());
   }
   for (int a = 0; a < n_active_; ++a) active_[static_cast<std::size_t>(a)].multiplier *= 2.0;
   stats.active = n_active_;
@@ -473,22 +500,23 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
   std::array<Vec6, kMaxHorizon + 1> Qe, Qe_abs;
   Vec6 e = h.e0;
   Vec6 e_abs = h.e0.cwiseAbs();
-  const Mat69 B_abs = h.B.cwiseAbs();
+  const Mat6M<M> B_abs = B.cwiseAbs();
   const Mat6 Q_abs = Q_.cwiseAbs();
-  std::array<Vec9, kMaxHorizon> Ru;
+  std::array<VecM<M>, kMaxHorizon> Ru;
   double J = e.dot(q_times(e));
   for (int k = 0; k < H; ++k) {
     const auto K = static_cast<std::size_t>(k);
     Vec6 d = reference_step(h, k);
     d.head<3>() -= h.human.mu;
-    e += h.B.lazyProduct(out.u[K]) + d;
+    const auto& uK = sized<M, 1>(out.u[K]);
+    e += B.lazyProduct(uK) + d;
     Qe[K + 1] = q_times(e);
     if (stats.constrained) {
-      e_abs += B_abs.lazyProduct(out.u[K].cwiseAbs()) + d.cwiseAbs();
+      e_abs += B_abs.lazyProduct(uK.cwiseAbs()) + d.cwiseAbs();
       Qe_abs[K + 1].noalias() = Q_abs.lazyProduct(e_abs);
     }
-    Ru[K] = r_times(out.u[K]);
-    J += e.dot(Qe[K + 1]) + out.u[K].dot(Ru[K]);
+    Ru[K] = r_times<M>(uK);
+    J += e.dot(Qe[K + 1]) + uK.dot(Ru[K]);
   }
   stats.sigma_constant =
       0.5 * H * (H + 1) * h.human.sigma.cwiseProduct(Q_.topLeftCorner<3, 3>()).sum();
@@ -496,18 +524,18 @@ QpStats BoxQpSolver::solve(const Horizon& h, const InputLimits& in, const Positi
 
   if (stats.constrained) {
     Vec6 tail = Vec6::Zero(), tail_abs = Vec6::Zero();
-    const Mat9 R_abs = R_.cwiseAbs();
+    const MatMM<M> R_abs = sized<M, M>(R_).cwiseAbs();
     double res = 0.0, scale = 0.0;
     for (int m = H - 1; m >= 0; --m) {
-      const auto M = static_cast<std::size_t>(m);
-      tail += Qe[M + 1];
-      tail_abs += Qe_abs[M + 1];
-      Vec9 g = Ru[M] + h.B.transpose().lazyProduct(tail);
-      Vec9 g_abs;
+      const auto Mi = static_cast<std::size_t>(m);
+      tail += Qe[Mi + 1];
+      tail_abs += Qe_abs[Mi + 1];
+      VecM<M> g = Ru[Mi] + B.transpose().lazyProduct(tail);
+      VecM<M> g_abs;
       if (r_diagonal_) {
-        g_abs = R_abs.diagonal().cwiseProduct(out.u[M].cwiseAbs());
+        g_abs = R_abs.diagonal().cwiseProduct(sized<M, 1>(out.u[Mi]).cwiseAbs());
       } else {
-        g_abs.noalias() = R_abs.lazyProduct(out.u[M].cwiseAbs());
+        g_abs.noalias() = R_abs.lazyProduct(sized<M, 1>(out.u[Mi]).cwiseAbs());
       }
       g_abs.noalias() += B_abs.transpose().lazyProduct(tail_abs);
       scale = std::max(scale, g_abs.maxCoeff());
@@ -530,7 +558,7 @@ void validate_limits(const InputLimits& in, const PositionLimits& pos, int H) {
   if (!(std::isfinite(pos.tau) && pos.tau > 0.0)) {
     throw usage_error("limits: tau must be a finite number > 0, got {}", pos.tau);
   }
-  for (int i = 0; i < 9; ++i) {
+  for (int i = 0; i < in.lower.size(); ++i) {
     const double lo = in.lower(i), hi = in.upper(i);
     if (std::isnan(lo) || std::isnan(hi)) {
       throw usage_error("input {}: velocity bounds must be numbers or +-infinity, got [{}, {}]", i,
@@ -550,7 +578,7 @@ void validate_limits(const InputLimits& in, const PositionLimits& pos, int H) {
                         i, lo, hi);
     }
   }
-  for (int i = 0; i < 9; ++i) {
+  for (int i = 0; i < in.lower.size(); ++i) {
     if (!pos.limited[static_cast<std::size_t>(i)]) continue;
     const double p = pos.position(i), lo = pos.lower(i), hi = pos.upper(i);
     if (!std::isfinite(p) || !std::isfinite(lo) || !std::isfinite(hi)) {

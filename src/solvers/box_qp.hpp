@@ -47,17 +47,22 @@
 
 namespace uampc {
 
-// Per input i = 0..8, constant over the horizon; +-infinity where there is no bound.
+// Per input i = 0..m-1, constant over the horizon; +-infinity where there is no bound.
+// Sized for m = 9 until given; a solve needs R's m.
 struct InputLimits {
-  Vec9 lower = Vec9::Constant(-std::numeric_limits<double>::infinity());
-  Vec9 upper = Vec9::Constant(std::numeric_limits<double>::infinity());
+  VecU lower = VecU::Constant(9, -std::numeric_limits<double>::infinity());
+  VecU upper = VecU::Constant(9, std::numeric_limits<double>::infinity());
+  static InputLimits none(int m) {
+    return {VecU::Constant(m, -std::numeric_limits<double>::infinity()),
+            VecU::Constant(m, std::numeric_limits<double>::infinity())};
+  }
 };
 
 // Inputs that integrate a limited joint position: lo_i <= p_i + tau sum_{m<k} u_i(m) <= hi_i.
 struct PositionLimits {
-  std::array<bool, 9> limited{};                    // false: no position constraint on input i
-  Vec9 position = Vec9::Zero();                     // p_i now
-  Vec9 lower = Vec9::Zero(), upper = Vec9::Zero();  // lo_i, hi_i
+  std::array<bool, kMaxInput> limited{};                   // false: no position constraint on input i
+  VecU position = VecU::Zero(9);                           // p_i now (m of them)
+  VecU lower = VecU::Zero(9), upper = VecU::Zero(9);       // lo_i, hi_i
   double tau = 0.1;
 };
 
@@ -101,6 +106,7 @@ class BoxQpSolver {
   // constraints are infeasible (validate_limits with the horizon rules that out).
   // Does not re-validate the horizon or the limits.
   QpStats solve(const Horizon& h, const InputLimits& in, const PositionLimits& pos, Plan& out);
+  int inputs() const { return m_; }
 
   // The active set of the last solve with its multipliers (for tests and diagnostics).
   std::span<const QpConstraint> active_constraints() const {
@@ -113,19 +119,27 @@ class BoxQpSolver {
 
  private:
   struct Normal;  // a constraint normal v (x) e_i with its right-hand side
+  // M: the instantiation for m inputs (types.hpp, input_shape), chosen by solve().
+  template <int M>
+  QpStats solve_m(const Horizon& h, const InputLimits& in, const PositionLimits& pos, Plan& out);
+  template <int M>
   void prepare_factors(const Horizon& h);
   void ensure_capacity(int H);
   void set_horizon(int H);
+  template <int M>
   void ensure_column(int i);
+  template <int M>
   void apply_inverse(const Normal& n, double* w);
   double slack(const Normal& n, const double* U) const;
   double dot_normal(const Normal& n, const double* x) const;
 
   Vec6 q_times(const Vec6& x) const;
-  Vec9 r_times(const Vec9& x) const;
+  template <int M>
+  VecM<M> r_times(const VecM<M>& x) const;
 
   UaDareSolver dare_;
-  Mat9 R_;
+  int m_;
+  MatU R_;
   Mat6 Q_;
   bool r_diagonal_ = false, q_diagonal_ = false;
   // Eigen decomposition of C for the cached horizon, and prefix sums of the rows of V.
@@ -134,16 +148,16 @@ class BoxQpSolver {
   MatH V_, Vsum_;
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxHorizon, 1> lambda_;
   // Per solve: Cholesky factors L_a of S_a = R + lambda_a B'QB, entry (m, c) of every block
-  // in factor_[9 m + c][a] (the block index contiguous), 1 / L_a(j, j), and the columns
+  // in factor_[m_ m + c][a] (the block index contiguous), 1 / L_a(j, j), and the columns
   // S_a^-1 e_i asked for, column_[i][m][a].
   using PerBlock = std::array<double, kMaxHorizon>;
   std::array<PerBlock, kMaxHorizon> vrow_{};  // vrow_[m][a] = V(m, a), zero for a >= H
   PerBlock lambda_pad_{};                     // lambda_a, zero for a >= H
-  std::array<PerBlock, 81> factor_{};
-  std::array<PerBlock, 9> inv_diag_{};
-  std::array<std::array<PerBlock, 9>, 9> column_{};
-  std::array<bool, 9> col_ready_{};
-  // Active-set buffers, capacity 9 H_max: normals' G^-1 columns, Cholesky of N'G^-1 N.
+  std::array<PerBlock, kMaxInput * kMaxInput> factor_{};
+  std::array<PerBlock, kMaxInput> inv_diag_{};
+  std::array<std::array<PerBlock, kMaxInput>, kMaxInput> column_{};
+  std::array<bool, kMaxInput> col_ready_{};
+  // Active-set buffers, capacity m H_max: normals' G^-1 columns, Cholesky of N'G^-1 N.
   int capacity_ = 0;
   std::vector<double> W_, L_, work_;
   std::vector<QpConstraint> active_;

@@ -1,6 +1,6 @@
 // The problem one MPC horizon poses and what a solve returns: shared by every solver and
-// by the controllers that build these problems from an observation. Fixed sizes, so that
-// neither building a horizon nor solving one allocates.
+// by the controllers that build these problems from an observation. Fixed and bounded sizes
+// (m inputs, at most kMaxInput), so that neither building a horizon nor solving one allocates.
 #pragma once
 
 #include <array>
@@ -29,7 +29,7 @@ inline std::array<Vec6, kMaxHorizon + 1> zero_window() {
 
 // One horizon: the problem a controller hands to a solver.
 struct Horizon {
-  Mat69 B = Mat69::Zero();          // tau * J(theta(t)), constant over the horizon
+  Mat6U B = Mat6U::Zero(6, 9);      // tau * J(theta(t)), 6 x m, constant over the horizon
   int H = 1;                        // 1 <= H <= kMaxHorizon
   std::array<Vec6, kMaxHorizon + 1> ref = zero_window();  // nominal r(t+k), k = 0..H (orientation rows unwrapped ok)
   HumanBelief human;                // mu = 0, Sigma = 0 gives plain LQ tracking (N-BHU)
@@ -39,18 +39,18 @@ struct Horizon {
 // What a solve returns.
 struct Plan {
   int H = 0;
-  std::array<Vec9, kMaxHorizon> u{};  // u*(0..H-1) along the mean trajectory
+  std::array<VecU, kMaxHorizon> u{};  // u*(0..H-1) along the mean trajectory, m each
   double cost = 0.0;                  // J*(e0) = e0' P0 e0 + 2 e0' p0 + c0
   Mat6 P0 = Mat6::Zero();
   Vec6 p0 = Vec6::Zero();
   double c0 = 0.0;
-  const Vec9& first() const { return u[0]; }
+  const VecU& first() const { return u[0]; }
 };
 
 // Weights of the tracking cost; validated once, reused by every solve.
 struct Weights {
   Mat6 Q = Mat6::Identity();
-  Mat9 R = Mat9::Identity();
+  MatU R = MatU::Identity(9, 9);  // m x m
 };
 
 }  // namespace uampc

@@ -13,7 +13,6 @@
 namespace uampc::kernels6 {
 
 using Mat86 = Eigen::Matrix<double, 8, 6>;  // 6 columns padded to 8 rows (whole SSE2 packets)
-using Mat89 = Eigen::Matrix<double, 8, 9>;
 
 // Tr(Sigma D' P D): D = [I3; 0] picks the position block of P.
 inline double trace_sigma(const Mat3& sigma, const Mat6& P) {
@@ -25,44 +24,54 @@ inline double trace_sigma(const Mat3& sigma, const Mat6& P) {
 // E the first six columns of H (orthonormal). Unlike a Cholesky factor of C C' this exists,
 // with no tolerance, when B (and so C) is rank deficient. The columns carry two rows of
 // zero padding so that every column operation is whole SSE2 packets.
-inline void gram_factor(const Mat69& C, Mat6& F, Mat96& E) {
-  Mat89 A;
-  A.topRows<6>() = C;
-  A.bottomRows<2>().setZero();
-  std::array<Vec9, 6> v;
+// (M: m at compile time, or Dynamic; m >= 1); E is m x 6.
+template <int M>
+inline void gram_factor(const Mat6M<M>& C, Mat6& F, MatM6<M>& E) {
+  const int m = M == Eigen::Dynamic ? static_cast<int>(C.cols()) : M;
+  // At least six columns, so that F is the 6x6 block: a narrower C is padded with zeros.
+  constexpr int kCols = M == Eigen::Dynamic ? Eigen::Dynamic : (M < 6 ? 6 : M);
+  constexpr int kMaxCols = M == Eigen::Dynamic ? kMaxInput : kCols;
+  const int n = m < 6 ? 6 : m;
+  Eigen::Matrix<double, 8, kCols, 0, 8, kMaxCols> A(8, n);
+  A.setZero();
+  A.topLeftCorner(6, m) = C;
+  std::array<Eigen::Matrix<double, kCols, 1, 0, kMaxCols, 1>, 6> v;
   std::array<double, 6> beta{};
   for (int i = 0; i < 6; ++i) {
     double sq = 0.0;
-    for (int j = i; j < 9; ++j) sq += A(i, j) * A(i, j);
+    for (int j = i; j < n; ++j) sq += A(i, j) * A(i, j);
     if (sq == 0.0) continue;  // row already zero right of the diagonal: no reflection
     const double sigma = std::sqrt(sq);
     const double x0 = A(i, i);
     const double alpha = x0 >= 0.0 ? -sigma : sigma;
     const auto I = static_cast<std::size_t>(i);
     beta[I] = 1.0 / (sigma * (sigma + std::abs(x0)));  // 2 / ||v||^2
-    Vec9& vi = v[I];
+    auto& vi = v[I];
+    vi.resize(n);
     vi.head(i).setZero();
-    vi.tail(9 - i) = A.row(i).tail(9 - i).transpose();
+    vi.tail(n - i) = A.row(i).tail(n - i).transpose();
     vi(i) = x0 - alpha;
     // Rows above i are zero in columns i.., so reflecting every row leaves them alone.
     Vec8 s = Vec8::Zero();
-    for (int j = i; j < 9; ++j) s += vi(j) * A.col(j);
+    for (int j = i; j < n; ++j) s += vi(j) * A.col(j);
     s *= beta[I];
-    for (int j = i; j < 9; ++j) A.col(j) -= vi(j) * s;
+    for (int j = i; j < n; ++j) A.col(j) -= vi(j) * s;
     A(i, i) = alpha;
-    for (int j = i + 1; j < 9; ++j) A(i, j) = 0.0;
+    for (int j = i + 1; j < n; ++j) A(i, j) = 0.0;
   }
-  F = A.topLeftCorner<6, 6>();
+  F = A.template topLeftCorner<6, 6>();
   // E = H_0 H_1 .. H_5 [I; 0]
-  E.setZero();
-  E.topRows<6>().setIdentity();
+  Eigen::Matrix<double, kCols, 6, 0, kMaxCols, 6> Ep(n, 6);
+  Ep.setZero();
+  Ep.template topRows<6>().setIdentity();
   for (int i = 5; i >= 0; --i) {
     const auto I = static_cast<std::size_t>(i);
     if (beta[I] == 0.0) continue;
     Eigen::Matrix<double, 1, 6> t;
-    t.noalias() = v[I].transpose().lazyProduct(E);
-    E.noalias() -= (beta[I] * v[I]).lazyProduct(t);
+    t.noalias() = v[I].transpose().lazyProduct(Ep);
+    Ep.noalias() -= (beta[I] * v[I]).lazyProduct(t);
   }
+  E = Ep.topRows(m);
 }
 
 // W = L D L' (L unit lower triangular; W: 6x6 SPD, destroyed) and X <- X L^-T; dinv gets

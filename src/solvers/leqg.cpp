@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <limits>
 
 #include <Eigen/Eigenvalues>
@@ -134,7 +135,8 @@ struct StageWork {
 // Returns -1 when Gamma_c is not positive definite (rounding only: Gamma_c >= Gamma).
 // With `g` (= P(k+1) d_k + p(k+1), and g'F in row 6 of X) it also forms
 // pc = (I + P G)^-1 g, p(k) = pc + theta Pc K Gamma_c^-1 K'pc and *quad = theta pc'K Gamma_c^-1 K'pc.
-double p_stage(const Mat6& Q, const Mat6& P, const Mat63& K, const FastForm& f, double theta, Mat86& X, Mat6& W,
+template <class Form>
+double p_stage(const Mat6& Q, const Mat6& P, const Mat63& K, const Form& f, double theta, Mat86& X, Mat6& W,
                Vec6& dinv, StageWork& s, Mat6& Pk, const Vec6* g = nullptr, Vec6* pk = nullptr,
                double* quad = nullptr) {
   noise_gram<false>(P, K, s.PK, s.A);
@@ -190,12 +192,13 @@ struct NoiseForm {
   Mat63 K;
   Mat6 Qf;
 };
-NoiseForm noise_form(const Mat6& Q, const Mat3& sigma, const FastForm& f) {
+template <class Form>
+NoiseForm noise_form(const Mat6& Q, const Mat3& sigma, const Form& f) {
   NoiseForm n;
   n.K = noise_factor(sigma);
   if (f.transformed) {
     const Mat63 K = n.K;
-    n.K.noalias() = f.Finv.leftCols<3>().lazyProduct(K.topRows<3>());
+    n.K.noalias() = f.Finv.template leftCols<3>().lazyProduct(K.topRows<3>());
     congruence_lower(f.F, Q, n.Qf);
   } else {
     n.Qf = Q;
@@ -209,7 +212,8 @@ NoiseForm noise_form(const Mat6& Q, const Mat3& sigma, const FastForm& f) {
 // also phi(theta) = min_k 1 / lambda_max(A_k(theta)), A_k = K'P(k+1)K: theta is admissible
 // iff theta < phi(theta), and phi(theta) >= theta* for every admissible theta (each A_k
 // grows with theta). -1 when the continuation itself fails.
-double margin(const NoiseForm& n, int H, double theta, const FastForm& f, double* phi) {
+template <class Form>
+double margin(const NoiseForm& n, int H, double theta, const Form& f, double* phi) {
   Mat6 P = n.Qf, W, Pk;
   Vec6 dinv;
   Mat86 X, Xs;
@@ -336,9 +340,19 @@ bool LeqgSolver::solve(const Horizon& h, double theta, Plan& out, LeqgTrace* tra
 
 bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage,
                          FormChoice choice) const {
-  FastForm f;
-  ua_.fast_form(h.B, f, choice);
-  if (f.transformed) return recurse_transformed(h, theta, f, out, trace, broken_stage);
+  // The instantiation for the robot's input count (types.hpp, input_shape), as the ua-DARE's.
+  return input_shape(ua_.inputs(), ua_.fallback(), [&](auto shape) {
+    constexpr int M = decltype(shape)::value;
+    FastFormT<M> f;
+    ua_.fast_form_m<M>(h.B, f, choice);
+    if (f.transformed) return recurse_transformed(h, theta, f, out, trace, broken_stage);
+    return recurse_general(h, theta, f, out, trace, broken_stage);
+  });
+}
+
+template <class Form>
+bool LeqgSolver::recurse_general(const Horizon& h, double theta, const Form& f, Plan& out, LeqgTrace* trace,
+                                 int* broken_stage) const {
   const int H = h.H;
   const Mat6& Q = ua_.weights().Q;
   const Mat63 K = noise_factor(h.human.sigma);
@@ -410,7 +424,9 @@ bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* t
     Vec6 s1;
     s1.noalias() = f.Ft.lazyProduct(v);
     ldlt_apply6(Wf[i], Dinv[i], s1);
-    out.u[i].noalias() = -f.N.lazyProduct(s1);
+    constexpr int M = std::decay_t<decltype(f.N)>::RowsAtCompileTime;
+    out.u[i].resize(f.N.rows());
+    sized<M, 1>(out.u[i]).noalias() = -f.N.lazyProduct(s1);
     e += d[i];
     e.noalias() -= f.F.lazyProduct(s1);
     if (trace) trace->e[i + 1] = e;
@@ -418,7 +434,8 @@ bool LeqgSolver::recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* t
   return true;
 }
 
-[[gnu::flatten]] bool LeqgSolver::recurse_transformed(const Horizon& h, double theta, const FastForm& f, Plan& out, LeqgTrace* trace,
+template <class Form>
+[[gnu::flatten]] bool LeqgSolver::recurse_transformed(const Horizon& h, double theta, const Form& f, Plan& out, LeqgTrace* trace,
                                      int* broken_stage) const {
   const int H = h.H;
   const Mat6& Q = ua_.weights().Q;

@@ -60,7 +60,11 @@ class LeqgSolver {
   // The forced choices exist for tests.
   bool recurse(const Horizon& h, double theta, Plan& out, LeqgTrace* trace, int* broken_stage,
                FormChoice choice = FormChoice::automatic) const;
-  bool recurse_transformed(const Horizon& h, double theta, const FastForm& f, Plan& out, LeqgTrace* trace,
+  template <class Form>
+  bool recurse_general(const Horizon& h, double theta, const Form& f, Plan& out, LeqgTrace* trace,
+                       int* broken_stage) const;
+  template <class Form>
+  bool recurse_transformed(const Horizon& h, double theta, const Form& f, Plan& out, LeqgTrace* trace,
                            int* broken_stage) const;
   friend struct LeqgSolverTestAccess;
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <type_traits>
 
 #include "solvers/horizon.hpp"
 #include "solvers/kernels6.hpp"
@@ -15,7 +16,8 @@ namespace uampc::transformed_form {
 // P0 = F^-T S(0) F^-1 and p0 = F^-T pt(0) (or the trace's copies of them when the trace
 // was filled, P0_trace and p0_trace, so that plan and trace hold the same numbers), c0 and
 // J* = e0'P0 e0 + 2 e0'p0 + c0.
-inline void finish(const FastForm& f, const Mat6& S0, const Vec6& pt0, double c0, const Vec6& e0,
+template <class Form>
+inline void finish(const Form& f, const Mat6& S0, const Vec6& pt0, double c0, const Vec6& e0,
                    const Mat6* P0_trace, const Vec6* p0_trace, Plan& out) {
   if (P0_trace) {
     out.P0 = *P0_trace;
@@ -31,7 +33,8 @@ inline void finish(const FastForm& f, const Mat6& S0, const Vec6& pt0, double c0
 // The forward pass along the mean trajectory in coordinates et = F^-1 e: with
 // s = Z_k et + pt(k) (Z_k = S(k) - Qt, pt(k) = F'p(k)), u*(k) = -N s and
 // et(k+1) = et + dt_k - s. No solve with W. `e` (when given) receives e(0..H).
-inline void forward(const FastForm& f, int H, const Vec6& e0, const std::array<Mat6, kMaxHorizon>& Z,
+template <class Form>
+inline void forward(const Form& f, int H, const Vec6& e0, const std::array<Mat6, kMaxHorizon>& Z,
                     const std::array<Vec6, kMaxHorizon>& pt, const std::array<Vec6, kMaxHorizon>& dt, Plan& out,
                     std::array<Vec6, kMaxHorizon + 1>* e) {
   Vec6 et;
@@ -41,7 +44,9 @@ inline void forward(const FastForm& f, int H, const Vec6& e0, const std::array<M
     const auto i = static_cast<std::size_t>(k);
     Vec6 v = pt[i];
     v.noalias() += Z[i].lazyProduct(et);
-    out.u[i].noalias() = -f.N.lazyProduct(v);
+    constexpr int M = std::decay_t<decltype(f.N)>::RowsAtCompileTime;
+    out.u[i].resize(f.N.rows());
+    sized<M, 1>(out.u[i]).noalias() = -f.N.lazyProduct(v);
     et += dt[i] - v;
     if (e) (*e)[i + 1].noalias() = f.F.lazyProduct(et);
   }

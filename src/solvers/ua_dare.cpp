@@ -85,7 +85,7 @@ void require_psd(const Mat& m, std::string_view name) {
   }
 }
 
-void require_pd(const Mat9& m, std::string_view name) {
+void require_pd(const MatU& m, std::string_view name) {
   require_symmetric(m, name, "positive definite");
   const auto [lo, hi] = eigen_range(m);
   if (!(lo > 0.0)) {
@@ -157,12 +157,19 @@ Vec6 reference_step(const Horizon& h, int k) {
   return d;
 }
 
-UaDareSolver::UaDareSolver(const Weights& w) : w_(w) {
+UaDareSolver::UaDareSolver(const Weights& w, bool fallback)
+    : w_(w), m_(static_cast<int>(w.R.rows())), fallback_(fallback) {
   validate_weights(w_);
-  const Eigen::LLT<Mat9> llt(w_.R);
-  Linv_ = llt.matrixL().solve(Mat9::Identity());
+  if (m_ < 1 || m_ > kMaxInput || w_.R.cols() != m_) {
+    throw usage_error("R must be m x m with 1 <= m <= {}, got {} x {}", kMaxInput, w_.R.rows(), w_.R.cols());
+  }
+  input_shape(m_, fallback_, [&](auto shape) {
+    constexpr int M = decltype(shape)::value;
+    const Eigen::LLT<MatMM<M>> llt(sized<M, M>(w_.R));
+    Linv_ = llt.matrixL().solve(MatMM<M>::Identity(m_, m_));
+  });
   r_diagonal_ = w_.R.isDiagonal(0.0);
-  if (r_diagonal_) Linv_ = Mat9(Linv_.diagonal().asDiagonal());
+  if (r_diagonal_) Linv_ = MatU(Linv_.diagonal().asDiagonal());
   const auto [qlo, qhi] = eigen_range(w_.Q);
   q_definite_ = qlo > 0.0 && qhi <= kMaxConditionQTransformed * qlo;
 }
@@ -176,13 +183,17 @@ double UaDareSolver::predicted_cost(const Horizon& h, Plan& scratch) const {
   return scratch.cost;
 }
 
-void UaDareSolver::fast_form(const Mat69& B, FastForm& f, FormChoice choice) const {
+template <int M>
+void UaDareSolver::fast_form_m(const Mat6U& B_in, FastFormT<M>& f, FormChoice choice) const {
+  const auto& B = sized<6, M>(B_in);
+  const auto& Linv = sized<M, M>(Linv_);
+  const int m = M == Eigen::Dynamic ? m_ : M;
   // Once per solve: C = B L^-T.
-  Mat69 C;
+  Mat6M<M> C(6, m);
   if (r_diagonal_) {
-    C.noalias() = B * Linv_.diagonal().asDiagonal();
+    C.noalias() = B * Linv.diagonal().asDiagonal();
   } else {
-    C.noalias() = B.lazyProduct(Linv_.transpose());
+    C.noalias() = B.lazyProduct(Linv.transpose());
   }
 
   // Transformed form, when F is invertible and well conditioned: F is the Cholesky factor
@@ -192,19 +203,19 @@ void UaDareSolver::fast_form(const Mat69& B, FastForm& f, FormChoice choice) con
     Mat6& Fc = f.F;  // G = C C', lower part
     for (int j = 0; j < 6; ++j) {
       Vec6 t = C(j, 0) * C.col(0);
-      for (int m = 1; m < 9; ++m) t += C(j, m) * C.col(m);
+      for (int k = 1; k < m; ++k) t += C(j, k) * C.col(k);
       Fc.col(j) = t;
     }
     if (cholesky6(Fc)) {
       lower_inverse6(Fc, f.Finv);
       const double kappa = Fc.norm() * f.Finv.norm();
       if (std::isfinite(kappa) && (choice == FormChoice::transformed || kappa <= kMaxFactorCondition)) {
-        Eigen::Matrix<double, 6, 9> FC;  // F^-1 C
+        Mat6M<M> FC(6, m);  // F^-1 C
         FC.noalias() = f.Finv.lazyProduct(C);
         if (r_diagonal_) {
-          f.N.noalias() = Linv_.diagonal().asDiagonal() * FC.transpose();
+          f.N.noalias() = Linv.diagonal().asDiagonal() * FC.transpose();
         } else {
-          f.N.noalias() = Linv_.transpose().lazyProduct(FC.transpose());
+          f.N.noalias() = Linv.transpose().lazyProduct(FC.transpose());
         }
         f.transformed = true;
         return;
@@ -214,29 +225,40 @@ void UaDareSolver::fast_form(const Mat69& B, FastForm& f, FormChoice choice) con
 
   // General form: C = [F 0] H', G = B R^-1 B' = F F', R^-1 B' = N F' with N = L^-T E.
   f.transformed = false;
-  Mat96 E;
-  gram_factor(C, f.F, E);
+  MatM6<M> E(m, 6);
+  gram_factor<M>(C, f.F, E);
   f.Ft = f.F.transpose();
   if (r_diagonal_) {
-    f.N.noalias() = Linv_.diagonal().asDiagonal() * E;
+    f.N.noalias() = Linv.diagonal().asDiagonal() * E;
   } else {
-    f.N.noalias() = Linv_.transpose().lazyProduct(E);
+    f.N.noalias() = Linv.transpose().lazyProduct(E);
   }
 }
 
+// Flattened, as one function per instantiation was before there were several: every
+// kernel of the recursion inlined into the solve (the same instructions for the Fetch).
 [[gnu::flatten]] bool UaDareSolver::solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, FormChoice choice,
-                              bool cost_only) const {
-  FastForm f;
-  fast_form(h.B, f, choice);
+                                               bool cost_only) const {
+  return input_shape(m_, fallback_, [&](auto shape) {
+    return solve_path_m<decltype(shape)::value>(h, out, trace, choice, cost_only);
+  });
+}
+
+template <int M>
+bool UaDareSolver::solve_path_m(const Horizon& h, Plan& out, RiccatiTrace* trace, FormChoice choice,
+                                                 bool cost_only) const {
+  FastFormT<M> f;
+  fast_form_m<M>(h.B, f, choice);
   if (f.transformed) {
-    solve_transformed(h, f, out, trace, cost_only);
+    solve_transformed<M>(h, f, out, trace, cost_only);
   } else {
-    solve_general(h, f, out, trace, cost_only);
+    solve_general<M>(h, f, out, trace, cost_only);
   }
   return f.transformed;
 }
 
-void UaDareSolver::solve_general(const Horizon& h, const FastForm& f, Plan& out, RiccatiTrace* trace,
+template <int M>
+void UaDareSolver::solve_general(const Horizon& h, const FastFormT<M>& f, Plan& out, RiccatiTrace* trace,
                                  bool cost_only) const {
   const int H = h.H;
   const Mat6& Q = w_.Q;
@@ -310,14 +332,16 @@ void UaDareSolver::solve_general(const Horizon& h, const FastForm& f, Plan& out,
     Vec6 s;
     s.noalias() = f.Ft.lazyProduct(v);
     ldlt_apply6(Wf[i], Dinv[i], s);
-    out.u[i].noalias() = -f.N.lazyProduct(s);
+    out.u[i].resize(f.N.rows());
+    sized<M, 1>(out.u[i]).noalias() = -f.N.lazyProduct(s);
     e += d[i];
     e.noalias() -= F.lazyProduct(s);
     if (trace) trace->e[i + 1] = e;
   }
 }
 
-void UaDareSolver::solve_transformed(const Horizon& h, const FastForm& f, Plan& out, RiccatiTrace* trace,
+template <int M>
+void UaDareSolver::solve_transformed(const Horizon& h, const FastFormT<M>& f, Plan& out, RiccatiTrace* trace,
                                      bool cost_only) const {
   const int H = h.H;
   const Mat6& Q = w_.Q;
@@ -387,8 +411,8 @@ void UaDareSolver::solve_transformed(const Horizon& h, const FastForm& f, Plan& 
 void solve_textbook(const Weights& w, const Horizon& h, Plan& out, RiccatiTrace* trace) {
   const int H = h.H;
   const Mat6& Q = w.Q;
-  const Mat69& B = h.B;
-  std::array<Mat96, kMaxHorizon> M;
+  const Mat6U& B = h.B;
+  std::array<MatU6, kMaxHorizon> M;
   std::array<Mat6, kMaxHorizon + 1> P;
   std::array<Vec6, kMaxHorizon + 1> p;
   std::array<Vec6, kMaxHorizon> d;
@@ -402,8 +426,8 @@ void solve_textbook(const Weights& w, const Horizon& h, Plan& out, RiccatiTrace*
     const Mat6& Pn = P[i + 1];
     const Vec6& pn = p[i + 1];
     d[i] = mean_step(h, k);
-    const Mat9 S = w.R + B.transpose() * Pn * B;  // 9x9, positive definite
-    M[i] = Eigen::LLT<Mat9>(S).solve(B.transpose());
+    const MatU S = w.R + B.transpose() * Pn * B;  // m x m, positive definite
+    M[i] = Eigen::LLT<MatU>(S).solve(B.transpose());
     const Mat6 PBM = Pn * B * M[i];
     const Vec6 g = Pn * d[i] + pn;
     Mat6 Pk = Q + Pn - PBM * Pn;  // eq. 9
@@ -432,5 +456,14 @@ void solve_textbook(const Weights& w, const Horizon& h, Plan& out, RiccatiTrace*
     if (trace) trace->e[i + 1] = e;
   }
 }
+
+// The instantiations the solvers use (fast_form_m is public: the LEQG solver builds on it).
+#define UAMPC_FAST_FORM(M) template void UaDareSolver::fast_form_m<M>(const Mat6U&, FastFormT<M>&, FormChoice) const;
+UAMPC_FAST_FORM(9)
+UAMPC_FAST_FORM(7)
+UAMPC_FAST_FORM(6)
+UAMPC_FAST_FORM(10)
+UAMPC_FAST_FORM(Eigen::Dynamic)
+#undef UAMPC_FAST_FORM
 
 }  // namespace uampc

@@ -45,11 +45,14 @@ Vec6 reference_step(const Horizon& h, int k);
 //   general: F comes from the LQ factor of C = B L^-T, so it exists for a rank-deficient B;
 //     the stages run on P itself and Finv is not set. Ft = F' is set in this form only.
 // Filled by UaDareSolver::fast_form (left uninitialised before: it is built once per solve).
-struct FastForm {
+// M: the input count of the instantiation (Eigen::Dynamic: bounded by kMaxInput).
+template <int M>
+struct FastFormT {
   bool transformed = false;
   Mat6 F, Ft, Finv;  // Ft = F' in the general form only
-  Mat96 N;
+  MatM6<M> N;        // m x 6
 };
+using FastForm = FastFormT<Eigen::Dynamic>;
 
 // Which recursion a solve runs. automatic: the transformed form when F is well
 // conditioned (kappa_F(F) <= 1e2) and Q definite, the general form otherwise. The forced
@@ -59,13 +62,19 @@ enum class FormChoice { automatic, general, transformed };
 // The ua-DARE solver. Construction validates and factors the weights; solve() is
 // allocation free and does not re-validate (call validate_horizon at the edges).
 //
+// Sizes: m = R's size; a horizon's B must be 6 x m. The arithmetic runs in the
+// instantiation for m (input_shape, types.hpp), chosen at construction: one switch on a
+// constant per solve, fixed-size types inside; `fallback` forces the bounded-dynamic one.
+//
 // Fast form: B is constant over the horizon, so with R = L L' and C = B L^-T every stage
 // is written through a 6x6 factor F with F F' = C C' = B R^-1 B' (from a QR of C', so it
 // exists for a rank-deficient B) and the SPD matrix W = I + F' P F (SPD for any PSD P).
 // This is the push-through identity of model.md without ever inverting P or G.
 class UaDareSolver {
  public:
-  explicit UaDareSolver(const Weights& w);
+  explicit UaDareSolver(const Weights& w, bool fallback = false);
+  int inputs() const { return m_; }
+  bool fallback() const { return fallback_; }
   void solve(const Horizon& h, Plan& out) const { solve(h, out, nullptr); }
   // As above; fills *trace as well when trace is not null.
   void solve(const Horizon& h, Plan& out, RiccatiTrace* trace) const;
@@ -75,19 +84,31 @@ class UaDareSolver {
   double predicted_cost(const Horizon& h, Plan& scratch) const;
   // The factors a solve of a horizon with this B uses, and which form it runs (shared with
   // the solvers built on the same stages, such as the LEQG solver).
-  void fast_form(const Mat69& B, FastForm& f, FormChoice choice = FormChoice::automatic) const;
+  void fast_form(const Mat6U& B, FastForm& f, FormChoice choice = FormChoice::automatic) const {
+    fast_form_m<Eigen::Dynamic>(B, f, choice);
+  }
+  // The same in the instantiation for M inputs (M = inputs(), or Dynamic).
+  template <int M>
+  void fast_form_m(const Mat6U& B, FastFormT<M>& f, FormChoice choice = FormChoice::automatic) const;
   const Weights& weights() const { return w_; }
 
  private:
   // Returns true when the transformed form ran. With cost_only, only out.P0, p0, c0 and
   // cost are set.
   bool solve_path(const Horizon& h, Plan& out, RiccatiTrace* trace, FormChoice choice, bool cost_only = false) const;
-  void solve_general(const Horizon& h, const FastForm& f, Plan& out, RiccatiTrace* trace, bool cost_only) const;
-  void solve_transformed(const Horizon& h, const FastForm& f, Plan& out, RiccatiTrace* trace, bool cost_only) const;
+  template <int M>
+  bool solve_path_m(const Horizon& h, Plan& out, RiccatiTrace* trace, FormChoice choice, bool cost_only) const;
+  template <int M>
+  void solve_general(const Horizon& h, const FastFormT<M>& f, Plan& out, RiccatiTrace* trace, bool cost_only) const;
+  template <int M>
+  void solve_transformed(const Horizon& h, const FastFormT<M>& f, Plan& out, RiccatiTrace* trace,
+                         bool cost_only) const;
   friend struct UaDareSolverTestAccess;
 
   Weights w_;
-  Mat9 Linv_;               // L^-1 (lower triangular) with R = L L'
+  int m_ = 9;
+  bool fallback_ = false;
+  MatU Linv_;               // L^-1 (lower triangular) with R = L L'
   bool r_diagonal_ = false;  // R diagonal (the paper's R = I): C = B L^-T costs 54 products
   // Q positive definite with cond(Q) <= 1e6: P(k) >= Q keeps P(k) = F^-T S(k) F^-1 away
   // from the rounding that the transformed form spreads over it. Otherwise (zero rows of Q

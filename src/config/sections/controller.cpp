@@ -20,7 +20,9 @@ void check_weights(const Reader& r, const Weights& w) {
 
 void read_controller(const Reader& r, Caches&, RunSettings& s) {
   s.controller.weights.Q = r.weight_at<kPose>("controller.Q", true);
-  s.controller.weights.R = r.weight_at<kInput>("controller.R", true);
+  // R is m x m, m the robot's inputs (robot section, read before this one).
+  const int m = base_inputs(s.robot.base_model) + static_cast<int>(s.initial.theta.size()) - 1;
+  s.controller.weights.R = r.weight_at<MatU>("controller.R", true, m);
   check_weights(r, s.controller.weights);
 }
 

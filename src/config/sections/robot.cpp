@@ -22,9 +22,9 @@ const Robot& load_robot(const Reader& r, Caches& c, const RobotSpec& spec) {
     const char* fallback = r.given("robot.urdf") ? "robot.urdf" : "robot";
     const std::string at = r.given(setting) ? setting : fallback;
     const std::string file = spec.urdf.string();
-    if (ex.subject() == "chain")  // the fix is to lock joints
-      throw usage_error("{}: robot: {}: the chain {} (lock the others with robot.locked)",
-                        r.where(r.given("robot.locked") ? "robot.locked" : fallback), file, ex.problem());
+    if (ex.subject() == "chain")  // the problem says what to change
+      throw usage_error("{}: robot: {}: the chain {}", r.where(r.given("robot.locked") ? "robot.locked" : fallback),
+                        file, ex.problem());
     if (ex.subject() == "locked") throw usage_error("{}: robot: {}", r.where(at), ex.what());
     throw usage_error("{}: robot: {}: {} {}", r.where(at), file, setting, ex.problem());
   } catch (const Error& ex) {
@@ -123,9 +123,15 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   read_mujoco(r, c, spec, robot);
   RobotState& x = s.initial;  // the heading is a plain key, read already
   x.base = r.vector_at<2>("robot.initial.base", x.base, "x_b, y_b in metres");
+  const int n = robot.dims().joints;
+  if (x.theta.size() != robot.dims().theta()) {  // another chain than the default state's: joints at 0
+    const double heading = x.theta(0);
+    x.theta = robot.rest_state().theta;
+    x.theta(0) = heading;
+  }
 
   const auto joints = r.get("robot.initial.joints");
-  std::array<YAML::Node, kArm> written;  // per joint, where its value was given
+  std::array<YAML::Node, kMaxJoints> written;  // per joint, where its value was given
   if (joints.IsDefined() && joints.IsMap()) {
     for (const auto& e : r.entries_at("robot.initial.joints", "joint name -> position (rad)")) {
       const auto shown = "robot.initial.joints." + e.name;
@@ -145,18 +151,18 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
       written[static_cast<std::size_t>(j)] = e.value;
     }
   } else if (joints.IsDefined()) {
-    if (!joints.IsSequence() || joints.size() != kArm)
+    if (!joints.IsSequence() || joints.size() != static_cast<std::size_t>(n))
       r.fail("robot.initial.joints", joints,
-             "robot.initial.joints must be a list of {} joint positions (rad) or a map joint name -> "
-             "position, got {}",
-             kArm, value_text(joints));
-    for (int j = 0; j < kArm; ++j) {
+             "robot.initial.joints must be a list of {} joint positions (rad or m, one per joint of the chain) or a "
+             "map joint name -> position, got {}",
+             n, value_text(joints));
+    for (int j = 0; j < n; ++j) {
       x.theta(1 + j) = r.real("robot.initial.joints", joints[j], fmt::format("robot.initial.joints[{}]", j),
                               "a joint position (rad)");
       written[static_cast<std::size_t>(j)] = joints[j];
     }
   }
-  for (int j = 0; j < kArm; ++j) {
+  for (int j = 0; j < n; ++j) {
     const auto& info = robot.joints()[static_cast<std::size_t>(j)];
     const double q = x.theta(1 + j);
     if (info.continuous || (q >= info.lower && q <= info.upper)) continue;
@@ -181,7 +187,7 @@ void dump_robot(Dump& d, std::string_view key, const Experiment& e) {
   } else if (key == "robot.initial.base") {
     d.line("robot.initial.base", list_text(s.initial.base));
   } else if (key == "robot.initial.joints") {
-    d.line("robot.initial.joints", list_text(s.initial.theta.tail<kArm>()));
+    d.line("robot.initial.joints", list_text(s.initial.theta.tail(s.initial.theta.size() - 1)));
   }
 }
 
@@ -199,7 +205,7 @@ void identify_robot(Identity& id, std::string_view key, const Experiment&, const
   } else if (key == "robot.initial.base") {
     id.matrix(s.initial.base);
   } else if (key == "robot.initial.joints") {
-    id.matrix(s.initial.theta.tail<kArm>());
+    id.matrix(s.initial.theta.tail(s.initial.theta.size() - 1));
   }
 }
 
