@@ -491,7 +491,7 @@ TEST_CASE("wrong types and out-of-range values name the place, the key and the v
       {"human: {stddev: [0.1, -0.1, 0]}", "-0.1", "human.stddev[1] must be a number >= 0, got -0.1"},
       {"human: {covariance: [1, 1, 1]}", "[1, 1, 1]", "human.covariance must be a 3x3 list of lists, got [1, 1, 1]"},
       {"human: {process: brownian}", "brownian", "human.process must be one of random_walk | offset, got brownian"},
-      {"robot: {base_model: unicycl}", "unicycl", "robot.base_model must be one of differential_drive | unicycle | heading_only, got unicycl; did you mean 'unicycle'?"},
+      {"robot: {base_model: unicycl}", "unicycl", "robot.base_model must be one of differential_drive | unicycle | heading_only | fixed | holonomic, got unicycl; did you mean 'unicycle'?"},
       {"robot: {track_width: 0}", "0}", "robot.track_width must be a number > 0 (metres between the wheels), got 0"},
       {"robot: {initial: {base: [1]}}", "[1]", "robot.initial.base must be a list of 2 numbers (x_b, y_b in metres), got [1]"},
       {"output: {per_step: yes}", "yes", "output.per_step must be true or false, got yes"},
@@ -607,10 +607,10 @@ TEST_CASE("files, trajectories, joints and replays are checked", "[config][error
                                           ": robot.root 'bse_link' is not a link of the URDF (did you mean 'base_link'?)");
     const std::string tip = base + "trajectory: A\nrobot: {tip: hand}\n";
     CHECK(error_of(f.config(tip)) == at(tip, "hand") + "robot: " + urdf + ": robot.tip 'hand' is not a link of the URDF");
-    const std::string chain = base + "trajectory: A\nrobot: {locked: {}}\n";
+    const std::string chain = base + "trajectory: A\nrobot: {tip: torso_lift_link}\n";
     CHECK_THAT(error_of(f.config(chain)),
-               StartsWith(at(chain, "{}") + "robot: " + urdf + ": the chain base_link -> gripper_link has 8 actuated joints"));
-    CHECK_THAT(error_of(f.config(chain)), EndsWith("(lock the others with robot.locked)"));
+               Contains("robot: " + urdf + ": the chain base_link -> torso_lift_link has no actuated joint"));
+    CHECK_THAT(error_of(f.config(chain)), EndsWith("choose another robot.root or robot.tip, or unlock a joint"));
     const std::string twice = base + "trajectory: A\nrobot: {locked: {torso_lift_joint: 0.5}}\n";
     CHECK_THAT(error_of(f.config(twice)),
                StartsWith(at(twice, "{torso") + "robot: " + urdf + ": locked joint 'torso_lift_joint' value 0.5 is outside"));

@@ -327,7 +327,7 @@ TEST_CASE("a run's trace holds the controller's diagnostics, then the plant's, e
       inner_->reset(x);
       steps_ = 0;
     }
-    bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> d) override {
+    bool step(const VecU& u, double tau, VecU& executed, std::span<double> d) override {
       const bool limited = inner_->step(u, tau, executed, {});
       d[0] = ++steps_;
       d[1] = executed.norm();
@@ -398,7 +398,7 @@ class SitePoses final : public Plant {
     hands.clear();
     states.clear();
   }
-  bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> d) override {
+  bool step(const VecU& u, double tau, VecU& executed, std::span<double> d) override {
     const bool limited = inner_->step(u, tau, executed, d);
     sites.push_back(mujoco_site_transform(*model_, inner_->state()).translation());
     return limited;

@@ -523,7 +523,7 @@ TEST_CASE("a stop request ends a trial within a step, and a figure that is not f
    public:
     explicit Overflowing(std::unique_ptr<Plant> inner) : inner_(std::move(inner)) {}
     void reset(const RobotState& x) override { inner_->reset(x); }
-    bool step(const Vec9& u, double tau, Vec9& executed, std::span<double> d) override {
+    bool step(const VecU& u, double tau, VecU& executed, std::span<double> d) override {
       return inner_->step(u, tau, executed, d);
     }
     void human_moves(const Vec6& now, const Vec6& next) override { inner_->human_moves(now, next); }

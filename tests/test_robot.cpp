@@ -651,7 +651,7 @@ TEST_CASE("a holonomic base drives along and across its heading while it turns",
   CHECK((once.base - twice.base).cwiseAbs().maxCoeff() < 1e-15);
 }
 
-TEST_CASE("chains of 1 to 12 joints load; none or more than 12 are refused naming the maximum", "[robot][errors][shapes]") {
+TEST_CASE("chains of 1 to 12 joints load, and none or more than 12 are refused naming the maximum", "[robot][errors][shapes]") {
   auto chain = [](int n) {
     std::string urdf = "<robot name='c'><link name='base_link'/>";
     for (int i = 0; i < n; ++i) {

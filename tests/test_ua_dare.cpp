@@ -1565,7 +1565,7 @@ struct PoseCase {
   }());
   RobotState x = default_initial_state();
   Vec6 s = Vec6::Zero();
-  Mat69 J = Mat69::Zero();
+  Mat6U J = Mat6U::Zero(6, 9);
   Trajectory nominal;
   std::vector<Vec3> history;
   Vec3 h = Vec3::Zero();

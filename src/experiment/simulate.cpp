@@ -78,6 +78,7 @@ double simulate_m(const Robot& robot, Plant& plant, const RobotState& initial, c
   const std::span<const Vec3> offsets(human.h);
   const RobotState& x = plant.state();  // what the plant measures; follows every step
   Plan plan;
+  plan.u[0] = VecU::Zero(m);  // sized for the robot: a controller may fill u*(0) in place
   Vec6 s;
   Mat6U jac;
   robot.pose_and_jacobian(x, s, jac);

@@ -87,9 +87,12 @@ struct PlantLimits {
   // turn rate 2 max_wheel_speed / W (unicycle), v_x, v_y and that turn rate (holonomic),
   // none (fixed), then each joint's URDF velocity limit (a URDF velocity of 0 or none means
   // no limit). +inf where there is none.
-  VecU max_input;
+  // No limits by default, sized for a 2-input base and 7 joints (as RobotState's default);
+  // Robot's own are sized for the robot.
+  VecU max_input = VecU::Constant(9, std::numeric_limits<double>::infinity());
   std::array<bool, kMaxJoints> limited{};  // joints with a position range (not continuous)
-  VecJ lower, upper;                       // per joint (n); +-inf where there is none
+  VecJ lower = VecJ::Constant(7, -std::numeric_limits<double>::infinity());  // per joint (n)
+  VecJ upper = VecJ::Constant(7, std::numeric_limits<double>::infinity());
 };
 
 struct JointInfo {

@@ -47,6 +47,25 @@ struct Plan {
   const VecU& first() const { return u[0]; }
 };
 
+// u*(k) = -N v into a plan. Eigen evaluates this product a coefficient at a time into a
+// destination that is not 16-byte aligned until it reaches an aligned one, and summing a
+// coefficient alone rounds differently from the packets. The fixed-size plans of earlier
+// versions held u*(k) at alternating alignments (72-byte vectors after an int: u*(k)
+// misaligned for even k); the 9-input plan is evaluated at those, so that its bits stay
+// what they were. Other sizes have no earlier bits to keep.
+template <class NMatrix, class Vector>
+inline void store_input(int k, const NMatrix& N, const Vector& v, VecU& out) {
+  constexpr int M = NMatrix::RowsAtCompileTime;
+  if constexpr (M == Eigen::Dynamic) {
+    out.noalias() = -N.lazyProduct(v);
+  } else {
+    alignas(16) double buffer[M + 1];
+    Eigen::Map<Eigen::Matrix<double, M, 1>> u(buffer + (k % 2 == 0 ? 1 : 0));
+    u.noalias() = -N.lazyProduct(v);
+    out = u;
+  }
+}
+
 // Weights of the tracking cost; validated once, reused by every solve.
 struct Weights {
   Mat6 Q = Mat6::Identity();

@@ -424,9 +424,7 @@ bool LeqgSolver::recurse_general(const Horizon& h, double theta, const Form& f, 
     Vec6 s1;
     s1.noalias() = f.Ft.lazyProduct(v);
     ldlt_apply6(Wf[i], Dinv[i], s1);
-    constexpr int M = std::decay_t<decltype(f.N)>::RowsAtCompileTime;
-    out.u[i].resize(f.N.rows());
-    sized<M, 1>(out.u[i]).noalias() = -f.N.lazyProduct(s1);
+    store_input(k, f.N, s1, out.u[i]);
     e += d[i];
     e.noalias() -= f.F.lazyProduct(s1);
     if (trace) trace->e[i + 1] = e;

@@ -44,9 +44,7 @@ inline void forward(const Form& f, int H, const Vec6& e0, const std::array<Mat6,
     const auto i = static_cast<std::size_t>(k);
     Vec6 v = pt[i];
     v.noalias() += Z[i].lazyProduct(et);
-    constexpr int M = std::decay_t<decltype(f.N)>::RowsAtCompileTime;
-    out.u[i].resize(f.N.rows());
-    sized<M, 1>(out.u[i]).noalias() = -f.N.lazyProduct(v);
+    store_input(k, f.N, v, out.u[i]);
     et += dt[i] - v;
     if (e) (*e)[i + 1].noalias() = f.F.lazyProduct(et);
   }

@@ -332,8 +332,7 @@ void UaDareSolver::solve_general(const Horizon& h, const FastFormT<M>& f, Plan& 
     Vec6 s;
     s.noalias() = f.Ft.lazyProduct(v);
     ldlt_apply6(Wf[i], Dinv[i], s);
-    out.u[i].resize(f.N.rows());
-    sized<M, 1>(out.u[i]).noalias() = -f.N.lazyProduct(s);
+    store_input(k, f.N, s, out.u[i]);
     e += d[i];
     e.noalias() -= F.lazyProduct(s);
     if (trace) trace->e[i + 1] = e;
