@@ -192,7 +192,7 @@ class PythonController final : public Controller {
     } catch (py::error_already_set& e) {
       fail(o.t, describe_exception(e), e.value());
     }
-    read_decision(o.t, result, out, diagnostics);
+    read_decision(o.t, static_cast<int>(o.jacobian.cols()), result, out, diagnostics);
   }
 
  private:
@@ -270,7 +270,7 @@ class PythonController final : public Controller {
     fresh_ = true;
   }
 
-  void read_decision(int t, const py::object& result, Plan& out, std::span<double> diagnostics) {
+  void read_decision(int t, int m, const py::object& result, Plan& out, std::span<double> diagnostics) {
     py::object u_object = result, cost = py::none(), diag = py::none();
     if (py::isinstance<py::tuple>(result)) {
       const auto parts = result.cast<py::tuple>();
@@ -283,22 +283,20 @@ class PythonController final : public Controller {
       if (parts.size() > 1) cost = parts[1];
       if (parts.size() > 2) diag = parts[2];
     }
-    if (u_object.is_none())
-      fail(t, "plan returned None for the input; it must be 9 numbers (u = [base a, base b, dq1..dq7])", py::handle());
+    const std::string layout = fmt::format("{} numbers (u = [the base's inputs, dq1..dqn], the Jacobian's columns)", m);
+    if (u_object.is_none()) fail(t, fmt::format("plan returned None for the input; it must be {}", layout), py::handle());
     if (!real_numbers(u_object))
-      fail(t, fmt::format("plan returned {} for the input; it must be 9 numbers (u = [base a, base b, dq1..dq7])",
-                          what_it_is(u_object)),
-           py::handle());
+      fail(t, fmt::format("plan returned {} for the input; it must be {}", what_it_is(u_object), layout), py::handle());
     auto u = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(u_object);
-    if (u.ndim() != 1 || u.shape(0) != kInput) {
+    if (u.ndim() != 1 || u.shape(0) != m) {
       std::string shape;
       for (py::ssize_t i = 0; i < u.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(u.shape(i));
       if (u.ndim() == 1) shape += ",";
-      fail(t, fmt::format("plan returned an input of shape ({}); it must have shape (9,) (u = [base a, base b, dq1..dq7])",
-                          shape),
+      fail(t, fmt::format("plan returned an input of shape ({}); it must have shape ({},): {}", shape, m, layout),
            py::handle());
     }
-    for (int j = 0; j < kInput; ++j) {
+    out.u[0].resize(m);
+    for (int j = 0; j < m; ++j) {
       const double v = u.at(j);
       if (!std::isfinite(v)) fail(t, fmt::format("plan returned u[{}] = {}; every input must be finite", j, v), py::handle());
       out.u[0](j) = v;
@@ -497,10 +495,23 @@ PyObservation new_observation(int t, double tau, const py::object& theta, const 
     using M = decltype(zero);
     return a.is_none() ? M(M::Zero()) : to_fixed<M::RowsAtCompileTime, M::ColsAtCompileTime>(a, what);
   };
-  o.theta = fixed(theta, Eigen::Matrix<double, kTheta, 1>{}, "Observation: theta (psi, q1..q7)");
+  // theta and the Jacobian take the robot's sizes: 1 + n and 6 x m (the Fetch's 8 and
+  // 6 x 9 when left out).
+  const int theta_size = theta.is_none() ? 8 : leading_size(theta);
+  if (theta_size < 2 || theta_size > kMaxTheta)
+    throw usage_error("Observation: theta (psi, q1..qn) must have 1 + n entries, 1 <= n <= {}, got {}", kMaxJoints,
+                      theta_size);
+  o.theta = theta.is_none() ? VecQ(VecQ::Zero(8)) : to_matrix<VecQ>(theta, "Observation: theta (psi, q1..qn)", theta_size, 1);
   o.base = fixed(base, Eigen::Matrix<double, 2, 1>{}, "Observation: base (x, y)");
   o.pose = fixed(pose, Vec6{}, "Observation: pose");
-  o.jacobian = fixed(jacobian, Mat69{}, "Observation: jacobian");
+  int m = 9;
+  if (!jacobian.is_none()) {
+    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(jacobian);
+    m = a && a.ndim() == 2 ? static_cast<int>(a.shape(1)) : 0;
+    if (m < 1 || m > kMaxInput)
+      throw usage_error("Observation: jacobian must have shape (6, m), 1 <= m <= {}", kMaxInput);
+  }
+  o.jacobian = jacobian.is_none() ? Mat6U(Mat6U::Zero(kPose, m)) : to_matrix<Mat6U>(jacobian, "Observation: jacobian", kPose, m);
   o.h = fixed(h, Vec3{}, "Observation: h");
   o.error = fixed(error, Vec6{}, "Observation: error");
   bool finite = o.theta.allFinite() && o.base.allFinite() && o.pose.allFinite() && o.jacobian.allFinite() &&
@@ -560,16 +571,34 @@ PyContext new_context(const std::string& name, const std::string& kind, const py
   c.kind = kind;
   c.params = params.is_none() ? py::dict() : py::dict(py::reinterpret_borrow<py::object>(params));
   c.Q = to_numpy(weight(Q, Mat6{}, "ControllerContext: Q"));
-  c.R = to_numpy(weight(R, Mat9{}, "ControllerContext: R"));
+  // The input count m: R's when it is an array, else max_input's length, else the Fetch's 9.
+  int m = 9;
+  {
+    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(R);
+    if (a && a.ndim() >= 1) m = static_cast<int>(a.shape(0));
+    else if (!max_input.is_none()) m = leading_size(max_input);
+    if (m < 1 || m > kMaxInput)
+      throw usage_error("ControllerContext: R must be a number, m numbers or m x m with 1 <= m <= {}, got m = {}",
+                        kMaxInput, m);
+    if (a && a.ndim() == 0) c.R = to_numpy(MatU(MatU::Identity(m, m) * *a.data()));
+    else if (a && a.ndim() == 1) c.R = to_numpy(MatU(a.size() == m ? MatU(to_matrix<VecU>(R, "ControllerContext: R", m, 1).asDiagonal()) : MatU()));
+    else c.R = to_numpy(to_matrix<MatU>(R, "ControllerContext: R", m, m));
+  }
   c.horizon = horizon;
   c.tau = tau;
   c.mu = to_numpy(mu.is_none() ? Vec3(Vec3::Zero()) : to_fixed<kHuman, 1>(mu, "ControllerContext: mu"));
   c.sigma = to_numpy(sigma.is_none() ? Mat3(Mat3::Zero()) : to_fixed<kHuman, kHuman>(sigma, "ControllerContext: sigma"));
   c.process = process;
-  const PlantLimits none;
-  c.max_input = to_numpy(max_input.is_none() ? none.max_input : to_fixed<kInput, 1>(max_input, "ControllerContext: max_input"));
-  c.lower = to_numpy(lower.is_none() ? none.lower : to_fixed<kArm, 1>(lower, "ControllerContext: lower"));
-  c.upper = to_numpy(upper.is_none() ? none.upper : to_fixed<kArm, 1>(upper, "ControllerContext: upper"));
+  // No limits unless given: m inputs, and the joints as many as lower/upper give (or m - 2,
+  // the Fetch's kind of base, when neither does).
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const int n = !lower.is_none() ? leading_size(lower) : !upper.is_none() ? leading_size(upper) : std::max(1, m - 2);
+  if (n < 1 || n > kMaxJoints)
+    throw usage_error("ControllerContext: lower and upper must hold n joint limits, 1 <= n <= {}, got {}", kMaxJoints, n);
+  c.max_input = to_numpy(max_input.is_none() ? VecU(VecU::Constant(m, inf))
+                                             : to_matrix<VecU>(max_input, "ControllerContext: max_input", m, 1));
+  c.lower = to_numpy(lower.is_none() ? VecJ(VecJ::Constant(n, -inf)) : to_matrix<VecJ>(lower, "ControllerContext: lower", n, 1));
+  c.upper = to_numpy(upper.is_none() ? VecJ(VecJ::Constant(n, inf)) : to_matrix<VecJ>(upper, "ControllerContext: upper", n, 1));
   for (auto* a : {&c.Q, &c.R, &c.mu, &c.sigma, &c.max_input, &c.lower, &c.upper})
     a->attr("setflags")(py::arg("write") = false);
   return c;
@@ -632,13 +661,13 @@ void add_controllers(py::module_& m) {
                     "outcome, numbered t + 1 there: u(t) and s(t + 1)")
       .def_readonly("tau", &PyObservation::tau, "the control period tau (s)")
       .def_property_readonly("theta", array_of(&PyObservation::theta, &PyObservation::theta_array),
-                             "theta(t) = [psi, q1..q7] (8,): the base heading and the arm joints (rad)")
+                             "theta(t) = [psi, q1..qn] (1 + n,): the base heading and the chain's joints (rad, m for a prismatic joint)")
       .def_property_readonly("base", array_of(&PyObservation::base, &PyObservation::base_array),
                              "the base position [x, y] (2,) (m)")
       .def_property_readonly("pose", array_of(&PyObservation::pose, &PyObservation::pose_array),
                              "s(t) = [x, y, z, roll, pitch, yaw] (6,): the gripper pose (m, rad)")
       .def_property_readonly("jacobian", array_of(&PyObservation::jacobian, &PyObservation::jacobian_array),
-                             "J(theta(t)) = ds/du (6, 9): s(t + 1) ~ s(t) + tau J u(t)")
+                             "J(theta(t)) = ds/du (6, m), m the robot's inputs: s(t + 1) ~ s(t) + tau J u(t)")
       .def_property_readonly("h", array_of(&PyObservation::h, &PyObservation::h_array), "the human's offset h(t) (3,) (m)")
       .def_property_readonly(
           "history",

@@ -135,7 +135,7 @@ py::dict trace_arrays(const Trace& t) {
   vec("nominal", &StepRecord::nominal, kPose);
   vec("reference", &StepRecord::reference, kPose);
   vec("error", &StepRecord::error, kPose);
-  vec("u", &StepRecord::u, kInput);
+  vec("u", &StepRecord::u, t.steps.empty() ? 0 : static_cast<int>(t.steps.front().u.size()));
   auto scalar = [&](const char* name, double StepRecord::*member) {
     out[name] = per_step(t, 0, [member](const StepRecord& r, double* d) { *d = r.*member; });
   };
@@ -418,9 +418,10 @@ Robot make_robot(std::optional<fs::path> urdf, const std::string& base_model, co
   return Robot::load(spec);
 }
 
-RobotState robot_state(py::handle joints, py::handle base) {
+RobotState robot_state(const Robot& robot, py::handle joints, py::handle base) {
   RobotState x;
-  x.theta = to_fixed<kTheta, 1>(joints, "joints (psi, q1, ..., q7)");
+  const int n = robot.dims().joints;
+  x.theta = to_matrix<VecQ>(joints, fmt::format("joints (psi, q1, ..., q{})", n), n + 1, 1);
   x.base = to_fixed<2, 1>(base, "base (x, y)");
   if (!x.theta.allFinite() || !x.base.allFinite()) throw usage_error("joints and base must be finite");
   return x;
@@ -485,8 +486,8 @@ PYBIND11_MODULE(_uampc, m) {
       .def("pose_and_jacobian",
            [](const Robot& r, py::handle joints, py::handle base) {
              Vec6 s;
-             Mat69 jac;
-             r.pose_and_jacobian(robot_state(joints, base), s, jac);
+             Mat6U jac;
+             r.pose_and_jacobian(robot_state(r, joints, base), s, jac);
              return py::make_tuple(to_numpy(s), to_numpy(jac));
            })
       .def("joint_names",

@@ -13,10 +13,10 @@ namespace uampc::python {
 struct PyObservation {
   int t = 0;
   double tau = 0;
-  Eigen::Matrix<double, kTheta, 1> theta;
+  VecQ theta;  // [psi, q1..qn]
   Eigen::Matrix<double, 2, 1> base;
   Vec6 pose, error;
-  Mat69 jacobian;
+  Mat6U jacobian;  // 6 x m
   Vec3 h;
   std::vector<Vec3> history;     // h(0..t)
   py::array_t<double> nominal;   // r(0..T), read-only, shared by the steps of a run

@@ -30,6 +30,24 @@ Eigen::Matrix<double, N, N> weight(py::handle w, const char* what) {
   return to_fixed<N, N>(w, what);
 }
 
+// R for m inputs: a number (times I), m numbers (a diagonal) or m x m.
+MatU input_weight(py::handle w, int m, const char* what) {
+  Array a = Array::ensure(w);
+  if (a && a.ndim() == 0) return MatU::Identity(m, m) * *a.data();
+  if (a && a.ndim() == 1 && a.shape(0) == m) return to_matrix<VecU>(w, what, m, 1).asDiagonal();
+  return to_matrix<MatU>(w, what, m, m);
+}
+// The input count a solver takes: R's size when R is an array, else `m` (None: the Fetch's 9).
+int input_count(py::handle R, const py::object& m) {
+  Array a = Array::ensure(R);
+  const int n = a && a.ndim() >= 1 ? static_cast<int>(a.shape(0)) : m.is_none() ? 9 : py::cast<int>(m);
+  if (n < 1 || n > kMaxInput)
+    throw usage_error("UaDareSolver: the input count m (R's size, or m=) must be in 1..{}, got {}", kMaxInput, n);
+  if (!m.is_none() && py::cast<int>(m) != n)
+    throw usage_error("UaDareSolver: m = {} but R is {} x {}", py::cast<int>(m), n, n);
+  return n;
+}
+
 // The doubles of an argument: read in place when it is an aligned, C-ordered float64 numpy
 // array (what a controller passes: numpy's own arrays), else from its conversion, kept in
 // `keep`. Null data when numpy cannot convert it.
@@ -79,7 +97,7 @@ const double* exactly(py::handle object, py::object& keep, py::ssize_t rows, py:
 // arrays are made when read.
 struct Solution {
   int H = 0;
-  std::vector<Vec9> u;
+  std::vector<VecU> u;  // m each
   double cost = 0, c0 = 0;
   Mat6 P0;
   Vec6 p0;
@@ -87,23 +105,27 @@ struct Solution {
 
 class PreparedSolver {
  public:
-  PreparedSolver(const py::object& Q, const py::object& R, int H) : solver_(checked(Q, R)), H_(H) {
+  PreparedSolver(const py::object& Q, const py::object& R, int H, const py::object& m)
+      : m_(input_count(R, m)), solver_(checked(Q, R, m_)), H_(H) {
     if (H < 1 || H > kMaxHorizon) throw usage_error("UaDareSolver: H must be an integer in 1..{}, got {}", kMaxHorizon, H);
     h_.H = H;
+    h_.B = Mat6U::Zero(kPose, m_);
   }
+  int m() const { return m_; }
   int H() const { return H_; }
   const Weights& weights() const { return solver_.weights(); }
 
-  // The solve of model.md's horizon problem with B (6, 9), the window ref = r(0..H)
+  // The solve of model.md's horizon problem with B (6, m), the window ref = r(0..H)
   // (H + 1, 6), e0 (6,) and the belief mu (3,), sigma (3, 3) (None: zero, N-BHU).
   Solution solve(const py::object& B, const py::object& ref, const py::object& e0, const py::object& mu,
                  const py::object& sigma) {
     py::object b, r, e;  // conversions, when an argument needs one (a default array_t would be a new array)
-    const double* bd = exactly(B, b, kPose, kInput, "B", "(6, 9)");
+    const std::string shape = fmt::format("(6, {})", m_);
+    const double* bd = exactly(B, b, kPose, m_, "B", shape.c_str());
     const double* rd = exactly(ref, r, H_ + 1, kPose, "ref (the window r(0..H))", nullptr);
     const double* ed = exactly(e0, e, kPose, 0, "e0", "(6,)");
     for (int i = 0; i < kPose; ++i)
-      for (int j = 0; j < kInput; ++j) h_.B(i, j) = bd[i * kInput + j];
+      for (int j = 0; j < m_; ++j) h_.B(i, j) = bd[i * m_ + j];
     for (int k = 0; k <= H_; ++k) std::memcpy(h_.ref[static_cast<std::size_t>(k)].data(), rd + k * kPose, sizeof(double) * kPose);
     std::memcpy(h_.e0.data(), ed, sizeof(double) * kPose);
     return run(mu, sigma);
@@ -115,6 +137,8 @@ class PreparedSolver {
     if (py::isinstance<PyObservation>(obs)) {
       // The values themselves, without the arrays.
       const auto& o = obs.cast<const PyObservation&>();
+      if (o.jacobian.cols() != m_)
+        throw usage_error("obs.jacobian must have shape (6, {}), got (6, {})", m_, o.jacobian.cols());
       h_.B = o.tau * o.jacobian;
       const double* r = o.nominal.data();
       const long long last = o.nominal.shape(0) - 1;
@@ -128,13 +152,14 @@ class PreparedSolver {
     const long long t = py::cast<long long>(obs.attr("t"));
     py::object jac = obs.attr("jacobian"), nominal = obs.attr("nominal"), error = obs.attr("error");
     py::object j, n, e;
-    const double* jd = exactly(jac, j, kPose, kInput, "obs.jacobian", "(6, 9)");
+    const std::string shape = fmt::format("(6, {})", m_);
+    const double* jd = exactly(jac, j, kPose, m_, "obs.jacobian", shape.c_str());
     const Doubles nd = doubles(nominal, n);
     if (!nd.data || nd.ndim != 2 || nd.shape[1] != kPose || nd.shape[0] <= t || t < 0)
       throw usage_error("obs.nominal must be r(0..T) of shape (T + 1, 6) with T >= obs.t = {}", t);
     const double* ed = exactly(error, e, kPose, 0, "obs.error", "(6,)");
     for (int i = 0; i < kPose; ++i)
-      for (int c = 0; c < kInput; ++c) h_.B(i, c) = tau * jd[i * kInput + c];
+      for (int c = 0; c < m_; ++c) h_.B(i, c) = tau * jd[i * m_ + c];
     const long long last = nd.shape[0] - 1;
     for (int k = 0; k <= H_; ++k)
       std::memcpy(h_.ref[static_cast<std::size_t>(k)].data(), nd.data + std::min<long long>(t + k, last) * kPose,
@@ -144,8 +169,8 @@ class PreparedSolver {
   }
 
  private:
-  static Weights checked(py::handle Q, py::handle R) {
-    Weights w{weight<kPose>(Q, "Q"), weight<kInput>(R, "R")};
+  static Weights checked(py::handle Q, py::handle R, int m) {
+    Weights w{weight<kPose>(Q, "Q"), input_weight(R, m, "R")};
     validate_weights(w);
     return w;
   }
@@ -200,6 +225,7 @@ class PreparedSolver {
     checked_belief_ = true;
   }
 
+  int m_;
   UaDareSolver solver_;
   int H_;
   Horizon h_;  // the scratch horizon and plan (GIL held throughout a call: one call at a time)
@@ -215,18 +241,19 @@ void add_solver(py::module_& m) {
                        "arrays are made when read.")
       .def_property_readonly(
           "u0", [](const Solution& s) { return to_numpy(s.u[0]); },
-          "u*(0) (9,): the input to apply now (base inputs in m/s or rad/s per the base model, then the arm joint "
+          "u*(0) (m,): the input to apply now (base inputs in m/s or rad/s per the base model, then the arm joint "
           "rates in rad/s)")
       .def_property_readonly(
           "plan",
           [](const Solution& s) {
-            py::array_t<double> u({static_cast<py::ssize_t>(s.H), static_cast<py::ssize_t>(kInput)});
+            const auto m = static_cast<py::ssize_t>(s.u[0].size());
+            py::array_t<double> u({static_cast<py::ssize_t>(s.H), m});
             for (int k = 0; k < s.H; ++k)
-              std::memcpy(u.mutable_data() + k * kInput, s.u[static_cast<std::size_t>(k)].data(),
-                          sizeof(double) * kInput);
+              std::memcpy(u.mutable_data() + k * m, s.u[static_cast<std::size_t>(k)].data(),
+                          sizeof(double) * static_cast<std::size_t>(m));
             return u;
           },
-          "u*(0..H-1) (H, 9) along the mean error trajectory")
+          "u*(0..H-1) (H, m) along the mean error trajectory")
       .def_property_readonly(
           "cost", [](const Solution& s) { return s.cost; },
           "J*(e0) = e0' P0 e0 + 2 e0' p0 + c0, the predicted cost of the horizon (units of the weights)")
@@ -240,15 +267,17 @@ void add_solver(py::module_& m) {
       .def("__repr__", [](const Solution& s) { return fmt::format("<uampc.Solution H = {}, cost = {}>", s.H, s.cost); });
 
   py::class_<PreparedSolver>(m, "UaDareSolver",
-                             "The ua-DARE solver of the ua_dare kind, prepared for the weights Q (6, 6) and R (9, 9) "
+                             "The ua-DARE solver of the ua_dare kind, prepared for the weights Q (6, 6) and R (m, m) "
                              "and the horizon H: construct it once (in a controller's factory), solve every step.")
-      .def(py::init<const py::object&, const py::object&, int>(), py::arg("Q"), py::arg("R"), py::arg("H"),
+      .def(py::init<const py::object&, const py::object&, int, const py::object&>(), py::arg("Q"), py::arg("R"),
+           py::arg("H"), py::arg("m") = py::none(),
            "Q, R: a number (times I), a diagonal or a matrix (Q symmetric positive semidefinite, R symmetric "
-           "positive definite); H: the horizon, 1..64 steps. A bad weight raises ConfigError.")
+           "positive definite); H: the horizon, 1..64 steps; m: the robot's input count, R's size when R is an "
+           "array, else m (None: the Fetch's 9). A bad weight raises ConfigError.")
       .def("solve", &PreparedSolver::solve, py::arg("B"), py::arg("ref"), py::arg("e0"), py::arg("mu") = py::none(),
            py::arg("sigma") = py::none(),
            "solve(B, ref, e0, mu=None, sigma=None) -> Solution\n\n"
-           "One solve: B = tau J(theta) (6, 9); ref = the window r(0..H) (H + 1, 6: m and rad); e0 = e(0) (6,); mu "
+           "One solve: B = tau J(theta) (6, m); ref = the window r(0..H) (H + 1, 6: m and rad); e0 = e(0) (6,); mu "
            "(3,, m per step) and sigma (3, 3, m^2) the belief about the human's step (None: zero, N-BHU). The same "
            "bits as the ua_dare kind. A bad shape or a non-finite value raises ConfigError, a solve that overflows "
            "RunError.")
@@ -260,7 +289,7 @@ void add_solver(py::module_& m) {
       .def_property_readonly(
           "Q", [](const PreparedSolver& s) { return to_numpy(s.weights().Q); }, "Q (6, 6)")
       .def_property_readonly(
-          "R", [](const PreparedSolver& s) { return to_numpy(s.weights().R); }, "R (9, 9)")
+          "R", [](const PreparedSolver& s) { return to_numpy(s.weights().R); }, "R (m, m)")
       .def("__repr__", [](const PreparedSolver& s) { return fmt::format("<uampc.UaDareSolver H = {}>", s.H()); });
 }
 

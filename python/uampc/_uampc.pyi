@@ -32,7 +32,7 @@ class ControllerContext:
     @property
     def Q(self) -> Array: ...          # (6, 6)
     @property
-    def R(self) -> Array: ...          # (9, 9)
+    def R(self) -> Array: ...          # (m, m)
     @property
     def horizon(self) -> int: ...      # steps
     @property
@@ -44,7 +44,7 @@ class ControllerContext:
     @property
     def process(self) -> str: ...
     @property
-    def max_input(self) -> Array: ...  # (9,)
+    def max_input(self) -> Array: ...  # (m,)
     @property
     def lower(self) -> Array: ...      # (7,) rad
     @property
@@ -62,13 +62,13 @@ class Observation:
     @property
     def tau(self) -> float: ...        # s
     @property
-    def theta(self) -> Array: ...      # (8,) rad
+    def theta(self) -> Array: ...      # (1 + n,) rad
     @property
     def base(self) -> Array: ...       # (2,) m
     @property
     def pose(self) -> Array: ...       # (6,) m, rad
     @property
-    def jacobian(self) -> Array: ...   # (6, 9)
+    def jacobian(self) -> Array: ...   # (6, m)
     @property
     def h(self) -> Array: ...          # (3,) m
     @property
@@ -82,7 +82,7 @@ class Observation:
 class Solution:
     """One ua-DARE solve."""
     @property
-    def u0(self) -> Array: ...         # (9,)
+    def u0(self) -> Array: ...         # (m,)
     @property
     def plan(self) -> Array: ...       # (H, 9)
     @property
@@ -98,7 +98,7 @@ class Solution:
 
 class UaDareSolver:
     """The ua-DARE solver prepared for Q, R and H."""
-    def __init__(self, Q: ArrayLike, R: ArrayLike, H: int) -> None: ...
+    def __init__(self, Q: ArrayLike, R: ArrayLike, H: int, m: Optional[int] = None) -> None: ...
     def solve(self, B: ArrayLike, ref: ArrayLike, e0: ArrayLike, mu: Optional[ArrayLike] = None,
               sigma: Optional[ArrayLike] = None) -> Solution: ...
     def plan(self, obs: Observation, mu: Optional[ArrayLike] = None, sigma: Optional[ArrayLike] = None) -> Solution: ...

@@ -32,9 +32,9 @@ const Robot& load_robot(const Reader& r, Caches& c, const RobotSpec& spec, const
     if (const auto it = origins.of.find(setting); it != origins.of.end() && !r.given(setting))
       note = fmt::format(" ({} not given: the value is {}; give {} to change it)", setting,
                          it->second == "from the URDF" ? "the URDF's" : "the " + it->second + "'s", setting);
-    if (ex.subject() == "chain")  // the fix is to lock joints
-      throw usage_error("{}: robot: {}: the chain {} (lock the others with robot.locked)",
-                        r.where(r.given("robot.locked") ? "robot.locked" : fallback), file, ex.problem());
+    if (ex.subject() == "chain")  // the problem says what to change
+      throw usage_error("{}: robot: {}: the chain {}", r.where(r.given("robot.locked") ? "robot.locked" : fallback),
+                        file, ex.problem());
     if (ex.subject() == "locked") throw usage_error("{}: robot: {}{}", r.where(at), ex.what(), note);
     // A tip is accepted when it is a link below the root: list those that end a chain.
     if (ex.subject() == "tip") {
@@ -273,7 +273,7 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   // A wheeled base has no size or speed a URDF of the arm would say: the preset's, or given.
   const auto wheel_value = [&](const char* key, double& value, const std::optional<double>& preset_value,
                                const char* what) {
-    if (r.given(key)) return;
+    if (r.given(key) || spec.base_model == BaseModel::fixed) return;  // a fixed base has no wheels
     if (!preset_value)
       r.fail(key, r.get(key), "{} must be given for the base model {}, {}: {}", key, to_string(spec.base_model), what,
              none_gives("gives"));
@@ -290,12 +290,18 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   read_mujoco(r, spec, robot, preset, origins);
   RobotState& x = s.initial;  // the heading is a plain key, read already
   x.base = r.vector_at<2>("robot.initial.base", x.base, "x_b, y_b in metres");
+  const int n = robot.dims().joints;
+  if (x.theta.size() != robot.dims().theta()) {  // another chain than the default state's: joints at 0
+    const double heading = x.theta(0);
+    x.theta = robot.rest_state().theta;
+    x.theta(0) = heading;
+  }
 
   // Each joint's start: the config's, else the preset's, else the URDF's zero clipped into
   // the joint's limits.
   enum class From { config, preset_default, urdf_default };
-  std::array<From, kArm> origin{};
-  for (int j = 0; j < kArm; ++j) {
+  std::array<From, kMaxJoints> origin{};
+  for (int j = 0; j < n; ++j) {
     const auto& info = robot.joints()[static_cast<std::size_t>(j)];
     x.theta(1 + j) = info.continuous ? 0.0 : std::clamp(0.0, info.lower, info.upper);
     origin[static_cast<std::size_t>(j)] = From::urdf_default;
@@ -319,12 +325,12 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
         origin[static_cast<std::size_t>(j)] = From::preset_default;
       }
     } else {
-      if (pj.list.size() != static_cast<std::size_t>(kArm))
+      if (pj.list.size() != static_cast<std::size_t>(n))
         throw usage_error("{}: robot: preset {} ({}): initial.joints lists {} positions, but the chain {} -> {} has {} "
                           "joints; give robot.initial.joints",
                           r.where("robot.initial.joints"), preset->name, pj.where, pj.list.size(), spec.root,
-                          spec.tip, kArm);
-      for (int j = 0; j < kArm; ++j) {
+                          spec.tip, n);
+      for (int j = 0; j < n; ++j) {
         x.theta(1 + j) = pj.list[static_cast<std::size_t>(j)];
         origin[static_cast<std::size_t>(j)] = From::preset_default;
       }
@@ -332,7 +338,7 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
   }
 
   const auto joints = r.get("robot.initial.joints");
-  std::array<YAML::Node, kArm> written;  // per joint, where its value was given
+  std::array<YAML::Node, kMaxJoints> written;  // per joint, where its value was given
   if (joints.IsDefined() && joints.IsMap()) {
     for (const auto& e : r.entries_at("robot.initial.joints", "joint name -> position (rad)")) {
       const auto shown = "robot.initial.joints." + e.name;
@@ -349,22 +355,22 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
       origin[static_cast<std::size_t>(j)] = From::config;
     }
   } else if (joints.IsDefined()) {
-    if (!joints.IsSequence() || joints.size() != kArm)
+    if (!joints.IsSequence() || joints.size() != static_cast<std::size_t>(n))
       r.fail("robot.initial.joints", joints,
-             "robot.initial.joints must be a list of {} joint positions (rad) or a map joint name -> "
-             "position, got {}",
-             kArm, value_text(joints));
-    for (int j = 0; j < kArm; ++j) {
+             "robot.initial.joints must be a list of {} joint positions (rad or m, one per joint of the chain) or a "
+             "map joint name -> position, got {}",
+             n, value_text(joints));
+    for (int j = 0; j < n; ++j) {
       x.theta(1 + j) = r.real("robot.initial.joints", joints[j], fmt::format("robot.initial.joints[{}]", j),
                               "a joint position (rad)");
       written[static_cast<std::size_t>(j)] = joints[j];
       origin[static_cast<std::size_t>(j)] = From::config;
     }
   }
-  const auto any = [&](From f) { return std::find(origin.begin(), origin.end(), f) != origin.end(); };
+  const auto any = [&](From f) { return std::find(origin.begin(), origin.begin() + n, f) != origin.begin() + n; };
   if (any(From::preset_default)) from("robot.initial.joints", from_preset);
   else if (any(From::urdf_default)) from("robot.initial.joints", "from the URDF");
-  for (int j = 0; j < kArm; ++j) {
+  for (int j = 0; j < n; ++j) {
     const auto& info = robot.joints()[static_cast<std::size_t>(j)];
     const double q = x.theta(1 + j);
     if (info.continuous || (q >= info.lower && q <= info.upper)) continue;
@@ -379,7 +385,7 @@ void read_robot(const Reader& r, Caches& c, RunSettings& s) {
                       "position is the preset {}'s ({}); give robot.initial.joints, a list of {} positions (rad) or "
                       "a map joint name -> position, within the limits",
                       r.file(), info.name, real_text(q), real_text(info.lower), real_text(info.upper),
-                      spec.urdf.string(), preset->name, preset->joints->where, kArm);
+                      spec.urdf.string(), preset->name, preset->joints->where, n);
   }
 }
 
@@ -399,7 +405,7 @@ void dump_robot(Dump& d, std::string_view key, const Experiment& e) {
   } else if (key == "robot.initial.base") {
     d.line("robot.initial.base", list_text(s.initial.base));
   } else if (key == "robot.initial.joints") {
-    d.line("robot.initial.joints", list_text(s.initial.theta.tail<kArm>()));
+    d.line("robot.initial.joints", list_text(s.initial.theta.tail(s.initial.theta.size() - 1)));
   }
 }
 
@@ -417,7 +423,7 @@ void identify_robot(Identity& id, std::string_view key, const Experiment&, const
   } else if (key == "robot.initial.base") {
     id.matrix(s.initial.base);
   } else if (key == "robot.initial.joints") {
-    id.matrix(s.initial.theta.tail<kArm>());
+    id.matrix(s.initial.theta.tail(s.initial.theta.size() - 1));
   }
 }
 
