@@ -507,9 +507,13 @@ PyObservation new_observation(int t, double tau, const py::object& theta, const 
   int m = 9;
   if (!jacobian.is_none()) {
     auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(jacobian);
-    m = a && a.ndim() == 2 ? static_cast<int>(a.shape(1)) : 0;
-    if (m < 1 || m > kMaxInput)
-      throw usage_error("Observation: jacobian must have shape (6, m), 1 <= m <= {}", kMaxInput);
+    m = a && a.ndim() == 2 && a.shape(0) == kPose ? static_cast<int>(a.shape(1)) : 0;
+    if (m < 1 || m > kMaxInput) {
+      std::string got;
+      for (py::ssize_t i = 0; a && i < a.ndim(); ++i) got += (i ? ", " : "") + std::to_string(a.shape(i));
+      throw usage_error("Observation: jacobian must have shape (6, m), 1 <= m <= {} the robot's inputs, got ({})",
+                        kMaxInput, got);
+    }
   }
   o.jacobian = jacobian.is_none() ? Mat6U(Mat6U::Zero(kPose, m)) : to_matrix<Mat6U>(jacobian, "Observation: jacobian", kPose, m);
   o.h = fixed(h, Vec3{}, "Observation: h");

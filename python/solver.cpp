@@ -286,6 +286,7 @@ void add_solver(py::module_& m) {
            "The ua_dare kind's step from an Observation: solve(obs.tau * obs.jacobian, obs.window(H), obs.error, "
            "mu, sigma), without making those arrays.")
       .def_property_readonly("H", &PreparedSolver::H, "the horizon H")
+      .def_property_readonly("m", &PreparedSolver::m, "the input count m (the robot's: base inputs + joints)")
       .def_property_readonly(
           "Q", [](const PreparedSolver& s) { return to_numpy(s.weights().Q); }, "Q (6, 6)")
       .def_property_readonly(

@@ -268,7 +268,7 @@ def test_a_controller_tested_on_a_hand_made_observation():
     s = uampc.ua_dare(0.1 * J, nominal[3:9], pose - nominal[3], Q=10000, R=1, mu=[0.005, 0, 0],
                       sigma=np.eye(3) * 1e-4)
     assert same_bits(u, s.u0) and bits(cost) == bits(s.cost) and cost > 0
-    with pytest.raises(uampc.ConfigError, match=r"Observation: jacobian must have shape \(6, 9\), got \(9, 6\)"):
+    with pytest.raises(uampc.ConfigError, match=r"Observation: jacobian must have shape \(6, m\), 1 <= m <= 15 the robot's inputs, got \(9, 6\)"):
         uampc.Observation(jacobian=J.T)
     with pytest.raises(uampc.ConfigError, match="history h\\(0..t\\) must have t \\+ 1 = 3 rows, got 2"):
         uampc.Observation(t=2, history=np.zeros((2, 3)))
@@ -436,3 +436,21 @@ def test_a_tuple_as_the_input_is_explained(source):
     with pytest.raises(uampc.ControllerError, match="a tuple of 9 items; a tuple is read as \\(u, cost\\) or "
                                                     "\\(u, cost, diagnostics\\): return u itself as a list"):
         uampc.run(e, threads=1)
+
+
+def test_the_prepared_solver_takes_the_robots_input_count():
+    # A 7-input robot (a fixed-base 7-joint arm): R's size sets m, B must be 6 x 7, and the
+    # plan has 7 entries per step; the solve is the one of the same problem through ua_dare.
+    B, ref, e0 = horizon()
+    B7 = np.ascontiguousarray(B[:, 2:])
+    solver = uampc.UaDareSolver(10000, np.eye(7), 5)
+    assert solver.m == 7
+    s = solver.solve(B7, ref, e0)
+    assert s.u0.shape == (7,) and s.plan.shape == (5, 7)
+    with pytest.raises(uampc.ConfigError, match=r"B must have shape \(6, 7\), got \(6, 9\)"):
+        solver.solve(B, ref, e0)
+    assert uampc.UaDareSolver(10000, 1, 5, m=7).solve(B7, ref, e0).cost == s.cost
+    with pytest.raises(uampc.ConfigError, match=r"m = 9 but R is 7 x 7"):
+        uampc.UaDareSolver(10000, np.eye(7), 5, m=9)
+    obs = uampc.Observation(t=0, tau=0.1, theta=np.zeros(8), jacobian=B7 / 0.1, error=e0, nominal=ref)
+    assert obs.jacobian.shape == (6, 7) and solver.plan(obs).u0.shape == (7,)
